@@ -1,0 +1,272 @@
+//! The planner: release states from the goal, then the margin NLP from many random starts in
+//! parallel; the best objective wins.
+
+use crate::braking::{braking, Braking};
+use crate::bspline::BSpline;
+use crate::error::PlanError;
+use crate::margins::{dense_margins, Margins};
+use crate::problem::ThrowNlp;
+use crate::settings::PlannerSettings;
+use crate::sqp::{self, SqpStatus};
+use crate::start::{initial_guess, rng_for};
+use nalgebra::Vector4;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use throwcell_model::{grasp, release_states, Cell, FlightModel, FlightParams, Goal, ReleaseSolution};
+
+/// A planned throw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The goal it was planned for (a real or a virtual goal).
+    pub goal: Goal,
+    /// Which flight model planned it.
+    pub flight_model: &'static str,
+    /// u = (θ_t, θ̇_t, l_t, t_f).
+    pub release: FlightParams,
+    /// Extra turns k of φ in flight.
+    pub turns: i32,
+    /// θ̂_{−1} … θ̂_{n+1}, rad.
+    pub control_points: Vec<f64>,
+    /// Δt, s.
+    pub dt: f64,
+    /// θ_0 = θ(0), rad.
+    pub theta0: f64,
+    /// t_t = n Δt, s.
+    pub release_time: f64,
+    /// The margin variables d at the optimum (they bound the constraints at the constraint points).
+    pub margins: Margins,
+    /// The worst margins found densely between the knots.
+    pub dense_margins: Margins,
+    /// The objective's value (maximised).
+    pub objective: f64,
+    /// |g(u) − z_d|∞ of the plan (m, rad, m/s).
+    pub goal_residual: f64,
+    pub braking: Braking,
+    /// Starts run, and those that converged to a feasible point.
+    pub starts: usize,
+    pub successful_starts: usize,
+    /// Objective of every successful start, by start index (NaN for the others).
+    pub start_objectives: Vec<f64>,
+    /// SQP iterations and clarabel iterations, summed over all starts.
+    pub sqp_iterations: usize,
+    pub qp_iterations: u64,
+}
+
+impl Plan {
+    /// The arm trajectory before release.
+    pub fn spline(&self) -> BSpline<'_> {
+        BSpline::new(&self.control_points, self.dt)
+    }
+}
+
+/// What one start ended with.
+#[derive(Debug, Clone)]
+struct StartOutcome {
+    branch: usize,
+    status: SqpStatus,
+    feasible: bool,
+    objective: f64,
+    violation: f64,
+    iterations: usize,
+    qp_iterations: u32,
+    x: Vec<f64>,
+}
+
+/// Plans throws for one cell with one flight model.
+pub struct Planner<'a> {
+    cell: &'a Cell,
+    model: &'a dyn FlightModel,
+    settings: PlannerSettings,
+}
+
+impl<'a> Planner<'a> {
+    /// Checks the cell and the settings.
+    pub fn new(cell: &'a Cell, model: &'a dyn FlightModel, settings: PlannerSettings) -> Result<Self, PlanError> {
+        cell.validate()?;
+        let bad = |field, why: &str| Err(PlanError::Settings { field, why: why.to_string() });
+        let s = &settings;
+        if s.segments < 2 {
+            return bad("segments", "needs at least 2 segments");
+        }
+        if !(s.dt_max.is_finite() && s.dt_min.is_finite() && 0.0 < s.dt_min && s.dt_min < s.dt_max) {
+            return bad("dt_max", "needs 0 < dt_min < dt_max");
+        }
+        if s.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || s.weights.iter().all(|w| *w == 0.0) {
+            return bad("weights", "must be finite, non-negative and not all zero");
+        }
+        if s.starts == 0 {
+            return bad("starts", "needs at least one start");
+        }
+        if !(s.braking_deceleration.is_finite() && s.braking_deceleration > 0.0) {
+            return bad("braking_deceleration", "must be a positive number");
+        }
+        let needed = cell.arm.inertia * s.braking_deceleration
+            + cell.arm.mass * cell.gravity * cell.arm.com_offset.abs();
+        if needed > cell.arm.tau_max {
+            return Err(PlanError::BrakingTorque {
+                deceleration: s.braking_deceleration,
+                needed,
+                max: cell.arm.tau_max,
+            });
+        }
+        Ok(Planner { cell, model, settings })
+    }
+
+    pub fn settings(&self) -> &PlannerSettings {
+        &self.settings
+    }
+
+    /// The admissible release states for a goal (the branches the starts are spread over).
+    pub fn release_states(&self, goal: &Goal) -> Result<Vec<ReleaseSolution>, PlanError> {
+        Ok(release_states(self.model, self.cell, goal, &self.settings.inverse)?)
+    }
+
+    /// Plans a throw to `goal`.
+    pub fn plan(&self, goal: &Goal) -> Result<Plan, PlanError> {
+        let branches = self.release_states(goal)?;
+        let s = &self.settings;
+        let nlps: Vec<ThrowNlp> = branches
+            .iter()
+            .map(|b| {
+                let target = Vector4::new(goal.x, goal.y, goal.phi + std::f64::consts::TAU * b.turns as f64, goal.y_dot);
+                ThrowNlp::new(self.cell, self.model, s, target)
+            })
+            .collect();
+        let outcomes = self.run_starts(&branches, &nlps)?;
+
+        let successful = outcomes.iter().filter(|o| o.feasible && o.status == SqpStatus::Converged).count();
+        // The best converged feasible start; failing that, the best feasible one. Ties go to the lower index.
+        let pick = |converged_only: bool| {
+            outcomes
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| o.feasible && (!converged_only || o.status == SqpStatus::Converged))
+                .max_by(|(i, a), (j, b)| a.objective.total_cmp(&b.objective).then(j.cmp(i)))
+                .map(|(_, o)| o)
+        };
+        let Some(best) = pick(true).or_else(|| pick(false)) else {
+            let least_violation = outcomes.iter().map(|o| o.violation).fold(f64::INFINITY, f64::min);
+            return Err(PlanError::NoFeasiblePlan { starts: s.starts, least_violation });
+        };
+        let nlp = &nlps[best.branch];
+        let l = nlp.layout;
+        // Polish the winner; keep the coarse point should polishing fail to stay feasible.
+        let polished = sqp::solve(nlp, &nlp.rescale(&best.x), &s.polish)?;
+        let mut sqp_iterations: usize = outcomes.iter().map(|o| o.iterations).sum();
+        let mut qp_iterations: u64 = outcomes.iter().map(|o| u64::from(o.qp_iterations)).sum();
+        sqp_iterations += polished.iterations;
+        qp_iterations += u64::from(polished.qp_iterations);
+        let polished_x = nlp.unscale(&polished.x);
+        let x = if polished.max_violation <= 10.0 * s.polish.tol_feas
+            && nlp.objective_value(&polished_x) >= best.objective
+        {
+            &polished_x
+        } else {
+            &best.x
+        };
+        let (theta_t, theta_dot_t) = nlp.release_state(x);
+        let release = FlightParams {
+            theta: theta_t,
+            theta_dot: theta_dot_t,
+            radius: x[l.radius()],
+            flight_time: x[l.flight_time()],
+        };
+        let control_points = x[..l.n_control()].to_vec();
+        let dt = x[l.dt()];
+        let spline = BSpline::new(&control_points, dt);
+        let dense = dense_margins(self.cell, &spline, release.radius, s.dense_samples);
+        let brake = braking(self.cell, theta_t, theta_dot_t, release.radius, s.braking_deceleration);
+        if brake.separation_force >= 0.0 {
+            return Err(PlanError::NoSeparation { deceleration: s.braking_deceleration, force: brake.separation_force });
+        }
+        let z = self.model.predict(&release).z;
+        let target = Vector4::new(goal.x, goal.y, goal.phi + std::f64::consts::TAU * branches[best.branch].turns as f64, goal.y_dot);
+        let margins = Margins::from_array(std::array::from_fn(|k| x[l.margin(k)]));
+        Ok(Plan {
+            goal: *goal,
+            flight_model: self.model.name(),
+            release,
+            turns: branches[best.branch].turns,
+            theta0: spline.eval(0.0).0,
+            release_time: spline.duration(),
+            control_points,
+            dt,
+            margins,
+            dense_margins: dense,
+            objective: nlp.objective_value(x),
+            goal_residual: (z - target).amax(),
+            braking: brake,
+            starts: s.starts,
+            successful_starts: successful,
+            start_objectives: outcomes
+                .iter()
+                .map(|o| if o.feasible && o.status == SqpStatus::Converged { o.objective } else { f64::NAN })
+                .collect(),
+            sqp_iterations,
+            qp_iterations,
+        })
+    }
+
+    /// Runs every start on a pool of scoped threads. Start k uses branch k mod (number of
+    /// branches) and its own random generator; results are stored by index.
+    fn run_starts(&self, branches: &[ReleaseSolution], nlps: &[ThrowNlp]) -> Result<Vec<StartOutcome>, PlanError> {
+        let s = &self.settings;
+        let threads = match s.threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            t => t,
+        }
+        .min(s.starts);
+        let next = AtomicUsize::new(0);
+        let results: Mutex<Vec<Option<Result<StartOutcome, PlanError>>>> = Mutex::new(vec![None; s.starts]);
+        let run = || loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            if k >= s.starts {
+                break;
+            }
+            let out = self.run_start(k, branches, nlps);
+            results.lock().unwrap_or_else(|e| e.into_inner())[k] = Some(out);
+        };
+        if threads <= 1 {
+            run();
+        } else {
+            crossbeam::thread::scope(|scope| {
+                for _ in 0..threads {
+                    scope.spawn(|_| run());
+                }
+            })
+            .map_err(|_| PlanError::Settings { field: "threads", why: "a planner thread panicked".into() })?;
+        }
+        results
+            .into_inner()
+            .unwrap_or_else(|e| e.into_inner())
+            .into_iter()
+            .map(|r| r.expect("every start index is run exactly once"))
+            .collect()
+    }
+
+    fn run_start(&self, k: usize, branches: &[ReleaseSolution], nlps: &[ThrowNlp]) -> Result<StartOutcome, PlanError> {
+        let branch = k % branches.len();
+        let nlp = &nlps[branch];
+        let mut rng = rng_for(self.settings.seed, k);
+        let x0 = initial_guess(&nlp.layout, self.cell, &self.settings, &branches[branch], &mut rng);
+        let result = sqp::solve(nlp, &nlp.rescale(&x0), &self.settings.sqp)?;
+        let x = nlp.unscale(&result.x);
+        let feasible = result.max_violation <= 10.0 * self.settings.sqp.tol_feas;
+        Ok(StartOutcome {
+            branch,
+            status: result.status,
+            feasible,
+            objective: nlp.objective_value(&x),
+            violation: result.max_violation,
+            iterations: result.iterations,
+            qp_iterations: result.qp_iterations,
+            x,
+        })
+    }
+}
+
+/// The loads along a plan at time t ∈ [0, t_t] (for checks and reports).
+pub fn loads_at(cell: &Cell, plan: &Plan, t: f64) -> grasp::Loads {
+    let (th, w, acc) = plan.spline().eval(t);
+    grasp::loads(cell, th, w, acc, plan.release.radius)
+}

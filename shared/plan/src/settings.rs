@@ -1,0 +1,92 @@
+//! Planner settings, with the defaults that reproduce the paper.
+
+use crate::sqp::SqpSettings;
+use throwcell_model::InverseOptions;
+
+/// Which objective the planner maximises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    /// The paper's ½ dᵀ W d (eq 22). A convex function maximised: its optimum sits at the
+    /// extreme that W favours (with W = I in SI units, the torque and speed margins).
+    PaperQuadratic,
+    /// The smallest of the six margins, each divided by its natural scale (m g for ΔN,
+    /// m g max(l_A, l_B) for ΔM_A and ΔM_B, half the angle range, θ̇_max, τ_max): a well-posed
+    /// robust choice.
+    MaxMinNormalized,
+}
+
+impl Objective {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Objective::PaperQuadratic => "paper_quadratic",
+            Objective::MaxMinNormalized => "max_min_normalized",
+        }
+    }
+}
+
+/// Everything the planner needs beyond the cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerSettings {
+    /// n, number of B-spline segments (default 10).
+    pub segments: usize,
+    /// Δt_max, s (default 0.02).
+    pub dt_max: f64,
+    /// Smallest Δt considered, s (default 0.002).
+    pub dt_min: f64,
+    /// Diagonal of W for (ΔN, ΔM_A, ΔM_B, Δθ, Δθ̇, Δτ), SI units (default all 1).
+    pub weights: [f64; 6],
+    /// Default [`Objective::PaperQuadratic`].
+    pub objective: Objective,
+    /// Random initial guesses (default 32).
+    pub starts: usize,
+    /// Seed of the initial guesses (default 0).
+    pub seed: u64,
+    /// Worker threads; 0 takes the machine's parallelism (default 0). The result does not depend on it.
+    pub threads: usize,
+    /// Extra constraint points inside each segment, beyond the paper's knots (default 0).
+    pub intermediate_points: usize,
+    /// Samples per segment of the dense check between knots (default 40).
+    pub dense_samples: usize,
+    /// Deceleration of the arm after release, rad/s² (default 250).
+    pub braking_deceleration: f64,
+    /// SQP of every start: loose, enough to rank the starts (default [`PlannerSettings::coarse_sqp`]).
+    pub sqp: SqpSettings,
+    /// SQP that polishes the best start to full accuracy (default [`SqpSettings::default`]).
+    pub polish: SqpSettings,
+    pub inverse: InverseOptions,
+}
+
+impl PlannerSettings {
+    /// The SQP settings of the starts: f settled to 1e-6, steps to 1e-4, QPs to 1e-6 without
+    /// iterative refinement.
+    pub fn coarse_sqp() -> SqpSettings {
+        SqpSettings {
+            tol_step: 1e-4,
+            tol_objective: 1e-6,
+            qp_tolerance: 1e-6,
+            qp_refinement: false,
+            ..SqpSettings::default()
+        }
+    }
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        PlannerSettings {
+            segments: 10,
+            dt_max: 0.02,
+            dt_min: 0.002,
+            weights: [1.0; 6],
+            objective: Objective::PaperQuadratic,
+            starts: 32,
+            seed: 0,
+            threads: 0,
+            intermediate_points: 0,
+            dense_samples: 40,
+            braking_deceleration: 250.0,
+            sqp: PlannerSettings::coarse_sqp(),
+            polish: SqpSettings::default(),
+            inverse: InverseOptions::default(),
+        }
+    }
+}
