@@ -13,8 +13,18 @@ pub fn basis(s: f64) -> [[f64; 4]; 3] {
     let s2 = s * s;
     let s3 = s2 * s;
     [
-        [u * u * u / 6.0, (3.0 * s3 - 6.0 * s2 + 4.0) / 6.0, (-3.0 * s3 + 3.0 * s2 + 3.0 * s + 1.0) / 6.0, s3 / 6.0],
-        [-u * u / 2.0, (3.0 * s2 - 4.0 * s) / 2.0, (-3.0 * s2 + 2.0 * s + 1.0) / 2.0, s2 / 2.0],
+        [
+            u * u * u / 6.0,
+            (3.0 * s3 - 6.0 * s2 + 4.0) / 6.0,
+            (-3.0 * s3 + 3.0 * s2 + 3.0 * s + 1.0) / 6.0,
+            s3 / 6.0,
+        ],
+        [
+            -u * u / 2.0,
+            (3.0 * s2 - 4.0 * s) / 2.0,
+            (-3.0 * s2 + 2.0 * s + 1.0) / 2.0,
+            s2 / 2.0,
+        ],
         [u, 3.0 * s - 2.0, 1.0 - 3.0 * s, s],
     ]
 }
@@ -32,7 +42,10 @@ impl SplinePoint {
     /// The point at knot i of a spline with `segments` segments.
     pub fn knot(i: usize, segments: usize) -> Self {
         if i >= segments {
-            SplinePoint { segment: segments - 1, s: 1.0 }
+            SplinePoint {
+                segment: segments - 1,
+                s: 1.0,
+            }
         } else {
             SplinePoint { segment: i, s: 0.0 }
         }
@@ -73,7 +86,11 @@ impl<'a> BSpline<'a> {
         let w = basis(p.s);
         let c = &self.control[p.segment..p.segment + 4];
         let dot = |row: &[f64; 4]| row.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
-        (dot(&w[0]), dot(&w[1]) / self.dt, dot(&w[2]) / (self.dt * self.dt))
+        (
+            dot(&w[0]),
+            dot(&w[1]) / self.dt,
+            dot(&w[2]) / (self.dt * self.dt),
+        )
     }
 
     /// (θ, θ̇, θ̈) at time t, clamped to [0, t_t].
@@ -81,7 +98,10 @@ impl<'a> BSpline<'a> {
         let n = self.segments();
         let tau = (t / self.dt).clamp(0.0, n as f64);
         let segment = (tau.floor() as usize).min(n - 1);
-        self.at(SplinePoint { segment, s: tau - segment as f64 })
+        self.at(SplinePoint {
+            segment,
+            s: tau - segment as f64,
+        })
     }
 }
 
@@ -107,7 +127,10 @@ mod tests {
     fn is_c2_across_knots() {
         let sp = BSpline::new(&CONTROL, 0.02);
         for i in 1..sp.segments() {
-            let left = sp.at(SplinePoint { segment: i - 1, s: 1.0 });
+            let left = sp.at(SplinePoint {
+                segment: i - 1,
+                s: 1.0,
+            });
             let right = sp.at(SplinePoint { segment: i, s: 0.0 });
             assert!((left.0 - right.0).abs() < 1e-12);
             assert!((left.1 - right.1).abs() < 1e-9);

@@ -27,16 +27,35 @@ pub struct Margins {
 
 impl Margins {
     pub fn to_array(&self) -> [f64; 6] {
-        [self.n, self.m_a, self.m_b, self.theta, self.theta_dot, self.tau]
+        [
+            self.n,
+            self.m_a,
+            self.m_b,
+            self.theta,
+            self.theta_dot,
+            self.tau,
+        ]
     }
 
     pub fn from_array(d: [f64; 6]) -> Self {
-        Margins { n: d[0], m_a: d[1], m_b: d[2], theta: d[3], theta_dot: d[4], tau: d[5] }
+        Margins {
+            n: d[0],
+            m_a: d[1],
+            m_b: d[2],
+            theta: d[3],
+            theta_dot: d[4],
+            tau: d[5],
+        }
     }
 
     /// True where every constraint (4)–(9) holds strictly.
     pub fn all_hold(&self) -> bool {
-        self.n > 0.0 && self.m_a < 0.0 && self.m_b > 0.0 && self.theta > 0.0 && self.theta_dot > 0.0 && self.tau > 0.0
+        self.n > 0.0
+            && self.m_a < 0.0
+            && self.m_b > 0.0
+            && self.theta > 0.0
+            && self.theta_dot > 0.0
+            && self.tau > 0.0
     }
 }
 
@@ -44,7 +63,14 @@ impl Margins {
 /// knots included: min N, max M_A, min M_B and the least distance to the θ, θ̇, τ limits.
 pub fn dense_margins(cell: &Cell, spline: &BSpline, radius: f64, samples: usize) -> Margins {
     let a = &cell.arm;
-    let mut worst = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY];
+    let mut worst = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::INFINITY,
+    ];
     let total = spline.segments() * samples.max(1);
     for k in 0..=total {
         let t = spline.duration() * k as f64 / total as f64;

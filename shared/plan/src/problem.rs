@@ -73,16 +73,26 @@ pub struct ThrowNlp<'a> {
 }
 
 impl<'a> ThrowNlp<'a> {
-    pub fn new(cell: &'a Cell, model: &'a dyn FlightModel, settings: &'a PlannerSettings, target: Vector4<f64>) -> Self {
-        let layout =
-            Layout { segments: settings.segments, max_min: settings.objective == Objective::MaxMinNormalized };
+    pub fn new(
+        cell: &'a Cell,
+        model: &'a dyn FlightModel,
+        settings: &'a PlannerSettings,
+        target: Vector4<f64>,
+    ) -> Self {
+        let layout = Layout {
+            segments: settings.segments,
+            max_min: settings.objective == Objective::MaxMinNormalized,
+        };
         let n = settings.segments;
         let mut points = Vec::new();
         for i in 0..=n {
             points.push(SplinePoint::knot(i, n));
             if i < n {
                 for q in 1..=settings.intermediate_points {
-                    points.push(SplinePoint { segment: i, s: q as f64 / (settings.intermediate_points + 1) as f64 });
+                    points.push(SplinePoint {
+                        segment: i,
+                        s: q as f64 / (settings.intermediate_points + 1) as f64,
+                    });
                 }
             }
         }
@@ -105,7 +115,9 @@ impl<'a> ThrowNlp<'a> {
         scale[layout.radius()] = cell.radius_max();
         scale[layout.flight_time()] = 0.2;
         let f_scale = 1.0
-            / (0..6).map(|k| settings.weights[k] * margin_scale[k] * margin_scale[k]).fold(1e-12, f64::max);
+            / (0..6)
+                .map(|k| settings.weights[k] * margin_scale[k] * margin_scale[k])
+                .fold(1e-12, f64::max);
         ThrowNlp {
             cell,
             model,
@@ -136,7 +148,9 @@ impl<'a> ThrowNlp<'a> {
         if l.max_min {
             x[l.s()]
         } else {
-            0.5 * (0..6).map(|k| self.settings.weights[k] * x[l.margin(k)].powi(2)).sum::<f64>()
+            0.5 * (0..6)
+                .map(|k| self.settings.weights[k] * x[l.margin(k)].powi(2))
+                .sum::<f64>()
         }
     }
 
@@ -201,7 +215,8 @@ impl Nlp for ThrowNlp<'_> {
         if !self.layout.max_min {
             for k in 0..6 {
                 let j = self.layout.margin(k);
-                h[j] = (self.settings.weights[k] * self.scale[j] * self.scale[j] * self.f_scale).clamp(1e-6, 1.0);
+                h[j] = (self.settings.weights[k] * self.scale[j] * self.scale[j] * self.f_scale)
+                    .clamp(1e-6, 1.0);
             }
         }
         h
@@ -210,7 +225,7 @@ impl Nlp for ThrowNlp<'_> {
     /// The margins and s enter the constraints linearly and the objective separably.
     fn separable(&self) -> Vec<bool> {
         let l = self.layout;
-        let mut sep = vec![std::env::var("ALLSEP").is_ok(); self.n_var()];
+        let mut sep = vec![false; self.n_var()];
         for k in 0..6 {
             sep[l.margin(k)] = true;
         }
@@ -285,7 +300,12 @@ impl Nlp for ThrowNlp<'_> {
 
         // (23): g(u) = z_d. θ_t = (θ̂_{n−1} + 4θ̂_n + θ̂_{n+1})/6, θ̇_t = (θ̂_{n+1} − θ̂_{n−1})/(2Δt).
         let (theta_t, theta_dot_t) = self.release_state(&x);
-        let u = FlightParams { theta: theta_t, theta_dot: theta_dot_t, radius: r, flight_time: x[l.flight_time()] };
+        let u = FlightParams {
+            theta: theta_t,
+            theta_dot: theta_dot_t,
+            radius: r,
+            flight_time: x[l.flight_time()],
+        };
         let pred = self.model.predict(&u);
         let d_theta = [1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0];
         let d_theta_dot = [-0.5 / dt, 0.0, 0.5 / dt];
@@ -382,10 +402,16 @@ mod tests {
         let cell = Cell::paper();
         let model = IdealFlight::new(&cell);
         for objective in [Objective::PaperQuadratic, Objective::MaxMinNormalized] {
-            let settings = PlannerSettings { intermediate_points: 1, objective, ..Default::default() };
+            let settings = PlannerSettings {
+                intermediate_points: 1,
+                objective,
+                ..Default::default()
+            };
             let nlp = ThrowNlp::new(&cell, &model, &settings, Vector4::new(0.0, 0.4, 2.618, 0.0));
             let n = nlp.n_var();
-            let xs: Vec<f64> = (0..n).map(|j| 0.3 + 0.05 * ((j * 7 % 11) as f64) - 0.2 * ((j % 3) as f64)).collect();
+            let xs: Vec<f64> = (0..n)
+                .map(|j| 0.3 + 0.05 * ((j * 7 % 11) as f64) - 0.2 * ((j % 3) as f64))
+                .collect();
             let m = nlp.n_eq() + nlp.n_ineq();
             let mut ev = Eval::new(n, m);
             nlp.eval(&xs, &mut ev);
@@ -399,13 +425,23 @@ mod tests {
                 nlp.eval(&xp, &mut ep);
                 nlp.eval(&xm, &mut em);
                 let gfd = (ep.f - em.f) / (2.0 * h);
-                assert!((ev.grad[j] - gfd).abs() < 1e-6 * (1.0 + gfd.abs()), "grad {j}: {} vs {gfd}", ev.grad[j]);
+                assert!(
+                    (ev.grad[j] - gfd).abs() < 1e-6 * (1.0 + gfd.abs()),
+                    "grad {j}: {} vs {gfd}",
+                    ev.grad[j]
+                );
                 for i in 0..m {
                     let fd = (ep.c[i] - em.c[i]) / (2.0 * h);
                     let an = ev.jac[(i, j)];
-                    assert!((an - fd).abs() < 1e-5 * (1.0 + fd.abs()), "jac ({i},{j}): {an} vs {fd}");
+                    assert!(
+                        (an - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "jac ({i},{j}): {an} vs {fd}"
+                    );
                     if fd.abs() > 1e-9 {
-                        assert!(pattern.contains(&(i, j)), "({i},{j}) missing from the pattern");
+                        assert!(
+                            pattern.contains(&(i, j)),
+                            "({i},{j}) missing from the pattern"
+                        );
                     }
                 }
             }

@@ -57,14 +57,15 @@ pub struct PlannerSettings {
 }
 
 impl PlannerSettings {
-    /// The SQP settings of the starts: f settled to 1e-6, steps to 1e-4, QPs to 1e-6 without
-    /// iterative refinement.
+    /// The SQP settings of the starts: f settled to 1e-6, steps to 1e-4, QPs to 1e-4 without
+    /// iterative refinement, B diagonal (the margin problem's optima are vertices).
     pub fn coarse_sqp() -> SqpSettings {
         SqpSettings {
             tol_step: 1e-4,
             tol_objective: 1e-6,
-            qp_tolerance: 1e-6,
+            qp_tolerance: 1e-4,
             qp_refinement: false,
+            quasi_newton: false,
             ..SqpSettings::default()
         }
     }

@@ -47,17 +47,30 @@ pub struct Eval {
 
 impl Eval {
     pub fn new(n_var: usize, n_con: usize) -> Self {
-        Eval { f: 0.0, grad: DVector::zeros(n_var), c: DVector::zeros(n_con), jac: DMatrix::zeros(n_con, n_var) }
+        Eval {
+            f: 0.0,
+            grad: DVector::zeros(n_var),
+            c: DVector::zeros(n_con),
+            jac: DMatrix::zeros(n_con, n_var),
+        }
     }
 
     /// ‖c⁺‖₁: |c_E| plus the positive part of c_I.
     pub fn violation(&self, n_eq: usize) -> f64 {
-        self.c.iter().enumerate().map(|(i, &c)| if i < n_eq { c.abs() } else { c.max(0.0) }).sum()
+        self.c
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| if i < n_eq { c.abs() } else { c.max(0.0) })
+            .sum()
     }
 
     /// ‖c⁺‖∞.
     pub fn max_violation(&self, n_eq: usize) -> f64 {
-        self.c.iter().enumerate().map(|(i, &c)| if i < n_eq { c.abs() } else { c.max(0.0) }).fold(0.0, f64::max)
+        self.c
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| if i < n_eq { c.abs() } else { c.max(0.0) })
+            .fold(0.0, f64::max)
     }
 }
 
@@ -78,6 +91,10 @@ pub struct SqpSettings {
     pub qp_tolerance: f64,
     /// clarabel's iterative refinement of each linear solve (default on).
     pub qp_refinement: bool,
+    /// Damped BFGS on the coupled variables (default on). Off, B keeps its first diagonal:
+    /// cheaper QPs, and as fast a convergence where the solution is a vertex of the
+    /// linearised constraints.
+    pub quasi_newton: bool,
 }
 
 impl Default for SqpSettings {
@@ -90,6 +107,7 @@ impl Default for SqpSettings {
             elastic_penalty: 10.0,
             qp_tolerance: 1e-8,
             qp_refinement: true,
+            quasi_newton: true,
         }
     }
 }
@@ -133,7 +151,10 @@ pub enum SqpError {
 pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpResult, SqpError> {
     let n = nlp.n_var();
     if x0.len() != n {
-        return Err(SqpError::WrongDimension { expected: n, got: x0.len() });
+        return Err(SqpError::WrongDimension {
+            expected: n,
+            got: x0.len(),
+        });
     }
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
         return Err(SqpError::NonFiniteStart(i));
@@ -141,13 +162,25 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
     let (lb, ub) = nlp.bounds();
     let n_eq = nlp.n_eq();
     let n_con = n_eq + nlp.n_ineq();
-    let mut x = DVector::from_iterator(n, x0.iter().enumerate().map(|(i, &v)| v.clamp(lb[i], ub[i])));
+    let mut x = DVector::from_iterator(
+        n,
+        x0.iter().enumerate().map(|(i, &v)| v.clamp(lb[i], ub[i])),
+    );
     let mut ev = Eval::new(n, n_con);
     nlp.eval(x.as_slice(), &mut ev);
     let mut trial = Eval::new(n, n_con);
     let mut qp = QpBuilder::new(nlp, &lb, &ub, settings);
     let mut hess = DMatrix::<f64>::from_diagonal(&DVector::from_vec(nlp.initial_hessian()));
-    let coupled: Vec<usize> = nlp.separable().iter().enumerate().filter(|(_, &sep)| !sep).map(|(j, _)| j).collect();
+    let coupled: Vec<usize> = if settings.quasi_newton {
+        nlp.separable()
+            .iter()
+            .enumerate()
+            .filter(|(_, &sep)| !sep)
+            .map(|(j, _)| j)
+            .collect()
+    } else {
+        Vec::new()
+    };
     let mut mu = 1.0_f64;
     let mut rho = settings.elastic_penalty;
     let mut qp_iterations = 0;
@@ -206,7 +239,10 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
         x = x_new;
         std::mem::swap(&mut ev, &mut trial);
         let feasible = ev.max_violation(n_eq) < settings.tol_feas;
-        if feasible && (alpha * p.amax() < settings.tol_step || f_change < settings.tol_objective * ev.f.abs().max(1.0)) {
+        if feasible
+            && (alpha * p.amax() < settings.tol_step
+                || f_change < settings.tol_objective * ev.f.abs().max(1.0))
+        {
             status = SqpStatus::Converged;
             break;
         }
@@ -339,7 +375,11 @@ impl QpBuilder {
             screen: 0.1,
             sticky: vec![false; items.len()],
             items,
-            separable: nlp.separable(),
+            separable: if settings.quasi_newton {
+                nlp.separable()
+            } else {
+                vec![true; n]
+            },
             cache: None,
         }
     }
@@ -356,13 +396,22 @@ impl QpBuilder {
     /// The item's gradient, as (column, value).
     fn gradient(&self, item: Item, ev: &Eval) -> Vec<(usize, f64)> {
         match item {
-            Item::Row(r) => self.row_cols[r].iter().map(|&c| (c, ev.jac[(r, c)])).collect(),
+            Item::Row(r) => self.row_cols[r]
+                .iter()
+                .map(|&c| (c, ev.jac[(r, c)]))
+                .collect(),
             Item::Upper(j) => vec![(j, 1.0)],
             Item::Lower(j) => vec![(j, -1.0)],
         }
     }
 
-    fn solve(&mut self, ev: &Eval, hess: &DMatrix<f64>, x: &[f64], rho: f64) -> Result<Option<QpStep>, SqpError> {
+    fn solve(
+        &mut self,
+        ev: &Eval,
+        hess: &DMatrix<f64>,
+        x: &[f64],
+        rho: f64,
+    ) -> Result<Option<QpStep>, SqpError> {
         for k in 0..self.items.len() {
             let c = self.value(self.items[k], ev, x);
             self.sticky[k] = c >= -self.screen || (self.sticky[k] && c >= -3.0 * self.screen);
@@ -370,8 +419,13 @@ impl QpBuilder {
         let mut iterations = 0;
         let mut elastic = false;
         for _round in 0..6 {
-            let working: Vec<Item> =
-                self.items.iter().zip(&self.sticky).filter(|(_, &on)| on).map(|(&it, _)| it).collect();
+            let working: Vec<Item> = self
+                .items
+                .iter()
+                .zip(&self.sticky)
+                .filter(|(_, &on)| on)
+                .map(|(&it, _)| it)
+                .collect();
             let step = match self.solve_on(ev, hess, x, rho, &working, elastic)? {
                 Some(step) => step,
                 None if !elastic => {
@@ -387,7 +441,12 @@ impl QpBuilder {
                     continue;
                 }
                 let item = self.items[k];
-                let lin = self.value(item, ev, x) + self.gradient(item, ev).iter().map(|&(c, g)| g * step.p[c]).sum::<f64>();
+                let lin = self.value(item, ev, x)
+                    + self
+                        .gradient(item, ev)
+                        .iter()
+                        .map(|&(c, g)| g * step.p[c])
+                        .sum::<f64>();
                 if lin > step.sigma + 1e-9 {
                     self.sticky[k] = true;
                     broken = true;
@@ -414,7 +473,8 @@ impl QpBuilder {
         let nv = n + usize::from(elastic);
         // Rows of A as (entries, b). Exact form: J_E p = −c_E (zero cone), then the working
         // items g·p ≤ −c. Elastic form: ±J_E p − σ ≤ ∓c_E, g·p − σ ≤ −c, −σ ≤ 0.
-        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::with_capacity(2 * n_eq + working.len() + 1);
+        let mut rows: Vec<(Vec<(usize, f64)>, f64)> =
+            Vec::with_capacity(2 * n_eq + working.len() + 1);
         let with_sigma = |mut e: Vec<(usize, f64)>| {
             if elastic {
                 e.push((n, -1.0));
@@ -432,7 +492,10 @@ impl QpBuilder {
             }
         }
         for &item in working {
-            rows.push((with_sigma(self.gradient(item, ev)), -self.value(item, ev, x)));
+            rows.push((
+                with_sigma(self.gradient(item, ev)),
+                -self.value(item, ev, x),
+            ));
         }
         if elastic {
             rows.push((vec![(n, -1.0)], 0.0));
@@ -473,10 +536,13 @@ impl QpBuilder {
             q.push(rho);
         }
         let p = CscMatrix::new(nv, nv, pc, pr, pv);
-        let reuse = matches!(&self.cache, Some((e, w, _)) if *e == elastic && w.as_slice() == working);
+        let reuse =
+            matches!(&self.cache, Some((e, w, _)) if *e == elastic && w.as_slice() == working);
         let solver = match self.cache.as_mut() {
             Some((_, _, solver)) if reuse => {
-                solver.update_data(&p.nzval, &q, &a.nzval, &b).map_err(|e| SqpError::QpSetup(e.to_string()))?;
+                solver
+                    .update_data(&p.nzval, &q, &a.nzval, &b)
+                    .map_err(|e| SqpError::QpSetup(e.to_string()))?;
                 solver
             }
             _ => {
@@ -484,7 +550,10 @@ impl QpBuilder {
                 let cones = if elastic {
                     vec![SupportedConeT::NonnegativeConeT(n_in)]
                 } else {
-                    vec![SupportedConeT::ZeroConeT(n_eq), SupportedConeT::NonnegativeConeT(n_in)]
+                    vec![
+                        SupportedConeT::ZeroConeT(n_eq),
+                        SupportedConeT::NonnegativeConeT(n_in),
+                    ]
                 };
                 let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, self.settings.clone())
                     .map_err(|e| SqpError::QpSetup(e.to_string()))?;
@@ -493,7 +562,10 @@ impl QpBuilder {
         };
         solver.solve();
         let sol = &solver.solution;
-        if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        if !matches!(
+            sol.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
             return Ok(None);
         }
         let z = &sol.z;
@@ -501,7 +573,11 @@ impl QpBuilder {
         let first = if elastic { 2 * n_eq } else { n_eq };
         for r in 0..n_eq {
             // clarabel's z for a zero-cone row is the multiplier of J p + c = 0 as written.
-            lambda[r] = if elastic { z[2 * r] - z[2 * r + 1] } else { z[r] };
+            lambda[r] = if elastic {
+                z[2 * r] - z[2 * r + 1]
+            } else {
+                z[r]
+            };
         }
         for (k, &item) in working.iter().enumerate() {
             if let Item::Row(r) = item {
@@ -509,7 +585,12 @@ impl QpBuilder {
             }
         }
         let sigma = if elastic { sol.x[n] } else { 0.0 };
-        Ok(Some(QpStep { p: DVector::from_column_slice(&sol.x[..n]), sigma, lambda, iterations: sol.iterations }))
+        Ok(Some(QpStep {
+            p: DVector::from_column_slice(&sol.x[..n]),
+            sigma,
+            lambda,
+            iterations: sol.iterations,
+        }))
     }
 }
 
@@ -540,7 +621,12 @@ mod tests {
         fn eval(&self, x: &[f64], out: &mut Eval) {
             let (a, b, c, d) = (x[0], x[1], x[2], x[3]);
             out.f = a * d * (a + b + c) + c;
-            out.grad = DVector::from_vec(vec![d * (2.0 * a + b + c), a * d, a * d + 1.0, a * (a + b + c)]);
+            out.grad = DVector::from_vec(vec![
+                d * (2.0 * a + b + c),
+                a * d,
+                a * d + 1.0,
+                a * (a + b + c),
+            ]);
             out.c[0] = a * a + b * b + c * c + d * d - 40.0;
             out.c[1] = 25.0 - a * b * c * d;
             for j in 0..4 {
@@ -555,7 +641,15 @@ mod tests {
 
     #[test]
     fn solves_hock_schittkowski_71() {
-        let r = solve(&Hs71, &[1.0, 5.0, 5.0, 1.0], &SqpSettings { max_iter: 100, ..Default::default() }).unwrap();
+        let r = solve(
+            &Hs71,
+            &[1.0, 5.0, 5.0, 1.0],
+            &SqpSettings {
+                max_iter: 100,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(r.status, SqpStatus::Converged, "{r:?}");
         assert!((r.f - 17.0140173).abs() < 1e-5, "f = {}", r.f);
         assert!((r.x[1] - 4.7429994).abs() < 1e-4);
@@ -564,7 +658,10 @@ mod tests {
 
     #[test]
     fn rejects_a_bad_start() {
-        assert!(matches!(solve(&Hs71, &[1.0, 2.0], &SqpSettings::default()), Err(SqpError::WrongDimension { .. })));
+        assert!(matches!(
+            solve(&Hs71, &[1.0, 2.0], &SqpSettings::default()),
+            Err(SqpError::WrongDimension { .. })
+        ));
         assert!(matches!(
             solve(&Hs71, &[1.0, f64::NAN, 1.0, 1.0], &SqpSettings::default()),
             Err(SqpError::NonFiniteStart(1))

@@ -47,7 +47,11 @@ pub fn initial_guess(
     let mut x = vec![0.0; layout.n_var()];
     for j in 0..layout.n_control() {
         let t = (j as f64 - 1.0) * dt;
-        let wiggle = if (2..n).contains(&j) { WIGGLE * dt * dt * rng.random_range(-1.0..1.0) } else { 0.0 };
+        let wiggle = if (2..n).contains(&j) {
+            WIGGLE * dt * dt * rng.random_range(-1.0..1.0)
+        } else {
+            0.0
+        };
         x[layout.control(j)] = h(t) + wiggle;
     }
     x[layout.control(0)] = x[layout.control(2)];
@@ -55,7 +59,13 @@ pub fn initial_guess(
     x[layout.radius()] = u.radius;
     x[layout.flight_time()] = u.flight_time;
     // A zero margin would give the quadratic objective a zero gradient to start from.
-    let at_knots = dense_margins(cell, &BSpline::new(&x[..layout.n_control()], dt), u.radius, 1).to_array();
+    let at_knots = dense_margins(
+        cell,
+        &BSpline::new(&x[..layout.n_control()], dt),
+        u.radius,
+        1,
+    )
+    .to_array();
     for k in 0..6 {
         x[layout.margin(k)] = 0.5 * MARGIN_SIGN[k] * (MARGIN_SIGN[k] * at_knots[k]).max(0.0);
     }
