@@ -223,8 +223,11 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
             }
         };
         let Some(x_new) = accepted else {
-            // Near a solution rounding can defeat the merit test; a tiny step there is convergence.
-            status = if feasible && p.amax() < 100.0 * settings.tol_step {
+            // Near a solution the QP's own tolerance or rounding can defeat the merit test; a
+            // feasible point whose step is tiny or promises almost nothing is converged.
+            let settled = p.amax() < 100.0 * settings.tol_step
+                || -slope < 10.0 * settings.tol_objective * ev.f.abs().max(1.0);
+            status = if feasible && settled {
                 SqpStatus::Converged
             } else {
                 SqpStatus::LineSearchFailed
@@ -373,7 +376,8 @@ impl QpBuilder {
             ub: ub.to_vec(),
             settings: qp,
             screen: 0.1,
-            sticky: vec![false; items.len()],
+            // The first step from a guess is long: start with every item in the working set.
+            sticky: vec![true; items.len()],
             items,
             separable: if settings.quasi_newton {
                 nlp.separable()
@@ -418,7 +422,11 @@ impl QpBuilder {
         }
         let mut iterations = 0;
         let mut elastic = false;
-        for _round in 0..6 {
+        for round in 0..8 {
+            if round == 6 {
+                // The screening keeps missing rows: take them all.
+                self.sticky.fill(true);
+            }
             let working: Vec<Item> = self
                 .items
                 .iter()

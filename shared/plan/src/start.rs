@@ -18,13 +18,16 @@ pub fn rng_for(seed: u64, index: usize) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(z ^ (z >> 31))
 }
 
+/// Fraction of the guess's knot slack its margins start at.
+const MARGIN_FRACTION: f64 = 1.0;
+
 /// Amplitude of the random acceleration added to a guess, rad/s².
 pub const WIGGLE: f64 = 20.0;
 
 /// A physical initial point, random around the motion of constant acceleration from rest that
 /// reaches the branch's release state: Δt uniform in [0.7, 1] Δt_max, θ_0 within ±0.15 rad of
 /// θ_t − θ̇_t t_t/2, a cubic through the boundary conditions, and noise on the inner control
-/// points worth up to ±[`WIGGLE`] rad/s² of acceleration. Margins start at half of what the guess leaves at its knots.
+/// points worth up to ±[`WIGGLE`] rad/s² of acceleration. Margins start at what the guess leaves at its knots.
 pub fn initial_guess(
     layout: &Layout,
     cell: &Cell,
@@ -67,7 +70,8 @@ pub fn initial_guess(
     )
     .to_array();
     for k in 0..6 {
-        x[layout.margin(k)] = 0.5 * MARGIN_SIGN[k] * (MARGIN_SIGN[k] * at_knots[k]).max(0.0);
+        x[layout.margin(k)] =
+            MARGIN_FRACTION * MARGIN_SIGN[k] * (MARGIN_SIGN[k] * at_knots[k]).max(0.0);
     }
     if layout.max_min {
         x[layout.s()] = 0.0;
