@@ -19,6 +19,9 @@ use throwcell_model::{grasp, Cell, FlightModel, FlightParams};
 /// Signs of the margins: ΔM_A ≤ 0, the rest ≥ 0.
 pub const MARGIN_SIGN: [f64; 6] = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0];
 
+/// Weight ε of the sum of normalised margins in the max-min objective.
+const MAX_MIN_TIE_BREAK: f64 = 0.01;
+
 /// Rows per constraint point: N, M_A, M_B, θ low/high, θ̇ low/high, τ low/high.
 const ROWS_PER_POINT: usize = 9;
 
@@ -283,8 +286,14 @@ impl Nlp for ThrowNlp<'_> {
 
         // Objective, minimised: −½ dᵀWd (22) or −s.
         if l.max_min {
+            // −(s + ε Σ normalised margins): the sum breaks the tie among the many optima
+            // where one margin fixed by the goal (Δθ̇ at release) is the smallest.
             out.f = -xs[l.s()];
             out.grad[l.s()] = -1.0;
+            for k in 0..6 {
+                out.f -= MAX_MIN_TIE_BREAK * MARGIN_SIGN[k] * xs[l.margin(k)];
+                out.grad[l.margin(k)] = -MAX_MIN_TIE_BREAK * MARGIN_SIGN[k];
+            }
         } else {
             out.f = -self.objective_value(&x) * self.f_scale;
             for k in 0..6 {

@@ -11,7 +11,8 @@ pub enum Objective {
     PaperQuadratic,
     /// The smallest of the six margins, each divided by its natural scale (m g for ΔN,
     /// m g max(l_A, l_B) for ΔM_A and ΔM_B, half the angle range, θ̇_max, τ_max): a well-posed
-    /// robust choice.
+    /// robust choice. The speed margin at release is fixed by the goal and often the smallest,
+    /// so 1% of the sum of the normalised margins is added to choose among the optima.
     MaxMinNormalized,
 }
 

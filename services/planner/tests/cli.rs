@@ -1,0 +1,183 @@
+//! `throwcell-planner once` as a user runs it: output, exit codes and bad input.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn planner(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_throwcell-planner"))
+        .args(args)
+        .output()
+        .expect("the planner runs")
+}
+
+fn json_of(out: &Output) -> Value {
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "stdout is not JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("throwcell-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn paper_goal_json_has_every_field() {
+    let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json_of(&out);
+    for key in [
+        "goal",
+        "release",
+        "theta0",
+        "release_time",
+        "dt",
+        "control_points",
+        "margins",
+        "dense_margins",
+        "objective",
+        "starts",
+        "successful_starts",
+        "solve_ms",
+        "braking",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    for key in ["theta", "theta_dot", "radius", "flight_time"] {
+        assert!(v["release"][key].is_f64(), "release.{key}");
+    }
+    for key in ["N", "MA", "MB", "theta", "theta_dot", "tau"] {
+        assert!(
+            v["margins"][key].is_f64() && v["dense_margins"][key].is_f64(),
+            "margin {key}"
+        );
+    }
+    assert_eq!(v["control_points"].as_array().unwrap().len(), 13);
+    assert_eq!(v["starts"], 32);
+    let theta_dot = v["release"]["theta_dot"].as_f64().unwrap();
+    assert!((9.2..=9.4).contains(&theta_dot));
+    assert!(v["braking"]["separation_force"].as_f64().unwrap() < 0.0);
+}
+
+#[test]
+fn human_summary_names_the_release() {
+    let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--starts", "4"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("release") && text.contains("braking") && text.contains("/4 starts"),
+        "{text}"
+    );
+}
+
+#[test]
+fn unreachable_goal_exits_3_and_names_the_limit() {
+    let out = planner(&["once", "--goal", "0", "3", "90", "0", "--json"]);
+    assert_eq!(out.status.code(), Some(3));
+    let v = json_of(&out);
+    let kind = v["error"]["kind"].as_str().unwrap();
+    assert!(
+        kind == "speed_beyond_limit" || kind == "radius_beyond_arm",
+        "{v}"
+    );
+    let message = v["error"]["message"].as_str().unwrap();
+    assert!(
+        message.contains("θ̇_max") || message.contains("radius"),
+        "{message}"
+    );
+}
+
+#[test]
+fn non_finite_goal_is_bad_input() {
+    for bad in ["nan", "inf", "-inf", "x"] {
+        let out = planner(&["once", "--goal", "0", bad, "150", "0", "--json"]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--goal"), "{bad}: {err}");
+    }
+}
+
+#[test]
+fn malformed_arguments_are_bad_input() {
+    for args in [
+        &["once", "--goal", "0", "0.4", "150"][..],
+        &["once"][..],
+        &["once", "--goal", "0", "0.4", "150", "0", "--starts", "many"][..],
+        &["twice"][..],
+    ] {
+        let out = planner(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+    }
+    let out = planner(&[
+        "once", "--goal", "0", "0.4", "150", "0", "--starts", "0", "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(json_of(&out)["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("starts"));
+}
+
+#[test]
+fn malformed_config_names_the_field() {
+    let cases = [
+        ("unknown.toml", "[arm]\ninertai = 0.06\n", "inertai"),
+        ("type.toml", "[arm]\ntau_max = \"lots\"\n", "tau_max"),
+        ("nan.toml", "[part]\nmass = nan\n", "part.mass"),
+        ("range.toml", "[planner]\ndt_max = -1.0\n", "planner.dt_max"),
+        ("syntax.toml", "[arm\n", "arm"),
+    ];
+    for (name, text, field) in cases {
+        let path = temp_file(name, text);
+        let out = planner(&[
+            "once",
+            "--goal",
+            "0",
+            "0.4",
+            "150",
+            "0",
+            "--json",
+            "--config",
+            path.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let v = json_of(&out);
+        let message = v["error"]["message"].as_str().unwrap();
+        assert!(message.contains(field), "{name}: {message}");
+    }
+    let out = planner(&[
+        "once",
+        "--goal",
+        "0",
+        "0.4",
+        "150",
+        "0",
+        "--config",
+        "/nonexistent/cell.toml",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/cell.toml"));
+}
+
+#[test]
+fn shipped_config_plans_like_the_defaults() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../ops/cell.toml");
+    let a = json_of(&planner(&[
+        "once", "--goal", "0", "0.4", "150", "0", "--json", "--config", path,
+    ]));
+    let b = json_of(&planner(&[
+        "once", "--goal", "0", "0.4", "150", "0", "--json",
+    ]));
+    assert_eq!(a["control_points"], b["control_points"]);
+}
