@@ -89,6 +89,9 @@ fn main() {
         },
     ];
 
+    // `cargo bench --bench planner -- WORD` runs only the goals whose name contains WORD.
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    goals.retain(|(name, _)| filter.as_ref().is_none_or(|f| name.contains(f.as_str())));
     let mut rows = Vec::new();
     println!(
         "{:<34} {:<32} {:>9} {:>9} {:>10} {:>12} {:>6} {:>5} {:>6}",
@@ -154,7 +157,11 @@ fn main() {
         "\npaper goal, 32 starts, 2 threads: p50 {p50:.2} ms (target ≤ {TARGET_MS} ms: {}), objective {objective:.4} \
          vs SLSQP {SLSQP_OBJECTIVE} ({})",
         if p50 <= TARGET_MS { "met" } else { "missed" },
-        if objective >= SLSQP_OBJECTIVE { "no lower" } else { "LOWER" }
+        if objective >= SLSQP_OBJECTIVE {
+            "no lower"
+        } else {
+            "LOWER"
+        }
     );
     let out = json!({
         "repetitions": REPETITIONS,

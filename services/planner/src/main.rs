@@ -100,13 +100,7 @@ fn once(args: OnceArgs) -> ExitCode {
             }
             Ok(text) => match CellConfig::from_toml_str(&text) {
                 Ok(c) => c,
-                Err(e) => {
-                    return fail(
-                        EXIT_BAD_INPUT,
-                        "config",
-                        format!("config {}: {e}", path.display()),
-                    )
-                }
+                Err(e) => return fail(EXIT_BAD_INPUT, "config", format!("config {}: {e}", path.display())),
             },
         },
     };

@@ -7,10 +7,7 @@ use throwcell_plan::{Margins, Plan, PlannerSettings};
 /// Prints an error: `{"error": {"kind", "message"}}` on stdout with `--json`, a line on stderr otherwise.
 pub fn error(json: bool, kind: &str, message: &str) {
     if json {
-        println!(
-            "{}",
-            json!({ "error": { "kind": kind, "message": message } })
-        );
+        println!("{}", json!({ "error": { "kind": kind, "message": message } }));
     } else {
         eprintln!("throwcell-planner: {message}");
     }
@@ -72,10 +69,7 @@ pub fn plan(json: bool, plan: &Plan, settings: &PlannerSettings, cell: &Cell, so
         "release   θ_t {:.4} rad  θ̇_t {:.3} rad/s  radius {:.4} m  flight {:.4} s  at t_t {:.4} s",
         r.theta, r.theta_dot, r.radius, r.flight_time, plan.release_time
     );
-    println!(
-        "start     θ_0 {:.4} rad at rest, Δt {:.4} s",
-        plan.theta0, plan.dt
-    );
+    println!("start     θ_0 {:.4} rad at rest, Δt {:.4} s", plan.theta0, plan.dt);
     println!(
         "margins   ΔN {:.3} N  ΔM_A {:.4} N·m  ΔM_B {:.4} N·m  Δθ {:.3} rad  Δθ̇ {:.3} rad/s  Δτ {:.2} N·m",
         m.n, m.m_a, m.m_b, m.theta, m.theta_dot, m.tau
@@ -88,7 +82,11 @@ pub fn plan(json: bool, plan: &Plan, settings: &PlannerSettings, cell: &Cell, so
         d.theta,
         d.theta_dot,
         d.tau,
-        if d.all_hold() { "all constraints hold" } else { "A CONSTRAINT IS BROKEN between knots" }
+        if d.all_hold() {
+            "all constraints hold"
+        } else {
+            "A CONSTRAINT IS BROKEN between knots"
+        }
     );
     println!(
         "braking   {:.0} rad/s² for {:.4} s, stops at {:.3} rad (limit {:.3}), peak {:.2} N·m, N after release {:.3} N",

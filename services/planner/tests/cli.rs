@@ -11,12 +11,8 @@ fn planner(args: &[&str]) -> Output {
 }
 
 fn json_of(out: &Output) -> Value {
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "stdout is not JSON ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    })
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
 }
 
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
@@ -30,12 +26,7 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 #[test]
 fn paper_goal_json_has_every_field() {
     let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json_of(&out);
     for key in [
         "goal",
@@ -87,15 +78,9 @@ fn unreachable_goal_exits_3_and_names_the_limit() {
     assert_eq!(out.status.code(), Some(3));
     let v = json_of(&out);
     let kind = v["error"]["kind"].as_str().unwrap();
-    assert!(
-        kind == "speed_beyond_limit" || kind == "radius_beyond_arm",
-        "{v}"
-    );
+    assert!(kind == "speed_beyond_limit" || kind == "radius_beyond_arm", "{v}");
     let message = v["error"]["message"].as_str().unwrap();
-    assert!(
-        message.contains("θ̇_max") || message.contains("radius"),
-        "{message}"
-    );
+    assert!(message.contains("θ̇_max") || message.contains("radius"), "{message}");
 }
 
 #[test]
@@ -119,14 +104,9 @@ fn malformed_arguments_are_bad_input() {
         let out = planner(args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
     }
-    let out = planner(&[
-        "once", "--goal", "0", "0.4", "150", "0", "--starts", "0", "--json",
-    ]);
+    let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--starts", "0", "--json"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(json_of(&out)["error"]["message"]
-        .as_str()
-        .unwrap()
-        .contains("starts"));
+    assert!(json_of(&out)["error"]["message"].as_str().unwrap().contains("starts"));
 }
 
 #[test]
@@ -176,8 +156,6 @@ fn shipped_config_plans_like_the_defaults() {
     let a = json_of(&planner(&[
         "once", "--goal", "0", "0.4", "150", "0", "--json", "--config", path,
     ]));
-    let b = json_of(&planner(&[
-        "once", "--goal", "0", "0.4", "150", "0", "--json",
-    ]));
+    let b = json_of(&planner(&["once", "--goal", "0", "0.4", "150", "0", "--json"]));
     assert_eq!(a["control_points"], b["control_points"]);
 }

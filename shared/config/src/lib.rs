@@ -177,8 +177,7 @@ impl Default for PlannerConfig {
 impl CellConfig {
     /// Parses and validates a TOML document.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let config: CellConfig =
-            toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let config: CellConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         config.validate()?;
         Ok(config)
     }
@@ -284,10 +283,7 @@ mod tests {
     #[test]
     fn shipped_cell_file_is_the_default() {
         let text = include_str!("../../../ops/cell.toml");
-        assert_eq!(
-            CellConfig::from_toml_str(text).unwrap(),
-            CellConfig::default()
-        );
+        assert_eq!(CellConfig::from_toml_str(text).unwrap(), CellConfig::default());
     }
 
     #[test]
@@ -320,16 +316,14 @@ mod tests {
             matches!(&e, ConfigError::Invalid { field, .. } if field == "planner.starts"),
             "{e}"
         );
-        let e =
-            CellConfig::from_toml_str("[planner]\nbraking_deceleration = 1000.0\n").unwrap_err();
+        let e = CellConfig::from_toml_str("[planner]\nbraking_deceleration = 1000.0\n").unwrap_err();
         assert!(
             matches!(&e, ConfigError::Invalid { field, .. } if field == "planner.braking_deceleration"),
             "{e}"
         );
-        let e = CellConfig::from_toml_str(
-            "[part]\nshape = { kind = \"polygon\", vertices = [[0.0, 0.0], [1.0, 0.0]] }\n",
-        )
-        .unwrap_err();
+        let e =
+            CellConfig::from_toml_str("[part]\nshape = { kind = \"polygon\", vertices = [[0.0, 0.0], [1.0, 0.0]] }\n")
+                .unwrap_err();
         assert!(
             matches!(&e, ConfigError::Invalid { field, .. } if field == "part.shape"),
             "{e}"

@@ -242,9 +242,6 @@ mod tests {
         ));
         let mut c = Cell::paper();
         c.arm.reach = 0.05;
-        assert!(matches!(
-            c.validate(),
-            Err(CellError::PartDoesNotFit { .. })
-        ));
+        assert!(matches!(c.validate(), Err(CellError::PartDoesNotFit { .. })));
     }
 }

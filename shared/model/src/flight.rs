@@ -115,12 +115,7 @@ impl FlightModel for IdealFlight {
         let (ex, ey) = (-d * c - r * s, -d * s + r * c); // v0 / θ̇ = ∂p0/∂θ
         let (vx, vy) = (w * ex, w * ey);
         // (11): ballistic flight for t_f.
-        let z = Vector4::new(
-            px + vx * t,
-            py + vy * t - 0.5 * g * t * t,
-            th + w * t,
-            vy - g * t,
-        );
+        let z = Vector4::new(px + vx * t, py + vy * t - 0.5 * g * t * t, th + w * t, vy - g * t);
         #[rustfmt::skip]
         let dz_du = Matrix4::new(
             ex - w * t * px,  ex * t, c - w * t * s, vx,
@@ -142,11 +137,7 @@ mod tests {
             d: 0.015,
             gravity: 9.81,
         };
-        for u in [
-            [0.36, 9.32, 0.278, 0.24],
-            [-0.4, 3.0, 0.1, 0.6],
-            [1.2, 12.0, 0.2, 0.05],
-        ] {
+        for u in [[0.36, 9.32, 0.278, 0.24], [-0.4, 3.0, 0.1, 0.6], [1.2, 12.0, 0.2, 0.05]] {
             let u = Vector4::from(u);
             let p = m.predict(&FlightParams::from_vector(&u));
             for k in 0..4 {
@@ -154,8 +145,7 @@ mod tests {
                 let (mut up, mut um) = (u, u);
                 up[k] += h;
                 um[k] -= h;
-                let fd = (m.predict(&FlightParams::from_vector(&up)).z
-                    - m.predict(&FlightParams::from_vector(&um)).z)
+                let fd = (m.predict(&FlightParams::from_vector(&up)).z - m.predict(&FlightParams::from_vector(&um)).z)
                     / (2.0 * h);
                 for row in 0..4 {
                     assert!(
@@ -172,10 +162,7 @@ mod tests {
     #[test]
     fn level_release_is_a_vertical_throw() {
         // At θ = 0 with d = 0 the part moves straight up at θ̇ r and peaks after θ̇ r / g.
-        let m = IdealFlight {
-            d: 0.0,
-            gravity: 9.81,
-        };
+        let m = IdealFlight { d: 0.0, gravity: 9.81 };
         let (w, r) = (10.0, 0.2);
         let t = w * r / 9.81;
         let z = m

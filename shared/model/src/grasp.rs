@@ -36,13 +36,7 @@ pub fn loads(cell: &Cell, theta: f64, theta_dot: f64, theta_ddot: f64, r: f64) -
 }
 
 /// Loads and their analytic partial derivatives.
-pub fn loads_with_jacobian(
-    cell: &Cell,
-    theta: f64,
-    theta_dot: f64,
-    theta_ddot: f64,
-    r: f64,
-) -> (Loads, LoadsJacobian) {
+pub fn loads_with_jacobian(cell: &Cell, theta: f64, theta_dot: f64, theta_ddot: f64, r: f64) -> (Loads, LoadsJacobian) {
     let p = &cell.part;
     let a = &cell.arm;
     let (m, j, d, la, lb, g) = (p.mass, p.inertia, p.d, p.l_a, p.l_b, cell.gravity);
@@ -78,10 +72,7 @@ pub fn loads_with_jacobian(
     // (20)
     let inertia = a.inertia + j + m * (r * r + d * d);
     let arm_gravity = a.mass * g * a.com_offset;
-    let tau = inertia * theta_ddot
-        + a.viscous_friction * theta_dot
-        + m * g * (r * c - d * s)
-        + arm_gravity * c;
+    let tau = inertia * theta_ddot + a.viscous_friction * theta_dot + m * g * (r * c - d * s) + arm_gravity * c;
     let dtau = [
         m * g * (-r * s - d * c) - arm_gravity * s,
         a.viscous_friction,
@@ -95,9 +86,7 @@ pub fn loads_with_jacobian(
 /// Torque of the bare arm, after the part has left it (eq 20 with h of the arm alone).
 pub fn arm_torque(cell: &Cell, theta: f64, theta_dot: f64, theta_ddot: f64) -> f64 {
     let a = &cell.arm;
-    a.inertia * theta_ddot
-        + a.viscous_friction * theta_dot
-        + a.mass * cell.gravity * a.com_offset * theta.cos()
+    a.inertia * theta_ddot + a.viscous_friction * theta_dot + a.mass * cell.gravity * a.com_offset * theta.cos()
 }
 
 /// Normal force just after the arm switches to `theta_ddot` at release: the part separates

@@ -102,20 +102,13 @@ pub fn release_states(
     goal: &Goal,
     opts: &InverseOptions,
 ) -> Result<Vec<ReleaseSolution>, ReachError> {
-    for (field, v) in [
-        ("x", goal.x),
-        ("y", goal.y),
-        ("phi", goal.phi),
-        ("y_dot", goal.y_dot),
-    ] {
+    for (field, v) in [("x", goal.x), ("y", goal.y), ("phi", goal.phi), ("y_dot", goal.y_dot)] {
         if !v.is_finite() {
             return Err(ReachError::NonFiniteGoal { field });
         }
     }
     let all = solve_all(model, cell, goal, opts);
-    let (admissible, others): (Vec<_>, Vec<_>) = all
-        .into_iter()
-        .partition(|s| violation(cell, &s.u).is_none());
+    let (admissible, others): (Vec<_>, Vec<_>) = all.into_iter().partition(|s| violation(cell, &s.u).is_none());
     if !admissible.is_empty() {
         return Ok(admissible);
     }
@@ -164,28 +157,19 @@ fn violation(cell: &Cell, u: &FlightParams) -> Option<(f64, ReachError)> {
         min: a.theta_min,
         max: a.theta_max,
     };
-    consider(
-        (u.theta - a.theta_max).max(a.theta_min - u.theta) / FRAC_PI_2,
-        angle,
-    );
+    consider((u.theta - a.theta_max).max(a.theta_min - u.theta) / FRAC_PI_2, angle);
     worst
 }
 
 /// All distinct solutions, admissible or not, with θ_t strictly inside (−π/2, π/2), θ̇_t > 0.
-fn solve_all(
-    model: &dyn FlightModel,
-    cell: &Cell,
-    goal: &Goal,
-    opts: &InverseOptions,
-) -> Vec<ReleaseSolution> {
+fn solve_all(model: &dyn FlightModel, cell: &Cell, goal: &Goal, opts: &InverseOptions) -> Vec<ReleaseSolution> {
     let (d, g) = (cell.part.d, cell.gravity);
     let speed_max = opts.speed_search_factor * cell.arm.theta_dot_max;
     let mut found: Vec<ReleaseSolution> = Vec::new();
     for turns in -opts.max_turns..=opts.max_turns {
         let target = Vector4::new(goal.x, goal.y, goal.phi + TAU * turns as f64, goal.y_dot);
         for i in 0..opts.theta_seeds {
-            let theta =
-                -FRAC_PI_2 + std::f64::consts::PI * (i as f64 + 0.5) / opts.theta_seeds as f64;
+            let theta = -FRAC_PI_2 + std::f64::consts::PI * (i as f64 + 0.5) / opts.theta_seeds as f64;
             let (s, c) = theta.sin_cos();
             for j in 0..opts.speed_seeds {
                 let theta_dot = speed_max * (j as f64 + 0.5) / opts.speed_seeds as f64;
@@ -205,9 +189,7 @@ fn solve_all(
                     flight_time,
                 };
                 if let Some(sol) = newton(model, seed, &target, opts) {
-                    let duplicate = found
-                        .iter()
-                        .any(|f| (f.u.to_vector() - sol.to_vector()).amax() < 1e-7);
+                    let duplicate = found.iter().any(|f| (f.u.to_vector() - sol.to_vector()).amax() < 1e-7);
                     if !duplicate {
                         let residual = (model.predict(&sol).z - target).amax();
                         found.push(ReleaseSolution {
@@ -235,8 +217,7 @@ fn newton(
     target: &Vector4<f64>,
     opts: &InverseOptions,
 ) -> Option<FlightParams> {
-    let physical =
-        |u: &Vector4<f64>| u[0].abs() < FRAC_PI_2 && u[1] > 0.0 && u[2] > 0.0 && u[3] > 0.0;
+    let physical = |u: &Vector4<f64>| u[0].abs() < FRAC_PI_2 && u[1] > 0.0 && u[2] > 0.0 && u[3] > 0.0;
     let mut u = seed.to_vector();
     let mut p = model.predict(&seed);
     let mut res = p.z - target;
@@ -291,11 +272,7 @@ mod tests {
         let sols = release_states(&m, &c, &goal, &InverseOptions::default()).unwrap();
         let best = sols
             .iter()
-            .min_by(|a, b| {
-                (a.u.theta_dot - 9.28)
-                    .abs()
-                    .total_cmp(&(b.u.theta_dot - 9.28).abs())
-            })
+            .min_by(|a, b| (a.u.theta_dot - 9.28).abs().total_cmp(&(b.u.theta_dot - 9.28).abs()))
             .unwrap();
         assert!((best.u.theta - 0.36).abs() < 0.02, "{:?}", best.u);
         assert!((best.u.theta_dot - 9.32).abs() < 0.05, "{:?}", best.u);

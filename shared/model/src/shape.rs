@@ -22,11 +22,7 @@ pub enum ShapeError {
     ZeroArea,
     /// The centre of mass is not above the resting edge, so the part would tip off.
     #[error("the centre of mass (u = {com_u:.4} m) is not above the resting edge [{edge_min:.4}, {edge_max:.4}] m")]
-    ComOutsideEdge {
-        com_u: f64,
-        edge_min: f64,
-        edge_max: f64,
-    },
+    ComOutsideEdge { com_u: f64, edge_min: f64, edge_max: f64 },
 }
 
 /// The outline of a part, in metres, in the part's frame.
@@ -70,10 +66,7 @@ impl PartShape {
         if v.len() < 3 {
             return Err(ShapeError::TooFewVertices(v.len()));
         }
-        if let Some(i) = v
-            .iter()
-            .position(|p| !p[0].is_finite() || !p[1].is_finite())
-        {
+        if let Some(i) = v.iter().position(|p| !p[0].is_finite() || !p[1].is_finite()) {
             return Err(ShapeError::NonFinite(i));
         }
         // Green's theorem: area, first and second moments of a polygon.
@@ -145,9 +138,7 @@ mod tests {
         let mut v = ccw.vertices();
         v.reverse();
         let a = ccw.mass_properties(1.0).unwrap();
-        let b = PartShape::Polygon { vertices: v }
-            .mass_properties(1.0)
-            .unwrap();
+        let b = PartShape::Polygon { vertices: v }.mass_properties(1.0).unwrap();
         assert!((a.inertia - b.inertia).abs() < 1e-12 && (a.d - b.d).abs() < 1e-12);
     }
 

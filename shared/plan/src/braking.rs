@@ -24,13 +24,7 @@ pub struct Braking {
 }
 
 /// The braking phase from release state (θ_t, θ̇_t) with the part at `radius`.
-pub fn braking(
-    cell: &Cell,
-    theta_t: f64,
-    theta_dot_t: f64,
-    radius: f64,
-    deceleration: f64,
-) -> Braking {
+pub fn braking(cell: &Cell, theta_t: f64, theta_dot_t: f64, radius: f64, deceleration: f64) -> Braking {
     let duration = theta_dot_t / deceleration;
     let stop_angle = theta_t + theta_dot_t * theta_dot_t / (2.0 * deceleration);
     let peak_torque = (0..=32)
@@ -40,8 +34,7 @@ pub fn braking(
             grasp::arm_torque(cell, th, theta_dot_t - deceleration * t, -deceleration).abs()
         })
         .fold(0.0, f64::max);
-    let separation_force =
-        grasp::separation_force(cell, theta_t, theta_dot_t, -deceleration, radius);
+    let separation_force = grasp::separation_force(cell, theta_t, theta_dot_t, -deceleration, radius);
     Braking {
         deceleration,
         duration,

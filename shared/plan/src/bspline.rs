@@ -86,11 +86,7 @@ impl<'a> BSpline<'a> {
         let w = basis(p.s);
         let c = &self.control[p.segment..p.segment + 4];
         let dot = |row: &[f64; 4]| row.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
-        (
-            dot(&w[0]),
-            dot(&w[1]) / self.dt,
-            dot(&w[2]) / (self.dt * self.dt),
-        )
+        (dot(&w[0]), dot(&w[1]) / self.dt, dot(&w[2]) / (self.dt * self.dt))
     }
 
     /// (θ, θ̇, θ̈) at time t, clamped to [0, t_t].
@@ -127,10 +123,7 @@ mod tests {
     fn is_c2_across_knots() {
         let sp = BSpline::new(&CONTROL, 0.02);
         for i in 1..sp.segments() {
-            let left = sp.at(SplinePoint {
-                segment: i - 1,
-                s: 1.0,
-            });
+            let left = sp.at(SplinePoint { segment: i - 1, s: 1.0 });
             let right = sp.at(SplinePoint { segment: i, s: 0.0 });
             assert!((left.0 - right.0).abs() < 1e-12);
             assert!((left.1 - right.1).abs() < 1e-9);

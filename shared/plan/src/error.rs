@@ -18,17 +18,11 @@ pub enum PlanError {
     #[error("no trajectory satisfies the grasp and arm constraints ({starts} starts, least violation {least_violation:.3e})")]
     NoFeasiblePlan { starts: usize, least_violation: f64 },
     /// The configured braking does not make the part leave the arm.
-    #[error(
-        "braking at {deceleration} rad/s² leaves N = {force:.3} N ≥ 0: the part would not separate"
-    )]
+    #[error("braking at {deceleration} rad/s² leaves N = {force:.3} N ≥ 0: the part would not separate")]
     NoSeparation { deceleration: f64, force: f64 },
     /// The configured braking needs more torque than the arm has.
     #[error("braking at {deceleration} rad/s² needs {needed:.2} N·m, beyond τ_max = {max:.2} N·m")]
-    BrakingTorque {
-        deceleration: f64,
-        needed: f64,
-        max: f64,
-    },
+    BrakingTorque { deceleration: f64, needed: f64, max: f64 },
     /// The SQP could not be set up.
     #[error("SQP: {0}")]
     Sqp(#[from] SqpError),
@@ -51,9 +45,6 @@ impl PlanError {
     /// True where the goal cannot be reached by this cell (as opposed to bad input).
     pub fn is_unreachable(&self) -> bool {
         matches!(self, PlanError::Unreachable(e) if !matches!(e, ReachError::NonFiniteGoal { .. }))
-            || matches!(
-                self,
-                PlanError::NoFeasiblePlan { .. } | PlanError::NoSeparation { .. }
-            )
+            || matches!(self, PlanError::NoFeasiblePlan { .. } | PlanError::NoSeparation { .. })
     }
 }

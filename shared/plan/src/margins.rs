@@ -27,14 +27,7 @@ pub struct Margins {
 
 impl Margins {
     pub fn to_array(&self) -> [f64; 6] {
-        [
-            self.n,
-            self.m_a,
-            self.m_b,
-            self.theta,
-            self.theta_dot,
-            self.tau,
-        ]
+        [self.n, self.m_a, self.m_b, self.theta, self.theta_dot, self.tau]
     }
 
     pub fn from_array(d: [f64; 6]) -> Self {
@@ -50,12 +43,7 @@ impl Margins {
 
     /// True where every constraint (4)–(9) holds strictly.
     pub fn all_hold(&self) -> bool {
-        self.n > 0.0
-            && self.m_a < 0.0
-            && self.m_b > 0.0
-            && self.theta > 0.0
-            && self.theta_dot > 0.0
-            && self.tau > 0.0
+        self.n > 0.0 && self.m_a < 0.0 && self.m_b > 0.0 && self.theta > 0.0 && self.theta_dot > 0.0 && self.tau > 0.0
     }
 }
 

@@ -12,9 +12,7 @@ use crate::start::{initial_guess, rng_for};
 use nalgebra::Vector4;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use throwcell_model::{
-    grasp, release_states, Cell, FlightModel, FlightParams, Goal, ReleaseSolution,
-};
+use throwcell_model::{grasp, release_states, Cell, FlightModel, FlightParams, Goal, ReleaseSolution};
 
 /// A planned throw.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,11 +81,7 @@ pub struct Planner<'a> {
 
 impl<'a> Planner<'a> {
     /// Checks the cell and the settings.
-    pub fn new(
-        cell: &'a Cell,
-        model: &'a dyn FlightModel,
-        settings: PlannerSettings,
-    ) -> Result<Self, PlanError> {
+    pub fn new(cell: &'a Cell, model: &'a dyn FlightModel, settings: PlannerSettings) -> Result<Self, PlanError> {
         cell.validate()?;
         let bad = |field, why: &str| {
             Err(PlanError::Settings {
@@ -99,13 +93,10 @@ impl<'a> Planner<'a> {
         if s.segments < 2 {
             return bad("segments", "needs at least 2 segments");
         }
-        if !(s.dt_max.is_finite() && s.dt_min.is_finite() && 0.0 < s.dt_min && s.dt_min < s.dt_max)
-        {
+        if !(s.dt_max.is_finite() && s.dt_min.is_finite() && 0.0 < s.dt_min && s.dt_min < s.dt_max) {
             return bad("dt_max", "needs 0 < dt_min < dt_max");
         }
-        if s.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0))
-            || s.weights.iter().all(|w| *w == 0.0)
-        {
+        if s.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || s.weights.iter().all(|w| *w == 0.0) {
             return bad("weights", "must be finite, non-negative and not all zero");
         }
         if s.starts == 0 {
@@ -114,8 +105,8 @@ impl<'a> Planner<'a> {
         if !(s.braking_deceleration.is_finite() && s.braking_deceleration > 0.0) {
             return bad("braking_deceleration", "must be a positive number");
         }
-        let needed = cell.arm.inertia * s.braking_deceleration
-            + cell.arm.mass * cell.gravity * cell.arm.com_offset.abs();
+        let needed =
+            cell.arm.inertia * s.braking_deceleration + cell.arm.mass * cell.gravity * cell.arm.com_offset.abs();
         if needed > cell.arm.tau_max {
             return Err(PlanError::BrakingTorque {
                 deceleration: s.braking_deceleration,
@@ -123,11 +114,7 @@ impl<'a> Planner<'a> {
                 max: cell.arm.tau_max,
             });
         }
-        Ok(Planner {
-            cell,
-            model,
-            settings,
-        })
+        Ok(Planner { cell, model, settings })
     }
 
     pub fn settings(&self) -> &PlannerSettings {
@@ -136,12 +123,7 @@ impl<'a> Planner<'a> {
 
     /// The admissible release states for a goal (the branches the starts are spread over).
     pub fn release_states(&self, goal: &Goal) -> Result<Vec<ReleaseSolution>, PlanError> {
-        Ok(release_states(
-            self.model,
-            self.cell,
-            goal,
-            &self.settings.inverse,
-        )?)
+        Ok(release_states(self.model, self.cell, goal, &self.settings.inverse)?)
     }
 
     /// Plans a throw to `goal`.
@@ -171,17 +153,12 @@ impl<'a> Planner<'a> {
             outcomes
                 .iter()
                 .enumerate()
-                .filter(|(_, o)| {
-                    o.feasible && (!converged_only || o.status == SqpStatus::Converged)
-                })
+                .filter(|(_, o)| o.feasible && (!converged_only || o.status == SqpStatus::Converged))
                 .max_by(|(i, a), (j, b)| a.objective.total_cmp(&b.objective).then(j.cmp(i)))
                 .map(|(_, o)| o)
         };
         let Some(best) = pick(true).or_else(|| pick(false)) else {
-            let least_violation = outcomes
-                .iter()
-                .map(|o| o.violation)
-                .fold(f64::INFINITY, f64::min);
+            let least_violation = outcomes.iter().map(|o| o.violation).fold(f64::INFINITY, f64::min);
             return Err(PlanError::NoFeasiblePlan {
                 starts: s.starts,
                 least_violation,
@@ -214,13 +191,7 @@ impl<'a> Planner<'a> {
         let dt = x[l.dt()];
         let spline = BSpline::new(&control_points, dt);
         let dense = dense_margins(self.cell, &spline, release.radius, s.dense_samples);
-        let brake = braking(
-            self.cell,
-            theta_t,
-            theta_dot_t,
-            release.radius,
-            s.braking_deceleration,
-        );
+        let brake = braking(self.cell, theta_t, theta_dot_t, release.radius, s.braking_deceleration);
         if brake.separation_force >= 0.0 {
             return Err(PlanError::NoSeparation {
                 deceleration: s.braking_deceleration,
@@ -268,11 +239,7 @@ impl<'a> Planner<'a> {
 
     /// Runs every start on a pool of scoped threads. Start k uses branch k mod (number of
     /// branches) and its own random generator; results are stored by index.
-    fn run_starts(
-        &self,
-        branches: &[ReleaseSolution],
-        nlps: &[ThrowNlp],
-    ) -> Result<Vec<StartOutcome>, PlanError> {
+    fn run_starts(&self, branches: &[ReleaseSolution], nlps: &[ThrowNlp]) -> Result<Vec<StartOutcome>, PlanError> {
         let s = &self.settings;
         let threads = match s.threads {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -280,8 +247,7 @@ impl<'a> Planner<'a> {
         }
         .min(s.starts);
         let next = AtomicUsize::new(0);
-        let results: Mutex<Vec<Option<Result<StartOutcome, PlanError>>>> =
-            Mutex::new(vec![None; s.starts]);
+        let results: Mutex<Vec<Option<Result<StartOutcome, PlanError>>>> = Mutex::new(vec![None; s.starts]);
         let run = || loop {
             let k = next.fetch_add(1, Ordering::Relaxed);
             if k >= s.starts {
@@ -311,22 +277,11 @@ impl<'a> Planner<'a> {
             .collect()
     }
 
-    fn run_start(
-        &self,
-        k: usize,
-        branches: &[ReleaseSolution],
-        nlps: &[ThrowNlp],
-    ) -> Result<StartOutcome, PlanError> {
+    fn run_start(&self, k: usize, branches: &[ReleaseSolution], nlps: &[ThrowNlp]) -> Result<StartOutcome, PlanError> {
         let branch = k % branches.len();
         let nlp = &nlps[branch];
         let mut rng = rng_for(self.settings.seed, k);
-        let x0 = initial_guess(
-            &nlp.layout,
-            self.cell,
-            &self.settings,
-            &branches[branch],
-            &mut rng,
-        );
+        let x0 = initial_guess(&nlp.layout, self.cell, &self.settings, &branches[branch], &mut rng);
         let result = sqp::solve(nlp, &nlp.rescale(&x0), &self.settings.sqp)?;
         let x = nlp.unscale(&result.x);
         let feasible = result.max_violation <= 10.0 * self.settings.sqp.tol_feas;

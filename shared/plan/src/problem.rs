@@ -210,17 +210,22 @@ impl Nlp for ThrowNlp<'_> {
         (lb, ub)
     }
 
-    /// The objective's curvature on the margins is −W (scaled); B starts with its magnitude there,
-    /// so that margins with little weight move freely, and small elsewhere, so that the first
-    /// steps go far (the solution sits where constraints, not curvature, stop it).
+    /// The paper objective's curvature on the margins is −W (scaled); B starts with its
+    /// magnitude there, so that margins with little weight move freely. The max-min objective
+    /// is linear: B is small on its margins. Elsewhere B is small too, so that the first steps
+    /// go far (the solution sits where constraints, not curvature, stop it).
     fn initial_hessian(&self) -> Vec<f64> {
         let mut h = vec![INITIAL_CURVATURE; self.n_var()];
-        if !self.layout.max_min {
-            for k in 0..6 {
-                let j = self.layout.margin(k);
-                h[j] = (self.settings.weights[k] * self.scale[j] * self.scale[j] * self.f_scale)
-                    .clamp(1e-6, 1.0);
-            }
+        for k in 0..6 {
+            let j = self.layout.margin(k);
+            h[j] = if self.layout.max_min {
+                MAX_MIN_CURVATURE
+            } else {
+                (self.settings.weights[k] * self.scale[j] * self.scale[j] * self.f_scale).clamp(1e-6, 1.0)
+            };
+        }
+        if self.layout.max_min {
+            h[self.layout.s()] = MAX_MIN_CURVATURE;
         }
         h
     }
@@ -397,6 +402,9 @@ impl Nlp for ThrowNlp<'_> {
 /// First quasi-Newton curvature of the trajectory variables (scaled units).
 const INITIAL_CURVATURE: f64 = 0.01;
 
+/// Quasi-Newton curvature of the margins and s under the linear max-min objective.
+const MAX_MIN_CURVATURE: f64 = 0.001;
+
 /// The margin each point row uses.
 const ROW_MARGIN: [usize; ROWS_PER_POINT] = [0, 1, 2, 3, 3, 4, 4, 5, 5];
 
@@ -442,15 +450,9 @@ mod tests {
                 for i in 0..m {
                     let fd = (ep.c[i] - em.c[i]) / (2.0 * h);
                     let an = ev.jac[(i, j)];
-                    assert!(
-                        (an - fd).abs() < 1e-5 * (1.0 + fd.abs()),
-                        "jac ({i},{j}): {an} vs {fd}"
-                    );
+                    assert!((an - fd).abs() < 1e-5 * (1.0 + fd.abs()), "jac ({i},{j}): {an} vs {fd}");
                     if fd.abs() > 1e-9 {
-                        assert!(
-                            pattern.contains(&(i, j)),
-                            "({i},{j}) missing from the pattern"
-                        );
+                        assert!(pattern.contains(&(i, j)), "({i},{j}) missing from the pattern");
                     }
                 }
             }

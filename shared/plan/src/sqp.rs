@@ -91,6 +91,10 @@ pub struct SqpSettings {
     pub qp_tolerance: f64,
     /// clarabel's iterative refinement of each linear solve (default on).
     pub qp_refinement: bool,
+    /// A step may break the linearisation of an item outside the QP's working set by this much
+    /// (scaled units) before the QP is solved again with it; the item joins the working set
+    /// for the next iteration either way (default 0: never).
+    pub working_set_slack: f64,
     /// Damped BFGS on the coupled variables (default on). Off, B keeps its first diagonal:
     /// cheaper QPs, and as fast a convergence where the solution is a vertex of the
     /// linearised constraints.
@@ -107,6 +111,7 @@ impl Default for SqpSettings {
             elastic_penalty: 10.0,
             qp_tolerance: 1e-8,
             qp_refinement: true,
+            working_set_slack: 0.0,
             quasi_newton: true,
         }
     }
@@ -162,10 +167,7 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
     let (lb, ub) = nlp.bounds();
     let n_eq = nlp.n_eq();
     let n_con = n_eq + nlp.n_ineq();
-    let mut x = DVector::from_iterator(
-        n,
-        x0.iter().enumerate().map(|(i, &v)| v.clamp(lb[i], ub[i])),
-    );
+    let mut x = DVector::from_iterator(n, x0.iter().enumerate().map(|(i, &v)| v.clamp(lb[i], ub[i])));
     let mut ev = Eval::new(n, n_con);
     nlp.eval(x.as_slice(), &mut ev);
     let mut trial = Eval::new(n, n_con);
@@ -189,6 +191,9 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
 
     while iterations < settings.max_iter {
         iterations += 1;
+        if std::env::var("DBG").is_ok() {
+            eprintln!("SQP it {iterations}");
+        }
         let Some(step) = qp.solve(&ev, &hess, x.as_slice(), rho)? else {
             status = SqpStatus::QpFailed;
             break;
@@ -225,8 +230,8 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
         let Some(x_new) = accepted else {
             // Near a solution the QP's own tolerance or rounding can defeat the merit test; a
             // feasible point whose step is tiny or promises almost nothing is converged.
-            let settled = p.amax() < 100.0 * settings.tol_step
-                || -slope < 10.0 * settings.tol_objective * ev.f.abs().max(1.0);
+            let settled =
+                p.amax() < 100.0 * settings.tol_step || -slope < 10.0 * settings.tol_objective * ev.f.abs().max(1.0);
             status = if feasible && settled {
                 SqpStatus::Converged
             } else {
@@ -242,9 +247,7 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
         x = x_new;
         std::mem::swap(&mut ev, &mut trial);
         let feasible = ev.max_violation(n_eq) < settings.tol_feas;
-        if feasible
-            && (alpha * p.amax() < settings.tol_step
-                || f_change < settings.tol_objective * ev.f.abs().max(1.0))
+        if feasible && (alpha * p.amax() < settings.tol_step || f_change < settings.tol_objective * ev.f.abs().max(1.0))
         {
             status = SqpStatus::Converged;
             break;
@@ -330,6 +333,8 @@ struct QpBuilder {
     ub: Vec<f64>,
     settings: DefaultSettings<f64>,
     screen: f64,
+    /// Predicted violations of items outside the working set accepted without a new solve.
+    slack: f64,
     /// Every item that may enter, and whether it is in the working set now.
     items: Vec<Item>,
     sticky: Vec<bool>,
@@ -376,6 +381,7 @@ impl QpBuilder {
             ub: ub.to_vec(),
             settings: qp,
             screen: 0.1,
+            slack: settings.working_set_slack,
             // The first step from a guess is long: start with every item in the working set.
             sticky: vec![true; items.len()],
             items,
@@ -400,22 +406,13 @@ impl QpBuilder {
     /// The item's gradient, as (column, value).
     fn gradient(&self, item: Item, ev: &Eval) -> Vec<(usize, f64)> {
         match item {
-            Item::Row(r) => self.row_cols[r]
-                .iter()
-                .map(|&c| (c, ev.jac[(r, c)]))
-                .collect(),
+            Item::Row(r) => self.row_cols[r].iter().map(|&c| (c, ev.jac[(r, c)])).collect(),
             Item::Upper(j) => vec![(j, 1.0)],
             Item::Lower(j) => vec![(j, -1.0)],
         }
     }
 
-    fn solve(
-        &mut self,
-        ev: &Eval,
-        hess: &DMatrix<f64>,
-        x: &[f64],
-        rho: f64,
-    ) -> Result<Option<QpStep>, SqpError> {
+    fn solve(&mut self, ev: &Eval, hess: &DMatrix<f64>, x: &[f64], rho: f64) -> Result<Option<QpStep>, SqpError> {
         for k in 0..self.items.len() {
             let c = self.value(self.items[k], ev, x);
             self.sticky[k] = c >= -self.screen || (self.sticky[k] && c >= -3.0 * self.screen);
@@ -443,24 +440,20 @@ impl QpBuilder {
                 None => return Ok(None),
             };
             iterations += step.iterations;
-            let mut broken = false;
+            let mut worst = 0.0_f64;
             for k in 0..self.items.len() {
                 if self.sticky[k] {
                     continue;
                 }
                 let item = self.items[k];
-                let lin = self.value(item, ev, x)
-                    + self
-                        .gradient(item, ev)
-                        .iter()
-                        .map(|&(c, g)| g * step.p[c])
-                        .sum::<f64>();
+                let lin =
+                    self.value(item, ev, x) + self.gradient(item, ev).iter().map(|&(c, g)| g * step.p[c]).sum::<f64>();
                 if lin > step.sigma + 1e-9 {
                     self.sticky[k] = true;
-                    broken = true;
+                    worst = worst.max(lin - step.sigma);
                 }
             }
-            if !broken {
+            if worst <= self.slack {
                 return Ok(Some(QpStep { iterations, ..step }));
             }
         }
@@ -481,8 +474,7 @@ impl QpBuilder {
         let nv = n + usize::from(elastic);
         // Rows of A as (entries, b). Exact form: J_E p = −c_E (zero cone), then the working
         // items g·p ≤ −c. Elastic form: ±J_E p − σ ≤ ∓c_E, g·p − σ ≤ −c, −σ ≤ 0.
-        let mut rows: Vec<(Vec<(usize, f64)>, f64)> =
-            Vec::with_capacity(2 * n_eq + working.len() + 1);
+        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::with_capacity(2 * n_eq + working.len() + 1);
         let with_sigma = |mut e: Vec<(usize, f64)>| {
             if elastic {
                 e.push((n, -1.0));
@@ -500,10 +492,7 @@ impl QpBuilder {
             }
         }
         for &item in working {
-            rows.push((
-                with_sigma(self.gradient(item, ev)),
-                -self.value(item, ev, x),
-            ));
+            rows.push((with_sigma(self.gradient(item, ev)), -self.value(item, ev, x)));
         }
         if elastic {
             rows.push((vec![(n, -1.0)], 0.0));
@@ -544,8 +533,7 @@ impl QpBuilder {
             q.push(rho);
         }
         let p = CscMatrix::new(nv, nv, pc, pr, pv);
-        let reuse =
-            matches!(&self.cache, Some((e, w, _)) if *e == elastic && w.as_slice() == working);
+        let reuse = matches!(&self.cache, Some((e, w, _)) if *e == elastic && w.as_slice() == working);
         let solver = match self.cache.as_mut() {
             Some((_, _, solver)) if reuse => {
                 solver
@@ -558,10 +546,7 @@ impl QpBuilder {
                 let cones = if elastic {
                     vec![SupportedConeT::NonnegativeConeT(n_in)]
                 } else {
-                    vec![
-                        SupportedConeT::ZeroConeT(n_eq),
-                        SupportedConeT::NonnegativeConeT(n_in),
-                    ]
+                    vec![SupportedConeT::ZeroConeT(n_eq), SupportedConeT::NonnegativeConeT(n_in)]
                 };
                 let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, self.settings.clone())
                     .map_err(|e| SqpError::QpSetup(e.to_string()))?;
@@ -570,10 +555,13 @@ impl QpBuilder {
         };
         solver.solve();
         let sol = &solver.solution;
-        if !matches!(
-            sol.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        ) {
+        if std::env::var("DBG").is_ok() {
+            eprintln!(
+                "QP elastic {elastic} reuse {reuse} rows {m} ipm {} status {:?}",
+                sol.iterations, sol.status
+            );
+        }
+        if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
             return Ok(None);
         }
         let z = &sol.z;
@@ -581,11 +569,7 @@ impl QpBuilder {
         let first = if elastic { 2 * n_eq } else { n_eq };
         for r in 0..n_eq {
             // clarabel's z for a zero-cone row is the multiplier of J p + c = 0 as written.
-            lambda[r] = if elastic {
-                z[2 * r] - z[2 * r + 1]
-            } else {
-                z[r]
-            };
+            lambda[r] = if elastic { z[2 * r] - z[2 * r + 1] } else { z[r] };
         }
         for (k, &item) in working.iter().enumerate() {
             if let Item::Row(r) = item {
@@ -629,12 +613,7 @@ mod tests {
         fn eval(&self, x: &[f64], out: &mut Eval) {
             let (a, b, c, d) = (x[0], x[1], x[2], x[3]);
             out.f = a * d * (a + b + c) + c;
-            out.grad = DVector::from_vec(vec![
-                d * (2.0 * a + b + c),
-                a * d,
-                a * d + 1.0,
-                a * (a + b + c),
-            ]);
+            out.grad = DVector::from_vec(vec![d * (2.0 * a + b + c), a * d, a * d + 1.0, a * (a + b + c)]);
             out.c[0] = a * a + b * b + c * c + d * d - 40.0;
             out.c[1] = 25.0 - a * b * c * d;
             for j in 0..4 {

@@ -62,16 +62,9 @@ pub fn initial_guess(
     x[layout.radius()] = u.radius;
     x[layout.flight_time()] = u.flight_time;
     // A zero margin would give the quadratic objective a zero gradient to start from.
-    let at_knots = dense_margins(
-        cell,
-        &BSpline::new(&x[..layout.n_control()], dt),
-        u.radius,
-        1,
-    )
-    .to_array();
+    let at_knots = dense_margins(cell, &BSpline::new(&x[..layout.n_control()], dt), u.radius, 1).to_array();
     for k in 0..6 {
-        x[layout.margin(k)] =
-            MARGIN_FRACTION * MARGIN_SIGN[k] * (MARGIN_SIGN[k] * at_knots[k]).max(0.0);
+        x[layout.margin(k)] = MARGIN_FRACTION * MARGIN_SIGN[k] * (MARGIN_SIGN[k] * at_knots[k]).max(0.0);
     }
     if layout.max_min {
         x[layout.s()] = 0.0;

@@ -17,32 +17,21 @@ fn goal() -> Goal {
 fn plan_with(settings: PlannerSettings) -> (Cell, Plan) {
     let cell = Cell::paper();
     let model = IdealFlight::new(&cell);
-    let plan = Planner::new(&cell, &model, settings)
-        .unwrap()
-        .plan(&goal())
-        .unwrap();
+    let plan = Planner::new(&cell, &model, settings).unwrap().plan(&goal()).unwrap();
     (cell, plan)
 }
 
 #[test]
 fn lands_in_the_papers_ranges() {
     let (_, p) = plan_with(PlannerSettings::default());
-    assert!(
-        (0.34..=0.375).contains(&p.release.theta),
-        "θ_t = {}",
-        p.release.theta
-    );
+    assert!((0.34..=0.375).contains(&p.release.theta), "θ_t = {}", p.release.theta);
     assert!(
         (9.2..=9.4).contains(&p.release.theta_dot),
         "θ̇_t = {}",
         p.release.theta_dot
     );
     assert!((-0.65..=-0.50).contains(&p.theta0), "θ_0 = {}", p.theta0);
-    assert!(
-        (0.18..=0.21).contains(&p.release_time),
-        "t_t = {}",
-        p.release_time
-    );
+    assert!((0.18..=0.21).contains(&p.release_time), "t_t = {}", p.release_time);
     // An independent SLSQP on the same problem reaches about 118.8.
     assert!(p.objective >= 118.8, "objective {}", p.objective);
     assert_eq!(p.successful_starts, p.starts);
@@ -121,11 +110,7 @@ fn intermediate_points_are_enforced() {
         let t = k as f64 * p.dt / 4.0;
         let (th, w, acc) = sp.eval(t);
         let l = grasp::loads(&cell, th, w, acc, p.release.radius);
-        assert!(
-            l.n >= p.margins.n - 1e-6
-                && l.m_a <= p.margins.m_a + 1e-6
-                && l.m_b >= p.margins.m_b - 1e-6
-        );
+        assert!(l.n >= p.margins.n - 1e-6 && l.m_a <= p.margins.m_a + 1e-6 && l.m_b >= p.margins.m_b - 1e-6);
     }
 }
 
@@ -146,11 +131,7 @@ fn max_min_objective_balances_the_normalised_margins() {
         p.margins.tau / cell.arm.tau_max,
     ];
     let least = normalised.iter().cloned().fold(f64::INFINITY, f64::min);
-    assert!(
-        (least - p.objective).abs() < 1e-6,
-        "{normalised:?} vs {}",
-        p.objective
-    );
+    assert!((least - p.objective).abs() < 1e-6, "{normalised:?} vs {}", p.objective);
     // Here the release speed decides it: Δθ̇ ≤ θ̇_max − θ̇_t at the release knot.
     let speed_bound = (cell.arm.theta_dot_max - p.release.theta_dot) / cell.arm.theta_dot_max;
     assert!(
