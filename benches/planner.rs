@@ -53,7 +53,7 @@ fn main() {
         goals.push((name, Goal::from_vector(&z)));
     }
     let base = PlannerSettings::default();
-    let variants = vec![
+    let variants = [
         Variant {
             name: "default, 2 threads",
             settings: PlannerSettings {

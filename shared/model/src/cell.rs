@@ -144,7 +144,7 @@ impl Cell {
         non_negative("arm.hub", a.hub)?;
         finite("arm.theta_min", a.theta_min)?;
         finite("arm.theta_max", a.theta_max)?;
-        if !(a.theta_min < a.theta_max) {
+        if a.theta_min >= a.theta_max {
             return Err(CellError::Invalid {
                 name: "arm.theta_max",
                 value: a.theta_max,

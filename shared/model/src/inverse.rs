@@ -326,7 +326,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(ProptestConfig::with_cases(256))]
         /// g(g⁻¹(z)) = z: goals made from admissible releases are solved, and the solver's
         /// release states all reproduce the goal.
         #[test]

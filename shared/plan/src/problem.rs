@@ -255,11 +255,11 @@ impl Nlp for ThrowNlp<'_> {
         }
         let mut row = 5;
         for p in &self.points {
-            for k in 0..ROWS_PER_POINT {
+            for &mk in &ROW_MARGIN {
                 pat.extend((0..4).map(|j| (row, l.control(p.segment + j))));
                 pat.push((row, l.dt()));
                 pat.push((row, l.radius()));
-                pat.push((row, l.margin(ROW_MARGIN[k])));
+                pat.push((row, l.margin(mk)));
                 row += 1;
             }
         }
@@ -362,9 +362,9 @@ impl Nlp for ThrowNlp<'_> {
                 let coef = if mk == 1 { -1.0 } else { 1.0 };
                 let rs = self.margin_scale[mk];
                 out.c[row] = (sign * q + coef * m[mk] + constant) / rs;
-                for j in 0..4 {
+                for (j, ((b0, b1), b2)) in b[0].iter().zip(&b[1]).zip(&b[2]).enumerate() {
                     let col = l.control(p.segment + j);
-                    let dq = gq[0] * b[0][j] + gq[1] * b[1][j] / dt + gq[2] * b[2][j] / (dt * dt);
+                    let dq = gq[0] * b0 + gq[1] * b1 / dt + gq[2] * b2 / (dt * dt);
                     out.jac[(row, col)] = sign * dq * sc[col] / rs;
                 }
                 let dq_ddt = gq[1] * (-w / dt) + gq[2] * (-2.0 * acc / dt);

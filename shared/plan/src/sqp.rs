@@ -191,9 +191,6 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
 
     while iterations < settings.max_iter {
         iterations += 1;
-        if std::env::var("DBG").is_ok() {
-            eprintln!("SQP it {iterations}");
-        }
         let Some(step) = qp.solve(&ev, &hess, x.as_slice(), rho)? else {
             status = SqpStatus::QpFailed;
             break;
@@ -555,12 +552,6 @@ impl QpBuilder {
         };
         solver.solve();
         let sol = &solver.solution;
-        if std::env::var("DBG").is_ok() {
-            eprintln!(
-                "QP elastic {elastic} reuse {reuse} rows {m} ipm {} status {:?}",
-                sol.iterations, sol.status
-            );
-        }
         if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
             return Ok(None);
         }
@@ -616,8 +607,8 @@ mod tests {
             out.grad = DVector::from_vec(vec![d * (2.0 * a + b + c), a * d, a * d + 1.0, a * (a + b + c)]);
             out.c[0] = a * a + b * b + c * c + d * d - 40.0;
             out.c[1] = 25.0 - a * b * c * d;
-            for j in 0..4 {
-                out.jac[(0, j)] = 2.0 * x[j];
+            for (j, xj) in x.iter().enumerate() {
+                out.jac[(0, j)] = 2.0 * xj;
             }
             out.jac[(1, 0)] = -b * c * d;
             out.jac[(1, 1)] = -a * c * d;
