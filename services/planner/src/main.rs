@@ -117,7 +117,7 @@ fn once(args: OnceArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => return fail(EXIT_BAD_INPUT, "config", e.to_string()),
     };
-    let mut settings = config.planner_settings();
+    let mut settings = config.planner.clone();
     match args.objective {
         Some(ObjectiveArg::Paper) => settings.objective = Objective::PaperQuadratic,
         Some(ObjectiveArg::MaxMin) => settings.objective = Objective::MaxMinNormalized,

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 use throwcell_model::{Arm, Cell, CellError, FlightModel, IdealFlight, Part, PartShape};
-use throwcell_plan::{Objective, PlanError, Planner, PlannerSettings};
+use throwcell_plan::{PlanError, Planner, PlannerSettings};
 
 /// Why a configuration is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -26,34 +26,12 @@ pub enum ConfigError {
 pub struct CellConfig {
     /// g, m/s² (default 9.81).
     pub gravity: f64,
-    pub arm: ArmConfig,
+    /// `[arm]`: see [`Arm`]; defaults are the paper's arm with J_R = 0.06 kg·m².
+    pub arm: Arm,
     pub part: PartConfig,
-    pub planner: PlannerConfig,
-}
-
-/// `[arm]`: see [`Arm`]; defaults are the paper's arm with J_R = 0.06 kg·m².
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ArmConfig {
-    /// J_R, kg·m² (0.06).
-    pub inertia: f64,
-    /// kg (1.2555).
-    pub mass: f64,
-    /// Centre of mass from the pivot along the arm, m (0: centrally mounted).
-    pub com_offset: f64,
-    /// Pivot to the plate's outer end, m (0.31).
-    pub reach: f64,
-    /// Least distance of the part's inner vertex from the pivot, m (0).
-    pub hub: f64,
-    /// rad (−π/2, π/2).
-    pub theta_min: f64,
-    pub theta_max: f64,
-    /// rad/s (4π).
-    pub theta_dot_max: f64,
-    /// N·m (18).
-    pub tau_max: f64,
-    /// N·m·s/rad (0).
-    pub viscous_friction: f64,
+    pub flight: FlightConfig,
+    /// `[planner]`: see [`PlannerSettings`].
+    pub planner: PlannerSettings,
 }
 
 /// `[part]`: a uniform part of `mass` kg with outline `shape`.
@@ -67,77 +45,31 @@ pub struct PartConfig {
     pub shape: PartShape,
 }
 
-/// Which model predicts the flight from release to the goal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// `[flight]`: how the planner predicts the flight from release to the goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FlightConfig {
+    /// "ideal" (default).
+    pub model: FlightModelKind,
+}
+
+/// Which model predicts the flight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightModelKind {
     /// Instantaneous release and ballistic flight (eq 11).
+    #[default]
     Ideal,
-}
-
-/// `[planner]`: see [`PlannerSettings`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PlannerConfig {
-    /// n (10).
-    pub segments: usize,
-    /// s (0.02).
-    pub dt_max: f64,
-    /// s (0.002).
-    pub dt_min: f64,
-    /// W for (ΔN, ΔM_A, ΔM_B, Δθ, Δθ̇, Δτ), SI units ([1, 1, 1, 1, 1, 1]).
-    pub weights: [f64; 6],
-    /// "paper_quadratic" (½dᵀWd, default) or "max_min_normalized".
-    pub objective: ObjectiveConfig,
-    /// Random initial guesses (32).
-    pub starts: usize,
-    /// Seed of the guesses (0).
-    pub seed: u64,
-    /// Threads, 0 for all cores (0); the answer does not depend on it.
-    pub threads: usize,
-    /// Extra constraint points per segment (0, the paper's knots only).
-    pub intermediate_points: usize,
-    /// Samples per segment of the dense check (40).
-    pub dense_samples: usize,
-    /// Arm deceleration after release, rad/s² (250).
-    pub braking_deceleration: f64,
-    /// "ideal" (default).
-    pub flight_model: FlightModelKind,
-}
-
-/// The objective, as spelled in the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ObjectiveConfig {
-    PaperQuadratic,
-    MaxMinNormalized,
 }
 
 impl Default for CellConfig {
     fn default() -> Self {
         CellConfig {
             gravity: 9.81,
-            arm: ArmConfig::default(),
+            arm: Arm::paper(),
             part: PartConfig::default(),
-            planner: PlannerConfig::default(),
-        }
-    }
-}
-
-impl Default for ArmConfig {
-    fn default() -> Self {
-        let a = Arm::paper();
-        ArmConfig {
-            inertia: a.inertia,
-            mass: a.mass,
-            com_offset: a.com_offset,
-            reach: a.reach,
-            hub: a.hub,
-            theta_min: a.theta_min,
-            theta_max: a.theta_max,
-            theta_dot_max: a.theta_dot_max,
-            tau_max: a.tau_max,
-            viscous_friction: a.viscous_friction,
+            flight: FlightConfig::default(),
+            planner: PlannerSettings::default(),
         }
     }
 }
@@ -154,22 +86,10 @@ impl Default for PartConfig {
     }
 }
 
-impl Default for PlannerConfig {
+impl Default for FlightConfig {
     fn default() -> Self {
-        let s = PlannerSettings::default();
-        PlannerConfig {
-            segments: s.segments,
-            dt_max: s.dt_max,
-            dt_min: s.dt_min,
-            weights: s.weights,
-            objective: ObjectiveConfig::PaperQuadratic,
-            starts: s.starts,
-            seed: s.seed,
-            threads: s.threads,
-            intermediate_points: s.intermediate_points,
-            dense_samples: s.dense_samples,
-            braking_deceleration: s.braking_deceleration,
-            flight_model: FlightModelKind::Ideal,
+        FlightConfig {
+            model: FlightModelKind::Ideal,
         }
     }
 }
@@ -184,22 +104,9 @@ impl CellConfig {
 
     /// The cell these parameters describe.
     pub fn cell(&self) -> Result<Cell, ConfigError> {
-        let a = &self.arm;
-        let arm = Arm {
-            inertia: a.inertia,
-            mass: a.mass,
-            com_offset: a.com_offset,
-            reach: a.reach,
-            hub: a.hub,
-            theta_min: a.theta_min,
-            theta_max: a.theta_max,
-            theta_dot_max: a.theta_dot_max,
-            tau_max: a.tau_max,
-            viscous_friction: a.viscous_friction,
-        };
         let part = Part::from_shape(self.part.mass, &self.part.shape).map_err(cell_error)?;
         let cell = Cell {
-            arm,
+            arm: self.arm.clone(),
             part,
             gravity: self.gravity,
         };
@@ -207,31 +114,9 @@ impl CellConfig {
         Ok(cell)
     }
 
-    /// The planner settings of `[planner]`.
-    pub fn planner_settings(&self) -> PlannerSettings {
-        let p = &self.planner;
-        PlannerSettings {
-            segments: p.segments,
-            dt_max: p.dt_max,
-            dt_min: p.dt_min,
-            weights: p.weights,
-            objective: match p.objective {
-                ObjectiveConfig::PaperQuadratic => Objective::PaperQuadratic,
-                ObjectiveConfig::MaxMinNormalized => Objective::MaxMinNormalized,
-            },
-            starts: p.starts,
-            seed: p.seed,
-            threads: p.threads,
-            intermediate_points: p.intermediate_points,
-            dense_samples: p.dense_samples,
-            braking_deceleration: p.braking_deceleration,
-            ..PlannerSettings::default()
-        }
-    }
-
     /// The configured flight model for `cell`.
     pub fn flight_model(&self, cell: &Cell) -> Box<dyn FlightModel> {
-        match self.planner.flight_model {
+        match self.flight.model {
             FlightModelKind::Ideal => Box::new(IdealFlight::new(cell)),
         }
     }
@@ -240,7 +125,7 @@ impl CellConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let cell = self.cell()?;
         let model = self.flight_model(&cell);
-        Planner::new(&cell, model.as_ref(), self.planner_settings()).map_err(|e| match e {
+        Planner::new(&cell, model.as_ref(), self.planner.clone()).map_err(|e| match e {
             PlanError::Settings { field, why } => ConfigError::Invalid {
                 field: format!("planner.{field}"),
                 why,

@@ -1,9 +1,12 @@
 //! Parameters of one cell: the arm, the part it throws, and gravity.
 
 use crate::shape::{PartShape, ShapeError};
+use serde::{Deserialize, Serialize};
 
-/// The arm: a plate on a revolute joint through its top surface (Fig. 2).
-#[derive(Debug, Clone, PartialEq)]
+/// The arm: a plate on a revolute joint through its top surface (Fig. 2). Deserialised with
+/// the paper's values ([`Arm::paper`]) for missing fields.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Arm {
     /// J_R, inertia of the arm and reflected motor about the pivot, kg·m².
     pub inertia: f64,
@@ -111,6 +114,12 @@ impl Arm {
             tau_max: 18.0,
             viscous_friction: 0.0,
         }
+    }
+}
+
+impl Default for Arm {
+    fn default() -> Self {
+        Arm::paper()
     }
 }
 

@@ -32,6 +32,6 @@ pub use braking::Braking;
 pub use bspline::BSpline;
 pub use error::PlanError;
 pub use margins::Margins;
-pub use planner::{loads_at, Plan, Planner};
+pub use planner::{Plan, Planner};
 pub use settings::{Objective, PlannerSettings};
 pub use sqp::SqpSettings;

@@ -12,7 +12,7 @@ use crate::start::{initial_guess, rng_for};
 use nalgebra::Vector4;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use throwcell_model::{grasp, release_states, Cell, FlightModel, FlightParams, Goal, ReleaseSolution};
+use throwcell_model::{release_states, Cell, FlightModel, FlightParams, Goal, ReleaseSolution};
 
 /// A planned throw.
 #[derive(Debug, Clone, PartialEq)]
@@ -296,10 +296,4 @@ impl<'a> Planner<'a> {
             x,
         })
     }
-}
-
-/// The loads along a plan at time t ∈ [0, t_t] (for checks and reports).
-pub fn loads_at(cell: &Cell, plan: &Plan, t: f64) -> grasp::Loads {
-    let (th, w, acc) = plan.spline().eval(t);
-    grasp::loads(cell, th, w, acc, plan.release.radius)
 }

@@ -1,10 +1,12 @@
 //! Planner settings, with the defaults that reproduce the paper.
 
 use crate::sqp::SqpSettings;
+use serde::{Deserialize, Serialize};
 use throwcell_model::InverseOptions;
 
 /// Which objective the planner maximises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// The paper's ½ dᵀ W d (eq 22). A convex function maximised: its optimum sits at the
     /// extreme that W favours (with W = I in SI units, the torque and speed margins).
@@ -25,8 +27,11 @@ impl Objective {
     }
 }
 
-/// Everything the planner needs beyond the cell.
-#[derive(Debug, Clone, PartialEq)]
+/// Everything the planner needs beyond the cell. Deserialised (the `[planner]` section of the
+/// cell configuration) with the defaults for missing fields; the solver internals are not
+/// read from files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PlannerSettings {
     /// n, number of B-spline segments (default 10).
     pub segments: usize,
@@ -51,9 +56,12 @@ pub struct PlannerSettings {
     /// Deceleration of the arm after release, rad/s² (default 250).
     pub braking_deceleration: f64,
     /// SQP of every start: loose, enough to rank the starts (default [`PlannerSettings::coarse_sqp`]).
+    #[serde(skip)]
     pub sqp: SqpSettings,
     /// SQP that polishes the best start to full accuracy (default [`SqpSettings::default`]).
+    #[serde(skip)]
     pub polish: SqpSettings,
+    #[serde(skip)]
     pub inverse: InverseOptions,
 }
 
