@@ -1,1 +1,19 @@
-//! (being written)
+//! # throwcell-control — the servo's control law
+//!
+//! [`Servo::update`] is the pure core of the 1 kHz servo loop: given the time and the arm's
+//! measured (θ, θ̇) it returns the joint torque. It tracks a planned throw by PD plus
+//! feed-forward, τ = τ_ff + k_p (θ_r − θ) + k_d (θ̇_r − θ̇), with τ_ff from eq (20) of the arm
+//! carrying the part; after release it follows the planned braking, then returns to the home
+//! angle on a minimum-jerk path and holds there. Whatever it is asked, every torque passes the
+//! [`limits`] guard: |τ| ≤ τ_max, no push beyond θ̇_max, and braking early enough that the arm
+//! stops inside its angle limits. Stale or non-finite inputs bring it to a safe stop.
+//!
+//! Safe in a control loop: no allocation in `update`, no clock reads (time is passed in).
+
+mod limits;
+mod reference;
+mod servo;
+
+pub use limits::guard;
+pub use reference::{MinJerk, ThrowReference};
+pub use servo::{Command, Mode, Servo, ServoError, ServoSettings};

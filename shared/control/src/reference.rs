@@ -1,0 +1,125 @@
+//! Reference motions: the planned throw with its braking, and minimum-jerk moves.
+
+use throwcell_model::{Cell, Goal};
+use throwcell_plan::BSpline;
+
+/// A plan as the servo executes it: the B-spline before release (eq 12), then braking at a
+/// constant deceleration until the arm is at rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThrowReference {
+    /// θ̂_{−1} … θ̂_{n+1}, rad.
+    pub control: Vec<f64>,
+    /// Δt, s.
+    pub dt: f64,
+    /// a_b, rad/s².
+    pub braking_deceleration: f64,
+    /// Radius of the part's centre of mass on the arm, m.
+    pub radius: f64,
+    /// The goal the plan was made for (for logs); not used by the control law.
+    pub goal: Option<Goal>,
+}
+
+impl ThrowReference {
+    /// t_t, s.
+    pub fn release_time(&self) -> f64 {
+        (self.control.len().saturating_sub(3)) as f64 * self.dt
+    }
+
+    /// (θ, θ̇) at release.
+    pub fn release_state(&self) -> (f64, f64) {
+        let (th, w, _) = BSpline::new(&self.control, self.dt).eval(self.release_time());
+        (th, w)
+    }
+
+    /// Duration of the braking, s.
+    pub fn braking_time(&self) -> f64 {
+        self.release_state().1.max(0.0) / self.braking_deceleration
+    }
+
+    /// (θ_r, θ̇_r, θ̈_r, part on the arm) at time s from the start of the throw.
+    pub fn at(&self, s: f64) -> (f64, f64, f64, bool) {
+        let t_t = self.release_time();
+        if s <= t_t {
+            let (th, w, a) = BSpline::new(&self.control, self.dt).eval(s.max(0.0));
+            return (th, w, a, true);
+        }
+        let (th_t, w_t) = self.release_state();
+        let b = (s - t_t).min(self.braking_time());
+        let a = self.braking_deceleration;
+        let w = w_t - a * b;
+        let acc = if s - t_t < self.braking_time() { -a } else { 0.0 };
+        (th_t + w_t * b - 0.5 * a * b * b, w, acc, false)
+    }
+
+    /// Checks that the reference stays inside the cell's limits (densely) and is well formed.
+    pub fn check(&self, cell: &Cell) -> Result<(), String> {
+        let n = self.control.len();
+        if !(4..=64).contains(&n) {
+            return Err(format!("{n} control points (needs 4 to 64)"));
+        }
+        if self.control.iter().any(|v| !v.is_finite()) {
+            return Err("a control point is not finite".into());
+        }
+        for (name, v, lo, hi) in [
+            ("dt", self.dt, 1e-4, 1.0),
+            ("braking_deceleration", self.braking_deceleration, 1.0, 1e4),
+            ("radius", self.radius, cell.radius_min(), cell.radius_max()),
+        ] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(format!("{name} = {v} outside [{lo}, {hi}]"));
+            }
+        }
+        let a = &cell.arm;
+        let total = self.release_time() + self.braking_time();
+        for k in 0..=400 {
+            let (th, w, _, _) = self.at(total * k as f64 / 400.0);
+            if !(a.theta_min..=a.theta_max).contains(&th) || w.abs() > a.theta_dot_max {
+                return Err(format!(
+                    "the reference leaves the arm's limits (θ {th:.3} rad, θ̇ {w:.3} rad/s)"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A minimum-jerk move from `from` to `to` (rad) in `duration` s, at rest at both ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinJerk {
+    pub from: f64,
+    pub to: f64,
+    pub duration: f64,
+}
+
+impl MinJerk {
+    /// (θ, θ̇, θ̈) at time s from its start.
+    pub fn at(&self, s: f64) -> (f64, f64, f64) {
+        let u = (s / self.duration).clamp(0.0, 1.0);
+        let d = self.to - self.from;
+        let p = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+        let v = 30.0 * u * u * (1.0 - u) * (1.0 - u) / self.duration;
+        let acc = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (self.duration * self.duration);
+        (self.from + d * p, d * v, d * acc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn min_jerk_ends_at_rest_on_target() {
+        let m = MinJerk {
+            from: 0.5,
+            to: -0.6,
+            duration: 0.8,
+        };
+        assert_eq!(m.at(0.0), (0.5, 0.0, 0.0));
+        let (th, w, a) = m.at(0.8);
+        assert!((th + 0.6).abs() < 1e-12 && w.abs() < 1e-12 && a.abs() < 1e-9);
+        // Continuous velocity: derivative of θ matches θ̇.
+        let h = 1e-6;
+        let fd = (m.at(0.3 + h).0 - m.at(0.3 - h).0) / (2.0 * h);
+        assert!((fd - m.at(0.3).1).abs() < 1e-6);
+    }
+}

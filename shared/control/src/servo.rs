@@ -1,0 +1,311 @@
+//! The servo's state machine: hold, throw, brake, return, safe stop.
+
+use crate::limits::guard;
+use crate::reference::{MinJerk, ThrowReference};
+use throwcell_model::{grasp, Cell};
+
+/// What the servo is doing; sent with every command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Mode {
+    Holding = 0,
+    Tracking = 1,
+    Braking = 2,
+    Returning = 3,
+    SafeStop = 4,
+}
+
+/// Gains and behaviour, with their defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoSettings {
+    /// k_p, N·m/rad (600).
+    pub kp: f64,
+    /// k_d, N·m·s/rad (12).
+    pub kd: f64,
+    /// Home angle the arm returns to and holds, rad (−0.6).
+    pub home: f64,
+    /// Duration of the return move, s (0.8).
+    pub return_time: f64,
+    /// Deceleration of a safe stop, rad/s² (100).
+    pub stop_deceleration: f64,
+    /// Distance kept from the angle limits by the guard, rad (0.05).
+    pub angle_margin: f64,
+}
+
+impl Default for ServoSettings {
+    fn default() -> Self {
+        ServoSettings {
+            kp: 600.0,
+            kd: 12.0,
+            home: -0.6,
+            return_time: 0.8,
+            stop_deceleration: 100.0,
+            angle_margin: 0.05,
+        }
+    }
+}
+
+/// Why a throw was not started.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ServoError {
+    #[error("plan rejected: {0}")]
+    PlanRejected(String),
+    #[error("a throw is in progress")]
+    Busy,
+}
+
+/// One output of the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Joint torque, N·m, inside every limit.
+    pub tau: f64,
+    pub mode: Mode,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Phase {
+    Holding { target: f64 },
+    Throwing { start: f64, reference: ThrowReference },
+    Returning { start: f64, path: MinJerk },
+    SafeStop,
+}
+
+/// The control law of the arm.
+pub struct Servo {
+    cell: Cell,
+    settings: ServoSettings,
+    phase: Phase,
+    throws_done: u64,
+}
+
+impl Servo {
+    /// A servo holding the home angle.
+    pub fn new(cell: Cell, settings: ServoSettings) -> Self {
+        Servo {
+            phase: Phase::Holding { target: settings.home },
+            cell,
+            settings,
+            throws_done: 0,
+        }
+    }
+
+    pub fn mode(&self) -> Mode {
+        match &self.phase {
+            Phase::Holding { .. } => Mode::Holding,
+            Phase::Throwing { .. } => Mode::Tracking,
+            Phase::Returning { .. } => Mode::Returning,
+            Phase::SafeStop => Mode::SafeStop,
+        }
+    }
+
+    /// Throws completed (braked and returned home).
+    pub fn throws_done(&self) -> u64 {
+        self.throws_done
+    }
+
+    /// True while holding still, ready for the next throw.
+    pub fn is_idle(&self) -> bool {
+        matches!(self.phase, Phase::Holding { .. })
+    }
+
+    /// Moves to `theta` and holds it (e.g. the next plan's θ_0 before it starts).
+    pub fn move_to(&mut self, now: f64, current: f64, theta: f64) -> Result<(), ServoError> {
+        if !self.is_idle() {
+            return Err(ServoError::Busy);
+        }
+        let a = &self.cell.arm;
+        if !(theta.is_finite() && a.theta_min < theta && theta < a.theta_max) {
+            return Err(ServoError::PlanRejected(format!(
+                "angle {theta} outside the arm's range"
+            )));
+        }
+        self.phase = Phase::Returning {
+            start: now,
+            path: MinJerk {
+                from: current,
+                to: theta,
+                duration: self.settings.return_time,
+            },
+        };
+        Ok(())
+    }
+
+    /// Starts a throw at time `now`; the arm should be at rest at its θ_0.
+    pub fn start(&mut self, now: f64, reference: ThrowReference) -> Result<(), ServoError> {
+        if !self.is_idle() {
+            return Err(ServoError::Busy);
+        }
+        reference.check(&self.cell).map_err(ServoError::PlanRejected)?;
+        self.phase = Phase::Throwing { start: now, reference };
+        Ok(())
+    }
+
+    /// The torque for measured (θ, θ̇) at time `now`.
+    pub fn update(&mut self, now: f64, theta: f64, theta_dot: f64) -> Command {
+        if !(now.is_finite() && theta.is_finite() && theta_dot.is_finite()) {
+            self.phase = Phase::SafeStop;
+            return Command {
+                tau: 0.0,
+                mode: Mode::SafeStop,
+            };
+        }
+        let s = &self.settings;
+        let cell = &self.cell;
+        let (tau, mode) = match &self.phase {
+            Phase::Holding { target } => {
+                let ff = grasp::arm_torque(cell, *target, 0.0, 0.0);
+                (ff + s.kp * (target - theta) - s.kd * theta_dot, Mode::Holding)
+            }
+            Phase::Throwing { start, reference } => {
+                let t = now - start;
+                let (th_r, w_r, a_r, on_arm) = reference.at(t);
+                let ff = if on_arm {
+                    grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau
+                } else {
+                    grasp::arm_torque(cell, th_r, w_r, a_r)
+                };
+                let tau = ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot);
+                let mode = if on_arm { Mode::Tracking } else { Mode::Braking };
+                if t >= reference.release_time() + reference.braking_time() + 0.05 {
+                    let path = MinJerk {
+                        from: theta,
+                        to: s.home,
+                        duration: s.return_time,
+                    };
+                    self.phase = Phase::Returning { start: now, path };
+                    self.throws_done += 1;
+                }
+                (tau, mode)
+            }
+            Phase::Returning { start, path } => {
+                let (th_r, w_r, a_r) = path.at(now - start);
+                let ff = grasp::arm_torque(cell, th_r, w_r, a_r);
+                if now - start >= path.duration {
+                    self.phase = Phase::Holding { target: path.to };
+                }
+                (ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot), Mode::Returning)
+            }
+            Phase::SafeStop => {
+                if theta_dot.abs() < 0.05 {
+                    self.phase = Phase::Holding { target: theta };
+                }
+                let a = -theta_dot.signum() * s.stop_deceleration.min(theta_dot.abs() / 1e-3);
+                (grasp::arm_torque(cell, theta, theta_dot, a), Mode::SafeStop)
+            }
+        };
+        Command {
+            tau: guard(cell, theta, theta_dot, tau, s.angle_margin),
+            mode,
+        }
+    }
+
+    /// The inputs went stale: brake to rest from the last known speed.
+    pub fn stale(&mut self, theta: f64, theta_dot: f64) -> Command {
+        self.phase = Phase::SafeStop;
+        let w = if theta_dot.is_finite() { theta_dot } else { 0.0 };
+        let a = -w.signum() * self.settings.stop_deceleration;
+        let tau = grasp::arm_torque(&self.cell, theta, w, a);
+        Command {
+            tau: guard(&self.cell, theta, w, tau, self.settings.angle_margin),
+            mode: Mode::SafeStop,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The arm as a rigid body J θ̈ = τ − h (the servo's own model, integrated at 1 kHz).
+    fn simulate(
+        servo: &mut Servo,
+        cell: &Cell,
+        theta0: f64,
+        seconds: f64,
+        radius: Option<f64>,
+    ) -> Vec<(f64, f64, f64)> {
+        let (mut th, mut w) = (theta0, 0.0);
+        let dt = 1e-3;
+        let mut out = Vec::new();
+        for k in 0..(seconds / dt) as usize {
+            let t = k as f64 * dt;
+            let c = servo.update(t, th, w);
+            let (j, h) = match radius {
+                Some(r) if servo.mode() == Mode::Tracking => {
+                    let p = &cell.part;
+                    (
+                        cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d),
+                        grasp::loads(cell, th, w, 0.0, r).tau,
+                    )
+                }
+                _ => (cell.arm.inertia, grasp::arm_torque(cell, th, w, 0.0)),
+            };
+            w += (c.tau - h) / j * dt;
+            th += w * dt;
+            out.push((t, th, w));
+        }
+        out
+    }
+
+    fn paper_reference() -> ThrowReference {
+        // A constant-acceleration throw: θ from −0.57 at rest to 0.36 rad at 9.3 rad/s in 0.2 s.
+        let (dt, n) = (0.02, 10);
+        let acc = 9.3 / 0.2;
+        let th = |t: f64| -0.57 + 0.5 * acc * t * t;
+        let control = (0..n + 3).map(|j| th((j as f64 - 1.0) * dt)).collect();
+        ThrowReference {
+            control,
+            dt,
+            braking_deceleration: 250.0,
+            radius: 0.278,
+            goal: None,
+        }
+    }
+
+    #[test]
+    fn tracks_a_throw_brakes_and_returns_home() {
+        let cell = Cell::paper();
+        let mut servo = Servo::new(cell.clone(), ServoSettings::default());
+        let r = paper_reference();
+        let th0 = r.at(0.0).0;
+        servo.start(0.0, r.clone()).unwrap();
+        let run = simulate(&mut servo, &cell, th0, 1.5, Some(r.radius));
+        let (_, th_t, w_t) = run[(r.release_time() / 1e-3) as usize - 1];
+        let (rth, rw) = r.release_state();
+        assert!(
+            (th_t - rth).abs() < 0.01 && (w_t - rw).abs() < 0.1,
+            "release {th_t} {w_t} vs {rth} {rw}"
+        );
+        let last = run.last().unwrap();
+        assert!(
+            (last.1 - ServoSettings::default().home).abs() < 0.01 && last.2.abs() < 0.05,
+            "{last:?}"
+        );
+        assert_eq!(servo.throws_done(), 1);
+        assert!(servo.is_idle());
+    }
+
+    #[test]
+    fn rejects_plans_outside_the_limits_or_while_busy() {
+        let cell = Cell::paper();
+        let mut servo = Servo::new(cell, ServoSettings::default());
+        let mut bad = paper_reference();
+        bad.control[12] = 5.0;
+        assert!(matches!(servo.start(0.0, bad), Err(ServoError::PlanRejected(_))));
+        let mut nan = paper_reference();
+        nan.dt = f64::NAN;
+        assert!(servo.start(0.0, nan).is_err());
+        servo.start(0.0, paper_reference()).unwrap();
+        assert_eq!(servo.start(0.0, paper_reference()), Err(ServoError::Busy));
+    }
+
+    #[test]
+    fn nan_input_and_stale_input_stop_safely() {
+        let cell = Cell::paper();
+        let mut servo = Servo::new(cell.clone(), ServoSettings::default());
+        let c = servo.update(0.0, f64::NAN, 0.0);
+        assert_eq!(c.mode, Mode::SafeStop);
+        let c = servo.stale(0.3, 8.0);
+        assert!(c.tau < 0.0 && c.tau.abs() <= cell.arm.tau_max);
+    }
+}
