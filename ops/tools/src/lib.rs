@@ -6,3 +6,4 @@
 
 pub mod logline;
 pub mod rundir;
+pub mod summary;
