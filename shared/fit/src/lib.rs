@@ -11,7 +11,9 @@
 //! read off at the goal's time. Pure computation: no I/O, no clock.
 
 mod ballistic;
+mod flight;
 mod pose;
 
 pub use ballistic::{fit_flight, FitError, FitSettings, FlightFit};
+pub use flight::{Flight, Measurement};
 pub use pose::{pose, Pose};
