@@ -1,0 +1,98 @@
+//! # throwcell-schedule — which goal each part is thrown to
+//!
+//! [`ThrowList`] is the simplest schedule: a fixed list of goals, one per arriving part, each
+//! thrown once (repeating one goal N times measures the cell's repeatability). It keeps the
+//! journal of every part — assigned, thrown, measured — so that none is lost or thrown twice.
+//! Pure bookkeeping; the scheduler process wires it to the bus.
+
+use std::collections::BTreeMap;
+use throwcell_model::Goal;
+
+/// Where a part is in its life.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PartState {
+    /// Planned for this goal; waiting for the throw's outcome.
+    Assigned { goal: Goal },
+    /// Thrown and measured: z = (x, y, φ, ẏ) at the goal time.
+    Measured { goal: Goal, z: [f64; 4] },
+    /// No goal was left for it: it stays on the conveyor.
+    Recirculated,
+}
+
+/// A fixed list of goals.
+#[derive(Debug, Clone)]
+pub struct ThrowList {
+    goals: Vec<Goal>,
+    next: usize,
+    journal: BTreeMap<u64, PartState>,
+}
+
+impl ThrowList {
+    pub fn new(goals: Vec<Goal>) -> Self {
+        ThrowList { goals, next: 0, journal: BTreeMap::new() }
+    }
+
+    /// `n` throws to the same goal.
+    pub fn repeat(goal: Goal, n: usize) -> Self {
+        ThrowList::new(vec![goal; n])
+    }
+
+    /// A part arrived: the goal it is to be thrown to, or `None` when the list is done (the
+    /// part is recirculated). A part seen before keeps its goal.
+    pub fn assign(&mut self, part: u64) -> Option<Goal> {
+        match self.journal.get(&part) {
+            Some(PartState::Assigned { goal }) | Some(PartState::Measured { goal, .. }) => return Some(*goal),
+            Some(PartState::Recirculated) | None => {}
+        }
+        let Some(goal) = self.goals.get(self.next).copied() else {
+            self.journal.insert(part, PartState::Recirculated);
+            return None;
+        };
+        self.next += 1;
+        self.journal.insert(part, PartState::Assigned { goal });
+        Some(goal)
+    }
+
+    /// The throw of `part` was measured; false if the part was not assigned (a stray outcome).
+    pub fn measured(&mut self, part: u64, z: [f64; 4]) -> bool {
+        match self.journal.get(&part).copied() {
+            Some(PartState::Assigned { goal }) | Some(PartState::Measured { goal, .. }) => {
+                self.journal.insert(part, PartState::Measured { goal, z });
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Every goal assigned and every assigned part measured.
+    pub fn done(&self) -> bool {
+        self.next == self.goals.len() && self.journal.values().all(|s| !matches!(s, PartState::Assigned { .. }))
+    }
+
+    pub fn journal(&self) -> &BTreeMap<u64, PartState> {
+        &self.journal
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const G: Goal = Goal { x: 0.0, y: 0.4, phi: 2.6, y_dot: 0.0 };
+
+    #[test]
+    fn assigns_each_goal_once_and_finishes_when_all_are_measured() {
+        let mut l = ThrowList::repeat(G, 2);
+        assert_eq!(l.assign(7), Some(G));
+        assert_eq!(l.assign(7), Some(G), "a part seen again keeps its goal");
+        assert_eq!(l.assign(8), Some(G));
+        assert_eq!(l.assign(9), None);
+        assert!(!l.done());
+        assert!(l.measured(7, [0.0; 4]));
+        assert!(!l.measured(42, [0.0; 4]), "stray outcome");
+        assert!(!l.done());
+        assert!(l.measured(8, [0.0; 4]));
+        assert!(l.done());
+        assert_eq!(l.journal().get(&9), Some(&PartState::Recirculated));
+    }
+}
