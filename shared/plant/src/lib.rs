@@ -1,1 +1,88 @@
-//! (being written)
+//! # throwcell-plant — the simulated throwing cell
+//!
+//! A rigid-body simulation (rapier2d 0.36) of the cell the planner throws with: a one-joint arm
+//! rotating in the vertical x–y plane carries a part between two stoppers, accelerates, brakes
+//! hard so that the part leaves it, and the part flies into a pallet nest. It is a pure library:
+//! time advances only through [`Plant::step`], one control tick at a time, and nothing here
+//! reads a clock or does I/O.
+//!
+//! ## What is modelled
+//! - **Arm**: a plate whose top surface passes through the joint axis at its centre, its
+//!   centre of mass on the axis, inertia from the plate's dimensions and density plus the
+//!   reflected motor inertia. The joint is exact (the arm's translation is locked) and has
+//!   viscous friction.
+//! - **Drive**: the torque command is held over the tick, saturates at ±τ_max and is scaled by
+//!   (1 + torque-constant error). A NaN or infinite command is applied as 0 and flagged in the
+//!   [`ArmReading`] (and counted by [`Plant::invalid_commands`]).
+//! - **Part**: a uniform rectangular block on its long side on the plate, its outer end
+//!   against the outer stopper; the inner stopper leaves a clearance. Stoppers are sharp-edged
+//!   square bars. Contacts have Coulomb friction, no restitution by default, and are stiff:
+//!   the part sinks about 2 µm into the plate at rest.
+//! - **Release**: the part leaves the arm when neither the plate nor a stopper pushes on it any
+//!   more ([`Plant::released_at`], [`Plant::separation`]). On hard braking the plate lets go
+//!   within a physics step, but the part slides up the outer stopper for about 9 ms, which
+//!   pushes below its centre of mass and cuts its spin: braking at 270 rad/s² from 9.3 rad/s
+//!   with r = 0.27 m, the part leaves spinning at 4.1 rad/s.
+//! - **Flight and landing**: free flight under gravity; pallet nests are open boxes (a floor
+//!   and two walls) fixed in the cell; a part touching the cell's floor is lost, one coming to
+//!   rest is in the nest that contains it or lost ([`Plant::landing`]).
+//! - **Camera**: once per frame while the part flies (after release, before it touches
+//!   anything) it reports the positions of markers on the part with Gaussian noise and a
+//!   calibration offset ([`Plant::camera`]). The true state is always available
+//!   ([`Plant::part_state`], [`Plant::true_state_at_time`]).
+//!
+//! ## How it differs from the nominal model, by default
+//! The planner's model (`throwcell-model`, `Cell::paper()`) is what the cell is believed to
+//! be; [`PlantParams::default`] is what a real cell might be, so that errors of planning and
+//! control show up as they would on hardware:
+//!
+//! | quantity | nominal | plant |
+//! |---|---|---|
+//! | arm inertia J_R | 0.06 kg·m² | 0.0617 kg·m² (+2.9 %: 0.62 × 0.15 × 0.005 m aluminium plate + 0.0215 kg·m² motor) |
+//! | torque | as commanded | 2 % low (torque-constant error) |
+//! | joint friction | 0 | 0.002 N·m·s/rad viscous |
+//! | part mass | 29 g | 29.58 g (+2 %) |
+//! | grasp | ideal: the part follows the arm until N < 0, then flies | 2 mm stoppers, μ = 0.4 on plate and stoppers, 1 mm inner clearance: the part slides up the stopper on release |
+//! | sensing | exact state | camera σ 0.3 mm, 1 mm offset in x and y, two markers, 1 kHz |
+//!
+//! ## Time stepping
+//! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
+//! solver substep each. The step is that short because the stopper contact ends abruptly
+//! when the part's corner clears the sharp stopper edge: the last contact step's impulse is
+//! of the order of the contact force times the step, so the outcome jumps with the step
+//! length. For release-speed changes of 0.01 rad/s the orientation 0.12 s after braking
+//! scatters by 0.05° (standard deviation after a linear fit) at this setting, by 0.08° with
+//! 8 steps of 4 substeps and by 0.37° with 2 steps of 4 substeps. The stale-contact issue of parry's box–box manifolds
+//! is avoided by recomputing every manifold each step, and contact recycling is off.
+//!
+//! ## Units and frames
+//! SI throughout (m, kg, s, rad, N, N·m). The cell frame has x to the right and y up, the
+//! joint at the origin, gravity along −y. θ is the arm's angle counter-clockwise from the x
+//! axis (θ = 0 level), φ the angle of the part's long axis, both unwrapped (continuous over
+//! turns). Rapier computes in f32; the plant reports f64.
+
+mod camera;
+mod dispatcher;
+mod error;
+mod flight;
+mod landing;
+mod motor;
+mod nest;
+mod observe;
+mod params;
+mod plant;
+mod reading;
+mod record;
+mod scene;
+mod solver;
+mod validate;
+
+pub use camera::{CameraParams, MarkerFrame};
+pub use error::PlantError;
+pub use flight::Separation;
+pub use landing::{Landing, LandingSite, LostReason};
+pub use nest::NestParams;
+pub use params::{ArmParams, PartParams, PlantParams, StopperParams};
+pub use plant::Plant;
+pub use reading::{ArmReading, PartPose, PartState, PartVelocity};
+pub use solver::SolverParams;

@@ -1,0 +1,122 @@
+//! The events of one throw: the part leaving the arm, touching down, and coming to rest.
+
+use crate::landing::{Landing, LandingSite, LostReason};
+use crate::nest::NestParams;
+use crate::reading::PartState;
+use crate::scene::PartContacts;
+
+/// Speed below which the part counts as still, m/s.
+const REST_SPEED: f64 = 0.01;
+/// Spin below which the part counts as still, rad/s.
+const REST_SPIN: f64 = 0.1;
+/// How long the part must stay still to be at rest, s.
+const REST_TIME: f64 = 0.05;
+/// A part still not at rest this long after release is lost, s.
+const TIMEOUT: f64 = 10.0;
+
+/// When the part last touched the plate and the stoppers.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Separation {
+    /// End of the last physics step in which the plate pushed on the part, s.
+    pub plate: Option<f64>,
+    /// End of the last physics step in which a stopper pushed on the part, s.
+    pub stopper: Option<f64>,
+}
+
+/// The events of the current throw.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FlightEvents {
+    pub separation: Separation,
+    pub loaded_at: f64,
+    pub released_at: Option<f64>,
+    pub touchdown_at: Option<f64>,
+    pub landing: Option<Landing>,
+    arm_contact_this_tick: bool,
+    floor_at: Option<f64>,
+    rest_since: Option<f64>,
+}
+
+impl FlightEvents {
+    /// The events of a part loaded at `time`, s.
+    pub(crate) fn new(time: f64) -> Self {
+        FlightEvents {
+            loaded_at: time,
+            ..FlightEvents::default()
+        }
+    }
+
+    /// Is the part between release and touchdown?
+    pub(crate) fn in_flight(&self) -> bool {
+        self.released_at.is_some() && self.touchdown_at.is_none() && self.landing.is_none()
+    }
+
+    /// Notes the contacts of one physics step ending at `time`, s.
+    pub(crate) fn physics_step(&mut self, contacts: &PartContacts, time: f64) {
+        if self.released_at.is_none() {
+            if contacts.plate {
+                self.separation.plate = Some(time);
+            }
+            if contacts.stopper {
+                self.separation.stopper = Some(time);
+            }
+            self.arm_contact_this_tick |= contacts.arm();
+        } else if self.touchdown_at.is_none() && (contacts.arm() || contacts.nest.is_some() || contacts.floor) {
+            self.touchdown_at = Some(time);
+        }
+        if self.released_at.is_some() && contacts.floor && self.floor_at.is_none() {
+            self.floor_at = Some(time);
+        }
+    }
+
+    /// Closes a control tick with the part in `state`. The part is released once a whole tick
+    /// passed without any push of the arm; the release time is the end of the last push.
+    /// `part_reach` is the distance from the part's centre of mass to its farthest corner, m.
+    pub(crate) fn tick(&mut self, state: &PartState, nests: &[NestParams], part_reach: f64) {
+        if self.released_at.is_none() && !std::mem::take(&mut self.arm_contact_this_tick) {
+            let last = [self.separation.plate, self.separation.stopper]
+                .into_iter()
+                .flatten()
+                .fold(self.loaded_at, f64::max);
+            self.released_at = Some(last);
+        }
+        let Some(released) = self.released_at else {
+            return;
+        };
+        if self.landing.is_some() {
+            return;
+        }
+        if let Some(time) = self.floor_at {
+            self.landing = Some(Landing {
+                site: LandingSite::Lost(LostReason::Floor),
+                pose: state.pose,
+                time,
+            });
+            return;
+        }
+        let v = &state.velocity;
+        let still = v.x_dot.hypot(v.y_dot) < REST_SPEED && v.phi_dot.abs() < REST_SPIN;
+        if !still {
+            self.rest_since = None;
+        } else if self.rest_since.is_none() {
+            self.rest_since = Some(state.time);
+        }
+        if let Some(since) = self.rest_since.filter(|since| state.time - since >= REST_TIME) {
+            let (x, y) = (state.pose.x, state.pose.y);
+            let site = match nests.iter().position(|n| n.contains(x, y, part_reach)) {
+                Some(k) => LandingSite::Nest(k),
+                None => LandingSite::Lost(LostReason::RestedOutside),
+            };
+            self.landing = Some(Landing {
+                site,
+                pose: state.pose,
+                time: since,
+            });
+        } else if state.time - released > TIMEOUT {
+            self.landing = Some(Landing {
+                site: LandingSite::Lost(LostReason::Timeout),
+                pose: state.pose,
+                time: state.time,
+            });
+        }
+    }
+}

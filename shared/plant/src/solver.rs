@@ -1,0 +1,61 @@
+//! Time stepping: the control tick, the physics steps inside it, and the contact model.
+
+use rapier2d::dynamics::{IntegrationParameters, SpringCoefficients};
+use serde::{Deserialize, Serialize};
+
+/// How the plant advances time. One [`crate::Plant::step`] is one control tick of
+/// `tick` seconds, made of `steps_per_tick` physics steps of rapier, each solved with
+/// `substeps` solver substeps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverParams {
+    /// Control period, s: the torque command is held over it.
+    pub tick: f64,
+    /// Physics steps per tick (1–64).
+    pub steps_per_tick: u32,
+    /// Solver substeps per physics step (1–64).
+    pub substeps: u32,
+    /// Natural frequency of the contact constraint's error correction, Hz. Higher is stiffer:
+    /// the part sinks less into the plate and the stoppers.
+    pub contact_frequency: f64,
+    /// Damping ratio of the contact constraint's error correction.
+    pub contact_damping_ratio: f64,
+    /// Penetration that contacts tolerate without correcting it, m.
+    pub allowed_penetration: f64,
+}
+
+impl Default for SolverParams {
+    /// A 1 ms tick of 16 physics steps (62.5 µs) with one substep each, and stiff contacts.
+    fn default() -> Self {
+        SolverParams {
+            tick: 1.0e-3,
+            steps_per_tick: 16,
+            substeps: 1,
+            contact_frequency: 1000.0,
+            contact_damping_ratio: 1.0,
+            allowed_penetration: 1.0e-5,
+        }
+    }
+}
+
+impl SolverParams {
+    /// Length of one physics step, s.
+    pub fn physics_dt(&self) -> f64 {
+        self.tick / f64::from(self.steps_per_tick.max(1))
+    }
+
+    /// rapier's integration parameters for these settings. Contact recycling is off: reusing
+    /// contacts across steps lets the part sink into the 2 mm stoppers.
+    pub(crate) fn integration_parameters(&self) -> IntegrationParameters {
+        let spring = SpringCoefficients::new(self.contact_frequency as f32, self.contact_damping_ratio as f32);
+        IntegrationParameters {
+            dt: self.physics_dt() as f32,
+            contact_softness: spring,
+            static_contact_softness: spring,
+            num_solver_iterations: self.substeps.max(1) as usize,
+            normalized_allowed_linear_error: self.allowed_penetration as f32,
+            contact_recycling: false,
+            ..IntegrationParameters::default()
+        }
+    }
+}

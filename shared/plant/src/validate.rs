@@ -1,0 +1,137 @@
+//! Checks of [`PlantParams`]: the first bad field is named in the error.
+
+use crate::error::PlantError;
+use crate::params::PlantParams;
+
+type Check = Result<(), PlantError>;
+
+impl PlantParams {
+    /// Checks every field; the error names the first bad one by its path (`arm.tau_max`,
+    /// `nests[0].inner_width`, …).
+    pub fn validate(&self) -> Result<(), PlantError> {
+        let a = &self.arm;
+        positive("arm.length", a.length)?;
+        positive("arm.width", a.width)?;
+        positive("arm.thickness", a.thickness)?;
+        positive("arm.density", a.density)?;
+        non_negative("arm.motor_inertia", a.motor_inertia)?;
+        within("arm.torque_constant_error", a.torque_constant_error, -0.5, 0.5)?;
+        positive("arm.tau_max", a.tau_max)?;
+        non_negative("arm.viscous_friction", a.viscous_friction)?;
+        non_negative("arm.plate_friction", a.plate_friction)?;
+
+        let p = &self.part;
+        positive("part.mass", p.mass)?;
+        positive("part.length", p.length)?;
+        positive("part.height", p.height)?;
+        within("part.restitution", p.restitution, 0.0, 1.0)?;
+        if p.length >= a.length {
+            return Err(PlantError::param(
+                "part.length",
+                p.length,
+                "the part must be shorter than the arm",
+            ));
+        }
+
+        let s = &self.stoppers;
+        positive("stoppers.height", s.height)?;
+        if s.height >= p.height {
+            return Err(PlantError::param(
+                "stoppers.height",
+                s.height,
+                "must be lower than the part",
+            ));
+        }
+        positive("stoppers.width", s.width)?;
+        non_negative("stoppers.friction", s.friction)?;
+        non_negative("stoppers.outer_clearance", s.outer_clearance)?;
+        non_negative("stoppers.inner_clearance", s.inner_clearance)?;
+
+        let v = &self.solver;
+        within("solver.tick", v.tick, 1.0e-5, 0.02)?;
+        within("solver.steps_per_tick", f64::from(v.steps_per_tick), 1.0, 64.0)?;
+        within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
+        positive("solver.contact_frequency", v.contact_frequency)?;
+        non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;
+        within("solver.allowed_penetration", v.allowed_penetration, 0.0, 1.0e-3)?;
+
+        let c = &self.camera;
+        non_negative("camera.noise_sigma", c.noise_sigma)?;
+        finite("camera.offset_x", c.offset_x)?;
+        finite("camera.offset_y", c.offset_y)?;
+        within("camera.frame_rate", c.frame_rate, 1.0e-3, 1.0 / v.tick * (1.0 + 1.0e-9))?;
+        for (k, m) in c.markers.iter().enumerate() {
+            finite(&format!("camera.markers[{k}][0]"), m[0])?;
+            finite(&format!("camera.markers[{k}][1]"), m[1])?;
+        }
+        let spread = c
+            .markers
+            .iter()
+            .any(|m| c.markers.iter().any(|n| (m[0] - n[0]).hypot(m[1] - n[1]) > 1.0e-4));
+        if c.markers.len() < 2 || !spread {
+            let why = "needs at least two markers 0.1 mm or more apart, so that orientation is observable";
+            return Err(PlantError::param("camera.markers", c.markers.len() as f64, why));
+        }
+
+        for (k, n) in self.nests.iter().enumerate() {
+            finite(&format!("nests[{k}].x"), n.x)?;
+            finite(&format!("nests[{k}].y"), n.y)?;
+            finite(&format!("nests[{k}].angle"), n.angle)?;
+            positive(&format!("nests[{k}].inner_width"), n.inner_width)?;
+            positive(&format!("nests[{k}].wall_height"), n.wall_height)?;
+            positive(&format!("nests[{k}].thickness"), n.thickness)?;
+            non_negative(&format!("nests[{k}].friction"), n.friction)?;
+        }
+
+        finite("floor_y", self.floor_y)?;
+        if self.floor_y >= -a.reach() {
+            return Err(PlantError::param(
+                "floor_y",
+                self.floor_y,
+                "the floor must lie below the arm's reach",
+            ));
+        }
+        non_negative("floor_friction", self.floor_friction)?;
+        positive("gravity", self.gravity)?;
+        Ok(())
+    }
+}
+
+fn finite(field: &str, value: f64) -> Check {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(PlantError::param(field, value, "must be a finite number"))
+    }
+}
+
+fn positive(field: &str, value: f64) -> Check {
+    finite(field, value)?;
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::param(field, value, "must be positive"))
+    }
+}
+
+fn non_negative(field: &str, value: f64) -> Check {
+    finite(field, value)?;
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::param(field, value, "must not be negative"))
+    }
+}
+
+fn within(field: &str, value: f64, min: f64, max: f64) -> Check {
+    finite(field, value)?;
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(PlantError::param(
+            field,
+            value,
+            format!("must lie within [{min}, {max}]"),
+        ))
+    }
+}
