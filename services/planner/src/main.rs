@@ -1,7 +1,8 @@
-//! `throwcell-planner`: plans throws. `once` plans one throw and prints it; the bus service
-//! mode comes beside it.
+//! `throwcell-planner`: plans throws. `once` plans one throw and prints it; `serve` is the
+//! cell's planner process on the bus.
 
 mod output;
+mod serve;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -26,6 +27,8 @@ struct Cli {
 enum Command {
     /// Plan one throw to a goal and print the plan.
     Once(OnceArgs),
+    /// Run as the cell's planner: plan/request in, plan/trajectory out.
+    Serve(serve::ServeArgs),
 }
 
 #[derive(clap::Args)]
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Once(args) => once(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
 

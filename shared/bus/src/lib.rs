@@ -1,1 +1,84 @@
-//! (being written)
+//! # throwcell-bus — the cell's bus
+//!
+//! The processes of a throwing cell (simulator, servo, vision, planner, …) exchange fixed-size
+//! samples over iceoryx2 shared memory. Each topic has one `#[repr(C)]` sample type in
+//! [`topics`]; a process joins its cell's bus with [`Bus::open`] and opens typed ports:
+//!
+//! ```no_run
+//! use std::time::Duration;
+//! use throwcell_bus::{topics::{ArmCommand, ArmState, Header}, Bus, Topic, WaitStrategy};
+//!
+//! let bus = Bus::open("cell-a", "servo")?;
+//! let states = bus.subscriber::<ArmState>(WaitStrategy::default())?;
+//! let commands = bus.publisher::<ArmCommand>()?;
+//! while let Some(state) = states.recv_timeout(Duration::from_secs(1))? {
+//!     if state.validate().is_err() {
+//!         continue;
+//!     }
+//!     let command = ArmCommand { header: Header::new(state.tick, state.header.time_ns, 0), tick: state.tick, ..Default::default() };
+//!     commands.send(&command)?;
+//! }
+//! # Ok::<(), throwcell_bus::BusError>(())
+//! ```
+//!
+//! ## Topics and what may be lost
+//!
+//! | topic | type | from → to | delivery |
+//! | --- | --- | --- | --- |
+//! | `arm/state` | [`ArmState`](topics::ArmState) | simulator → servo | newest wins, may drop |
+//! | `arm/command` | [`ArmCommand`](topics::ArmCommand) | servo → simulator | newest wins, may drop |
+//! | `camera/markers` | [`CameraMarkers`](topics::CameraMarkers) | simulator → vision | newest wins, may drop |
+//! | `cell/status` | [`CellStatus`](topics::CellStatus) | every process | newest wins, may drop |
+//! | `conveyor/part` | [`ConveyorPart`](topics::ConveyorPart) | conveyor → cell | lossless |
+//! | `plan/request` | [`PlanRequest`](topics::PlanRequest) | cell → planner | lossless |
+//! | `plan/trajectory` | [`PlanTrajectory`](topics::PlanTrajectory) | planner → servo | lossless |
+//! | `throw/outcome` | [`ThrowOutcome`](topics::ThrowOutcome) | vision → learning | lossless |
+//! | `throw/started` | [`ThrowStarted`](topics::ThrowStarted) | servo → vision, simulator | lossless |
+//! | `arm/load` | [`ArmLoad`](topics::ArmLoad) | servo → feeder (simulator) | lossless |
+//! | `cell/landing` | [`CellLanding`](topics::CellLanding) | simulator → evaluation | lossless |
+//!
+//! *Newest wins* ([`Delivery::LatestWins`]): a subscriber holds 8 samples; when it falls
+//! further behind its oldest is overwritten, and a late subscriber gets the newest one.
+//! *Lossless* ([`Delivery::Lossless`]): a subscriber holds 64 samples; when full, the publisher
+//! waits until there is room (at most [`DELIVERY_TIMEOUT`], after which only that subscriber
+//! misses the sample and the send reports [`BusError::Undelivered`]); a late subscriber gets the
+//! 16 most recent samples. A subscriber attaches to a publisher that appeared after it on its
+//! next receive (a sleeping one is woken for that); before, the publisher can get at most 64
+//! samples ahead of it, so a process that starts a burst waits until its peers are ready (see
+//! [`Subscriber::publishers`]). Every topic admits [`MAX_SUBSCRIBERS`] subscribers (room for
+//! tools listening in) and 4 publishers (`cell/status`: 16).
+//!
+//! ## Waiting
+//!
+//! A subscriber waits with a [`WaitStrategy`]: spinning, blocking on the topic's wake-up event
+//! (`<topic>/event`, notified by the publisher after every send), or spinning briefly and then
+//! blocking (the default; see [`WaitStrategy`] for the measurements behind it).
+//! [`Subscriber::recv_timeout`] ends with [`BusError::StopRequested`] once SIGINT or SIGTERM
+//! arrived; [`stop_requested`] tells the same to loops that do not wait on the bus.
+//!
+//! ## Cells
+//!
+//! [`Bus::open`] builds iceoryx2's configuration in code: all files of a cell carry the prefix
+//! `tc_<cell>_`, so two cells on one host are invisible to each other, and the resources of
+//! processes that died are cleaned up automatically; [`remove_cell_files`] removes the little
+//! that remains once every process of a cell has ended. Samples carry the cell clock
+//! ([`topics::Header::time_ns`]), never the host's.
+
+mod bus;
+mod cleanup;
+mod error;
+mod publisher;
+mod stop;
+mod subscriber;
+mod topic;
+pub mod topics;
+mod wait;
+
+pub use bus::{Bus, DELIVERY_TIMEOUT, MAX_CELL_NAME_LEN, MAX_NODES, MAX_SUBSCRIBERS};
+pub use cleanup::remove_cell_files;
+pub use error::BusError;
+pub use publisher::Publisher;
+pub use stop::{request_stop, stop_requested};
+pub use subscriber::Subscriber;
+pub use topic::{Delivery, SampleError, Topic};
+pub use wait::{WaitStrategy, DEFAULT_SPIN_US};

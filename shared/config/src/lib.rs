@@ -6,6 +6,9 @@
 //! Parsing takes a string; reading the file is the caller's business.
 
 use serde::{Deserialize, Serialize};
+use throwcell_bus::WaitStrategy;
+use throwcell_control::ServoSettings;
+use throwcell_fit::FitSettings;
 use throwcell_model::{Arm, Cell, CellError, FlightModel, IdealFlight, Part, PartShape};
 use throwcell_plan::{PlanError, Planner, PlannerSettings};
 
@@ -32,6 +35,34 @@ pub struct CellConfig {
     pub flight: FlightConfig,
     /// `[planner]`: see [`PlannerSettings`].
     pub planner: PlannerSettings,
+    pub bus: BusConfig,
+    /// `[servo]`: gains and behaviour of the servo, see [`ServoSettings`].
+    pub servo: ServoSettings,
+    /// `[vision]`: the camera fit, see [`FitSettings`].
+    pub vision: FitSettings,
+    /// `[sim]`: the simulated plant's parameters, read by the simulator (its own schema, which
+    /// differs from the nominal cell above on purpose).
+    pub sim: toml::Table,
+}
+
+/// `[bus]`: how the cell's processes meet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BusConfig {
+    /// Name of the cell: processes of different cells on one host never see each other
+    /// ("throwcell"). The launcher adds its process id so that runs never meet either.
+    pub cell: String,
+    /// How subscribers wait (`"spin"`, `"block"` or `{ spin_then_block = { spin_us = 100 } }`).
+    pub wait: WaitStrategy,
+}
+
+impl Default for BusConfig {
+    fn default() -> Self {
+        BusConfig {
+            cell: "throwcell".into(),
+            wait: WaitStrategy::default(),
+        }
+    }
 }
 
 /// `[part]`: a uniform part of `mass` kg with outline `shape`.
@@ -43,6 +74,9 @@ pub struct PartConfig {
     /// `{ kind = "rectangle", width, height }` or `{ kind = "polygon", vertices = [[u, v], …] }`,
     /// m (the paper's 0.06 × 0.03 block).
     pub shape: PartShape,
+    /// Camera markers on the part, (u, v) in its frame from the centre of mass, m; at least two
+    /// ([[−0.02, 0.0], [0.02, 0.0]]).
+    pub markers: Vec<[f64; 2]>,
 }
 
 /// `[flight]`: how the planner predicts the flight from release to the goal.
@@ -70,6 +104,10 @@ impl Default for CellConfig {
             part: PartConfig::default(),
             flight: FlightConfig::default(),
             planner: PlannerSettings::default(),
+            bus: BusConfig::default(),
+            servo: ServoSettings::default(),
+            vision: FitSettings::default(),
+            sim: toml::Table::new(),
         }
     }
 }
@@ -82,6 +120,7 @@ impl Default for PartConfig {
                 width: 0.06,
                 height: 0.03,
             },
+            markers: vec![[-0.02, 0.0], [0.02, 0.0]],
         }
     }
 }
@@ -95,6 +134,16 @@ impl Default for FlightConfig {
 }
 
 impl CellConfig {
+    /// Reads, parses and validates the file at `path`; the built-in configuration without one.
+    /// The error names the file and the field.
+    pub fn load(path: Option<&std::path::Path>) -> Result<Self, String> {
+        let Some(path) = path else {
+            return Ok(CellConfig::default());
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
+        CellConfig::from_toml_str(&text).map_err(|e| format!("config {}: {e}", path.display()))
+    }
+
     /// Parses and validates a TOML document.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
         let config: CellConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
@@ -121,9 +170,24 @@ impl CellConfig {
         }
     }
 
-    /// Checks every field: the cell's parameters and the planner's settings.
+    /// Checks every field: the cell's parameters and the planner's settings (the `[sim]`
+    /// section is checked by the simulator, which owns its schema).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let cell = self.cell()?;
+        let m = &self.part.markers;
+        if m.len() < 2 || m.len() > 4 || m.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(ConfigError::Invalid {
+                field: "part.markers".into(),
+                why: format!("needs 2 to 4 finite (u, v) positions, got {}", m.len()),
+            });
+        }
+        let name_ok = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
+        if self.bus.cell.is_empty() || self.bus.cell.len() > 24 || !self.bus.cell.chars().all(name_ok) {
+            return Err(ConfigError::Invalid {
+                field: "bus.cell".into(),
+                why: "1 to 24 letters, digits, - and _".into(),
+            });
+        }
         let model = self.flight_model(&cell);
         Planner::new(&cell, model.as_ref(), self.planner.clone()).map_err(|e| match e {
             PlanError::Settings { field, why } => ConfigError::Invalid {
@@ -167,8 +231,12 @@ mod tests {
 
     #[test]
     fn shipped_cell_file_is_the_default() {
+        // Everything but the simulator's section, which the simulator owns.
         let text = include_str!("../../../ops/cell.toml");
-        assert_eq!(CellConfig::from_toml_str(text).unwrap(), CellConfig::default());
+        let mut shipped = CellConfig::from_toml_str(text).unwrap();
+        assert!(shipped.sim.contains_key("nests"));
+        shipped.sim = toml::Table::new();
+        assert_eq!(shipped, CellConfig::default());
     }
 
     #[test]

@@ -15,8 +15,9 @@ pub enum Mode {
     SafeStop = 4,
 }
 
-/// Gains and behaviour, with their defaults.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Gains and behaviour, with their defaults (the `[servo]` section of the cell configuration).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ServoSettings {
     /// k_p, N·m/rad (600).
     pub kp: f64,

@@ -3,8 +3,9 @@
 use crate::pose::Pose;
 use nalgebra::{Matrix2, Vector2};
 
-/// Settings of the fit, with their defaults.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the fit, with their defaults (the `[vision]` section of the cell configuration).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FitSettings {
     /// g, m/s² (9.81).
     pub gravity: f64,

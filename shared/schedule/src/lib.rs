@@ -17,6 +17,8 @@ pub enum PartState {
     Measured { goal: Goal, z: [f64; 4] },
     /// No goal was left for it: it stays on the conveyor.
     Recirculated,
+    /// Its goal could not be planned (out of reach): it is taken off the line.
+    Rejected { goal: Goal },
 }
 
 /// A fixed list of goals.
@@ -29,7 +31,11 @@ pub struct ThrowList {
 
 impl ThrowList {
     pub fn new(goals: Vec<Goal>) -> Self {
-        ThrowList { goals, next: 0, journal: BTreeMap::new() }
+        ThrowList {
+            goals,
+            next: 0,
+            journal: BTreeMap::new(),
+        }
     }
 
     /// `n` throws to the same goal.
@@ -42,6 +48,7 @@ impl ThrowList {
     pub fn assign(&mut self, part: u64) -> Option<Goal> {
         match self.journal.get(&part) {
             Some(PartState::Assigned { goal }) | Some(PartState::Measured { goal, .. }) => return Some(*goal),
+            Some(PartState::Rejected { .. }) => return None,
             Some(PartState::Recirculated) | None => {}
         }
         let Some(goal) = self.goals.get(self.next).copied() else {
@@ -64,7 +71,18 @@ impl ThrowList {
         }
     }
 
-    /// Every goal assigned and every assigned part measured.
+    /// The goal of `part` could not be planned; false if the part was not assigned.
+    pub fn rejected(&mut self, part: u64) -> bool {
+        match self.journal.get(&part).copied() {
+            Some(PartState::Assigned { goal }) => {
+                self.journal.insert(part, PartState::Rejected { goal });
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Every goal assigned and every assigned part measured or rejected.
     pub fn done(&self) -> bool {
         self.next == self.goals.len() && self.journal.values().all(|s| !matches!(s, PartState::Assigned { .. }))
     }
@@ -78,7 +96,12 @@ impl ThrowList {
 mod tests {
     use super::*;
 
-    const G: Goal = Goal { x: 0.0, y: 0.4, phi: 2.6, y_dot: 0.0 };
+    const G: Goal = Goal {
+        x: 0.0,
+        y: 0.4,
+        phi: 2.6,
+        y_dot: 0.0,
+    };
 
     #[test]
     fn assigns_each_goal_once_and_finishes_when_all_are_measured() {
@@ -94,5 +117,15 @@ mod tests {
         assert!(l.measured(8, [0.0; 4]));
         assert!(l.done());
         assert_eq!(l.journal().get(&9), Some(&PartState::Recirculated));
+    }
+
+    #[test]
+    fn a_rejected_part_counts_as_done_and_is_not_thrown_again() {
+        let mut l = ThrowList::repeat(G, 1);
+        assert_eq!(l.assign(1), Some(G));
+        assert!(l.rejected(1));
+        assert!(l.done());
+        assert_eq!(l.assign(1), None);
+        assert!(!l.rejected(2));
     }
 }

@@ -1,0 +1,142 @@
+//! `throwcell-scheduler`: for each part on `conveyor/part` it chooses the goal (here: a fixed
+//! list of throws) and sends `plan/request`; it follows `plan/trajectory` and `throw/outcome`
+//! to keep the journal of every part.
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+use throwcell_bus::topics::{
+    CellStatus, ConveyorPart, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, ThrowOutcome,
+};
+use throwcell_bus::{Bus, BusError};
+use throwcell_config::CellConfig;
+use throwcell_model::Goal;
+use throwcell_schedule::ThrowList;
+
+#[derive(Parser)]
+#[command(name = "throwcell-scheduler", version, about = "Assigns parts to goals")]
+struct Args {
+    /// The cell's bus name (overrides bus.cell).
+    #[arg(long)]
+    cell: Option<String>,
+    /// Cell configuration (TOML); without it, the built-in paper cell.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Write JSON-lines logs here.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// The goal of every throw: x (m), y (m), φ (degrees), ẏ (m/s).
+    #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
+          value_parser = finite_f64, required = true)]
+    goal: Vec<f64>,
+    /// Number of throws.
+    #[arg(long, default_value_t = 1)]
+    throws: usize,
+}
+
+fn finite_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a finite number")),
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if let Err(e) = throwcell_telemetry::init("scheduler", args.log.as_deref()) {
+        eprintln!("throwcell-scheduler: {e}");
+        return ExitCode::from(2);
+    }
+    let config = match CellConfig::load(args.config.as_deref()) {
+        Ok(c) => c,
+        Err(message) => {
+            tracing::error!(%message, "bad configuration");
+            return ExitCode::from(2);
+        }
+    };
+    let goal = Goal {
+        x: args.goal[0],
+        y: args.goal[1],
+        phi: args.goal[2].to_radians(),
+        y_dot: args.goal[3],
+    };
+    let cell_name = args.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
+    match run(&config, &cell_name, ThrowList::repeat(goal, args.throws)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "scheduler stopped");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), BusError> {
+    let bus = Bus::open(cell_name, "scheduler")?;
+    let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
+    let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
+    let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
+    let requests = bus.publisher::<PlanRequest>()?;
+    let status = bus.publisher::<CellStatus>()?;
+    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "scheduler", ProcessState::Ready) {
+        status.send(&s)?;
+    }
+    tracing::info!(cell = cell_name, "scheduler ready");
+    let mut seq = 0;
+    let mut announced_done = false;
+    loop {
+        match parts.recv_timeout(Duration::from_millis(10)) {
+            Ok(Some(part)) => match list.assign(part.part_id) {
+                Some(goal) => {
+                    seq += 1;
+                    let request = PlanRequest {
+                        header: Header::new(seq, part.header.time_ns, part.part_id),
+                        part_id: part.part_id,
+                        goal: [goal.x, goal.y, goal.phi, goal.y_dot],
+                        goal_time_ns: 0,
+                    };
+                    requests.send(&request)?;
+                    tracing::info!(
+                        part = part.part_id,
+                        x = goal.x,
+                        y = goal.y,
+                        phi_deg = goal.phi.to_degrees(),
+                        y_dot = goal.y_dot,
+                        "part assigned"
+                    );
+                }
+                None => tracing::info!(part = part.part_id, "no throw left for this part: recirculated"),
+            },
+            Ok(None) => {}
+            Err(BusError::StopRequested) => break,
+            Err(e) => return Err(e),
+        }
+        while let Some(plan) = plans.try_recv()? {
+            if plan.status() != Some(PlanStatus::Planned) && list.rejected(plan.part_id) {
+                tracing::warn!(
+                    part = plan.part_id,
+                    status = plan.status,
+                    kind = plan.error_kind,
+                    "part rejected: no plan"
+                );
+            }
+        }
+        while let Some(o) = outcomes.try_recv()? {
+            if !list.measured(o.header.throw_id, o.z) {
+                tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
+            }
+        }
+        if list.done() && !announced_done {
+            announced_done = true;
+            tracing::info!(
+                event = "schedule_done",
+                parts = list.journal().len(),
+                "every throw measured"
+            );
+        }
+    }
+    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "scheduler", ProcessState::Stopping) {
+        let _ = status.send(&s);
+    }
+    Ok(())
+}

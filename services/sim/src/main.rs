@@ -1,0 +1,86 @@
+//! `throwcell-sim`: stands where the arm, the camera and the conveyor would. Each tick it
+//! publishes `arm/state`, takes the servo's `arm/command` for that tick (lock-step: it waits
+//! for it; real-time: until the tick's deadline, else the previous command holds and a miss is
+//! counted) and steps the plant. It places parts on the arm when `arm/load` asks, publishes
+//! the camera's `camera/markers` while a part flies, announces parts on `conveyor/part`, and
+//! reports where each part truly landed on `cell/landing`.
+
+mod cell;
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use throwcell_config::CellConfig;
+use throwcell_plant::PlantParams;
+
+#[derive(Parser)]
+#[command(name = "throwcell-sim", version, about = "The simulated throwing cell")]
+struct Args {
+    /// The cell's bus name (overrides bus.cell).
+    #[arg(long)]
+    cell: Option<String>,
+    /// Cell configuration (TOML); its `[sim]` section describes the plant.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Write JSON-lines logs here.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Step on a 1 kHz wall clock instead of lock-step with the servo.
+    #[arg(long)]
+    realtime: bool,
+    /// Random seed of the plant's noise (overrides sim.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Parts the conveyor brings, one after the other.
+    #[arg(long, default_value_t = 1)]
+    parts: u64,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if let Err(e) = throwcell_telemetry::init("sim", args.log.as_deref()) {
+        eprintln!("throwcell-sim: {e}");
+        return ExitCode::from(2);
+    }
+    let config = match CellConfig::load(args.config.as_deref()) {
+        Ok(c) => c,
+        Err(message) => {
+            tracing::error!(%message, "bad configuration");
+            return ExitCode::from(2);
+        }
+    };
+    let params = match plant_params(&config, args.seed) {
+        Ok(p) => p,
+        Err(message) => {
+            tracing::error!(%message, "bad [sim] configuration");
+            return ExitCode::from(2);
+        }
+    };
+    let cell_name = args.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
+    let options = cell::Options {
+        realtime: args.realtime,
+        parts: args.parts,
+        home: config.servo.home,
+        wait: config.bus.wait,
+    };
+    match cell::run(&cell_name, params, options) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "simulator stopped");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// The plant's parameters: the `[sim]` section, the part's markers from `[part]`, the seed.
+fn plant_params(config: &CellConfig, seed: Option<u64>) -> Result<PlantParams, String> {
+    let mut params: PlantParams = toml::Value::Table(config.sim.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("sim: {e}"))?;
+    params.camera.markers = config.part.markers.clone();
+    if let Some(s) = seed {
+        params.seed = s;
+    }
+    params.validate().map_err(|e| format!("sim: {e}"))?;
+    Ok(params)
+}

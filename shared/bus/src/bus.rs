@@ -1,0 +1,171 @@
+//! A process's membership in one cell's bus: an iceoryx2 node whose configuration is built in
+//! code from the cell's name.
+
+use core::time::Duration;
+
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use crate::{stop, BusError, Publisher, Subscriber, Topic, WaitStrategy};
+
+/// Subscribers a topic admits at once: the cell's own plus at least 4 tools listening in.
+pub const MAX_SUBSCRIBERS: usize = 12;
+/// Nodes (processes, or buses within one process) that may open a topic at once.
+pub const MAX_NODES: usize = 32;
+/// Longest cell name, bytes: keeps iceoryx2's socket paths within the system's limit.
+pub const MAX_CELL_NAME_LEN: usize = 24;
+/// How long a publisher of a lossless topic waits for a full subscriber before that subscriber
+/// misses the sample and [`Publisher::send`] reports [`BusError::Undelivered`].
+pub const DELIVERY_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// Event id a new publisher's notifier sends, so that sleeping subscribers attach to it.
+const NOTIFIER_CREATED: usize = 1;
+
+/// One process's node on the bus of one cell.
+///
+/// Every file iceoryx2 makes for the bus (shared memory, sockets, node records) starts with the
+/// prefix `tc_<cell>_`, so two cells on one host never see each other. Resources left by
+/// processes that died are cleaned up when a node is created, when a topic is opened and when a
+/// node goes away.
+#[derive(Debug)]
+pub struct Bus {
+    node: Node<ipc::Service>,
+    cell: String,
+}
+
+impl Bus {
+    /// Joins the bus of cell `cell` (1–24 of `A–Z a–z 0–9 -`) as node `node_name` (not empty).
+    ///
+    /// The iceoryx2 configuration is built here, so no configuration file is looked up (and no
+    /// warning about a missing one is printed). Installs iceoryx2's SIGINT/SIGTERM handler: see
+    /// [`stop_requested`](crate::stop_requested).
+    pub fn open(cell: &str, node_name: &str) -> Result<Bus, BusError> {
+        let config = config_for(cell)?;
+        let invalid_name = || BusError::InvalidNodeName(node_name.to_owned());
+        if node_name.is_empty() {
+            return Err(invalid_name());
+        }
+        let name = NodeName::new(node_name).map_err(|_| invalid_name())?;
+        stop::install_handler();
+        let node = NodeBuilder::new()
+            .name(&name)
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<ipc::Service>()
+            .map_err(BusError::Node)?;
+        Ok(Bus {
+            node,
+            cell: cell.to_owned(),
+        })
+    }
+
+    /// The cell's name this bus belongs to.
+    pub fn cell(&self) -> &str {
+        &self.cell
+    }
+
+    /// This node's name.
+    pub fn node_name(&self) -> &str {
+        self.node.name().as_str()
+    }
+
+    /// Whether SIGINT or SIGTERM asked this process to stop; see
+    /// [`stop_requested`](crate::stop_requested).
+    pub fn stop_requested(&self) -> bool {
+        stop::stop_requested()
+    }
+
+    /// A publisher on topic `T`; it wakes blocking subscribers after every send.
+    pub fn publisher<T: Topic>(&self) -> Result<Publisher<T>, BusError> {
+        Publisher::new(self.topic::<T>()?, &self.wake_event::<T>()?)
+    }
+
+    /// A subscriber on topic `T` that waits with `strategy`. It receives the topic's recent
+    /// samples sent before it connected (lossless topics: up to 16, others: the newest), once a
+    /// publisher sends again or calls [`Publisher::update_connections`].
+    pub fn subscriber<T: Topic>(&self, strategy: WaitStrategy) -> Result<Subscriber<T>, BusError> {
+        let event = match strategy.blocks() {
+            true => Some(self.wake_event::<T>()?),
+            false => None,
+        };
+        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy)
+    }
+
+    /// Opens (or creates) the publish-subscribe service of `T` with its delivery settings.
+    fn topic<T: Topic>(&self) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, BusError> {
+        let name = ServiceName::new(T::NAME).map_err(|_| BusError::InvalidTopic(T::NAME.to_owned()))?;
+        let delivery = T::DELIVERY;
+        self.node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .enable_safe_overflow(delivery.overwrites())
+            .subscriber_max_buffer_size(delivery.buffer())
+            .history_size(delivery.history())
+            .subscriber_max_borrowed_samples(2)
+            .max_publishers(T::MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|source| BusError::OpenTopic { topic: T::NAME, source })
+    }
+
+    /// Opens (or creates) the wake-up event service `<topic>/event` of `T`.
+    fn wake_event<T: Topic>(&self) -> Result<event::PortFactory<ipc::Service>, BusError> {
+        let event_name = format!("{}/event", T::NAME);
+        let name = ServiceName::new(&event_name).map_err(|_| BusError::InvalidTopic(event_name.clone()))?;
+        self.node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(T::MAX_PUBLISHERS)
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .notifier_created_event(EventId::new(NOTIFIER_CREATED))
+            .open_or_create()
+            .map_err(|source| BusError::OpenEvent { topic: T::NAME, source })
+    }
+}
+
+/// The iceoryx2 configuration of cell `cell`: defaults, the cell's file prefix and cleanup of
+/// dead nodes everywhere.
+pub(crate) fn config_for(cell: &str) -> Result<Config, BusError> {
+    let invalid = |why| BusError::InvalidPrefix {
+        name: cell.to_owned(),
+        why,
+    };
+    if cell.is_empty() || cell.len() > MAX_CELL_NAME_LEN {
+        return Err(invalid("needs 1 to 24 characters"));
+    }
+    // No '_': it ends the cell name in the prefix, so no cell's prefix starts another's.
+    if !cell.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-') {
+        return Err(invalid("allowed are A-Z, a-z, 0-9 and '-'"));
+    }
+    let mut config = Config::default();
+    config.global.prefix =
+        FileName::new(format!("tc_{cell}_").as_bytes()).map_err(|_| invalid("iceoryx2 refuses it as file prefix"))?;
+    config.global.node.cleanup_dead_nodes_on_creation = true;
+    config.global.node.cleanup_dead_nodes_on_destruction = true;
+    config.global.service.cleanup_dead_nodes_on_open = true;
+    Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cell_names_are_checked() {
+        assert!(config_for("cell-A1").is_ok());
+        for bad in ["", "a/b", "a b", "a_b", "ä", &"x".repeat(25)] {
+            assert!(
+                matches!(config_for(bad), Err(BusError::InvalidPrefix { .. })),
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn prefix_carries_the_cell_name() {
+        let config = config_for("north").unwrap();
+        assert_eq!(config.global.prefix.as_bytes(), b"tc_north_");
+    }
+}

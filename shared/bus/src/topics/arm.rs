@@ -1,0 +1,99 @@
+//! `arm/state` (simulator → servo) and `arm/command` (servo → simulator): the lock-step pair.
+
+use iceoryx2::prelude::*;
+
+use super::{topic, Header};
+use crate::topic::{check_at_most, check_finite};
+use crate::{Delivery, SampleError};
+
+/// The joint's state at one servo tick. Topic `arm/state`, may drop old samples.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("throwcell::ArmState")]
+pub struct ArmState {
+    pub header: Header,
+    /// Servo tick the state belongs to (the command for this tick answers it).
+    pub tick: u64,
+    /// Joint angle θ, rad.
+    pub theta: f64,
+    /// Joint velocity θ̇, rad/s.
+    pub theta_dot: f64,
+    /// Torque acting on the joint during the last tick, N·m.
+    pub tau_applied: f64,
+}
+
+const _: () = assert!(size_of::<ArmState>() == 56);
+topic!(ArmState, "arm/state", Delivery::LatestWins);
+
+impl ArmState {
+    fn check(&self) -> Result<(), SampleError> {
+        check_finite("arm/state", "theta", &[self.theta])?;
+        check_finite("arm/state", "theta_dot", &[self.theta_dot])?;
+        check_finite("arm/state", "tau_applied", &[self.tau_applied])
+    }
+}
+
+/// What the servo does with the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ArmMode {
+    /// Idle: hold the current angle.
+    Hold = 0,
+    /// Track the planned trajectory up to release.
+    Tracking = 1,
+    /// Brake after release.
+    Braking = 2,
+    /// Return to the start angle θ_0.
+    Returning = 3,
+    /// Safe stop: brake at the torque limit and stay there.
+    SafeStop = 4,
+}
+
+impl ArmMode {
+    /// The mode for its wire code, `None` for an unknown code.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(ArmMode::Hold),
+            1 => Some(ArmMode::Tracking),
+            2 => Some(ArmMode::Braking),
+            3 => Some(ArmMode::Returning),
+            4 => Some(ArmMode::SafeStop),
+            _ => None,
+        }
+    }
+
+    /// The wire code.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+/// The torque to apply during one servo tick. Topic `arm/command`, may drop old samples.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("throwcell::ArmCommand")]
+pub struct ArmCommand {
+    pub header: Header,
+    /// The tick of the [`ArmState`] this command answers.
+    pub tick: u64,
+    /// Commanded joint torque, N·m.
+    pub tau: f64,
+    /// [`ArmMode`] code: 0 hold, 1 tracking, 2 braking, 3 returning, 4 safe stop.
+    pub mode: u32,
+    pub _pad: u32,
+}
+
+const _: () = assert!(size_of::<ArmCommand>() == 48);
+topic!(ArmCommand, "arm/command", Delivery::LatestWins);
+
+impl ArmCommand {
+    /// The command's mode, `None` when the code is unknown.
+    pub const fn mode(&self) -> Option<ArmMode> {
+        ArmMode::from_code(self.mode)
+    }
+
+    fn check(&self) -> Result<(), SampleError> {
+        check_finite("arm/command", "tau", &[self.tau])?;
+        check_at_most("arm/command", "mode", self.mode, 4, "0..=4")
+    }
+}

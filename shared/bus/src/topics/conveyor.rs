@@ -1,0 +1,30 @@
+//! `conveyor/part`: a part arrived at the pick position.
+
+use iceoryx2::prelude::*;
+
+use super::{topic, Header};
+use crate::{Delivery, SampleError};
+
+/// A part ready to be thrown. Topic `conveyor/part`, never dropped.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("throwcell::ConveyorPart")]
+pub struct ConveyorPart {
+    pub header: Header,
+    /// The part's id, unique within a run.
+    pub part_id: u64,
+    /// The part's kind, an index into the cell's part list.
+    pub kind: u32,
+    pub _pad: u32,
+}
+
+const _: () = assert!(size_of::<ConveyorPart>() == 40);
+topic!(ConveyorPart, "conveyor/part", Delivery::Lossless);
+
+impl ConveyorPart {
+    /// Every value of every field is acceptable on the wire; whether `kind` names a configured
+    /// part is the receiver's question.
+    fn check(&self) -> Result<(), SampleError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,71 @@
+//! One `#[repr(C)]`, fixed-size sample type per topic.
+//!
+//! Units are SI (m, rad, s, N·m) unless a field says otherwise; times on the bus are the cell
+//! clock in ns (the simulated time when the simulator runs in lock-step). Padding is explicit
+//! (`_pad` fields, always 0), and each size is checked at compile time so that a change of layout
+//! cannot go unnoticed by the other processes.
+
+mod arm;
+mod camera;
+mod conveyor;
+mod landing;
+mod outcome;
+mod plan;
+mod status;
+mod throw;
+
+pub use arm::{ArmCommand, ArmMode, ArmState};
+pub use camera::{CameraMarkers, MAX_MARKERS};
+pub use conveyor::ConveyorPart;
+pub use landing::CellLanding;
+pub use outcome::{ThrowOutcome, ThrowStatus};
+pub use plan::{PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_SEGMENTS};
+pub use status::{CellStatus, ProcessState, PROCESS_NAME_LEN};
+pub use throw::{ArmLoad, ThrowStarted};
+
+use iceoryx2::prelude::*;
+
+/// The header every sample starts with.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("throwcell::Header")]
+pub struct Header {
+    /// Sequence number, counted by the publisher per topic (starts at 0 or 1, +1 per sample).
+    pub seq: u64,
+    /// Cell clock when the sample was made, ns.
+    pub time_ns: u64,
+    /// The throw the sample belongs to; 0 when it belongs to none.
+    pub throw_id: u64,
+}
+
+impl Header {
+    /// A header with the given sequence number, cell time (ns) and throw.
+    pub const fn new(seq: u64, time_ns: u64, throw_id: u64) -> Self {
+        Header { seq, time_ns, throw_id }
+    }
+}
+
+const _: () = assert!(size_of::<Header>() == 24);
+
+/// Implements [`Topic`](crate::Topic) for a sample type with a `header` field.
+macro_rules! topic {
+    ($ty:ty, $name:literal, $delivery:expr) => {
+        topic!($ty, $name, $delivery, 4);
+    };
+    ($ty:ty, $name:literal, $delivery:expr, $publishers:expr) => {
+        impl $crate::Topic for $ty {
+            const NAME: &'static str = $name;
+            const DELIVERY: $crate::Delivery = $delivery;
+            const MAX_PUBLISHERS: usize = $publishers;
+
+            fn header(&self) -> &$crate::topics::Header {
+                &self.header
+            }
+
+            fn validate(&self) -> Result<(), $crate::SampleError> {
+                self.check()
+            }
+        }
+    };
+}
+pub(crate) use topic;

@@ -1,0 +1,80 @@
+//! `throw/outcome` (vision → learning): the state z measured from the camera for one throw.
+
+use iceoryx2::prelude::*;
+
+use super::{topic, Header};
+use crate::topic::{check_at_most, check_finite};
+use crate::{Delivery, SampleError};
+
+/// How the measurement of a throw ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ThrowStatus {
+    /// The flight was fitted; `z` and the residuals are valid.
+    Fitted = 0,
+    /// Too few marker frames to fit the flight.
+    TooFewSamples = 1,
+    /// The fit did not converge.
+    FitFailed = 2,
+}
+
+impl ThrowStatus {
+    /// The status for its wire code, `None` for an unknown code.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(ThrowStatus::Fitted),
+            1 => Some(ThrowStatus::TooFewSamples),
+            2 => Some(ThrowStatus::FitFailed),
+            _ => None,
+        }
+    }
+
+    /// The wire code.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+/// The measured outcome of one throw. Topic `throw/outcome`, never dropped.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("throwcell::ThrowOutcome")]
+pub struct ThrowOutcome {
+    pub header: Header,
+    /// Measured z = (x m, y m, φ rad, ẏ m/s) at the goal time.
+    pub z: [f64; 4],
+    /// RMS position residual of the flight fit, m.
+    pub residual_pos: f64,
+    /// RMS angle residual of the flight fit, rad.
+    pub residual_phi: f64,
+    /// Marker frames the fit used.
+    pub samples: u32,
+    /// [`ThrowStatus`] code: 0 fitted, 1 too few samples, 2 fit failed.
+    pub status: u32,
+}
+
+const _: () = assert!(size_of::<ThrowOutcome>() == 80);
+topic!(ThrowOutcome, "throw/outcome", Delivery::Lossless);
+
+impl ThrowOutcome {
+    /// The outcome's status, `None` when the code is unknown.
+    pub const fn status(&self) -> Option<ThrowStatus> {
+        ThrowStatus::from_code(self.status)
+    }
+
+    /// The measured z when the flight was fitted and every value is finite.
+    pub fn fitted_z(&self) -> Option<[f64; 4]> {
+        (self.status() == Some(ThrowStatus::Fitted) && self.check().is_ok()).then_some(self.z)
+    }
+
+    /// A failed measurement may leave `z` and the residuals unset (NaN); a fitted one may not.
+    fn check(&self) -> Result<(), SampleError> {
+        check_at_most("throw/outcome", "status", self.status, 2, "0..=2")?;
+        if self.status == ThrowStatus::Fitted.code() {
+            check_finite("throw/outcome", "z", &self.z)?;
+            check_finite("throw/outcome", "residual_pos", &[self.residual_pos])?;
+            check_finite("throw/outcome", "residual_phi", &[self.residual_phi])?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,98 @@
+//! `cell/status`: each process of the cell announces when it is starting, ready and stopping.
+
+use iceoryx2::prelude::*;
+
+use super::{topic, Header};
+use crate::topic::check_at_most;
+use crate::{Delivery, SampleError};
+
+/// Bytes of a process name (UTF-8, padded with NUL).
+pub const PROCESS_NAME_LEN: usize = 16;
+
+/// The life cycle of a process on the bus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum ProcessState {
+    /// Opening its ports.
+    Starting = 0,
+    /// All ports open; the process takes samples.
+    Ready = 1,
+    /// Shutting down; it takes no more samples.
+    Stopping = 2,
+}
+
+impl ProcessState {
+    /// The state for its wire code, `None` for an unknown code.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(ProcessState::Starting),
+            1 => Some(ProcessState::Ready),
+            2 => Some(ProcessState::Stopping),
+            _ => None,
+        }
+    }
+
+    /// The wire code.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+/// One process's announcement. Topic `cell/status`, keeps the newest samples; every process of
+/// the cell may publish it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("throwcell::CellStatus")]
+pub struct CellStatus {
+    pub header: Header,
+    /// The process's name, UTF-8 padded with NUL bytes.
+    pub process: [u8; PROCESS_NAME_LEN],
+    /// [`ProcessState`] code: 0 starting, 1 ready, 2 stopping.
+    pub state: u32,
+    pub _pad: u32,
+}
+
+const _: () = assert!(size_of::<CellStatus>() == 48);
+topic!(CellStatus, "cell/status", Delivery::LatestWins, 16);
+
+impl CellStatus {
+    /// The announcement of `process` (at most 16 bytes of UTF-8) in `state`; `None` when the
+    /// name is empty or too long.
+    pub fn new(header: Header, process: &str, state: ProcessState) -> Option<Self> {
+        let bytes = process.as_bytes();
+        if bytes.is_empty() || bytes.len() > PROCESS_NAME_LEN || bytes.contains(&0) {
+            return None;
+        }
+        let mut name = [0u8; PROCESS_NAME_LEN];
+        name[..bytes.len()].copy_from_slice(bytes);
+        Some(CellStatus {
+            header,
+            process: name,
+            state: state.code(),
+            _pad: 0,
+        })
+    }
+
+    /// The process's name, `None` when the bytes are not UTF-8.
+    pub fn process_name(&self) -> Option<&str> {
+        let end = self.process.iter().position(|&b| b == 0).unwrap_or(PROCESS_NAME_LEN);
+        core::str::from_utf8(&self.process[..end]).ok()
+    }
+
+    /// The announced state, `None` when the code is unknown.
+    pub const fn state(&self) -> Option<ProcessState> {
+        ProcessState::from_code(self.state)
+    }
+
+    fn check(&self) -> Result<(), SampleError> {
+        check_at_most("cell/status", "state", self.state, 2, "0..=2")?;
+        match self.process_name() {
+            Some(name) if !name.is_empty() => Ok(()),
+            _ => Err(SampleError::Invalid {
+                topic: "cell/status",
+                field: "process",
+                why: "is empty or not UTF-8",
+            }),
+        }
+    }
+}
