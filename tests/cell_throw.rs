@@ -1,0 +1,215 @@
+//! End to end: the five processes on a real iceoryx2 bus, started by the launcher, throw parts
+//! at the paper's goal in the simulated cell; the camera fit measures each flight. Checks the
+//! run directory contract, that the measurement agrees with the simulator's ground truth, and
+//! that nothing is left behind.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Builds the cell's executables (cargo test builds only the test harnesses of other packages).
+fn launcher() -> PathBuf {
+    let status = Command::new(env!("CARGO"))
+        .args(["build", "--release", "--quiet", "--workspace", "--bins"])
+        .current_dir(root())
+        .status()
+        .expect("cargo runs");
+    assert!(status.success(), "building the cell's processes failed");
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target"));
+    target.join("release/throwcell-launch")
+}
+
+fn run_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("throwcell-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn pids(dir: &Path) -> Vec<i32> {
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
+    v.as_object()
+        .unwrap()
+        .values()
+        .map(|p| p.as_i64().unwrap() as i32)
+        .collect()
+}
+
+fn alive(pid: i32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+        && std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
+}
+
+#[test]
+fn three_throws_are_measured_and_agree_with_the_truth() {
+    let dir = run_dir("throw");
+    let child = Command::new(launcher())
+        .args([
+            "--scenario",
+            "throw",
+            "--goal",
+            "0",
+            "0.4",
+            "150",
+            "0",
+            "--throws",
+            "3",
+            "--seed",
+            "3",
+        ])
+        .arg("--config")
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The launcher names its bus after itself: throwcell-<pid>, files tc_throwcell-<pid>_….
+    let cell_files = format!("tc_throwcell-{}_", child.id());
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        stdout.lines().last().map(str::trim),
+        Some(dir.to_str().unwrap()),
+        "the last line is the run directory"
+    );
+
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "throw");
+    assert_eq!(summary["mode"], "lockstep");
+    assert_eq!(summary["seed"], 3);
+    let throws = summary["throws"].as_array().unwrap();
+    assert_eq!(throws.len(), 3);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("outcomes.jsonl"))
+            .unwrap()
+            .lines()
+            .count(),
+        3
+    );
+    for t in throws {
+        for key in [
+            "part",
+            "goal",
+            "virtual_goal",
+            "measured",
+            "truth",
+            "measured_error",
+            "true_error",
+            "fit_error",
+        ] {
+            assert!(!t[key].is_null(), "{key} missing in {t}");
+        }
+        // The camera fit agrees with the simulator's truth: the camera's 1 mm calibration
+        // offset in x and y, noise averaged out.
+        let fit = &t["fit_error"];
+        assert!(fit["pos_mm"].as_f64().unwrap() < 3.0, "{fit}");
+        assert!(fit["phi_deg"].as_f64().unwrap() < 0.5, "{fit}");
+        assert!(fit["vy_mps"].as_f64().unwrap() < 0.01, "{fit}");
+        // The plan of the ideal model misses in orientation by tens of degrees (the release
+        // drags the part's spin); position and speed are close.
+        let err = &t["true_error"];
+        assert!(err["pos_mm"].as_f64().unwrap() < 50.0, "{err}");
+        assert!(err["phi_deg"].as_f64().unwrap() > 10.0, "{err}");
+        assert!(t["samples"].as_u64().unwrap() > 100);
+    }
+    assert_eq!(summary["parts"]["total"], 3);
+    assert!(summary["servo"]["ticks"].as_u64().unwrap() > 1000);
+    assert!(summary["planner_ms"]["max"].as_f64().unwrap() > 0.0);
+    for process in ["sim", "servo", "vision", "planner", "scheduler", "launch"] {
+        let log = std::fs::read_to_string(dir.join(format!("logs/{process}.jsonl"))).unwrap();
+        assert!(
+            log.lines().all(|l| serde_json::from_str::<Value>(l).is_ok()),
+            "{process}.jsonl holds JSON lines"
+        );
+        assert!(log.lines().count() >= 2, "{process} logged");
+    }
+    // Nothing left behind: every process ended, no shared memory of the cell remains.
+    for pid in pids(&dir) {
+        assert!(!alive(pid), "process {pid} still runs");
+    }
+    let leftovers: Vec<String> = std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    let ours: Vec<&String> = leftovers.iter().filter(|f| f.starts_with(&cell_files)).collect();
+    assert!(ours.is_empty(), "left in /dev/shm: {ours:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
+    let dir = run_dir("crash");
+    let mut child = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "150", "0", "--throws", "500"])
+        .arg("--config")
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way, then kill the servo.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let servo = loop {
+        let text = std::fs::read_to_string(dir.join("outcomes.jsonl")).unwrap_or_default();
+        if text.lines().count() >= 1 {
+            let v: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
+            break v["servo"].as_i64().unwrap() as i32;
+        }
+        assert!(std::time::Instant::now() < deadline, "the run never got going");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert!(Command::new("kill")
+        .args(["-9", &servo.to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(1), "the launcher reports the failed run");
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["completed"], false);
+    for pid in pids(&dir) {
+        assert!(!alive(pid), "process {pid} still runs");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_configuration_is_refused_before_anything_starts() {
+    let dir = run_dir("badconfig");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("bad.toml");
+    std::fs::write(&config, "[servo]\nkp = \"stiff\"\n").unwrap();
+    let out = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "150", "0", "--config"])
+        .arg(&config)
+        .arg("--run-dir")
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("kp"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!dir.join("run/pids.json").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
