@@ -36,8 +36,10 @@ impl std::error::Error for TelemetryError {}
 /// Starts logging for `process`: JSON lines to `log_file` if given, readable lines to stderr.
 pub fn init(process: &'static str, log_file: Option<&Path>) -> Result<(), TelemetryError> {
     let filter = || EnvFilter::try_from_env("THROWCELL_LOG").unwrap_or_else(|_| EnvFilter::new("info"));
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let stderr = fmt::layer()
         .with_writer(std::io::stderr)
+        .with_ansi(ansi)
         .with_target(false)
         .with_filter(filter());
     let json = match log_file {

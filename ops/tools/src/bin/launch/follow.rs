@@ -189,11 +189,19 @@ fn drive(
             tracing::error!("the scenario did not complete in time");
             break;
         }
-        drain(ports, &mut parts).map_err(|e| e.to_string())?;
+        match drain(ports, &mut parts) {
+            Ok(()) => {}
+            Err(throwcell_bus::BusError::StopRequested) => {
+                tracing::warn!("stopped by the operator");
+                break;
+            }
+            Err(e) => return Err(e.to_string()),
+        }
         for (id, p) in parts.iter_mut().filter(|(_, p)| p.complete() && !p.written) {
             p.written = true;
             let record = record(*id, p);
             log_result(&record);
+            println!("{}", describe(&record));
             let line = serde_json::to_string(&record).map_err(|e| e.to_string())?;
             writeln!(outcomes_file, "{line}").map_err(|e| e.to_string())?;
             records.push(record);
@@ -268,6 +276,26 @@ fn log_result(r: &ThrowRecord) {
         caught = r.caught,
         "throw result"
     );
+}
+
+/// One line for the operator.
+fn describe(r: &ThrowRecord) -> String {
+    let err = |e: Option<throwcell_ops::summary::ZError>| {
+        e.map_or("—".to_string(), |e| {
+            format!("{:.2} mm, {:.2}°, {:.4} m/s", e.pos_mm, e.phi_deg, e.vy_mps)
+        })
+    };
+    let place = match (r.planned_release.is_some(), r.nest) {
+        (false, _) => "rejected (no plan)".to_string(),
+        (true, Some(n)) => format!("nest {n}"),
+        (true, None) => "lost".to_string(),
+    };
+    format!(
+        "part {}: {place}; measured error {}; true error {}",
+        r.part,
+        err(r.measured_error),
+        err(r.true_error)
+    )
 }
 
 /// Numbers a process logged as `event = <event>`: the field `field` of each such line.
