@@ -11,6 +11,7 @@ use std::time::Instant;
 use throwcell_config::CellConfig;
 use throwcell_model::Goal;
 use throwcell_plan::{Objective, PlanError, Planner};
+use throwcell_process::finite_f64;
 
 #[derive(Parser)]
 #[command(
@@ -63,15 +64,6 @@ enum ObjectiveArg {
     Paper,
     /// The smallest normalised margin.
     MaxMin,
-}
-
-fn finite_f64(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("`{s}` is not a finite number"))
-    }
 }
 
 /// Exit codes: 0 planned, 1 internal failure, 2 bad input, 3 the goal is out of reach.

@@ -1,6 +1,5 @@
 //! The planner process: reads `plan/request`, plans, writes `plan/trajectory`.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{CellStatus, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
@@ -8,38 +7,18 @@ use throwcell_bus::{Bus, BusError, Publisher, Topic};
 use throwcell_config::CellConfig;
 use throwcell_model::Goal;
 use throwcell_plan::{Plan, PlanError, Planner};
+use throwcell_process::CommonArgs;
 
 #[derive(clap::Args)]
 pub struct ServeArgs {
-    /// The cell's bus name (overrides bus.cell).
-    #[arg(long)]
-    cell: Option<String>,
-    /// Cell configuration (TOML); without it, the built-in paper cell.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Write JSON-lines logs here.
-    #[arg(long)]
-    log: Option<PathBuf>,
+    #[command(flatten)]
+    common: CommonArgs,
 }
 
 pub fn run(args: ServeArgs) -> ExitCode {
-    if let Err(e) = throwcell_telemetry::init("planner", args.log.as_deref()) {
-        eprintln!("throwcell-planner: {e}");
-        return ExitCode::from(2);
-    }
-    let config = match CellConfig::load(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(message) => {
-            tracing::error!(%message, "bad configuration");
-            return ExitCode::from(2);
-        }
-    };
-    match serve(&config, args.cell.as_deref().unwrap_or(&config.bus.cell)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "planner stopped");
-            ExitCode::from(1)
-        }
+    match args.common.start("planner") {
+        Ok(s) => throwcell_process::finish("planner", serve(&s.config, &s.cell)),
+        Err(code) => code,
     }
 }
 

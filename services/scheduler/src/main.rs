@@ -3,7 +3,6 @@
 //! to keep the journal of every part.
 
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
@@ -12,20 +11,14 @@ use throwcell_bus::topics::{
 use throwcell_bus::{Bus, BusError};
 use throwcell_config::CellConfig;
 use throwcell_model::Goal;
+use throwcell_process::{finite_f64, CommonArgs};
 use throwcell_schedule::ThrowList;
 
 #[derive(Parser)]
 #[command(name = "throwcell-scheduler", version, about = "Assigns parts to goals")]
 struct Args {
-    /// The cell's bus name (overrides bus.cell).
-    #[arg(long)]
-    cell: Option<String>,
-    /// Cell configuration (TOML); without it, the built-in paper cell.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Write JSON-lines logs here.
-    #[arg(long)]
-    log: Option<PathBuf>,
+    #[command(flatten)]
+    common: CommonArgs,
     /// The goal of every throw: x (m), y (m), φ (degrees), ẏ (m/s).
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
           value_parser = finite_f64, required = true)]
@@ -35,39 +28,20 @@ struct Args {
     throws: usize,
 }
 
-fn finite_f64(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(format!("`{s}` is not a finite number")),
-    }
-}
-
 fn main() -> ExitCode {
     let args = Args::parse();
-    if let Err(e) = throwcell_telemetry::init("scheduler", args.log.as_deref()) {
-        eprintln!("throwcell-scheduler: {e}");
-        return ExitCode::from(2);
-    }
-    let config = match CellConfig::load(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(message) => {
-            tracing::error!(%message, "bad configuration");
-            return ExitCode::from(2);
-        }
-    };
     let goal = Goal {
         x: args.goal[0],
         y: args.goal[1],
         phi: args.goal[2].to_radians(),
         y_dot: args.goal[3],
     };
-    let cell_name = args.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
-    match run(&config, &cell_name, ThrowList::repeat(goal, args.throws)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "scheduler stopped");
-            ExitCode::from(1)
-        }
+    match args.common.start("scheduler") {
+        Ok(s) => throwcell_process::finish(
+            "scheduler",
+            run(&s.config, &s.cell, ThrowList::repeat(goal, args.throws)),
+        ),
+        Err(code) => code,
     }
 }
 

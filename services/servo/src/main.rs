@@ -6,51 +6,29 @@
 mod throws;
 
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use throwcell_bus::topics::{ArmCommand, ArmState, CellStatus, Header, PlanTrajectory, ProcessState};
+use throwcell_bus::topics::{ArmCommand, ArmMode, ArmState, CellStatus, Header, PlanTrajectory, ProcessState};
 use throwcell_bus::{Bus, BusError, Topic};
 use throwcell_config::CellConfig;
-use throwcell_control::Servo;
+use throwcell_control::{Mode, Servo};
+use throwcell_process::CommonArgs;
 
 #[derive(Parser)]
 #[command(name = "throwcell-servo", version, about = "The throwing arm's servo loop")]
 struct Args {
-    /// The cell's bus name (overrides bus.cell).
-    #[arg(long)]
-    cell: Option<String>,
-    /// Cell configuration (TOML); without it, the built-in paper cell.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Write JSON-lines logs here.
-    #[arg(long)]
-    log: Option<PathBuf>,
-    /// The arm runs on a wall clock: arm/state older than this many ticks is stale.
+    #[command(flatten)]
+    common: CommonArgs,
+    /// The arm runs on a wall clock: arm/state older than a few ticks is stale.
     #[arg(long)]
     realtime: bool,
 }
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    if let Err(e) = throwcell_telemetry::init("servo", args.log.as_deref()) {
-        eprintln!("throwcell-servo: {e}");
-        return ExitCode::from(2);
-    }
-    let config = match CellConfig::load(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(message) => {
-            tracing::error!(%message, "bad configuration");
-            return ExitCode::from(2);
-        }
-    };
-    let cell_name = args.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
-    match run(&config, &cell_name, args.realtime) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "servo stopped");
-            ExitCode::from(1)
-        }
+    match args.common.start("servo") {
+        Ok(s) => throwcell_process::finish("servo", run(&s.config, &s.cell, args.realtime)),
+        Err(code) => code,
     }
 }
 
@@ -97,7 +75,7 @@ fn serve(config: &CellConfig, cell: throwcell_model::Cell, cell_name: &str, real
                         header: Header::new(ticks, s.header.time_ns, 0),
                         tick: s.tick,
                         tau: c.tau,
-                        mode: c.mode as u32,
+                        mode: arm_mode(c.mode).code(),
                         _pad: 0,
                     })?;
                     last = Instant::now();
@@ -120,7 +98,7 @@ fn serve(config: &CellConfig, cell: throwcell_model::Cell, cell_name: &str, real
             header: Header::new(ticks, state.header.time_ns, throw_id),
             tick: state.tick,
             tau: c.tau,
-            mode: c.mode as u32,
+            mode: arm_mode(c.mode).code(),
             _pad: 0,
         })?;
         last_state = Some(state);
@@ -136,4 +114,15 @@ fn serve(config: &CellConfig, cell: throwcell_model::Cell, cell_name: &str, real
         let _ = status.send(&s);
     }
     Ok(())
+}
+
+/// The servo's mode as the bus spells it.
+fn arm_mode(m: Mode) -> ArmMode {
+    match m {
+        Mode::Holding => ArmMode::Hold,
+        Mode::Tracking => ArmMode::Tracking,
+        Mode::Braking => ArmMode::Braking,
+        Mode::Returning => ArmMode::Returning,
+        Mode::SafeStop => ArmMode::SafeStop,
+    }
 }

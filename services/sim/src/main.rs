@@ -8,23 +8,16 @@
 mod cell;
 
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_config::CellConfig;
 use throwcell_plant::PlantParams;
+use throwcell_process::CommonArgs;
 
 #[derive(Parser)]
 #[command(name = "throwcell-sim", version, about = "The simulated throwing cell")]
 struct Args {
-    /// The cell's bus name (overrides bus.cell).
-    #[arg(long)]
-    cell: Option<String>,
-    /// Cell configuration (TOML); its `[sim]` section describes the plant.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Write JSON-lines logs here.
-    #[arg(long)]
-    log: Option<PathBuf>,
+    #[command(flatten)]
+    common: CommonArgs,
     /// Step on a 1 kHz wall clock instead of lock-step with the servo.
     #[arg(long)]
     realtime: bool,
@@ -38,38 +31,25 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    if let Err(e) = throwcell_telemetry::init("sim", args.log.as_deref()) {
-        eprintln!("throwcell-sim: {e}");
-        return ExitCode::from(2);
-    }
-    let config = match CellConfig::load(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(message) => {
-            tracing::error!(%message, "bad configuration");
-            return ExitCode::from(2);
-        }
+    let started = match args.common.start("sim") {
+        Ok(s) => s,
+        Err(code) => return code,
     };
-    let params = match plant_params(&config, args.seed) {
+    let config = &started.config;
+    let params = match plant_params(config, args.seed) {
         Ok(p) => p,
         Err(message) => {
             tracing::error!(%message, "bad [sim] configuration");
-            return ExitCode::from(2);
+            return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
     };
-    let cell_name = args.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
     let options = cell::Options {
         realtime: args.realtime,
         parts: args.parts,
         home: config.servo.home,
         wait: config.bus.wait,
     };
-    match cell::run(&cell_name, params, options) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "simulator stopped");
-            ExitCode::from(1)
-        }
-    }
+    throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }
 
 /// The plant's parameters: the `[sim]` section, the part's markers from `[part]`, the seed.

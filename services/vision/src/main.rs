@@ -4,26 +4,19 @@
 
 use clap::Parser;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{CameraMarkers, CellStatus, Header, ProcessState, ThrowOutcome, ThrowStarted, ThrowStatus};
 use throwcell_bus::{Bus, BusError, Publisher, Topic};
 use throwcell_config::CellConfig;
 use throwcell_fit::{FitError, Flight};
+use throwcell_process::CommonArgs;
 
 #[derive(Parser)]
 #[command(name = "throwcell-vision", version, about = "Camera fitting of thrown parts")]
 struct Args {
-    /// The cell's bus name (overrides bus.cell).
-    #[arg(long)]
-    cell: Option<String>,
-    /// Cell configuration (TOML); without it, the built-in paper cell.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Write JSON-lines logs here.
-    #[arg(long)]
-    log: Option<PathBuf>,
+    #[command(flatten)]
+    common: CommonArgs,
 }
 
 /// Wall time without frames after which an open flight is fitted anyway.
@@ -36,25 +29,9 @@ struct Open {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    if let Err(e) = throwcell_telemetry::init("vision", args.log.as_deref()) {
-        eprintln!("throwcell-vision: {e}");
-        return ExitCode::from(2);
-    }
-    let config = match CellConfig::load(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(message) => {
-            tracing::error!(%message, "bad configuration");
-            return ExitCode::from(2);
-        }
-    };
-    let cell_name = args.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
-    match run(&config, &cell_name) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "vision stopped");
-            ExitCode::from(1)
-        }
+    match Args::parse().common.start("vision") {
+        Ok(s) => throwcell_process::finish("vision", run(&s.config, &s.cell)),
+        Err(code) => code,
     }
 }
 

@@ -11,6 +11,7 @@ use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_config::CellConfig;
+use throwcell_process::finite_f64;
 
 #[derive(Parser)]
 #[command(
@@ -41,13 +42,6 @@ pub struct Args {
     /// Where to write the run (default: runs/<time>-<scenario> under $THROWCELL_RUNS or ./runs).
     #[arg(long)]
     run_dir: Option<PathBuf>,
-}
-
-fn finite_f64(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(format!("`{s}` is not a finite number")),
-    }
 }
 
 fn main() -> ExitCode {

@@ -1,0 +1,86 @@
+//! # throwcell-process — how a throwcell process starts
+//!
+//! Every process of the cell takes `--cell NAME`, `--config FILE` and `--log FILE`
+//! ([`CommonArgs`], flattened into its own arguments), starts logging and reads the cell
+//! configuration ([`CommonArgs::start`]). Bad input ends the process with exit code 2 and a
+//! message naming the file and the field.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use throwcell_config::CellConfig;
+
+/// Exit code of a process given bad input (arguments, configuration).
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// The arguments every process of the cell takes.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CommonArgs {
+    /// The cell's bus name (overrides bus.cell).
+    #[arg(long)]
+    pub cell: Option<String>,
+    /// Cell configuration (TOML); without it, the built-in paper cell.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write JSON-lines logs here.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+}
+
+/// A started process: its configuration and the name of its cell's bus.
+pub struct Started {
+    pub config: CellConfig,
+    pub cell: String,
+}
+
+impl CommonArgs {
+    /// Starts logging as `process` and reads the configuration; on failure, the exit code.
+    pub fn start(&self, process: &'static str) -> Result<Started, ExitCode> {
+        if let Err(e) = throwcell_telemetry::init(process, self.log.as_deref()) {
+            eprintln!("throwcell-{process}: {e}");
+            return Err(ExitCode::from(EXIT_BAD_INPUT));
+        }
+        match CellConfig::load(self.config.as_deref()) {
+            Ok(config) => {
+                let cell = self.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
+                Ok(Started { config, cell })
+            }
+            Err(message) => {
+                tracing::error!(%message, "bad configuration");
+                Err(ExitCode::from(EXIT_BAD_INPUT))
+            }
+        }
+    }
+}
+
+/// Ends a process whose work returned `result`: 0, or 1 with the error logged.
+pub fn finish<E: std::fmt::Display>(process: &str, result: Result<(), E>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "{process} stopped");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// A clap value parser for finite numbers: NaN and infinities are bad input.
+pub fn finite_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("`{s}` is not a finite number")),
+        Err(_) => Err(format!("`{s}` is not a number")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finite_numbers_only() {
+        assert_eq!(finite_f64("-0.25"), Ok(-0.25));
+        assert!(finite_f64("nan").unwrap_err().contains("finite"));
+        assert!(finite_f64("inf").is_err());
+        assert!(finite_f64("x").unwrap_err().contains("not a number"));
+    }
+}
