@@ -213,3 +213,30 @@ fn bad_configuration_is_refused_before_anything_starts() {
     assert!(!dir.join("run/pids.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
+    let dir = run_dir("realtime");
+    let started = std::time::Instant::now();
+    let out = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "150", "0", "--throws", "1", "--realtime"])
+        .arg("--config")
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["mode"], "realtime");
+    let ticks = summary["servo"]["ticks"].as_u64().unwrap();
+    // A throw, its braking and the return home take over a second of cell time; on a 1 kHz
+    // wall clock that is over a second of real time too.
+    assert!(ticks > 1000, "{ticks} ticks");
+    assert!(
+        started.elapsed().as_secs_f64() > ticks as f64 * 1e-3 * 0.9,
+        "ran faster than the wall clock"
+    );
+    assert!(summary["servo"]["deadline_misses"].is_u64());
+    let _ = std::fs::remove_dir_all(&dir);
+}
