@@ -4,15 +4,19 @@ use crate::limits::guard;
 use crate::reference::{MinJerk, ThrowReference};
 use throwcell_model::{grasp, Cell};
 
-/// What the servo is doing; sent with every command.
+/// What the servo is doing; returned with every command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
 pub enum Mode {
-    Holding = 0,
-    Tracking = 1,
-    Braking = 2,
-    Returning = 3,
-    SafeStop = 4,
+    /// Holding an angle at rest.
+    Holding,
+    /// Following the plan up to release.
+    Tracking,
+    /// Braking after release.
+    Braking,
+    /// Moving on a minimum-jerk path (home, or to a plan's start).
+    Returning,
+    /// Braking to rest after bad or stale input.
+    SafeStop,
 }
 
 /// Gains and behaviour, with their defaults (the `[servo]` section of the cell configuration).
