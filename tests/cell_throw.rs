@@ -217,8 +217,9 @@ fn bad_configuration_is_refused_before_anything_starts() {
 #[test]
 fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let dir = run_dir("realtime");
+    let exe = launcher();
     let started = std::time::Instant::now();
-    let out = Command::new(launcher())
+    let out = Command::new(exe)
         .args(["--goal", "0", "0.4", "150", "0", "--throws", "1", "--realtime"])
         .arg("--config")
         .arg(root().join("ops/cell.toml"))

@@ -38,7 +38,10 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
     loop {
         let request = match requests.recv_timeout(Duration::from_millis(200)) {
             Ok(Some(r)) => r,
-            Ok(None) => continue,
+            Ok(None) => {
+                plans.update_connections().map_err(|e| e.to_string())?;
+                continue;
+            }
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e.to_string()),
         };

@@ -81,7 +81,7 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
                 }
                 None => tracing::info!(part = part.part_id, "no throw left for this part: recirculated"),
             },
-            Ok(None) => {}
+            Ok(None) => requests.update_connections()?,
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
         }

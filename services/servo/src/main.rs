@@ -94,6 +94,9 @@ fn serve(config: &CellConfig, cell: throwcell_model::Cell, cell_name: &str, real
         let throw_id = throws.step(&mut servo, now, &state)?;
         let c = servo.update(now, state.theta, state.theta_dot);
         ticks += 1;
+        if ticks % 64 == 0 {
+            throws.update_connections()?;
+        }
         commands.send(&ArmCommand {
             header: Header::new(ticks, state.header.time_ns, throw_id),
             tick: state.tick,

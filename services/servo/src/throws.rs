@@ -63,6 +63,12 @@ impl Throws {
         self.queue.push_back(plan);
     }
 
+    /// Offers recent samples to peers that connected late.
+    pub fn update_connections(&self) -> Result<(), BusError> {
+        self.loads.update_connections()?;
+        self.started.update_connections()
+    }
+
     /// Advances the throw at cell time `now`; returns the id of the throw in progress (0: none).
     pub fn step(&mut self, servo: &mut Servo, now: f64, state: &ArmState) -> Result<u64, BusError> {
         let stage = std::mem::replace(&mut self.stage, Stage::Idle);

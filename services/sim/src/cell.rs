@@ -16,6 +16,9 @@ pub struct Options {
     pub wait: WaitStrategy,
 }
 
+/// Ticks between offers of recent samples to late subscribers.
+const CONNECT_EVERY: u64 = 64;
+
 /// A part that has not been thrown for this long (cell time) is taken off the line, s.
 const UNTHROWN: f64 = 5.0;
 
@@ -86,14 +89,21 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         }
         tick += 1;
         let reading = plant.arm();
-        states.send(&ArmState {
+        let state = ArmState {
             header: Header::new(tick, ns(now), current.as_ref().map_or(0, |c| c.id)),
             tick,
             theta: reading.theta,
             theta_dot: reading.theta_dot,
             tau_applied: reading.tau_applied,
-        })?;
-        match wait_command(&commands, tick, o, next_tick + period, &bus)? {
+        };
+        states.send(&state)?;
+        if tick % CONNECT_EVERY == 0 {
+            // Peers that started after a rare sample get it now (lossless topics keep history).
+            parts.update_connections()?;
+            landings.update_connections()?;
+        }
+        let resend = || states.send(&state).map(|_| ());
+        match wait_command(&commands, tick, o, next_tick + period, &bus, &resend)? {
             Some(t) => tau = t,
             None if o.realtime => misses += 1,
             None => break, // stop requested while waiting
@@ -134,13 +144,16 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     Ok(())
 }
 
-/// The servo's command for `tick`: waited for in lock-step, until `deadline` in real time.
+/// The servo's command for `tick`: waited for in lock-step, until `deadline` in real time. In
+/// lock-step the state is sent again every 100 ms, so that a servo that connected after it
+/// was sent still gets it.
 fn wait_command(
     commands: &throwcell_bus::Subscriber<ArmCommand>,
     tick: u64,
     o: &Options,
     deadline: Instant,
     bus: &Bus,
+    resend: &dyn Fn() -> Result<(), BusError>,
 ) -> Result<Option<f64>, BusError> {
     let mut warned = Instant::now();
     loop {
@@ -163,6 +176,7 @@ fn wait_command(
                 if bus.stop_requested() {
                     return Ok(None);
                 }
+                resend()?;
                 if warned.elapsed() > Duration::from_secs(2) {
                     tracing::warn!(tick, "waiting for the servo's arm/command");
                     warned = Instant::now();

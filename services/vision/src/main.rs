@@ -54,6 +54,10 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
             goal_times.insert(s.part_id, s.goal_ns as f64 * 1e-9);
         }
         let frame = match frames.recv_timeout(Duration::from_millis(20)) {
+            Ok(None) => {
+                outcomes.update_connections()?;
+                None
+            }
             Ok(f) => f,
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
