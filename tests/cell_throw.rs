@@ -173,7 +173,12 @@ fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
             let v: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
             break v["servo"].as_i64().unwrap() as i32;
         }
-        assert!(std::time::Instant::now() < deadline, "the run never got going");
+        if std::time::Instant::now() > deadline {
+            // Stop the launcher (it stops its processes) before failing.
+            let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+            let _ = child.wait();
+            panic!("the run never got going");
+        }
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
     assert!(Command::new("kill")
