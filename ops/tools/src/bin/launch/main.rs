@@ -54,10 +54,11 @@ fn main() -> ExitCode {
         }
     };
     let run_dir = args.run_dir.clone().unwrap_or_else(|| {
-        let stamp = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis());
-        throwcell_ops::rundir::runs_root().join(format!("{stamp}-{}", args.scenario))
+        // e.g. runs/2026-12-14T12-30-15Z-throw-4242 (UTC, sortable, no colons).
+        let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+            .to_string()
+            .replace(':', "-");
+        throwcell_ops::rundir::runs_root().join(format!("{stamp}-{}-{}", args.scenario, std::process::id()))
     });
     if let Err(e) = std::fs::create_dir_all(run_dir.join("logs")) {
         eprintln!("throwcell-launch: cannot create {}: {e}", run_dir.display());
