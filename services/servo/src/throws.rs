@@ -188,6 +188,5 @@ fn reference(plan: &PlanTrajectory) -> Option<ThrowReference> {
         dt: plan.dt,
         braking_deceleration: plan.braking_deceleration,
         radius: plan.release[2],
-        goal: None,
     })
 }

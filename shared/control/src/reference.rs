@@ -1,6 +1,6 @@
 //! Reference motions: the planned throw with its braking, and minimum-jerk moves.
 
-use throwcell_model::{Cell, Goal};
+use throwcell_model::Cell;
 use throwcell_plan::BSpline;
 
 /// A plan as the servo executes it: the B-spline before release (eq 12), then braking at a
@@ -15,8 +15,6 @@ pub struct ThrowReference {
     pub braking_deceleration: f64,
     /// Radius of the part's centre of mass on the arm, m.
     pub radius: f64,
-    /// The goal the plan was made for (for logs); not used by the control law.
-    pub goal: Option<Goal>,
 }
 
 impl ThrowReference {

@@ -263,7 +263,6 @@ mod tests {
             dt,
             braking_deceleration: 250.0,
             radius: 0.278,
-            goal: None,
         }
     }
 
