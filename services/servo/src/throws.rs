@@ -107,7 +107,15 @@ impl Throws {
                 flight_time,
             } => {
                 let theta0 = reference.at(0.0).0;
-                if servo.is_idle() && (state.theta - theta0).abs() < 2e-3 && state.theta_dot.abs() < 0.02 {
+                let at_start = (state.theta - theta0).abs() < 2e-3 && state.theta_dot.abs() < 0.02;
+                if servo.is_idle() && !at_start && state.theta_dot.abs() < 0.02 {
+                    // Holding elsewhere: a safe stop interrupted the move. Move again.
+                    tracing::warn!(part, "move to the start interrupted: moving again");
+                    if let Err(e) = servo.move_to(now, state.theta, theta0) {
+                        tracing::warn!(part, error = %e, "cannot move to the start");
+                    }
+                }
+                if servo.is_idle() && at_start {
                     self.seq += 1;
                     let radius = reference.radius;
                     self.loads.send(&ArmLoad {
@@ -169,6 +177,9 @@ impl Throws {
             Stage::Throwing { part, done_before } => {
                 if servo.throws_done() > done_before && servo.is_idle() {
                     tracing::info!(part, "throw done, arm home");
+                    Stage::Idle
+                } else if servo.is_idle() {
+                    tracing::warn!(part, "throw aborted by a safe stop");
                     Stage::Idle
                 } else {
                     Stage::Throwing { part, done_before }
