@@ -81,6 +81,11 @@ pub trait FlightModel: Send + Sync {
     fn name(&self) -> &'static str;
     /// z = g(u) with its Jacobian.
     fn predict(&self, u: &FlightParams) -> Prediction;
+    /// How closely g can be solved for: the residual (m, m, rad, m/s) below which its own
+    /// numerical roughness dominates. Exact models keep the default.
+    fn resolution(&self) -> Vector4<f64> {
+        Vector4::repeat(1e-10)
+    }
 }
 
 /// The paper's model: instantaneous release, then ballistic flight (eq 11).

@@ -14,6 +14,7 @@
 //! - [`cell`]: arm and part parameters of one cell.
 //! - [`grasp`]: N, M_A, M_B (eqs 1–3) and the arm torque τ (eq 20), with analytic partials.
 //! - [`flight`]: the flight interface [`FlightModel`] and the paper's ideal release [`IdealFlight`].
+//! - [`release`]: the release against the stopper, then free flight: [`ReleaseFlight`].
 //! - [`inverse`]: every admissible release state that reaches a goal, or why none does.
 //!
 //! Units are SI throughout (m, kg, s, rad, N, N·m). Everything here is pure computation and
@@ -23,10 +24,12 @@ pub mod cell;
 pub mod flight;
 pub mod grasp;
 pub mod inverse;
+pub mod release;
 pub mod shape;
 
 pub use cell::{Arm, Cell, CellError, Part};
 pub use flight::{FlightModel, FlightParams, Goal, IdealFlight, Prediction};
 pub use grasp::{Loads, LoadsJacobian};
 pub use inverse::{release_states, InverseOptions, ReachError, ReleaseSolution};
+pub use release::{ReleaseError, ReleaseFlight, ReleaseParams, Separation};
 pub use shape::{PartShape, ShapeError};

@@ -111,6 +111,22 @@ impl PartShape {
     }
 }
 
+impl PartShape {
+    /// The outline with the centre of mass at the origin (the resting edge at v = −d), after
+    /// checking it as [`PartShape::mass_properties`] does.
+    pub fn outline_about_com(&self) -> Result<Vec<[f64; 2]>, ShapeError> {
+        let p = self.mass_properties(1.0)?;
+        let v = self.vertices();
+        let v_min = v.iter().map(|q| q[1]).fold(f64::INFINITY, f64::min);
+        let u_max = v
+            .iter()
+            .filter(|q| (q[1] - v_min).abs() <= 1e-9_f64.max(1e-9 * v_min.abs()));
+        let edge_max = u_max.map(|q| q[0]).fold(f64::NEG_INFINITY, f64::max);
+        let (cu, cv) = (edge_max - p.l_a, v_min + p.d);
+        Ok(v.iter().map(|q| [q[0] - cu, q[1] - cv]).collect())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
