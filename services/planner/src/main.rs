@@ -1,7 +1,9 @@
-//! `throwcell-planner`: plans throws. `once` plans one throw and prints it; `serve` is the
-//! cell's planner process on the bus.
+//! `throwcell-planner`: plans throws. `once` plans one throw and prints it; `reach` prints the
+//! orientations a landing point can be reached with, `study` compares them over stopper
+//! heights; `serve` is the cell's planner process on the bus.
 
 mod output;
+mod reach;
 mod serve;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -9,7 +11,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 use throwcell_config::CellConfig;
-use throwcell_model::Goal;
+use throwcell_model::{Goal, ReachError};
 use throwcell_plan::{Objective, PlanError, Planner};
 use throwcell_process::finite_f64;
 
@@ -28,6 +30,10 @@ struct Cli {
 enum Command {
     /// Plan one throw to a goal and print the plan.
     Once(OnceArgs),
+    /// Print the orientations φ the cell can land a part with at a landing point.
+    Reach(reach::ReachArgs),
+    /// Compare the reachable orientations of a few landing points over stopper heights.
+    Study(reach::StudyArgs),
     /// Run as the cell's planner: plan/request in, plan/trajectory out.
     Serve(serve::ServeArgs),
 }
@@ -67,13 +73,15 @@ enum ObjectiveArg {
 }
 
 /// Exit codes: 0 planned, 1 internal failure, 2 bad input, 3 the goal is out of reach.
-const EXIT_BAD_INPUT: u8 = 2;
-const EXIT_UNREACHABLE: u8 = 3;
+pub(crate) const EXIT_BAD_INPUT: u8 = 2;
+pub(crate) const EXIT_UNREACHABLE: u8 = 3;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Once(args) => once(args),
+        Command::Reach(args) => reach::reach(args),
+        Command::Study(args) => reach::study(args),
         Command::Serve(args) => serve::run(args),
     }
 }
@@ -119,7 +127,10 @@ fn once(args: OnceArgs) -> ExitCode {
         Some(ObjectiveArg::MaxMin) => settings.objective = Objective::MaxMinNormalized,
         None => {}
     }
-    let model = config.flight_model(&cell);
+    let model = match config.flight_model(&cell) {
+        Ok(m) => m,
+        Err(e) => return fail(EXIT_BAD_INPUT, "config", e.to_string()),
+    };
     let planner = match Planner::new(&cell, model.as_ref(), settings) {
         Ok(p) => p,
         Err(e) => return fail(EXIT_BAD_INPUT, e.kind(), e.to_string()),
@@ -148,6 +159,9 @@ fn once(args: OnceArgs) -> ExitCode {
 
 /// The error, with the goal it was about.
 fn describe(e: &PlanError, goal: &Goal) -> String {
+    if let PlanError::Unreachable(ReachError::OrientationOutOfReach { .. }) = e {
+        return e.to_string();
+    }
     format!(
         "goal (x {:.3} m, y {:.3} m, φ {:.1}°, ẏ {:.3} m/s) is out of reach: {e}",
         goal.x,

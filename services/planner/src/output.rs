@@ -30,6 +30,8 @@ pub fn plan_json(plan: &Plan, settings: &PlannerSettings, solve_ms: f64) -> Valu
             "flight_time": plan.release.flight_time,
             "turns": plan.turns,
             "goal_residual": plan.goal_residual,
+            "branch": plan.branch,
+            "branch_slope": plan.branch_slope,
         },
         "theta0": plan.theta0,
         "release_time": plan.release_time,
@@ -66,8 +68,8 @@ pub fn plan(json: bool, plan: &Plan, settings: &PlannerSettings, cell: &Cell, so
         plan.flight_model
     );
     println!(
-        "release   θ_t {:.4} rad  θ̇_t {:.3} rad/s  radius {:.4} m  flight {:.4} s  at t_t {:.4} s",
-        r.theta, r.theta_dot, r.radius, r.flight_time, plan.release_time
+        "release   θ_t {:.4} rad  θ̇_t {:.3} rad/s  radius {:.4} m  flight {:.4} s  at t_t {:.4} s  ({} branch, dφ/dθ̇_t {:+.3})",
+        r.theta, r.theta_dot, r.radius, r.flight_time, plan.release_time, plan.branch, plan.branch_slope
     );
     println!("start     θ_0 {:.4} rad at rest, Δt {:.4} s", plan.theta0, plan.dt);
     println!(

@@ -24,7 +24,7 @@ pub fn run(args: ServeArgs) -> ExitCode {
 
 fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
     let cell = config.cell().map_err(|e| e.to_string())?;
-    let model = config.flight_model(&cell);
+    let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
     let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
     let bus = Bus::open(cell_name, "planner").map_err(|e| e.to_string())?;
     let requests = bus

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use throwcell_bus::WaitStrategy;
 use throwcell_control::ServoSettings;
 use throwcell_fit::FitSettings;
-use throwcell_model::{Arm, Cell, CellError, FlightModel, IdealFlight, Part, PartShape};
+use throwcell_model::{
+    Arm, Cell, CellError, FlightModel, IdealFlight, Part, PartShape, ReleaseError, ReleaseFlight, ReleaseParams,
+};
 use throwcell_plan::{PlanError, Planner, PlannerSettings};
 
 /// Why a configuration is unusable.
@@ -33,6 +35,8 @@ pub struct CellConfig {
     pub arm: Arm,
     pub part: PartConfig,
     pub flight: FlightConfig,
+    /// `[release]`: the stoppers and surfaces the part leaves from, see [`ReleaseParams`].
+    pub release: ReleaseParams,
     /// `[planner]`: see [`PlannerSettings`].
     pub planner: PlannerSettings,
     pub bus: BusConfig,
@@ -83,7 +87,7 @@ pub struct PartConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FlightConfig {
-    /// "ideal" (default).
+    /// "release" (default) or "ideal".
     pub model: FlightModelKind,
 }
 
@@ -91,8 +95,10 @@ pub struct FlightConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightModelKind {
-    /// Instantaneous release and ballistic flight (eq 11).
+    /// The part's lift-off against the stopper (`[release]`), then ballistic flight.
     #[default]
+    Release,
+    /// The paper's instantaneous release and ballistic flight (eq 11).
     Ideal,
 }
 
@@ -103,6 +109,7 @@ impl Default for CellConfig {
             arm: Arm::paper(),
             part: PartConfig::default(),
             flight: FlightConfig::default(),
+            release: ReleaseParams::default(),
             planner: PlannerSettings::default(),
             bus: BusConfig::default(),
             servo: ServoSettings::default(),
@@ -128,7 +135,7 @@ impl Default for PartConfig {
 impl Default for FlightConfig {
     fn default() -> Self {
         FlightConfig {
-            model: FlightModelKind::Ideal,
+            model: FlightModelKind::Release,
         }
     }
 }
@@ -164,10 +171,28 @@ impl CellConfig {
     }
 
     /// The configured flight model for `cell`.
-    pub fn flight_model(&self, cell: &Cell) -> Box<dyn FlightModel> {
-        match self.flight.model {
+    pub fn flight_model(&self, cell: &Cell) -> Result<Box<dyn FlightModel>, ConfigError> {
+        Ok(match self.flight.model {
             FlightModelKind::Ideal => Box::new(IdealFlight::new(cell)),
-        }
+            FlightModelKind::Release => Box::new(
+                ReleaseFlight::new(cell, &self.part.shape, &self.release, self.planner.braking_deceleration).map_err(
+                    |e| match e {
+                        ReleaseError::Invalid { name: "braking", .. } => ConfigError::Invalid {
+                            field: "planner.braking_deceleration".into(),
+                            why: e.to_string(),
+                        },
+                        ReleaseError::Invalid { name, .. } => ConfigError::Invalid {
+                            field: format!("release.{name}"),
+                            why: e.to_string(),
+                        },
+                        ReleaseError::Shape(_) | ReleaseError::TooManyVertices(_) => ConfigError::Invalid {
+                            field: "part.shape".into(),
+                            why: e.to_string(),
+                        },
+                    },
+                )?,
+            ),
+        })
     }
 
     /// Checks every field: the cell's parameters and the planner's settings (the `[sim]`
@@ -188,7 +213,7 @@ impl CellConfig {
                 why: "1 to 24 letters, digits, - and _".into(),
             });
         }
-        let model = self.flight_model(&cell);
+        let model = self.flight_model(&cell)?;
         Planner::new(&cell, model.as_ref(), self.planner.clone()).map_err(|e| match e {
             PlanError::Settings { field, why } => ConfigError::Invalid {
                 field: format!("planner.{field}"),

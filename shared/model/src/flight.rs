@@ -81,10 +81,18 @@ pub trait FlightModel: Send + Sync {
     fn name(&self) -> &'static str;
     /// z = g(u) with its Jacobian.
     fn predict(&self, u: &FlightParams) -> Prediction;
+    /// z = g(u) alone, for models whose Jacobian is costly.
+    fn value(&self, u: &FlightParams) -> Vector4<f64> {
+        self.predict(u).z
+    }
     /// How closely g can be solved for: the residual (m, m, rad, m/s) below which its own
     /// numerical roughness dominates. Exact models keep the default.
     fn resolution(&self) -> Vector4<f64> {
         Vector4::repeat(1e-10)
+    }
+    /// The braking deceleration after release the model assumes, rad/s², if it depends on one.
+    fn braking(&self) -> Option<f64> {
+        None
     }
 }
 

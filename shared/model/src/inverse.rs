@@ -1,22 +1,25 @@
 //! The inverse of the flight map: every admissible release state u with g(u) = z_d (eq 11).
 //!
-//! φ is matched modulo 2π, so each number of extra turns k gives its own equation
-//! g(u) = (x, y, φ + 2πk, ẏ). Seeds come from the ballistic structure: for a seed (θ_t, θ̇_t)
-//! the flight time follows from φ and the radius from ẏ; Newton's method with the model's
-//! analytic Jacobian then solves all four equations. Seeds range beyond the arm's limits so
-//! that, when no admissible state exists, the error can say which limit stands in the way.
+//! The release states that reach the goal's landing point (x, y, ẏ) form a curve
+//! ([`crate::curve`]); those for the goal are where the arrival orientation φ crosses the
+//! goal's φ + 2πk along it. Each carries the slope dφ/dθ̇_t of its crossing: where it is
+//! positive the outcome turns *with* the command (more speed, more turn), which keeps
+//! learning well conditioned, and such solutions come first. When none is admissible the error
+//! names the orientations the landing point can be reached with, or, if it cannot be reached
+//! at all, the limit that stops the nearest release state.
 
 use crate::cell::Cell;
+use crate::curve::{self, Branch, CurvePoint, LandingPoint};
 use crate::flight::{FlightModel, FlightParams, Goal};
-use nalgebra::Vector4;
+use crate::reach::{self, PhiInterval};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// How hard to search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InverseOptions {
-    /// Seeds over θ_t across (−π/2, π/2).
+    /// Scan points over θ_t across (−π/2, π/2) for the ideal seeds of each θ̇_t.
     pub theta_seeds: usize,
-    /// Seeds over θ̇_t, from 0 to `speed_search_factor` × θ̇_max.
+    /// Grid points of θ̇_t along the landing curve, up to θ̇_max.
     pub speed_seeds: usize,
     /// How far beyond θ̇_max to look for the diagnosis of an unreachable goal.
     pub speed_search_factor: f64,
@@ -33,8 +36,8 @@ pub struct InverseOptions {
 impl Default for InverseOptions {
     fn default() -> Self {
         InverseOptions {
-            theta_seeds: 12,
-            speed_seeds: 12,
+            theta_seeds: 48,
+            speed_seeds: 40,
             speed_search_factor: 3.0,
             max_turns: 2,
             flight_time_max: 3.0,
@@ -53,6 +56,24 @@ pub struct ReleaseSolution {
     pub turns: i32,
     /// |g(u) − z_d|∞ at the solution.
     pub residual: f64,
+    /// dφ/dθ̇_t along the landing curve at the solution, rad per rad/s.
+    pub slope: f64,
+}
+
+impl ReleaseSolution {
+    /// Does the outcome's orientation move with the command (more speed, more turn)?
+    pub fn rising(&self) -> bool {
+        self.slope > 0.0
+    }
+
+    /// "rising" or "falling".
+    pub fn branch_name(&self) -> &'static str {
+        if self.rising() {
+            "rising"
+        } else {
+            "falling"
+        }
+    }
 }
 
 /// Why no admissible release state reaches a goal.
@@ -76,6 +97,18 @@ pub enum ReachError {
     /// No ballistic flight from the arm reaches it at all.
     #[error("no release from the arm at any speed or radius reaches this goal")]
     NoFlight,
+    /// The landing point is reachable, but not with this orientation.
+    #[error(
+        "φ {phi_deg:.0}° is out of reach at ({x}, {y}, ẏ {y_dot}): this cell reaches {}",
+        reach::describe(intervals)
+    )]
+    OrientationOutOfReach {
+        phi_deg: f64,
+        x: f64,
+        y: f64,
+        y_dot: f64,
+        intervals: Vec<PhiInterval>,
+    },
 }
 
 impl ReachError {
@@ -88,12 +121,13 @@ impl ReachError {
             ReachError::SpeedBeyondLimit { .. } => "speed_beyond_limit",
             ReachError::AngleBeyondLimit { .. } => "angle_beyond_limit",
             ReachError::NoFlight => "no_flight",
+            ReachError::OrientationOutOfReach { .. } => "orientation_out_of_reach",
         }
     }
 }
 
-/// Every admissible release state reaching `goal` under `model`, sorted by release speed,
-/// or the limit that stops the nearest one. Admissible: the part sits on the plate
+/// Every admissible release state reaching `goal` under `model`, those whose outcome turns
+/// with the command first, or why there is none. Admissible: the part sits on the plate
 /// (radius within [`Cell::radius_min`], [`Cell::radius_max`]), θ_min < θ_t < θ_max,
 /// 0 < θ̇_t < θ̇_max, t_f > 0.
 pub fn release_states(
@@ -107,22 +141,152 @@ pub fn release_states(
             return Err(ReachError::NonFiniteGoal { field });
         }
     }
-    let all = solve_all(model, cell, goal, opts);
-    let (admissible, others): (Vec<_>, Vec<_>) = all.into_iter().partition(|s| violation(cell, &s.u).is_none());
+    let at = LandingPoint {
+        x: goal.x,
+        y: goal.y,
+        y_dot: goal.y_dot,
+    };
+    let branches = curve::trace(model, cell, &at, cell.arm.theta_dot_max, opts);
+    let mut admissible: Vec<ReleaseSolution> = crossings(model, cell, &at, goal.phi, &branches, opts)
+        .into_iter()
+        .filter(|s| violation(cell, &s.u).is_none())
+        .collect();
     if !admissible.is_empty() {
+        admissible.sort_by(|a, b| {
+            b.rising()
+                .cmp(&a.rising())
+                .then(a.u.theta_dot.total_cmp(&b.u.theta_dot))
+        });
         return Ok(admissible);
     }
-    // Diagnose from the solution that misses the limits by the least.
-    others
-        .iter()
-        .filter_map(|s| violation(cell, &s.u))
+    let intervals = reach::intervals(model, cell, &at, &branches, opts);
+    if !intervals.is_empty() {
+        return Err(ReachError::OrientationOutOfReach {
+            phi_deg: goal.phi.to_degrees(),
+            x: goal.x,
+            y: goal.y,
+            y_dot: goal.y_dot,
+            intervals,
+        });
+    }
+    // The landing point itself is out of reach: diagnose from the release state, at any
+    // speed, that misses the limits by the least.
+    let wide = curve::trace(
+        model,
+        cell,
+        &at,
+        opts.speed_search_factor * cell.arm.theta_dot_max,
+        opts,
+    );
+    wide.iter()
+        .flatten()
+        .filter_map(|p| violation(cell, &p.u))
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, e)| Err(e))
         .unwrap_or(Err(ReachError::NoFlight))
 }
 
+/// Where φ crosses `phi` + 2πk along each branch, refined by the Illinois method on θ̇_t.
+fn crossings(
+    model: &dyn FlightModel,
+    cell: &Cell,
+    at: &LandingPoint,
+    phi: f64,
+    branches: &[Branch],
+    opts: &InverseOptions,
+) -> Vec<ReleaseSolution> {
+    let tol = model.resolution()[2].max(opts.tolerance);
+    let mut found = Vec::new();
+    for branch in branches {
+        for pair in branch.windows(2) {
+            let (p, q) = (pair[0], pair[1]);
+            let (lo, hi) = (p.phi.min(q.phi), p.phi.max(q.phi));
+            let k_min = ((lo - phi) / TAU).ceil() as i32;
+            let k_max = ((hi - phi) / TAU).floor() as i32;
+            for turns in k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns) {
+                let target = phi + TAU * turns as f64;
+                if let Some(c) = refine(model, cell, at, p, q, target, tol, opts) {
+                    let z = model.value(&c.u);
+                    let residual = [
+                        (z[0] - at.x).abs(),
+                        (z[1] - at.y).abs(),
+                        (z[2] - target).abs(),
+                        (z[3] - at.y_dot).abs(),
+                    ]
+                    .into_iter()
+                    .fold(0.0, f64::max);
+                    if found.iter().any(|f: &ReleaseSolution| {
+                        f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
+                    }) {
+                        continue;
+                    }
+                    found.push(ReleaseSolution {
+                        u: c.u,
+                        turns,
+                        residual,
+                        slope: (q.phi - p.phi) / (q.u.theta_dot - p.u.theta_dot),
+                    });
+                }
+            }
+        }
+    }
+    found
+}
+
+/// The point between `p` and `q` on their branch where φ = `target`.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    model: &dyn FlightModel,
+    cell: &Cell,
+    at: &LandingPoint,
+    p: CurvePoint,
+    q: CurvePoint,
+    target: f64,
+    tol: f64,
+    opts: &InverseOptions,
+) -> Option<CurvePoint> {
+    let (mut a, mut b) = (p, q);
+    let (mut fa, mut fb) = (p.phi - target, q.phi - target);
+    if fa.abs() < tol {
+        return Some(a);
+    }
+    if fb.abs() < tol {
+        return Some(b);
+    }
+    let mut side = 0;
+    for _ in 0..60 {
+        let w = (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa);
+        let s = ((w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot)).clamp(0.0, 1.0);
+        let guess = FlightParams {
+            theta: a.u.theta + s * (b.u.theta - a.u.theta),
+            theta_dot: w,
+            radius: a.u.radius + s * (b.u.radius - a.u.radius),
+            flight_time: a.u.flight_time + s * (b.u.flight_time - a.u.flight_time),
+        };
+        let c = curve::point_near(model, cell, at, w, &guess, opts)?;
+        let fc = c.phi - target;
+        if fc.abs() < tol || (b.u.theta_dot - a.u.theta_dot).abs() < 1e-12 {
+            return Some(c);
+        }
+        if fc.signum() == fa.signum() {
+            (a, fa) = (c, fc);
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            (b, fb) = (c, fc);
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    None
+}
+
 /// The largest relative excess of any limit, with the error naming it; `None` if admissible.
-fn violation(cell: &Cell, u: &FlightParams) -> Option<(f64, ReachError)> {
+pub(crate) fn violation(cell: &Cell, u: &FlightParams) -> Option<(f64, ReachError)> {
     let a = &cell.arm;
     let (r_min, r_max) = (cell.radius_min(), cell.radius_max());
     let mut worst: Option<(f64, ReachError)> = None;
@@ -159,93 +323,6 @@ fn violation(cell: &Cell, u: &FlightParams) -> Option<(f64, ReachError)> {
     };
     consider((u.theta - a.theta_max).max(a.theta_min - u.theta) / FRAC_PI_2, angle);
     worst
-}
-
-/// All distinct solutions, admissible or not, with θ_t strictly inside (−π/2, π/2), θ̇_t > 0.
-fn solve_all(model: &dyn FlightModel, cell: &Cell, goal: &Goal, opts: &InverseOptions) -> Vec<ReleaseSolution> {
-    let (d, g) = (cell.part.d, cell.gravity);
-    let speed_max = opts.speed_search_factor * cell.arm.theta_dot_max;
-    let mut found: Vec<ReleaseSolution> = Vec::new();
-    for turns in -opts.max_turns..=opts.max_turns {
-        let target = Vector4::new(goal.x, goal.y, goal.phi + TAU * turns as f64, goal.y_dot);
-        for i in 0..opts.theta_seeds {
-            let theta = -FRAC_PI_2 + std::f64::consts::PI * (i as f64 + 0.5) / opts.theta_seeds as f64;
-            let (s, c) = theta.sin_cos();
-            for j in 0..opts.speed_seeds {
-                let theta_dot = speed_max * (j as f64 + 0.5) / opts.speed_seeds as f64;
-                // φ = θ_t + θ̇_t t_f and ẏ = θ̇_t (r cθ − d sθ) − g t_f of the ideal flight.
-                let flight_time = (target[2] - theta) / theta_dot;
-                if !(flight_time > 1e-3 && flight_time < opts.flight_time_max) {
-                    continue;
-                }
-                let radius = ((goal.y_dot + g * flight_time) / theta_dot + d * s) / c;
-                if !(radius > 0.0 && radius < 10.0 * cell.arm.reach) {
-                    continue;
-                }
-                let seed = FlightParams {
-                    theta,
-                    theta_dot,
-                    radius,
-                    flight_time,
-                };
-                if let Some(sol) = newton(model, seed, &target, opts) {
-                    let duplicate = found.iter().any(|f| (f.u.to_vector() - sol.to_vector()).amax() < 1e-7);
-                    if !duplicate {
-                        let residual = (model.predict(&sol).z - target).amax();
-                        found.push(ReleaseSolution {
-                            u: sol,
-                            turns,
-                            residual,
-                        });
-                    }
-                }
-            }
-        }
-    }
-    found.sort_by(|a, b| {
-        a.u.theta_dot
-            .total_cmp(&b.u.theta_dot)
-            .then(a.u.theta.total_cmp(&b.u.theta))
-    });
-    found
-}
-
-/// Damped Newton on g(u) = target; `None` unless it converges to a physical state.
-fn newton(
-    model: &dyn FlightModel,
-    seed: FlightParams,
-    target: &Vector4<f64>,
-    opts: &InverseOptions,
-) -> Option<FlightParams> {
-    let physical = |u: &Vector4<f64>| u[0].abs() < FRAC_PI_2 && u[1] > 0.0 && u[2] > 0.0 && u[3] > 0.0;
-    let mut u = seed.to_vector();
-    let mut p = model.predict(&seed);
-    let mut res = p.z - target;
-    for _ in 0..opts.max_iter {
-        if res.amax() < opts.tolerance {
-            return Some(FlightParams::from_vector(&u));
-        }
-        let step = p.dz_du.lu().solve(&res)?;
-        let mut alpha = 1.0;
-        loop {
-            let trial = u - alpha * step;
-            if physical(&trial) {
-                let pt = model.predict(&FlightParams::from_vector(&trial));
-                let rt = pt.z - target;
-                if rt.norm() < res.norm() {
-                    u = trial;
-                    p = pt;
-                    res = rt;
-                    break;
-                }
-            }
-            alpha *= 0.5;
-            if alpha < 1e-4 {
-                return None;
-            }
-        }
-    }
-    (res.amax() < opts.tolerance).then(|| FlightParams::from_vector(&u))
 }
 
 #[cfg(test)]

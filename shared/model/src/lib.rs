@@ -15,21 +15,27 @@
 //! - [`grasp`]: N, M_A, M_B (eqs 1–3) and the arm torque τ (eq 20), with analytic partials.
 //! - [`flight`]: the flight interface [`FlightModel`] and the paper's ideal release [`IdealFlight`].
 //! - [`release`]: the release against the stopper, then free flight: [`ReleaseFlight`].
+//! - [`curve`]: the release states that reach one landing point (x, y, ẏ).
+//! - [`reach`]: the orientations a landing point can be reached with.
 //! - [`inverse`]: every admissible release state that reaches a goal, or why none does.
 //!
 //! Units are SI throughout (m, kg, s, rad, N, N·m). Everything here is pure computation and
 //! safe to call in a control loop except [`inverse::release_states`], which searches.
 
 pub mod cell;
+pub mod curve;
 pub mod flight;
 pub mod grasp;
 pub mod inverse;
+pub mod reach;
 pub mod release;
 pub mod shape;
 
 pub use cell::{Arm, Cell, CellError, Part};
+pub use curve::LandingPoint;
 pub use flight::{FlightModel, FlightParams, Goal, IdealFlight, Prediction};
 pub use grasp::{Loads, LoadsJacobian};
 pub use inverse::{release_states, InverseOptions, ReachError, ReleaseSolution};
+pub use reach::{reachable_orientations, PhiInterval};
 pub use release::{ReleaseError, ReleaseFlight, ReleaseParams, Separation};
 pub use shape::{PartShape, ShapeError};

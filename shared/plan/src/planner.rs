@@ -4,6 +4,7 @@
 use crate::braking::{braking, Braking};
 use crate::bspline::BSpline;
 use crate::error::PlanError;
+use crate::linear::Linearised;
 use crate::margins::{dense_margins, Margins};
 use crate::problem::ThrowNlp;
 use crate::settings::PlannerSettings;
@@ -12,7 +13,10 @@ use crate::start::{initial_guess, rng_for};
 use nalgebra::Vector4;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use throwcell_model::{release_states, Cell, FlightModel, FlightParams, Goal, ReleaseSolution};
+use throwcell_model::{
+    reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
+    ReleaseSolution,
+};
 
 /// A planned throw.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +29,11 @@ pub struct Plan {
     pub release: FlightParams,
     /// Extra turns k of φ in flight.
     pub turns: i32,
+    /// The branch of release states it was planned on: "rising" where the outcome's φ grows
+    /// with θ̇_t along the landing curve (learning is well conditioned), else "falling".
+    pub branch: &'static str,
+    /// dφ/dθ̇_t along the landing curve at the release state, rad per rad/s.
+    pub branch_slope: f64,
     /// θ̂_{−1} … θ̂_{n+1}, rad.
     pub control_points: Vec<f64>,
     /// Δt, s.
@@ -105,8 +114,20 @@ impl<'a> Planner<'a> {
         if !(s.braking_deceleration.is_finite() && s.braking_deceleration > 0.0) {
             return bad("braking_deceleration", "must be a positive number");
         }
-        let needed =
-            cell.arm.inertia * s.braking_deceleration + cell.arm.mass * cell.gravity * cell.arm.com_offset.abs();
+        if let Some(b) = model.braking() {
+            if b != s.braking_deceleration {
+                return bad(
+                    "braking_deceleration",
+                    "differs from the braking the flight model assumes",
+                );
+            }
+        }
+        // Braking starts with the part still on the arm, at most at the plate's end.
+        let p = &cell.part;
+        let r = cell.radius_max();
+        let inertia = cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d);
+        let gravity = (cell.arm.mass * cell.arm.com_offset.abs() + p.mass * r.hypot(p.d)) * cell.gravity;
+        let needed = inertia * s.braking_deceleration + gravity;
         if needed > cell.arm.tau_max {
             return Err(PlanError::BrakingTorque {
                 deceleration: s.braking_deceleration,
@@ -126,20 +147,31 @@ impl<'a> Planner<'a> {
         Ok(release_states(self.model, self.cell, goal, &self.settings.inverse)?)
     }
 
-    /// Plans a throw to `goal`.
+    /// The orientations the cell can land a part with at `at`, within every arm limit.
+    pub fn reach(&self, at: &LandingPoint) -> Vec<PhiInterval> {
+        reachable_orientations(self.model, self.cell, at, &self.settings.inverse)
+    }
+
+    /// Plans a throw to `goal`, on the release states whose outcome turns with the command
+    /// if there are any.
     pub fn plan(&self, goal: &Goal) -> Result<Plan, PlanError> {
-        let branches = self.release_states(goal)?;
+        let mut branches = self.release_states(goal)?;
+        if branches.iter().any(|b| b.rising()) {
+            branches.retain(|b| b.rising());
+        }
+        let linear: Vec<Linearised> = branches.iter().map(|b| Linearised::new(self.model, &b.u)).collect();
         let s = &self.settings;
         let nlps: Vec<ThrowNlp> = branches
             .iter()
-            .map(|b| {
+            .zip(&linear)
+            .map(|(b, model)| {
                 let target = Vector4::new(
                     goal.x,
                     goal.y,
                     goal.phi + std::f64::consts::TAU * b.turns as f64,
                     goal.y_dot,
                 );
-                ThrowNlp::new(self.cell, self.model, s, target)
+                ThrowNlp::new(self.cell, model, s, target)
             })
             .collect();
         let outcomes = self.run_starts(&branches, &nlps)?;
@@ -198,7 +230,7 @@ impl<'a> Planner<'a> {
                 force: brake.separation_force,
             });
         }
-        let z = self.model.predict(&release).z;
+        let z = self.model.value(&release);
         let target = Vector4::new(
             goal.x,
             goal.y,
@@ -211,6 +243,8 @@ impl<'a> Planner<'a> {
             flight_model: self.model.name(),
             release,
             turns: branches[best.branch].turns,
+            branch: branches[best.branch].branch_name(),
+            branch_slope: branches[best.branch].slope,
             theta0: spline.eval(0.0).0,
             release_time: spline.duration(),
             control_points,

@@ -239,6 +239,14 @@ impl FlightModel for ReleaseFlight {
         Prediction { z, dz_du }
     }
 
+    fn braking(&self) -> Option<f64> {
+        Some(self.phase.braking)
+    }
+
+    fn value(&self, u: &FlightParams) -> Vector4<f64> {
+        self.ballistic(&self.separation(u.theta, u.theta_dot, u.radius), u.flight_time)
+    }
+
     fn resolution(&self) -> Vector4<f64> {
         // A few times the integration's ripple: 0.05 mm, 0.05 mm, 0.3°, 0.5 mm/s.
         Vector4::new(5e-5, 5e-5, 0.3f64.to_radians(), 5e-4)
