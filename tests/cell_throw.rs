@@ -1,5 +1,5 @@
 //! End to end: the five processes on a real iceoryx2 bus, started by the launcher, throw parts
-//! at the paper's goal in the simulated cell; the camera fit measures each flight. Checks the
+//! at a goal the release model reaches (0, 0.4 m, 50°, 0); the camera fit measures each flight. Checks the
 //! run directory contract, that the measurement agrees with the simulator's ground truth, and
 //! that nothing is left behind.
 
@@ -55,7 +55,7 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
             "--goal",
             "0",
             "0.4",
-            "150",
+            "50",
             "0",
             "--throws",
             "3",
@@ -118,11 +118,11 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
         assert!(fit["pos_mm"].as_f64().unwrap() < 3.0, "{fit}");
         assert!(fit["phi_deg"].as_f64().unwrap() < 0.5, "{fit}");
         assert!(fit["vy_mps"].as_f64().unwrap() < 0.01, "{fit}");
-        // The plan of the ideal model misses in orientation by tens of degrees (the release
-        // drags the part's spin); position and speed are close.
+        // Planned with the release model, the part lands where it was aimed.
         let err = &t["true_error"];
-        assert!(err["pos_mm"].as_f64().unwrap() < 50.0, "{err}");
-        assert!(err["phi_deg"].as_f64().unwrap() > 10.0, "{err}");
+        eprintln!("true error {err}");
+        assert!(err["pos_mm"].as_f64().unwrap() < 15.0, "{err}");
+        assert!(err["phi_deg"].as_f64().unwrap() < 5.0, "{err}");
         assert!(t["samples"].as_u64().unwrap() > 100);
     }
     assert_eq!(summary["parts"]["total"], 3);
@@ -156,7 +156,7 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
 fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
     let dir = run_dir("crash");
     let mut child = Command::new(launcher())
-        .args(["--goal", "0", "0.4", "150", "0", "--throws", "500"])
+        .args(["--goal", "0", "0.4", "50", "0", "--throws", "500"])
         .arg("--config")
         .arg(root().join("ops/cell.toml"))
         .arg("--run-dir")
@@ -203,7 +203,7 @@ fn bad_configuration_is_refused_before_anything_starts() {
     let config = dir.join("bad.toml");
     std::fs::write(&config, "[servo]\nkp = \"stiff\"\n").unwrap();
     let out = Command::new(launcher())
-        .args(["--goal", "0", "0.4", "150", "0", "--config"])
+        .args(["--goal", "0", "0.4", "50", "0", "--config"])
         .arg(&config)
         .arg("--run-dir")
         .arg(dir.join("run"))
@@ -225,7 +225,7 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let exe = launcher();
     let started = std::time::Instant::now();
     let out = Command::new(exe)
-        .args(["--goal", "0", "0.4", "150", "0", "--throws", "1", "--realtime"])
+        .args(["--goal", "0", "0.4", "50", "0", "--throws", "1", "--realtime"])
         .arg("--config")
         .arg(root().join("ops/cell.toml"))
         .arg("--run-dir")
