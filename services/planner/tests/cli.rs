@@ -1,4 +1,4 @@
-//! `throwcell-planner once` as a user runs it: output, exit codes and bad input.
+//! `throwcell-planner once` and `reach` as a user runs them: output, exit codes and bad input.
 
 use serde_json::Value;
 use std::process::{Command, Output};
@@ -25,7 +25,19 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 
 #[test]
 fn paper_goal_json_has_every_field() {
-    let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--json"]);
+    // The paper's goal is reachable under the paper's instantaneous release.
+    let ideal = temp_file("ideal.toml", "[flight]\nmodel = \"ideal\"\n");
+    let out = planner(&[
+        "once",
+        "--goal",
+        "0",
+        "0.4",
+        "150",
+        "0",
+        "--json",
+        "--config",
+        ideal.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json_of(&out);
     for key in [
@@ -59,11 +71,55 @@ fn paper_goal_json_has_every_field() {
     let theta_dot = v["release"]["theta_dot"].as_f64().unwrap();
     assert!((9.2..=9.4).contains(&theta_dot));
     assert!(v["braking"]["separation_force"].as_f64().unwrap() < 0.0);
+    assert_eq!(v["flight_model"], "ideal");
+}
+
+#[test]
+fn release_model_plans_a_reachable_goal_and_names_its_branch() {
+    let out = planner(&["once", "--goal", "0", "0.4", "50", "0", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json_of(&out);
+    assert_eq!(v["flight_model"], "release");
+    let branch = v["release"]["branch"].as_str().unwrap();
+    assert!(branch == "rising" || branch == "falling", "{v}");
+    assert!(v["release"]["goal_residual"].as_f64().unwrap() < 0.01);
+}
+
+#[test]
+fn orientation_out_of_reach_exits_3_and_names_the_reachable_band() {
+    let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--json"]);
+    assert_eq!(out.status.code(), Some(3));
+    let v = json_of(&out);
+    assert_eq!(v["error"]["kind"], "orientation_out_of_reach");
+    let message = v["error"]["message"].as_str().unwrap();
+    assert!(
+        message.starts_with("φ 150° is out of reach at (0, 0.4, ẏ 0): this cell reaches "),
+        "{message}"
+    );
+}
+
+#[test]
+fn reach_prints_the_band_that_once_plans_in() {
+    let out = planner(&["reach", "--at", "0", "0.4", "0", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json_of(&out);
+    assert_eq!(v["at"], serde_json::json!([0.0, 0.4, 0.0]));
+    let intervals = v["intervals"].as_array().unwrap();
+    let inside = |deg: f64| {
+        intervals
+            .iter()
+            .any(|i| i["phi_min_deg"].as_f64().unwrap() <= deg && deg <= i["phi_max_deg"].as_f64().unwrap())
+    };
+    assert!(inside(50.0) && !inside(150.0), "{v}");
+    let text = String::from_utf8_lossy(&planner(&["reach", "--at", "0", "0.4", "0"]).stdout).into_owned();
+    assert!(text.contains("°–"), "{text}");
+    assert_eq!(planner(&["reach", "--at", "0", "nan", "0"]).status.code(), Some(2));
+    assert_eq!(planner(&["reach", "--at", "0", "0.4"]).status.code(), Some(2));
 }
 
 #[test]
 fn human_summary_names_the_release() {
-    let out = planner(&["once", "--goal", "0", "0.4", "150", "0", "--starts", "4"]);
+    let out = planner(&["once", "--goal", "0", "0.4", "50", "0", "--starts", "4"]);
     assert_eq!(out.status.code(), Some(0));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -117,6 +173,11 @@ fn malformed_config_names_the_field() {
         ("nan.toml", "[part]\nmass = nan\n", "part.mass"),
         ("range.toml", "[planner]\ndt_max = -1.0\n", "planner.dt_max"),
         ("syntax.toml", "[arm\n", "arm"),
+        (
+            "release.toml",
+            "[release]\nstopper_friction = -1.0\n",
+            "release.stopper_friction",
+        ),
     ];
     for (name, text, field) in cases {
         let path = temp_file(name, text);
@@ -154,8 +215,8 @@ fn malformed_config_names_the_field() {
 fn shipped_config_plans_like_the_defaults() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../ops/cell.toml");
     let a = json_of(&planner(&[
-        "once", "--goal", "0", "0.4", "150", "0", "--json", "--config", path,
+        "once", "--goal", "0", "0.4", "50", "0", "--json", "--config", path,
     ]));
-    let b = json_of(&planner(&["once", "--goal", "0", "0.4", "150", "0", "--json"]));
+    let b = json_of(&planner(&["once", "--goal", "0", "0.4", "50", "0", "--json"]));
     assert_eq!(a["control_points"], b["control_points"]);
 }

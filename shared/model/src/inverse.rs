@@ -402,6 +402,39 @@ mod tests {
         );
     }
 
+    #[test]
+    fn release_model_round_trip() {
+        let c = Cell::paper();
+        let shape = crate::PartShape::Rectangle {
+            width: 0.06,
+            height: 0.03,
+        };
+        let m = crate::ReleaseFlight::new(&c, &shape, &crate::ReleaseParams::default(), 250.0).unwrap();
+        let res = m.resolution();
+        for u in [
+            [0.36, 9.3, 0.27, 0.25],
+            [0.1, 7.0, 0.2, 0.3],
+            [0.6, 11.0, 0.15, 0.2],
+            [-0.2, 8.0, 0.25, 0.4],
+        ] {
+            let u = FlightParams::from_vector(&nalgebra::Vector4::from(u));
+            let z = m.value(&u);
+            let sols = release_states(&m, &c, &Goal::from_vector(&z), &InverseOptions::default()).unwrap();
+            for s in &sols {
+                let zs = m.value(&s.u);
+                let dphi = (zs[2] - z[2]) / TAU;
+                assert!(
+                    (dphi - dphi.round()).abs() * TAU < 3.0 * res[2],
+                    "{s:?} misses φ of {u:?}"
+                );
+                assert!((zs[0] - z[0]).abs() < 3.0 * res[0] && (zs[1] - z[1]).abs() < 3.0 * res[1]);
+            }
+            // Near the spin's peak φ barely moves with θ̇_t, and states a little away from the
+            // generating one reach the goal as well within the model's resolution.
+            assert!(!sols.is_empty(), "no release reaches the goal of {u:?}");
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
         /// g(g⁻¹(z)) = z: goals made from admissible releases are solved, and the solver's

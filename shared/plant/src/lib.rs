@@ -63,6 +63,7 @@
 
 mod camera;
 mod dispatcher;
+mod drive;
 mod error;
 mod flight;
 mod landing;
@@ -78,6 +79,7 @@ mod solver;
 mod validate;
 
 pub use camera::{CameraParams, MarkerFrame};
+pub use drive::{DrivenOutcome, DrivenThrow};
 pub use error::PlantError;
 pub use flight::Separation;
 pub use landing::{Landing, LandingSite, LostReason};
