@@ -29,7 +29,7 @@ const NOTIFIER_CREATED: usize = 1;
 /// node goes away.
 #[derive(Debug)]
 pub struct Bus {
-    node: Node<ipc::Service>,
+    pub(crate) node: Node<ipc::Service>,
     cell: String,
 }
 

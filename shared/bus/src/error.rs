@@ -8,7 +8,7 @@ use iceoryx2::port::subscriber::SubscriberCreateError;
 use iceoryx2::port::update_connections::ConnectionFailure;
 use iceoryx2::port::{ReceiveError, SendError};
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::{PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError};
 
 /// A failed bus operation. Topic names say which service was involved.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +32,13 @@ pub enum BusError {
         topic: &'static str,
         #[source]
         source: PublishSubscribeOpenOrCreateError,
+    },
+    /// The topic exists but could not be opened to look at its ports.
+    #[error("{topic}: cannot inspect the topic: {source}")]
+    Inspect {
+        topic: &'static str,
+        #[source]
+        source: PublishSubscribeOpenError,
     },
     /// The topic's wake-up event service could not be opened.
     #[error("{topic}: cannot open the wake-up event: {source}")]

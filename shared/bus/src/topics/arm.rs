@@ -7,7 +7,7 @@ use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
 
 /// The joint's state at one servo tick. Topic `arm/state`, may drop old samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ArmState")]
 pub struct ArmState {
@@ -69,7 +69,7 @@ impl ArmMode {
 }
 
 /// The torque to apply during one servo tick. Topic `arm/command`, may drop old samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ArmCommand")]
 pub struct ArmCommand {

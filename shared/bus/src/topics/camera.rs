@@ -10,7 +10,7 @@ use crate::{Delivery, SampleError};
 pub const MAX_MARKERS: usize = 4;
 
 /// The part's markers seen in one camera frame. Topic `camera/markers`, may drop old samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::CameraMarkers")]
 pub struct CameraMarkers {

@@ -6,7 +6,7 @@ use super::{topic, Header};
 use crate::{Delivery, SampleError};
 
 /// A part ready to be thrown. Topic `conveyor/part`, never dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ConveyorPart")]
 pub struct ConveyorPart {

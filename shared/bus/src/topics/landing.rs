@@ -7,7 +7,7 @@ use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
 
 /// The ground truth of one throw. Topic `cell/landing`, never dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::CellLanding")]
 pub struct CellLanding {

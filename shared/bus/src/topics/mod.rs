@@ -26,7 +26,7 @@ pub use throw::{ArmLoad, ThrowStarted};
 use iceoryx2::prelude::*;
 
 /// The header every sample starts with.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::Header")]
 pub struct Header {
@@ -53,6 +53,10 @@ macro_rules! topic {
         topic!($ty, $name, $delivery, 4);
     };
     ($ty:ty, $name:literal, $delivery:expr, $publishers:expr) => {
+        // SAFETY: every sample type here is `#[repr(C)]` with explicit padding fields (its size
+        // is asserted to be the sum of its fields') and holds only integers and floats.
+        unsafe impl $crate::RawSample for $ty {}
+
         impl $crate::Topic for $ty {
             const NAME: &'static str = $name;
             const DELIVERY: $crate::Delivery = $delivery;

@@ -36,7 +36,7 @@ impl ThrowStatus {
 }
 
 /// The measured outcome of one throw. Topic `throw/outcome`, never dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ThrowOutcome")]
 pub struct ThrowOutcome {

@@ -13,7 +13,7 @@ pub const MAX_CONTROL_POINTS: usize = 32;
 pub const MAX_SEGMENTS: usize = MAX_CONTROL_POINTS - 3;
 
 /// A goal to plan a throw for. Topic `plan/request`, never dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::PlanRequest")]
 pub struct PlanRequest {
@@ -69,7 +69,7 @@ impl PlanStatus {
 
 /// The planned motion of one throw, or why there is none. Topic `plan/trajectory`, never
 /// dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::PlanTrajectory")]
 pub struct PlanTrajectory {

@@ -40,7 +40,7 @@ impl ProcessState {
 
 /// One process's announcement. Topic `cell/status`, keeps the newest samples; every process of
 /// the cell may publish it.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::CellStatus")]
 pub struct CellStatus {

@@ -8,7 +8,7 @@ use crate::{Delivery, SampleError};
 
 /// A throw began: the part is on the arm and the arm follows the plan from `start_ns`.
 /// Topic `throw/started`, never dropped. `header.throw_id` is the part's id.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ThrowStarted")]
 pub struct ThrowStarted {
@@ -43,7 +43,7 @@ impl ThrowStarted {
 /// Load the next part onto the arm, its centre of mass at `radius` along the arm, where the
 /// arm now rests. Topic `arm/load` (servo → feeder), never dropped; `header.throw_id` is the
 /// part's id.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ArmLoad")]
 pub struct ArmLoad {

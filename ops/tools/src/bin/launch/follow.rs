@@ -57,9 +57,13 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<bool, Str
         landings: bus.subscriber(w).map_err(|e| e.to_string())?,
     };
     let logs = run_dir.join("logs");
+    write_cell_files(&cell, config, run_dir)?;
     let mut procs = Processes { list: Vec::new() };
-    let result = drive(args, &cell, &ports, &mut procs, run_dir);
-    let unclean = procs.stop(Duration::from_secs(5));
+    let mut view = Live::new(args.throws);
+    let result = drive(args, &cell, &ports, &mut procs, run_dir, &mut view);
+    // The recorder stops last, so that it sees everything the others sent.
+    let mut unclean = procs.stop_where(Duration::from_secs(5), |name| name != RECORDER);
+    unclean.extend(procs.stop(Duration::from_secs(5)));
     for u in &unclean {
         tracing::warn!(process = %u, "did not stop cleanly");
     }
@@ -70,9 +74,79 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<bool, Str
         Ok(_) => {}
         Err(e) => tracing::warn!(error = %e, "could not check for leftover shared memory"),
     }
+    view.finish();
     let (records, completed) = result?;
-    write_summary(args, run_dir, &logs, records, completed)?;
+    let summary = write_summary(args, run_dir, &logs, records, completed)?;
+    if view.tty {
+        println!("{}", throwcell_ops::progress::summary_table(&summary));
+    }
     Ok(completed && unclean.is_empty())
+}
+
+/// The recorder's process name.
+const RECORDER: &str = "record";
+
+/// `cell` (the bus name, for the tools that listen in) and `cell.toml` (the configuration the
+/// run used, for the report).
+fn write_cell_files(cell: &str, config: &CellConfig, run_dir: &Path) -> Result<(), String> {
+    std::fs::write(run_dir.join(throwcell_ops::rundir::CELL_FILE), format!("{cell}\n"))
+        .map_err(|e| format!("cannot write the cell file: {e}"))?;
+    let text = toml::to_string(config).map_err(|e| format!("cannot write cell.toml: {e}"))?;
+    std::fs::write(run_dir.join("cell.toml"), text).map_err(|e| format!("cannot write cell.toml: {e}"))
+}
+
+/// The operator's view: on a terminal one status line, rewritten as the run goes on, below the
+/// lines of the throws; elsewhere the throws' lines alone.
+struct Live {
+    tty: bool,
+    progress: throwcell_ops::progress::Progress,
+    started: Instant,
+    drawn: Option<Instant>,
+}
+
+impl Live {
+    fn new(total: u64) -> Live {
+        use std::io::IsTerminal;
+        Live {
+            tty: std::io::stdout().is_terminal(),
+            progress: throwcell_ops::progress::Progress::new(total),
+            started: Instant::now(),
+            drawn: None,
+        }
+    }
+
+    /// A throw finished.
+    fn throw(&mut self, r: &ThrowRecord) {
+        self.progress.add(r);
+        match self.tty {
+            true => {
+                print!("\r\x1b[2K{}\n", describe(r));
+                self.draw();
+            }
+            false => println!("{}", describe(r)),
+        }
+    }
+
+    /// Redraws the status line (at most every 250 ms unless a throw finished).
+    fn tick(&mut self) {
+        if self.tty && self.drawn.is_none_or(|d| d.elapsed() > Duration::from_millis(250)) {
+            self.draw();
+        }
+    }
+
+    fn draw(&mut self) {
+        print!("\r\x1b[2K{}", self.progress.line(self.started.elapsed().as_secs_f64()));
+        let _ = std::io::stdout().flush();
+        self.drawn = Some(Instant::now());
+    }
+
+    /// Leaves the status line as it was last.
+    fn finish(&mut self) {
+        if self.tty && self.drawn.is_some() {
+            self.draw();
+            println!();
+        }
+    }
 }
 
 /// Starts the processes and follows the scenario to its end: the records and whether it completed.
@@ -82,6 +156,7 @@ fn drive(
     ports: &Ports,
     procs: &mut Processes,
     run_dir: &Path,
+    view: &mut Live,
 ) -> Result<(Vec<ThrowRecord>, bool), String> {
     let logs = run_dir.join("logs");
     let common = |name: &str| {
@@ -102,6 +177,13 @@ fn drive(
         }
         a
     };
+    let mut expected: Vec<&str> = PROCESSES.to_vec();
+    if args.record {
+        // First, so that it is listening before anyone sends.
+        let out = run_dir.join("recording").display().to_string();
+        procs.spawn(RECORDER, &[common(RECORDER), vec!["--out".into(), out]].concat(), &logs)?;
+        expected.push(RECORDER);
+    }
     let goal: Vec<String> = args.goal.iter().map(|g| g.to_string()).collect();
     let realtime: Vec<String> = if args.realtime {
         vec!["--realtime".into()]
@@ -145,7 +227,7 @@ fn drive(
     // Every process announces itself ready on cell/status.
     let mut ready = BTreeSet::new();
     let started = Instant::now();
-    while ready.len() < PROCESSES.len() {
+    while ready.len() < expected.len() {
         if let Some((name, status)) = procs.exited() {
             return Err(format!(
                 "{name} exited while starting ({status}); see {}",
@@ -156,12 +238,12 @@ fn drive(
             return Err("stopped before the cell was ready".into());
         }
         if started.elapsed() > Duration::from_secs(60) {
-            let missing: Vec<&str> = PROCESSES.iter().copied().filter(|p| !ready.contains(p)).collect();
+            let missing: Vec<&str> = expected.iter().copied().filter(|p| !ready.contains(p)).collect();
             return Err(format!("not ready after 60 s: {}", missing.join(", ")));
         }
         match ports.status.recv_timeout(Duration::from_millis(50)) {
             Ok(Some(s)) if s.state() == Some(ProcessState::Ready) => {
-                if let Some(name) = s.process_name().and_then(|n| PROCESSES.iter().find(|p| **p == n)) {
+                if let Some(name) = s.process_name().and_then(|n| expected.iter().find(|p| **p == n)) {
                     ready.insert(*name);
                 }
             }
@@ -201,11 +283,12 @@ fn drive(
             p.written = true;
             let record = record(*id, p);
             log_result(&record);
-            println!("{}", describe(&record));
+            view.throw(&record);
             let line = serde_json::to_string(&record).map_err(|e| e.to_string())?;
             writeln!(outcomes_file, "{line}").map_err(|e| e.to_string())?;
             records.push(record);
         }
+        view.tick();
         if records.len() as u64 >= args.throws {
             completed = true;
             tracing::info!(throws = records.len(), "scenario complete");
@@ -316,7 +399,7 @@ fn write_summary(
     logs: &Path,
     throws: Vec<ThrowRecord>,
     completed: bool,
-) -> Result<(), String> {
+) -> Result<Summary, String> {
     let parts = Parts {
         total: throws.len() as u64,
         placed: throws.iter().filter(|t| t.caught).count() as u64,
@@ -347,5 +430,6 @@ fn write_summary(
         parts,
     };
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    std::fs::write(run_dir.join("summary.json"), text).map_err(|e| format!("cannot write summary.json: {e}"))
+    std::fs::write(run_dir.join("summary.json"), text).map_err(|e| format!("cannot write summary.json: {e}"))?;
+    Ok(summary)
 }

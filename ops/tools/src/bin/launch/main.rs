@@ -39,6 +39,10 @@ pub struct Args {
     /// Cell configuration (TOML); without it, the built-in paper cell.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Record every sample of every topic into the run directory (`recording/`), for replay
+    /// and the report.
+    #[arg(long)]
+    record: bool,
     /// Where to write the run (default: runs/<time>-<scenario> under $THROWCELL_RUNS or ./runs).
     #[arg(long)]
     run_dir: Option<PathBuf>,

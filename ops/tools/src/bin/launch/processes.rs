@@ -58,12 +58,19 @@ impl Processes {
     /// Asks every process to stop (SIGTERM) and waits up to `grace` for each; kills the rest.
     /// Returns the names of processes that did not exit cleanly.
     pub fn stop(&mut self, grace: Duration) -> Vec<String> {
-        for p in &self.list {
+        self.stop_where(grace, |_| true)
+    }
+
+    /// [`stop`](Self::stop) for the processes whose name `which` accepts; the others go on.
+    pub fn stop_where(&mut self, grace: Duration, which: impl Fn(&str) -> bool) -> Vec<String> {
+        let (mut stopping, rest): (Vec<Process>, Vec<Process>) = self.list.drain(..).partition(|p| which(p.name));
+        self.list = rest;
+        for p in &stopping {
             let _ = kill(Pid::from_raw(p.child.id() as i32), Signal::SIGTERM);
         }
         let deadline = Instant::now() + grace;
         let mut unclean = Vec::new();
-        for p in &mut self.list {
+        for p in &mut stopping {
             loop {
                 match p.child.try_wait() {
                     Ok(Some(status)) => {
@@ -82,7 +89,6 @@ impl Processes {
                 }
             }
         }
-        self.list.clear();
         unclean
     }
 }

@@ -1,0 +1,157 @@
+//! `throwcell-replay DIR`: publishes the samples a run recorded (`DIR/recording/`, or DIR
+//! itself when it holds `.rec` files) again, in the order they were received: at the recorded
+//! pace, `--speed` times faster, or `--fast` without pauses. Waits until every replayed topic
+//! has a subscriber first (up to `--wait` seconds), so that a process started for the replay
+//! misses nothing.
+
+use clap::Parser;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use throwcell_bus::{Bus, BusError, Publisher, RawSample};
+use throwcell_ops::recording::{merge, recording_dir, topic_file};
+use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor};
+
+#[derive(Parser)]
+#[command(name = "throwcell-replay", version, about = "Publishes a recorded run's samples again")]
+struct Args {
+    /// The run directory (or its recording/ directory).
+    dir: PathBuf,
+    /// Replay only these topics (repeatable; default: every recorded one).
+    #[arg(long = "topic", value_parser = topic_name)]
+    topics: Vec<String>,
+    /// The cell's bus name to publish on.
+    #[arg(long, default_value = "replay")]
+    cell: String,
+    /// Publish as fast as possible. Newest-wins topics keep 8 samples per subscriber: a
+    /// subscriber slower than the replay misses some.
+    #[arg(long)]
+    fast: bool,
+    /// Pace factor: 2 replays twice as fast as recorded.
+    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    speed: f64,
+    /// Seconds to wait for a subscriber on every replayed topic (0: start at once).
+    #[arg(long, default_value_t = 10.0)]
+    wait: f64,
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
+/// A publisher that takes raw sample bytes.
+trait RawPublisher {
+    fn send_bytes(&self, bytes: &[u8]) -> Result<(), BusError>;
+    fn subscribers(&self) -> usize;
+}
+
+impl<T: RawSample> RawPublisher for Publisher<T> {
+    fn send_bytes(&self, bytes: &[u8]) -> Result<(), BusError> {
+        match T::from_bytes(bytes) {
+            Some(sample) => self.send(&sample).map(|_| ()),
+            None => Ok(()),
+        }
+    }
+    fn subscribers(&self) -> usize {
+        Publisher::subscribers(self)
+    }
+}
+
+struct Open<'a> {
+    bus: &'a Bus,
+}
+
+impl<'a> TopicVisitor for Open<'a> {
+    type Output = Result<Box<dyn RawPublisher>, BusError>;
+    fn visit<T: RawSample + serde::Serialize>(self) -> Self::Output {
+        Ok(Box::new(self.bus.publisher::<T>()?))
+    }
+}
+
+fn recorded_topics(dir: &Path) -> Vec<String> {
+    throwcell_ops::topic_registry::TOPIC_NAMES
+        .iter()
+        .filter(|t| topic_file(dir, t).exists())
+        .map(|t| t.to_string())
+        .collect()
+}
+
+fn run(args: &Args) -> Result<u64, String> {
+    let dir = match recording_dir(&args.dir).is_dir() {
+        true => recording_dir(&args.dir),
+        false => args.dir.clone(),
+    };
+    let topics = match args.topics.is_empty() {
+        true => recorded_topics(&dir),
+        false => args.topics.clone(),
+    };
+    if topics.is_empty() {
+        return Err(format!("{} holds no recording (run the launcher with --record)", dir.display()));
+    }
+    let paths: Vec<PathBuf> = topics.iter().map(|t| topic_file(&dir, t)).collect();
+    if let Some(missing) = paths.iter().find(|p| !p.exists()) {
+        return Err(format!("{} is missing", missing.display()));
+    }
+    let refs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
+    let (_, records) = merge::merged(&refs).map_err(|e| e.to_string())?;
+    let bus = Bus::open(&args.cell, "replay").map_err(|e| e.to_string())?;
+    let mut publishers: BTreeMap<String, Box<dyn RawPublisher>> = BTreeMap::new();
+    for t in &topics {
+        let p = visit_topic(t, Open { bus: &bus }).map_err(|e| e.to_string())?;
+        publishers.insert(t.clone(), p.map_err(|e| e.to_string())?);
+    }
+    let waited = Instant::now();
+    while publishers.values().any(|p| p.subscribers() == 0) && waited.elapsed().as_secs_f64() < args.wait {
+        if throwcell_bus::stop_requested() {
+            return Ok(0);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    if args.wait > 0.0 {
+        // Subscribers attach to a new publisher on their next receive.
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let first = records.first().map_or(0, |r| r.record.recv_ns);
+    let start = Instant::now();
+    let mut sent = 0;
+    for r in &records {
+        if throwcell_bus::stop_requested() {
+            break;
+        }
+        if !args.fast {
+            let due = Duration::from_secs_f64((r.record.recv_ns - first) as f64 * 1e-9 / args.speed);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        if let Some(p) = publishers.get(&r.topic) {
+            match p.send_bytes(&r.record.sample) {
+                Ok(()) => sent += 1,
+                Err(BusError::StopRequested) => break,
+                Err(e @ BusError::Undelivered { .. }) => eprintln!("throwcell-replay: {e}"),
+                Err(e) => return Err(e.to_string()),
+            }
+        }
+    }
+    // Lossless topics: late subscribers get the recent samples.
+    std::thread::sleep(Duration::from_millis(200));
+    Ok(sent)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(sent) => {
+            eprintln!("throwcell-replay: {sent} samples published on cell {}", args.cell);
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("throwcell-replay: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
