@@ -1,10 +1,10 @@
 //! What a run records: one [`ThrowRecord`] per throw (`outcomes.jsonl`) and the [`Summary`]
 //! of the run (`summary.json`).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Errors of a state z = (x, y, φ, ẏ) against a reference.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ZError {
     /// Norm of the (x, y) error, mm.
     pub pos_mm: f64,
@@ -36,7 +36,7 @@ pub fn z_deg(z: &[f64; 4]) -> [f64; 4] {
 }
 
 /// The release a plan aimed for.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlannedRelease {
     pub theta: f64,
     pub theta_dot: f64,
@@ -45,7 +45,7 @@ pub struct PlannedRelease {
 }
 
 /// One throw, as `outcomes.jsonl` holds it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ThrowRecord {
     pub part: u64,
     /// [x, y, φ°, ẏ]
@@ -93,14 +93,14 @@ impl ThrowRecord {
 }
 
 /// Servo loop figures.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ServoStats {
     pub ticks: u64,
     pub deadline_misses: u64,
 }
 
 /// Planner solve times, ms.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PlannerMs {
     pub p50: f64,
     pub max: f64,
@@ -121,7 +121,7 @@ impl PlannerMs {
 }
 
 /// What became of the parts.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Parts {
     pub total: u64,
     pub placed: u64,
@@ -131,7 +131,7 @@ pub struct Parts {
 }
 
 /// `summary.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub scenario: String,
     pub seed: u64,
