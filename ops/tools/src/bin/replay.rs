@@ -1,6 +1,8 @@
 //! `throwcell-replay DIR`: publishes the samples a run recorded (`DIR/recording/`, or DIR
-//! itself when it holds `.rec` files) again, in the order they were received: at the recorded
-//! pace, `--speed` times faster, or `--fast` without pauses. Waits until every replayed topic
+//! itself when it holds `.rec` files) again, in the order they were received: paced by the
+//! cell clock of the samples (real time, as a real cell would have sent them; a lock-step run
+//! went faster), by the times they were received (`--clock received`), `--speed` times
+//! faster, or `--fast` without pauses. Waits until every replayed topic
 //! has a subscriber first (up to `--wait` seconds), so that a process started for the replay
 //! misses nothing.
 
@@ -31,6 +33,10 @@ struct Args {
     /// Pace factor: 2 replays twice as fast as recorded.
     #[arg(long, default_value_t = 1.0, value_parser = positive)]
     speed: f64,
+    /// What paces the replay: `cell`, the samples' own cell time stamps (1 kHz for the arm and
+    /// the camera), or `received`, the times the recorder received them.
+    #[arg(long, value_parser = ["cell", "received"], default_value = "cell")]
+    clock: String,
     /// Seconds to wait for a subscriber on every replayed topic (0: start at once).
     #[arg(long, default_value_t = 10.0)]
     wait: f64,
@@ -46,6 +52,8 @@ fn positive(s: &str) -> Result<f64, String> {
 /// A publisher that takes raw sample bytes.
 trait RawPublisher {
     fn send_bytes(&self, bytes: &[u8]) -> Result<(), BusError>;
+    /// The cell time stamp of the sample in `bytes`, ns.
+    fn cell_time_ns(&self, bytes: &[u8]) -> Option<u64>;
     fn subscribers(&self) -> usize;
 }
 
@@ -58,6 +66,9 @@ impl<T: RawSample> RawPublisher for Publisher<T> {
     }
     fn subscribers(&self) -> usize {
         Publisher::subscribers(self)
+    }
+    fn cell_time_ns(&self, bytes: &[u8]) -> Option<u64> {
+        T::from_bytes(bytes).map(|s| s.header().time_ns)
     }
 }
 
@@ -117,18 +128,28 @@ fn run(args: &Args) -> Result<u64, String> {
     }
     let first = records.first().map_or(0, |r| r.record.recv_ns);
     let start = Instant::now();
-    let mut sent = 0;
+    let (mut sent, mut cell_origin, mut cell_last) = (0, None::<u64>, 0u64);
     for r in &records {
         if throwcell_bus::stop_requested() {
             break;
         }
-        if !args.fast {
-            let due = Duration::from_secs_f64((r.record.recv_ns - first) as f64 * 1e-9 / args.speed);
+        let Some(p) = publishers.get(&r.topic) else { continue };
+        // When the sample is due, s after the start; samples whose cell time does not advance
+        // (status, a repeated state) go at once.
+        let due = match args.clock.as_str() {
+            "received" => Some((r.record.recv_ns - first) as f64 * 1e-9),
+            _ => p.cell_time_ns(&r.record.sample).filter(|&t| t > cell_last).map(|t| {
+                cell_last = t;
+                (t - *cell_origin.get_or_insert(t)) as f64 * 1e-9
+            }),
+        };
+        if let Some(due) = due.filter(|_| !args.fast) {
+            let due = Duration::from_secs_f64(due / args.speed);
             if let Some(wait) = due.checked_sub(start.elapsed()) {
                 std::thread::sleep(wait);
             }
         }
-        if let Some(p) = publishers.get(&r.topic) {
+        {
             match p.send_bytes(&r.record.sample) {
                 Ok(()) => sent += 1,
                 Err(BusError::StopRequested) => break,
