@@ -41,7 +41,7 @@ fn recorded_run() -> &'static Path {
         let dir = std::env::temp_dir().join(format!("throwcell-ops-recorded-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let out = Command::new(bin("launch"))
-            .args(["--goal", "0", "0.4", "150", "0", "--throws", "2", "--seed", "5", "--record"])
+            .args(["--goal", "0", "0.4", "50", "0", "--throws", "2", "--seed", "5", "--record"])
             .arg("--config")
             .arg(config())
             .arg("--run-dir")
@@ -135,7 +135,7 @@ fn echo_hz_and_topics_see_a_running_cell() {
     let dir = std::env::temp_dir().join(format!("throwcell-ops-live-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mut launcher = Command::new(bin("launch"))
-        .args(["--goal", "0", "0.4", "150", "0", "--throws", "1000"])
+        .args(["--goal", "0", "0.4", "50", "0", "--throws", "1000"])
         .arg("--config")
         .arg(config())
         .arg("--run-dir")
