@@ -30,18 +30,28 @@ fn bin(name: &str) -> PathBuf {
     dir.join(format!("throwcell-{name}"))
 }
 
+/// One cell at a time: on a 2-core machine a second, spinning cell would starve the processes
+/// of the first (newest-wins topics keep 8 samples), and the replay compares exact bytes.
+fn one_cell_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn config() -> PathBuf {
     root().join("ops/cell.toml")
 }
 
-/// A run of two recorded throws, made once for the tests that read it.
+/// A run of two recorded throws, made once for the tests that read it. On the 1 kHz wall clock,
+/// so that its vision process took every camera frame (in lock-step the cell runs some ten
+/// times faster, and a process that falls 8 frames behind loses the oldest).
 fn recorded_run() -> &'static Path {
     static RUN: OnceLock<PathBuf> = OnceLock::new();
     RUN.get_or_init(|| {
+        let _one = one_cell_at_a_time();
         let dir = std::env::temp_dir().join(format!("throwcell-ops-recorded-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let out = Command::new(bin("launch"))
-            .args(["--goal", "0", "0.4", "150", "0", "--throws", "2", "--seed", "5", "--record"])
+            .args(["--goal", "0", "0.4", "150", "0", "--throws", "2", "--seed", "5", "--record", "--realtime"])
             .arg("--config")
             .arg(config())
             .arg("--run-dir")
@@ -86,6 +96,7 @@ fn the_report_renders_a_recorded_run() {
 #[test]
 fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let run = recorded_run();
+    let _one = one_cell_at_a_time();
     let cell = format!("replay-{}", std::process::id());
     let out = run.with_file_name(format!("throwcell-ops-replayed-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -100,7 +111,7 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let mut recorder = recorder.arg("--out").arg(&out).args(["--topic", "throw/outcome"]).spawn().unwrap();
     let replay = Command::new(bin("replay"))
         .arg(run)
-        .args(["--cell", &cell, "--topic", "camera/markers", "--topic", "throw/started"])
+        .args(["--cell", &cell, "--topic", "camera/markers", "--topic", "throw/started", "--speed", "0.5"])
         .output()
         .unwrap();
     let outcome_file = out.join("throw_outcome.rec");
@@ -116,7 +127,14 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let (_, recorded) = records(&run.join("recording/throw_outcome.rec"));
     assert_eq!(size, 80);
     assert_eq!(recorded.len(), 2);
-    assert_eq!(replayed, recorded, "the replayed outcomes are the recorded ones, byte for byte");
+    let frames = |r: &[Vec<u8>]| r.iter().map(|o| u32::from_le_bytes(o[72..76].try_into().unwrap())).collect::<Vec<_>>();
+    assert_eq!(
+        replayed,
+        recorded,
+        "the replayed outcomes are the recorded ones, byte for byte (frames {:?} against {:?})",
+        frames(&replayed),
+        frames(&recorded)
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -132,6 +150,7 @@ fn stop(child: &mut Child) {
 
 #[test]
 fn echo_hz_and_topics_see_a_running_cell() {
+    let _one = one_cell_at_a_time();
     let dir = std::env::temp_dir().join(format!("throwcell-ops-live-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mut launcher = Command::new(bin("launch"))
