@@ -48,7 +48,11 @@ fn main() {
         radius: 0.262,
         flight_time: 0.2525,
     };
-    let at = LandingPoint { x: 0.0, y: 0.4, y_dot: 0.0 };
+    let at = LandingPoint {
+        x: 0.0,
+        y: 0.4,
+        y_dot: 0.0,
+    };
     let opts = InverseOptions::default();
     let cases = ["value", "value_and_jacobian", "inverse", "reach", "plan"];
     let mut samples = vec![vec![Vec::new(); cases.len()]; models.len()];
@@ -69,7 +73,10 @@ fn main() {
         }
     }
     let mut rows = Vec::new();
-    println!("{:>20} | {:>12} | {:>12} | {:>6}", "median µs", "release", "ideal", "ratio");
+    println!(
+        "{:>20} | {:>12} | {:>12} | {:>6}",
+        "median µs", "release", "ideal", "ratio"
+    );
     for (k, case) in cases.iter().enumerate() {
         let r = median(samples[0][k].clone());
         let i = median(samples[1][k].clone());

@@ -85,7 +85,6 @@ fn main() {
                     let sep = model.separation(p.theta, p.theta_dot, radius);
                     let z = model.predict(&u).z;
                     let zi = ideal.predict(&u).z;
-                    let _ = braking;
                     let spin_err = sep.spin() - p.spin;
                     let phi_err_deg = (z[2] - p.state.pose.phi).to_degrees();
                     let ideal_spin_err = p.theta_dot - p.spin;

@@ -8,27 +8,9 @@ use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
 
-/// The release executables, built once (cargo test builds only the test harnesses).
-fn bin(name: &str) -> PathBuf {
-    static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    let dir = BUILT.get_or_init(|| {
-        let status = Command::new(env!("CARGO"))
-            .args(["build", "--release", "--quiet", "--workspace", "--bins"])
-            .current_dir(root())
-            .status()
-            .expect("cargo runs");
-        assert!(status.success(), "building the cell's processes failed");
-        std::env::var_os("CARGO_TARGET_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| root().join("target"))
-            .join("release")
-    });
-    dir.join(format!("throwcell-{name}"))
-}
+use common::{bin, root};
 
 /// One cell at a time: on a 2-core machine a second, spinning cell would starve the processes
 /// of the first (newest-wins topics keep 8 samples), and the replay compares exact bytes.
@@ -51,7 +33,19 @@ fn recorded_run() -> &'static Path {
         let dir = std::env::temp_dir().join(format!("throwcell-ops-recorded-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let out = Command::new(bin("launch"))
-            .args(["--goal", "0", "0.4", "50", "0", "--throws", "2", "--seed", "5", "--record", "--realtime"])
+            .args([
+                "--goal",
+                "0",
+                "0.4",
+                "50",
+                "0",
+                "--throws",
+                "2",
+                "--seed",
+                "5",
+                "--record",
+                "--realtime",
+            ])
             .arg("--config")
             .arg(config())
             .arg("--run-dir")
@@ -78,19 +72,40 @@ fn the_report_renders_a_recorded_run() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let report = run.join("report");
     let index = std::fs::read_to_string(report.join("index.html")).unwrap();
-    for name in ["throw-1-arm", "throw-1-scene", "throw-2-arm", "throw-2-scene", "errors", "successive"] {
+    for name in [
+        "throw-1-arm",
+        "throw-1-scene",
+        "throw-2-arm",
+        "throw-2-scene",
+        "errors",
+        "successive",
+    ] {
         assert!(index.contains(&format!("{name}.svg")), "index shows {name}");
         let svg = std::fs::read_to_string(report.join(format!("{name}.svg"))).unwrap();
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}.svg is SVG");
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{name}.svg is SVG"
+        );
         assert!(svg.matches("<polyline").count() >= 2, "{name}.svg draws lines");
         let png = std::fs::read(report.join(format!("{name}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png is PNG");
     }
     let arm = std::fs::read_to_string(report.join("throw-1-arm.svg")).unwrap();
-    for series in ["θ [rad]", "dθ/dt [rad/s]", "τ [N·m]", "N [N]", "M_A [N·m]", "M_B [N·m]", "min N"] {
+    for series in [
+        "θ [rad]",
+        "dθ/dt [rad/s]",
+        "τ [N·m]",
+        "N [N]",
+        "M_A [N·m]",
+        "M_B [N·m]",
+        "min N",
+    ] {
         assert!(arm.contains(series), "the arm figure shows {series}");
     }
-    assert!(index.contains("<table>") && index.contains("nest 0"), "the summary table");
+    assert!(
+        index.contains("<table>") && index.contains("nest 0"),
+        "the summary table"
+    );
 }
 
 #[test]
@@ -101,17 +116,36 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let out = run.with_file_name(format!("throwcell-ops-replayed-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let common = |c: &mut Command| {
-        c.arg("--cell").arg(&cell).arg("--config").arg(config()).stdout(Stdio::null()).stderr(Stdio::null());
+        c.arg("--cell")
+            .arg(&cell)
+            .arg("--config")
+            .arg(config())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
     };
     let mut vision = Command::new(bin("vision"));
     common(&mut vision);
     let mut vision = vision.spawn().unwrap();
     let mut recorder = Command::new(bin("record"));
     common(&mut recorder);
-    let mut recorder = recorder.arg("--out").arg(&out).args(["--topic", "throw/outcome"]).spawn().unwrap();
+    let mut recorder = recorder
+        .arg("--out")
+        .arg(&out)
+        .args(["--topic", "throw/outcome"])
+        .spawn()
+        .unwrap();
     let replay = Command::new(bin("replay"))
         .arg(run)
-        .args(["--cell", &cell, "--topic", "camera/markers", "--topic", "throw/started", "--speed", "0.5"])
+        .args([
+            "--cell",
+            &cell,
+            "--topic",
+            "camera/markers",
+            "--topic",
+            "throw/started",
+            "--speed",
+            "0.5",
+        ])
         .output()
         .unwrap();
     let outcome_file = out.join("throw_outcome.rec");
@@ -127,7 +161,11 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let (_, recorded) = records(&run.join("recording/throw_outcome.rec"));
     assert_eq!(size, 80);
     assert_eq!(recorded.len(), 2);
-    let frames = |r: &[Vec<u8>]| r.iter().map(|o| u32::from_le_bytes(o[72..76].try_into().unwrap())).collect::<Vec<_>>();
+    let frames = |r: &[Vec<u8>]| {
+        r.iter()
+            .map(|o| u32::from_le_bytes(o[72..76].try_into().unwrap()))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(
         replayed,
         recorded,
@@ -164,14 +202,24 @@ fn echo_hz_and_topics_see_a_running_cell() {
         .spawn()
         .unwrap();
     let deadline = Instant::now() + Duration::from_secs(60);
-    while std::fs::read_to_string(dir.join("outcomes.jsonl")).unwrap_or_default().is_empty() {
+    while std::fs::read_to_string(dir.join("outcomes.jsonl"))
+        .unwrap_or_default()
+        .is_empty()
+    {
         if Instant::now() > deadline {
             stop(&mut launcher);
             panic!("the run never got going");
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let tool = |name: &str, args: &[&str]| Command::new(bin(name)).args(args).arg("--run-dir").arg(&dir).output().unwrap();
+    let tool = |name: &str, args: &[&str]| {
+        Command::new(bin(name))
+            .args(args)
+            .arg("--run-dir")
+            .arg(&dir)
+            .output()
+            .unwrap()
+    };
     let echo = tool("echo", &["arm/state", "--json", "--count", "3", "--timeout", "10"]);
     let hz = tool("hz", &["arm/state", "--duration", "1.5"]);
     let text = tool("echo", &["throw/outcome", "--count", "1", "--timeout", "20"]);
@@ -198,8 +246,18 @@ fn echo_hz_and_topics_see_a_running_cell() {
     assert_eq!(topics.len(), 11);
     let state = topics.iter().find(|t| t["topic"] == "arm/state").unwrap();
     assert_eq!(state["publishers"][0]["node"], "sim", "{state}");
-    assert!(state["subscribers"].as_array().unwrap().iter().any(|s| s["node"] == "servo"), "{state}");
+    assert!(
+        state["subscribers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["node"] == "servo"),
+        "{state}"
+    );
     assert_eq!(unknown.status.code(), Some(2));
     let message = String::from_utf8_lossy(&unknown.stderr);
-    assert!(message.contains("arm/stat") && message.contains("camera/markers"), "{message}");
+    assert!(
+        message.contains("arm/stat") && message.contains("camera/markers"),
+        "{message}"
+    );
 }

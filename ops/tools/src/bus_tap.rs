@@ -25,7 +25,13 @@ pub fn tap<T: RawSample>(cell: &str, node: &str) -> Receiver<Result<Tapped<T>, B
             loop {
                 match sub.recv_timeout(Duration::from_millis(100)) {
                     Ok(Some(sample)) => {
-                        if tx.send(Ok(Tapped { at: Instant::now(), sample })).is_err() {
+                        if tx
+                            .send(Ok(Tapped {
+                                at: Instant::now(),
+                                sample,
+                            }))
+                            .is_err()
+                        {
                             return Ok(());
                         }
                     }

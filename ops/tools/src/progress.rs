@@ -74,7 +74,15 @@ pub fn summary_table(s: &Summary) -> String {
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED);
     t.set_header(vec![
-        "part", "result", "pos mm", "φ °", "ẏ m/s", "true pos mm", "true φ °", "true ẏ m/s", "frames",
+        "part",
+        "result",
+        "pos mm",
+        "φ °",
+        "ẏ m/s",
+        "true pos mm",
+        "true φ °",
+        "true ẏ m/s",
+        "frames",
     ]);
     let num = |v: Option<f64>, digits: usize| {
         Cell::new(v.map_or("—".into(), |v| format!("{v:.digits$}"))).set_alignment(CellAlignment::Right)
@@ -139,7 +147,9 @@ mod tests {
     #[test]
     fn the_line_counts_parts_and_shows_the_last_throw() {
         let mut p = Progress::new(5);
-        assert!(p.line(0.0).starts_with("placed 0/5 │ rejected 0 │ lost 0 │ 0.0 throws/min"));
+        assert!(p
+            .line(0.0)
+            .starts_with("placed 0/5 │ rejected 0 │ lost 0 │ 0.0 throws/min"));
         p.add(&throw(1, true, true));
         p.add(&throw(2, false, false));
         p.add(&throw(3, false, true));

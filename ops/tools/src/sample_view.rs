@@ -60,8 +60,14 @@ mod tests {
             markers: [[0.1, 0.2], [0.3, f64::NAN], [0.0; 2], [0.0; 2]],
         };
         let text = to_text(&frame);
-        assert!(text.starts_with("header:\n  seq: 3\n  time_ns: 2000000\n  throw_id: 1\nframe: 3\n"), "{text}");
-        assert!(text.contains("markers: [[0.1, 0.2], [0.3, NaN], [0.0, 0.0], [0.0, 0.0]]"), "{text}");
+        assert!(
+            text.starts_with("header:\n  seq: 3\n  time_ns: 2000000\n  throw_id: 1\nframe: 3\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("markers: [[0.1, 0.2], [0.3, NaN], [0.0, 0.0], [0.0, 0.0]]"),
+            "{text}"
+        );
         let json: Value = serde_json::from_str(&to_json(&frame)).unwrap();
         assert_eq!(json["header"]["seq"], 3);
         assert!(json["markers"][1][1].is_null());

@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, PlanRequest,
-    PlanTrajectory, ThrowOutcome, ThrowStarted,
+    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, PlanRequest, PlanTrajectory,
+    ThrowOutcome, ThrowStarted,
 };
 use throwcell_bus::{RawSample, Topic};
 
@@ -90,7 +90,9 @@ mod tests {
     fn unknown_topics_name_the_valid_ones() {
         let e = visit_topic("camera/marker", Size).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("\"camera/marker\"") && text.contains("camera/markers") && text.contains("throw/outcome"));
+        assert!(
+            text.contains("\"camera/marker\"") && text.contains("camera/markers") && text.contains("throw/outcome")
+        );
         assert!(topic_name("").is_err());
         assert_eq!(file_stem("arm/state"), "arm_state");
     }

@@ -2,8 +2,8 @@
 
 use std::collections::HashMap;
 
-use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::identifiers::UniqueNodeId;
+use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 
@@ -36,7 +36,12 @@ impl Bus {
             Err(source) => return Err(BusError::Inspect { topic: T::NAME, source }),
         };
         let nodes = self.node_names();
-        let owner = |id: &UniqueNodeId| nodes.get(id).cloned().unwrap_or(PortOwner { node: String::new(), pid: 0 });
+        let owner = |id: &UniqueNodeId| {
+            nodes.get(id).cloned().unwrap_or(PortOwner {
+                node: String::new(),
+                pid: 0,
+            })
+        };
         let mut peers = TopicPeers::default();
         let dynamic = topic.dynamic_config();
         dynamic.list_publishers(|p| {

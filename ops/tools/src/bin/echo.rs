@@ -12,7 +12,11 @@ use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor};
 use throwcell_ops::{bus_tap, rundir, sample_view};
 
 #[derive(Parser)]
-#[command(name = "throwcell-echo", version, about = "Prints the samples of a topic of a running cell")]
+#[command(
+    name = "throwcell-echo",
+    version,
+    about = "Prints the samples of a topic of a running cell"
+)]
 struct Args {
     /// The topic, e.g. arm/state or throw/outcome.
     #[arg(value_parser = topic_name)]

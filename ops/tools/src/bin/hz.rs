@@ -13,7 +13,11 @@ use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor};
 use throwcell_ops::{bus_tap, rundir};
 
 #[derive(Parser)]
-#[command(name = "throwcell-hz", version, about = "Rate and period statistics of a topic of a running cell")]
+#[command(
+    name = "throwcell-hz",
+    version,
+    about = "Rate and period statistics of a topic of a running cell"
+)]
 struct Args {
     /// The topic, e.g. arm/state.
     #[arg(value_parser = topic_name)]

@@ -17,7 +17,11 @@ use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor, TOPIC
 use throwcell_process::CommonArgs;
 
 #[derive(Parser)]
-#[command(name = "throwcell-record", version, about = "Records every sample of a cell's topics")]
+#[command(
+    name = "throwcell-record",
+    version,
+    about = "Records every sample of a cell's topics"
+)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

@@ -16,7 +16,11 @@ use throwcell_ops::recording::{merge, recording_dir, topic_file};
 use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor};
 
 #[derive(Parser)]
-#[command(name = "throwcell-replay", version, about = "Publishes a recorded run's samples again")]
+#[command(
+    name = "throwcell-replay",
+    version,
+    about = "Publishes a recorded run's samples again"
+)]
 struct Args {
     /// The run directory (or its recording/ directory).
     dir: PathBuf,
@@ -101,7 +105,10 @@ fn run(args: &Args) -> Result<u64, String> {
         false => args.topics.clone(),
     };
     if topics.is_empty() {
-        return Err(format!("{} holds no recording (run the launcher with --record)", dir.display()));
+        return Err(format!(
+            "{} holds no recording (run the launcher with --record)",
+            dir.display()
+        ));
     }
     let paths: Vec<PathBuf> = topics.iter().map(|t| topic_file(&dir, t)).collect();
     if let Some(missing) = paths.iter().find(|p| !p.exists()) {

@@ -35,9 +35,18 @@ fn run(args: &Args) -> Result<PathBuf, String> {
             .ok_or_else(|| format!("no run under {}", rundir::runs_root().display()))?,
     };
     let data = run_data::load(&dir).map_err(|e| e.to_string())?;
-    let cell = data.config.cell().map_err(|e| format!("{}: {e}", dir.join("cell.toml").display()))?;
+    let cell = data
+        .config
+        .cell()
+        .map_err(|e| format!("{}: {e}", dir.join("cell.toml").display()))?;
     let out = dir.join("report");
-    std::fs::create_dir_all(&out).map_err(|e| ReportError::Write { path: out.clone(), why: e.to_string() }.to_string())?;
+    std::fs::create_dir_all(&out).map_err(|e| {
+        ReportError::Write {
+            path: out.clone(),
+            why: e.to_string(),
+        }
+        .to_string()
+    })?;
     let png = !args.no_png && figures::register_png_font();
     if !args.no_png && !png {
         eprintln!("throwcell-report: no DejaVuSans.ttf found: writing SVG only");
@@ -58,7 +67,10 @@ fn run(args: &Args) -> Result<PathBuf, String> {
             caption: format!("Part {}: θ, θ̇, τ, N, M_A, M_B over time, planned (blue) and measured (red); limits dashed, release grey", v.part),
         });
         let name = format!("throw-{}-scene", v.part);
-        let title = format!("part {} to scale: arm every 20 ms to release, flight every 10th frame, goal (green), nests", v.part);
+        let title = format!(
+            "part {} to scale: arm every 20 ms to release, flight every 10th frame, goal (green), nests",
+            v.part
+        );
         figures::render(&SceneFigure { scene: &v.scene, title }, &out, &name, png)?;
         figs.push(FigureRef {
             file: ext(&name),
@@ -68,22 +80,41 @@ fn run(args: &Args) -> Result<PathBuf, String> {
     let records: Vec<_> = data.throws.iter().filter_map(|t| t.record.as_ref()).collect();
     let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
     if records.len() >= 2 && one_goal {
-        let rows = records.iter().map(|r| (r.part, r.measured_error, r.true_error)).collect();
+        let rows = records
+            .iter()
+            .map(|r| (r.part, r.measured_error, r.true_error))
+            .collect();
         figures::render(&ErrorsFigure { rows }, &out, "errors", png)?;
         figs.push(FigureRef {
             file: ext("errors"),
             caption: "Error norms per throw: camera (red) and simulator truth (blue)".into(),
         });
-        figures::render(&SuccessiveFigure { views: views.iter().collect() }, &out, "successive", png)?;
+        figures::render(
+            &SuccessiveFigure {
+                views: views.iter().collect(),
+            },
+            &out,
+            "successive",
+            png,
+        )?;
         figs.push(FigureRef {
             file: ext("successive"),
             caption: "Trajectories of successive throws, first light to last dark".into(),
         });
     }
-    let title = format!("throwcell run {}", dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned()));
+    let title = format!(
+        "throwcell run {}",
+        dir.file_name()
+            .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
+    );
     let index = out.join("index.html");
-    std::fs::write(&index, html::index(&title, data.summary.as_ref(), &figs))
-        .map_err(|e| ReportError::Write { path: index.clone(), why: e.to_string() }.to_string())?;
+    std::fs::write(&index, html::index(&title, data.summary.as_ref(), &figs)).map_err(|e| {
+        ReportError::Write {
+            path: index.clone(),
+            why: e.to_string(),
+        }
+        .to_string()
+    })?;
     Ok(index)
 }
 

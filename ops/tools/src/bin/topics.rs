@@ -9,7 +9,11 @@ use throwcell_ops::rundir;
 use throwcell_ops::topic_registry::{visit_topic, TopicVisitor, TOPIC_NAMES};
 
 #[derive(Parser)]
-#[command(name = "throwcell-topics", version, about = "Lists the topics of a running cell with their ports")]
+#[command(
+    name = "throwcell-topics",
+    version,
+    about = "Lists the topics of a running cell with their ports"
+)]
 struct Args {
     /// One JSON object per topic and line.
     #[arg(long)]

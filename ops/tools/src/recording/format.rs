@@ -130,7 +130,10 @@ pub struct RecordWriter {
 impl RecordWriter {
     /// Creates (truncates) `path` and writes its header.
     pub fn create(path: &Path, header: &FileHeader) -> Result<RecordWriter, RecordingError> {
-        let io = |source| RecordingError::Io { path: path.into(), source };
+        let io = |source| RecordingError::Io {
+            path: path.into(),
+            source,
+        };
         let bytes = header.encode()?;
         let mut out = BufWriter::with_capacity(1 << 16, File::create(path).map_err(io)?);
         out.write_all(&bytes).map_err(io)?;
@@ -193,7 +196,10 @@ pub struct RecordReader {
 impl RecordReader {
     /// Opens `path` and reads its header.
     pub fn open(path: &Path) -> Result<RecordReader, RecordingError> {
-        let io = |source| RecordingError::Io { path: path.into(), source };
+        let io = |source| RecordingError::Io {
+            path: path.into(),
+            source,
+        };
         let mut input = BufReader::with_capacity(1 << 16, File::open(path).map_err(io)?);
         let mut bytes = [0u8; HEADER_LEN];
         input.read_exact(&mut bytes).map_err(|e| match e.kind() {
@@ -279,10 +285,16 @@ mod tests {
         assert_eq!(FileHeader::decode(&bytes, Path::new("x")).unwrap(), header());
         let mut bad = bytes;
         bad[0] = b'X';
-        assert!(matches!(FileHeader::decode(&bad, Path::new("x")), Err(RecordingError::BadMagic { .. })));
+        assert!(matches!(
+            FileHeader::decode(&bad, Path::new("x")),
+            Err(RecordingError::BadMagic { .. })
+        ));
         let mut newer = bytes;
         newer[8] = 2;
-        assert!(matches!(FileHeader::decode(&newer, Path::new("x")), Err(RecordingError::Version { found: 2, .. })));
+        assert!(matches!(
+            FileHeader::decode(&newer, Path::new("x")),
+            Err(RecordingError::Version { found: 2, .. })
+        ));
         let long = FileHeader {
             topic: "t".repeat(65),
             ..header()
@@ -307,12 +319,21 @@ mod tests {
         drop(f);
         let mut r = RecordReader::open(&path).unwrap();
         assert_eq!(r.header().topic, "arm/state");
-        assert_eq!(r.next_record().unwrap(), Some(Record { recv_ns: 10, sample: vec![1, 2, 3, 4] }));
+        assert_eq!(
+            r.next_record().unwrap(),
+            Some(Record {
+                recv_ns: 10,
+                sample: vec![1, 2, 3, 4]
+            })
+        );
         assert_eq!(r.next_record().unwrap().unwrap().recv_ns, 20);
         assert_eq!(r.next_record().unwrap(), None);
         assert!(r.truncated());
         std::fs::write(&path, b"short").unwrap();
-        assert!(matches!(RecordReader::open(&path), Err(RecordingError::BadHeader { .. })));
+        assert!(matches!(
+            RecordReader::open(&path),
+            Err(RecordingError::BadHeader { .. })
+        ));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

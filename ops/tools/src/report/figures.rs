@@ -73,7 +73,11 @@ fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 fn points(t: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
-    t.iter().zip(v).filter(|(_, y)| y.is_finite()).map(|(x, y)| (*x, *y)).collect()
+    t.iter()
+        .zip(v)
+        .filter(|(_, y)| y.is_finite())
+        .map(|(x, y)| (*x, *y))
+        .collect()
 }
 
 /// Figs. 4 and 5: θ, θ̇, τ, N, M_A, M_B of one throw, measured against planned, with the limits
@@ -91,17 +95,50 @@ impl Figure for ArmFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Res {
         let (v, l) = (self.view, &self.limits);
         let root = root
-            .titled(&format!("part {}: planned (blue) and measured (red)", v.part), ("sans-serif", 22))
+            .titled(
+                &format!("part {}: planned (blue) and measured (red)", v.part),
+                ("sans-serif", 22),
+            )
             .map_err(e)?;
         let (pm, mm) = (margins(&v.planned, l), margins(&v.measured, l));
         type Pick = fn(&ArmSeries) -> &Vec<f64>;
         let panels: [(&str, String, Pick, Vec<f64>); 6] = [
-            ("θ [rad]", format!("margin Δθ {:.3} / {:.3}", pm.theta, mm.theta), |s| &s.theta, vec![l.theta_min, l.theta_max]),
-            ("dθ/dt [rad/s]", format!("margin Δ(dθ/dt) {:.2} / {:.2}", pm.theta_dot, mm.theta_dot), |s| &s.theta_dot, vec![-l.theta_dot_max, l.theta_dot_max]),
-            ("τ [N·m]", format!("margin Δτ {:.2} / {:.2}", pm.tau, mm.tau), |s| &s.tau, vec![-l.tau_max, l.tau_max]),
-            ("N [N] ≥ 0", format!("min N {:.3} / {:.3}", pm.n, mm.n), |s| &s.n, vec![0.0]),
-            ("M_A [N·m] ≤ 0", format!("max M_A {:.4} / {:.4}", pm.m_a, mm.m_a), |s| &s.m_a, vec![0.0]),
-            ("M_B [N·m] ≥ 0", format!("min M_B {:.4} / {:.4}", pm.m_b, mm.m_b), |s| &s.m_b, vec![0.0]),
+            (
+                "θ [rad]",
+                format!("margin Δθ {:.3} / {:.3}", pm.theta, mm.theta),
+                |s| &s.theta,
+                vec![l.theta_min, l.theta_max],
+            ),
+            (
+                "dθ/dt [rad/s]",
+                format!("margin Δ(dθ/dt) {:.2} / {:.2}", pm.theta_dot, mm.theta_dot),
+                |s| &s.theta_dot,
+                vec![-l.theta_dot_max, l.theta_dot_max],
+            ),
+            (
+                "τ [N·m]",
+                format!("margin Δτ {:.2} / {:.2}", pm.tau, mm.tau),
+                |s| &s.tau,
+                vec![-l.tau_max, l.tau_max],
+            ),
+            (
+                "N [N] ≥ 0",
+                format!("min N {:.3} / {:.3}", pm.n, mm.n),
+                |s| &s.n,
+                vec![0.0],
+            ),
+            (
+                "M_A [N·m] ≤ 0",
+                format!("max M_A {:.4} / {:.4}", pm.m_a, mm.m_a),
+                |s| &s.m_a,
+                vec![0.0],
+            ),
+            (
+                "M_B [N·m] ≥ 0",
+                format!("min M_B {:.4} / {:.4}", pm.m_b, mm.m_b),
+                |s| &s.m_b,
+                vec![0.0],
+            ),
         ];
         let (t0, t1) = finite_range(v.planned.t.iter().chain(&v.measured.t).copied());
         for (area, (name, note, pick, lims)) in root.split_evenly((3, 2)).iter().zip(panels) {
@@ -114,14 +151,29 @@ impl Figure for ArmFigure<'_> {
                 .y_label_area_size(56)
                 .build_cartesian_2d(t0..t1, lo..hi)
                 .map_err(e)?;
-            chart.configure_mesh().x_desc("t [s]").max_light_lines(2).draw().map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc("t [s]")
+                .max_light_lines(2)
+                .draw()
+                .map_err(e)?;
             for lim in lims {
                 chart
-                    .draw_series(DashedLineSeries::new(vec![(t0, lim), (t1, lim)], 6, 4, BLACK.stroke_width(1)))
+                    .draw_series(DashedLineSeries::new(
+                        vec![(t0, lim), (t1, lim)],
+                        6,
+                        4,
+                        BLACK.stroke_width(1),
+                    ))
                     .map_err(e)?;
             }
             chart
-                .draw_series(DashedLineSeries::new(vec![(v.release, lo), (v.release, hi)], 3, 3, RGBColor(150, 150, 150).stroke_width(1)))
+                .draw_series(DashedLineSeries::new(
+                    vec![(v.release, lo), (v.release, hi)],
+                    3,
+                    3,
+                    RGBColor(150, 150, 150).stroke_width(1),
+                ))
                 .map_err(e)?;
             chart
                 .draw_series(LineSeries::new(points(&v.planned.t, p), BLUE.stroke_width(2)))
@@ -162,30 +214,53 @@ impl Figure for SceneFigure<'_> {
             .y_label_area_size(55)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
-        chart.configure_mesh().x_desc("x [m]").y_desc("y [m]").max_light_lines(1).draw().map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .max_light_lines(1)
+            .draw()
+            .map_err(e)?;
         let grey = RGBColor(170, 170, 170);
         for n in &s.nests {
-            chart.draw_series(std::iter::once(plotters::element::Polygon::new(closed(n), RGBColor(205, 190, 160).filled()))).map_err(e)?;
-            chart.draw_series(std::iter::once(PathElement::new(closed(n), BLACK.stroke_width(1)))).map_err(e)?;
+            chart
+                .draw_series(std::iter::once(plotters::element::Polygon::new(
+                    closed(n),
+                    RGBColor(205, 190, 160).filled(),
+                )))
+                .map_err(e)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(closed(n), BLACK.stroke_width(1))))
+                .map_err(e)?;
         }
         for a in &s.arm {
             chart
-                .draw_series(std::iter::once(PathElement::new(vec![(a[0][0], a[0][1]), (a[1][0], a[1][1])], grey.stroke_width(2))))
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(a[0][0], a[0][1]), (a[1][0], a[1][1])],
+                    grey.stroke_width(2),
+                )))
                 .map_err(e)?;
         }
         chart
             .draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))
             .map_err(e)?;
         for p in &s.part_on_arm {
-            chart.draw_series(std::iter::once(PathElement::new(closed(p), BLUE.stroke_width(1)))).map_err(e)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(closed(p), BLUE.stroke_width(1))))
+                .map_err(e)?;
         }
         if !s.path.is_empty() {
             chart
-                .draw_series(LineSeries::new(s.path.iter().map(|p| (p[0], p[1])), RED.mix(0.5).stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    s.path.iter().map(|p| (p[0], p[1])),
+                    RED.mix(0.5).stroke_width(1),
+                ))
                 .map_err(e)?;
         }
         for p in &s.flight {
-            chart.draw_series(std::iter::once(PathElement::new(closed(p), RED.stroke_width(1)))).map_err(e)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(closed(p), RED.stroke_width(1))))
+                .map_err(e)?;
         }
         if !s.goal.is_empty() {
             chart
@@ -232,9 +307,16 @@ impl Figure for ErrorsFigure {
                 .y_label_area_size(50)
                 .build_cartesian_2d(0.5..n + 0.5, 0.0..hi.max(1e-6))
                 .map_err(e)?;
-            chart.configure_mesh().x_desc("throw").max_light_lines(2).draw().map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc("throw")
+                .max_light_lines(2)
+                .draw()
+                .map_err(e)?;
             for (pts, color) in [(meas, RED), (truth, BLUE)] {
-                chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(1))).map_err(e)?;
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(1)))
+                    .map_err(e)?;
                 chart
                     .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
                     .map_err(e)?;
@@ -271,10 +353,19 @@ impl Figure for SuccessiveFigure<'_> {
             .y_label_area_size(50)
             .build_cartesian_2d(t0..t1, lo..hi)
             .map_err(e)?;
-        chart.configure_mesh().x_desc("t [s]").y_desc("θ [rad]").max_light_lines(2).draw().map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc("θ [rad]")
+            .max_light_lines(2)
+            .draw()
+            .map_err(e)?;
         for (i, v) in self.views.iter().enumerate() {
             chart
-                .draw_series(LineSeries::new(points(&v.measured.t, &v.measured.theta), shade(i).stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    points(&v.measured.t, &v.measured.theta),
+                    shade(i).stroke_width(1),
+                ))
                 .map_err(e)?;
         }
         let paths: Vec<&Vec<[f64; 2]>> = self.views.iter().map(|v| &v.scene.path).collect();
@@ -287,10 +378,19 @@ impl Figure for SuccessiveFigure<'_> {
             .y_label_area_size(50)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
-        chart.configure_mesh().x_desc("x [m]").y_desc("y [m]").max_light_lines(2).draw().map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .max_light_lines(2)
+            .draw()
+            .map_err(e)?;
         for (i, p) in paths.iter().enumerate() {
             chart
-                .draw_series(LineSeries::new(p.iter().map(|q| (q[0], q[1])), shade(i).stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    p.iter().map(|q| (q[0], q[1])),
+                    shade(i).stroke_width(1),
+                ))
                 .map_err(e)?;
         }
         Ok(())

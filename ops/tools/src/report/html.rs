@@ -11,7 +11,10 @@ pub struct FigureRef {
 
 /// Text made safe for HTML.
 pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The report page.
@@ -62,7 +65,10 @@ mod tests {
         let page = index(
             "run <1>",
             None,
-            &[FigureRef { file: "throw-1-arm.svg".into(), caption: "θ & τ".into() }],
+            &[FigureRef {
+                file: "throw-1-arm.svg".into(),
+                caption: "θ & τ".into(),
+            }],
         );
         assert!(page.starts_with("<!DOCTYPE html>"));
         assert!(page.contains("<h1>run &lt;1&gt;</h1>"));

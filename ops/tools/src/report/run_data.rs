@@ -45,7 +45,9 @@ pub struct ThrowData {
 impl ThrowData {
     /// The plan, when one was made.
     pub fn planned(&self) -> Option<&PlanTrajectory> {
-        self.plan.as_ref().filter(|p| p.status() == Some(PlanStatus::Planned) && p.control_points().is_some())
+        self.plan
+            .as_ref()
+            .filter(|p| p.status() == Some(PlanStatus::Planned) && p.control_points().is_some())
     }
 }
 

@@ -42,7 +42,10 @@ pub fn centroid(v: &[[f64; 2]]) -> [f64; 2] {
     }
     if a.abs() < 1e-15 {
         let n = v.len().max(1) as f64;
-        return [v.iter().map(|p| p[0]).sum::<f64>() / n, v.iter().map(|p| p[1]).sum::<f64>() / n];
+        return [
+            v.iter().map(|p| p[0]).sum::<f64>() / n,
+            v.iter().map(|p| p[1]).sum::<f64>() / n,
+        ];
     }
     [cx / (3.0 * a), cy / (3.0 * a)]
 }
@@ -143,7 +146,14 @@ mod tests {
         let o = outline_about_centroid(&rect);
         let c = centroid(&o);
         assert!(c[0].abs() < 1e-12 && c[1].abs() < 1e-12);
-        let p = placed(&o, &Pose { x: 1.0, y: 2.0, phi: std::f64::consts::FRAC_PI_2 });
+        let p = placed(
+            &o,
+            &Pose {
+                x: 1.0,
+                y: 2.0,
+                phi: std::f64::consts::FRAC_PI_2,
+            },
+        );
         // Turned by 90°: the corner (−0.03, −0.015) goes to (1.015, 1.97).
         assert!((p[0][0] - 1.015).abs() < 1e-12 && (p[0][1] - 1.97).abs() < 1e-12);
     }

@@ -133,8 +133,13 @@ pub fn measured_series(
         // the jumps at the motion's start and at release.
         let on_arm = |s: &StateSample| (0.0..=release).contains(&(s.t - start));
         let phase = on_arm(st);
-        let lo = (i.saturating_sub(2)..i).find(|&j| on_arm(&states[j]) == phase).unwrap_or(i);
-        let hi = (i + 1..=(i + 2).min(states.len() - 1)).rev().find(|&j| on_arm(&states[j]) == phase).unwrap_or(i);
+        let lo = (i.saturating_sub(2)..i)
+            .find(|&j| on_arm(&states[j]) == phase)
+            .unwrap_or(i);
+        let hi = (i + 1..=(i + 2).min(states.len() - 1))
+            .rev()
+            .find(|&j| on_arm(&states[j]) == phase)
+            .unwrap_or(i);
         let (a, b) = (&states[lo], &states[hi]);
         let theta_ddot = match b.t - a.t {
             dt if dt > 0.0 => (b.theta_dot - a.theta_dot) / dt,
@@ -171,7 +176,9 @@ mod tests {
 
     fn plan() -> PlannedMotion {
         // A spline that accelerates from rest: θ̂ = a quadratic ramp.
-        let control: Vec<f64> = (0..13).map(|j| -0.5 + 0.01 * (j as f64 - 1.0).max(0.0).powi(2)).collect();
+        let control: Vec<f64> = (0..13)
+            .map(|j| -0.5 + 0.01 * (j as f64 - 1.0).max(0.0).powi(2))
+            .collect();
         PlannedMotion {
             control,
             dt: 0.02,
@@ -203,7 +210,12 @@ mod tests {
         let states: Vec<StateSample> = (0..400)
             .map(|k| {
                 let t = 10.0 + k as f64 * 1e-3;
-                StateSample { t, theta: (t - 10.0).powi(2), theta_dot: 2.0 * (t - 10.0), tau: 1.0 }
+                StateSample {
+                    t,
+                    theta: (t - 10.0).powi(2),
+                    theta_dot: 2.0 * (t - 10.0),
+                    tau: 1.0,
+                }
             })
             .collect();
         let s = measured_series(&cell, &states, 10.1, (-0.05, 0.2), 0.1, 0.25);
@@ -212,12 +224,20 @@ mod tests {
         let i = s.t.iter().position(|t| (t - 0.05).abs() < 1e-6).unwrap();
         let expect = grasp::loads(&cell, states[150].theta, states[150].theta_dot, 2.0, 0.25);
         assert!((s.n[i] - expect.n).abs() < 1e-9);
-        assert!(s.n[0].is_nan() && s.n.last().unwrap().is_nan(), "no loads before start and after release");
+        assert!(
+            s.n[0].is_nan() && s.n.last().unwrap().is_nan(),
+            "no loads before start and after release"
+        );
     }
 
     #[test]
     fn margins_are_the_worst_values() {
-        let limits = Limits { theta_min: -1.0, theta_max: 1.0, theta_dot_max: 10.0, tau_max: 5.0 };
+        let limits = Limits {
+            theta_min: -1.0,
+            theta_max: 1.0,
+            theta_dot_max: 10.0,
+            tau_max: 5.0,
+        };
         let s = ArmSeries {
             t: vec![0.0, 1.0],
             theta: vec![0.5, -0.8],

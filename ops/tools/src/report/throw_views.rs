@@ -48,7 +48,14 @@ pub fn view(throw: &ThrowData, config: &CellConfig, cell: &Cell) -> Option<Throw
 
 /// The scene of a throw: the arm every 20 ms from start to release, the part every 10th camera
 /// frame, the goal pose and the nests.
-pub fn throw_scene(throw: &ThrowData, config: &CellConfig, cell: &Cell, start: f64, release: f64, radius: f64) -> Scene {
+pub fn throw_scene(
+    throw: &ThrowData,
+    config: &CellConfig,
+    cell: &Cell,
+    start: f64,
+    release: f64,
+    radius: f64,
+) -> Scene {
     let outline = scene::outline_about_centroid(&config.part.shape.vertices());
     let reach = cell.arm.reach;
     let moving: Vec<_> = throw
@@ -74,7 +81,10 @@ pub fn throw_scene(throw: &ThrowData, config: &CellConfig, cell: &Cell, start: f
             .iter()
             .map(|s| scene::placed(&outline, &scene::on_arm(s.theta, radius, cell.part.d)))
             .collect(),
-        flight: scene::thinned(&poses, 10).iter().map(|p| scene::placed(&outline, p)).collect(),
+        flight: scene::thinned(&poses, 10)
+            .iter()
+            .map(|p| scene::placed(&outline, p))
+            .collect(),
         path: poses.iter().map(|p| [p.x, p.y]).collect(),
         goal: goal.map(|g| scene::placed(&outline, &g)).unwrap_or_default(),
         nests: nests(config),
@@ -111,7 +121,9 @@ mod tests {
             release: [0.3, 5.0, 0.25, 0.3],
             ..PlanTrajectory::default()
         };
-        let control: Vec<f64> = (0..13).map(|j| -0.5 + 0.01 * (j as f64 - 1.0).max(0.0).powi(2)).collect();
+        let control: Vec<f64> = (0..13)
+            .map(|j| -0.5 + 0.01 * (j as f64 - 1.0).max(0.0).powi(2))
+            .collect();
         assert!(plan.set_control_points(&control));
         let throw = ThrowData {
             part: 1,
@@ -123,7 +135,12 @@ mod tests {
                 ..ThrowStarted::default()
             }),
             states: (0..600)
-                .map(|k| StateSample { t: 0.9 + k as f64 * 1e-3, theta: -0.5, theta_dot: 0.0, tau: 0.0 })
+                .map(|k| StateSample {
+                    t: 0.9 + k as f64 * 1e-3,
+                    theta: -0.5,
+                    theta_dot: 0.0,
+                    tau: 0.0,
+                })
                 .collect(),
             ..ThrowData::default()
         };
