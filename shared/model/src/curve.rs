@@ -45,11 +45,11 @@ pub fn trace(
     opts: &InverseOptions,
 ) -> Vec<Branch> {
     let n = opts.speed_seeds.max(4);
+    let speeds: Vec<f64> = (0..n).map(|k| speed_max * (k as f64 + 1.0) / n as f64).collect();
+    let per_speed = parallel_map(&speeds, opts.threads, |&w| points_at(model, cell, at, w, opts));
     let mut branches: Vec<Branch> = Vec::new();
     let mut open: Vec<usize> = Vec::new();
-    for k in 0..n {
-        let theta_dot = speed_max * (k as f64 + 1.0) / n as f64;
-        let points = points_at(model, cell, at, theta_dot, opts);
+    for points in per_speed {
         let mut next_open = Vec::new();
         for p in points {
             // Continue the open branch whose last point is nearest in θ_t, if near enough.
@@ -88,6 +88,33 @@ pub fn trace(
     branches
 }
 
+/// `f` over `items` on up to `threads` scoped threads (0: one per core), results in order.
+/// Thread i takes items i, i + threads, …: neighbouring items cost about the same.
+fn parallel_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    }
+    .min(items.len())
+    .max(1);
+    if threads == 1 {
+        return items.iter().map(f).collect();
+    }
+    let f = &f;
+    let parts: Vec<Vec<R>> = crossbeam::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|i| scope.spawn(move |_| items.iter().skip(i).step_by(threads).map(f).collect::<Vec<R>>()))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
+    .unwrap_or_else(|e| std::panic::resume_unwind(e));
+    let mut iters: Vec<_> = parts.into_iter().map(Vec::into_iter).collect();
+    (0..items.len()).filter_map(|k| iters[k % threads].next()).collect()
+}
+
 /// Follows a branch that ends inside (`lowest`, `speed_max`) on as far as it goes: it ends at
 /// a fold, where it turns back in θ̇_t (and meets another branch), or at a limit of Newton.
 #[allow(clippy::too_many_arguments)]
@@ -101,7 +128,7 @@ fn extend(
     speed_max: f64,
     opts: &InverseOptions,
 ) {
-    let min_step = 1e-4 * step.abs();
+    let (max_step, min_step) = (step.abs(), 1e-4 * step.abs());
     while step.abs() > min_step {
         let end = if step < 0.0 {
             branch[0]
@@ -119,6 +146,7 @@ fn extend(
                 } else {
                     branch.push(p);
                 }
+                step = (2.0 * step).clamp(-max_step, max_step);
             }
             _ => step *= 0.5,
         }

@@ -31,6 +31,8 @@ pub struct InverseOptions {
     pub max_iter: usize,
     /// Residual at which Newton stops, in m, rad and m/s.
     pub tolerance: f64,
+    /// Threads tracing the landing curve, 0 for one per core. The result does not depend on it.
+    pub threads: usize,
 }
 
 impl Default for InverseOptions {
@@ -43,6 +45,7 @@ impl Default for InverseOptions {
             flight_time_max: 3.0,
             max_iter: 30,
             tolerance: 1e-10,
+            threads: 0,
         }
     }
 }

@@ -144,12 +144,20 @@ impl<'a> Planner<'a> {
 
     /// The admissible release states for a goal (the branches the starts are spread over).
     pub fn release_states(&self, goal: &Goal) -> Result<Vec<ReleaseSolution>, PlanError> {
-        Ok(release_states(self.model, self.cell, goal, &self.settings.inverse)?)
+        Ok(release_states(self.model, self.cell, goal, &self.inverse_options())?)
+    }
+
+    /// The inverse's options, on the planner's threads.
+    fn inverse_options(&self) -> throwcell_model::InverseOptions {
+        throwcell_model::InverseOptions {
+            threads: self.settings.threads,
+            ..self.settings.inverse
+        }
     }
 
     /// The orientations the cell can land a part with at `at`, within every arm limit.
     pub fn reach(&self, at: &LandingPoint) -> Vec<PhiInterval> {
-        reachable_orientations(self.model, self.cell, at, &self.settings.inverse)
+        reachable_orientations(self.model, self.cell, at, &self.inverse_options())
     }
 
     /// Plans a throw to `goal`, on the release states whose outcome turns with the command
