@@ -94,6 +94,10 @@ pub trait FlightModel: Send + Sync {
     fn braking(&self) -> Option<f64> {
         None
     }
+    /// The same model braking at `deceleration` rad/s² instead, if it depends on the braking.
+    fn with_braking(&self, _deceleration: f64) -> Option<Box<dyn FlightModel>> {
+        None
+    }
 }
 
 /// The paper's model: instantaneous release, then ballistic flight (eq 11).

@@ -121,7 +121,8 @@ fn normalise(lo: f64, hi: f64) -> PhiInterval {
     }
 }
 
-fn merge(mut v: Vec<PhiInterval>) -> Vec<PhiInterval> {
+/// The union of intervals, sorted and merged where they overlap.
+pub fn merge(mut v: Vec<PhiInterval>) -> Vec<PhiInterval> {
     v.sort_by(|a, b| a.min.total_cmp(&b.min));
     let mut out: Vec<PhiInterval> = Vec::new();
     for i in v {

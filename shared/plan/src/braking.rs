@@ -4,6 +4,10 @@
 //! arm decelerates hard enough that N of eq (1) turns negative at once:
 //! m r θ̈ − m d θ̇_t² + m g cθ_t < 0. The plan brakes at a constant deceleration a_b from t_t
 //! until the arm is at rest, at θ_t + θ̇_t²/(2 a_b) (kept inside θ_max − Δθ by the NLP).
+//!
+//! Under the release model a_b shapes the release itself (harder braking shortens the
+//! stopper's drag), so a plan may brake at any of a few decelerations up to the torque limit
+//! ([`candidates`]) and takes the first whose release reaches the goal.
 
 use serde::Serialize;
 use throwcell_model::{grasp, Cell};
@@ -21,6 +25,40 @@ pub struct Braking {
     pub peak_torque: f64,
     /// N just after release with θ̈ = −a_b, N: negative, so the part separates at t_t.
     pub separation_force: f64,
+}
+
+/// Torque that braking at `deceleration` needs in the worst case, N·m: the part still on the
+/// arm at the plate's end, gravity of arm and part at their largest.
+pub fn torque_needed(cell: &Cell, deceleration: f64) -> f64 {
+    let p = &cell.part;
+    let r = cell.radius_max();
+    let inertia = cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d);
+    let gravity = (cell.arm.mass * cell.arm.com_offset.abs() + p.mass * r.hypot(p.d)) * cell.gravity;
+    inertia * deceleration + gravity
+}
+
+/// The hardest braking within `fraction` of τ_max, rad/s².
+pub fn hardest(cell: &Cell, fraction: f64) -> f64 {
+    let gravity = torque_needed(cell, 0.0);
+    (fraction * cell.arm.tau_max - gravity) / (torque_needed(cell, 1.0) - gravity)
+}
+
+/// The decelerations a plan may brake at, in the order they are tried: `preferred` first,
+/// then `steps` values from the hardest within `fraction` of τ_max down to `softest`.
+pub fn candidates(cell: &Cell, preferred: f64, softest: f64, fraction: f64, steps: usize) -> Vec<f64> {
+    let hardest = hardest(cell, fraction);
+    let mut v = vec![preferred];
+    for k in 0..steps {
+        let b = if steps == 1 {
+            hardest
+        } else {
+            hardest + (softest - hardest) * k as f64 / (steps - 1) as f64
+        };
+        if v.iter().all(|c| (c - b).abs() > 1e-9) {
+            v.push(b);
+        }
+    }
+    v
 }
 
 /// The braking phase from release state (θ_t, θ̇_t) with the part at `radius`.

@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use throwcell_model::{
     reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
-    ReleaseSolution,
+    ReachError, ReleaseSolution,
 };
 
 /// A planned throw.
@@ -122,12 +122,16 @@ impl<'a> Planner<'a> {
                 );
             }
         }
-        // Braking starts with the part still on the arm, at most at the plate's end.
-        let p = &cell.part;
-        let r = cell.radius_max();
-        let inertia = cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d);
-        let gravity = (cell.arm.mass * cell.arm.com_offset.abs() + p.mass * r.hypot(p.d)) * cell.gravity;
-        let needed = inertia * s.braking_deceleration + gravity;
+        if !(s.braking_min.is_finite() && s.braking_min > 0.0) {
+            return bad("braking_min", "must be a positive number");
+        }
+        if !(s.braking_torque_fraction > 0.0 && s.braking_torque_fraction <= 1.0) {
+            return bad("braking_torque_fraction", "must be in (0, 1]");
+        }
+        if s.braking_steps > 0 && s.braking_min > crate::braking::hardest(cell, s.braking_torque_fraction) {
+            return bad("braking_min", "exceeds the hardest braking the torque limit allows");
+        }
+        let needed = crate::braking::torque_needed(cell, s.braking_deceleration);
         if needed > cell.arm.tau_max {
             return Err(PlanError::BrakingTorque {
                 deceleration: s.braking_deceleration,
@@ -155,20 +159,94 @@ impl<'a> Planner<'a> {
         }
     }
 
-    /// The orientations the cell can land a part with at `at`, within every arm limit.
-    pub fn reach(&self, at: &LandingPoint) -> Vec<PhiInterval> {
-        reachable_orientations(self.model, self.cell, at, &self.inverse_options())
+    /// The braking decelerations a plan may use, in the order they are tried, each with the
+    /// flight model braking so (one, the configured, if the model does not depend on it).
+    fn brakings(&self) -> Vec<(f64, Option<Box<dyn FlightModel>>)> {
+        let s = &self.settings;
+        if self.model.braking().is_none() {
+            return vec![(s.braking_deceleration, None)];
+        }
+        crate::braking::candidates(
+            self.cell,
+            s.braking_deceleration,
+            s.braking_min,
+            s.braking_torque_fraction,
+            s.braking_steps,
+        )
+        .into_iter()
+        .map(|b| {
+            (
+                b,
+                if b == s.braking_deceleration {
+                    None
+                } else {
+                    self.model.with_braking(b)
+                },
+            )
+        })
+        .collect()
     }
 
-    /// Plans a throw to `goal`, on the release states whose outcome turns with the command
-    /// if there are any.
+    /// The orientations the cell can land a part with at `at`, within every arm limit and at
+    /// any of the brakings it may use.
+    pub fn reach(&self, at: &LandingPoint) -> Vec<PhiInterval> {
+        let all = self
+            .brakings()
+            .iter()
+            .flat_map(|(_, m)| {
+                reachable_orientations(
+                    m.as_deref().unwrap_or(self.model),
+                    self.cell,
+                    at,
+                    &self.inverse_options(),
+                )
+            })
+            .collect();
+        throwcell_model::reach::merge(all)
+    }
+
+    /// Plans a throw to `goal`: at the first braking whose release reaches it, on the release
+    /// states whose outcome turns with the command if there are any.
     pub fn plan(&self, goal: &Goal) -> Result<Plan, PlanError> {
-        let mut branches = self.release_states(goal)?;
+        let mut bands = Vec::new();
+        for (deceleration, owned) in self.brakings() {
+            let model = owned.as_deref().unwrap_or(self.model);
+            match release_states(model, self.cell, goal, &self.inverse_options()) {
+                Ok(branches) => {
+                    let settings = PlannerSettings {
+                        braking_deceleration: deceleration,
+                        ..self.settings.clone()
+                    };
+                    return self.plan_on(goal, model, &settings, branches);
+                }
+                Err(ReachError::OrientationOutOfReach { intervals, .. }) => bands.extend(intervals),
+                // The landing point itself out of reach at the first braking: so it is at all.
+                Err(e) if bands.is_empty() => return Err(e.into()),
+                Err(_) => {}
+            }
+        }
+        Err(ReachError::OrientationOutOfReach {
+            phi_deg: goal.phi.to_degrees(),
+            x: goal.x,
+            y: goal.y,
+            y_dot: goal.y_dot,
+            intervals: throwcell_model::reach::merge(bands),
+        }
+        .into())
+    }
+
+    /// Plans a throw to `goal` with `model` and `settings` over its release states.
+    fn plan_on(
+        &self,
+        goal: &Goal,
+        model: &dyn FlightModel,
+        s: &PlannerSettings,
+        mut branches: Vec<ReleaseSolution>,
+    ) -> Result<Plan, PlanError> {
         if branches.iter().any(|b| b.rising()) {
             branches.retain(|b| b.rising());
         }
-        let linear: Vec<Linearised> = branches.iter().map(|b| Linearised::new(self.model, &b.u)).collect();
-        let s = &self.settings;
+        let linear: Vec<Linearised> = branches.iter().map(|b| Linearised::new(model, &b.u)).collect();
         let nlps: Vec<ThrowNlp> = branches
             .iter()
             .zip(&linear)
@@ -238,7 +316,7 @@ impl<'a> Planner<'a> {
                 force: brake.separation_force,
             });
         }
-        let z = self.model.value(&release);
+        let z = model.value(&release);
         let target = Vector4::new(
             goal.x,
             goal.y,
@@ -248,7 +326,7 @@ impl<'a> Planner<'a> {
         let margins = Margins::from_array(std::array::from_fn(|k| x[l.margin(k)]));
         Ok(Plan {
             goal: *goal,
-            flight_model: self.model.name(),
+            flight_model: model.name(),
             release,
             turns: branches[best.branch].turns,
             branch: branches[best.branch].branch_name(),

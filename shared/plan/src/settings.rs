@@ -53,8 +53,17 @@ pub struct PlannerSettings {
     pub intermediate_points: usize,
     /// Samples per segment of the dense check between knots (default 40).
     pub dense_samples: usize,
-    /// Deceleration of the arm after release, rad/s² (default 250).
+    /// Deceleration of the arm after release, rad/s², tried first (default 250).
     pub braking_deceleration: f64,
+    /// Where the release depends on the braking and the goal is out of reach at
+    /// `braking_deceleration`: how many other decelerations to try, from the hardest within
+    /// `braking_torque_fraction` of τ_max down to `braking_min` (default 4; 0 brakes only at
+    /// `braking_deceleration`).
+    pub braking_steps: usize,
+    /// Softest of those decelerations, rad/s² (default 150).
+    pub braking_min: f64,
+    /// Share of τ_max the hardest braking may take (default 0.95).
+    pub braking_torque_fraction: f64,
     /// SQP of every start: loose, enough to rank the starts (default [`PlannerSettings::coarse_sqp`]).
     #[serde(skip)]
     pub sqp: SqpSettings,
@@ -96,6 +105,9 @@ impl Default for PlannerSettings {
             intermediate_points: 0,
             dense_samples: 40,
             braking_deceleration: 250.0,
+            braking_steps: 4,
+            braking_min: 150.0,
+            braking_torque_fraction: 0.95,
             sqp: PlannerSettings::coarse_sqp(),
             polish: SqpSettings::default(),
             inverse: InverseOptions::default(),

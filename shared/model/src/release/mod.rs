@@ -243,6 +243,12 @@ impl FlightModel for ReleaseFlight {
         Some(self.phase.braking)
     }
 
+    fn with_braking(&self, deceleration: f64) -> Option<Box<dyn FlightModel>> {
+        let mut m = self.clone();
+        m.phase.braking = deceleration;
+        Some(Box::new(m))
+    }
+
     fn value(&self, u: &FlightParams) -> Vector4<f64> {
         self.ballistic(&self.separation(u.theta, u.theta_dot, u.radius), u.flight_time)
     }

@@ -1,0 +1,55 @@
+//! Under the release model the braking shapes the release: a goal out of reach at the
+//! preferred deceleration is planned at another one within the torque limit, and the plan says
+//! which.
+
+use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, PartShape, ReleaseFlight, ReleaseParams};
+use throwcell_plan::{Planner, PlannerSettings};
+
+fn release(braking: f64) -> ReleaseFlight {
+    let shape = PartShape::Rectangle {
+        width: 0.06,
+        height: 0.03,
+    };
+    ReleaseFlight::new(&Cell::paper(), &shape, &ReleaseParams::default(), braking).unwrap()
+}
+
+#[test]
+fn goal_out_of_reach_at_the_preferred_braking_is_planned_at_another() {
+    let cell = Cell::paper();
+    let settings = PlannerSettings {
+        starts: 8,
+        ..PlannerSettings::default()
+    };
+    let model = release(settings.braking_deceleration);
+    let planner = Planner::new(&cell, &model, settings.clone()).unwrap();
+    let at = LandingPoint {
+        x: 0.0,
+        y: 0.4,
+        y_dot: 0.0,
+    };
+    let band_preferred = throwcell_model::reachable_orientations(&model, &cell, &at, &Default::default());
+    let band_any = planner.reach(&at);
+    // φ = 0° lies outside the band at 250 rad/s² but inside the union over the brakings.
+    assert!(!band_preferred.iter().any(|i| i.contains(0.0)), "{band_preferred:?}");
+    assert!(band_any.iter().any(|i| i.contains(0.0)), "{band_any:?}");
+    let goal = Goal {
+        x: 0.0,
+        y: 0.4,
+        phi: 0.0,
+        y_dot: 0.0,
+    };
+    let plan = planner.plan(&goal).unwrap();
+    let b = plan.braking.deceleration;
+    assert!(
+        b != settings.braking_deceleration && (settings.braking_min..=300.0).contains(&b),
+        "{b}"
+    );
+    assert!(plan.braking.peak_torque < cell.arm.tau_max);
+    // The plan's release reaches the goal under the release model braking as planned.
+    let z = release(b).value(&plan.release);
+    let dphi = z[2] - std::f64::consts::TAU * (z[2] / std::f64::consts::TAU).round();
+    assert!(
+        z[0].abs() < 1e-3 && (z[1] - 0.4).abs() < 1e-3 && dphi.abs() < 0.01 && z[3].abs() < 0.01,
+        "{z:?}"
+    );
+}
