@@ -17,6 +17,8 @@ enum Stage {
         part: u64,
         reference: ThrowReference,
         flight_time: f64,
+        /// Moves started again after one ended short of the start.
+        retries: u32,
     },
     /// The part was asked for; the throw starts once it has settled.
     Loading {
@@ -28,6 +30,9 @@ enum Stage {
     /// Throwing, braking and returning home.
     Throwing { part: u64, done_before: u64 },
 }
+
+/// Moves to a plan's start tried again before the throw is abandoned.
+const START_RETRIES: u32 = 3;
 
 pub struct Throws {
     cell: Cell,
@@ -95,6 +100,7 @@ impl Throws {
                                     part: plan.part_id,
                                     reference,
                                     flight_time: plan.release[3],
+                                    retries: 0,
                                 }
                             }
                         }
@@ -105,12 +111,24 @@ impl Throws {
                 part,
                 reference,
                 flight_time,
+                mut retries,
             } => {
                 let theta0 = reference.at(0.0).0;
                 let at_start = (state.theta - theta0).abs() < 2e-3 && state.theta_dot.abs() < 0.02;
                 if servo.is_idle() && !at_start && state.theta_dot.abs() < 0.02 {
+                    if retries >= START_RETRIES {
+                        // Something in the cell holds the arm short of the start.
+                        tracing::error!(
+                            part,
+                            theta = state.theta,
+                            theta0,
+                            "the arm cannot reach the start: throw abandoned"
+                        );
+                        return Ok(0);
+                    }
                     // Holding elsewhere: a safe stop interrupted the move. Move again.
-                    tracing::warn!(part, "move to the start interrupted: moving again");
+                    retries += 1;
+                    tracing::warn!(part, retries, "move to the start interrupted: moving again");
                     if let Err(e) = servo.move_to(now, state.theta, theta0) {
                         tracing::warn!(part, error = %e, "cannot move to the start");
                     }
@@ -134,6 +152,7 @@ impl Throws {
                         part,
                         reference,
                         flight_time,
+                        retries,
                     }
                 }
             }
