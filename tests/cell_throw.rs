@@ -210,6 +210,40 @@ fn bad_configuration_is_refused_before_anything_starts() {
 }
 
 #[test]
+fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
+    // A pallet nest inside the sweep of the plate's inner end blocks the arm short of the
+    // plan's start (θ_0 ≈ −1.09 rad for φ = 0°): the servo gives the throw up, the simulator
+    // takes the part off the line and says so, and the run ends at once.
+    let dir = run_dir("blocked");
+    std::fs::create_dir_all(&dir).unwrap();
+    let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
+    let blocked = shipped
+        .replacen("\nx = -0.14 ", "\nx = -0.17 ", 1)
+        .replacen("\ny = 0.32 ", "\ny = 0.27 ", 1);
+    assert_ne!(blocked, shipped, "the nest's position is where this test expects it");
+    let config = dir.join("blocked.toml");
+    std::fs::write(&config, blocked).unwrap();
+    let started = std::time::Instant::now();
+    let out = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "0", "0", "--throws", "1", "--config"])
+        .arg(&config)
+        .arg("--run-dir")
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        started.elapsed().as_secs() < 60,
+        "the run waited for a part that never flew"
+    );
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["parts"]["recirculated"], 1, "{}", summary["parts"]);
+    assert_eq!(summary["throws"][0]["thrown"], false);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("not thrown"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let dir = run_dir("realtime");
     let exe = launcher();

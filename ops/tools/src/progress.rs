@@ -25,7 +25,7 @@ impl Progress {
 
     /// Counts a finished throw.
     pub fn add(&mut self, r: &ThrowRecord) {
-        match (r.planned_release.is_some(), r.caught) {
+        match (r.planned_release.is_some() && r.thrown, r.caught) {
             (false, _) => self.rejected += 1,
             (true, true) => self.placed += 1,
             (true, false) => self.lost += 1,
@@ -62,10 +62,11 @@ fn short(e: Option<ZError>) -> String {
 
 /// Where a throw ended, in words.
 pub fn place(r: &ThrowRecord) -> String {
-    match (r.planned_release.is_some(), r.nest) {
-        (false, _) => "rejected".into(),
-        (true, Some(n)) => format!("nest {n}"),
-        (true, None) => "lost".into(),
+    match (r.planned_release.is_some(), r.thrown, r.nest) {
+        (false, _, _) => "rejected (no plan)".into(),
+        (true, false, _) => "not thrown (the arm never took it)".into(),
+        (true, true, Some(n)) => format!("nest {n}"),
+        (true, true, None) => "lost".into(),
     }
 }
 

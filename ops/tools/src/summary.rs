@@ -61,8 +61,15 @@ pub struct ThrowRecord {
     pub fit_error: Option<ZError>,
     pub nest: Option<u32>,
     pub caught: bool,
+    /// False when the part was taken off the line because the arm never took it.
+    #[serde(default = "thrown_by_default")]
+    pub thrown: bool,
     /// Camera samples used by the fit.
     pub samples: u32,
+}
+
+fn thrown_by_default() -> bool {
+    true
 }
 
 impl ThrowRecord {
@@ -87,6 +94,7 @@ impl ThrowRecord {
             fit_error: measured.zip(truth).map(|(m, t)| ZError::between(&m, &t)),
             nest: None,
             caught: false,
+            thrown: true,
             samples: 0,
         }
     }

@@ -235,6 +235,11 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
     if !c.loaded {
         if now - c.fed_at > UNTHROWN {
             tracing::warn!(part = c.id, "part never loaded: taken off the line");
+            landings.send(&CellLanding {
+                header: Header::new(c.id, ns(now), c.id),
+                part_id: c.id,
+                ..CellLanding::default()
+            })?;
             return Ok(true);
         }
         return Ok(false);
@@ -248,6 +253,8 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         part_id: c.id,
         caught: u32::from(landing.nest().is_some()),
         nest: landing.nest().unwrap_or(0) as u32,
+        thrown: 1,
+        truth_known: u32::from(truth.is_some()),
         z_true: truth.unwrap_or([0.0; 4]),
         rest_pose: [landing.pose.x, landing.pose.y, landing.pose.phi],
     };

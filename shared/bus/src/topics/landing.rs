@@ -18,13 +18,19 @@ pub struct CellLanding {
     pub caught: u32,
     /// The nest it came to rest in (meaningful when `caught` is 1).
     pub nest: u32,
+    /// 1 when the part was thrown; 0 when it was taken off the line because the arm never
+    /// took it (then nothing else here means anything).
+    pub thrown: u32,
+    /// 1 when `z_true` holds the part's state at the goal time, 0 when that time was unknown
+    /// or came after the landing.
+    pub truth_known: u32,
     /// The true z = (x m, y m, φ rad, ẏ m/s) at the goal time.
     pub z_true: [f64; 4],
     /// The part's rest pose (x m, y m, φ rad).
     pub rest_pose: [f64; 3],
 }
 
-const _: () = assert!(size_of::<CellLanding>() == 96);
+const _: () = assert!(size_of::<CellLanding>() == 104);
 topic!(CellLanding, "cell/landing", Delivery::Lossless);
 
 impl CellLanding {
@@ -33,8 +39,20 @@ impl CellLanding {
         self.caught == 1
     }
 
+    /// Whether the part was thrown at all.
+    pub const fn was_thrown(&self) -> bool {
+        self.thrown == 1
+    }
+
+    /// The true z at the goal time, if known.
+    pub fn truth(&self) -> Option<[f64; 4]> {
+        (self.truth_known == 1).then_some(self.z_true)
+    }
+
     fn check(&self) -> Result<(), SampleError> {
         check_at_most("cell/landing", "caught", self.caught, 1, "0 or 1")?;
+        check_at_most("cell/landing", "thrown", self.thrown, 1, "0 or 1")?;
+        check_at_most("cell/landing", "truth_known", self.truth_known, 1, "0 or 1")?;
         check_finite("cell/landing", "z_true", &self.z_true)?;
         check_finite("cell/landing", "rest_pose", &self.rest_pose)
     }

@@ -30,8 +30,13 @@ impl Part {
         self.plan.is_some_and(|p| p.status() != Some(PlanStatus::Planned))
     }
 
+    /// Taken off the line unthrown: the arm never took it.
+    fn unthrown(&self) -> bool {
+        self.landing.is_some_and(|l| !l.was_thrown())
+    }
+
     fn complete(&self) -> bool {
-        self.rejected() || (self.outcome.is_some() && self.landing.is_some())
+        self.rejected() || self.unthrown() || (self.outcome.is_some() && self.landing.is_some())
     }
 }
 
@@ -333,8 +338,9 @@ fn record(id: u64, p: &Part) -> ThrowRecord {
         .outcome
         .filter(|o| o.status() == Some(ThrowStatus::Fitted))
         .map(|o| o.z);
-    let truth = p.landing.map(|l| l.z_true);
+    let truth = p.landing.and_then(|l| l.truth());
     let mut r = ThrowRecord::new(id, goal, goal, planned, measured, truth);
+    r.thrown = !p.unthrown();
     if let Some(l) = p.landing {
         r.caught = l.is_caught();
         r.nest = l.is_caught().then_some(l.nest);
@@ -368,11 +374,7 @@ fn describe(r: &ThrowRecord) -> String {
             format!("{:.2} mm, {:.2}°, {:.4} m/s", e.pos_mm, e.phi_deg, e.vy_mps)
         })
     };
-    let place = match (r.planned_release.is_some(), r.nest) {
-        (false, _) => "rejected (no plan)".to_string(),
-        (true, Some(n)) => format!("nest {n}"),
-        (true, None) => "lost".to_string(),
-    };
+    let place = throwcell_ops::progress::place(r);
     format!(
         "part {}: {place}; measured error {}; true error {}",
         r.part,
@@ -404,10 +406,14 @@ fn write_summary(
         total: throws.len() as u64,
         placed: throws.iter().filter(|t| t.caught).count() as u64,
         rejected: throws.iter().filter(|t| t.planned_release.is_none()).count() as u64,
-        recirculated: 0,
+        // Taken off the line unthrown: back to the conveyor's start.
+        recirculated: throws
+            .iter()
+            .filter(|t| t.planned_release.is_some() && !t.thrown)
+            .count() as u64,
         lost: throws
             .iter()
-            .filter(|t| t.planned_release.is_some() && !t.caught)
+            .filter(|t| t.planned_release.is_some() && t.thrown && !t.caught)
             .count() as u64,
     };
     let summary = Summary {
