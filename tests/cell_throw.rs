@@ -223,8 +223,9 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
     assert_ne!(blocked, shipped, "the nest's position is where this test expects it");
     let config = dir.join("blocked.toml");
     std::fs::write(&config, blocked).unwrap();
+    let exe = launcher();
     let started = std::time::Instant::now();
-    let out = Command::new(launcher())
+    let out = Command::new(exe)
         .args(["--goal", "0", "0.4", "0", "0", "--throws", "1", "--config"])
         .arg(&config)
         .arg("--run-dir")

@@ -139,7 +139,7 @@ impl ContactPhase {
     }
 
     /// The part in the grasp at release: at rest on the plate at `radius`, moving with the arm.
-    pub fn grasped(&self, theta: f64, theta_dot: f64, radius: f64) -> PartBody {
+    pub(super) fn grasped(&self, theta: f64, theta_dot: f64, radius: f64) -> PartBody {
         let (s, c) = theta.sin_cos();
         let (x, y) = (c * radius - s * self.d, s * radius + c * self.d);
         PartBody {

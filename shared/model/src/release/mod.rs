@@ -20,7 +20,9 @@
 
 mod contact;
 
-pub use contact::{ContactPhase, PartBody};
+pub use contact::PartBody;
+
+use contact::ContactPhase;
 
 use crate::cell::Cell;
 use crate::flight::{FlightModel, FlightParams, Prediction};
