@@ -33,15 +33,33 @@ impl std::fmt::Display for TelemetryError {
 
 impl std::error::Error for TelemetryError {}
 
+/// What goes to stderr.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stderr {
+    /// What `THROWCELL_LOG` lets through, as in the log file.
+    Filtered,
+    /// Warnings and errors only: for a process that draws its own view on the terminal.
+    WarningsOnly,
+}
+
 /// Starts logging for `process`: JSON lines to `log_file` if given, readable lines to stderr.
 pub fn init(process: &'static str, log_file: Option<&Path>) -> Result<(), TelemetryError> {
+    init_with(process, log_file, Stderr::Filtered)
+}
+
+/// [`init`] with a choice of what reaches stderr.
+pub fn init_with(process: &'static str, log_file: Option<&Path>, to_stderr: Stderr) -> Result<(), TelemetryError> {
     let filter = || EnvFilter::try_from_env("THROWCELL_LOG").unwrap_or_else(|_| EnvFilter::new("info"));
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let stderr_filter = match to_stderr {
+        Stderr::Filtered => filter(),
+        Stderr::WarningsOnly => EnvFilter::new("warn"),
+    };
     let stderr = fmt::layer()
         .with_writer(std::io::stderr)
         .with_ansi(ansi)
         .with_target(false)
-        .with_filter(filter());
+        .with_filter(stderr_filter);
     let json = match log_file {
         Some(path) => {
             let file = File::create(path).map_err(TelemetryError::File)?;

@@ -68,7 +68,13 @@ fn main() -> ExitCode {
         eprintln!("throwcell-launch: cannot create {}: {e}", run_dir.display());
         return ExitCode::from(2);
     }
-    if let Err(e) = throwcell_telemetry::init("launch", Some(&run_dir.join("logs/launch.jsonl"))) {
+    // On a terminal the live view tells what the log's info lines would: only warnings go to stderr.
+    let to_stderr = if std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        throwcell_telemetry::Stderr::WarningsOnly
+    } else {
+        throwcell_telemetry::Stderr::Filtered
+    };
+    if let Err(e) = throwcell_telemetry::init_with("launch", Some(&run_dir.join("logs/launch.jsonl")), to_stderr) {
         eprintln!("throwcell-launch: {e}");
         return ExitCode::from(2);
     }
