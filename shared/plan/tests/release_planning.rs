@@ -1,6 +1,7 @@
-//! Under the release model the braking shapes the release: a goal out of reach at the
-//! preferred deceleration is planned at another one within the torque limit, and the plan says
-//! which.
+//! Planning under the release model: the braking shapes the release, so a goal out of reach
+//! at the preferred deceleration is planned at another one within the torque limit; and where
+//! release states on both sides of the spin's peak reach a goal, the plan takes the one whose
+//! outcome turns with the command.
 
 use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, PartShape, ReleaseFlight, ReleaseParams};
 use throwcell_plan::{Planner, PlannerSettings};
@@ -52,4 +53,31 @@ fn goal_out_of_reach_at_the_preferred_braking_is_planned_at_another() {
         z[0].abs() < 1e-3 && (z[1] - 0.4).abs() < 1e-3 && dphi.abs() < 0.01 && z[3].abs() < 0.01,
         "{z:?}"
     );
+}
+
+#[test]
+fn where_both_branches_reach_the_goal_the_rising_one_is_planned() {
+    let cell = Cell::paper();
+    let settings = PlannerSettings {
+        starts: 8,
+        ..PlannerSettings::default()
+    };
+    let model = release(settings.braking_deceleration);
+    let planner = Planner::new(&cell, &model, settings).unwrap();
+    // A low, slow throw: one release below the spin's peak (rising), one above it (falling).
+    let goal = Goal {
+        x: 0.15,
+        y: 0.15,
+        phi: 60f64.to_radians(),
+        y_dot: -0.5,
+    };
+    let branches = planner.release_states(&goal).unwrap();
+    assert!(
+        branches.iter().any(|b| b.rising()) && branches.iter().any(|b| !b.rising()),
+        "{branches:?}"
+    );
+    assert!(branches[0].rising(), "rising solutions come first: {branches:?}");
+    let plan = planner.plan(&goal).unwrap();
+    assert_eq!(plan.branch, "rising");
+    assert!(plan.branch_slope > 0.0);
 }
