@@ -44,7 +44,6 @@ pub struct StudyArgs {
 
 /// The intervals for one configuration, or the message of why there are none to compute.
 fn intervals(config: &CellConfig, at: &LandingPoint) -> Result<Vec<PhiInterval>, String> {
-    config.validate().map_err(|e| e.to_string())?;
     let cell = config.cell().map_err(|e| e.to_string())?;
     let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
     let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;

@@ -6,9 +6,9 @@
 //! of φ on the curve's admissible stretches, and the release states for a goal are where φ
 //! crosses the goal's φ (modulo 2π).
 //!
-//! For each θ̇_t on a grid the ideal flight (eq 11) gives seeds in closed form (x and ẏ fix l_t
-//! and t_f for a θ_t, y then fixes θ_t); Newton's method then solves the three equations
-//! under the actual model. Its (x, y, ẏ) rows differ little from the ideal flight's, so
+//! For each θ̇_t on a grid the ideal flight (eq 11) gives seeds: for each θ_t of a scan, x and
+//! ẏ fix l_t and t_f in closed form, and Newton on the ideal flight finds its release states
+//! from there. Newton's method then solves the three equations under the actual model. Its (x, y, ẏ) rows differ little from the ideal flight's, so
 //! the ideal Jacobian steers Newton and each iteration costs one model evaluation.
 
 use crate::cell::Cell;
@@ -53,22 +53,14 @@ pub fn trace(
         let mut next_open = Vec::new();
         for p in points {
             // Continue the open branch whose last point is nearest in θ_t, if near enough.
+            let gap = |b: usize| (branches[b][branches[b].len() - 1].u.theta - p.u.theta).abs();
             let near = open
                 .iter()
                 .copied()
-                .filter(|&b| !next_open.contains(&b))
-                .map(|b| {
-                    (
-                        b,
-                        (branches[b]
-                            .last()
-                            .map_or(f64::INFINITY, |q: &CurvePoint| (q.u.theta - p.u.theta).abs())),
-                    )
-                })
-                .filter(|(_, d)| *d < 0.25)
-                .min_by(|a, b| a.1.total_cmp(&b.1));
+                .filter(|&b| !next_open.contains(&b) && gap(b) < 0.25)
+                .min_by(|&a, &b| gap(a).total_cmp(&gap(b)));
             match near {
-                Some((b, _)) => {
+                Some(b) => {
                     branches[b].push(p);
                     next_open.push(b);
                 }
@@ -80,10 +72,11 @@ pub fn trace(
         }
         open = next_open;
     }
-    let (lowest, step) = (speed_max / n as f64, speed_max / n as f64);
+    // The grid's spacing, which is also its lowest speed.
+    let step = speed_max / n as f64;
     for branch in &mut branches {
-        extend(model, cell, at, branch, -step, lowest, speed_max, opts);
-        extend(model, cell, at, branch, step, lowest, speed_max, opts);
+        extend(model, cell, at, branch, -step, step, speed_max, opts);
+        extend(model, cell, at, branch, step, step, speed_max, opts);
     }
     branches
 }
@@ -189,8 +182,8 @@ fn points_at(
 /// of a scan, x and ẏ give t_f (a quadratic) and l_t, which seed Newton on the ideal flight.
 fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &InverseOptions) -> Vec<FlightParams> {
     let (d, g) = (cell.part.d, cell.gravity);
-    // For one θ_t: the (l_t, t_f) pairs of each root of the quadratic, and y's residual.
-    let candidates = |theta: f64| -> [Option<(f64, f64, f64)>; 2] {
+    // For one θ_t: the (l_t, t_f) pair of each root of the quadratic.
+    let candidates = |theta: f64| -> [Option<(f64, f64)>; 2] {
         let (s, c) = theta.sin_cos();
         // ẏ = θ̇ (r c − d s) − g t  ⇒  r = A + B t.
         let (a, b) = (at.y_dot / (theta_dot * c) + d * s / c, g / (theta_dot * c));
@@ -215,7 +208,7 @@ fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &InverseOpt
         roots.map(|t| {
             let t = t?;
             let r = a + b * t;
-            (t > 1e-3 && t < opts.flight_time_max && r > 0.0 && r < 10.0 * cell.arm.reach).then(|| (r, t, 0.0))
+            (t > 1e-3 && t < opts.flight_time_max && r > 0.0 && r < 10.0 * cell.arm.reach).then_some((r, t))
         })
     };
     // Every candidate of a scan over θ_t seeds Newton on the ideal flight itself (cheap and
@@ -225,7 +218,7 @@ fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &InverseOpt
     let mut seeds: Vec<FlightParams> = Vec::new();
     for i in 0..m {
         let theta = -FRAC_PI_2 + std::f64::consts::PI * (i as f64 + 0.5) / m as f64;
-        for (radius, flight_time, _) in candidates(theta).into_iter().flatten() {
+        for (radius, flight_time) in candidates(theta).into_iter().flatten() {
             let seed = FlightParams {
                 theta,
                 theta_dot,
@@ -259,23 +252,14 @@ fn solve(
     let mut z = model.value(&u);
     let residual = |z: &Vector4<f64>| Vector3::new(z[0], z[1], z[3]) - target;
     let mut r = residual(&z);
+    let physical = |u: &FlightParams| u.theta.abs() < FRAC_PI_2 && u.radius > 0.0 && u.flight_time > 0.0;
     for _ in 0..opts.max_iter {
         if r.iter().zip(tol.iter()).all(|(a, t)| a.abs() < *t) {
-            let physical = u.theta.abs() < FRAC_PI_2 && u.radius > 0.0 && u.flight_time > 0.0;
-            return physical.then_some(CurvePoint { u, phi: z[2] });
+            return physical(&u).then_some(CurvePoint { u, phi: z[2] });
         }
+        // Rows (x, y, ẏ), columns (θ_t, l_t, t_f) of ∂z/∂u.
         let j = ideal.predict(&u).dz_du;
-        let jac = Matrix3::new(
-            j[(0, 0)],
-            j[(0, 2)],
-            j[(0, 3)],
-            j[(1, 0)],
-            j[(1, 2)],
-            j[(1, 3)],
-            j[(3, 0)],
-            j[(3, 2)],
-            j[(3, 3)],
-        );
+        let jac = Matrix3::from_fn(|r, c| j[([0, 1, 3][r], [0, 2, 3][c])]);
         let step = jac.lu().solve(&r)?;
         let mut alpha = 1.0;
         loop {
@@ -285,7 +269,7 @@ fn solve(
                 flight_time: u.flight_time - alpha * step[2],
                 ..u
             };
-            if trial.theta.abs() < FRAC_PI_2 && trial.radius > 0.0 && trial.flight_time > 0.0 {
+            if physical(&trial) {
                 let zt = model.value(&trial);
                 let rt = residual(&zt);
                 if rt.norm() < r.norm() {

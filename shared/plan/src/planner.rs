@@ -177,11 +177,9 @@ impl<'a> Planner<'a> {
         .map(|b| {
             (
                 b,
-                if b == s.braking_deceleration {
-                    None
-                } else {
-                    self.model.with_braking(b)
-                },
+                (b != s.braking_deceleration)
+                    .then(|| self.model.with_braking(b))
+                    .flatten(),
             )
         })
         .collect()

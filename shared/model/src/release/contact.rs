@@ -39,7 +39,7 @@ pub struct ContactPhase {
     d: f64,
     l_a: f64,
     l_b: f64,
-    gravity: f64,
+    pub(super) gravity: f64,
     /// The part's convex hull about its centre of mass, counter-clockwise, part frame.
     hull: Vec<[f64; 2]>,
     params: ReleaseParams,
@@ -331,10 +331,9 @@ impl ContactPhase {
             if side < 0.0 {
                 inside = false;
             } else {
-                let dist_in = side / len2.sqrt();
-                if dist_in < least_in {
-                    least_in = dist_in;
-                    let len = len2.sqrt();
+                let len = len2.sqrt();
+                if side / len < least_in {
+                    least_in = side / len;
                     in_normal = [-e[1] / len, e[0] / len];
                 }
             }
@@ -441,11 +440,14 @@ mod tests {
             .sum();
         assert!(area > 0.0, "counter-clockwise");
     }
-}
 
-#[cfg(test)]
-mod wrench_tests {
-    use super::*;
+    /// The arm level and still.
+    const STILL: ArmNow = ArmNow {
+        theta: 0.0,
+        theta_dot: 0.0,
+        sin: 0.0,
+        cos: 1.0,
+    };
 
     /// A frictionless stopper whose flat face covers the part's whole outer side pushes it
     /// through the height of its centre of mass: no torque.
@@ -467,16 +469,7 @@ mod wrench_tests {
             y: 0.015 + 1e-4,
             ..PartBody::default()
         };
-        let w = phase.wrench(
-            &body,
-            radius,
-            ArmNow {
-                theta: 0.0,
-                theta_dot: 0.0,
-                sin: 0.0,
-                cos: 1.0,
-            },
-        );
+        let w = phase.wrench(&body, radius, STILL);
         assert!(w.touching && w.force[0] < 0.0, "{:?}", w.force);
         assert!(w.force[1].abs() < 1e-12 * w.force[0].abs());
         assert!(w.torque.abs() < 1e-12 * w.force[0].abs(), "torque {}", w.torque);
@@ -491,16 +484,7 @@ mod wrench_tests {
             250.0,
         )
         .unwrap();
-        let w = low.wrench(
-            &body,
-            radius,
-            ArmNow {
-                theta: 0.0,
-                theta_dot: 0.0,
-                sin: 0.0,
-                cos: 1.0,
-            },
-        );
+        let w = low.wrench(&body, radius, STILL);
         assert!(w.torque < 0.0, "torque {}", w.torque);
     }
 }

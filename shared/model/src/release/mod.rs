@@ -170,7 +170,6 @@ impl Separation {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReleaseFlight {
     phase: ContactPhase,
-    gravity: f64,
 }
 
 impl ReleaseFlight {
@@ -185,15 +184,7 @@ impl ReleaseFlight {
             });
         }
         let phase = ContactPhase::new(cell, &shape.outline_about_com()?, params, braking)?;
-        Ok(ReleaseFlight {
-            phase,
-            gravity: cell.gravity,
-        })
-    }
-
-    /// The braking deceleration β it assumes, rad/s².
-    pub fn braking(&self) -> f64 {
-        self.phase.braking
+        Ok(ReleaseFlight { phase })
     }
 
     /// The contact phase from release state (θ_t, θ̇_t) with the part at `radius`.
@@ -206,7 +197,7 @@ impl ReleaseFlight {
     fn ballistic(&self, sep: &Separation, flight_time: f64) -> Vector4<f64> {
         let b = &sep.body;
         let t = flight_time - sep.body_time;
-        let g = self.gravity;
+        let g = self.phase.gravity;
         Vector4::new(
             b.x + b.vx * t,
             b.y + b.vy * t - 0.5 * g * t * t,
@@ -237,7 +228,10 @@ impl FlightModel for ReleaseFlight {
         }
         let b = &sep.body;
         let t = u.flight_time - sep.body_time;
-        dz_du.set_column(3, &Vector4::new(b.vx, b.vy - self.gravity * t, b.omega, -self.gravity));
+        dz_du.set_column(
+            3,
+            &Vector4::new(b.vx, b.vy - self.phase.gravity * t, b.omega, -self.phase.gravity),
+        );
         Prediction { z, dz_du }
     }
 
@@ -246,6 +240,9 @@ impl FlightModel for ReleaseFlight {
     }
 
     fn with_braking(&self, deceleration: f64) -> Option<Box<dyn FlightModel>> {
+        if !(deceleration.is_finite() && deceleration > 0.0) {
+            return None;
+        }
         let mut m = self.clone();
         m.phase.braking = deceleration;
         Some(Box::new(m))
