@@ -9,7 +9,8 @@
 //! hits them alike. Prints a table and writes `target/bench/bus_latency.json`.
 //!
 //! `-- --sweep` also times spin-then-block with other spin times; `-- --verbose` prints each
-//! round's median. Where the scheduler puts the two processes (each on its own core, or both on
+//! round's median; `-- --only KEY,KEY…` times only those variants (for profiling one of them) and
+//! then checks no target. Where the scheduler puts the two processes (each on its own core, or both on
 //! one) changes every figure; `taskset -c 0 target/release/deps/bus_latency-* --bench` shows
 //! the one-core case.
 
@@ -326,7 +327,7 @@ impl Stats {
     }
 }
 
-fn run(sweep: bool, verbose: bool) -> BenchResult<()> {
+fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
     let mut transports = vec![
         Transport::Iceoryx2(WaitStrategy::Spin),
         Transport::Iceoryx2(WaitStrategy::Block),
@@ -338,6 +339,14 @@ fn run(sweep: bool, verbose: bool) -> BenchResult<()> {
         for spin_us in [5, 20, 50, 200, 500] {
             transports.push(Transport::Iceoryx2(WaitStrategy::SpinThenBlock { spin_us }));
         }
+    }
+    if let Some(only) = only {
+        let keys: Vec<&str> = only.split(',').collect();
+        if let Some(unknown) = keys.iter().find(|k| !transports.iter().any(|t| t.key() == **k)) {
+            let known: Vec<String> = transports.iter().map(|t| t.key()).collect();
+            return Err(format!("--only: no variant {unknown:?}; there are {}", known.join(", ")));
+        }
+        transports.retain(|t| keys.contains(&t.key().as_str()));
     }
     let cell = format!("bench-{}", std::process::id());
     let mut times: Vec<Vec<u64>> = vec![Vec::new(); transports.len()];
@@ -386,6 +395,9 @@ fn run(sweep: bool, verbose: bool) -> BenchResult<()> {
         );
         report.insert(t.key(), s.json());
         stats.push((*t, s));
+    }
+    if only.is_some() {
+        return Ok(());
     }
     let default_key = Transport::Iceoryx2(WaitStrategy::default()).key();
     report.insert("default".into(), Value::String(default_key.clone()));
@@ -439,10 +451,20 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.iter().position(|a| a == "--echo") {
         Some(i) => echo(&args[i + 1..]),
-        None => run(
-            args.iter().any(|a| a == "--sweep"),
-            args.iter().any(|a| a == "--verbose"),
-        ),
+        None => {
+            let only = args
+                .iter()
+                .position(|a| a == "--only")
+                .map(|i| args.get(i + 1).map(String::as_str).ok_or("--only needs a list of variants"));
+            match only.transpose() {
+                Ok(only) => run(
+                    args.iter().any(|a| a == "--sweep"),
+                    args.iter().any(|a| a == "--verbose"),
+                    only,
+                ),
+                Err(e) => Err(e.to_string()),
+            }
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -125,8 +125,14 @@ impl Bus {
     }
 }
 
-/// The iceoryx2 configuration of cell `cell`: defaults, the cell's file prefix and cleanup of
-/// dead nodes everywhere.
+/// Connections a subscriber keeps to publishers that have gone while it still had their samples
+/// to read. Every receive scans these slots, busy or not: iceoryx2's default of 128 makes an
+/// empty poll cost about 95 ns here instead of about 5 ns. A cell restarts a publisher rarely,
+/// and its subscribers read what it left long before the fourth one goes.
+const EXPIRED_CONNECTIONS: usize = 4;
+
+/// The iceoryx2 configuration of cell `cell`: defaults, the cell's file prefix, cleanup of dead
+/// nodes everywhere and a short list of expired connections.
 pub(crate) fn config_for(cell: &str) -> Result<Config, BusError> {
     let invalid = |why| BusError::InvalidPrefix {
         name: cell.to_owned(),
@@ -145,6 +151,7 @@ pub(crate) fn config_for(cell: &str) -> Result<Config, BusError> {
     config.global.node.cleanup_dead_nodes_on_creation = true;
     config.global.node.cleanup_dead_nodes_on_destruction = true;
     config.global.service.cleanup_dead_nodes_on_open = true;
+    config.defaults.publish_subscribe.subscriber_expired_connection_buffer = EXPIRED_CONNECTIONS;
     Ok(config)
 }
 

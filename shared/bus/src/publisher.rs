@@ -5,7 +5,10 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher as Port;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
+use core::cell::RefCell;
+
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::{stop, BusError, Delivery, Topic, DELIVERY_TIMEOUT};
@@ -14,11 +17,17 @@ use crate::{stop, BusError, Delivery, Topic, DELIVERY_TIMEOUT};
 ///
 /// On a lossless topic a send waits while a subscriber's buffer is full, up to
 /// [`DELIVERY_TIMEOUT`] (or until a stop is requested); on the other topics it never waits.
+///
+/// The shared-memory sample of the next send is loaned, and its memory written, right after
+/// each send, while the peers work: reclaiming the samples that subscribers handed back and
+/// taking the sample's cache lines from the core that last read them stay off the path from
+/// sending to the peer's answer.
 #[derive(Debug)]
 pub struct Publisher<T: Topic> {
     topic: publish_subscribe::PortFactory<ipc::Service, T, ()>,
     port: Port<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
+    next: RefCell<Option<SampleMut<ipc::Service, T, ()>>>,
 }
 
 impl<T: Topic> Publisher<T> {
@@ -42,8 +51,14 @@ impl<T: Topic> Publisher<T> {
             .notifier_builder()
             .create()
             .map_err(|source| BusError::CreateNotifier { topic: T::NAME, source })?;
-        let publisher = Publisher { topic, port, notifier };
+        let publisher = Publisher {
+            topic,
+            port,
+            notifier,
+            next: RefCell::new(None),
+        };
         publisher.update_connections()?;
+        publisher.loan_next();
         Ok(publisher)
     }
 
@@ -58,14 +73,33 @@ impl<T: Topic> Publisher<T> {
     /// [`BusError::Undelivered`]: on a lossless topic, a subscriber whose buffer stayed full for
     /// [`DELIVERY_TIMEOUT`] misses this sample; all others have it and were woken.
     pub fn send(&self, sample: &T) -> Result<usize, BusError> {
-        let sent = self.port.send_copy(*sample);
+        let loaned = self.next.borrow_mut().take();
+        let sent = match loaned {
+            Some(mut next) => {
+                *next.payload_mut() = *sample;
+                next.send()
+            }
+            None => self.port.send_copy(*sample),
+        };
         let woken = self.notifier.notify();
+        self.loan_next();
         let reached = sent.map_err(|source| match source {
             SendError::UnableToDeliver => BusError::Undelivered { topic: T::NAME },
             source => BusError::Send { topic: T::NAME, source },
         })?;
         woken.map_err(|source| BusError::Notify { topic: T::NAME, source })?;
         Ok(reached)
+    }
+
+    /// Loans the sample of the next send and writes it once. When no sample can be had now
+    /// (every one is still held by subscribers), the next send loans its own and reports what
+    /// stops it.
+    fn loan_next(&self) {
+        *self.next.borrow_mut() = self
+            .port
+            .loan_uninit()
+            .ok()
+            .map(|uninit| uninit.write_payload(T::default()));
     }
 
     /// Connects subscribers that appeared since the last send, hands them the topic's recent

@@ -19,7 +19,7 @@ const SLEEP_SLICE: Duration = Duration::from_millis(50);
 const POLLS_PER_CLOCK: u32 = 8;
 /// Polls between two looks at the stop request while spinning (well under 1 ms).
 const POLLS_PER_STOP_CHECK: u32 = 256;
-/// Polls `Spin` makes without pause (about 2 µs) before it yields between polls: a peer on
+/// Polls `Spin` makes without pause (about 1 µs) before it yields between polls: a peer on
 /// another core answers within them, one on the same core gets to run soon after.
 const SPIN_BUSY_POLLS: u32 = 16;
 

@@ -15,10 +15,11 @@ pub const DEFAULT_SPIN_US: u32 = 100;
 ///
 /// | | both ends on their own core | both ends on one core |
 /// | --- | --- | --- |
-/// | `Spin` | 2.5 / 3.1 | 11.9 / 23.5 |
-/// | `Block` | 29.8 / 45.6 | 20.4 / 35.9 |
-/// | `SpinThenBlock { spin_us: 100 }` | 2.8 / 3.8 | 7.2 / 13.6 |
-/// | Unix socket, blocking | 13.9 / 28.3 | 7.4 / 12.2 |
+/// | `Spin` | 2.2 / 3.2 | 8.1 / 15.4 |
+/// | `Block` | 29.1 / 44.5 | 20.4 / 32.6 |
+/// | `SpinThenBlock { spin_us: 100 }` | 2.2 / 6.6 | 6.7 / 8.8 |
+/// | Unix socket, blocking | 13.7 / 25.7 | 7.4 / 15.6 |
+/// | crossbeam channel, two threads | 1.1 / 9.7 | 8.2 / 15.2 |
 ///
 /// `Block` pays a wake-up through the kernel per sample and is slower than a Unix socket.
 /// `Spin` is fastest while each process has a core, but two spinning processes occupy both
