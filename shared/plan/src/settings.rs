@@ -76,12 +76,14 @@ pub struct PlannerSettings {
 
 impl PlannerSettings {
     /// The SQP settings of the starts: f settled to 1e-6, steps to 1e-4, QPs to 1e-4 without
-    /// iterative refinement, B diagonal (the margin problem's optima are vertices), and no
-    /// second QP for rows a step breaks by less than 0.5 (they join the next iteration).
+    /// iterative refinement, B diagonal (the margin problem's optima are vertices), no second
+    /// QP for rows a step breaks by less than 0.5 (they join the next iteration), and rows
+    /// within 1e-4 of their limits counted active in the KKT test that spares the last QP.
     pub fn coarse_sqp() -> SqpSettings {
         SqpSettings {
             tol_step: 1e-4,
             tol_objective: 1e-6,
+            kkt_active: 1e-4,
             qp_tolerance: 1e-4,
             qp_refinement: false,
             working_set_slack: 0.5,

@@ -9,7 +9,10 @@
 //! damped BFGS (Powell) on the variables that couple, which keeps B positive definite as a
 //! convex QP needs — also where f is concave, as the margin objective of the throwing problem
 //! is. A clarabel solver is reused, its data updated in place, while the working set stays.
+//! A feasible point whose least-squares multipliers satisfy the KKT conditions ends the run
+//! without the QP that would only confirm it.
 
+mod kkt;
 mod qp;
 
 use nalgebra::{DMatrix, DVector};
@@ -85,8 +88,13 @@ pub struct SqpSettings {
     /// scaled units) and either the step's ∞-norm is below `tol_step` (default 1e-6) …
     pub tol_step: f64,
     pub tol_feas: f64,
-    /// … or f changed by less than `tol_objective` × max(1, |f|) (default 1e-12).
+    /// … or f changed by less than `tol_objective` × max(1, |f|) (default 1e-12), or — without
+    /// another QP — least-squares multipliers on the constraints within `kkt_active` of their
+    /// limits (default 1e-6) make ∇L vanish to `tol_kkt` relative to max(1, ‖∇f‖∞), all of
+    /// the right sign (default 1e-6).
     pub tol_objective: f64,
+    pub tol_kkt: f64,
+    pub kkt_active: f64,
     /// Penalty ρ on the elastic variable (default 10, scaled units); raised while σ > 0.
     pub elastic_penalty: f64,
     /// Gap and feasibility tolerance of each clarabel QP (default 1e-8).
@@ -110,6 +118,8 @@ impl Default for SqpSettings {
             tol_step: 1e-6,
             tol_feas: 1e-7,
             tol_objective: 1e-12,
+            tol_kkt: 1e-6,
+            kkt_active: 1e-6,
             elastic_penalty: 10.0,
             qp_tolerance: 1e-8,
             qp_refinement: true,
@@ -192,6 +202,13 @@ pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpRes
     let mut iterations = 0;
 
     while iterations < settings.max_iter {
+        if ev.max_violation(n_eq) < settings.tol_feas {
+            let k = kkt::measure(&ev, x.as_slice(), &lb, &ub, n_eq, settings.kkt_active);
+            if k.holds(settings.tol_kkt) {
+                status = SqpStatus::Converged;
+                break;
+            }
+        }
         iterations += 1;
         let Some(step) = qp.solve(&ev, &hess, x.as_slice(), rho)? else {
             status = SqpStatus::QpFailed;
