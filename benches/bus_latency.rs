@@ -344,7 +344,10 @@ fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
         let keys: Vec<&str> = only.split(',').collect();
         if let Some(unknown) = keys.iter().find(|k| !transports.iter().any(|t| t.key() == **k)) {
             let known: Vec<String> = transports.iter().map(|t| t.key()).collect();
-            return Err(format!("--only: no variant {unknown:?}; there are {}", known.join(", ")));
+            return Err(format!(
+                "--only: no variant {unknown:?}; there are {}",
+                known.join(", ")
+            ));
         }
         transports.retain(|t| keys.contains(&t.key().as_str()));
     }
@@ -452,10 +455,11 @@ fn main() -> ExitCode {
     let result = match args.iter().position(|a| a == "--echo") {
         Some(i) => echo(&args[i + 1..]),
         None => {
-            let only = args
-                .iter()
-                .position(|a| a == "--only")
-                .map(|i| args.get(i + 1).map(String::as_str).ok_or("--only needs a list of variants"));
+            let only = args.iter().position(|a| a == "--only").map(|i| {
+                args.get(i + 1)
+                    .map(String::as_str)
+                    .ok_or("--only needs a list of variants")
+            });
             match only.transpose() {
                 Ok(only) => run(
                     args.iter().any(|a| a == "--sweep"),

@@ -1,11 +1,11 @@
 //! The sending end of a topic.
 
+use core::cell::RefCell;
 use iceoryx2::port::backpressure_strategy::BackpressureStrategy;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher as Port;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
-use core::cell::RefCell;
 
 use iceoryx2::prelude::*;
 use iceoryx2::sample_mut::SampleMut;

@@ -9,7 +9,6 @@
 use super::Eval;
 use nalgebra::{DMatrix, DVector};
 
-
 /// How far a point is from first-order optimality.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Kkt {
