@@ -21,7 +21,6 @@
 pub mod braking;
 pub mod bspline;
 mod error;
-pub mod linear;
 pub mod margins;
 mod planner;
 pub mod problem;

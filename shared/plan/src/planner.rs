@@ -4,7 +4,6 @@
 use crate::braking::{braking, Braking};
 use crate::bspline::BSpline;
 use crate::error::PlanError;
-use crate::linear::Linearised;
 use crate::margins::{dense_margins, Margins};
 use crate::problem::ThrowNlp;
 use crate::settings::PlannerSettings;
@@ -244,20 +243,7 @@ impl<'a> Planner<'a> {
         if branches.iter().any(|b| b.rising()) {
             branches.retain(|b| b.rising());
         }
-        let linear: Vec<Linearised> = branches.iter().map(|b| Linearised::new(model, &b.u)).collect();
-        let nlps: Vec<ThrowNlp> = branches
-            .iter()
-            .zip(&linear)
-            .map(|(b, model)| {
-                let target = Vector4::new(
-                    goal.x,
-                    goal.y,
-                    goal.phi + std::f64::consts::TAU * b.turns as f64,
-                    goal.y_dot,
-                );
-                ThrowNlp::new(self.cell, model, s, target)
-            })
-            .collect();
+        let nlps: Vec<ThrowNlp> = branches.iter().map(|b| ThrowNlp::new(self.cell, s, b.u)).collect();
         let outcomes = self.run_starts(&branches, &nlps)?;
 
         let successful = outcomes

@@ -4,7 +4,10 @@
 //! flight time t_f (the free parts of u in eq 23), and — for the max-min objective — the
 //! smallest normalised margin s.
 //! Equalities: θ̇(0) = 0 (25), written θ̂_1 = θ̂_{−1}; z_d = g(u) (23) with θ_t = θ(t_n),
-//! θ̇_t = θ̇(t_n).
+//! θ̇_t = θ̇(t_n). For a fixed goal the four equations of (23) pin u to a release state u* of
+//! the inverse (g is locally invertible there), so they are written u = u*: θ(t_n) = θ_t*,
+//! θ̂_{n+1} − θ̂_{n−1} = 2Δt θ̇_t*, l_t = l_t*, t_f = t_f*. All four are linear, so each QP
+//! step keeps them exactly and the SQP spends its iterations on the inequalities.
 //! Inequalities (24): (14)–(19) at the knots and at any intermediate points, and the braking
 //! after release stopping the arm inside its angle limit with the angle margin:
 //! θ_t + θ̇_t²/(2 a_b) ≤ θ_max − Δθ.
@@ -13,8 +16,7 @@
 use crate::bspline::{basis, BSpline, SplinePoint};
 use crate::settings::{Objective, PlannerSettings};
 use crate::sqp::{Eval, Nlp};
-use nalgebra::Vector4;
-use throwcell_model::{grasp, Cell, FlightModel, FlightParams};
+use throwcell_model::{grasp, Cell, FlightParams};
 
 /// Signs of the margins: ΔM_A ≤ 0, the rest ≥ 0.
 pub const MARGIN_SIGN: [f64; 6] = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0];
@@ -59,29 +61,22 @@ impl Layout {
     }
 }
 
-/// The NLP for one goal and one number of turns of φ.
+/// The NLP for one release state u* that reaches the goal (one branch of the inverse).
 pub struct ThrowNlp<'a> {
     cell: &'a Cell,
-    model: &'a dyn FlightModel,
     settings: &'a PlannerSettings,
-    /// z_d with φ + 2πk.
-    target: Vector4<f64>,
+    /// u*.
+    release: FlightParams,
     pub layout: Layout,
     points: Vec<SplinePoint>,
     scale: Vec<f64>,
     /// Natural scale of each margin (also its normaliser for the max-min objective).
     margin_scale: [f64; 6],
-    flight_scale: [f64; 4],
     f_scale: f64,
 }
 
 impl<'a> ThrowNlp<'a> {
-    pub fn new(
-        cell: &'a Cell,
-        model: &'a dyn FlightModel,
-        settings: &'a PlannerSettings,
-        target: Vector4<f64>,
-    ) -> Self {
+    pub fn new(cell: &'a Cell, settings: &'a PlannerSettings, release: FlightParams) -> Self {
         let layout = Layout {
             segments: settings.segments,
             max_min: settings.objective == Objective::MaxMinNormalized,
@@ -123,14 +118,12 @@ impl<'a> ThrowNlp<'a> {
                 .fold(1e-12, f64::max);
         ThrowNlp {
             cell,
-            model,
             settings,
-            target,
+            release,
             layout,
             points,
             scale,
             margin_scale,
-            flight_scale: [0.1, 0.1, 1.0, 1.0],
             f_scale,
         }
     }
@@ -247,12 +240,10 @@ impl Nlp for ThrowNlp<'_> {
         let l = self.layout;
         let n = l.segments;
         let mut pat = vec![(0, l.control(0)), (0, l.control(2))];
+        pat.extend((0..3).map(|j| (1, l.control(n + j))));
+        pat.extend([(2, l.control(n)), (2, l.control(n + 2)), (2, l.dt())]);
+        pat.extend([(3, l.radius()), (4, l.flight_time())]);
         let release_cols = [l.control(n), l.control(n + 1), l.control(n + 2), l.dt()];
-        for row in 1..5 {
-            pat.extend(release_cols.iter().map(|&c| (row, c)));
-            pat.push((row, l.radius()));
-            pat.push((row, l.flight_time()));
-        }
         let mut row = 5;
         for p in &self.points {
             for &mk in &ROW_MARGIN {
@@ -312,30 +303,25 @@ impl Nlp for ThrowNlp<'_> {
         out.jac[(0, l.control(2))] = 1.0;
         out.jac[(0, l.control(0))] = -1.0;
 
-        // (23): g(u) = z_d. θ_t = (θ̂_{n−1} + 4θ̂_n + θ̂_{n+1})/6, θ̇_t = (θ̂_{n+1} − θ̂_{n−1})/(2Δt).
+        // (23) as u = u*. θ_t = (θ̂_{n−1} + 4θ̂_n + θ̂_{n+1})/6, θ̇_t = (θ̂_{n+1} − θ̂_{n−1})/(2Δt):
+        // the speed row is written (θ̂_{n+1} − θ̂_{n−1} − 2Δt θ̇_t*)/(2Δt_max), linear in x.
         let (theta_t, theta_dot_t) = self.release_state(&x);
-        let u = FlightParams {
-            theta: theta_t,
-            theta_dot: theta_dot_t,
-            radius: r,
-            flight_time: x[l.flight_time()],
-        };
-        let pred = self.model.predict(&u);
+        let u = &self.release;
         let d_theta = [1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0];
-        let d_theta_dot = [-0.5 / dt, 0.0, 0.5 / dt];
-        for i in 0..4 {
-            let row = 1 + i;
-            let fs = self.flight_scale[i];
-            out.c[row] = (pred.z[i] - self.target[i]) / fs;
-            let (dz_dth, dz_dw) = (pred.dz_du[(i, 0)], pred.dz_du[(i, 1)]);
-            for j in 0..3 {
-                let col = l.control(n + j);
-                out.jac[(row, col)] = (dz_dth * d_theta[j] + dz_dw * d_theta_dot[j]) * sc[col] / fs;
-            }
-            out.jac[(row, l.dt())] = dz_dw * (-theta_dot_t / dt) * sc[l.dt()] / fs;
-            out.jac[(row, l.radius())] = pred.dz_du[(i, 2)] * sc[l.radius()] / fs;
-            out.jac[(row, l.flight_time())] = pred.dz_du[(i, 3)] * sc[l.flight_time()] / fs;
+        out.c[1] = theta_t - u.theta;
+        for j in 0..3 {
+            out.jac[(1, l.control(n + j))] = d_theta[j] * sc[l.control(n + j)];
         }
+        let speed_scale = 2.0 * self.settings.dt_max;
+        out.c[2] = (x[l.control(n + 2)] - x[l.control(n)] - 2.0 * dt * u.theta_dot) / speed_scale;
+        out.jac[(2, l.control(n + 2))] = sc[l.control(n + 2)] / speed_scale;
+        out.jac[(2, l.control(n))] = -sc[l.control(n)] / speed_scale;
+        out.jac[(2, l.dt())] = -2.0 * u.theta_dot * sc[l.dt()] / speed_scale;
+        out.c[3] = xs[l.radius()] - u.radius / sc[l.radius()];
+        out.jac[(3, l.radius())] = 1.0;
+        out.c[4] = xs[l.flight_time()] - u.flight_time / sc[l.flight_time()];
+        out.jac[(4, l.flight_time())] = 1.0;
+        let d_theta_dot = [-0.5 / dt, 0.0, 0.5 / dt];
 
         // (14)–(19) at every constraint point.
         let m = &x[l.margin(0)..l.margin(0) + 6];
@@ -411,20 +397,24 @@ const ROW_MARGIN: [usize; ROWS_PER_POINT] = [0, 1, 2, 3, 3, 4, 4, 5, 5];
 #[cfg(test)]
 mod tests {
     use super::*;
-    use throwcell_model::IdealFlight;
 
     /// The analytic Jacobian and gradient of the whole NLP against central differences.
     #[test]
     fn jacobian_matches_finite_differences() {
         let cell = Cell::paper();
-        let model = IdealFlight::new(&cell);
         for objective in [Objective::PaperQuadratic, Objective::MaxMinNormalized] {
             let settings = PlannerSettings {
                 intermediate_points: 1,
                 objective,
                 ..Default::default()
             };
-            let nlp = ThrowNlp::new(&cell, &model, &settings, Vector4::new(0.0, 0.4, 2.618, 0.0));
+            let release = FlightParams {
+                theta: 0.35,
+                theta_dot: 9.3,
+                radius: 0.22,
+                flight_time: 0.25,
+            };
+            let nlp = ThrowNlp::new(&cell, &settings, release);
             let n = nlp.n_var();
             let xs: Vec<f64> = (0..n)
                 .map(|j| 0.3 + 0.05 * ((j * 7 % 11) as f64) - 0.2 * ((j % 3) as f64))
