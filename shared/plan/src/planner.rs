@@ -286,8 +286,8 @@ impl<'a> Planner<'a> {
         let release = FlightParams {
             theta: theta_t,
             theta_dot: theta_dot_t,
-            radius: x[l.radius()],
-            flight_time: x[l.flight_time()],
+            radius: branches[best.branch].u.radius,
+            flight_time: branches[best.branch].u.flight_time,
         };
         let control_points = x[..l.n_control()].to_vec();
         let dt = x[l.dt()];

@@ -1,13 +1,12 @@
 //! The throwing NLP (22)–(25) in scaled variables, as an [`Nlp`] for the SQP.
 //!
-//! Variables: control points θ̂_{−1} … θ̂_{n+1}, Δt, the margins d (21), the radius l_t and the
-//! flight time t_f (the free parts of u in eq 23), and — for the max-min objective — the
-//! smallest normalised margin s.
+//! Variables: control points θ̂_{−1} … θ̂_{n+1}, Δt, the margins d (21), and — for the max-min
+//! objective — the smallest normalised margin s.
 //! Equalities: θ̇(0) = 0 (25), written θ̂_1 = θ̂_{−1}; z_d = g(u) (23) with θ_t = θ(t_n),
 //! θ̇_t = θ̇(t_n). For a fixed goal the four equations of (23) pin u to a release state u* of
-//! the inverse (g is locally invertible there), so they are written u = u*: θ(t_n) = θ_t*,
-//! θ̂_{n+1} − θ̂_{n−1} = 2Δt θ̇_t*, l_t = l_t*, t_f = t_f*. All four are linear, so each QP
-//! step keeps them exactly and the SQP spends its iterations on the inequalities.
+//! the inverse (g is locally invertible there), so they are written u = u*: the radius l_t* and
+//! the flight time t_f* are constants of the NLP, and θ(t_n) = θ_t*, θ̂_{n+1} − θ̂_{n−1} =
+//! 2Δt θ̇_t* are linear rows, which each QP step keeps exactly.
 //! Inequalities (24): (14)–(19) at the knots and at any intermediate points, and the braking
 //! after release stopping the arm inside its angle limit with the angle margin:
 //! θ_t + θ̇_t²/(2 a_b) ≤ θ_max − Δθ.
@@ -23,6 +22,9 @@ pub const MARGIN_SIGN: [f64; 6] = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0];
 
 /// Weight ε of the sum of normalised margins in the max-min objective.
 const MAX_MIN_TIE_BREAK: f64 = 0.01;
+
+/// Equality rows: θ̇(0) = 0, θ_t = θ_t*, θ̇_t = θ̇_t*.
+const N_EQ: usize = 3;
 
 /// Rows per constraint point: N, M_A, M_B, θ low/high, θ̇ low/high, τ low/high.
 const ROWS_PER_POINT: usize = 9;
@@ -47,17 +49,11 @@ impl Layout {
     pub fn margin(&self, k: usize) -> usize {
         self.segments + 4 + k
     }
-    pub fn radius(&self) -> usize {
+    pub fn s(&self) -> usize {
         self.segments + 10
     }
-    pub fn flight_time(&self) -> usize {
-        self.segments + 11
-    }
-    pub fn s(&self) -> usize {
-        self.segments + 12
-    }
     pub fn n_var(&self) -> usize {
-        self.segments + 12 + usize::from(self.max_min)
+        self.segments + 10 + usize::from(self.max_min)
     }
 }
 
@@ -110,8 +106,6 @@ impl<'a> ThrowNlp<'a> {
         for k in 0..6 {
             scale[layout.margin(k)] = margin_scale[k];
         }
-        scale[layout.radius()] = cell.radius_max();
-        scale[layout.flight_time()] = 0.2;
         let f_scale = 1.0
             / (0..6)
                 .map(|k| settings.weights[k] * margin_scale[k] * margin_scale[k])
@@ -169,7 +163,7 @@ impl Nlp for ThrowNlp<'_> {
     }
 
     fn n_eq(&self) -> usize {
-        5
+        N_EQ
     }
 
     fn n_ineq(&self) -> usize {
@@ -189,10 +183,6 @@ impl Nlp for ThrowNlp<'_> {
                 ub[l.margin(k)] = 0.0;
             }
         }
-        lb[l.radius()] = self.cell.radius_min();
-        ub[l.radius()] = self.cell.radius_max();
-        lb[l.flight_time()] = 1e-3;
-        ub[l.flight_time()] = self.settings.inverse.flight_time_max;
         if l.max_min {
             lb[l.s()] = 0.0;
         }
@@ -242,14 +232,12 @@ impl Nlp for ThrowNlp<'_> {
         let mut pat = vec![(0, l.control(0)), (0, l.control(2))];
         pat.extend((0..3).map(|j| (1, l.control(n + j))));
         pat.extend([(2, l.control(n)), (2, l.control(n + 2)), (2, l.dt())]);
-        pat.extend([(3, l.radius()), (4, l.flight_time())]);
         let release_cols = [l.control(n), l.control(n + 1), l.control(n + 2), l.dt()];
-        let mut row = 5;
+        let mut row = N_EQ;
         for p in &self.points {
             for &mk in &ROW_MARGIN {
                 pat.extend((0..4).map(|j| (row, l.control(p.segment + j))));
                 pat.push((row, l.dt()));
-                pat.push((row, l.radius()));
                 pat.push((row, l.margin(mk)));
                 row += 1;
             }
@@ -275,7 +263,7 @@ impl Nlp for ThrowNlp<'_> {
         let sc = &self.scale;
         let x = self.unscale(xs);
         let dt = x[l.dt()];
-        let r = x[l.radius()];
+        let r = self.release.radius;
         let sp = BSpline::new(&x[..n + 3], dt);
         out.jac.fill(0.0);
         out.grad.fill(0.0);
@@ -317,15 +305,11 @@ impl Nlp for ThrowNlp<'_> {
         out.jac[(2, l.control(n + 2))] = sc[l.control(n + 2)] / speed_scale;
         out.jac[(2, l.control(n))] = -sc[l.control(n)] / speed_scale;
         out.jac[(2, l.dt())] = -2.0 * u.theta_dot * sc[l.dt()] / speed_scale;
-        out.c[3] = xs[l.radius()] - u.radius / sc[l.radius()];
-        out.jac[(3, l.radius())] = 1.0;
-        out.c[4] = xs[l.flight_time()] - u.flight_time / sc[l.flight_time()];
-        out.jac[(4, l.flight_time())] = 1.0;
         let d_theta_dot = [-0.5 / dt, 0.0, 0.5 / dt];
 
         // (14)–(19) at every constraint point.
         let m = &x[l.margin(0)..l.margin(0) + 6];
-        let mut row = 5;
+        let mut row = N_EQ;
         for p in &self.points {
             let (th, w, acc) = sp.at(*p);
             let b = basis(p.s);
@@ -355,7 +339,6 @@ impl Nlp for ThrowNlp<'_> {
                 }
                 let dq_ddt = gq[1] * (-w / dt) + gq[2] * (-2.0 * acc / dt);
                 out.jac[(row, l.dt())] = sign * dq_ddt * sc[l.dt()] / rs;
-                out.jac[(row, l.radius())] = sign * gq[3] * sc[l.radius()] / rs;
                 out.jac[(row, l.margin(mk))] = coef * sc[l.margin(mk)] / rs;
                 row += 1;
             }

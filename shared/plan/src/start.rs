@@ -59,8 +59,6 @@ pub fn initial_guess(
     }
     x[layout.control(0)] = x[layout.control(2)];
     x[layout.dt()] = dt;
-    x[layout.radius()] = u.radius;
-    x[layout.flight_time()] = u.flight_time;
     // A zero margin would give the quadratic objective a zero gradient to start from.
     let at_knots = dense_margins(cell, &BSpline::new(&x[..layout.n_control()], dt), u.radius, 1).to_array();
     for k in 0..6 {
