@@ -27,6 +27,7 @@ pub mod problem;
 pub mod settings;
 pub mod sqp;
 mod start;
+pub mod substitute;
 
 pub use braking::Braking;
 pub use bspline::BSpline;

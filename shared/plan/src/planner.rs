@@ -9,6 +9,7 @@ use crate::problem::ThrowNlp;
 use crate::settings::PlannerSettings;
 use crate::sqp::{self, SqpStatus};
 use crate::start::{initial_guess, rng_for};
+use crate::substitute::Substituted;
 use nalgebra::Vector4;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -269,12 +270,13 @@ impl<'a> Planner<'a> {
         let nlp = &nlps[best.branch];
         let l = nlp.layout;
         // Polish the winner; keep the coarse point should polishing fail to stay feasible.
-        let polished = sqp::solve(nlp, &nlp.rescale(&best.x), &s.polish)?;
+        let reduced = Substituted::new(nlp, nlp.substitutions());
+        let polished = sqp::solve(&reduced, &reduced.reduce(&nlp.rescale(&best.x)), &s.polish)?;
         let mut sqp_iterations: usize = outcomes.iter().map(|o| o.iterations).sum();
         let mut qp_iterations: u64 = outcomes.iter().map(|o| u64::from(o.qp_iterations)).sum();
         sqp_iterations += polished.iterations;
         qp_iterations += u64::from(polished.qp_iterations);
-        let polished_x = nlp.unscale(&polished.x);
+        let polished_x = nlp.unscale(&reduced.expand(&polished.x));
         let x = if polished.max_violation <= 10.0 * s.polish.tol_feas
             && nlp.objective_value(&polished_x) >= best.objective
         {
@@ -386,8 +388,9 @@ impl<'a> Planner<'a> {
         let nlp = &nlps[branch];
         let mut rng = rng_for(self.settings.seed, k);
         let x0 = initial_guess(&nlp.layout, self.cell, &self.settings, &branches[branch], &mut rng);
-        let result = sqp::solve(nlp, &nlp.rescale(&x0), &self.settings.sqp)?;
-        let x = nlp.unscale(&result.x);
+        let reduced = Substituted::new(nlp, nlp.substitutions());
+        let result = sqp::solve(&reduced, &reduced.reduce(&nlp.rescale(&x0)), &self.settings.sqp)?;
+        let x = nlp.unscale(&reduced.expand(&result.x));
         let feasible = result.max_violation <= 10.0 * self.settings.sqp.tol_feas;
         Ok(StartOutcome {
             branch,

@@ -15,6 +15,7 @@
 use crate::bspline::{basis, BSpline, SplinePoint};
 use crate::settings::{Objective, PlannerSettings};
 use crate::sqp::{Eval, Nlp};
+use crate::substitute::Substitution;
 use throwcell_model::{grasp, Cell, FlightParams};
 
 /// Signs of the margins: ΔM_A ≤ 0, the rest ≥ 0.
@@ -130,6 +131,30 @@ impl<'a> ThrowNlp<'a> {
     /// Scaled values of a physical vector.
     pub fn rescale(&self, x: &[f64]) -> Vec<f64> {
         x.iter().zip(&self.scale).map(|(a, b)| a / b).collect()
+    }
+
+    /// The three equalities solved for θ̂_{−1}, θ̂_{n−1} and θ̂_{n+1} (scaled variables):
+    /// θ̂_{−1} = θ̂_1 (25); θ̂_{n∓1} = 3θ_t* − 2θ̂_n ∓ Δt θ̇_t* (23), from
+    /// θ̂_{n−1} + 4θ̂_n + θ̂_{n+1} = 6θ_t* and θ̂_{n+1} − θ̂_{n−1} = 2Δt θ̇_t*.
+    pub fn substitutions(&self) -> Vec<Substitution> {
+        let l = self.layout;
+        let n = l.segments;
+        let u = &self.release;
+        let speed = u.theta_dot * self.scale[l.dt()];
+        let side = |var, sign: f64| Substitution {
+            var,
+            constant: 3.0 * u.theta,
+            terms: vec![(l.control(n + 1), -2.0), (l.dt(), sign * speed)],
+        };
+        vec![
+            Substitution {
+                var: l.control(0),
+                constant: 0.0,
+                terms: vec![(l.control(2), 1.0)],
+            },
+            side(l.control(n), -1.0),
+            side(l.control(n + 2), 1.0),
+        ]
     }
 
     /// The objective in physical units, to be maximised: ½dᵀWd, or the smallest normalised margin.

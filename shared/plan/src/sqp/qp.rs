@@ -256,7 +256,7 @@ impl QpBuilder {
             }
             _ => {
                 let n_in = if elastic { m } else { m - n_eq };
-                let cones = if elastic {
+                let cones = if elastic || n_eq == 0 {
                     vec![SupportedConeT::NonnegativeConeT(n_in)]
                 } else {
                     vec![SupportedConeT::ZeroConeT(n_eq), SupportedConeT::NonnegativeConeT(n_in)]
