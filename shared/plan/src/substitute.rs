@@ -7,6 +7,8 @@
 //! the eliminated variables into those they depend on (chain rule), which keeps the Jacobian
 //! as sparse as the substitutions are.
 
+use core::cell::RefCell;
+
 use crate::sqp::{Eval, Nlp};
 
 /// x_var = constant + Σ coefficient · x_term (all in the NLP's own, scaled variables; the
@@ -25,8 +27,10 @@ pub struct Substituted<'a> {
     subs: Vec<Substitution>,
     /// Variables of `inner` that stay, in order.
     keep: Vec<usize>,
-    /// Index among the kept variables of each variable of `inner`.
-    position: Vec<Option<usize>>,
+    /// Where each column of `inner` lands, with its factor: itself, or what it depends on.
+    columns: Vec<Vec<(usize, f64)>>,
+    /// The evaluation of `inner`, kept between calls.
+    full: RefCell<Eval>,
 }
 
 impl<'a> Substituted<'a> {
@@ -55,11 +59,23 @@ impl<'a> Substituted<'a> {
                 s.var
             );
         }
+        let columns = (0..n)
+            .map(|j| match position[j] {
+                Some(i) => vec![(i, 1.0)],
+                None => subs
+                    .iter()
+                    .filter(|s| s.var == j)
+                    .flat_map(|s| s.terms.iter().filter_map(|&(k, c)| position[k].map(|i| (i, c))))
+                    .collect(),
+            })
+            .collect();
+        let full = RefCell::new(Eval::new(n, inner.n_eq() + inner.n_ineq()));
         Substituted {
             inner,
             subs,
             keep,
-            position,
+            columns,
+            full,
         }
     }
 
@@ -78,24 +94,6 @@ impl<'a> Substituted<'a> {
     /// The kept variables of a point of `inner`.
     pub fn reduce(&self, x: &[f64]) -> Vec<f64> {
         self.keep.iter().map(|&j| x[j]).collect()
-    }
-
-    /// Where column `j` of `inner` lands, with its factor: itself, or what it depends on.
-    fn columns(&self, j: usize) -> Vec<(usize, f64)> {
-        match self.position[j] {
-            Some(i) => vec![(i, 1.0)],
-            None => self
-                .subs
-                .iter()
-                .find(|s| s.var == j)
-                .map(|s| {
-                    s.terms
-                        .iter()
-                        .filter_map(|&(k, c)| self.position[k].map(|i| (i, c)))
-                        .collect()
-                })
-                .unwrap_or_default(),
-        }
     }
 }
 
@@ -123,19 +121,19 @@ impl Nlp for Substituted<'_> {
             .pattern()
             .into_iter()
             .filter(|&(r, _)| r >= n_eq)
-            .flat_map(|(r, j)| self.columns(j).into_iter().map(move |(i, _)| (r - n_eq, i)))
+            .flat_map(|(r, j)| self.columns[j].iter().map(move |&(i, _)| (r - n_eq, i)))
             .collect()
     }
 
     fn eval(&self, xs: &[f64], out: &mut Eval) {
         let n_eq = self.inner.n_eq();
-        let mut full = Eval::new(self.inner.n_var(), n_eq + self.inner.n_ineq());
-        self.inner.eval(&self.expand(xs), &mut full);
+        let full = &mut *self.full.borrow_mut();
+        self.inner.eval(&self.expand(xs), full);
         out.f = full.f;
         out.grad.fill(0.0);
         out.jac.fill(0.0);
-        for j in 0..self.inner.n_var() {
-            for (i, c) in self.columns(j) {
+        for (j, columns) in self.columns.iter().enumerate() {
+            for &(i, c) in columns {
                 out.grad[i] += c * full.grad[j];
                 for r in 0..out.c.len() {
                     out.jac[(r, i)] += c * full.jac[(n_eq + r, j)];
