@@ -132,17 +132,19 @@ impl Nlp for Substituted<'_> {
         out.f = full.f;
         out.grad.fill(0.0);
         out.jac.fill(0.0);
+        // Both Jacobians are column-major: fold column j of the full one into column i.
+        let (rows, full_rows) = (out.c.len(), full.c.len());
         for (j, columns) in self.columns.iter().enumerate() {
+            let from = &full.jac.as_slice()[j * full_rows + n_eq..(j + 1) * full_rows];
             for &(i, c) in columns {
                 out.grad[i] += c * full.grad[j];
-                for r in 0..out.c.len() {
-                    out.jac[(r, i)] += c * full.jac[(n_eq + r, j)];
+                let to = &mut out.jac.as_mut_slice()[i * rows..(i + 1) * rows];
+                for (t, f) in to.iter_mut().zip(from) {
+                    *t += c * f;
                 }
             }
         }
-        for r in 0..out.c.len() {
-            out.c[r] = full.c[n_eq + r];
-        }
+        out.c.copy_from(&full.c.rows(n_eq, rows));
     }
 
     fn initial_hessian(&self) -> Vec<f64> {
