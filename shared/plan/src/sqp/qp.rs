@@ -5,6 +5,11 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 
+/// Distance from activity (scaled units) within which an item joins the working set. On the
+/// planner's benchmark goals every value from 0.12 to 0.2 plans in 14–18 ms (2 threads, 32
+/// starts); 0.1 takes 18–20 ms, 0.25 and more 18–25 ms.
+const SCREEN: f64 = 0.15;
+
 pub(super) struct QpStep {
     pub(super) p: DVector<f64>,
     /// The elastic relaxation used (0 when the linearisation was consistent).
@@ -24,7 +29,7 @@ enum Item {
 
 /// The QP subproblem in clarabel's form  min ½vᵀPv + qᵀv  s.t.  Av + s = b, s ∈ K.
 ///
-/// Only a working set of the inequalities and bounds enters it: those within `screen` of being
+/// Only a working set of the inequalities and bounds enters it: those within [`SCREEN`] of being
 /// active (scaled units), kept until they are three times as far. Items left out whose
 /// linearisation the step would break by more than `slack` are added and the QP solved again;
 /// with no slack the step honours every linearised constraint. The QP is first solved as it is (equalities exact); only if
@@ -39,7 +44,6 @@ pub(super) struct QpBuilder {
     lb: Vec<f64>,
     ub: Vec<f64>,
     settings: DefaultSettings<f64>,
-    screen: f64,
     /// Predicted violations of items outside the working set accepted without a new solve.
     slack: f64,
     /// Every item that may enter, and whether it is in the working set now.
@@ -87,7 +91,6 @@ impl QpBuilder {
             lb: lb.to_vec(),
             ub: ub.to_vec(),
             settings: qp,
-            screen: 0.1,
             slack: settings.working_set_slack,
             // The first step from a guess is long: start with every item in the working set.
             sticky: vec![true; items.len()],
@@ -128,7 +131,7 @@ impl QpBuilder {
     ) -> Result<Option<QpStep>, SqpError> {
         for k in 0..self.items.len() {
             let c = self.value(self.items[k], ev, x);
-            self.sticky[k] = c >= -self.screen || (self.sticky[k] && c >= -3.0 * self.screen);
+            self.sticky[k] = c >= -SCREEN || (self.sticky[k] && c >= -3.0 * SCREEN);
         }
         let mut iterations = 0;
         let mut elastic = false;
