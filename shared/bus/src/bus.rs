@@ -6,6 +6,7 @@ use core::time::Duration;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+use crate::subscriber::HELD_SAMPLES;
 use crate::{stop, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
 /// Subscribers a topic admits at once: the cell's own plus at least 4 tools listening in.
@@ -101,7 +102,7 @@ impl Bus {
             .enable_safe_overflow(delivery.overwrites())
             .subscriber_max_buffer_size(delivery.buffer())
             .history_size(delivery.history())
-            .subscriber_max_borrowed_samples(2)
+            .subscriber_max_borrowed_samples(HELD_SAMPLES)
             .max_publishers(T::MAX_PUBLISHERS)
             .max_subscribers(MAX_SUBSCRIBERS)
             .max_nodes(MAX_NODES)
@@ -126,10 +127,10 @@ impl Bus {
 }
 
 /// Connections a subscriber keeps to publishers that have gone while it still had their samples
-/// to read. Every receive scans these slots, busy or not: iceoryx2's default of 128 makes an
-/// empty poll cost about 95 ns here instead of about 5 ns. A cell restarts a publisher rarely,
-/// and its subscribers read what it left long before the fourth one goes.
-const EXPIRED_CONNECTIONS: usize = 4;
+/// to read or held. Every receive scans these slots, busy or not: iceoryx2's default of 128
+/// makes an empty poll cost about 95 ns here instead of about 25 ns. A cell restarts a
+/// publisher rarely, and iceoryx2 wants at least one slot per sample a subscriber may hold.
+const EXPIRED_CONNECTIONS: usize = HELD_SAMPLES;
 
 /// The iceoryx2 configuration of cell `cell`: defaults, the cell's file prefix, cleanup of dead
 /// nodes everywhere and a short list of expired connections.

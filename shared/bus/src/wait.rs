@@ -15,11 +15,11 @@ pub const DEFAULT_SPIN_US: u32 = 100;
 ///
 /// | | both ends on their own core | both ends on one core |
 /// | --- | --- | --- |
-/// | `Spin` | 2.2 / 3.2 | 8.1 / 15.4 |
-/// | `Block` | 29.1 / 44.5 | 20.4 / 32.6 |
-/// | `SpinThenBlock { spin_us: 100 }` | 2.2 / 6.6 | 6.7 / 8.8 |
-/// | Unix socket, blocking | 13.7 / 25.7 | 7.4 / 15.6 |
-/// | crossbeam channel, two threads | 1.1 / 9.7 | 8.2 / 15.2 |
+/// | `Spin` | 1.9 / 3.6 | 8.2 / 16.7 |
+/// | `Block` | 28.6 / 47.3 | 20.2 / 33.5 |
+/// | `SpinThenBlock { spin_us: 100 }` | 2.2 / 6.6 | 6.6 / 10.0 |
+/// | Unix socket, blocking | 13.8 / 27.9 | 7.8 / 16.0 |
+/// | crossbeam channel, two threads | 1.1 / 9.9 | 8.2 / 15.1 |
 ///
 /// `Block` pays a wake-up through the kernel per sample and is slower than a Unix socket.
 /// `Spin` is fastest while each process has a core, but two spinning processes occupy both
