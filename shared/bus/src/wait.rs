@@ -27,11 +27,13 @@ pub const DEFAULT_SPIN_US: u32 = 100;
 /// `spin_us` (the servo's lock-step with the simulator), yields the core between polls so a peer
 /// on the same core can run, and sleeps for longer gaps (a planner waiting for requests), so an
 /// idle process costs nothing. Shorter spin times (5 µs) lengthen the tail; longer ones (200,
-/// 500 µs) gained nothing measurable but cost more processor time per wait.
+/// 500 µs) gained nothing measurable but cost more processor time per wait. Polling without
+/// pause for 1 µs first, as `Spin` does, brought `SpinThenBlock` to 1.9 µs on two cores but
+/// 9.2 µs on one, slower than the socket: it yields from the first poll.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum WaitStrategy {
-    /// Poll the topic until a sample arrives or the timeout passes: about 2 µs without pause,
+    /// Poll the topic until a sample arrives or the timeout passes: about 1 µs without pause,
     /// then yielding the core between polls to whatever else is runnable on it.
     Spin,
     /// Sleep on the topic's wake-up event, which the publisher notifies after every send.
