@@ -6,7 +6,8 @@
 //! θ̇_t = θ̇(t_n). For a fixed goal the four equations of (23) pin u to a release state u* of
 //! the inverse (g is locally invertible there), so they are written u = u*: the radius l_t* and
 //! the flight time t_f* are constants of the NLP, and θ(t_n) = θ_t*, θ̂_{n+1} − θ̂_{n−1} =
-//! 2Δt θ̇_t* are linear rows, which each QP step keeps exactly.
+//! 2Δt θ̇_t* are linear rows. The planner solves all three equalities for three control points
+//! ([`ThrowNlp::substitutions`], [`crate::substitute`]), so its SQP sees none.
 //! Inequalities (24): (14)–(19) at the knots and at any intermediate points, and the braking
 //! after release stopping the arm inside its angle limit with the angle margin:
 //! θ_t + θ̇_t²/(2 a_b) ≤ θ_max − Δθ.

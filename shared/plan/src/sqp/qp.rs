@@ -92,7 +92,8 @@ impl QpBuilder {
             ub: ub.to_vec(),
             settings: qp,
             slack: settings.working_set_slack,
-            // The first step from a guess is long: start with every item in the working set.
+            // The first step from a guess is long: the first working set takes every item within
+            // three screens, as if all had been in it before.
             sticky: vec![true; items.len()],
             items,
             separable: if settings.quasi_newton {
