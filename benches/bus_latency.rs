@@ -9,10 +9,10 @@
 //! hits them alike. Prints a table and writes `target/bench/bus_latency.json`.
 //!
 //! `-- --sweep` also times spin-then-block with other spin times; `-- --verbose` prints each
-//! round's median; `-- --only KEY,KEY…` times only those variants (for profiling one of them) and
-//! then checks no target. Where the scheduler puts the two processes (each on its own core, or both on
-//! one) changes every figure; `taskset -c 0 target/release/deps/bus_latency-* --bench` shows
-//! the one-core case.
+//! round's median; `-- --only KEY,KEY…` times only those variants (for profiling one of them)
+//! and then checks no target. Where the scheduler puts the two processes (each on its own core,
+//! or both on one) changes every figure; `taskset -c 0 target/release/deps/bus_latency-*
+//! --bench` shows the one-core case.
 
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};

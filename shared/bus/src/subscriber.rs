@@ -34,9 +34,9 @@ pub(crate) const HELD_SAMPLES: usize = 8;
 pub struct Subscriber<T: Topic> {
     topic: publish_subscribe::PortFactory<ipc::Service, T, ()>,
     port: Port<ipc::Service, T, ()>,
-    /// The shared-memory samples last received, handed back to the publisher together once
-    /// [`HELD_SAMPLES`] are held (see there).
-    /// instead of at once: that keeps the hand-back off the path from receiving to answering.
+    /// The shared-memory samples last received, handed back to the publisher all at once when
+    /// [`HELD_SAMPLES`] are held, on the receive after: that keeps hand-backs off the path
+    /// from receiving to answering, and off most of the publisher's sends.
     held: RefCell<Vec<Sample<ipc::Service, T, ()>>>,
     listener: Option<Listener<ipc::Service>>,
     strategy: WaitStrategy,
