@@ -35,6 +35,27 @@ pub fn cell_of(run: &Path) -> Option<String> {
     (!name.is_empty()).then(|| name.to_owned())
 }
 
+/// The options by which a bus tool finds the cell to join.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CellArgs {
+    /// The cell's bus name (default: the cell of --run-dir or of the newest run).
+    #[arg(long)]
+    pub cell: Option<String>,
+    /// The run whose cell to join.
+    #[arg(long)]
+    pub run_dir: Option<PathBuf>,
+}
+
+impl CellArgs {
+    /// The cell to join; when there is none, says why on stderr as `tool` and gives exit code 2.
+    pub fn cell_or_exit(&self, tool: &str) -> Result<String, std::process::ExitCode> {
+        choose_cell(self.cell.as_deref(), self.run_dir.as_deref()).map_err(|e| {
+            eprintln!("{tool}: {e}");
+            std::process::ExitCode::from(2)
+        })
+    }
+}
+
 /// The cell a tool joins: `cell` when given, else the cell of `run` (or of the newest run).
 pub fn choose_cell(cell: Option<&str>, run: Option<&Path>) -> Result<String, String> {
     if let Some(c) = cell {

@@ -3,7 +3,6 @@
 
 use clap::Parser;
 use std::io::Write;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
@@ -30,12 +29,8 @@ struct Args {
     /// Stop when no sample came for this many seconds (exit code 1 if none came at all).
     #[arg(long)]
     timeout: Option<f64>,
-    /// The cell's bus name (default: the cell of --run-dir or of the newest run).
-    #[arg(long)]
-    cell: Option<String>,
-    /// The run whose cell to listen to.
-    #[arg(long)]
-    run_dir: Option<PathBuf>,
+    #[command(flatten)]
+    at: rundir::CellArgs,
 }
 
 struct Echo<'a> {
@@ -78,12 +73,9 @@ impl TopicVisitor for Echo<'_> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let cell = match rundir::choose_cell(args.cell.as_deref(), args.run_dir.as_deref()) {
+    let cell = match args.at.cell_or_exit("throwcell-echo") {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("throwcell-echo: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let topic = args.topic.clone();
     match visit_topic(&topic, Echo { args: &args, cell }) {

@@ -3,7 +3,6 @@
 //! ordinary subscriber: the cell does not notice it.
 
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
@@ -31,12 +30,8 @@ struct Args {
     /// Stop after this many seconds.
     #[arg(long, value_parser = positive)]
     duration: Option<f64>,
-    /// The cell's bus name (default: the cell of --run-dir or of the newest run).
-    #[arg(long)]
-    cell: Option<String>,
-    /// The run whose cell to listen to.
-    #[arg(long)]
-    run_dir: Option<PathBuf>,
+    #[command(flatten)]
+    at: rundir::CellArgs,
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -106,12 +101,9 @@ impl TopicVisitor for Hz<'_> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let cell = match rundir::choose_cell(args.cell.as_deref(), args.run_dir.as_deref()) {
+    let cell = match args.at.cell_or_exit("throwcell-hz") {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("throwcell-hz: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let topic = args.topic.clone();
     match visit_topic(&topic, Hz { args: &args, cell }) {

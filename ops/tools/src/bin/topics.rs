@@ -2,7 +2,6 @@
 //! subscribers (node name and process id), as `ros2 topic list -v` shows them.
 
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_bus::{Bus, Delivery, PortOwner, RawSample, TopicPeers};
 use throwcell_ops::rundir;
@@ -18,12 +17,8 @@ struct Args {
     /// One JSON object per topic and line.
     #[arg(long)]
     json: bool,
-    /// The cell's bus name (default: the cell of --run-dir or of the newest run).
-    #[arg(long)]
-    cell: Option<String>,
-    /// The run whose cell to look at.
-    #[arg(long)]
-    run_dir: Option<PathBuf>,
+    #[command(flatten)]
+    at: rundir::CellArgs,
 }
 
 struct Row {
@@ -68,12 +63,9 @@ fn owners(list: &[PortOwner]) -> String {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let cell = match rundir::choose_cell(args.cell.as_deref(), args.run_dir.as_deref()) {
+    let cell = match args.at.cell_or_exit("throwcell-topics") {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("throwcell-topics: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let bus = match Bus::open(&cell, "topics") {
         Ok(b) => b,
