@@ -8,12 +8,14 @@
 //!
 //! For each θ̇_t on a grid the ideal flight (eq 11) gives seeds: for each θ_t of a scan, x and
 //! ẏ fix l_t and t_f in closed form, and Newton on the ideal flight finds its release states
-//! from there. Newton's method then solves the three equations under the actual model. Its (x, y, ẏ) rows differ little from the ideal flight's, so
-//! the ideal Jacobian steers Newton and each iteration costs one model evaluation.
+//! from there. Newton's method then solves the three equations under the actual model. Its
+//! (x, y, ẏ) rows differ little from the ideal flight's, so the ideal Jacobian steers Newton
+//! and each iteration costs one model evaluation.
 
 use crate::cell::Cell;
 use crate::flight::{FlightModel, FlightParams, IdealFlight};
 use crate::inverse::InverseOptions;
+use crate::parallel;
 use nalgebra::{Matrix3, Vector3, Vector4};
 use std::f64::consts::FRAC_PI_2;
 
@@ -46,7 +48,7 @@ pub fn trace(
 ) -> Vec<Branch> {
     let n = opts.speed_seeds.max(4);
     let speeds: Vec<f64> = (0..n).map(|k| speed_max * (k as f64 + 1.0) / n as f64).collect();
-    let per_speed = parallel_map(&speeds, opts.threads, |&w| points_at(model, cell, at, w, opts));
+    let per_speed = parallel::map(&speeds, opts.threads, |&w| points_at(model, cell, at, w, opts));
     let mut branches: Vec<Branch> = Vec::new();
     let mut open: Vec<usize> = Vec::new();
     for points in per_speed {
@@ -79,33 +81,6 @@ pub fn trace(
         extend(model, cell, at, branch, step, step, speed_max, opts);
     }
     branches
-}
-
-/// `f` over `items` on up to `threads` scoped threads (0: one per core), results in order.
-/// Thread i takes items i, i + threads, …: neighbouring items cost about the same.
-fn parallel_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = match threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        t => t,
-    }
-    .min(items.len())
-    .max(1);
-    if threads == 1 {
-        return items.iter().map(f).collect();
-    }
-    let f = &f;
-    let parts: Vec<Vec<R>> = crossbeam::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|i| scope.spawn(move |_| items.iter().skip(i).step_by(threads).map(f).collect::<Vec<R>>()))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
-    })
-    .unwrap_or_else(|e| std::panic::resume_unwind(e));
-    let mut iters: Vec<_> = parts.into_iter().map(Vec::into_iter).collect();
-    (0..items.len()).filter_map(|k| iters[k % threads].next()).collect()
 }
 
 /// Follows a branch that ends inside (`lowest`, `speed_max`) on as far as it goes: it ends at

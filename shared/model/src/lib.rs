@@ -18,6 +18,7 @@
 //! - [`curve`]: the release states that reach one landing point (x, y, ẏ).
 //! - [`reach`]: the orientations a landing point can be reached with.
 //! - [`inverse`]: every admissible release state that reaches a goal, or why none does.
+//! - [`parallel`]: the map over crossbeam threads that the searches and the planner run on.
 //!
 //! Units are SI throughout (m, kg, s, rad, N, N·m). Everything here is pure computation and
 //! safe to call in a control loop except [`inverse::release_states`], which searches.
@@ -27,6 +28,7 @@ pub mod curve;
 pub mod flight;
 pub mod grasp;
 pub mod inverse;
+pub mod parallel;
 pub mod reach;
 pub mod release;
 pub mod shape;

@@ -11,10 +11,8 @@ use crate::sqp::{self, SqpStatus};
 use crate::start::{initial_guess, rng_for};
 use crate::substitute::Substituted;
 use nalgebra::Vector4;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use throwcell_model::{
-    reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
+    parallel, reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
     ReachError, ReleaseSolution,
 };
 
@@ -343,43 +341,12 @@ impl<'a> Planner<'a> {
         })
     }
 
-    /// Runs every start on a pool of scoped threads. Start k uses branch k mod (number of
-    /// branches) and its own random generator; results are stored by index.
+    /// Runs every start on the planner's threads. Start k uses branch k mod (number of
+    /// branches) and its own random generator; results are in start order.
     fn run_starts(&self, branches: &[ReleaseSolution], nlps: &[ThrowNlp]) -> Result<Vec<StartOutcome>, PlanError> {
-        let s = &self.settings;
-        let threads = match s.threads {
-            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            t => t,
-        }
-        .min(s.starts);
-        let next = AtomicUsize::new(0);
-        let results: Mutex<Vec<Option<Result<StartOutcome, PlanError>>>> = Mutex::new(vec![None; s.starts]);
-        let run = || loop {
-            let k = next.fetch_add(1, Ordering::Relaxed);
-            if k >= s.starts {
-                break;
-            }
-            let out = self.run_start(k, branches, nlps);
-            results.lock().unwrap_or_else(|e| e.into_inner())[k] = Some(out);
-        };
-        if threads <= 1 {
-            run();
-        } else {
-            crossbeam::thread::scope(|scope| {
-                for _ in 0..threads {
-                    scope.spawn(|_| run());
-                }
-            })
-            .map_err(|_| PlanError::Settings {
-                field: "threads",
-                why: "a planner thread panicked".into(),
-            })?;
-        }
-        results
-            .into_inner()
-            .unwrap_or_else(|e| e.into_inner())
+        let starts: Vec<usize> = (0..self.settings.starts).collect();
+        parallel::map(&starts, self.settings.threads, |&k| self.run_start(k, branches, nlps))
             .into_iter()
-            .map(|r| r.expect("every start index is run exactly once"))
             .collect()
     }
 

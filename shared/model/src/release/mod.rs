@@ -30,7 +30,7 @@ use crate::shape::{PartShape, ShapeError};
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
-/// Forward-difference steps of the Jacobian in θ_t (rad), θ̇_t (rad/s) and l_t (m).
+/// Central-difference steps of the Jacobian in θ_t (rad), θ̇_t (rad/s) and l_t (m).
 pub const FD_STEPS: [f64; 3] = [5e-3, 5e-2, 2.5e-3];
 
 /// `[release]` of the cell config: the stoppers and surfaces the part leaves from, and how
