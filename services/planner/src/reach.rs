@@ -42,12 +42,13 @@ pub struct StudyArgs {
     json: bool,
 }
 
-/// The intervals for one configuration, or the message of why there are none to compute.
-fn intervals(config: &CellConfig, at: &LandingPoint) -> Result<Vec<PhiInterval>, String> {
+/// The intervals of each landing point for one configuration, or the message of why there
+/// are none to compute.
+fn intervals(config: &CellConfig, points: &[LandingPoint]) -> Result<Vec<Vec<PhiInterval>>, String> {
     let cell = config.cell().map_err(|e| e.to_string())?;
     let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
     let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
-    Ok(planner.reach(at))
+    Ok(points.iter().map(|at| planner.reach(at)).collect())
 }
 
 fn intervals_json(v: &[PhiInterval]) -> serde_json::Value {
@@ -72,8 +73,8 @@ pub fn reach(args: ReachArgs) -> ExitCode {
         y: args.at[1],
         y_dot: args.at[2],
     };
-    let found = match intervals(&config, &at) {
-        Ok(v) => v,
+    let found = match intervals(&config, &[at]) {
+        Ok(mut v) => v.remove(0),
         Err(e) => return bad_input(args.json, e),
     };
     if args.json {
@@ -127,15 +128,15 @@ pub fn study(args: StudyArgs) -> ExitCode {
     for &mm in &args.stopper_mm {
         let mut config = base.clone();
         config.release.stopper_height = mm * 1e-3;
+        let per_point = match intervals(&config, &points) {
+            Ok(v) => v,
+            Err(e) => return bad_input(args.json, format!("stopper {mm} mm: {e}")),
+        };
         let mut cells = Vec::new();
-        for at in &points {
-            let found = match intervals(&config, at) {
-                Ok(v) => v,
-                Err(e) => return bad_input(args.json, format!("stopper {mm} mm: {e}")),
-            };
-            cells.push(describe(&found));
+        for (at, found) in points.iter().zip(&per_point) {
+            cells.push(describe(found));
             rows.push(
-                json!({"stopper_height_mm": mm, "at": [at.x, at.y, at.y_dot], "intervals": intervals_json(&found)}),
+                json!({"stopper_height_mm": mm, "at": [at.x, at.y, at.y_dot], "intervals": intervals_json(found)}),
             );
         }
         if !args.json {

@@ -209,6 +209,11 @@ fn crossings(
             for turns in k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns) {
                 let target = phi + TAU * turns as f64;
                 if let Some(c) = refine(model, cell, at, p, q, target, tol, opts) {
+                    if found.iter().any(|f: &ReleaseSolution| {
+                        f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
+                    }) {
+                        continue;
+                    }
                     let z = model.value(&c.u);
                     let residual = [
                         (z[0] - at.x).abs(),
@@ -218,11 +223,6 @@ fn crossings(
                     ]
                     .into_iter()
                     .fold(0.0, f64::max);
-                    if found.iter().any(|f: &ReleaseSolution| {
-                        f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
-                    }) {
-                        continue;
-                    }
                     found.push(ReleaseSolution {
                         u: c.u,
                         turns,

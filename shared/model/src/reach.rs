@@ -22,11 +22,6 @@ impl PhiInterval {
         let k = ((self.min - phi) / TAU).ceil();
         phi + k * TAU <= self.max
     }
-
-    /// Its width, rad.
-    pub fn width(&self) -> f64 {
-        self.max - self.min
-    }
 }
 
 /// "31°–86°" or "31°–86° and 120°–130°"; "no orientation" when empty.
