@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Map, Value};
 use throwcell_bus::topics::{ArmCommand, ArmMode, ArmState, Header};
-use throwcell_bus::{remove_cell_files, Bus, Topic, WaitStrategy};
+use throwcell_bus::{remove_cell_files, Bus, RawSample, WaitStrategy};
 
 const ROUNDS: usize = 10;
 const TRIPS_PER_ROUND: usize = 10_000;
@@ -74,21 +74,6 @@ fn answer(s: &ArmState) -> ArmCommand {
         mode: ArmMode::Tracking.code(),
         _pad: 0,
     }
-}
-
-/// The sample's bytes, as they lie in shared memory.
-fn bytes_of<T: Topic>(sample: &T) -> &[u8] {
-    // SAFETY: topic types are #[repr(C)] with explicit padding fields (no padding bytes), checked
-    // by their compile-time size assertions, so all size_of::<T>() bytes are initialised.
-    unsafe { std::slice::from_raw_parts((sample as *const T).cast::<u8>(), size_of::<T>()) }
-}
-
-/// A sample from its bytes.
-fn from_bytes<T: Topic>(bytes: &[u8]) -> T {
-    assert_eq!(bytes.len(), size_of::<T>());
-    // SAFETY: the length matches, and every field of a topic type is an integer or float (or an
-    // array of them), for which every bit pattern is a value.
-    unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<T>()) }
 }
 
 /// An echo process that is always ended: killed unless it exited by itself.
@@ -222,10 +207,10 @@ fn uds_trips(trips: usize) -> BenchResult<Vec<u64>> {
         let out = state(i as u64);
         let t0 = Instant::now();
         stream
-            .write_all(bytes_of(&out))
+            .write_all(out.as_bytes())
             .map_err(|e| format!("uds write: {e}"))?;
         stream.read_exact(&mut reply).map_err(|e| format!("uds read: {e}"))?;
-        let command: ArmCommand = from_bytes(&reply);
+        let command = ArmCommand::from_bytes(&reply).ok_or("uds: short answer")?;
         if command.tick != out.tick {
             return Err(format!("uds: answer for tick {} to tick {}", command.tick, out.tick));
         }
@@ -248,9 +233,9 @@ fn uds_echo(path: &str) -> BenchResult<()> {
             Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(()),
             Err(e) => return Err(format!("uds echo read: {e}")),
         }
-        let s: ArmState = from_bytes(&buf);
+        let s = ArmState::from_bytes(&buf).ok_or("uds echo: short state")?;
         stream
-            .write_all(bytes_of(&answer(&s)))
+            .write_all(answer(&s).as_bytes())
             .map_err(|e| format!("uds echo write: {e}"))?;
     }
 }
