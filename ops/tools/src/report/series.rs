@@ -1,8 +1,8 @@
 //! Time series of one throw, measured against planned (the paper's Figs. 4 and 5): θ, θ̇, τ
 //! and the grasp's N, M_A, M_B, with the limits and the margins to them.
 
+use throwcell_control::ThrowReference;
 use throwcell_model::{grasp, Cell};
-use throwcell_plan::BSpline;
 
 /// One arm state, as the simulator reported it: cell time (s), θ, θ̇, the torque acting.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,16 +11,6 @@ pub struct StateSample {
     pub theta: f64,
     pub theta_dot: f64,
     pub tau: f64,
-}
-
-/// The planned motion of a throw: the spline up to release, then constant braking.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlannedMotion {
-    pub control: Vec<f64>,
-    pub dt: f64,
-    pub braking_deceleration: f64,
-    /// Radius of the part's centre of mass on the arm, m.
-    pub radius: f64,
 }
 
 /// Series over time t (s from the start of the planned motion). Loads are NaN where the part
@@ -89,24 +79,19 @@ pub struct SeriesMargins {
 }
 
 /// The planned series, sampled every `step` s from 0 to the arm's rest after braking.
-pub fn planned_series(cell: &Cell, plan: &PlannedMotion, step: f64) -> ArmSeries {
-    let spline = BSpline::new(&plan.control, plan.dt);
-    let t_t = spline.duration();
-    let (theta_t, theta_dot_t, _) = spline.eval(t_t);
+pub fn planned_series(cell: &Cell, plan: &ThrowReference, step: f64) -> ArmSeries {
+    let t_t = plan.release_time();
     let a = plan.braking_deceleration;
-    let braking = if a > 0.0 { (theta_dot_t / a).max(0.0) } else { 0.0 };
+    let braking = if a > 0.0 { plan.braking_time().max(0.0) } else { 0.0 };
     let mut s = ArmSeries::default();
     let steps = ((t_t + braking) / step).ceil() as usize;
     for k in 0..=steps {
         let t = (k as f64 * step).min(t_t + braking);
-        if t <= t_t {
-            let (th, thd, thdd) = spline.eval(t);
+        let (th, thd, thdd, on_arm) = plan.at(t);
+        if on_arm {
             let loads = grasp::loads(cell, th, thd, thdd, plan.radius);
             s.push(t, th, thd, loads.tau, Some(loads));
         } else {
-            let u = t - t_t;
-            let th = theta_t + theta_dot_t * u - 0.5 * a * u * u;
-            let thd = theta_dot_t - a * u;
             s.push(t, th, thd, grasp::arm_torque(cell, th, thd, -a), None);
         }
     }
@@ -173,13 +158,14 @@ pub fn margins(s: &ArmSeries, limits: &Limits) -> SeriesMargins {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use throwcell_plan::BSpline;
 
-    fn plan() -> PlannedMotion {
+    fn plan() -> ThrowReference {
         // A spline that accelerates from rest: θ̂ = a quadratic ramp.
         let control: Vec<f64> = (0..13)
             .map(|j| -0.5 + 0.01 * (j as f64 - 1.0).max(0.0).powi(2))
             .collect();
-        PlannedMotion {
+        ThrowReference {
             control,
             dt: 0.02,
             braking_deceleration: 250.0,

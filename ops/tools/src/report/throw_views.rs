@@ -2,8 +2,9 @@
 
 use super::run_data::ThrowData;
 use super::scene::{self, Scene};
-use super::series::{self, ArmSeries, PlannedMotion};
+use super::series::{self, ArmSeries};
 use throwcell_config::CellConfig;
+use throwcell_control::ThrowReference;
 use throwcell_fit::Pose;
 use throwcell_model::Cell;
 use throwcell_plant::PlantParams;
@@ -26,7 +27,7 @@ const LEAD: f64 = 0.05;
 pub fn view(throw: &ThrowData, config: &CellConfig, cell: &Cell) -> Option<ThrowView> {
     let plan = throw.planned()?;
     let started = throw.started?;
-    let motion = PlannedMotion {
+    let motion = ThrowReference {
         control: plan.control_points()?.to_vec(),
         dt: plan.dt,
         braking_deceleration: plan.braking_deceleration,
