@@ -1,7 +1,7 @@
 //! What the launcher shows while a run goes on: one status line (parts placed of the total,
 //! rejects, the last throw's errors, throughput) and, at the end, the run as a table.
 
-use crate::summary::{Summary, ThrowRecord, ZError};
+use crate::summary::{Fate, Summary, ThrowRecord, ZError};
 use comfy_table::{presets::UTF8_FULL_CONDENSED, Cell, CellAlignment, Table};
 
 /// The run so far.
@@ -23,12 +23,12 @@ impl Progress {
         }
     }
 
-    /// Counts a finished throw.
+    /// Counts a finished throw; a recirculated part counts as rejected here.
     pub fn add(&mut self, r: &ThrowRecord) {
-        match (r.planned_release.is_some() && r.thrown, r.caught) {
-            (false, _) => self.rejected += 1,
-            (true, true) => self.placed += 1,
-            (true, false) => self.lost += 1,
+        match r.fate() {
+            Fate::Rejected | Fate::Recirculated => self.rejected += 1,
+            Fate::Placed => self.placed += 1,
+            Fate::Lost => self.lost += 1,
         }
         self.last = Some(r.clone());
     }
@@ -62,11 +62,11 @@ fn short(e: Option<ZError>) -> String {
 
 /// Where a throw ended, in words.
 pub fn place(r: &ThrowRecord) -> String {
-    match (r.planned_release.is_some(), r.thrown, r.nest) {
-        (false, _, _) => "rejected (no plan)".into(),
-        (true, false, _) => "not thrown (the arm never took it)".into(),
-        (true, true, Some(n)) => format!("nest {n}"),
-        (true, true, None) => "lost".into(),
+    match (r.fate(), r.nest) {
+        (Fate::Rejected, _) => "rejected (no plan)".into(),
+        (Fate::Recirculated, _) => "not thrown (the arm never took it)".into(),
+        (Fate::Placed | Fate::Lost, Some(n)) => format!("nest {n}"),
+        (Fate::Placed | Fate::Lost, None) => "lost".into(),
     }
 }
 

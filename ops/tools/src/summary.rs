@@ -128,6 +128,30 @@ impl PlannerMs {
     }
 }
 
+/// What became of one part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fate {
+    /// Caught by a nest.
+    Placed,
+    /// No plan was made for it.
+    Rejected,
+    /// Planned, but the arm never took it: back to the conveyor's start.
+    Recirculated,
+    /// Thrown and not caught.
+    Lost,
+}
+
+impl ThrowRecord {
+    pub fn fate(&self) -> Fate {
+        match (self.planned_release.is_some(), self.thrown, self.caught) {
+            (false, _, _) => Fate::Rejected,
+            (true, false, _) => Fate::Recirculated,
+            (true, true, true) => Fate::Placed,
+            (true, true, false) => Fate::Lost,
+        }
+    }
+}
+
 /// What became of the parts.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Parts {
@@ -136,6 +160,20 @@ pub struct Parts {
     pub rejected: u64,
     pub recirculated: u64,
     pub lost: u64,
+}
+
+impl Parts {
+    /// The counts over `throws`.
+    pub fn of(throws: &[ThrowRecord]) -> Parts {
+        let count = |fate| throws.iter().filter(|t| t.fate() == fate).count() as u64;
+        Parts {
+            total: throws.len() as u64,
+            placed: count(Fate::Placed),
+            rejected: count(Fate::Rejected),
+            recirculated: count(Fate::Recirculated),
+            lost: count(Fate::Lost),
+        }
+    }
 }
 
 /// `summary.json`.

@@ -402,20 +402,7 @@ fn write_summary(
     throws: Vec<ThrowRecord>,
     completed: bool,
 ) -> Result<Summary, String> {
-    let parts = Parts {
-        total: throws.len() as u64,
-        placed: throws.iter().filter(|t| t.caught).count() as u64,
-        rejected: throws.iter().filter(|t| t.planned_release.is_none()).count() as u64,
-        // Taken off the line unthrown: back to the conveyor's start.
-        recirculated: throws
-            .iter()
-            .filter(|t| t.planned_release.is_some() && !t.thrown)
-            .count() as u64,
-        lost: throws
-            .iter()
-            .filter(|t| t.planned_release.is_some() && t.thrown && !t.caught)
-            .count() as u64,
-    };
+    let parts = Parts::of(&throws);
     let summary = Summary {
         scenario: args.scenario.clone(),
         seed: args.seed,
