@@ -10,6 +10,7 @@ use throwcell_bus::RawSample;
 use throwcell_ops::rate::RateWindow;
 use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor};
 use throwcell_ops::{bus_tap, rundir};
+use throwcell_process::positive_f64;
 
 #[derive(Parser)]
 #[command(
@@ -25,20 +26,13 @@ struct Args {
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
     window: u64,
     /// Seconds between two reports.
-    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    #[arg(long, default_value_t = 1.0, value_parser = positive_f64)]
     interval: f64,
     /// Stop after this many seconds.
-    #[arg(long, value_parser = positive)]
+    #[arg(long, value_parser = positive_f64)]
     duration: Option<f64>,
     #[command(flatten)]
     at: rundir::CellArgs,
-}
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("`{s}` is not a positive number of seconds")),
-    }
 }
 
 struct Hz<'a> {

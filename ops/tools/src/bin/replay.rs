@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::{Bus, BusError, Publisher, RawSample};
 use throwcell_ops::recording::{merge, recording_dir, topic_file};
 use throwcell_ops::topic_registry::{topic_name, visit_topic, TopicVisitor};
+use throwcell_process::positive_f64;
 
 #[derive(Parser)]
 #[command(
@@ -35,7 +36,7 @@ struct Args {
     #[arg(long)]
     fast: bool,
     /// Pace factor: 2 replays twice as fast as recorded.
-    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    #[arg(long, default_value_t = 1.0, value_parser = positive_f64)]
     speed: f64,
     /// What paces the replay: `cell`, the samples' own cell time stamps (1 kHz for the arm and
     /// the camera), or `received`, the times the recorder received them.
@@ -44,13 +45,6 @@ struct Args {
     /// Seconds to wait for a subscriber on every replayed topic (0: start at once).
     #[arg(long, default_value_t = 10.0)]
     wait: f64,
-}
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("`{s}` is not a positive number")),
-    }
 }
 
 /// A publisher that takes raw sample bytes.
@@ -156,13 +150,11 @@ fn run(args: &Args) -> Result<u64, String> {
                 std::thread::sleep(wait);
             }
         }
-        {
-            match p.send_bytes(&r.record.sample) {
-                Ok(()) => sent += 1,
-                Err(BusError::StopRequested) => break,
-                Err(e @ BusError::Undelivered { .. }) => eprintln!("throwcell-replay: {e}"),
-                Err(e) => return Err(e.to_string()),
-            }
+        match p.send_bytes(&r.record.sample) {
+            Ok(()) => sent += 1,
+            Err(BusError::StopRequested) => break,
+            Err(e @ BusError::Undelivered { .. }) => eprintln!("throwcell-replay: {e}"),
+            Err(e) => return Err(e.to_string()),
         }
     }
     // Lossless topics: late subscribers get the recent samples.
