@@ -10,6 +10,11 @@ fn planner(args: &[&str]) -> Output {
         .expect("the planner runs")
 }
 
+/// `once` for the paper's goal with the config at `path`, as JSON.
+fn paper_goal_with_config(path: &str) -> Output {
+    planner(&["once", "--goal", "0", "0.4", "150", "0", "--json", "--config", path])
+}
+
 fn json_of(out: &Output) -> Value {
     serde_json::from_slice(&out.stdout)
         .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
@@ -27,17 +32,7 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 fn paper_goal_json_has_every_field() {
     // The paper's goal is reachable under the paper's instantaneous release.
     let ideal = temp_file("ideal.toml", "[flight]\nmodel = \"ideal\"\n");
-    let out = planner(&[
-        "once",
-        "--goal",
-        "0",
-        "0.4",
-        "150",
-        "0",
-        "--json",
-        "--config",
-        ideal.to_str().unwrap(),
-    ]);
+    let out = paper_goal_with_config(ideal.to_str().unwrap());
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json_of(&out);
     for key in [
@@ -181,17 +176,7 @@ fn malformed_config_names_the_field() {
     ];
     for (name, text, field) in cases {
         let path = temp_file(name, text);
-        let out = planner(&[
-            "once",
-            "--goal",
-            "0",
-            "0.4",
-            "150",
-            "0",
-            "--json",
-            "--config",
-            path.to_str().unwrap(),
-        ]);
+        let out = paper_goal_with_config(path.to_str().unwrap());
         assert_eq!(out.status.code(), Some(2), "{name}");
         let v = json_of(&out);
         let message = v["error"]["message"].as_str().unwrap();
