@@ -1,11 +1,14 @@
 //! End to end: the five processes on a real iceoryx2 bus, started by the launcher, throw parts
 //! at a goal the release model reaches (0, 0.4 m, 50°, 0); the camera fit measures each flight. Checks the
-//! run directory contract, that the measurement agrees with the simulator's ground truth, and
-//! that nothing is left behind.
+//! run directory contract, that the measurement agrees with the simulator's ground truth, that
+//! lock-step runs are the same byte for byte whatever the machine's load, and that nothing is
+//! left behind.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 mod common;
 
@@ -15,10 +18,40 @@ fn launcher() -> PathBuf {
     common::bin("launch")
 }
 
-fn run_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("throwcell-e2e-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+/// A fresh temporary directory, removed when dropped.
+fn scratch() -> tempfile::TempDir {
+    tempfile::Builder::new().prefix("throwcell-e2e-").tempdir().unwrap()
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Keeps one core busy until dropped.
+struct CpuHog(Arc<AtomicBool>, Option<std::thread::JoinHandle<u64>>);
+
+impl CpuHog {
+    fn start() -> CpuHog {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let spin = std::thread::spawn(move || {
+            let mut n = 0u64;
+            while !flag.load(Ordering::Relaxed) {
+                n = n.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
+            n
+        });
+        CpuHog(stop, Some(spin))
+    }
+}
+
+impl Drop for CpuHog {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+        if let Some(spin) = self.1.take() {
+            let _ = spin.join();
+        }
+    }
 }
 
 fn pids(dir: &Path) -> Vec<i32> {
@@ -35,9 +68,9 @@ fn alive(pid: i32) -> bool {
         && std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
 }
 
-#[test]
-fn three_throws_are_measured_and_agree_with_the_truth() {
-    let dir = run_dir("throw");
+/// Runs the throw scenario (seed 3, three throws) in lock-step into `dir`; stdout and the
+/// launcher's bus file prefix.
+fn three_throws(dir: &Path) -> (String, String) {
     let child = Command::new(launcher())
         .args([
             "--scenario",
@@ -55,7 +88,7 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
         .arg("--config")
         .arg(root().join("ops/cell.toml"))
         .arg("--run-dir")
-        .arg(&dir)
+        .arg(dir)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -63,20 +96,28 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
     // The launcher names its bus after itself: throwcell-<pid>, files tc_throwcell-<pid>_….
     let cell_files = format!("tc_throwcell-{}_", child.id());
     let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert_eq!(
         out.status.code(),
         Some(0),
         "stdout {stdout}\nstderr {}",
         String::from_utf8_lossy(&out.stderr)
     );
+    (stdout, cell_files)
+}
+
+#[test]
+fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
+    let tmp = scratch();
+    let dir = tmp.path().join("run");
+    let (stdout, cell_files) = three_throws(&dir);
     assert_eq!(
         stdout.lines().last().map(str::trim),
         Some(dir.to_str().unwrap()),
         "the last line is the run directory"
     );
 
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&dir.join("summary.json"));
     assert_eq!(summary["scenario"], "throw");
     assert_eq!(summary["mode"], "lockstep");
     assert_eq!(summary["seed"], 3);
@@ -113,10 +154,17 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
         eprintln!("true error {err}");
         assert!(err["pos_mm"].as_f64().unwrap() < 15.0, "{err}");
         assert!(err["phi_deg"].as_f64().unwrap() < 5.0, "{err}");
+        // Every frame the camera took of the flight reached the fit.
+        let published = t["frames_published"].as_u64().unwrap();
+        assert!(published > 100, "{t}");
+        assert_eq!(t["frames_received"].as_u64(), Some(published), "{t}");
         assert!(t["samples"].as_u64().unwrap() > 100);
+        assert!(t["samples"].as_u64().unwrap() <= published);
+        assert_eq!(t["thrown"], true, "no part is taken off the line for slow planning");
     }
     assert_eq!(summary["parts"]["total"], 3);
     assert!(summary["servo"]["ticks"].as_u64().unwrap() > 1000);
+    assert_eq!(summary["servo"]["deadline_misses"], 0, "lock-step misses no deadline");
     assert!(summary["planner_ms"]["max"].as_f64().unwrap() > 0.0);
     for process in ["sim", "servo", "vision", "planner", "scheduler", "launch"] {
         let log = std::fs::read_to_string(dir.join(format!("logs/{process}.jsonl"))).unwrap();
@@ -139,12 +187,28 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
         .unwrap_or_default();
     let ours: Vec<&String> = leftovers.iter().filter(|f| f.starts_with(&cell_files)).collect();
     assert!(ours.is_empty(), "left in /dev/shm: {ours:?}");
-    let _ = std::fs::remove_dir_all(&dir);
+
+    // The same seed again, with the machine's other core kept busy: planning, fitting and
+    // scheduling take longer in wall time, the cell clock waits for them, the outcomes repeat.
+    let again = tmp.path().join("again");
+    {
+        let _hog = CpuHog::start();
+        three_throws(&again);
+    }
+    let first = std::fs::read(dir.join("outcomes.jsonl")).unwrap();
+    let second = std::fs::read(again.join("outcomes.jsonl")).unwrap();
+    assert!(
+        first == second,
+        "lock-step outcomes differ:\n{}\n{}",
+        String::from_utf8_lossy(&first),
+        String::from_utf8_lossy(&second)
+    );
 }
 
 #[test]
 fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
-    let dir = run_dir("crash");
+    let tmp = scratch();
+    let dir = tmp.path().join("run");
     let mut child = Command::new(launcher())
         .args(["--goal", "0", "0.4", "50", "0", "--throws", "500"])
         .arg("--config")
@@ -178,18 +242,17 @@ fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
         .success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(1), "the launcher reports the failed run");
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&dir.join("summary.json"));
     assert_eq!(summary["completed"], false);
     for pid in pids(&dir) {
         assert!(!alive(pid), "process {pid} still runs");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bad_configuration_is_refused_before_anything_starts() {
-    let dir = run_dir("badconfig");
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = scratch();
+    let dir = tmp.path();
     let config = dir.join("bad.toml");
     std::fs::write(&config, "[servo]\nkp = \"stiff\"\n").unwrap();
     let out = Command::new(launcher())
@@ -206,16 +269,16 @@ fn bad_configuration_is_refused_before_anything_starts() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(!dir.join("run/pids.json").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
     // A pallet nest inside the sweep of the plate's inner end blocks the arm short of the
     // plan's start (θ_0 ≈ −1.09 rad for φ = 0°): the servo gives the throw up, the simulator
-    // takes the part off the line and says so, and the run ends at once.
-    let dir = run_dir("blocked");
-    std::fs::create_dir_all(&dir).unwrap();
+    // takes the part off the line after its patience (5 s of cell time) and says so, and the
+    // run ends.
+    let tmp = scratch();
+    let dir = tmp.path();
     let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
     let blocked = shipped
         .replacen("\nx = -0.14 ", "\nx = -0.17 ", 1)
@@ -223,9 +286,7 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
     assert_ne!(blocked, shipped, "the nest's position is where this test expects it");
     let config = dir.join("blocked.toml");
     std::fs::write(&config, blocked).unwrap();
-    let exe = launcher();
-    let started = std::time::Instant::now();
-    let out = Command::new(exe)
+    let out = Command::new(launcher())
         .args(["--goal", "0", "0.4", "0", "0", "--throws", "1", "--config"])
         .arg(&config)
         .arg("--run-dir")
@@ -233,20 +294,19 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(
-        started.elapsed().as_secs() < 60,
-        "the run waited for a part that never flew"
-    );
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap()).unwrap();
+    let summary = read_json(&dir.join("run/summary.json"));
     assert_eq!(summary["parts"]["recirculated"], 1, "{}", summary["parts"]);
     assert_eq!(summary["throws"][0]["thrown"], false);
+    // Three moves of 0.8 s and the part's 5 s of patience, in cell time: well under 10 s.
+    let ticks = summary["servo"]["ticks"].as_u64().unwrap();
+    assert!(ticks < 10_000, "the run waited {ticks} ticks for a part that never flew");
     assert!(String::from_utf8_lossy(&out.stdout).contains("not thrown"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
-    let dir = run_dir("realtime");
+    let tmp = scratch();
+    let dir = tmp.path().join("run");
     let exe = launcher();
     let started = std::time::Instant::now();
     let out = Command::new(exe)
@@ -258,7 +318,7 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&dir.join("summary.json"));
     assert_eq!(summary["mode"], "realtime");
     let ticks = summary["servo"]["ticks"].as_u64().unwrap();
     // A throw, its braking and the return home take over a second of cell time; on a 1 kHz
@@ -268,6 +328,9 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
         started.elapsed().as_secs_f64() > ticks as f64 * 1e-3 * 0.9,
         "ran faster than the wall clock"
     );
-    assert!(summary["servo"]["deadline_misses"].is_u64());
-    let _ = std::fs::remove_dir_all(&dir);
+    // Each missed deadline is a tick the simulator stepped without the servo's answer.
+    let misses = summary["servo"]["deadline_misses"].as_u64().unwrap();
+    assert!(misses < ticks, "{misses} of {ticks} ticks missed");
+    assert_eq!(summary["parts"]["total"], 1);
+    assert!(summary["throws"][0]["measured"].is_array(), "{}", summary["throws"][0]);
 }

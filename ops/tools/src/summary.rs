@@ -64,8 +64,14 @@ pub struct ThrowRecord {
     /// False when the part was taken off the line because the arm never took it.
     #[serde(default = "thrown_by_default")]
     pub thrown: bool,
-    /// Camera samples used by the fit.
+    /// Camera frames used by the fit (outliers and frames without a pose left out).
     pub samples: u32,
+    /// Camera frames that saw the part in flight, by the simulator's count.
+    #[serde(default)]
+    pub frames_published: u32,
+    /// Of those, the frames that reached the camera fit.
+    #[serde(default)]
+    pub frames_received: u32,
 }
 
 fn thrown_by_default() -> bool {
@@ -96,6 +102,8 @@ impl ThrowRecord {
             caught: false,
             thrown: true,
             samples: 0,
+            frames_published: 0,
+            frames_received: 0,
         }
     }
 }

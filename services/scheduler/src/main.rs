@@ -1,14 +1,20 @@
 //! `throwcell-scheduler`: for each part on `conveyor/part` it chooses the goal (here: a fixed
-//! list of throws) and sends `plan/request`; it follows `plan/trajectory` and `throw/outcome`
-//! to keep the journal of every part.
+//! list of throws) and sends `plan/request`; once the part's `plan/trajectory` is in it routes
+//! the part on `conveyor/route` (thrown, or rejected when there is no plan; recirculated when
+//! no throw is left for it). It follows `throw/outcome` to keep the journal of every part.
+//!
+//! Before it decides on a part it reads every outcome already sent: in lock-step the simulator
+//! sends the next part only after the last flight's outcome, so each decision sees the same
+//! outcomes in every run.
 
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellStatus, ConveyorPart, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, ThrowOutcome,
+    CellStatus, ConveyorPart, ConveyorRoute, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, Route,
+    ThrowOutcome,
 };
-use throwcell_bus::{Bus, BusError};
+use throwcell_bus::{Bus, BusError, Subscriber};
 use throwcell_config::CellConfig;
 use throwcell_model::Goal;
 use throwcell_process::{finite_f64, CommonArgs};
@@ -51,55 +57,76 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
     let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
     let requests = bus.publisher::<PlanRequest>()?;
+    let routes = bus.publisher::<ConveyorRoute>()?;
     let status = bus.publisher::<CellStatus>()?;
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "scheduler", ProcessState::Ready) {
         status.send(&s)?;
     }
     tracing::info!(cell = cell_name, "scheduler ready");
-    let mut seq = 0;
+    let (mut seq, mut route_seq) = (0, 0);
+    let mut send_route = |part: u64, time_ns: u64, route: Route| {
+        route_seq += 1;
+        routes.send(&ConveyorRoute {
+            header: Header::new(route_seq, time_ns, part),
+            part_id: part,
+            route: route.code(),
+            _pad: 0,
+        })
+    };
     let mut announced_done = false;
     loop {
         match parts.recv_timeout(Duration::from_millis(10)) {
-            Ok(Some(part)) => match list.assign(part.part_id) {
-                Some(goal) => {
-                    seq += 1;
-                    let request = PlanRequest {
-                        header: Header::new(seq, part.header.time_ns, part.part_id),
-                        part_id: part.part_id,
-                        goal: [goal.x, goal.y, goal.phi, goal.y_dot],
-                        goal_time_ns: 0,
-                    };
-                    requests.send(&request)?;
-                    tracing::info!(
-                        part = part.part_id,
-                        x = goal.x,
-                        y = goal.y,
-                        phi_deg = goal.phi.to_degrees(),
-                        y_dot = goal.y_dot,
-                        "part assigned"
-                    );
+            Ok(Some(part)) => {
+                read_outcomes(&outcomes, &mut list)?;
+                match list.assign(part.part_id) {
+                    Some(goal) => {
+                        seq += 1;
+                        let request = PlanRequest {
+                            header: Header::new(seq, part.header.time_ns, part.part_id),
+                            part_id: part.part_id,
+                            goal: [goal.x, goal.y, goal.phi, goal.y_dot],
+                            goal_time_ns: 0,
+                        };
+                        requests.send(&request)?;
+                        tracing::info!(
+                            part = part.part_id,
+                            x = goal.x,
+                            y = goal.y,
+                            phi_deg = goal.phi.to_degrees(),
+                            y_dot = goal.y_dot,
+                            "part assigned"
+                        );
+                    }
+                    None => {
+                        tracing::info!(part = part.part_id, "no throw left for this part: recirculated");
+                        send_route(part.part_id, part.header.time_ns, Route::Recirculate)?;
+                    }
                 }
-                None => tracing::info!(part = part.part_id, "no throw left for this part: recirculated"),
-            },
-            Ok(None) => requests.update_connections()?,
+            }
+            Ok(None) => {
+                requests.update_connections()?;
+                routes.update_connections()?;
+            }
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
         }
         while let Some(plan) = plans.try_recv()? {
-            if plan.status() != Some(PlanStatus::Planned) && list.rejected(plan.part_id) {
+            if plan.status() == Some(PlanStatus::Planned) {
+                send_route(plan.part_id, plan.header.time_ns, Route::Throw)?;
+            } else {
+                if !list.rejected(plan.part_id) {
+                    tracing::warn!(part = plan.part_id, "plan of a part not in the journal");
+                }
                 tracing::warn!(
                     part = plan.part_id,
                     status = plan.status,
                     kind = plan.error_kind,
                     "part rejected: no plan"
                 );
+                send_route(plan.part_id, plan.header.time_ns, Route::Reject)?;
             }
         }
-        while let Some(o) = outcomes.try_recv()? {
-            if !list.measured(o.header.throw_id, o.z) {
-                tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
-            }
-        }
+        read_outcomes(&outcomes, &mut list)?;
         if list.done() && !announced_done {
             announced_done = true;
             tracing::info!(
@@ -111,6 +138,16 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
     }
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "scheduler", ProcessState::Stopping) {
         let _ = status.send(&s);
+    }
+    Ok(())
+}
+
+/// Journals every outcome sent so far.
+fn read_outcomes(outcomes: &Subscriber<ThrowOutcome>, list: &mut ThrowList) -> Result<(), BusError> {
+    while let Some(o) = outcomes.try_recv()? {
+        if !list.measured(o.header.throw_id, o.z) {
+            tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
+        }
     }
     Ok(())
 }

@@ -1,17 +1,22 @@
-//! `throwcell-servo`: the 1 kHz servo loop. Reads `arm/state`, answers every sample with an
-//! `arm/command` (read → update → write); takes plans from `plan/trajectory`, moves the arm to
-//! each plan's start, asks the feeder for the part (`arm/load`), announces the throw
-//! (`throw/started`) and executes it. The control law lives in `throwcell-control`.
-
-mod throws;
+//! `throwcell-servo`: the 1 kHz servo loop. Reads `arm/state` and answers every tick with an
+//! `arm/command` (read → update → write). Plans from `plan/trajectory` go to the throw
+//! sequencer of `throwcell-control`, which moves the arm to each plan's start, asks for the part
+//! (`arm/load`), announces the throw (`throw/started`) and executes it; this process only
+//! publishes what the sequencer decides.
+//!
+//! In lock-step `arm/state` is the cell's clock: nothing moves until it comes, so it is never
+//! stale. In real time the servo brakes to a safe stop when it has seen no `arm/state` for
+//! [`STALE_AFTER_S`] of wall time during a throw or move.
 
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use throwcell_bus::topics::{ArmCommand, ArmMode, ArmState, CellStatus, Header, PlanTrajectory, ProcessState};
-use throwcell_bus::{Bus, BusError, Topic};
+use throwcell_bus::topics::{
+    ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanStatus, PlanTrajectory, ProcessState, ThrowStarted,
+};
+use throwcell_bus::{Bus, BusError, Publisher, Topic};
 use throwcell_config::CellConfig;
-use throwcell_control::{Mode, Servo};
+use throwcell_control::{Command, Event, InputWatch, Mode, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
 use throwcell_process::CommonArgs;
 
 #[derive(Parser)]
@@ -19,10 +24,13 @@ use throwcell_process::CommonArgs;
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
-    /// The arm runs on a wall clock: arm/state older than a few ticks is stale.
+    /// The arm runs on a wall clock: arm/state missing for a few ticks is stale.
     #[arg(long)]
     realtime: bool,
 }
+
+/// Wall time without `arm/state` after which a real-time servo stops safely, s.
+const STALE_AFTER_S: f64 = 0.005;
 
 fn main() -> ExitCode {
     let args = Args::parse();
@@ -34,89 +42,181 @@ fn main() -> ExitCode {
 
 fn run(config: &CellConfig, cell_name: &str, realtime: bool) -> Result<(), String> {
     let cell = config.cell().map_err(|e| e.to_string())?;
-    serve(config, cell, cell_name, realtime).map_err(|e| e.to_string())
+    let sequencer = Sequencer::new(cell, config.servo, SequencerSettings::default());
+    serve(config, sequencer, cell_name, realtime).map_err(|e| e.to_string())
 }
 
-fn serve(config: &CellConfig, cell: throwcell_model::Cell, cell_name: &str, realtime: bool) -> Result<(), BusError> {
+/// The servo's publishers.
+struct Out {
+    commands: Publisher<ArmCommand>,
+    loads: Publisher<ArmLoad>,
+    started: Publisher<ThrowStarted>,
+    seq: u64,
+}
+
+fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtime: bool) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "servo")?;
     let states = bus.subscriber::<ArmState>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
-    let commands = bus.publisher::<ArmCommand>()?;
+    let mut out = Out {
+        commands: bus.publisher()?,
+        loads: bus.publisher()?,
+        started: bus.publisher()?,
+        seq: 0,
+    };
     let status = bus.publisher::<CellStatus>()?;
-    let mut throws = throws::Throws::new(&bus, cell.clone())?;
-    let mut servo = Servo::new(cell, config.servo);
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Ready) {
         status.send(&s)?;
     }
     tracing::info!(cell = cell_name, realtime, "servo ready");
-    // Stale input: a few ticks on a wall clock; in lock-step only a stalled simulator.
-    let stale_after = if realtime {
-        Duration::from_millis(5)
-    } else {
-        Duration::from_secs(1)
-    };
-    let (mut ticks, mut stale_events, mut last) = (0u64, 0u64, Instant::now());
-    let mut last_state: Option<ArmState> = None;
+    let wall = Instant::now();
+    let wall_s = || wall.elapsed().as_secs_f64();
+    let mut watch = InputWatch::new(STALE_AFTER_S);
+    let (mut ticks, mut stale_events) = (0u64, 0u64);
+    let mut last: Option<(ArmState, ArmCommand)> = None;
+    let mut events = Vec::new();
     loop {
-        while let Some(plan) = plans.try_recv()? {
-            throws.offer(plan);
-        }
         let state = match states.recv_timeout(Duration::from_millis(1)) {
             Ok(Some(s)) => s,
             Ok(None) => {
-                if let Some(s) = last_state.filter(|_| last.elapsed() > stale_after && !servo.is_idle()) {
-                    stale_events += 1;
-                    let c = servo.stale(s.theta, s.theta_dot);
-                    tracing::warn!(
-                        ticks_missed = last.elapsed().as_millis() as u64,
-                        "arm/state is stale: safe stop"
-                    );
-                    commands.send(&ArmCommand {
-                        header: Header::new(ticks, s.header.time_ns, 0),
-                        tick: s.tick,
-                        tau: c.tau,
-                        mode: arm_mode(c.mode).code(),
-                        _pad: 0,
-                    })?;
-                    last = Instant::now();
+                if let Some((s, _)) = last.filter(|_| realtime && !sequencer.is_idle()) {
+                    let silent_ms = watch.silent_for(wall_s()).unwrap_or(0.0) * 1e3;
+                    if watch.expired(wall_s()) {
+                        stale_events += 1;
+                        tracing::warn!(silent_ms, "arm/state is stale: safe stop");
+                        let c = sequencer.stale(s.theta, s.theta_dot, &mut events);
+                        send_command(&out, &s, sequencer.part(), ticks, c)?;
+                        publish(&mut out, &mut events, s.header.time_ns)?;
+                    }
                 }
                 continue;
             }
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
         };
-        last = Instant::now();
+        watch.fed(wall_s());
         if let Err(e) = state.validate() {
             tracing::warn!(error = %e, "bad arm/state sample");
             continue;
         }
+        if let Some((_, answer)) = last.filter(|(s, _)| s.tick == state.tick) {
+            // The same tick again (the simulator repeats a state nobody answered): the same answer.
+            out.commands.send(&answer)?;
+            continue;
+        }
+        // Plans sent before this tick's state are all here now: reading them after the state
+        // makes the tick a plan is taken on independent of how fast it came.
+        while let Some(plan) = plans.try_recv()? {
+            if let Some(p) = throw_plan(&plan) {
+                sequencer.offer(p);
+            }
+        }
         let now = state.header.time_ns as f64 * 1e-9;
-        let throw_id = throws.step(&mut servo, now, &state)?;
-        let c = servo.update(now, state.theta, state.theta_dot);
+        let c = sequencer.update(now, state.theta, state.theta_dot, &mut events);
+        publish(&mut out, &mut events, state.header.time_ns)?;
         ticks += 1;
         if ticks % 64 == 0 {
-            throws.update_connections()?;
+            out.loads.update_connections()?;
+            out.started.update_connections()?;
         }
-        commands.send(&ArmCommand {
-            header: Header::new(ticks, state.header.time_ns, throw_id),
-            tick: state.tick,
-            tau: c.tau,
-            mode: arm_mode(c.mode).code(),
-            _pad: 0,
-        })?;
-        last_state = Some(state);
+        let answer = send_command(&out, &state, sequencer.part(), ticks, c)?;
+        last = Some((state, answer));
     }
     tracing::info!(
         event = "servo_stats",
         ticks,
         stale_events,
-        throws = servo.throws_done(),
+        throws = sequencer.servo().throws_done(),
         "servo stopped"
     );
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Stopping) {
         let _ = status.send(&s);
     }
     Ok(())
+}
+
+fn send_command(out: &Out, state: &ArmState, part: u64, ticks: u64, c: Command) -> Result<ArmCommand, BusError> {
+    let answer = ArmCommand {
+        header: Header::new(ticks, state.header.time_ns, part),
+        tick: state.tick,
+        tau: c.tau,
+        mode: arm_mode(c.mode).code(),
+        _pad: 0,
+    };
+    out.commands.send(&answer)?;
+    Ok(answer)
+}
+
+/// Publishes what the sequencer decided this tick (before the tick's command, so the simulator
+/// has it when it steps) and logs the rest.
+fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), BusError> {
+    let ns = |t: f64| (t.max(0.0) * 1e9).round() as u64;
+    for e in events.drain(..) {
+        match e {
+            Event::Load { part, radius } => {
+                out.seq += 1;
+                out.loads.send(&ArmLoad {
+                    header: Header::new(out.seq, time_ns, part),
+                    part_id: part,
+                    radius,
+                })?;
+            }
+            Event::Started {
+                part,
+                start,
+                release,
+                goal,
+            } => {
+                out.seq += 1;
+                out.started.send(&ThrowStarted {
+                    header: Header::new(out.seq, ns(start), part),
+                    part_id: part,
+                    start_ns: ns(start),
+                    release_ns: ns(release),
+                    goal_ns: ns(goal),
+                })?;
+                tracing::info!(part, "throw started");
+            }
+            Event::Refused { part, why } => tracing::warn!(part, %why, "plan rejected"),
+            Event::MovingToStart { part, theta0 } => tracing::info!(part, theta0, "moving to the start"),
+            Event::Retried { part, retries } => {
+                tracing::warn!(part, retries, "move to the start interrupted: moving again")
+            }
+            Event::Abandoned { part, theta, theta0 } => {
+                tracing::error!(part, theta, theta0, "the arm cannot reach the start: throw abandoned")
+            }
+            Event::Done { part } => tracing::info!(part, "throw done, arm home"),
+            Event::Aborted { part } => tracing::warn!(part, "throw aborted by a safe stop"),
+            Event::SafeStop => {}
+        }
+    }
+    Ok(())
+}
+
+/// A plan as the sequencer takes it, or why there is none.
+fn throw_plan(plan: &PlanTrajectory) -> Option<ThrowPlan> {
+    if plan.status() != Some(PlanStatus::Planned) {
+        tracing::info!(part = plan.part_id, status = plan.status, "no trajectory for this part");
+        return None;
+    }
+    if let Err(e) = plan.validate() {
+        tracing::warn!(part = plan.part_id, error = %e, "rejected a plan");
+        return None;
+    }
+    let Some(control) = plan.control_points() else {
+        tracing::warn!(part = plan.part_id, "plan has no usable control points");
+        return None;
+    };
+    Some(ThrowPlan {
+        part: plan.part_id,
+        reference: ThrowReference {
+            control: control.to_vec(),
+            dt: plan.dt,
+            braking_deceleration: plan.braking_deceleration,
+            radius: plan.release[2],
+        },
+        flight_time: plan.release[3],
+    })
 }
 
 /// The servo's mode as the bus spells it.

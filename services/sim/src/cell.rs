@@ -1,11 +1,24 @@
 //! The simulated cell's loop.
+//!
+//! In lock-step the simulator owns the cell clock and holds it while a decision it knows of is
+//! being made, so that no decision depends on how fast a process computes:
+//! - from a part's arrival on `conveyor/part` until the scheduler's `conveyor/route` for it
+//!   (which follows the part's plan);
+//! - before each camera frame, until vision has acknowledged all but [`FRAMES_AHEAD`] of the
+//!   frames sent (`camera/ack`), so none is overwritten unread;
+//! - before the next part arrives, until vision's `throw/outcome` of the last flight the camera
+//!   saw.
+//!
+//! In real time none of this waits: the clock is the wall's, and a slow process misses samples
+//! of the newest-wins topics (arm state, camera frames) as a real cell's would.
 
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, Header, ProcessState,
-    ThrowStarted, MAX_MARKERS,
+    ArmCommand, ArmLoad, ArmMode, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute, FrameAck,
+    Header, ProcessState, Route, ThrowOutcome, ThrowStarted, MAX_MARKERS,
 };
-use throwcell_bus::{Bus, BusError, Publisher, Topic, WaitStrategy};
+use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 use throwcell_plant::{Plant, PlantParams};
 
 pub struct Options {
@@ -22,6 +35,11 @@ const CONNECT_EVERY: u64 = 64;
 /// A part that has not been thrown for this long (cell time) is taken off the line, s.
 const UNTHROWN: f64 = 5.0;
 
+/// Camera frames the simulator sends in lock-step before vision has acknowledged them; fewer
+/// than the buffer of `camera/markers` subscribers.
+const FRAMES_AHEAD: usize = 4;
+const _: () = assert!(FRAMES_AHEAD < CameraMarkers::DELIVERY.buffer());
+
 /// The part on its way.
 struct Current {
     id: u64,
@@ -29,6 +47,26 @@ struct Current {
     loaded: bool,
     goal_time: Option<f64>,
     camera_open: bool,
+    /// Frames with markers sent during its flight.
+    frames: u32,
+}
+
+/// The subscriptions the simulator reads.
+struct Inputs {
+    commands: Subscriber<ArmCommand>,
+    loads: Subscriber<ArmLoad>,
+    starts: Subscriber<ThrowStarted>,
+    routes: Subscriber<ConveyorRoute>,
+    /// Lock-step only: vision's progress and outcomes, which the simulator waits for.
+    lockstep: Option<(Subscriber<FrameAck>, Subscriber<ThrowOutcome>)>,
+}
+
+/// What the simulator waits for in lock-step.
+struct Pending {
+    /// Frames sent and not yet acknowledged by vision.
+    unacked: VecDeque<u64>,
+    /// The part whose flight the camera saw and whose outcome vision has not sent yet.
+    outcome_of: Option<u64>,
 }
 
 pub fn run(cell_name: &str, params: PlantParams, o: Options) -> Result<(), String> {
@@ -48,9 +86,20 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let parts = bus.publisher::<ConveyorPart>()?;
     let landings = bus.publisher::<CellLanding>()?;
     let status = bus.publisher::<CellStatus>()?;
-    let commands = bus.subscriber::<ArmCommand>(o.wait)?;
-    let loads = bus.subscriber::<ArmLoad>(o.wait)?;
-    let starts = bus.subscriber::<ThrowStarted>(o.wait)?;
+    let inputs = Inputs {
+        commands: bus.subscriber(o.wait)?,
+        loads: bus.subscriber(o.wait)?,
+        starts: bus.subscriber(o.wait)?,
+        routes: bus.subscriber(o.wait)?,
+        lockstep: match o.realtime {
+            true => None,
+            false => Some((bus.subscriber(o.wait)?, bus.subscriber(o.wait)?)),
+        },
+    };
+    let mut pending = Pending {
+        unacked: VecDeque::new(),
+        outcome_of: None,
+    };
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "sim", ProcessState::Ready) {
         status.send(&s)?;
     }
@@ -62,6 +111,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     );
     let (mut tick, mut misses, mut fed, mut frame_no, mut tau) = (0u64, 0u64, 0u64, 0u64, 0.0);
     let mut current: Option<Current> = None;
+    let mut arm_at_rest = false;
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
     loop {
@@ -69,8 +119,23 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             break;
         }
         let now = plant.time();
+        if !o.realtime && fed == o.parts && current.is_none() && arm_at_rest {
+            // Lock-step: every part is done and the arm rests, so the cell clock stops here.
+            tracing::info!(tick, "every part done, the arm at rest: the cell clock stops");
+            while !bus.stop_requested() {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            break;
+        }
         // The conveyor brings the next part when the last one is done.
         if current.is_none() && fed < o.parts {
+            let held = match &inputs.lockstep {
+                Some((_, outcomes)) => hold_for_outcome(&bus, outcomes, &mut pending)?,
+                None => true,
+            };
+            if !held {
+                break;
+            }
             fed += 1;
             parts.send(&ConveyorPart {
                 header: Header::new(fed, ns(now), fed),
@@ -85,7 +150,14 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 loaded: false,
                 goal_time: None,
                 camera_open: false,
+                frames: 0,
             });
+            if !o.realtime && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings)? {
+                break;
+            }
+        }
+        while let Some(r) = inputs.routes.try_recv()? {
+            route(&r, plant, &mut current, &landings)?;
         }
         tick += 1;
         let reading = plant.arm();
@@ -103,15 +175,18 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             landings.update_connections()?;
         }
         let resend = || states.send(&state).map(|_| ());
-        match wait_command(&commands, tick, o, next_tick + period, &bus, &resend)? {
-            Some(t) => tau = t,
+        match wait_command(&inputs.commands, tick, o, next_tick + period, &bus, &resend)? {
+            Some(c) => {
+                tau = c.tau;
+                arm_at_rest = c.mode() == Some(ArmMode::Hold);
+            }
             None if o.realtime => misses += 1,
             None => break, // stop requested while waiting
         }
-        while let Some(load) = loads.try_recv()? {
+        while let Some(load) = inputs.loads.try_recv()? {
             load_part(plant, &mut current, &load);
         }
-        while let Some(s) = starts.try_recv()? {
+        while let Some(s) = inputs.starts.try_recv()? {
             if let Some(c) = current.as_mut().filter(|c| c.id == s.part_id) {
                 c.goal_time = Some(s.goal_ns as f64 * 1e-9);
             }
@@ -119,7 +194,17 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         plant.step(tau);
         if let Some(c) = current.as_mut() {
             frame_no += 1;
-            camera(plant, c, &frames, frame_no)?;
+            let held = match &inputs.lockstep {
+                Some((acks, _)) if plant.camera().is_some() => hold_for_acks(&bus, acks, &mut pending)?,
+                _ => true,
+            };
+            if !held {
+                break;
+            }
+            if camera(plant, c, &frames, frame_no)? && inputs.lockstep.is_some() {
+                pending.unacked.push_back(frame_no);
+                pending.outcome_of = Some(c.id);
+            }
             if finished(plant, c, &landings)? {
                 plant.remove_part();
                 current = None;
@@ -154,7 +239,7 @@ fn wait_command(
     deadline: Instant,
     bus: &Bus,
     resend: &dyn Fn() -> Result<(), BusError>,
-) -> Result<Option<f64>, BusError> {
+) -> Result<Option<ArmCommand>, BusError> {
     let mut warned = Instant::now();
     loop {
         let timeout = if o.realtime {
@@ -166,9 +251,9 @@ fn wait_command(
             Ok(Some(c)) if c.tick == tick => {
                 if let Err(e) = c.validate() {
                     tracing::warn!(tick, error = %e, "bad arm/command: torque 0");
-                    return Ok(Some(0.0));
+                    return Ok(Some(ArmCommand { tau: 0.0, ..c }));
                 }
-                return Ok(Some(c.tau));
+                return Ok(Some(c));
             }
             Ok(Some(_)) => continue, // an answer to an earlier tick
             Ok(None) if o.realtime => return Ok(None),
@@ -203,7 +288,8 @@ fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad) {
     }
 }
 
-fn camera(plant: &Plant, c: &mut Current, frames: &Publisher<CameraMarkers>, frame: u64) -> Result<(), BusError> {
+/// Sends the camera's frame of this tick, if any; true when it saw the part.
+fn camera(plant: &Plant, c: &mut Current, frames: &Publisher<CameraMarkers>, frame: u64) -> Result<bool, BusError> {
     let Some(f) = plant.camera() else {
         if c.camera_open {
             // The flight is over: one empty frame tells the camera fit.
@@ -214,9 +300,10 @@ fn camera(plant: &Plant, c: &mut Current, frames: &Publisher<CameraMarkers>, fra
                 ..Default::default()
             })?;
         }
-        return Ok(());
+        return Ok(false);
     };
     c.camera_open = true;
+    c.frames += 1;
     let mut out = CameraMarkers {
         header: Header::new(frame, ns(f.time), c.id),
         frame,
@@ -226,7 +313,7 @@ fn camera(plant: &Plant, c: &mut Current, frames: &Publisher<CameraMarkers>, fra
     out.markers[..n].copy_from_slice(&f.markers[..n]);
     out.count = n as u32;
     frames.send(&out)?;
-    Ok(())
+    Ok(true)
 }
 
 /// Reports a landed part (or one never thrown) and says whether its run is over.
@@ -235,11 +322,7 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
     if !c.loaded {
         if now - c.fed_at > UNTHROWN {
             tracing::warn!(part = c.id, "part never loaded: taken off the line");
-            landings.send(&CellLanding {
-                header: Header::new(c.id, ns(now), c.id),
-                part_id: c.id,
-                ..CellLanding::default()
-            })?;
+            off_the_line(c.id, now, landings)?;
             return Ok(true);
         }
         return Ok(false);
@@ -257,6 +340,8 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         truth_known: u32::from(truth.is_some()),
         z_true: truth.unwrap_or([0.0; 4]),
         rest_pose: [landing.pose.x, landing.pose.y, landing.pose.phi],
+        frames_published: c.frames,
+        _pad: 0,
     };
     landings.send(&out)?;
     tracing::info!(
@@ -268,4 +353,115 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         "part landed"
     );
     Ok(true)
+}
+
+/// Reports a part that leaves the cell unthrown.
+fn off_the_line(part: u64, now: f64, landings: &Publisher<CellLanding>) -> Result<(), BusError> {
+    landings.send(&CellLanding {
+        header: Header::new(part, ns(now), part),
+        part_id: part,
+        ..CellLanding::default()
+    })?;
+    Ok(())
+}
+
+/// Carries out the scheduler's route for a part: a part not to be thrown leaves the line.
+fn route(
+    r: &ConveyorRoute,
+    plant: &mut Plant,
+    current: &mut Option<Current>,
+    landings: &Publisher<CellLanding>,
+) -> Result<(), BusError> {
+    let Some(c) = current.as_ref().filter(|c| c.id == r.part_id && !c.loaded) else {
+        tracing::warn!(part = r.part_id, "conveyor/route for a part that is not waiting");
+        return Ok(());
+    };
+    match r.route() {
+        Some(Route::Throw) => {}
+        Some(way @ (Route::Recirculate | Route::Reject)) => {
+            tracing::info!(part = c.id, route = ?way, "part leaves the line unthrown");
+            off_the_line(c.id, plant.time(), landings)?;
+            *current = None;
+        }
+        None => tracing::warn!(part = r.part_id, code = r.route, "unknown conveyor/route code: ignored"),
+    }
+    Ok(())
+}
+
+/// Polls `poll` until it says done or a stop is requested (then false), warning every 2 s of
+/// wall time that the cell clock is held for `what`. The wall clock only paces the warning.
+fn hold(
+    bus: &Bus,
+    what: &dyn Fn() -> String,
+    mut poll: impl FnMut() -> Result<bool, BusError>,
+) -> Result<bool, BusError> {
+    let mut warned = Instant::now();
+    loop {
+        match poll() {
+            Ok(true) => return Ok(true),
+            Ok(false) => {}
+            Err(BusError::StopRequested) => return Ok(false),
+            Err(e) => return Err(e),
+        }
+        if bus.stop_requested() {
+            return Ok(false);
+        }
+        if warned.elapsed() > Duration::from_secs(2) {
+            tracing::warn!(waiting_for = %what(), "lock-step: the cell clock is held");
+            warned = Instant::now();
+        }
+    }
+}
+
+/// Lock-step: holds the clock until the scheduler routes part `part`, and carries the route out.
+fn hold_for_route(
+    bus: &Bus,
+    routes: &Subscriber<ConveyorRoute>,
+    part: u64,
+    plant: &mut Plant,
+    current: &mut Option<Current>,
+    landings: &Publisher<CellLanding>,
+) -> Result<bool, BusError> {
+    let what = || format!("the scheduler's conveyor/route of part {part}");
+    hold(bus, &what, || {
+        let Some(r) = routes.recv_timeout(Duration::from_millis(10))? else {
+            return Ok(false);
+        };
+        route(&r, plant, current, landings)?;
+        Ok(r.part_id == part)
+    })
+}
+
+/// Lock-step: holds the clock until vision is fewer than [`FRAMES_AHEAD`] frames behind.
+fn hold_for_acks(bus: &Bus, acks: &Subscriber<FrameAck>, pending: &mut Pending) -> Result<bool, BusError> {
+    let what = || "vision's camera/ack".to_string();
+    let unacked = &mut pending.unacked;
+    hold(bus, &what, || {
+        while let Some(a) = acks.try_recv()? {
+            unacked.retain(|&f| f > a.frame);
+        }
+        if unacked.len() < FRAMES_AHEAD {
+            return Ok(true);
+        }
+        if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
+            unacked.retain(|&f| f > a.frame);
+        }
+        Ok(unacked.len() < FRAMES_AHEAD)
+    })
+}
+
+/// Lock-step: holds the clock until vision's outcome of the last flight the camera saw.
+fn hold_for_outcome(bus: &Bus, outcomes: &Subscriber<ThrowOutcome>, pending: &mut Pending) -> Result<bool, BusError> {
+    let Some(part) = pending.outcome_of else {
+        return Ok(true);
+    };
+    let what = || format!("vision's throw/outcome of part {part}");
+    let done = hold(bus, &what, || {
+        Ok(outcomes
+            .recv_timeout(Duration::from_millis(10))?
+            .is_some_and(|o| o.header.throw_id == part))
+    })?;
+    pending.outcome_of = None;
+    pending.unacked.clear();
+    Ok(done)
 }

@@ -8,12 +8,19 @@
 //! [`limits`] guard: |τ| ≤ τ_max, no push beyond θ̇_max, and braking early enough that the arm
 //! stops inside its angle limits. Stale or non-finite inputs bring it to a safe stop.
 //!
-//! Safe in a control loop: no allocation in `update`, no clock reads (time is passed in).
+//! [`Sequencer`] runs the throws around it: move to a plan's start, load the part, throw,
+//! brake, return; retries and abandons a start the arm cannot reach; stops safely on stale
+//! input, which [`InputWatch`] detects on a clock passed in.
+//!
+//! Safe in a control loop: no clock reads (time is passed in), no allocation in
+//! [`Servo::update`]; [`Sequencer::update`] allocates only to report an event.
 
 mod limits;
 mod reference;
+mod sequencer;
 mod servo;
 
 pub use limits::guard;
 pub use reference::{MinJerk, ThrowReference};
+pub use sequencer::{Event, InputWatch, Sequencer, SequencerSettings, ThrowPlan};
 pub use servo::{Command, Mode, Servo, ServoError, ServoSettings};

@@ -69,9 +69,19 @@ pub struct Command {
 
 #[derive(Debug, Clone, PartialEq)]
 enum Phase {
-    Holding { target: f64 },
-    Throwing { start: f64, reference: ThrowReference },
-    Returning { start: f64, path: MinJerk },
+    Holding {
+        target: f64,
+    },
+    Throwing {
+        start: f64,
+        reference: ThrowReference,
+        /// Past release: braking.
+        released: bool,
+    },
+    Returning {
+        start: f64,
+        path: MinJerk,
+    },
     SafeStop,
 }
 
@@ -94,10 +104,12 @@ impl Servo {
         }
     }
 
+    /// What the servo is doing: the phase it is in, braking once a throw is past release.
     pub fn mode(&self) -> Mode {
         match &self.phase {
             Phase::Holding { .. } => Mode::Holding,
-            Phase::Throwing { .. } => Mode::Tracking,
+            Phase::Throwing { released: false, .. } => Mode::Tracking,
+            Phase::Throwing { released: true, .. } => Mode::Braking,
             Phase::Returning { .. } => Mode::Returning,
             Phase::SafeStop => Mode::SafeStop,
         }
@@ -141,7 +153,11 @@ impl Servo {
             return Err(ServoError::Busy);
         }
         reference.check(&self.cell).map_err(ServoError::PlanRejected)?;
-        self.phase = Phase::Throwing { start: now, reference };
+        self.phase = Phase::Throwing {
+            start: now,
+            reference,
+            released: false,
+        };
         Ok(())
     }
 
@@ -156,13 +172,19 @@ impl Servo {
         }
         let s = &self.settings;
         let cell = &self.cell;
-        let (tau, mode) = match &self.phase {
+        let (tau, mode) = match &mut self.phase {
             Phase::Holding { target } => {
-                let ff = grasp::arm_torque(cell, *target, 0.0, 0.0);
+                let target = *target;
+                let ff = grasp::arm_torque(cell, target, 0.0, 0.0);
                 (ff + s.kp * (target - theta) - s.kd * theta_dot, Mode::Holding)
             }
-            Phase::Throwing { start, reference } => {
-                let t = now - start;
+            Phase::Throwing {
+                start,
+                reference,
+                released,
+            } => {
+                let t = now - *start;
+                *released = t > reference.release_time();
                 let (th_r, w_r, a_r, on_arm) = reference.at(t);
                 let ff = if on_arm {
                     grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau
@@ -183,9 +205,9 @@ impl Servo {
                 (tau, mode)
             }
             Phase::Returning { start, path } => {
-                let (th_r, w_r, a_r) = path.at(now - start);
+                let (th_r, w_r, a_r) = path.at(now - *start);
                 let ff = grasp::arm_torque(cell, th_r, w_r, a_r);
-                if now - start >= path.duration {
+                if now - *start >= path.duration {
                     self.phase = Phase::Holding { target: path.to };
                 }
                 (ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot), Mode::Returning)

@@ -8,12 +8,15 @@
 //!
 //! which [`fit_flight`] fits by least squares, rejecting outliers (residuals beyond a few
 //! robust standard deviations) and refitting. The measured state z = (x, y, φ, ẏ) is then
-//! read off at the goal's time. Pure computation: no I/O, no clock.
+//! read off at the goal's time. [`Segmenter`] decides which frames make up a throw's flight and
+//! when it is over, on the cell's own events and clock. Pure computation: no I/O, no clock.
 
 mod ballistic;
 mod flight;
 mod pose;
+mod segment;
 
 pub use ballistic::{fit_flight, FitError, FitSettings, FlightFit};
 pub use flight::{Flight, Measurement};
 pub use pose::{pose, Pose};
+pub use segment::{ClosedFlight, FlightEnd, Segmenter};

@@ -37,15 +37,16 @@ impl ArmState {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u32)]
 pub enum ArmMode {
-    /// Idle: hold the current angle.
+    /// At rest, holding an angle: home, a plan's start θ_0, or where a safe stop ended.
     Hold = 0,
-    /// Track the planned trajectory up to release.
+    /// Tracking the planned trajectory up to release.
     Tracking = 1,
-    /// Brake after release.
+    /// Braking at the plan's deceleration after release.
     Braking = 2,
-    /// Return to the start angle θ_0.
+    /// A minimum-jerk move: home after a throw, or to the next plan's start θ_0.
     Returning = 3,
-    /// Safe stop: brake at the torque limit and stay there.
+    /// Braking to rest at the servo's stop deceleration after bad or stale input; then it holds
+    /// where the arm stopped.
     SafeStop = 4,
 }
 

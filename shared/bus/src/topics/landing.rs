@@ -28,9 +28,12 @@ pub struct CellLanding {
     pub z_true: [f64; 4],
     /// The part's rest pose (x m, y m, φ rad).
     pub rest_pose: [f64; 3],
+    /// Camera frames that saw the part (`camera/markers` with markers) during its flight.
+    pub frames_published: u32,
+    pub _pad: u32,
 }
 
-const _: () = assert!(size_of::<CellLanding>() == 104);
+const _: () = assert!(size_of::<CellLanding>() == 112);
 topic!(CellLanding, "cell/landing", Delivery::Lossless);
 
 impl CellLanding {

@@ -5,21 +5,25 @@
 //! (`_pad` fields, always 0), and each size is checked at compile time so that a change of layout
 //! cannot go unnoticed by the other processes.
 
+mod ack;
 mod arm;
 mod camera;
 mod conveyor;
 mod landing;
 mod outcome;
 mod plan;
+mod route;
 mod status;
 mod throw;
 
+pub use ack::FrameAck;
 pub use arm::{ArmCommand, ArmMode, ArmState};
 pub use camera::{CameraMarkers, MAX_MARKERS};
 pub use conveyor::ConveyorPart;
 pub use landing::CellLanding;
 pub use outcome::{ThrowOutcome, ThrowStatus};
 pub use plan::{PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_SEGMENTS};
+pub use route::{ConveyorRoute, Route};
 pub use status::{CellStatus, ProcessState, PROCESS_NAME_LEN};
 pub use throw::{ArmLoad, ThrowStarted};
 

@@ -51,9 +51,12 @@ pub struct ThrowOutcome {
     pub samples: u32,
     /// [`ThrowStatus`] code: 0 fitted, 1 too few samples, 2 fit failed.
     pub status: u32,
+    /// Camera frames of this flight that reached the fit, used or not.
+    pub frames_received: u32,
+    pub _pad: u32,
 }
 
-const _: () = assert!(size_of::<ThrowOutcome>() == 80);
+const _: () = assert!(size_of::<ThrowOutcome>() == 88);
 topic!(ThrowOutcome, "throw/outcome", Delivery::Lossless);
 
 impl ThrowOutcome {

@@ -346,6 +346,8 @@ fn record(id: u64, p: &Part) -> ThrowRecord {
         r.nest = l.is_caught().then_some(l.nest);
     }
     r.samples = p.outcome.map_or(0, |o| o.samples);
+    r.frames_received = p.outcome.map_or(0, |o| o.frames_received);
+    r.frames_published = p.landing.map_or(0, |l| l.frames_published);
     r
 }
 

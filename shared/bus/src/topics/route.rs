@@ -1,0 +1,65 @@
+//! `conveyor/route` (scheduler → conveyor): what becomes of a part that arrived.
+
+use iceoryx2::prelude::*;
+
+use super::{topic, Header};
+use crate::topic::check_at_most;
+use crate::{Delivery, SampleError};
+
+/// Where the conveyor sends a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum Route {
+    /// The part waits at the pick position for the arm: its plan is on `plan/trajectory`.
+    Throw = 0,
+    /// No throw is assigned to the part: it stays on the belt and goes round again.
+    Recirculate = 1,
+    /// No throw can place the part (the planner refused it): it goes to the reject bin.
+    Reject = 2,
+}
+
+impl Route {
+    /// The route a code on the wire stands for.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(Route::Throw),
+            1 => Some(Route::Recirculate),
+            2 => Some(Route::Reject),
+            _ => None,
+        }
+    }
+
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+/// The scheduler's decision on one part of `conveyor/part`, sent once per part and never
+/// dropped. It follows the part's `plan/trajectory` when the part is to be thrown, so whoever
+/// has seen the route has the plan too. In lock-step the simulator holds the cell clock from a
+/// part's arrival until its route.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+#[repr(C)]
+#[type_name("throwcell::ConveyorRoute")]
+pub struct ConveyorRoute {
+    pub header: Header,
+    /// The part of `conveyor/part` this decides.
+    pub part_id: u64,
+    /// A [`Route`] code.
+    pub route: u32,
+    pub _pad: u32,
+}
+
+const _: () = assert!(size_of::<ConveyorRoute>() == 40);
+topic!(ConveyorRoute, "conveyor/route", Delivery::Lossless);
+
+impl ConveyorRoute {
+    /// The route, if the code is one.
+    pub const fn route(&self) -> Option<Route> {
+        Route::from_code(self.route)
+    }
+
+    fn check(&self) -> Result<(), SampleError> {
+        check_at_most("conveyor/route", "route", self.route, 2, "0..=2")
+    }
+}
