@@ -108,6 +108,7 @@ fn three_throws(dir: &Path) -> (String, String) {
 
 #[test]
 fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
+    let _alone = common::alone();
     let tmp = scratch();
     let dir = tmp.path().join("run");
     let (stdout, cell_files) = three_throws(&dir);
@@ -305,6 +306,7 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
 
 #[test]
 fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
+    let _alone = common::alone();
     let tmp = scratch();
     let dir = tmp.path().join("run");
     let exe = launcher();

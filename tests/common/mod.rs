@@ -27,3 +27,11 @@ pub fn bin(name: &str) -> PathBuf {
     });
     dir.join(format!("throwcell-{name}"))
 }
+
+/// Held by a test for its whole run when it must not share the machine with another test's
+/// cell: real-time runs, and runs that load the machine on purpose.
+#[allow(dead_code)] // not every test binary has such tests
+pub fn alone() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
