@@ -150,7 +150,7 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
         .unwrap();
     let outcome_file = out.join("throw_outcome.rec");
     let deadline = Instant::now() + Duration::from_secs(20);
-    while std::fs::metadata(&outcome_file).map_or(0, |m| m.len()) < 160 + 2 * 88 && Instant::now() < deadline {
+    while std::fs::metadata(&outcome_file).map_or(0, |m| m.len()) < 160 + 2 * (8 + 88) && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(50));
     }
     stop(&mut recorder);
@@ -159,7 +159,7 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     assert!(replay.status.success(), "{}", String::from_utf8_lossy(&replay.stderr));
     let (size, replayed) = records(&outcome_file);
     let (_, recorded) = records(&run.join("recording/throw_outcome.rec"));
-    assert_eq!(size, 80);
+    assert_eq!(size, 88);
     assert_eq!(recorded.len(), 2);
     let frames = |r: &[Vec<u8>]| {
         r.iter()
