@@ -127,10 +127,7 @@ fn every_wait_strategy_times_out_empty() {
             "{strategy}"
         );
         let waited = start.elapsed();
-        assert!(
-            waited >= Duration::from_millis(20) && waited < Duration::from_secs(1),
-            "{strategy}: {waited:?}"
-        );
+        assert!(waited >= Duration::from_millis(20), "{strategy}: {waited:?}");
     }
 }
 

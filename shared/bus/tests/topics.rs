@@ -26,7 +26,10 @@ fn topic_names_and_delivery() {
     assert_eq!(PlanRequest::NAME, "plan/request");
     assert_eq!(PlanTrajectory::NAME, "plan/trajectory");
     assert_eq!(CellStatus::NAME, "cell/status");
+    assert_eq!(ConveyorRoute::NAME, "conveyor/route");
+    assert_eq!(FrameAck::NAME, "camera/ack");
     for lossless in [
+        ConveyorRoute::DELIVERY,
         ConveyorPart::DELIVERY,
         CellLanding::DELIVERY,
         ThrowOutcome::DELIVERY,
@@ -35,7 +38,12 @@ fn topic_names_and_delivery() {
     ] {
         assert_eq!(lossless, Delivery::Lossless);
     }
-    for lossy in [ArmState::DELIVERY, ArmCommand::DELIVERY, CameraMarkers::DELIVERY] {
+    for lossy in [
+        ArmState::DELIVERY,
+        ArmCommand::DELIVERY,
+        CameraMarkers::DELIVERY,
+        FrameAck::DELIVERY,
+    ] {
         assert_eq!(lossy, Delivery::LatestWins);
     }
 }
@@ -49,6 +57,8 @@ fn defaults_are_valid_where_the_wire_allows_zero() {
     assert!(CellLanding::default().validate().is_ok());
     assert!(ThrowOutcome::default().validate().is_ok());
     assert!(PlanRequest::default().validate().is_ok());
+    assert!(ConveyorRoute::default().validate().is_ok());
+    assert!(FrameAck::default().validate().is_ok());
     // A planned trajectory needs segments and Δt; an empty process name is no announcement.
     assert!(PlanTrajectory::default().validate().is_err());
     assert!(CellStatus::default().validate().is_err());
@@ -206,4 +216,25 @@ fn wait_strategy_in_toml() {
     );
     assert_eq!("block".parse(), Ok(WaitStrategy::Block));
     assert!("spin_then_block:x".parse::<WaitStrategy>().is_err());
+}
+
+#[test]
+fn routes_round_trip_and_unknown_codes_are_named() {
+    for route in [Route::Throw, Route::Recirculate, Route::Reject] {
+        let r = ConveyorRoute {
+            route: route.code(),
+            ..Default::default()
+        };
+        assert_eq!(r.route(), Some(route));
+        assert!(r.validate().is_ok());
+    }
+    let bad = ConveyorRoute {
+        route: 3,
+        ..Default::default()
+    };
+    assert_eq!(bad.route(), None);
+    assert!(matches!(
+        bad.validate(),
+        Err(SampleError::OutOfRange { field: "route", .. })
+    ));
 }
