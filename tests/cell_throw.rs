@@ -300,7 +300,10 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
     assert_eq!(summary["throws"][0]["thrown"], false);
     // Three moves of 0.8 s and the part's 5 s of patience, in cell time: well under 10 s.
     let ticks = summary["servo"]["ticks"].as_u64().unwrap();
-    assert!(ticks < 10_000, "the run waited {ticks} ticks for a part that never flew");
+    assert!(
+        ticks < 10_000,
+        "the run waited {ticks} ticks for a part that never flew"
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("not thrown"));
 }
 

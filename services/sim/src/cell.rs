@@ -7,7 +7,9 @@
 //! - before each camera frame, until vision has acknowledged all but [`FRAMES_AHEAD`] of the
 //!   frames sent (`camera/ack`), so none is overwritten unread;
 //! - before the next part arrives, until vision's `throw/outcome` of the last flight the camera
-//!   saw.
+//!   saw;
+//! - with a recorder, before each tick, until the recorder is at most [`TICKS_AHEAD`] ticks
+//!   behind (`record/ack`), so the recording misses no sample.
 //!
 //! In real time none of this waits: the clock is the wall's, and a slow process misses samples
 //! of the newest-wins topics (arm state, camera frames) as a real cell's would.
@@ -15,8 +17,8 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmMode, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute, FrameAck,
-    Header, ProcessState, Route, ThrowOutcome, ThrowStarted, MAX_MARKERS,
+    ArmCommand, ArmLoad, ArmMode, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute,
+    FrameAck, Header, ProcessState, RecordAck, Route, ThrowOutcome, ThrowStarted, MAX_MARKERS,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 use throwcell_plant::{Plant, PlantParams};
@@ -27,6 +29,8 @@ pub struct Options {
     /// Where the arm rests at start, rad.
     pub home: f64,
     pub wait: WaitStrategy,
+    /// Lock-step waits for the run's recorder too.
+    pub recorder: bool,
 }
 
 /// Ticks between offers of recent samples to late subscribers.
@@ -39,6 +43,11 @@ const UNTHROWN: f64 = 5.0;
 /// than the buffer of `camera/markers` subscribers.
 const FRAMES_AHEAD: usize = 4;
 const _: () = assert!(FRAMES_AHEAD < CameraMarkers::DELIVERY.buffer());
+
+/// Ticks the simulator steps in lock-step ahead of the recorder's `record/ack`; each tick sends
+/// at most one sample of each fast topic, so none of the recorder's buffers fills.
+const TICKS_AHEAD: u64 = 4;
+const _: () = assert!((TICKS_AHEAD as usize) + 2 < ArmState::DELIVERY.buffer());
 
 /// The part on its way.
 struct Current {
@@ -59,6 +68,8 @@ struct Inputs {
     routes: Subscriber<ConveyorRoute>,
     /// Lock-step only: vision's progress and outcomes, which the simulator waits for.
     lockstep: Option<(Subscriber<FrameAck>, Subscriber<ThrowOutcome>)>,
+    /// Lock-step with a recorder: its progress.
+    recorder: Option<Subscriber<RecordAck>>,
 }
 
 /// What the simulator waits for in lock-step.
@@ -95,7 +106,12 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             true => None,
             false => Some((bus.subscriber(o.wait)?, bus.subscriber(o.wait)?)),
         },
+        recorder: match !o.realtime && o.recorder {
+            true => Some(bus.subscriber(o.wait)?),
+            false => None,
+        },
     };
+    let mut recorded_tick = 0u64;
     let mut pending = Pending {
         unacked: VecDeque::new(),
         outcome_of: None,
@@ -160,6 +176,11 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             route(&r, plant, &mut current, &landings)?;
         }
         tick += 1;
+        if let Some(acks) = &inputs.recorder {
+            if !hold_for_recorder(&bus, acks, tick, &mut recorded_tick)? {
+                break;
+            }
+        }
         let reading = plant.arm();
         let state = ArmState {
             header: Header::new(tick, ns(now), current.as_ref().map_or(0, |c| c.id)),
@@ -447,6 +468,24 @@ fn hold_for_acks(bus: &Bus, acks: &Subscriber<FrameAck>, pending: &mut Pending) 
             unacked.retain(|&f| f > a.frame);
         }
         Ok(unacked.len() < FRAMES_AHEAD)
+    })
+}
+
+/// Lock-step: holds the clock until the recorder has read up to [`TICKS_AHEAD`] ticks before
+/// `tick`; `recorded` is the newest tick it acknowledged.
+fn hold_for_recorder(bus: &Bus, acks: &Subscriber<RecordAck>, tick: u64, recorded: &mut u64) -> Result<bool, BusError> {
+    let what = || format!("the recorder's record/ack of tick {}", tick.saturating_sub(TICKS_AHEAD));
+    hold(bus, &what, || {
+        while let Some(a) = acks.try_recv()? {
+            *recorded = (*recorded).max(a.tick);
+        }
+        if *recorded + TICKS_AHEAD >= tick {
+            return Ok(true);
+        }
+        if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
+            *recorded = (*recorded).max(a.tick);
+        }
+        Ok(*recorded + TICKS_AHEAD >= tick)
     })
 }
 

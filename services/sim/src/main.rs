@@ -27,6 +27,10 @@ struct Args {
     /// Parts the conveyor brings, one after the other.
     #[arg(long, default_value_t = 1)]
     parts: u64,
+    /// A recorder records the run: in lock-step, wait for its `record/ack` so that it misses
+    /// no sample.
+    #[arg(long)]
+    recorder: bool,
 }
 
 fn main() -> ExitCode {
@@ -48,6 +52,7 @@ fn main() -> ExitCode {
         parts: args.parts,
         home: config.servo.home,
         wait: config.bus.wait,
+        recorder: args.recorder,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }

@@ -1,4 +1,5 @@
-//! `camera/ack` (vision → simulator): how far the camera fit has read `camera/markers`.
+//! `camera/ack` (vision → simulator) and `record/ack` (recorder → simulator): how far the readers
+//! the simulator waits for in lock-step have read.
 
 use iceoryx2::prelude::*;
 
@@ -24,6 +25,29 @@ topic!(FrameAck, "camera/ack", Delivery::LatestWins);
 
 impl FrameAck {
     /// Every frame number is acceptable.
+    fn check(&self) -> Result<(), SampleError> {
+        Ok(())
+    }
+}
+
+/// How far the run's recorder has read the cell's streams: the newest `arm/state` tick it had
+/// seen when it last emptied every subscription, sent after each such pass. In lock-step with a
+/// recorder the simulator steps a tick only while the recorder is at most a few ticks behind, so
+/// a recording holds every sample of every topic, however fast the cell runs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+#[repr(C)]
+#[type_name("throwcell::RecordAck")]
+pub struct RecordAck {
+    pub header: Header,
+    /// The `tick` of the newest `arm/state` sample read.
+    pub tick: u64,
+}
+
+const _: () = assert!(size_of::<RecordAck>() == 32);
+topic!(RecordAck, "record/ack", Delivery::LatestWins);
+
+impl RecordAck {
+    /// Every tick is acceptable.
     fn check(&self) -> Result<(), SampleError> {
         Ok(())
     }

@@ -16,7 +16,7 @@ mod route;
 mod status;
 mod throw;
 
-pub use ack::FrameAck;
+pub use ack::{FrameAck, RecordAck};
 pub use arm::{ArmCommand, ArmMode, ArmState};
 pub use camera::{CameraMarkers, MAX_MARKERS};
 pub use conveyor::ConveyorPart;
