@@ -1,0 +1,29 @@
+//! # throwcell-learn — learning control with a virtual goal
+//!
+//! The planner is given a *virtual goal* ẑ instead of the goal z_d. After throw j the camera
+//! measures z^j, and the error
+//!
+//! e^j = z_d − z^j                                   (26)
+//!
+//! moves the virtual goal for the next throw. The paper's update is
+//!
+//! ẑ^{j+1} = ẑ^j + K e^j                             (27)
+//!
+//! with a diagonal gain K ([`Strategy::Paper`]). [`Strategy::Secant`] divides each component of
+//! the error by the slope ∂z_i/∂ẑ_i that the last two throws showed (a diagonal secant, or
+//! Newton, step), which corrects a response that is flatter or steeper than one in a few
+//! throws, where a fixed K needs many.
+//!
+//! The [`Learner`] stops when every error norm of Fig. 7 is under its [`Threshold`], and guards
+//! the loop: a throw whose fit is poor is not learned from, a step larger than the configured
+//! limits is cut back, a virtual goal outside the reachable set is pulled back into it, and the
+//! secant's slope is kept inside limits so that a flat response (the top of the spin curve)
+//! cannot blow a step up.
+//!
+//! Pure computation: no I/O, no clock; each call is a few dozen flops.
+
+mod learner;
+mod norms;
+
+pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
+pub use norms::{error, ErrorNorms, Threshold};
