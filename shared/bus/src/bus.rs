@@ -89,7 +89,19 @@ impl Bus {
             true => Some(self.wake_event::<T>()?),
             false => None,
         };
-        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy)
+        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, false)
+    }
+
+    /// A subscriber on topic `T` that the cell never waits for, for operator tools: where a
+    /// cell's subscriber on a lossless topic makes a publisher wait while its buffer is full,
+    /// an onlooker whose buffer is full misses the sample. Otherwise it is a
+    /// [`subscriber`](Bus::subscriber).
+    pub fn onlooker<T: Topic>(&self, strategy: WaitStrategy) -> Result<Subscriber<T>, BusError> {
+        let event = match strategy.blocks() {
+            true => Some(self.wake_event::<T>()?),
+            false => None,
+        };
+        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, true)
     }
 
     /// Opens (or creates) the publish-subscribe service of `T` with its delivery settings.

@@ -9,13 +9,21 @@ use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use std::collections::HashSet;
+use std::sync::{Arc, Mutex};
 
+use crate::subscriber::ONLOOKER;
 use crate::{stop, BusError, Delivery, Topic, DELIVERY_TIMEOUT};
+
+/// Subscriber port ids of a topic's onlookers, which a lossless publisher does not wait for.
+type Onlookers = Arc<Mutex<HashSet<u128>>>;
 
 /// Sends samples of topic `T` and wakes the subscribers that block on it.
 ///
 /// On a lossless topic a send waits while a subscriber's buffer is full, up to
-/// [`DELIVERY_TIMEOUT`] (or until a stop is requested); on the other topics it never waits.
+/// [`DELIVERY_TIMEOUT`] (or until a stop is requested), unless the subscriber is an
+/// [onlooker](crate::Bus::onlooker), which then misses the sample; on the other topics it never
+/// waits.
 ///
 /// The shared-memory sample of the next send is loaned, and its memory written, right after
 /// each send, while the peers work: reclaiming the samples that subscribers handed back and
@@ -27,6 +35,8 @@ pub struct Publisher<T: Topic> {
     port: Port<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
     next: RefCell<Option<SampleMut<ipc::Service, T, ()>>>,
+    /// Lossless topics: the onlookers among the subscribers.
+    onlookers: Option<Onlookers>,
 }
 
 impl<T: Topic> Publisher<T> {
@@ -35,11 +45,18 @@ impl<T: Topic> Publisher<T> {
         wake: &event::PortFactory<ipc::Service>,
     ) -> Result<Self, BusError> {
         let builder = topic.publisher_builder().max_loaned_samples(1);
-        let builder = match T::DELIVERY {
-            Delivery::Lossless => builder
-                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-                .set_backpressure_handler(give_up_after_timeout),
-            Delivery::LatestWins => builder.backpressure_strategy(BackpressureStrategy::DiscardData),
+        let onlookers: Option<Onlookers> = match T::DELIVERY {
+            Delivery::Lossless => Some(Arc::default()),
+            Delivery::LatestWins => None,
+        };
+        let builder = match &onlookers {
+            Some(set) => {
+                let set = set.clone();
+                builder
+                    .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                    .set_backpressure_handler(move |info: &BackpressureInfo| backpressure(&set, info))
+            }
+            None => builder.backpressure_strategy(BackpressureStrategy::DiscardData),
         };
         let port = builder
             .create()
@@ -55,6 +72,7 @@ impl<T: Topic> Publisher<T> {
             port,
             notifier,
             next: RefCell::new(None),
+            onlookers,
         };
         publisher.update_connections()?;
         publisher.loan_next();
@@ -72,6 +90,7 @@ impl<T: Topic> Publisher<T> {
     /// [`BusError::Undelivered`]: on a lossless topic, a subscriber whose buffer stayed full for
     /// [`DELIVERY_TIMEOUT`] misses this sample; all others have it and were woken.
     pub fn send(&self, sample: &T) -> Result<usize, BusError> {
+        self.find_onlookers();
         let loaned = self.next.borrow_mut().take();
         let sent = match loaned {
             Some(mut next) => {
@@ -106,6 +125,7 @@ impl<T: Topic> Publisher<T> {
     /// periodically so that late subscribers get the recent samples without waiting for the
     /// next send.
     pub fn update_connections(&self) -> Result<(), BusError> {
+        self.find_onlookers();
         self.port
             .update_connections()
             .map_err(|source| BusError::Connect { topic: T::NAME, source })?;
@@ -116,9 +136,30 @@ impl<T: Topic> Publisher<T> {
     }
 }
 
-/// Keeps retrying a delivery to a full subscriber until [`DELIVERY_TIMEOUT`] or a stop request,
-/// then skips that subscriber and makes the send fail.
-fn give_up_after_timeout(info: &BackpressureInfo) -> BackpressureAction {
+impl<T: Topic> Publisher<T> {
+    /// Lossless topics, which carry a few samples a part: looks the onlookers up before each
+    /// send (a read of the topic's shared memory).
+    fn find_onlookers(&self) {
+        let Some(Ok(mut set)) = self.onlookers.as_ref().map(|s| s.lock()) else {
+            return;
+        };
+        set.clear();
+        self.topic.dynamic_config().list_subscribers(|s| {
+            if s.subscriber_name.as_str() == ONLOOKER {
+                set.insert(s.subscriber_id.value());
+            }
+            CallbackProgression::Continue
+        });
+    }
+}
+
+/// A full subscriber of a lossless topic: an onlooker misses the sample at once; for any other
+/// the delivery is retried until [`DELIVERY_TIMEOUT`] or a stop request, then that subscriber
+/// is skipped and the send fails.
+fn backpressure(onlookers: &Mutex<HashSet<u128>>, info: &BackpressureInfo) -> BackpressureAction {
+    if onlookers.lock().is_ok_and(|set| set.contains(&info.receiver_port_id)) {
+        return BackpressureAction::DiscardData;
+    }
     if info.elapsed_time >= DELIVERY_TIMEOUT || stop::stop_requested() {
         BackpressureAction::DiscardDataAndFail
     } else {

@@ -15,6 +15,10 @@ use crate::{stop, BusError, Topic, WaitStrategy};
 /// Longest single sleep on the wake-up event: a stop request raised on another thread (which
 /// does not interrupt this one's sleep) is noticed within this time.
 const SLEEP_SLICE: Duration = Duration::from_millis(50);
+
+/// The port name of an onlooker's subscriber (see [`Bus::onlooker`](crate::Bus::onlooker)): the
+/// publishers of lossless topics drop a sample for it rather than wait.
+pub(crate) const ONLOOKER: &str = "onlooker";
 /// Polls between two looks at the clock while spinning.
 const POLLS_PER_CLOCK: u32 = 8;
 /// Polls between two looks at the stop request while spinning (well under 1 ms).
@@ -47,9 +51,17 @@ impl<T: Topic> Subscriber<T> {
         topic: publish_subscribe::PortFactory<ipc::Service, T, ()>,
         wake: Option<&event::PortFactory<ipc::Service>>,
         strategy: WaitStrategy,
+        onlooker: bool,
     ) -> Result<Self, BusError> {
-        let port = topic
-            .subscriber_builder()
+        let builder = topic.subscriber_builder();
+        let builder = match onlooker {
+            true => {
+                let name = PortName::new(ONLOOKER).map_err(|_| BusError::InvalidTopic(ONLOOKER.to_owned()))?;
+                builder.name(&name)
+            }
+            false => builder,
+        };
+        let port = builder
             .create()
             .map_err(|source| BusError::CreateSubscriber { topic: T::NAME, source })?;
         let listener = match wake {

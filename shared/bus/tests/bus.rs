@@ -285,3 +285,39 @@ fn a_finished_cell_leaves_no_files() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+#[test]
+fn a_stalled_onlooker_never_holds_a_lossless_publisher_but_a_stalled_subscriber_does() {
+    let cell = TestCell::new("onlooker");
+    let bus = Bus::open(&cell, "both").unwrap();
+    let publisher = bus.publisher::<ConveyorPart>().unwrap();
+    let reader = bus.subscriber::<ConveyorPart>(WaitStrategy::Spin).unwrap();
+    // An operator's tool that stopped reading (say, paused in a terminal).
+    let onlooker = bus.onlooker::<ConveyorPart>(WaitStrategy::Spin).unwrap();
+    let part = |i: u64| ConveyorPart {
+        header: Header::new(i, 0, i),
+        part_id: i,
+        kind: 0,
+        _pad: 0,
+    };
+    let buffer = ConveyorPart::DELIVERY.buffer() as u64;
+    for i in 0..3 * buffer {
+        publisher.send(&part(i)).unwrap_or_else(|e| panic!("send {i}: {e}"));
+        assert_eq!(reader.try_recv().unwrap().map(|p| p.part_id), Some(i));
+    }
+    // The onlooker kept the first buffer's worth and missed the rest.
+    let mut seen = Vec::new();
+    while let Some(p) = onlooker.try_recv().unwrap() {
+        seen.push(p.part_id);
+    }
+    assert_eq!(seen, (0..buffer).collect::<Vec<_>>());
+    // A cell's subscriber that stops reading is waited for, then reported undelivered.
+    drop(onlooker);
+    for i in 0..buffer {
+        publisher.send(&part(i)).unwrap();
+    }
+    assert!(matches!(
+        publisher.send(&part(buffer)),
+        Err(BusError::Undelivered { topic: "conveyor/part" })
+    ));
+}
