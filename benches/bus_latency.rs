@@ -22,6 +22,7 @@ use std::time::{Duration, Instant};
 use serde_json::{json, Map, Value};
 use throwcell_bus::topics::{ArmCommand, ArmMode, ArmState, Header};
 use throwcell_bus::{remove_cell_files, Bus, RawSample, WaitStrategy};
+use throwcell_fit::median;
 
 const ROUNDS: usize = 10;
 const TRIPS_PER_ROUND: usize = 10_000;
@@ -345,12 +346,11 @@ fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
                 let i = (k + round) % transports.len();
                 let mut block = trips(transports[i], &cell, TRIPS_PER_ROUND)?;
                 if verbose {
-                    let mut sorted = block.clone();
-                    sorted.sort_unstable();
+                    let us: Vec<f64> = block.iter().map(|&ns| ns as f64 / 1e3).collect();
                     eprintln!(
                         "  round {round} {:<32} p50 {:>7.2} µs",
                         transports[i].key(),
-                        sorted[sorted.len() / 2] as f64 / 1e3
+                        median(&us).unwrap_or(f64::NAN)
                     );
                 }
                 times[i].append(&mut block);

@@ -7,8 +7,9 @@
 
 use serde_json::json;
 use std::time::Instant;
+use throwcell_fit::median;
 use throwcell_model::{Cell, FlightModel, FlightParams, Goal, IdealFlight};
-use throwcell_plan::{Objective, Planner, PlannerSettings};
+use throwcell_plan::{Objective, Planner, PlannerSettings, SolverSettings};
 
 const REPETITIONS: usize = 21;
 const SLSQP_OBJECTIVE: f64 = 118.8;
@@ -17,11 +18,7 @@ const TARGET_MS: f64 = 20.0;
 struct Variant {
     name: &'static str,
     settings: PlannerSettings,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
+    solver: SolverSettings,
 }
 
 fn main() {
@@ -60,6 +57,7 @@ fn main() {
                 threads: 2,
                 ..base.clone()
             },
+            solver: SolverSettings::default(),
         },
         Variant {
             name: "default, 1 thread",
@@ -67,14 +65,16 @@ fn main() {
                 threads: 1,
                 ..base.clone()
             },
+            solver: SolverSettings::default(),
         },
         Variant {
             name: "BFGS in every start, 2 threads",
-            settings: {
-                let mut s = PlannerSettings {
-                    threads: 2,
-                    ..base.clone()
-                };
+            settings: PlannerSettings {
+                threads: 2,
+                ..base.clone()
+            },
+            solver: {
+                let mut s = SolverSettings::default();
                 s.sqp.quasi_newton = true;
                 s
             },
@@ -86,6 +86,7 @@ fn main() {
                 objective: Objective::MaxMinNormalized,
                 ..base.clone()
             },
+            solver: SolverSettings::default(),
         },
     ];
 
@@ -100,7 +101,7 @@ fn main() {
     for (gname, goal) in &goals {
         let planners: Vec<Planner> = variants
             .iter()
-            .map(|v| Planner::new(&cell, &model, v.settings.clone()).expect("valid settings"))
+            .map(|v| Planner::with_solver(&cell, &model, v.settings.clone(), v.solver).expect("valid settings"))
             .collect();
         let mut times = vec![Vec::new(); variants.len()];
         let mut plans = vec![None; variants.len()];
@@ -114,9 +115,9 @@ fn main() {
             }
         }
         for (k, v) in variants.iter().enumerate() {
-            let t = &mut times[k];
-            let p50 = median(t);
-            let min = t[0];
+            let t = &times[k];
+            let p50 = median(t).unwrap_or(f64::NAN);
+            let min = t.iter().copied().fold(f64::INFINITY, f64::min);
             let row = match plans[k].take().expect("ran") {
                 Ok(plan) => {
                     println!(

@@ -7,18 +7,14 @@
 
 use serde_json::json;
 use std::time::Instant;
+use throwcell_fit::median;
 use throwcell_model::{
-    reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, IdealFlight, InverseOptions,
-    LandingPoint, PartShape, ReleaseFlight, ReleaseParams,
+    reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, IdealFlight, LandingPoint,
+    PartShape, ReleaseFlight, ReleaseParams, SearchOptions,
 };
 use throwcell_plan::{Planner, PlannerSettings};
 
 const REPETITIONS: usize = 15;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
 
 fn time<T>(f: impl FnOnce() -> T) -> f64 {
     let t = Instant::now();
@@ -53,7 +49,7 @@ fn main() {
         y: 0.4,
         y_dot: 0.0,
     };
-    let opts = InverseOptions::default();
+    let opts = SearchOptions::default();
     let cases = ["value", "value_and_jacobian", "inverse", "reach", "plan"];
     let mut samples = vec![vec![Vec::new(); cases.len()]; models.len()];
     for _ in 0..REPETITIONS {
@@ -78,8 +74,8 @@ fn main() {
         "median µs", "release", "ideal", "ratio"
     );
     for (k, case) in cases.iter().enumerate() {
-        let r = median(samples[0][k].clone());
-        let i = median(samples[1][k].clone());
+        let r = median(&samples[0][k]).unwrap_or(f64::NAN);
+        let i = median(&samples[1][k]).unwrap_or(f64::NAN);
         println!("{case:>20} | {r:>12.1} | {i:>12.1} | {:>6.1}", r / i);
         rows.push(json!({"case": case, "release_us": r, "ideal_us": i, "ratio": r / i}));
     }

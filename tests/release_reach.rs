@@ -2,7 +2,7 @@
 //! the simulated plant produces there, for a sample of commands inside the arm's limits.
 
 use throwcell_model::{
-    reach, reachable_orientations, Cell, InverseOptions, LandingPoint, PartShape, ReleaseFlight, ReleaseParams,
+    orientation, reachable_orientations, Cell, LandingPoint, PartShape, ReleaseFlight, ReleaseParams, SearchOptions,
 };
 use throwcell_plant::{DrivenThrow, PlantParams};
 
@@ -42,10 +42,10 @@ fn reachable_band_contains_the_plants_outcomes() {
             y: s.pose.y,
             y_dot: s.velocity.y_dot,
         };
-        let band = reachable_orientations(&model, &cell, &at, &InverseOptions::default());
+        let band = reachable_orientations(&model, &cell, &at, &SearchOptions::default());
         let widened: Vec<_> = band
             .iter()
-            .map(|i| reach::PhiInterval {
+            .map(|i| orientation::PhiInterval {
                 min: i.min - tolerance,
                 max: i.max + tolerance,
             })
@@ -56,13 +56,13 @@ fn reachable_band_contains_the_plants_outcomes() {
             at.x,
             at.y,
             at.y_dot,
-            reach::describe(&band)
+            orientation::describe(&band)
         );
         assert!(
             widened.iter().any(|i| i.contains(s.pose.phi)),
             "plant φ {:.1}° outside {}",
             s.pose.phi.to_degrees(),
-            reach::describe(&band)
+            orientation::describe(&band)
         );
     }
 }

@@ -10,7 +10,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use throwcell_config::CellConfig;
 use throwcell_model::{Goal, ReachError};
 use throwcell_plan::{Objective, PlanError, Planner};
 use throwcell_process::finite_f64;
@@ -92,21 +91,9 @@ fn once(args: OnceArgs) -> ExitCode {
         output::error(json, kind, &message);
         ExitCode::from(code)
     };
-    let mut config = match &args.config {
-        None => CellConfig::default(),
-        Some(path) => match std::fs::read_to_string(path) {
-            Err(e) => {
-                return fail(
-                    EXIT_BAD_INPUT,
-                    "config",
-                    format!("cannot read config {}: {e}", path.display()),
-                )
-            }
-            Ok(text) => match CellConfig::from_toml_str(&text) {
-                Ok(c) => c,
-                Err(e) => return fail(EXIT_BAD_INPUT, "config", format!("config {}: {e}", path.display())),
-            },
-        },
+    let mut config = match throwcell_process::load_config(args.config.as_deref()) {
+        Ok(c) => c,
+        Err(message) => return fail(EXIT_BAD_INPUT, "config", message),
     };
     if let Some(s) = args.starts {
         config.planner.starts = s;

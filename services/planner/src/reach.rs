@@ -5,7 +5,7 @@ use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_config::CellConfig;
-use throwcell_model::{reach::describe, LandingPoint, PhiInterval};
+use throwcell_model::{orientation::describe, LandingPoint, PhiInterval};
 use throwcell_plan::Planner;
 use throwcell_process::finite_f64;
 
@@ -64,7 +64,7 @@ fn bad_input(json: bool, message: String) -> ExitCode {
 }
 
 pub fn reach(args: ReachArgs) -> ExitCode {
-    let config = match CellConfig::load(args.config.as_deref()) {
+    let config = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
         Err(e) => return bad_input(args.json, e),
     };
@@ -93,7 +93,7 @@ pub fn reach(args: ReachArgs) -> ExitCode {
 }
 
 pub fn study(args: StudyArgs) -> ExitCode {
-    let base = match CellConfig::load(args.config.as_deref()) {
+    let base = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
         Err(e) => return bad_input(args.json, e),
     };

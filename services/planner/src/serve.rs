@@ -2,10 +2,10 @@
 
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use throwcell_bus::topics::{CellStatus, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
+use throwcell_bus::topics::{CellStatus, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
 use throwcell_bus::{Bus, BusError, Publisher, Topic};
 use throwcell_config::CellConfig;
-use throwcell_model::Goal;
+use throwcell_model::{Goal, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
 use throwcell_process::CommonArgs;
 
@@ -53,7 +53,7 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
         };
         if let Err(e) = request.validate() {
             tracing::warn!(part = request.part_id, error = %e, "rejected a plan request");
-            out.status = PlanStatus::BadInput.code();
+            out.refuse(PlanRefusal::InvalidRequest, &[]);
         } else {
             let [x, y, phi, y_dot] = request.goal;
             let started = Instant::now();
@@ -74,14 +74,9 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
                     );
                 }
                 Err(e) => {
-                    out.status = if e.is_unreachable() {
-                        PlanStatus::OutOfReach
-                    } else {
-                        PlanStatus::BadInput
-                    }
-                    .code();
-                    out.error_kind = error_code(&e);
-                    tracing::warn!(event = "plan", part = request.part_id, solve_ms, kind = e.kind(), error = %e, "no plan");
+                    let (refusal, band) = refusal(&e);
+                    out.refuse(refusal, &band);
+                    tracing::warn!(event = "plan", part = request.part_id, solve_ms, kind = refusal.name(), error = %e, "no plan");
                 }
             }
         }
@@ -105,23 +100,79 @@ fn fill(out: &mut PlanTrajectory, plan: &Plan) {
     out.release_time = plan.release_time;
 }
 
-/// A small stable number for the kind of failure (0: none).
-fn error_code(e: &PlanError) -> u32 {
-    match e.kind() {
-        "radius_beyond_arm" => 1,
-        "radius_inside_hub" => 2,
-        "speed_beyond_limit" => 3,
-        "angle_beyond_limit" => 4,
-        "no_flight" => 5,
-        "no_feasible_plan" => 6,
-        "no_separation" => 7,
-        "non_finite_goal" => 8,
-        _ => 99,
-    }
+/// The refusal that travels on `plan/trajectory` for a planner error, with the reachable band
+/// ((min, max) of φ, rad) when the orientation is the reason. The one mapping from the
+/// planner's errors to the wire: every variant is named, so a new one cannot go unmapped.
+pub fn refusal(e: &PlanError) -> (PlanRefusal, Vec<[f64; 2]>) {
+    let code = match e {
+        PlanError::Unreachable(r) => match r {
+            ReachError::NonFiniteGoal { .. } => PlanRefusal::NonFiniteGoal,
+            ReachError::RadiusBeyondArm { .. } => PlanRefusal::RadiusBeyondArm,
+            ReachError::RadiusInsideHub { .. } => PlanRefusal::RadiusInsideHub,
+            ReachError::SpeedBeyondLimit { .. } => PlanRefusal::SpeedBeyondLimit,
+            ReachError::AngleBeyondLimit { .. } => PlanRefusal::AngleBeyondLimit,
+            ReachError::NoFlight => PlanRefusal::NoFlight,
+            ReachError::OrientationOutOfReach { intervals, .. } => {
+                let band = intervals.iter().map(|i| [i.min, i.max]).collect();
+                return (PlanRefusal::OrientationOutOfReach, band);
+            }
+        },
+        PlanError::NoFeasiblePlan { .. } => PlanRefusal::NoFeasiblePlan,
+        PlanError::NoSeparation { .. } => PlanRefusal::NoSeparation,
+        // The planner's own settings and cell are checked when it starts; these and a solver
+        // that cannot be set up are its own failures, not the request's.
+        PlanError::Settings { .. } | PlanError::Cell(_) | PlanError::BrakingTorque { .. } | PlanError::Sqp(_) => {
+            PlanRefusal::Internal
+        }
+    };
+    (code, Vec::new())
 }
 
 fn announce(status: &Publisher<CellStatus>, state: ProcessState) {
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "planner", state) {
         let _ = status.send(&s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use throwcell_model::PhiInterval;
+
+    #[test]
+    fn orientation_refusals_carry_the_band() {
+        let e = PlanError::Unreachable(ReachError::OrientationOutOfReach {
+            phi_deg: 150.0,
+            x: 0.0,
+            y: 0.4,
+            y_dot: 0.0,
+            intervals: vec![PhiInterval { min: 0.5, max: 1.5 }, PhiInterval { min: 2.0, max: 2.5 }],
+        });
+        let (refusal, band) = refusal(&e);
+        assert_eq!(refusal, PlanRefusal::OrientationOutOfReach);
+        assert_eq!(refusal.status(), PlanStatus::OutOfReach);
+        assert_eq!(band, vec![[0.5, 1.5], [2.0, 2.5]]);
+        let mut out = PlanTrajectory::default();
+        out.refuse(refusal, &band);
+        assert!(out.validate().is_ok());
+        assert_eq!(out.refusal(), Some(PlanRefusal::OrientationOutOfReach));
+        assert_eq!(out.reach_band(), Some(&band[..]));
+    }
+
+    #[test]
+    fn limits_keep_their_codes() {
+        let speed = PlanError::Unreachable(ReachError::SpeedBeyondLimit {
+            needed: 20.0,
+            max: 12.0,
+        });
+        assert_eq!(refusal(&speed), (PlanRefusal::SpeedBeyondLimit, vec![]));
+        assert_eq!(PlanRefusal::SpeedBeyondLimit.code(), 3);
+        let goal = PlanError::Unreachable(ReachError::NonFiniteGoal { field: "x" });
+        assert_eq!(refusal(&goal).0.status(), PlanStatus::BadInput);
+        let none = PlanError::NoFeasiblePlan {
+            starts: 32,
+            least_violation: 0.1,
+        };
+        assert_eq!(refusal(&none).0, PlanRefusal::NoFeasiblePlan);
     }
 }

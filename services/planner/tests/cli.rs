@@ -67,6 +67,10 @@ fn paper_goal_json_has_every_field() {
     assert!((9.2..=9.4).contains(&theta_dot));
     assert!(v["braking"]["separation_force"].as_f64().unwrap() < 0.0);
     assert_eq!(v["flight_model"], "ideal");
+    // The paper's release (θ̇_t 9.32 rad/s) lies where φ grows with θ̇_t along the landing
+    // curve: the planner takes that branch.
+    assert_eq!(v["release"]["branch"], "rising", "{v}");
+    assert!(v["release"]["branch_slope"].as_f64().unwrap() > 0.0, "{v}");
 }
 
 #[test]
@@ -75,8 +79,11 @@ fn release_model_plans_a_reachable_goal_and_names_its_branch() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v = json_of(&out);
     assert_eq!(v["flight_model"], "release");
-    let branch = v["release"]["branch"].as_str().unwrap();
-    assert!(branch == "rising" || branch == "falling", "{v}");
+    // Under the release model no admissible release reaches φ 50° at (0, 0.4) on a rising
+    // stretch of the landing curve (dφ/dθ̇_t ≈ −0.31 rad per rad/s where it plans).
+    assert_eq!(v["release"]["branch"], "falling", "{v}");
+    let slope = v["release"]["branch_slope"].as_f64().unwrap();
+    assert!((-0.5..-0.1).contains(&slope), "{v}");
     assert!(v["release"]["goal_residual"].as_f64().unwrap() < 0.01);
 }
 

@@ -6,11 +6,11 @@ use clap::Parser;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellStatus, ConveyorPart, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, ThrowOutcome,
+    CellStatus, ConveyorPart, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, ThrowOutcome,
 };
 use throwcell_bus::{Bus, BusError};
 use throwcell_config::CellConfig;
-use throwcell_model::Goal;
+use throwcell_model::{orientation::describe, Goal, PhiInterval};
 use throwcell_process::{finite_f64, CommonArgs};
 use throwcell_schedule::ThrowList;
 
@@ -67,7 +67,6 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
                         header: Header::new(seq, part.header.time_ns, part.part_id),
                         part_id: part.part_id,
                         goal: [goal.x, goal.y, goal.phi, goal.y_dot],
-                        goal_time_ns: 0,
                     };
                     requests.send(&request)?;
                     tracing::info!(
@@ -87,12 +86,30 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
         }
         while let Some(plan) = plans.try_recv()? {
             if plan.status() != Some(PlanStatus::Planned) && list.rejected(plan.part_id) {
-                tracing::warn!(
-                    part = plan.part_id,
-                    status = plan.status,
-                    kind = plan.error_kind,
-                    "part rejected: no plan"
-                );
+                let reason = plan.refusal().map_or("unknown", PlanRefusal::name);
+                // The orientations the landing point can be reached with, when that is the reason.
+                let band: Vec<PhiInterval> = plan
+                    .reach_band()
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|&[min, max]| PhiInterval { min, max })
+                    .collect();
+                if band.is_empty() {
+                    tracing::warn!(
+                        part = plan.part_id,
+                        status = plan.status,
+                        reason,
+                        "part rejected: no plan"
+                    );
+                } else {
+                    tracing::warn!(
+                        part = plan.part_id,
+                        status = plan.status,
+                        reason,
+                        reachable = %describe(&band),
+                        "part rejected: no plan"
+                    );
+                }
             }
         }
         while let Some(o) = outcomes.try_recv()? {

@@ -7,14 +7,12 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::subscriber::HELD_SAMPLES;
-use crate::{stop, BusError, Publisher, Subscriber, Topic, WaitStrategy};
+use crate::{check_cell_name, stop, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
 /// Subscribers a topic admits at once: the cell's own plus at least 4 tools listening in.
 pub const MAX_SUBSCRIBERS: usize = 12;
 /// Nodes (processes, or buses within one process) that may open a topic at once.
 pub const MAX_NODES: usize = 32;
-/// Longest cell name, bytes: keeps iceoryx2's socket paths within the system's limit.
-pub const MAX_CELL_NAME_LEN: usize = 24;
 /// How long a publisher of a lossless topic waits for a full subscriber before that subscriber
 /// misses the sample and [`Publisher::send`] reports [`BusError::Undelivered`].
 pub const DELIVERY_TIMEOUT: Duration = Duration::from_secs(1);
@@ -35,7 +33,7 @@ pub struct Bus {
 }
 
 impl Bus {
-    /// Joins the bus of cell `cell` (1–24 of `A–Z a–z 0–9 -`) as node `node_name` (not empty).
+    /// Joins the bus of cell `cell` (see [`check_cell_name`]) as node `node_name` (not empty).
     ///
     /// The iceoryx2 configuration is built here, so no configuration file is looked up (and no
     /// warning about a missing one is printed). Installs iceoryx2's SIGINT/SIGTERM handler: see
@@ -139,13 +137,7 @@ pub(crate) fn config_for(cell: &str) -> Result<Config, BusError> {
         name: cell.to_owned(),
         why,
     };
-    if cell.is_empty() || cell.len() > MAX_CELL_NAME_LEN {
-        return Err(invalid("needs 1 to 24 characters"));
-    }
-    // No '_': it ends the cell name in the prefix, so no cell's prefix starts another's.
-    if !cell.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-') {
-        return Err(invalid("allowed are A-Z, a-z, 0-9 and '-'"));
-    }
+    check_cell_name(cell).map_err(|e| invalid(e.reason()))?;
     let mut config = Config::default();
     config.global.prefix =
         FileName::new(format!("tc_{cell}_").as_bytes()).map_err(|_| invalid("iceoryx2 refuses it as file prefix"))?;

@@ -58,7 +58,8 @@
 //!
 //! ## Cells
 //!
-//! [`Bus::open`] builds iceoryx2's configuration in code: all files of a cell carry the prefix
+//! A cell's name follows [`check_cell_name`] (shared with the configuration's check). [`Bus::open`]
+//! builds iceoryx2's configuration in code: all files of a cell carry the prefix
 //! `tc_<cell>_`, so two cells on one host are invisible to each other, and the resources of
 //! processes that died are cleaned up automatically; [`remove_cell_files`] removes the little
 //! that remains once every process of a cell has ended. Samples carry the cell clock
@@ -74,9 +75,8 @@ mod stop;
 mod subscriber;
 mod topic;
 pub mod topics;
-mod wait;
 
-pub use bus::{Bus, DELIVERY_TIMEOUT, MAX_CELL_NAME_LEN, MAX_NODES, MAX_SUBSCRIBERS};
+pub use bus::{Bus, DELIVERY_TIMEOUT, MAX_NODES, MAX_SUBSCRIBERS};
 pub use cleanup::remove_cell_files;
 pub use error::BusError;
 pub use inspect::{PortOwner, TopicPeers};
@@ -84,5 +84,5 @@ pub use publisher::Publisher;
 pub use raw::RawSample;
 pub use stop::{request_stop, stop_requested};
 pub use subscriber::Subscriber;
+pub use throwcell_bus_settings::{check_cell_name, CellNameError, WaitStrategy, DEFAULT_SPIN_US, MAX_CELL_NAME_LEN};
 pub use topic::{Delivery, SampleError, Topic};
-pub use wait::{WaitStrategy, DEFAULT_SPIN_US};

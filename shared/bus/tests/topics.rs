@@ -143,7 +143,7 @@ fn control_points_follow_segments() {
 fn a_failed_plan_or_measurement_may_carry_nan() {
     let failed = PlanTrajectory {
         status: PlanStatus::OutOfReach.code(),
-        error_kind: 4,
+        refusal: PlanRefusal::AngleBeyondLimit.code(),
         dt: f64::NAN,
         ..Default::default()
     };
@@ -151,6 +151,11 @@ fn a_failed_plan_or_measurement_may_carry_nan() {
     assert!(failed.control_points().is_none());
     let unknown = PlanTrajectory { status: -1, ..failed };
     assert!(unknown.validate().is_err());
+    let unknown = PlanTrajectory { refusal: 12, ..failed };
+    assert!(matches!(
+        unknown.validate(),
+        Err(SampleError::OutOfRange { field: "refusal", .. })
+    ));
     let outcome = ThrowOutcome {
         status: ThrowStatus::TooFewSamples.code(),
         z: [f64::NAN; 4],

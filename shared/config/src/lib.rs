@@ -3,16 +3,20 @@
 //! One TOML file describes a cell: its arm, its part, gravity and how the planner works. Every
 //! field has a documented default (the paper's cell, see `ops/cell.toml`), unknown fields are
 //! errors, and [`CellConfig::validate`] names the first field that no cell can have.
-//! Parsing takes a string; reading the file is the caller's business.
+//! Parsing takes a string; reading the file is the caller's business (`throwcell-process`
+//! reads it for the services). No I/O here.
+
+mod planner;
+
+pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
 
 use serde::{Deserialize, Serialize};
-use throwcell_bus::WaitStrategy;
+pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};
 use throwcell_control::ServoSettings;
 use throwcell_fit::FitSettings;
 use throwcell_model::{
     Arm, Cell, CellError, FlightModel, IdealFlight, Part, PartShape, ReleaseError, ReleaseFlight, ReleaseParams,
 };
-use throwcell_plan::{PlanError, Planner, PlannerSettings};
 
 /// Why a configuration is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -54,7 +58,8 @@ pub struct CellConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct BusConfig {
     /// Name of the cell: processes of different cells on one host never see each other
-    /// ("throwcell"). The launcher adds its process id so that runs never meet either.
+    /// ("throwcell"); 1 to 24 of `A–Z a–z 0–9 -` (see [`check_cell_name`]). The launcher adds its
+    /// process id so that runs never meet either.
     pub cell: String,
     /// How subscribers wait (`"spin"`, `"block"` or `{ spin_then_block = { spin_us = 100 } }`).
     pub wait: WaitStrategy,
@@ -141,16 +146,6 @@ impl Default for FlightConfig {
 }
 
 impl CellConfig {
-    /// Reads, parses and validates the file at `path`; the built-in configuration without one.
-    /// The error names the file and the field.
-    pub fn load(path: Option<&std::path::Path>) -> Result<Self, String> {
-        let Some(path) = path else {
-            return Ok(CellConfig::default());
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
-        CellConfig::from_toml_str(&text).map_err(|e| format!("config {}: {e}", path.display()))
-    }
-
     /// Parses and validates a TOML document.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
         let config: CellConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
@@ -195,8 +190,8 @@ impl CellConfig {
         })
     }
 
-    /// Checks every field: the cell's parameters and the planner's settings (the `[sim]`
-    /// section is checked by the simulator, which owns its schema).
+    /// Checks every field: the cell's parameters, the bus's cell name and the planner's settings
+    /// (the `[sim]` section is checked by the simulator, which owns its schema).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let cell = self.cell()?;
         let m = &self.part.markers;
@@ -206,27 +201,20 @@ impl CellConfig {
                 why: format!("needs 2 to 4 finite (u, v) positions, got {}", m.len()),
             });
         }
-        let name_ok = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
-        if self.bus.cell.is_empty() || self.bus.cell.len() > 24 || !self.bus.cell.chars().all(name_ok) {
-            return Err(ConfigError::Invalid {
-                field: "bus.cell".into(),
-                why: "1 to 24 letters, digits, - and _".into(),
-            });
-        }
-        let model = self.flight_model(&cell)?;
-        Planner::new(&cell, model.as_ref(), self.planner.clone()).map_err(|e| match e {
-            PlanError::Settings { field, why } => ConfigError::Invalid {
+        check_cell_name(&self.bus.cell).map_err(|e| ConfigError::Invalid {
+            field: "bus.cell".into(),
+            why: e.to_string(),
+        })?;
+        // Builds the flight model, which checks `[release]` against the part.
+        self.flight_model(&cell)?;
+        self.planner.check(&cell).map_err(|e| match e {
+            PlannerSettingsError::Invalid { field, why } => ConfigError::Invalid {
                 field: format!("planner.{field}"),
-                why,
+                why: why.to_string(),
             },
-            PlanError::BrakingTorque { .. } => ConfigError::Invalid {
+            PlannerSettingsError::BrakingTorque { .. } => ConfigError::Invalid {
                 field: "planner.braking_deceleration".into(),
                 why: e.to_string(),
-            },
-            PlanError::Cell(c) => cell_error(c),
-            other => ConfigError::Invalid {
-                field: "planner".into(),
-                why: other.to_string(),
             },
         })?;
         Ok(())
@@ -306,6 +294,18 @@ mod tests {
             matches!(&e, ConfigError::Invalid { field, .. } if field == "part.shape"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn cell_names_follow_the_bus_rule() {
+        assert!(CellConfig::from_toml_str("[bus]\ncell = \"north-2\"\n").is_ok());
+        for bad in ["a_b", "", "a b"] {
+            let e = CellConfig::from_toml_str(&format!("[bus]\ncell = \"{bad}\"\n")).unwrap_err();
+            assert!(
+                matches!(&e, ConfigError::Invalid { field, .. } if field == "bus.cell"),
+                "{bad:?}: {e}"
+            );
+        }
     }
 
     #[test]

@@ -1,7 +1,6 @@
 //! Reference motions: the planned throw with its braking, and minimum-jerk moves.
 
-use throwcell_model::Cell;
-use throwcell_plan::BSpline;
+use throwcell_model::{BSpline, Cell};
 
 /// A plan as the servo executes it: the B-spline before release (eq 12), then braking at a
 /// constant deceleration until the arm is at rest.

@@ -1,6 +1,7 @@
 //! Least-squares ballistic fit of a sequence of poses, robust to outliers.
 
 use crate::pose::Pose;
+use crate::stats::median;
 use nalgebra::{Matrix2, Vector2};
 
 /// Settings of the fit, with their defaults (the `[vision]` section of the cell configuration).
@@ -113,8 +114,8 @@ pub fn fit_flight(samples: &[(f64, Pose)], settings: &FitSettings) -> Result<Fli
                 ((p.x - z[0]).hypot(p.y - z[1]), (phi - z[2]).abs())
             })
             .unzip();
-        let sp = (1.4826 * median(&rp)).max(settings.min_sigma_pos);
-        let sf = (1.4826 * median(&rf)).max(settings.min_sigma_phi);
+        let sp = (1.4826 * median(&rp).unwrap_or(0.0)).max(settings.min_sigma_pos);
+        let sf = (1.4826 * median(&rf).unwrap_or(0.0)).max(settings.min_sigma_phi);
         let next: Vec<bool> = rp
             .iter()
             .zip(&rf)
@@ -127,16 +128,6 @@ pub fn fit_flight(samples: &[(f64, Pose)], settings: &FitSettings) -> Result<Fli
         fit = solve(&usable, &phis, &keep, t0, settings)?;
     }
     Ok(fit)
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
-    if s.is_empty() {
-        0.0
-    } else {
-        s[s.len() / 2]
-    }
 }
 
 /// Least squares on the kept samples: each of x, y + ½ g s², φ is a line a + b s.

@@ -13,7 +13,9 @@
 mod ballistic;
 mod flight;
 mod pose;
+mod stats;
 
 pub use ballistic::{fit_flight, FitError, FitSettings, FlightFit};
 pub use flight::{Flight, Measurement};
 pub use pose::{pose, Pose};
+pub use stats::median;

@@ -14,8 +14,8 @@
 
 use crate::cell::Cell;
 use crate::flight::{FlightModel, FlightParams, IdealFlight};
-use crate::inverse::InverseOptions;
 use crate::parallel;
+use crate::search::SearchOptions;
 use nalgebra::{Matrix3, Vector3, Vector4};
 use std::f64::consts::FRAC_PI_2;
 
@@ -44,7 +44,7 @@ pub fn trace(
     cell: &Cell,
     at: &LandingPoint,
     speed_max: f64,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Vec<Branch> {
     let n = opts.speed_seeds.max(4);
     let speeds: Vec<f64> = (0..n).map(|k| speed_max * (k as f64 + 1.0) / n as f64).collect();
@@ -94,7 +94,7 @@ fn extend(
     mut step: f64,
     lowest: f64,
     speed_max: f64,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) {
     let (max_step, min_step) = (step.abs(), 1e-4 * step.abs());
     while step.abs() > min_step {
@@ -128,7 +128,7 @@ pub fn point_near(
     at: &LandingPoint,
     theta_dot: f64,
     near: &FlightParams,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Option<CurvePoint> {
     solve(model, cell, at, FlightParams { theta_dot, ..*near }, opts)
 }
@@ -139,7 +139,7 @@ fn points_at(
     cell: &Cell,
     at: &LandingPoint,
     theta_dot: f64,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Vec<CurvePoint> {
     let mut found: Vec<CurvePoint> = Vec::new();
     for seed in ideal_seeds(cell, at, theta_dot, opts) {
@@ -155,7 +155,7 @@ fn points_at(
 
 /// Release states of the ideal flight at `theta_dot` reaching the landing point: for each θ_t
 /// of a scan, x and ẏ give t_f (a quadratic) and l_t, which seed Newton on the ideal flight.
-fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &InverseOptions) -> Vec<FlightParams> {
+fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &SearchOptions) -> Vec<FlightParams> {
     let (d, g) = (cell.part.d, cell.gravity);
     // For one θ_t: the (l_t, t_f) pair of each root of the quadratic.
     let candidates = |theta: f64| -> [Option<(f64, f64)>; 2] {
@@ -217,7 +217,7 @@ fn solve(
     cell: &Cell,
     at: &LandingPoint,
     seed: FlightParams,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Option<CurvePoint> {
     let ideal = IdealFlight::new(cell);
     let target = Vector3::new(at.x, at.y, at.y_dot);

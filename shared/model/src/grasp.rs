@@ -96,6 +96,22 @@ pub fn separation_force(cell: &Cell, theta: f64, theta_dot: f64, theta_ddot: f64
     p.mass * (r * theta_ddot - p.d * theta_dot * theta_dot + cell.gravity * theta.cos())
 }
 
+/// Torque that braking at `deceleration` (rad/s²) after release needs in the worst case, N·m: the part still on the
+/// arm at the plate's end, gravity of arm and part at their largest.
+pub fn braking_torque_needed(cell: &Cell, deceleration: f64) -> f64 {
+    let p = &cell.part;
+    let r = cell.radius_max();
+    let inertia = cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d);
+    let gravity = (cell.arm.mass * cell.arm.com_offset.abs() + p.mass * r.hypot(p.d)) * cell.gravity;
+    inertia * deceleration + gravity
+}
+
+/// The hardest braking within `fraction` of τ_max, rad/s².
+pub fn hardest_braking(cell: &Cell, fraction: f64) -> f64 {
+    let gravity = braking_torque_needed(cell, 0.0);
+    (fraction * cell.arm.tau_max - gravity) / (braking_torque_needed(cell, 1.0) - gravity)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,44 +11,10 @@
 use crate::cell::Cell;
 use crate::curve::{self, Branch, CurvePoint, LandingPoint};
 use crate::flight::{FlightModel, FlightParams, Goal};
-use crate::reach::{self, PhiInterval};
-use std::f64::consts::{FRAC_PI_2, TAU};
-
-/// How hard to search.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InverseOptions {
-    /// Scan points over θ_t across (−π/2, π/2) for the ideal seeds of each θ̇_t.
-    pub theta_seeds: usize,
-    /// Grid points of θ̇_t along the landing curve, up to θ̇_max.
-    pub speed_seeds: usize,
-    /// How far beyond θ̇_max to look for the diagnosis of an unreachable goal.
-    pub speed_search_factor: f64,
-    /// Extra turns k of φ tried in each sense.
-    pub max_turns: i32,
-    /// Longest flight considered, s.
-    pub flight_time_max: f64,
-    /// Newton iterations per seed.
-    pub max_iter: usize,
-    /// Residual at which Newton stops, in m, rad and m/s.
-    pub tolerance: f64,
-    /// Threads tracing the landing curve, 0 for one per core. The result does not depend on it.
-    pub threads: usize,
-}
-
-impl Default for InverseOptions {
-    fn default() -> Self {
-        InverseOptions {
-            theta_seeds: 48,
-            speed_seeds: 40,
-            speed_search_factor: 3.0,
-            max_turns: 2,
-            flight_time_max: 3.0,
-            max_iter: 30,
-            tolerance: 1e-10,
-            threads: 0,
-        }
-    }
-}
+use crate::limits::{violation, ReachError};
+use crate::reach;
+use crate::search::SearchOptions;
+use std::f64::consts::TAU;
 
 /// One release state that reaches the goal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,56 +45,6 @@ impl ReleaseSolution {
     }
 }
 
-/// Why no admissible release state reaches a goal.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ReachError {
-    /// A goal coordinate is NaN or infinite.
-    #[error("goal {field} is not a finite number")]
-    NonFiniteGoal { field: &'static str },
-    /// The nearest solution needs the part farther out than the plate allows.
-    #[error("the goal needs a throwing radius of {needed:.3} m, beyond the arm's {max:.3} m")]
-    RadiusBeyondArm { needed: f64, max: f64 },
-    /// The nearest solution needs the part closer to the pivot than the plate allows.
-    #[error("the goal needs a throwing radius of {needed:.3} m, inside the smallest {min:.3} m")]
-    RadiusInsideHub { needed: f64, min: f64 },
-    /// The nearest solution needs a release speed beyond θ̇_max.
-    #[error("the goal needs a release speed of {needed:.2} rad/s, beyond θ̇_max = {max:.2} rad/s")]
-    SpeedBeyondLimit { needed: f64, max: f64 },
-    /// The nearest solution needs a release angle outside the joint's range.
-    #[error("the goal needs a release angle of {needed:.3} rad, outside [{min:.3}, {max:.3}] rad")]
-    AngleBeyondLimit { needed: f64, min: f64, max: f64 },
-    /// No ballistic flight from the arm reaches it at all.
-    #[error("no release from the arm at any speed or radius reaches this goal")]
-    NoFlight,
-    /// The landing point is reachable, but not with this orientation.
-    #[error(
-        "φ {phi_deg:.0}° is out of reach at ({x}, {y}, ẏ {y_dot}): this cell reaches {}",
-        reach::describe(intervals)
-    )]
-    OrientationOutOfReach {
-        phi_deg: f64,
-        x: f64,
-        y: f64,
-        y_dot: f64,
-        intervals: Vec<PhiInterval>,
-    },
-}
-
-impl ReachError {
-    /// A stable machine-readable name.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            ReachError::NonFiniteGoal { .. } => "non_finite_goal",
-            ReachError::RadiusBeyondArm { .. } => "radius_beyond_arm",
-            ReachError::RadiusInsideHub { .. } => "radius_inside_hub",
-            ReachError::SpeedBeyondLimit { .. } => "speed_beyond_limit",
-            ReachError::AngleBeyondLimit { .. } => "angle_beyond_limit",
-            ReachError::NoFlight => "no_flight",
-            ReachError::OrientationOutOfReach { .. } => "orientation_out_of_reach",
-        }
-    }
-}
-
 /// Every admissible release state reaching `goal` under `model`, those whose outcome turns
 /// with the command first, or why there is none. Admissible: the part sits on the plate
 /// (radius within [`Cell::radius_min`], [`Cell::radius_max`]), θ_min < θ_t < θ_max,
@@ -137,7 +53,7 @@ pub fn release_states(
     model: &dyn FlightModel,
     cell: &Cell,
     goal: &Goal,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Result<Vec<ReleaseSolution>, ReachError> {
     for (field, v) in [("x", goal.x), ("y", goal.y), ("phi", goal.phi), ("y_dot", goal.y_dot)] {
         if !v.is_finite() {
@@ -196,7 +112,7 @@ fn crossings(
     at: &LandingPoint,
     phi: f64,
     branches: &[Branch],
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Vec<ReleaseSolution> {
     let tol = model.resolution()[2].max(opts.tolerance);
     let mut found = Vec::new();
@@ -246,7 +162,7 @@ fn refine(
     q: CurvePoint,
     target: f64,
     tol: f64,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Option<CurvePoint> {
     let (mut a, mut b) = (p, q);
     let (mut fa, mut fb) = (p.phi - target, q.phi - target);
@@ -288,46 +204,6 @@ fn refine(
     None
 }
 
-/// The largest relative excess of any limit, with the error naming it; `None` if admissible.
-pub(crate) fn violation(cell: &Cell, u: &FlightParams) -> Option<(f64, ReachError)> {
-    let a = &cell.arm;
-    let (r_min, r_max) = (cell.radius_min(), cell.radius_max());
-    let mut worst: Option<(f64, ReachError)> = None;
-    let mut consider = |excess: f64, e: ReachError| {
-        if excess > 0.0 && worst.as_ref().is_none_or(|w| excess > w.0) {
-            worst = Some((excess, e));
-        }
-    };
-    consider(
-        (u.radius - r_max) / r_max,
-        ReachError::RadiusBeyondArm {
-            needed: u.radius,
-            max: r_max,
-        },
-    );
-    consider(
-        (r_min - u.radius) / r_max,
-        ReachError::RadiusInsideHub {
-            needed: u.radius,
-            min: r_min,
-        },
-    );
-    consider(
-        (u.theta_dot - a.theta_dot_max) / a.theta_dot_max,
-        ReachError::SpeedBeyondLimit {
-            needed: u.theta_dot,
-            max: a.theta_dot_max,
-        },
-    );
-    let angle = ReachError::AngleBeyondLimit {
-        needed: u.theta,
-        min: a.theta_min,
-        max: a.theta_max,
-    };
-    consider((u.theta - a.theta_max).max(a.theta_min - u.theta) / FRAC_PI_2, angle);
-    worst
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -349,7 +225,7 @@ mod tests {
             phi: 150f64.to_radians(),
             y_dot: 0.0,
         };
-        let sols = release_states(&m, &c, &goal, &InverseOptions::default()).unwrap();
+        let sols = release_states(&m, &c, &goal, &SearchOptions::default()).unwrap();
         let best = sols
             .iter()
             .min_by(|a, b| (a.u.theta_dot - 9.28).abs().total_cmp(&(b.u.theta_dot - 9.28).abs()))
@@ -369,7 +245,7 @@ mod tests {
             phi: 1.0,
             y_dot: 0.0,
         };
-        match release_states(&m, &c, &goal, &InverseOptions::default()) {
+        match release_states(&m, &c, &goal, &SearchOptions::default()) {
             Err(ReachError::SpeedBeyondLimit { needed, max }) => assert!(needed > max),
             Err(ReachError::RadiusBeyondArm { needed, max }) => assert!(needed > max),
             other => panic!("expected the speed or the radius limit, got {other:?}"),
@@ -385,7 +261,7 @@ mod tests {
             phi: 0.3,
             y_dot: -1.0,
         };
-        let e = release_states(&m, &c, &goal, &InverseOptions::default()).unwrap_err();
+        let e = release_states(&m, &c, &goal, &SearchOptions::default()).unwrap_err();
         assert_ne!(e.kind(), "no_flight", "{e}");
         assert!(!e.to_string().is_empty());
     }
@@ -400,7 +276,7 @@ mod tests {
             y_dot: 0.0,
         };
         assert_eq!(
-            release_states(&m, &c, &goal, &InverseOptions::default()),
+            release_states(&m, &c, &goal, &SearchOptions::default()),
             Err(ReachError::NonFiniteGoal { field: "y" })
         );
     }
@@ -422,7 +298,7 @@ mod tests {
         ] {
             let u = FlightParams::from_vector(&nalgebra::Vector4::from(u));
             let z = m.value(&u);
-            let sols = release_states(&m, &c, &Goal::from_vector(&z), &InverseOptions::default()).unwrap();
+            let sols = release_states(&m, &c, &Goal::from_vector(&z), &SearchOptions::default()).unwrap();
             for s in &sols {
                 let zs = m.value(&s.u);
                 let dphi = (zs[2] - z[2]) / TAU;
@@ -448,7 +324,7 @@ mod tests {
             let u = FlightParams { theta, theta_dot, radius, flight_time: t };
             let z = m.predict(&u).z;
             let goal = Goal::from_vector(&z);
-            let sols = release_states(&m, &c, &goal, &InverseOptions::default()).unwrap();
+            let sols = release_states(&m, &c, &goal, &SearchOptions::default()).unwrap();
             for s in &sols {
                 let zs = m.predict(&s.u).z;
                 prop_assert!((zs[0] - z[0]).abs() < 1e-8 && (zs[1] - z[1]).abs() < 1e-8 && (zs[3] - z[3]).abs() < 1e-8);

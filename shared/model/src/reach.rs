@@ -6,42 +6,16 @@
 use crate::cell::Cell;
 use crate::curve::{self, Branch, CurvePoint, LandingPoint};
 use crate::flight::FlightModel;
-use crate::inverse::{violation, InverseOptions};
-use std::f64::consts::{PI, TAU};
-
-/// An interval of arrival orientation, rad; `min` in [−π, π), `max` ≥ `min`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PhiInterval {
-    pub min: f64,
-    pub max: f64,
-}
-
-impl PhiInterval {
-    /// Does it contain `phi` (modulo 2π)?
-    pub fn contains(&self, phi: f64) -> bool {
-        let k = ((self.min - phi) / TAU).ceil();
-        phi + k * TAU <= self.max
-    }
-}
-
-/// "31°–86°" or "31°–86° and 120°–130°"; "no orientation" when empty.
-pub fn describe(intervals: &[PhiInterval]) -> String {
-    if intervals.is_empty() {
-        return "no orientation".into();
-    }
-    intervals
-        .iter()
-        .map(|i| format!("{:.0}°–{:.0}°", i.min.to_degrees(), i.max.to_degrees()))
-        .collect::<Vec<_>>()
-        .join(" and ")
-}
+use crate::limits::violation;
+use crate::orientation::{merge, normalise, PhiInterval};
+use crate::search::SearchOptions;
 
 /// The orientations `model` can land the part with at `at`, within every limit of `cell`.
 pub fn reachable_orientations(
     model: &dyn FlightModel,
     cell: &Cell,
     at: &LandingPoint,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Vec<PhiInterval> {
     let branches = curve::trace(model, cell, at, cell.arm.theta_dot_max, opts);
     intervals(model, cell, at, &branches, opts)
@@ -53,7 +27,7 @@ pub(crate) fn intervals(
     cell: &Cell,
     at: &LandingPoint,
     branches: &[Branch],
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Vec<PhiInterval> {
     let ok = |p: &CurvePoint| violation(cell, &p.u).is_none();
     let mut raw = Vec::new();
@@ -90,7 +64,7 @@ fn boundary(
     at: &LandingPoint,
     inside: &CurvePoint,
     outside: &CurvePoint,
-    opts: &InverseOptions,
+    opts: &SearchOptions,
 ) -> Option<f64> {
     let (mut a, mut b) = (*inside, *outside);
     for _ in 0..8 {
@@ -103,48 +77,4 @@ fn boundary(
         }
     }
     Some(a.phi)
-}
-
-fn normalise(lo: f64, hi: f64) -> PhiInterval {
-    if hi - lo >= TAU {
-        return PhiInterval { min: -PI, max: PI };
-    }
-    let shift = TAU * ((lo + PI) / TAU).floor();
-    PhiInterval {
-        min: lo - shift,
-        max: hi - shift,
-    }
-}
-
-/// The union of intervals, sorted and merged where they overlap.
-pub fn merge(mut v: Vec<PhiInterval>) -> Vec<PhiInterval> {
-    v.sort_by(|a, b| a.min.total_cmp(&b.min));
-    let mut out: Vec<PhiInterval> = Vec::new();
-    for i in v {
-        match out.last_mut() {
-            Some(last) if i.min <= last.max => last.max = last.max.max(i.max),
-            _ => out.push(i),
-        }
-    }
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn intervals_merge_and_wrap() {
-        let m = merge(vec![
-            normalise(0.1, 0.5),
-            normalise(0.4, 0.9),
-            normalise(TAU + 2.0, TAU + 2.5),
-        ]);
-        assert_eq!(m.len(), 2);
-        assert!((m[0].min - 0.1).abs() < 1e-12 && (m[0].max - 0.9).abs() < 1e-12);
-        assert!((m[1].min - 2.0).abs() < 1e-12);
-        assert!(m[1].contains(2.2 - TAU) && !m[1].contains(1.0));
-        assert_eq!(normalise(0.0, 7.0), PhiInterval { min: -PI, max: PI });
-        assert_eq!(describe(&m[..1]), "6°–52°");
-    }
 }

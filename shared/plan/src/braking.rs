@@ -10,7 +10,8 @@
 //! ([`candidates`]) and takes the first whose release reaches the goal.
 
 use serde::Serialize;
-use throwcell_model::{grasp, Cell};
+use throwcell_model::grasp::{self, hardest_braking};
+use throwcell_model::Cell;
 
 /// The braking phase of a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -27,26 +28,10 @@ pub struct Braking {
     pub separation_force: f64,
 }
 
-/// Torque that braking at `deceleration` needs in the worst case, N·m: the part still on the
-/// arm at the plate's end, gravity of arm and part at their largest.
-pub fn torque_needed(cell: &Cell, deceleration: f64) -> f64 {
-    let p = &cell.part;
-    let r = cell.radius_max();
-    let inertia = cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d);
-    let gravity = (cell.arm.mass * cell.arm.com_offset.abs() + p.mass * r.hypot(p.d)) * cell.gravity;
-    inertia * deceleration + gravity
-}
-
-/// The hardest braking within `fraction` of τ_max, rad/s².
-pub fn hardest(cell: &Cell, fraction: f64) -> f64 {
-    let gravity = torque_needed(cell, 0.0);
-    (fraction * cell.arm.tau_max - gravity) / (torque_needed(cell, 1.0) - gravity)
-}
-
 /// The decelerations a plan may brake at, in the order they are tried: `preferred` first,
 /// then `steps` values from the hardest within `fraction` of τ_max down to `softest`.
 pub fn candidates(cell: &Cell, preferred: f64, softest: f64, fraction: f64, steps: usize) -> Vec<f64> {
-    let hardest = hardest(cell, fraction);
+    let hardest = hardest_braking(cell, fraction);
     let mut v = vec![preferred];
     for k in 0..steps {
         let b = if steps == 1 {

@@ -19,7 +19,6 @@
 //! crossbeam scoped threads; the answer depends on the seed, never on the thread count.
 
 pub mod braking;
-pub mod bspline;
 mod error;
 pub mod margins;
 mod planner;
@@ -30,9 +29,10 @@ mod start;
 pub mod substitute;
 
 pub use braking::Braking;
-pub use bspline::BSpline;
 pub use error::PlanError;
 pub use margins::Margins;
 pub use planner::{Plan, Planner};
-pub use settings::{Objective, PlannerSettings};
+pub use settings::{Objective, PlannerSettings, SolverSettings};
 pub use sqp::SqpSettings;
+/// The trajectory's B-spline (eq 12) lives in the model, which the servo shares.
+pub use throwcell_model::bspline::{self, BSpline};

@@ -6,11 +6,12 @@ use crate::bspline::BSpline;
 use crate::error::PlanError;
 use crate::margins::{dense_margins, Margins};
 use crate::problem::ThrowNlp;
-use crate::settings::PlannerSettings;
+use crate::settings::{PlannerSettings, SolverSettings};
 use crate::sqp::{self, SqpStatus};
 use crate::start::{initial_guess, rng_for};
 use crate::substitute::Substituted;
 use nalgebra::Vector4;
+use throwcell_config::PlannerSettingsError;
 use throwcell_model::{
     parallel, reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
     ReachError, ReleaseSolution,
@@ -84,76 +85,71 @@ pub struct Planner<'a> {
     cell: &'a Cell,
     model: &'a dyn FlightModel,
     settings: PlannerSettings,
+    solver: SolverSettings,
 }
 
 impl<'a> Planner<'a> {
-    /// Checks the cell and the settings.
+    /// Checks the cell and the settings; the solvers work as [`SolverSettings::default`].
     pub fn new(cell: &'a Cell, model: &'a dyn FlightModel, settings: PlannerSettings) -> Result<Self, PlanError> {
+        Planner::with_solver(cell, model, settings, SolverSettings::default())
+    }
+
+    /// Checks the cell and the settings ([`PlannerSettings::check`], and that the flight model
+    /// brakes as the settings say); the solvers work as `solver` says.
+    pub fn with_solver(
+        cell: &'a Cell,
+        model: &'a dyn FlightModel,
+        settings: PlannerSettings,
+        solver: SolverSettings,
+    ) -> Result<Self, PlanError> {
         cell.validate()?;
-        let bad = |field, why: &str| {
-            Err(PlanError::Settings {
+        settings.check(cell).map_err(|e| match e {
+            PlannerSettingsError::Invalid { field, why } => PlanError::Settings {
                 field,
                 why: why.to_string(),
-            })
-        };
-        let s = &settings;
-        if s.segments < 2 {
-            return bad("segments", "needs at least 2 segments");
-        }
-        if !(s.dt_max.is_finite() && s.dt_min.is_finite() && 0.0 < s.dt_min && s.dt_min < s.dt_max) {
-            return bad("dt_max", "needs 0 < dt_min < dt_max");
-        }
-        if s.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || s.weights.iter().all(|w| *w == 0.0) {
-            return bad("weights", "must be finite, non-negative and not all zero");
-        }
-        if s.starts == 0 {
-            return bad("starts", "needs at least one start");
-        }
-        if !(s.braking_deceleration.is_finite() && s.braking_deceleration > 0.0) {
-            return bad("braking_deceleration", "must be a positive number");
-        }
-        if let Some(b) = model.braking() {
-            if b != s.braking_deceleration {
-                return bad(
-                    "braking_deceleration",
-                    "differs from the braking the flight model assumes",
-                );
-            }
-        }
-        if !(s.braking_min.is_finite() && s.braking_min > 0.0) {
-            return bad("braking_min", "must be a positive number");
-        }
-        if !(s.braking_torque_fraction > 0.0 && s.braking_torque_fraction <= 1.0) {
-            return bad("braking_torque_fraction", "must be in (0, 1]");
-        }
-        if s.braking_steps > 0 && s.braking_min > crate::braking::hardest(cell, s.braking_torque_fraction) {
-            return bad("braking_min", "exceeds the hardest braking the torque limit allows");
-        }
-        let needed = crate::braking::torque_needed(cell, s.braking_deceleration);
-        if needed > cell.arm.tau_max {
-            return Err(PlanError::BrakingTorque {
-                deceleration: s.braking_deceleration,
+            },
+            PlannerSettingsError::BrakingTorque {
+                deceleration,
                 needed,
-                max: cell.arm.tau_max,
+                max,
+            } => PlanError::BrakingTorque {
+                deceleration,
+                needed,
+                max,
+            },
+        })?;
+        if model.braking().is_some_and(|b| b != settings.braking_deceleration) {
+            return Err(PlanError::Settings {
+                field: "braking_deceleration",
+                why: "differs from the braking the flight model assumes".to_string(),
             });
         }
-        Ok(Planner { cell, model, settings })
+        Ok(Planner {
+            cell,
+            model,
+            settings,
+            solver,
+        })
     }
 
     pub fn settings(&self) -> &PlannerSettings {
         &self.settings
     }
 
-    /// The admissible release states for a goal (the branches the starts are spread over).
-    pub fn release_states(&self, goal: &Goal) -> Result<Vec<ReleaseSolution>, PlanError> {
-        Ok(release_states(self.model, self.cell, goal, &self.inverse_options())?)
+    pub fn solver(&self) -> &SolverSettings {
+        &self.solver
     }
 
-    /// The inverse's options, on the planner's threads.
-    fn inverse_options(&self) -> throwcell_model::InverseOptions {
-        throwcell_model::InverseOptions {
+    /// The admissible release states for a goal (the branches the starts are spread over).
+    pub fn release_states(&self, goal: &Goal) -> Result<Vec<ReleaseSolution>, PlanError> {
+        Ok(release_states(self.model, self.cell, goal, &self.search_options())?)
+    }
+
+    /// The search options, on the planner's threads.
+    fn search_options(&self) -> throwcell_model::SearchOptions {
+        throwcell_model::SearchOptions {
             threads: self.settings.threads,
-            ..self.settings.inverse
+            ..self.solver.search
         }
     }
 
@@ -194,11 +190,11 @@ impl<'a> Planner<'a> {
                     m.as_deref().unwrap_or(self.model),
                     self.cell,
                     at,
-                    &self.inverse_options(),
+                    &self.search_options(),
                 )
             })
             .collect();
-        throwcell_model::reach::merge(all)
+        throwcell_model::orientation::merge(all)
     }
 
     /// Plans a throw to `goal`: at the first braking whose release reaches it, on the release
@@ -207,7 +203,7 @@ impl<'a> Planner<'a> {
         let mut bands = Vec::new();
         for (deceleration, owned) in self.brakings() {
             let model = owned.as_deref().unwrap_or(self.model);
-            match release_states(model, self.cell, goal, &self.inverse_options()) {
+            match release_states(model, self.cell, goal, &self.search_options()) {
                 Ok(branches) => {
                     let settings = PlannerSettings {
                         braking_deceleration: deceleration,
@@ -226,7 +222,7 @@ impl<'a> Planner<'a> {
             x: goal.x,
             y: goal.y,
             y_dot: goal.y_dot,
-            intervals: throwcell_model::reach::merge(bands),
+            intervals: throwcell_model::orientation::merge(bands),
         }
         .into())
     }
@@ -269,13 +265,13 @@ impl<'a> Planner<'a> {
         let l = nlp.layout;
         // Polish the winner; keep the coarse point should polishing fail to stay feasible.
         let reduced = Substituted::new(nlp, nlp.substitutions());
-        let polished = sqp::solve(&reduced, &reduced.reduce(&nlp.rescale(&best.x)), &s.polish)?;
+        let polished = sqp::solve(&reduced, &reduced.reduce(&nlp.rescale(&best.x)), &self.solver.polish)?;
         let mut sqp_iterations: usize = outcomes.iter().map(|o| o.iterations).sum();
         let mut qp_iterations: u64 = outcomes.iter().map(|o| u64::from(o.qp_iterations)).sum();
         sqp_iterations += polished.iterations;
         qp_iterations += u64::from(polished.qp_iterations);
         let polished_x = nlp.unscale(&reduced.expand(&polished.x));
-        let x = if polished.max_violation <= 10.0 * s.polish.tol_feas
+        let x = if polished.max_violation <= 10.0 * self.solver.polish.tol_feas
             && nlp.objective_value(&polished_x) >= best.objective
         {
             &polished_x
@@ -356,9 +352,9 @@ impl<'a> Planner<'a> {
         let mut rng = rng_for(self.settings.seed, k);
         let x0 = initial_guess(&nlp.layout, self.cell, &self.settings, &branches[branch], &mut rng);
         let reduced = Substituted::new(nlp, nlp.substitutions());
-        let result = sqp::solve(&reduced, &reduced.reduce(&nlp.rescale(&x0)), &self.settings.sqp)?;
+        let result = sqp::solve(&reduced, &reduced.reduce(&nlp.rescale(&x0)), &self.solver.sqp)?;
         let x = nlp.unscale(&reduced.expand(&result.x));
-        let feasible = result.max_violation <= 10.0 * self.settings.sqp.tol_feas;
+        let feasible = result.max_violation <= 10.0 * self.solver.sqp.tol_feas;
         Ok(StartOutcome {
             branch,
             status: result.status,

@@ -8,14 +8,13 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use throwcell_model::{Cell, ReleaseSolution};
 
-/// The generator of start `index`: depends only on the seed and the index, never on which
-/// thread runs the start, so the planner's answer does not depend on the thread count.
+/// The generator of start `index`: the seed's ChaCha8 key, stream `index`. It depends only on
+/// the seed and the index, never on which thread runs the start, so the planner's answer does
+/// not depend on the thread count; distinct streams of one key are independent sequences.
 pub fn rng_for(seed: u64, index: usize) -> ChaCha8Rng {
-    // SplitMix64 of (seed, index), so neighbouring indices get unrelated streams.
-    let mut z = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ChaCha8Rng::seed_from_u64(z ^ (z >> 31))
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    rng
 }
 
 /// Fraction of the guess's knot slack its margins start at.
@@ -68,4 +67,19 @@ pub fn initial_guess(
         x[layout.s()] = 0.0;
     }
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    #[test]
+    fn each_start_has_its_own_reproducible_stream() {
+        let draw = |seed, k| rng_for(seed, k).next_u64();
+        assert_eq!(draw(7, 3), draw(7, 3));
+        assert_ne!(draw(7, 3), draw(7, 4));
+        assert_ne!(draw(7, 3), draw(8, 3));
+        assert_eq!(rng_for(7, 3).get_stream(), 3);
+    }
 }

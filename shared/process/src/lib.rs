@@ -5,9 +5,9 @@
 //! configuration ([`CommonArgs::start`]). Bad input ends the process with exit code 2 and a
 //! message naming the file and the field.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use throwcell_config::CellConfig;
+use throwcell_config::{check_cell_name, CellConfig};
 
 /// Exit code of a process given bad input (arguments, configuration).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -39,17 +39,30 @@ impl CommonArgs {
             eprintln!("throwcell-{process}: {e}");
             return Err(ExitCode::from(EXIT_BAD_INPUT));
         }
-        match CellConfig::load(self.config.as_deref()) {
-            Ok(config) => {
-                let cell = self.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
-                Ok(Started { config, cell })
-            }
+        let config = match load_config(self.config.as_deref()) {
+            Ok(config) => config,
             Err(message) => {
                 tracing::error!(%message, "bad configuration");
-                Err(ExitCode::from(EXIT_BAD_INPUT))
+                return Err(ExitCode::from(EXIT_BAD_INPUT));
             }
+        };
+        let cell = self.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
+        if let Err(e) = check_cell_name(&cell) {
+            tracing::error!(cell, error = %e, "bad --cell");
+            return Err(ExitCode::from(EXIT_BAD_INPUT));
         }
+        Ok(Started { config, cell })
     }
+}
+
+/// Reads, parses and validates the configuration file at `path`; the built-in configuration
+/// without one. The message names the file and the field.
+pub fn load_config(path: Option<&Path>) -> Result<CellConfig, String> {
+    let Some(path) = path else {
+        return Ok(CellConfig::default());
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
+    CellConfig::from_toml_str(&text).map_err(|e| format!("config {}: {e}", path.display()))
 }
 
 /// Ends a process whose work returned `result`: 0, or 1 with the error logged.

@@ -19,7 +19,9 @@ pub use camera::{CameraMarkers, MAX_MARKERS};
 pub use conveyor::ConveyorPart;
 pub use landing::CellLanding;
 pub use outcome::{ThrowOutcome, ThrowStatus};
-pub use plan::{PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_SEGMENTS};
+pub use plan::{
+    PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_REACH_INTERVALS, MAX_SEGMENTS,
+};
 pub use status::{CellStatus, ProcessState, PROCESS_NAME_LEN};
 pub use throw::{ArmLoad, ThrowStarted};
 

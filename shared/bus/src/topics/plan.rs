@@ -11,6 +11,8 @@ pub const MAX_CONTROL_POINTS: usize = 32;
 /// Spline segments n a trajectory sample can carry: a cubic B-spline over n segments has n + 3
 /// control points.
 pub const MAX_SEGMENTS: usize = MAX_CONTROL_POINTS - 3;
+/// Intervals of the reachable band a refusal for orientation can carry.
+pub const MAX_REACH_INTERVALS: usize = 8;
 
 /// A goal to plan a throw for. Topic `plan/request`, never dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
@@ -22,11 +24,9 @@ pub struct PlanRequest {
     pub part_id: u64,
     /// Goal z_d = (x m, y m, φ rad, ẏ m/s).
     pub goal: [f64; 4],
-    /// Cell time at which the part shall be at the goal, ns.
-    pub goal_time_ns: u64,
 }
 
-const _: () = assert!(size_of::<PlanRequest>() == 72);
+const _: () = assert!(size_of::<PlanRequest>() == 64);
 topic!(PlanRequest, "plan/request", Delivery::Lossless);
 
 impl PlanRequest {
@@ -45,7 +45,7 @@ pub enum PlanStatus {
     Internal = 1,
     /// The request was invalid.
     BadInput = 2,
-    /// The goal is out of reach; `error_kind` names the limit.
+    /// The goal is out of reach; the sample's [`PlanRefusal`] says why.
     OutOfReach = 3,
 }
 
@@ -67,6 +67,102 @@ impl PlanStatus {
     }
 }
 
+/// Why the planner made no plan: the wire code of `PlanTrajectory::refusal`. Codes 1–8 are
+/// the planner's limits and failures as numbered since the first release.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum PlanRefusal {
+    /// No refusal: the trajectory was planned.
+    None = 0,
+    /// The nearest release needs the part farther out than the plate allows.
+    RadiusBeyondArm = 1,
+    /// The nearest release needs the part closer to the pivot than the plate allows.
+    RadiusInsideHub = 2,
+    /// The nearest release needs a release speed beyond θ̇_max.
+    SpeedBeyondLimit = 3,
+    /// The nearest release needs a release angle outside the joint's range.
+    AngleBeyondLimit = 4,
+    /// No ballistic flight from the arm reaches the goal at all.
+    NoFlight = 5,
+    /// Release states exist, but no trajectory meets every grasp and arm constraint.
+    NoFeasiblePlan = 6,
+    /// The braking after release would not make the part leave the arm.
+    NoSeparation = 7,
+    /// A goal coordinate is NaN or infinite.
+    NonFiniteGoal = 8,
+    /// The landing point is reachable, but not with the goal's orientation: the sample's
+    /// reachable band ([`PlanTrajectory::reach`]) lists the orientations that are.
+    OrientationOutOfReach = 9,
+    /// The request sample failed its check ([`Topic::validate`](crate::Topic::validate)).
+    InvalidRequest = 10,
+    /// The planner failed internally (its solver could not be set up, or its own settings are
+    /// unusable).
+    Internal = 11,
+}
+
+impl PlanRefusal {
+    /// The refusal for its wire code, `None` for an unknown code.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        Some(match code {
+            0 => PlanRefusal::None,
+            1 => PlanRefusal::RadiusBeyondArm,
+            2 => PlanRefusal::RadiusInsideHub,
+            3 => PlanRefusal::SpeedBeyondLimit,
+            4 => PlanRefusal::AngleBeyondLimit,
+            5 => PlanRefusal::NoFlight,
+            6 => PlanRefusal::NoFeasiblePlan,
+            7 => PlanRefusal::NoSeparation,
+            8 => PlanRefusal::NonFiniteGoal,
+            9 => PlanRefusal::OrientationOutOfReach,
+            10 => PlanRefusal::InvalidRequest,
+            11 => PlanRefusal::Internal,
+            _ => return None,
+        })
+    }
+
+    /// The wire code.
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// The status a plan refused for this reason carries: the limits of the cell are
+    /// [`PlanStatus::OutOfReach`], a bad goal or request [`PlanStatus::BadInput`].
+    pub const fn status(self) -> PlanStatus {
+        match self {
+            PlanRefusal::None => PlanStatus::Planned,
+            PlanRefusal::RadiusBeyondArm
+            | PlanRefusal::RadiusInsideHub
+            | PlanRefusal::SpeedBeyondLimit
+            | PlanRefusal::AngleBeyondLimit
+            | PlanRefusal::NoFlight
+            | PlanRefusal::NoFeasiblePlan
+            | PlanRefusal::NoSeparation
+            | PlanRefusal::OrientationOutOfReach => PlanStatus::OutOfReach,
+            PlanRefusal::NonFiniteGoal | PlanRefusal::InvalidRequest => PlanStatus::BadInput,
+            PlanRefusal::Internal => PlanStatus::Internal,
+        }
+    }
+
+    /// A stable machine-readable name, e.g. `orientation_out_of_reach` (the planner's error
+    /// kinds).
+    pub const fn name(self) -> &'static str {
+        match self {
+            PlanRefusal::None => "none",
+            PlanRefusal::RadiusBeyondArm => "radius_beyond_arm",
+            PlanRefusal::RadiusInsideHub => "radius_inside_hub",
+            PlanRefusal::SpeedBeyondLimit => "speed_beyond_limit",
+            PlanRefusal::AngleBeyondLimit => "angle_beyond_limit",
+            PlanRefusal::NoFlight => "no_flight",
+            PlanRefusal::NoFeasiblePlan => "no_feasible_plan",
+            PlanRefusal::NoSeparation => "no_separation",
+            PlanRefusal::NonFiniteGoal => "non_finite_goal",
+            PlanRefusal::OrientationOutOfReach => "orientation_out_of_reach",
+            PlanRefusal::InvalidRequest => "invalid_request",
+            PlanRefusal::Internal => "internal",
+        }
+    }
+}
+
 /// The planned motion of one throw, or why there is none. Topic `plan/trajectory`, never
 /// dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
@@ -78,11 +174,13 @@ pub struct PlanTrajectory {
     pub part_id: u64,
     /// [`PlanStatus`] code: 0 planned, 1 internal failure, 2 bad input, 3 out of reach.
     pub status: i32,
-    /// The planner's error kind when `status` is not 0 (which limit, which input), else 0.
-    pub error_kind: u32,
+    /// [`PlanRefusal`] code when `status` is not 0 (which limit, which input), else 0.
+    pub refusal: u32,
     /// Spline segments n, 1..=29; `control` holds n + 3 valid points.
     pub segments: u32,
-    pub _pad: u32,
+    /// Valid intervals in `reach`, 0..=8: set when the refusal is
+    /// [`PlanRefusal::OrientationOutOfReach`], else 0.
+    pub reach_intervals: u32,
     /// Knot spacing Δt, s.
     pub dt: f64,
     /// Start angle θ_0, rad.
@@ -95,15 +193,41 @@ pub struct PlanTrajectory {
     pub braking_deceleration: f64,
     /// Release time t_t after the start of the motion, s.
     pub release_time: f64,
+    /// The orientations the goal's landing point can be reached with, (min, max) in rad with
+    /// min in [−π, π) and max ≥ min, sorted by min; entries past `reach_intervals` are ignored.
+    pub reach: [[f64; 2]; MAX_REACH_INTERVALS],
 }
 
-const _: () = assert!(size_of::<PlanTrajectory>() == 368);
+const _: () = assert!(size_of::<PlanTrajectory>() == 496);
 topic!(PlanTrajectory, "plan/trajectory", Delivery::Lossless);
 
 impl PlanTrajectory {
     /// The plan's status, `None` when the code is unknown.
     pub const fn status(&self) -> Option<PlanStatus> {
         PlanStatus::from_code(self.status)
+    }
+
+    /// Why there is no plan ([`PlanRefusal::None`] for a plan), `None` when the code is unknown.
+    pub const fn refusal(&self) -> Option<PlanRefusal> {
+        PlanRefusal::from_code(self.refusal)
+    }
+
+    /// A refusal: its status and code, and the reachable band (empty unless the refusal is
+    /// for orientation). The band keeps its first [`MAX_REACH_INTERVALS`] intervals.
+    pub fn refuse(&mut self, refusal: PlanRefusal, band: &[[f64; 2]]) {
+        self.status = refusal.status().code();
+        self.refusal = refusal.code();
+        let n = band.len().min(MAX_REACH_INTERVALS);
+        self.reach = [[0.0; 2]; MAX_REACH_INTERVALS];
+        self.reach[..n].copy_from_slice(&band[..n]);
+        self.reach_intervals = n as u32;
+    }
+
+    /// The valid intervals of the reachable band, (min, max) rad; `None` when
+    /// `reach_intervals` exceeds [`MAX_REACH_INTERVALS`].
+    pub fn reach_band(&self) -> Option<&[[f64; 2]]> {
+        let n = usize::try_from(self.reach_intervals).ok()?;
+        self.reach.get(..n)
     }
 
     /// The n + 3 valid control points, rad; `None` when `segments` is not in 1..=29.
@@ -127,8 +251,8 @@ impl PlanTrajectory {
         true
     }
 
-    /// A failed plan only needs a known status; a planned one needs every number finite,
-    /// 1..=29 segments and Δt > 0.
+    /// A failed plan needs a known status and refusal and a finite reachable band; a planned
+    /// one needs every number finite, 1..=29 segments and Δt > 0.
     fn check(&self) -> Result<(), SampleError> {
         const T: &str = "plan/trajectory";
         let out_of_range = |field, value, allowed| SampleError::OutOfRange {
@@ -157,7 +281,15 @@ impl PlanTrajectory {
                 check_finite(T, "braking_deceleration", &[self.braking_deceleration])?;
                 check_finite(T, "release_time", &[self.release_time])
             }
-            Some(_) => Ok(()),
+            Some(_) => {
+                if self.refusal().is_none() {
+                    return Err(out_of_range("refusal", i64::from(self.refusal), "0..=11"));
+                }
+                let band = self
+                    .reach_band()
+                    .ok_or_else(|| out_of_range("reach_intervals", i64::from(self.reach_intervals), "0..=8"))?;
+                check_finite(T, "reach", band.as_flattened())
+            }
         }
     }
 }

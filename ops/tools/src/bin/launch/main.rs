@@ -10,7 +10,6 @@ mod processes;
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use throwcell_config::CellConfig;
 use throwcell_process::finite_f64;
 
 #[derive(Parser)]
@@ -50,7 +49,7 @@ pub struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let config = match CellConfig::load(args.config.as_deref()) {
+    let config = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
         Err(message) => {
             eprintln!("throwcell-launch: {message}");

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// Spin duration of the default strategy, µs.
 pub const DEFAULT_SPIN_US: u32 = 100;
 
-/// How [`Subscriber::recv_timeout`](crate::Subscriber::recv_timeout) waits.
+/// How the bus's `Subscriber::recv_timeout` waits.
 ///
 /// In TOML: `wait = "spin"`, `wait = "block"` or `wait = { spin_then_block = { spin_us = 100 } }`.
 ///
