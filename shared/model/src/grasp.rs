@@ -1,4 +1,5 @@
-//! The dynamic grasp (eqs 1–3) and the arm torque (eq 20).
+//! The dynamic grasp (eqs 1–3), the arm torque (eq 20) and the torque that braking after
+//! release needs.
 //!
 //! The part rests on the arm with its centre of mass at radius r along the arm and height d
 //! above it, and moves with the arm. For an arm state (θ, θ̇, θ̈):
