@@ -11,12 +11,12 @@ use clap::Parser;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellStatus, ConveyorPart, ConveyorRoute, Header, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, Route,
-    ThrowOutcome,
+    CellStatus, ConveyorPart, ConveyorRoute, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory,
+    ProcessState, Route, ThrowOutcome,
 };
 use throwcell_bus::{Bus, BusError, Subscriber};
 use throwcell_config::CellConfig;
-use throwcell_model::Goal;
+use throwcell_model::{orientation::describe, Goal, PhiInterval};
 use throwcell_process::{finite_f64, CommonArgs};
 use throwcell_schedule::ThrowList;
 
@@ -85,7 +85,6 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
                             header: Header::new(seq, part.header.time_ns, part.part_id),
                             part_id: part.part_id,
                             goal: [goal.x, goal.y, goal.phi, goal.y_dot],
-                            goal_time_ns: 0,
                         };
                         requests.send(&request)?;
                         tracing::info!(
@@ -113,18 +112,36 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
         while let Some(plan) = plans.try_recv()? {
             if plan.status() == Some(PlanStatus::Planned) {
                 send_route(plan.part_id, plan.header.time_ns, Route::Throw)?;
-            } else {
-                if !list.rejected(plan.part_id) {
-                    tracing::warn!(part = plan.part_id, "plan of a part not in the journal");
-                }
+                continue;
+            }
+            if !list.rejected(plan.part_id) {
+                tracing::warn!(part = plan.part_id, "plan of a part not in the journal");
+            }
+            let reason = plan.refusal().map_or("unknown", PlanRefusal::name);
+            // The orientations the landing point can be reached with, when that is the reason.
+            let band: Vec<PhiInterval> = plan
+                .reach_band()
+                .unwrap_or_default()
+                .iter()
+                .map(|&[min, max]| PhiInterval { min, max })
+                .collect();
+            if band.is_empty() {
                 tracing::warn!(
                     part = plan.part_id,
                     status = plan.status,
-                    kind = plan.error_kind,
+                    reason,
                     "part rejected: no plan"
                 );
-                send_route(plan.part_id, plan.header.time_ns, Route::Reject)?;
+            } else {
+                tracing::warn!(
+                    part = plan.part_id,
+                    status = plan.status,
+                    reason,
+                    reachable = %describe(&band),
+                    "part rejected: no plan"
+                );
             }
+            send_route(plan.part_id, plan.header.time_ns, Route::Reject)?;
         }
         read_outcomes(&outcomes, &mut list)?;
         if list.done() && !announced_done {

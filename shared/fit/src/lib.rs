@@ -15,8 +15,10 @@ mod ballistic;
 mod flight;
 mod pose;
 mod segment;
+mod stats;
 
 pub use ballistic::{fit_flight, FitError, FitSettings, FlightFit};
 pub use flight::{Flight, Measurement};
 pub use pose::{pose, Pose};
 pub use segment::{ClosedFlight, FlightEnd, Segmenter};
+pub use stats::median;
