@@ -93,7 +93,7 @@ fn once(args: OnceArgs) -> ExitCode {
     };
     let mut config = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
-        Err(message) => return fail(EXIT_BAD_INPUT, "config", message),
+        Err(e) => return fail(EXIT_BAD_INPUT, "config", e.to_string()),
     };
     if let Some(s) = args.starts {
         config.planner.starts = s;

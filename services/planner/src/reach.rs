@@ -66,7 +66,7 @@ fn bad_input(json: bool, message: String) -> ExitCode {
 pub fn reach(args: ReachArgs) -> ExitCode {
     let config = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
-        Err(e) => return bad_input(args.json, e),
+        Err(e) => return bad_input(args.json, e.to_string()),
     };
     let at = LandingPoint {
         x: args.at[0],
@@ -95,7 +95,7 @@ pub fn reach(args: ReachArgs) -> ExitCode {
 pub fn study(args: StudyArgs) -> ExitCode {
     let base = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
-        Err(e) => return bad_input(args.json, e),
+        Err(e) => return bad_input(args.json, e.to_string()),
     };
     let points: Vec<LandingPoint> = if args.at.is_empty() {
         vec![[0.0, 0.4, 0.0], [-0.2, 0.3, 0.0], [-0.2, 0.3, -1.0], [0.1, 0.3, -1.0]]

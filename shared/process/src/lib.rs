@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use throwcell_config::{check_cell_name, CellConfig};
+use throwcell_config::{check_cell_name, CellConfig, ConfigError};
 
 /// Exit code of a process given bad input (arguments, configuration).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -41,8 +41,8 @@ impl CommonArgs {
         }
         let config = match load_config(self.config.as_deref()) {
             Ok(config) => config,
-            Err(message) => {
-                tracing::error!(%message, "bad configuration");
+            Err(e) => {
+                tracing::error!(message = %e, "bad configuration");
                 return Err(ExitCode::from(EXIT_BAD_INPUT));
             }
         };
@@ -55,14 +55,31 @@ impl CommonArgs {
     }
 }
 
+/// Why the configuration file could not be used; the message names the file (and the field).
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file could not be read.
+    #[error("cannot read config {}: {source}", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    /// The file is not a usable configuration.
+    #[error("config {}: {source}", path.display())]
+    Invalid { path: PathBuf, source: ConfigError },
+}
+
 /// Reads, parses and validates the configuration file at `path`; the built-in configuration
-/// without one. The message names the file and the field.
-pub fn load_config(path: Option<&Path>) -> Result<CellConfig, String> {
+/// without one.
+pub fn load_config(path: Option<&Path>) -> Result<CellConfig, LoadError> {
     let Some(path) = path else {
         return Ok(CellConfig::default());
     };
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
-    CellConfig::from_toml_str(&text).map_err(|e| format!("config {}: {e}", path.display()))
+    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    CellConfig::from_toml_str(&text).map_err(|source| LoadError::Invalid {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// Ends a process whose work returned `result`: 0, or 1 with the error logged.
@@ -107,5 +124,20 @@ mod tests {
         }
         assert!(finite_f64("inf").is_err());
         assert!(finite_f64("x").unwrap_err().contains("not a number"));
+    }
+
+    #[test]
+    fn config_errors_name_the_file() {
+        assert_eq!(load_config(None).unwrap(), CellConfig::default());
+        let missing = Path::new("/nonexistent/cell.toml");
+        let e = load_config(Some(missing)).unwrap_err();
+        assert!(matches!(e, LoadError::Read { .. }), "{e}");
+        assert!(e.to_string().starts_with("cannot read config /nonexistent/cell.toml: "), "{e}");
+        let bad = std::env::temp_dir().join(format!("throwcell-process-{}.toml", std::process::id()));
+        std::fs::write(&bad, "[arm]\ninertai = 0.06\n").unwrap();
+        let e = load_config(Some(&bad)).unwrap_err();
+        let _ = std::fs::remove_file(&bad);
+        assert!(matches!(e, LoadError::Invalid { .. }), "{e}");
+        assert!(e.to_string().contains("inertai"), "{e}");
     }
 }

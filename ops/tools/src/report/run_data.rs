@@ -69,7 +69,7 @@ pub fn load(run: &Path) -> Result<RunData, ReportError> {
     }
     let config_path = run.join("cell.toml");
     let config = match config_path.exists() {
-        true => throwcell_process::load_config(Some(&config_path)).map_err(ReportError::Config)?,
+        true => throwcell_process::load_config(Some(&config_path)).map_err(|e| ReportError::Config(e.to_string()))?,
         false => CellConfig::default(),
     };
     let mut throws: BTreeMap<u64, ThrowData> = BTreeMap::new();
