@@ -168,6 +168,41 @@ fn a_failed_plan_or_measurement_may_carry_nan() {
 }
 
 #[test]
+fn refusals_carry_their_code_and_band() {
+    let mut plan = PlanTrajectory::default();
+    let band: Vec<[f64; 2]> = (0..10).map(|k| [k as f64 * 0.1, k as f64 * 0.1 + 0.05]).collect();
+    plan.refuse(PlanRefusal::OrientationOutOfReach, &band);
+    assert_eq!(plan.status(), Some(PlanStatus::OutOfReach));
+    assert_eq!(plan.refusal(), Some(PlanRefusal::OrientationOutOfReach));
+    assert_eq!(plan.reach_band(), Some(&band[..MAX_REACH_INTERVALS]));
+    assert!(plan.validate().is_ok());
+    plan.refuse(PlanRefusal::InvalidRequest, &[]);
+    assert_eq!(plan.status(), Some(PlanStatus::BadInput));
+    assert_eq!(plan.reach_band().map(<[[f64; 2]]>::len), Some(0));
+    for code in 0..=11 {
+        assert_eq!(PlanRefusal::from_code(code).map(PlanRefusal::code), Some(code));
+    }
+    assert_eq!(PlanRefusal::from_code(12), None);
+    let too_many = PlanTrajectory {
+        reach_intervals: 9,
+        ..plan
+    };
+    assert!(matches!(
+        too_many.validate(),
+        Err(SampleError::OutOfRange {
+            field: "reach_intervals",
+            ..
+        })
+    ));
+    let mut nan = plan;
+    nan.refuse(PlanRefusal::OrientationOutOfReach, &[[f64::NAN, 1.0]]);
+    assert!(matches!(
+        nan.validate(),
+        Err(SampleError::NotFinite { field: "reach", .. })
+    ));
+}
+
+#[test]
 fn status_names_round_trip() {
     let status = CellStatus::new(Header::new(1, 0, 0), "planner", ProcessState::Ready).unwrap();
     assert_eq!(status.process_name(), Some("planner"));
