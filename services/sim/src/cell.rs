@@ -1,26 +1,15 @@
-//! The simulated cell's loop.
-//!
-//! In lock-step the simulator owns the cell clock and holds it while a decision it knows of is
-//! being made, so that no decision depends on how fast a process computes:
-//! - from a part's arrival on `conveyor/part` until the scheduler's `conveyor/route` for it
-//!   (which follows the part's plan);
-//! - before each camera frame, until vision has acknowledged all but [`FRAMES_AHEAD`] of the
-//!   frames sent (`camera/ack`), so none is overwritten unread;
-//! - before the next part arrives, until vision's `throw/outcome` of the last flight the camera
-//!   saw;
-//! - with a recorder, before each tick, until the recorder is at most [`TICKS_AHEAD`] ticks
-//!   behind (`record/ack`), so the recording misses no sample.
-//!
-//! In real time none of this waits: the clock is the wall's, and a slow process misses samples
-//! of the newest-wins topics (arm state, camera frames) as a real cell's would.
+//! The simulated cell's loop: each tick publish `arm/state`, take the servo's command, step the
+//! plant, send the camera's frame; feed parts and carry out the scheduler's routes. In lock-step
+//! [`Lockstep`] holds the cell clock while a decision is made.
 
-use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmMode, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute,
-    FrameAck, Header, ProcessState, RecordAck, Route, ThrowOutcome, ThrowStarted, MAX_MARKERS,
+    Header, ProcessState, Route, ThrowStarted, MAX_MARKERS,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
+
+use crate::lockstep::{self, Lockstep};
 use throwcell_plant::{Plant, PlantParams};
 
 pub struct Options {
@@ -39,16 +28,6 @@ const CONNECT_EVERY: u64 = 64;
 /// A part that has not been thrown for this long (cell time) is taken off the line, s.
 const UNTHROWN: f64 = 5.0;
 
-/// Camera frames the simulator sends in lock-step before vision has acknowledged them; fewer
-/// than the buffer of `camera/markers` subscribers.
-const FRAMES_AHEAD: usize = 4;
-const _: () = assert!(FRAMES_AHEAD < CameraMarkers::DELIVERY.buffer());
-
-/// Ticks the simulator steps in lock-step ahead of the recorder's `record/ack`; each tick sends
-/// at most one sample of each fast topic, so none of the recorder's buffers fills.
-const TICKS_AHEAD: u64 = 4;
-const _: () = assert!((TICKS_AHEAD as usize) + 2 < ArmState::DELIVERY.buffer());
-
 /// The part on its way.
 struct Current {
     id: u64,
@@ -66,18 +45,6 @@ struct Inputs {
     loads: Subscriber<ArmLoad>,
     starts: Subscriber<ThrowStarted>,
     routes: Subscriber<ConveyorRoute>,
-    /// Lock-step only: vision's progress and outcomes, which the simulator waits for.
-    lockstep: Option<(Subscriber<FrameAck>, Subscriber<ThrowOutcome>)>,
-    /// Lock-step with a recorder: its progress.
-    recorder: Option<Subscriber<RecordAck>>,
-}
-
-/// What the simulator waits for in lock-step.
-struct Pending {
-    /// Frames sent and not yet acknowledged by vision.
-    unacked: VecDeque<u64>,
-    /// The part whose flight the camera saw and whose outcome vision has not sent yet.
-    outcome_of: Option<u64>,
 }
 
 pub fn run(cell_name: &str, params: PlantParams, o: Options) -> Result<(), String> {
@@ -102,19 +69,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         loads: bus.subscriber(o.wait)?,
         starts: bus.subscriber(o.wait)?,
         routes: bus.subscriber(o.wait)?,
-        lockstep: match o.realtime {
-            true => None,
-            false => Some((bus.subscriber(o.wait)?, bus.subscriber(o.wait)?)),
-        },
-        recorder: match !o.realtime && o.recorder {
-            true => Some(bus.subscriber(o.wait)?),
-            false => None,
-        },
     };
-    let mut recorded_tick = 0u64;
-    let mut pending = Pending {
-        unacked: VecDeque::new(),
-        outcome_of: None,
+    let mut lockstep = match o.realtime {
+        true => None,
+        false => Some(Lockstep::new(&bus, o.wait, o.recorder)?),
     };
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "sim", ProcessState::Ready) {
         status.send(&s)?;
@@ -145,11 +103,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         }
         // The conveyor brings the next part when the last one is done.
         if current.is_none() && fed < o.parts {
-            let held = match &inputs.lockstep {
-                Some((_, outcomes)) => hold_for_outcome(&bus, outcomes, &mut pending)?,
-                None => true,
-            };
-            if !held {
+            if !held(&mut lockstep, |l| l.before_part(&bus))? {
                 break;
             }
             fed += 1;
@@ -168,7 +122,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 camera_open: false,
                 frames: 0,
             });
-            if !o.realtime && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings)? {
+            if lockstep.is_some() && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings)? {
                 break;
             }
         }
@@ -176,10 +130,8 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             route(&r, plant, &mut current, &landings)?;
         }
         tick += 1;
-        if let Some(acks) = &inputs.recorder {
-            if !hold_for_recorder(&bus, acks, tick, &mut recorded_tick)? {
-                break;
-            }
+        if !held(&mut lockstep, |l| l.before_tick(&bus, tick))? {
+            break;
         }
         let reading = plant.arm();
         let state = ArmState {
@@ -215,16 +167,13 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         plant.step(tau);
         if let Some(c) = current.as_mut() {
             frame_no += 1;
-            let held = match &inputs.lockstep {
-                Some((acks, _)) if plant.camera().is_some() => hold_for_acks(&bus, acks, &mut pending)?,
-                _ => true,
-            };
-            if !held {
+            if plant.camera().is_some() && !held(&mut lockstep, |l| l.before_frame(&bus))? {
                 break;
             }
-            if camera(plant, c, &frames, frame_no)? && inputs.lockstep.is_some() {
-                pending.unacked.push_back(frame_no);
-                pending.outcome_of = Some(c.id);
+            if camera(plant, c, &frames, frame_no)? {
+                if let Some(l) = lockstep.as_mut() {
+                    l.frame_sent(frame_no, c.id);
+                }
             }
             if finished(plant, c, &landings)? {
                 plant.remove_part();
@@ -376,6 +325,14 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
     Ok(true)
 }
 
+/// Runs a lock-step hold, if the clock is lock-step; false when a stop was requested.
+fn held(
+    lockstep: &mut Option<Lockstep>,
+    hold: impl FnOnce(&mut Lockstep) -> Result<bool, BusError>,
+) -> Result<bool, BusError> {
+    lockstep.as_mut().map_or(Ok(true), hold)
+}
+
 /// Reports a part that leaves the cell unthrown.
 fn off_the_line(part: u64, now: f64, landings: &Publisher<CellLanding>) -> Result<(), BusError> {
     landings.send(&CellLanding {
@@ -409,31 +366,6 @@ fn route(
     Ok(())
 }
 
-/// Polls `poll` until it says done or a stop is requested (then false), warning every 2 s of
-/// wall time that the cell clock is held for `what`. The wall clock only paces the warning.
-fn hold(
-    bus: &Bus,
-    what: &dyn Fn() -> String,
-    mut poll: impl FnMut() -> Result<bool, BusError>,
-) -> Result<bool, BusError> {
-    let mut warned = Instant::now();
-    loop {
-        match poll() {
-            Ok(true) => return Ok(true),
-            Ok(false) => {}
-            Err(BusError::StopRequested) => return Ok(false),
-            Err(e) => return Err(e),
-        }
-        if bus.stop_requested() {
-            return Ok(false);
-        }
-        if warned.elapsed() > Duration::from_secs(2) {
-            tracing::warn!(waiting_for = %what(), "lock-step: the cell clock is held");
-            warned = Instant::now();
-        }
-    }
-}
-
 /// Lock-step: holds the clock until the scheduler routes part `part`, and carries the route out.
 fn hold_for_route(
     bus: &Bus,
@@ -444,63 +376,11 @@ fn hold_for_route(
     landings: &Publisher<CellLanding>,
 ) -> Result<bool, BusError> {
     let what = || format!("the scheduler's conveyor/route of part {part}");
-    hold(bus, &what, || {
+    lockstep::hold(bus, &what, || {
         let Some(r) = routes.recv_timeout(Duration::from_millis(10))? else {
             return Ok(false);
         };
         route(&r, plant, current, landings)?;
         Ok(r.part_id == part)
     })
-}
-
-/// Lock-step: holds the clock until vision is fewer than [`FRAMES_AHEAD`] frames behind.
-fn hold_for_acks(bus: &Bus, acks: &Subscriber<FrameAck>, pending: &mut Pending) -> Result<bool, BusError> {
-    let what = || "vision's camera/ack".to_string();
-    let unacked = &mut pending.unacked;
-    hold(bus, &what, || {
-        while let Some(a) = acks.try_recv()? {
-            unacked.retain(|&f| f > a.frame);
-        }
-        if unacked.len() < FRAMES_AHEAD {
-            return Ok(true);
-        }
-        if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
-            unacked.retain(|&f| f > a.frame);
-        }
-        Ok(unacked.len() < FRAMES_AHEAD)
-    })
-}
-
-/// Lock-step: holds the clock until the recorder has read up to [`TICKS_AHEAD`] ticks before
-/// `tick`; `recorded` is the newest tick it acknowledged.
-fn hold_for_recorder(bus: &Bus, acks: &Subscriber<RecordAck>, tick: u64, recorded: &mut u64) -> Result<bool, BusError> {
-    let what = || format!("the recorder's record/ack of tick {}", tick.saturating_sub(TICKS_AHEAD));
-    hold(bus, &what, || {
-        while let Some(a) = acks.try_recv()? {
-            *recorded = (*recorded).max(a.tick);
-        }
-        if *recorded + TICKS_AHEAD >= tick {
-            return Ok(true);
-        }
-        if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
-            *recorded = (*recorded).max(a.tick);
-        }
-        Ok(*recorded + TICKS_AHEAD >= tick)
-    })
-}
-
-/// Lock-step: holds the clock until vision's outcome of the last flight the camera saw.
-fn hold_for_outcome(bus: &Bus, outcomes: &Subscriber<ThrowOutcome>, pending: &mut Pending) -> Result<bool, BusError> {
-    let Some(part) = pending.outcome_of else {
-        return Ok(true);
-    };
-    let what = || format!("vision's throw/outcome of part {part}");
-    let done = hold(bus, &what, || {
-        Ok(outcomes
-            .recv_timeout(Duration::from_millis(10))?
-            .is_some_and(|o| o.header.throw_id == part))
-    })?;
-    pending.outcome_of = None;
-    pending.unacked.clear();
-    Ok(done)
 }

@@ -6,6 +6,7 @@
 //! reports where each part truly landed on `cell/landing`.
 
 mod cell;
+mod lockstep;
 
 use clap::Parser;
 use std::process::ExitCode;

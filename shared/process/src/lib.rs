@@ -132,7 +132,10 @@ mod tests {
         let missing = Path::new("/nonexistent/cell.toml");
         let e = load_config(Some(missing)).unwrap_err();
         assert!(matches!(e, LoadError::Read { .. }), "{e}");
-        assert!(e.to_string().starts_with("cannot read config /nonexistent/cell.toml: "), "{e}");
+        assert!(
+            e.to_string().starts_with("cannot read config /nonexistent/cell.toml: "),
+            "{e}"
+        );
         let bad = std::env::temp_dir().join(format!("throwcell-process-{}.toml", std::process::id()));
         std::fs::write(&bad, "[arm]\ninertai = 0.06\n").unwrap();
         let e = load_config(Some(&bad)).unwrap_err();

@@ -1,0 +1,148 @@
+//! The cell clock in lock-step: what the simulator waits for before it goes on.
+//!
+//! The simulator owns the cell clock and holds it while a decision it knows of is being made,
+//! so that no decision depends on how fast a process computes:
+//! - from a part's arrival on `conveyor/part` until the scheduler's `conveyor/route` for it
+//!   (which follows the part's plan, so planning takes no cell time);
+//! - before each camera frame, until vision has acknowledged all but [`FRAMES_AHEAD`] of the
+//!   frames sent (`camera/ack`), so none is overwritten unread;
+//! - before the next part arrives, until vision's `throw/outcome` of the last flight the camera
+//!   saw;
+//! - with a recorder, before each tick, until the recorder is at most [`TICKS_AHEAD`] ticks
+//!   behind (`record/ack`), so the recording misses no sample.
+//!
+//! In real time none of this waits: the clock is the wall's, and a slow process misses samples
+//! of the newest-wins topics (arm state, camera frames) as a real cell's would.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+use throwcell_bus::topics::{ArmState, CameraMarkers, FrameAck, RecordAck, ThrowOutcome};
+use throwcell_bus::{Bus, BusError, Subscriber, Topic, WaitStrategy};
+
+/// Camera frames the simulator sends before vision has acknowledged them; fewer than the buffer
+/// of `camera/markers` subscribers.
+const FRAMES_AHEAD: usize = 4;
+const _: () = assert!(FRAMES_AHEAD < CameraMarkers::DELIVERY.buffer());
+
+/// Ticks the simulator steps ahead of the recorder's `record/ack`; each tick sends at most one
+/// sample of each fast topic, so none of the recorder's buffers fills.
+const TICKS_AHEAD: u64 = 4;
+const _: () = assert!((TICKS_AHEAD as usize) + 2 < ArmState::DELIVERY.buffer());
+
+/// The readers the simulator waits for, and how far they have read.
+pub struct Lockstep {
+    acks: Subscriber<FrameAck>,
+    outcomes: Subscriber<ThrowOutcome>,
+    recorder: Option<Subscriber<RecordAck>>,
+    /// Frames sent and not yet acknowledged by vision.
+    unacked: VecDeque<u64>,
+    /// The part whose flight the camera saw and whose outcome vision has not sent yet.
+    outcome_of: Option<u64>,
+    /// The newest tick the recorder acknowledged.
+    recorded: u64,
+}
+
+impl Lockstep {
+    /// Subscribes to vision's progress and outcomes, and to the recorder's progress if there is
+    /// a recorder.
+    pub fn new(bus: &Bus, wait: WaitStrategy, recorder: bool) -> Result<Lockstep, BusError> {
+        Ok(Lockstep {
+            acks: bus.subscriber(wait)?,
+            outcomes: bus.subscriber(wait)?,
+            recorder: match recorder {
+                true => Some(bus.subscriber(wait)?),
+                false => None,
+            },
+            unacked: VecDeque::new(),
+            outcome_of: None,
+            recorded: 0,
+        })
+    }
+
+    /// A camera frame with markers of `part` was sent.
+    pub fn frame_sent(&mut self, frame: u64, part: u64) {
+        self.unacked.push_back(frame);
+        self.outcome_of = Some(part);
+    }
+
+    /// Before the next part: until vision's outcome of the last flight the camera saw.
+    pub fn before_part(&mut self, bus: &Bus) -> Result<bool, BusError> {
+        let Some(part) = self.outcome_of else {
+            return Ok(true);
+        };
+        let what = || format!("vision's throw/outcome of part {part}");
+        let outcomes = &self.outcomes;
+        let done = hold(bus, &what, || {
+            Ok(outcomes
+                .recv_timeout(Duration::from_millis(10))?
+                .is_some_and(|o| o.header.throw_id == part))
+        })?;
+        self.outcome_of = None;
+        self.unacked.clear();
+        Ok(done)
+    }
+
+    /// Before a camera frame: until vision is fewer than [`FRAMES_AHEAD`] frames behind.
+    pub fn before_frame(&mut self, bus: &Bus) -> Result<bool, BusError> {
+        let what = || "vision's camera/ack".to_string();
+        let (acks, unacked) = (&self.acks, &mut self.unacked);
+        hold(bus, &what, || {
+            while let Some(a) = acks.try_recv()? {
+                unacked.retain(|&f| f > a.frame);
+            }
+            if unacked.len() < FRAMES_AHEAD {
+                return Ok(true);
+            }
+            if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
+                unacked.retain(|&f| f > a.frame);
+            }
+            Ok(unacked.len() < FRAMES_AHEAD)
+        })
+    }
+
+    /// Before tick `tick`, with a recorder: until it has read up to [`TICKS_AHEAD`] ticks before.
+    pub fn before_tick(&mut self, bus: &Bus, tick: u64) -> Result<bool, BusError> {
+        let Some(acks) = &self.recorder else {
+            return Ok(true);
+        };
+        let recorded = &mut self.recorded;
+        let what = || format!("the recorder's record/ack of tick {}", tick.saturating_sub(TICKS_AHEAD));
+        hold(bus, &what, || {
+            while let Some(a) = acks.try_recv()? {
+                *recorded = (*recorded).max(a.tick);
+            }
+            if *recorded + TICKS_AHEAD >= tick {
+                return Ok(true);
+            }
+            if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
+                *recorded = (*recorded).max(a.tick);
+            }
+            Ok(*recorded + TICKS_AHEAD >= tick)
+        })
+    }
+}
+
+/// Polls `poll` until it says done (true) or a stop is requested (false), warning every 2 s of
+/// wall time that the cell clock is held for `what`. The wall clock only paces the warning.
+pub fn hold(
+    bus: &Bus,
+    what: &dyn Fn() -> String,
+    mut poll: impl FnMut() -> Result<bool, BusError>,
+) -> Result<bool, BusError> {
+    let mut warned = Instant::now();
+    loop {
+        match poll() {
+            Ok(true) => return Ok(true),
+            Ok(false) => {}
+            Err(BusError::StopRequested) => return Ok(false),
+            Err(e) => return Err(e),
+        }
+        if bus.stop_requested() {
+            return Ok(false);
+        }
+        if warned.elapsed() > Duration::from_secs(2) {
+            tracing::warn!(waiting_for = %what(), "lock-step: the cell clock is held");
+            warned = Instant::now();
+        }
+    }
+}
