@@ -93,7 +93,6 @@ fn three_throws_are_measured_and_agree_with_the_truth() {
         for key in [
             "part",
             "goal",
-            "virtual_goal",
             "measured",
             "truth",
             "measured_error",

@@ -1,12 +1,18 @@
-//! End to end, the operator's tools on real processes and a real bus: a recorded run is
+//! End to end, the operator's tools on real processes and a real bus: a recorded run is an
+//! MCAP file any MCAP reader can read (a channel per topic, every sample's raw bytes); it is
 //! reported (valid SVG and PNG with the expected series); replaying its camera frames and throw
 //! starts into a fresh vision process gives the recorded outcome bit for bit; echo, hz and
-//! topics see a running cell; unknown topics are refused with the list of valid ones.
+//! topics see a running cell; unknown topics and absurd numbers are refused (exit code 2,
+//! naming the argument).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
+use throwcell_bus::registry::TOPIC_NAMES;
+use throwcell_bus::topics::{ArmState, ThrowOutcome};
+use throwcell_bus::{RawSample, Topic};
 
 mod common;
 
@@ -27,11 +33,14 @@ fn config() -> PathBuf {
 /// so that its vision process took every camera frame (in lock-step the cell runs some ten
 /// times faster, and a process that falls 8 frames behind loses the oldest).
 fn recorded_run() -> &'static Path {
-    static RUN: OnceLock<PathBuf> = OnceLock::new();
+    static RUN: OnceLock<tempfile::TempDir> = OnceLock::new();
     RUN.get_or_init(|| {
         let _one = one_cell_at_a_time();
-        let dir = std::env::temp_dir().join(format!("throwcell-ops-recorded-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+        let tmp = tempfile::Builder::new()
+            .prefix("throwcell-ops-recorded-")
+            .tempdir()
+            .unwrap();
+        let dir = tmp.path();
         let out = Command::new(bin("launch"))
             .args([
                 "--goal",
@@ -49,20 +58,115 @@ fn recorded_run() -> &'static Path {
             .arg("--config")
             .arg(config())
             .arg("--run-dir")
-            .arg(&dir)
+            .arg(dir)
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-        dir
+        tmp
     })
+    .path()
 }
 
-fn records(path: &Path) -> (usize, Vec<Vec<u8>>) {
-    let bytes = std::fs::read(path).unwrap();
-    assert_eq!(&bytes[..8], b"TCRECORD", "{}", path.display());
-    let size = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let body = &bytes[160..];
-    (size, body.chunks_exact(8 + size).map(|r| r[8..].to_vec()).collect())
+/// The messages of an MCAP file as (topic, log time, publish time, bytes), read with the mcap
+/// crate's reader up to its last whole record (a file still being written has no footer).
+fn messages(path: &Path) -> Vec<(String, u64, u64, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap_or_default();
+    let Ok(stream) = mcap::MessageStream::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into()) else {
+        return Vec::new();
+    };
+    stream
+        .map_while(Result::ok)
+        .map(|m| (m.channel.topic.clone(), m.log_time, m.publish_time, m.data.into_owned()))
+        .collect()
+}
+
+/// The samples of `topic` in an MCAP file, as bytes.
+fn samples_of(path: &Path, topic: &str) -> Vec<Vec<u8>> {
+    messages(path)
+        .into_iter()
+        .filter(|m| m.0 == topic)
+        .map(|m| m.3)
+        .collect()
+}
+
+#[test]
+fn the_recording_is_mcap_with_a_channel_per_topic() {
+    let run = recorded_run();
+    let path = run.join("recording.mcap");
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished file has a summary");
+    let channels: BTreeMap<u16, _> = summary.channels.iter().map(|(id, c)| (*id, c.clone())).collect();
+    let mut topics: Vec<&str> = channels.values().map(|c| c.topic.as_str()).collect();
+    topics.sort();
+    let mut expected = TOPIC_NAMES.to_vec();
+    expected.sort();
+    assert_eq!(topics, expected, "one channel per topic");
+    for c in channels.values() {
+        assert_eq!(c.message_encoding, "throwcell-raw", "{}", c.topic);
+        let schema = c.schema.as_ref().expect("every channel has a schema");
+        assert_eq!(schema.encoding, "throwcell-layout+json", "{}", c.topic);
+        assert!(schema.name.starts_with("throwcell::"), "{}", schema.name);
+        let layout: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        assert_eq!(layout["rust_type"], schema.name.as_str());
+        assert!(layout["size"].as_u64().unwrap() >= 24, "{layout}");
+    }
+    let arm = channels.values().find(|c| c.topic == ArmState::NAME).unwrap();
+    let arm_schema = arm.schema.as_ref().unwrap();
+    assert_eq!(arm_schema.name, "throwcell::ArmState");
+    let layout: serde_json::Value = serde_json::from_slice(&arm_schema.data).unwrap();
+    assert_eq!(layout["size"], size_of::<ArmState>());
+
+    // The counts the summary states are the messages the file holds.
+    let all = messages(&path);
+    let stats = summary.stats.as_ref().expect("statistics");
+    assert_eq!(stats.message_count, all.len() as u64);
+    for (id, c) in &channels {
+        let counted = all.iter().filter(|m| m.0 == c.topic).count() as u64;
+        assert_eq!(
+            stats.channel_message_counts.get(id).copied().unwrap_or(0),
+            counted,
+            "{}",
+            c.topic
+        );
+    }
+    let count = |topic: &str| all.iter().filter(|m| m.0 == topic).count();
+    assert_eq!(count(ThrowOutcome::NAME), 2, "one outcome per throw");
+    assert!(count(ArmState::NAME) > 1000, "the arm's state at 1 kHz");
+    for topic in TOPIC_NAMES {
+        let times: Vec<u64> = all.iter().filter(|m| m.0 == *topic).map(|m| m.1).collect();
+        assert!(times.windows(2).all(|w| w[0] <= w[1]), "{topic}: receive times advance");
+    }
+
+    // One sample, byte for byte: the first throw's outcome, as the launcher wrote it down.
+    let (_, log_time, publish_time, data) = all.iter().find(|m| m.0 == ThrowOutcome::NAME).unwrap();
+    assert_eq!(data.len(), size_of::<ThrowOutcome>());
+    let outcome = ThrowOutcome::from_bytes(data).unwrap();
+    assert_eq!(outcome.as_bytes(), data.as_slice());
+    assert_eq!(outcome.header.throw_id, 1);
+    assert_eq!(
+        *publish_time, outcome.header.time_ns,
+        "publish_time is the sample's cell time"
+    );
+    assert!(*log_time > 1_600_000_000_000_000_000, "log_time is ns since 1970");
+    let first: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(run.join("outcomes.jsonl"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    let measured: Vec<f64> = first["measured"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let z = outcome.z;
+    assert_eq!(measured, [z[0], z[1], z[2].to_degrees(), z[3]]);
+    assert_eq!(first["samples"], outcome.samples);
 }
 
 #[test]
@@ -113,24 +217,22 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let run = recorded_run();
     let _one = one_cell_at_a_time();
     let cell = format!("replay-{}", std::process::id());
-    let out = run.with_file_name(format!("throwcell-ops-replayed-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let common = |c: &mut Command| {
-        c.arg("--cell")
-            .arg(&cell)
-            .arg("--config")
-            .arg(config())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null());
+    let out = tempfile::Builder::new()
+        .prefix("throwcell-ops-replayed-")
+        .tempdir()
+        .unwrap();
+    let outcome_file = out.path().join("recording.mcap");
+    let quiet = |c: &mut Command| {
+        c.arg("--cell").arg(&cell).stdout(Stdio::null()).stderr(Stdio::null());
     };
     let mut vision = Command::new(bin("vision"));
-    common(&mut vision);
-    let mut vision = vision.spawn().unwrap();
+    quiet(&mut vision);
+    let mut vision = vision.arg("--config").arg(config()).spawn().unwrap();
     let mut recorder = Command::new(bin("record"));
-    common(&mut recorder);
+    quiet(&mut recorder);
     let mut recorder = recorder
         .arg("--out")
-        .arg(&out)
+        .arg(&outcome_file)
         .args(["--topic", "throw/outcome"])
         .spawn()
         .unwrap();
@@ -148,18 +250,18 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
         ])
         .output()
         .unwrap();
-    let outcome_file = out.join("throw_outcome.rec");
+    // The recorder writes whole chunks at least every half second.
     let deadline = Instant::now() + Duration::from_secs(20);
-    while std::fs::metadata(&outcome_file).map_or(0, |m| m.len()) < 160 + 2 * 88 && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(50));
+    while samples_of(&outcome_file, ThrowOutcome::NAME).len() < 2 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(100));
     }
     stop(&mut recorder);
     stop(&mut vision);
     let _ = throwcell_bus::remove_cell_files(&cell);
     assert!(replay.status.success(), "{}", String::from_utf8_lossy(&replay.stderr));
-    let (size, replayed) = records(&outcome_file);
-    let (_, recorded) = records(&run.join("recording/throw_outcome.rec"));
-    assert_eq!(size, 80);
+    let replayed = samples_of(&outcome_file, ThrowOutcome::NAME);
+    let recorded = samples_of(&run.join("recording.mcap"), ThrowOutcome::NAME);
+    assert!(replayed.iter().all(|o| o.len() == 80));
     assert_eq!(recorded.len(), 2);
     let frames = |r: &[Vec<u8>]| {
         r.iter()
@@ -173,7 +275,6 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
         frames(&replayed),
         frames(&recorded)
     );
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 fn stop(child: &mut Child) {
@@ -189,14 +290,17 @@ fn stop(child: &mut Child) {
 #[test]
 fn echo_hz_and_topics_see_a_running_cell() {
     let _one = one_cell_at_a_time();
-    let dir = std::env::temp_dir().join(format!("throwcell-ops-live-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new()
+        .prefix("throwcell-ops-live-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path();
     let mut launcher = Command::new(bin("launch"))
         .args(["--goal", "0", "0.4", "50", "0", "--throws", "1000"])
         .arg("--config")
         .arg(config())
         .arg("--run-dir")
-        .arg(&dir)
+        .arg(dir)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -216,7 +320,7 @@ fn echo_hz_and_topics_see_a_running_cell() {
         Command::new(bin(name))
             .args(args)
             .arg("--run-dir")
-            .arg(&dir)
+            .arg(dir)
             .output()
             .unwrap()
     };
@@ -226,7 +330,6 @@ fn echo_hz_and_topics_see_a_running_cell() {
     let topics = tool("topics", &["--json"]);
     let unknown = tool("hz", &["arm/stat"]);
     stop(&mut launcher);
-    let _ = std::fs::remove_dir_all(&dir);
 
     assert!(echo.status.success(), "{}", String::from_utf8_lossy(&echo.stderr));
     let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&echo.stdout)
@@ -260,4 +363,61 @@ fn echo_hz_and_topics_see_a_running_cell() {
         message.contains("arm/stat") && message.contains("camera/markers"),
         "{message}"
     );
+}
+
+/// Every numeric argument of every tool, and values no run can have for it.
+const ABSURD: &[(&str, &[&str], &str, &[&str])] = &[
+    ("echo", &["arm/state"], "--count", &["1e300", "-1", "NaN", "0"]),
+    ("echo", &["arm/state"], "--timeout", &["1e300", "-1", "NaN", "0", "inf"]),
+    ("hz", &["arm/state"], "--window", &["1e300", "-1", "NaN", "0"]),
+    ("hz", &["arm/state"], "--interval", &["1e300", "-1", "NaN", "0"]),
+    ("hz", &["arm/state"], "--duration", &["1e300", "-1", "NaN", "0"]),
+    (
+        "replay",
+        &["/nonexistent"],
+        "--speed",
+        &["1e300", "1e-300", "-1", "NaN", "0"],
+    ),
+    ("replay", &["/nonexistent"], "--wait", &["1e300", "-1", "NaN"]),
+    ("tail", &[], "--part", &["1e300", "-1", "NaN", "0"]),
+    ("report", &[], "--max-throw-figures", &["1e300", "-1", "NaN"]),
+    (
+        "launch",
+        &["--goal", "0", "0.4", "50", "0"],
+        "--throws",
+        &["1e300", "-1", "NaN", "0"],
+    ),
+    (
+        "launch",
+        &["--goal", "0", "0.4", "50", "0"],
+        "--seed",
+        &["1e300", "-1", "NaN"],
+    ),
+];
+
+#[test]
+fn every_tool_refuses_absurd_numbers_naming_the_argument() {
+    let refused = |name: &str, args: &[String], what: &str| {
+        let out = Command::new(bin(name)).args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name} {args:?}: {stderr}");
+        assert!(stderr.contains(what), "{name} {args:?} names {what}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name} {args:?}: {stderr}");
+    };
+    for (name, base, arg, values) in ABSURD {
+        for v in *values {
+            let mut args: Vec<String> = base.iter().map(|a| a.to_string()).collect();
+            args.push(format!("{arg}={v}"));
+            refused(name, &args, arg);
+        }
+    }
+    for goal in [
+        ["1e300", "0.4", "50", "0"],
+        ["0", "NaN", "50", "0"],
+        ["0", "0.4", "-1e300", "0"],
+        ["0", "0.4", "50", "inf"],
+    ] {
+        let args: Vec<String> = ["--goal"].iter().chain(goal.iter()).map(|a| a.to_string()).collect();
+        refused("launch", &args, "--goal");
+    }
 }

@@ -9,7 +9,6 @@ mod cell;
 
 use clap::Parser;
 use std::process::ExitCode;
-use throwcell_config::CellConfig;
 use throwcell_plant::PlantParams;
 use throwcell_process::CommonArgs;
 
@@ -36,9 +35,10 @@ fn main() -> ExitCode {
         Err(code) => return code,
     };
     let config = &started.config;
-    let params = match plant_params(config, args.seed) {
+    let params = match PlantParams::from_sim_table(&config.sim, &config.part.markers, args.seed) {
         Ok(p) => p,
-        Err(message) => {
+        Err(e) => {
+            let message = format!("sim: {e}");
             tracing::error!(%message, "bad [sim] configuration");
             return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
@@ -50,17 +50,4 @@ fn main() -> ExitCode {
         wait: config.bus.wait,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
-}
-
-/// The plant's parameters: the `[sim]` section, the part's markers from `[part]`, the seed.
-fn plant_params(config: &CellConfig, seed: Option<u64>) -> Result<PlantParams, String> {
-    let mut params: PlantParams = toml::Value::Table(config.sim.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| format!("sim: {e}"))?;
-    params.camera.markers = config.part.markers.clone();
-    if let Some(s) = seed {
-        params.seed = s;
-    }
-    params.validate().map_err(|e| format!("sim: {e}"))?;
-    Ok(params)
 }

@@ -48,6 +48,10 @@
 //! [`Subscriber::publishers`]). Every topic admits [`MAX_SUBSCRIBERS`] subscribers (room for
 //! tools listening in) and 4 publishers (`cell/status`: 16).
 //!
+//! [`registry`] lists every topic by name for tools told a topic at run time
+//! ([`registry::visit_topic`] runs generic code with the topic's sample type): a new topic is a
+//! type in [`topics`] and one line there.
+//!
 //! ## Waiting
 //!
 //! A subscriber waits with a [`WaitStrategy`]: spinning, blocking on the topic's wake-up event
@@ -70,6 +74,7 @@ mod error;
 mod inspect;
 mod publisher;
 mod raw;
+pub mod registry;
 mod stop;
 mod subscriber;
 mod topic;

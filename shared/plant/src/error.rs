@@ -3,6 +3,10 @@
 /// An unusable parameter or request. Every variant names what was wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
+    /// The `[sim]` table is not a [`crate::PlantParams`]: a field of the wrong type or an
+    /// unknown field; `why` names it.
+    #[error("{why}")]
+    Unreadable { why: String },
     /// A field of [`crate::PlantParams`] is NaN, infinite or outside its range; `field` is its
     /// path as written in a configuration file, e.g. `arm.motor_inertia` or `nests[1].inner_width`.
     #[error("{field} = {value} is invalid: {why}")]

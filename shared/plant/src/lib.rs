@@ -75,6 +75,7 @@ mod plant;
 mod reading;
 mod record;
 mod scene;
+mod sim_table;
 mod solver;
 mod validate;
 

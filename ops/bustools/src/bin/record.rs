@@ -1,0 +1,247 @@
+//! `throwcell-record`: writes every sample of the cell's topics, with the time it was received
+//! and its cell time, to one MCAP file (see `throwcell_rundir::recording`). An ordinary
+//! subscriber: one sleeping thread per topic, woken by each sample, hands it to the writer's
+//! thread, so that it neither spins nor keeps a lossless publisher waiting. Announces itself
+//! ready on `cell/status` as `record` once every topic is subscribed; stops on SIGINT/SIGTERM,
+//! finishing the file.
+
+use clap::Parser;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::mpsc;
+use std::time::{Duration, Instant, SystemTime};
+use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor, TOPIC_NAMES};
+use throwcell_bus::topics::{CellStatus, Header, ProcessState};
+use throwcell_bus::{Bus, BusError, RawSample, WaitStrategy};
+use throwcell_rundir::recording::{ChannelId, RecordingWriter, TopicLayout};
+
+#[derive(Parser)]
+#[command(
+    name = "throwcell-record",
+    version,
+    about = "Records every sample of a cell's topics into an MCAP file"
+)]
+struct Args {
+    #[command(flatten)]
+    at: throwcell_rundir::CellArgs,
+    /// Write JSON-lines logs here.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// The MCAP file to write (its directory is created), e.g. `<run>/recording.mcap`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Record only these topics (repeatable; default: all).
+    #[arg(long = "topic", value_parser = topic_name)]
+    topics: Vec<String>,
+}
+
+/// A sample taken off the bus by a topic's thread.
+struct Taken {
+    channel: ChannelId,
+    log_time_ns: u64,
+    cell_time_ns: u64,
+    bytes: Vec<u8>,
+}
+
+/// What a topic's thread hands the writer.
+enum Event {
+    Subscribed,
+    Sample(Taken),
+    Done { topic: &'static str, seq_gaps: u64 },
+    Failed(String),
+}
+
+/// The time base of `log_time`: wall-clock nanoseconds at the start, advanced by the
+/// monotonic clock.
+#[derive(Clone, Copy)]
+struct Clock {
+    origin: Instant,
+    start_unix_ns: u64,
+}
+
+impl Clock {
+    fn now_ns(&self) -> u64 {
+        let since = u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.start_unix_ns.saturating_add(since)
+    }
+}
+
+struct Listener {
+    cell: String,
+    channel: ChannelId,
+    clock: Clock,
+    events: mpsc::Sender<Event>,
+}
+
+impl TopicVisitor for Listener {
+    type Output = std::thread::JoinHandle<()>;
+
+    fn visit<T: RawSample + serde::Serialize>(self) -> Self::Output {
+        std::thread::spawn(move || {
+            let event = match listen::<T>(&self) {
+                Ok(seq_gaps) => Event::Done {
+                    topic: T::NAME,
+                    seq_gaps,
+                },
+                Err(e) => Event::Failed(format!("{}: {e}", T::NAME)),
+            };
+            let _ = self.events.send(event);
+        })
+    }
+}
+
+/// Takes every sample of `T` until a stop is requested; the sequence numbers skipped.
+fn listen<T: RawSample>(l: &Listener) -> Result<u64, BusError> {
+    let bus = Bus::open(&l.cell, "record")?;
+    let sub = bus.subscriber::<T>(WaitStrategy::Block)?;
+    let _ = l.events.send(Event::Subscribed);
+    let (mut last_seq, mut gaps) = (None::<u64>, 0u64);
+    let mut take = |sample: T| {
+        let seq = sample.header().seq;
+        if let Some(prev) = last_seq.filter(|p| seq > p.saturating_add(1)) {
+            gaps += seq - prev - 1;
+        }
+        last_seq = Some(seq);
+        let _ = l.events.send(Event::Sample(Taken {
+            channel: l.channel,
+            log_time_ns: l.clock.now_ns(),
+            cell_time_ns: sample.header().time_ns,
+            bytes: sample.as_bytes().to_vec(),
+        }));
+    };
+    loop {
+        match sub.recv_timeout(Duration::from_millis(100)) {
+            Ok(Some(sample)) => take(sample),
+            Ok(None) => {}
+            Err(BusError::StopRequested) => break,
+            Err(e) => return Err(e),
+        }
+    }
+    // What arrived while stopping.
+    while let Ok(Some(sample)) = sub.try_recv() {
+        take(sample);
+    }
+    Ok(gaps)
+}
+
+struct Layout;
+
+impl TopicVisitor for Layout {
+    type Output = TopicLayout;
+    fn visit<T: RawSample + serde::Serialize>(self) -> TopicLayout {
+        TopicLayout::of::<T>()
+    }
+}
+
+fn run(args: &Args, cell: &str) -> Result<(), String> {
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let topics: Vec<&str> = match args.topics.is_empty() {
+        true => TOPIC_NAMES.to_vec(),
+        false => args.topics.iter().map(String::as_str).collect(),
+    };
+    let mut writer = RecordingWriter::create(&args.out).map_err(|e| e.to_string())?;
+    let clock = Clock {
+        origin: Instant::now(),
+        start_unix_ns: SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)),
+    };
+    let (events, received) = mpsc::channel();
+    let mut threads = Vec::new();
+    for topic in &topics {
+        let layout = visit_topic(topic, Layout).map_err(|e| e.to_string())?;
+        let channel = writer.add_topic(&layout).map_err(|e| e.to_string())?;
+        let listener = Listener {
+            cell: cell.into(),
+            channel,
+            clock,
+            events: events.clone(),
+        };
+        threads.push(visit_topic(topic, listener).map_err(|e| e.to_string())?);
+    }
+    drop(events);
+    let (mut subscribed, mut done) = (0, 0);
+    let mut seq_gaps = BTreeMap::new();
+    let mut samples = 0u64;
+    let mut last_flush = Instant::now();
+    let started = Instant::now();
+    let mut failure = None;
+    while done < topics.len() {
+        match received.recv_timeout(Duration::from_millis(100)) {
+            Ok(Event::Subscribed) => {
+                subscribed += 1;
+                if subscribed == topics.len() {
+                    announce_ready(cell)?;
+                    tracing::info!(cell, topics = topics.len(), out = %args.out.display(), "recorder ready");
+                }
+            }
+            Ok(Event::Sample(t)) => {
+                writer
+                    .write(t.channel, t.log_time_ns, t.cell_time_ns, &t.bytes)
+                    .map_err(|e| e.to_string())?;
+                samples += 1;
+            }
+            Ok(Event::Done { topic, seq_gaps: g }) => {
+                done += 1;
+                seq_gaps.insert(topic, g);
+            }
+            Ok(Event::Failed(e)) => {
+                done += 1;
+                failure.get_or_insert(e);
+                throwcell_bus::request_stop();
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        }
+        if subscribed < topics.len() && started.elapsed() > Duration::from_secs(30) {
+            throwcell_bus::request_stop();
+            failure.get_or_insert_with(|| "the topics' subscribers did not start".to_string());
+        }
+        if last_flush.elapsed() > Duration::from_millis(500) {
+            writer.flush().map_err(|e| e.to_string())?;
+            last_flush = Instant::now();
+        }
+    }
+    for t in threads {
+        t.join().map_err(|_| "a recording thread panicked".to_string())?;
+    }
+    let mut entries = BTreeMap::from([("cell".to_string(), cell.to_string())]);
+    for (topic, gaps) in &seq_gaps {
+        tracing::info!(event = "recorded", topic = %topic, seq_gaps = gaps, "recorded");
+        entries.insert(format!("seq_gaps/{topic}"), gaps.to_string());
+    }
+    writer.finish(entries).map_err(|e| e.to_string())?;
+    tracing::info!(samples, out = %args.out.display(), "recording written");
+    failure.map_or(Ok(()), Err)
+}
+
+fn announce_ready(cell: &str) -> Result<(), String> {
+    let bus = Bus::open(cell, "record").map_err(|e| e.to_string())?;
+    let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
+    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "record", ProcessState::Ready) {
+        status.send(&s).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let cell = match args.at.cell_or_exit("throwcell-record") {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    if let Err(e) = throwcell_telemetry::init("record", args.log.as_deref()) {
+        eprintln!("throwcell-record: {e}");
+        return ExitCode::from(2);
+    }
+    match run(&args, &cell) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "recorder stopped");
+            ExitCode::from(1)
+        }
+    }
+}

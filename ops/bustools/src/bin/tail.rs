@@ -1,0 +1,122 @@
+//! `throwcell-tail`: every process's log of a run, merged in time order, readable, coloured on
+//! a terminal, optionally following new lines as they come.
+
+use clap::Parser;
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader, IsTerminal, Seek, SeekFrom, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+use throwcell_rundir::logline::{Filter, Level, LogLine};
+use throwcell_rundir::{logs_dir, newest_run, runs_root};
+
+#[derive(Parser)]
+#[command(name = "throwcell-tail", version, about = "Merged, readable logs of a throwcell run")]
+struct Args {
+    /// The run directory (default: the newest under $THROWCELL_RUNS or ./runs).
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+    /// Keep printing new lines as they are written.
+    #[arg(long, short)]
+    follow: bool,
+    /// Only this process (e.g. servo or throwcell-servo).
+    #[arg(long)]
+    service: Option<String>,
+    /// Only this level and above: trace, debug, info, warn, error.
+    #[arg(long, value_parser = parse_level)]
+    level: Option<Level>,
+    /// Only lines about this part (parts are numbered from 1).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    part: Option<u64>,
+}
+
+fn parse_level(s: &str) -> Result<Level, String> {
+    Level::parse(s).ok_or_else(|| format!("`{s}` is not one of trace, debug, info, warn, error"))
+}
+
+/// Read position in each log file.
+struct Reader {
+    offsets: BTreeMap<PathBuf, u64>,
+}
+
+impl Reader {
+    /// Every complete new line of every log file, as (process, line).
+    fn poll(&mut self, dir: &std::path::Path) -> std::io::Result<Vec<LogLine>> {
+        let mut out = Vec::new();
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
+            .collect();
+        files.sort();
+        for path in files {
+            let process = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let offset = self.offsets.entry(path.clone()).or_insert(0);
+            let mut file = std::fs::File::open(&path)?;
+            file.seek(SeekFrom::Start(*offset))?;
+            let mut reader = BufReader::new(file);
+            let mut line = String::new();
+            while reader.read_line(&mut line)? > 0 {
+                if !line.ends_with('\n') {
+                    break; // a line still being written: read it next time
+                }
+                *offset += line.len() as u64;
+                if let Some(l) = LogLine::parse(&process, line.trim_end()) {
+                    out.push(l);
+                }
+                line.clear();
+            }
+        }
+        out.sort_by(|a, b| a.timestamp.cmp(&b.timestamp));
+        Ok(out)
+    }
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let Some(run) = args.run_dir.clone().or_else(|| newest_run(&runs_root())) else {
+        eprintln!(
+            "throwcell-tail: no run directory under {} (give --run-dir)",
+            runs_root().display()
+        );
+        return ExitCode::from(2);
+    };
+    let dir = logs_dir(&run);
+    if !dir.is_dir() {
+        eprintln!("throwcell-tail: {} has no logs/ directory", run.display());
+        return ExitCode::from(2);
+    }
+    let filter = Filter {
+        service: args.service,
+        level: args.level,
+        part: args.part,
+    };
+    let color = std::io::stdout().is_terminal();
+    let mut reader = Reader {
+        offsets: BTreeMap::new(),
+    };
+    let mut stdout = std::io::stdout().lock();
+    loop {
+        match reader.poll(&dir) {
+            Ok(lines) => {
+                for l in lines.iter().filter(|l| filter.accepts(l)) {
+                    if writeln!(stdout, "{}", l.render(color)).is_err() {
+                        return ExitCode::SUCCESS; // the reader went away (e.g. `| head`)
+                    }
+                }
+                let _ = stdout.flush();
+            }
+            Err(e) => {
+                eprintln!("throwcell-tail: cannot read {}: {e}", dir.display());
+                return ExitCode::from(1);
+            }
+        }
+        if !args.follow {
+            return ExitCode::SUCCESS;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}

@@ -1,0 +1,96 @@
+//! `throwcell-launch`: runs a scenario on the cell's processes. It starts every process on a
+//! bus of its own, waits until each is ready, follows the run on the bus, writes the run
+//! directory (`summary.json`, `outcomes.jsonl`, `logs/`, `pids.json`, `cell`, `cell.toml`,
+//! with `--record` `recording.mcap`), stops everything
+//! cleanly (also on Ctrl-C) and leaves no process or shared memory behind. Exit code 0 only
+//! when the scenario completed; the run directory's path is the last line printed.
+
+mod follow;
+mod live;
+mod processes;
+mod progress;
+mod records;
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use throwcell_config::CellConfig;
+use throwcell_rundir::args;
+
+#[derive(Parser)]
+#[command(
+    name = "throwcell-launch",
+    version,
+    about = "Runs a scenario on the throwing cell's processes"
+)]
+pub struct Args {
+    /// The scenario: `throw` repeats one planned throw.
+    #[arg(long, value_parser = ["throw"], default_value = "throw")]
+    scenario: String,
+    /// Goal of the throws: x (m), y (m), φ (degrees), ẏ (m/s), each within ±1000.
+    #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
+          value_parser = args::goal_value, required = true)]
+    goal: Vec<f64>,
+    /// Number of throws (their spread is the cell's repeatability).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    throws: u64,
+    /// Step the simulator on a 1 kHz wall clock instead of lock-step.
+    #[arg(long)]
+    realtime: bool,
+    /// Seed of the simulator's noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Cell configuration (TOML); without it, the built-in paper cell.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Record every sample of every topic into the run directory (`recording.mcap`), for
+    /// replay and the report.
+    #[arg(long)]
+    record: bool,
+    /// Where to write the run (default: runs/<time>-<scenario> under $THROWCELL_RUNS or ./runs).
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let config = match CellConfig::load(args.config.as_deref()) {
+        Ok(c) => c,
+        Err(message) => {
+            eprintln!("throwcell-launch: {message}");
+            return ExitCode::from(2);
+        }
+    };
+    let run_dir = args.run_dir.clone().unwrap_or_else(|| {
+        // e.g. runs/2026-12-14T12-30-15Z-throw-4242 (UTC, sortable, no colons).
+        let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+            .to_string()
+            .replace(':', "-");
+        throwcell_rundir::runs_root().join(format!("{stamp}-{}-{}", args.scenario, std::process::id()))
+    });
+    if let Err(e) = std::fs::create_dir_all(run_dir.join("logs")) {
+        eprintln!("throwcell-launch: cannot create {}: {e}", run_dir.display());
+        return ExitCode::from(2);
+    }
+    // On a terminal the live view tells what the log's info lines would: only warnings go to stderr.
+    let to_stderr = if std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        throwcell_telemetry::Stderr::WarningsOnly
+    } else {
+        throwcell_telemetry::Stderr::Filtered
+    };
+    if let Err(e) = throwcell_telemetry::init_with("launch", Some(&run_dir.join("logs/launch.jsonl")), to_stderr) {
+        eprintln!("throwcell-launch: {e}");
+        return ExitCode::from(2);
+    }
+    let code = match follow::run(&args, &config, &run_dir) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            tracing::error!(error = %e, "launch failed");
+            eprintln!("throwcell-launch: {e}");
+            ExitCode::from(1)
+        }
+    };
+    println!("{}", run_dir.display());
+    code
+}

@@ -1,0 +1,143 @@
+//! `throwcell-report [--run-dir DIR]`: draws a recorded run (`DIR/recording.mcap`) into
+//! `DIR/report/` — for each throw
+//! the arm's θ, θ̇, τ, N, M_A, M_B measured against planned with limits and margins, and the
+//! throw to scale; for several throws to one goal the error norms and the successive
+//! trajectories — as SVG and PNG, with `index.html` showing them and the summary table.
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+use throwcell_reporter::figures::{self, ArmFigure, ErrorsFigure, SceneFigure, SuccessiveFigure};
+use throwcell_reporter::html::{self, FigureRef};
+use throwcell_reporter::run_data::{self, ReportError};
+use throwcell_reporter::series::Limits;
+use throwcell_reporter::throw_views::{self, ThrowView};
+use throwcell_rundir as rundir;
+
+#[derive(Parser)]
+#[command(name = "throwcell-report", version, about = "Draws the report of a recorded run")]
+struct Args {
+    /// The run (default: the newest under $THROWCELL_RUNS or ./runs).
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+    /// Throws that get figures of their own (the first ones; 0 for none).
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(..=100_000))]
+    max_throw_figures: u32,
+    /// SVG only.
+    #[arg(long)]
+    no_png: bool,
+}
+
+fn run(args: &Args) -> Result<PathBuf, String> {
+    let dir = match &args.run_dir {
+        Some(d) => d.clone(),
+        None => rundir::newest_run(&rundir::runs_root())
+            .ok_or_else(|| format!("no run under {}", rundir::runs_root().display()))?,
+    };
+    let data = run_data::load(&dir).map_err(|e| e.to_string())?;
+    let cell = data
+        .config
+        .cell()
+        .map_err(|e| format!("{}: {e}", dir.join("cell.toml").display()))?;
+    let out = dir.join("report");
+    std::fs::create_dir_all(&out).map_err(|e| {
+        ReportError::Write {
+            path: out.clone(),
+            why: e.to_string(),
+        }
+        .to_string()
+    })?;
+    let png = !args.no_png && figures::register_png_font();
+    if !args.no_png && !png {
+        eprintln!("throwcell-report: no DejaVuSans.ttf found: writing SVG only");
+    }
+    let limits = Limits::of(&cell);
+    let nests = match &data.plant {
+        Ok(plant) => throw_views::nests(plant),
+        Err(e) => {
+            eprintln!("throwcell-report: [sim] of cell.toml: {e}: drawing no nests");
+            Vec::new()
+        }
+    };
+    let views: Vec<ThrowView> = data
+        .throws
+        .iter()
+        .filter_map(|t| throw_views::view(t, &data.config, &cell, &nests))
+        .collect();
+    let mut figs = Vec::new();
+    let ext = |name: &str| format!("{name}.svg");
+    for v in views.iter().take(args.max_throw_figures as usize) {
+        let name = format!("throw-{}-arm", v.part);
+        figures::render(&ArmFigure { view: v, limits }, &out, &name, png)?;
+        figs.push(FigureRef {
+            file: ext(&name),
+            caption: format!("Part {}: θ, θ̇, τ, N, M_A, M_B over time, planned (blue) and measured (red); limits dashed, release grey", v.part),
+        });
+        let name = format!("throw-{}-scene", v.part);
+        let title = format!(
+            "part {} to scale: arm every 20 ms to release, flight every 10th frame, goal (green), nests",
+            v.part
+        );
+        figures::render(&SceneFigure { scene: &v.scene, title }, &out, &name, png)?;
+        figs.push(FigureRef {
+            file: ext(&name),
+            caption: format!("Part {}: the throw to scale", v.part),
+        });
+    }
+    let records: Vec<_> = data.throws.iter().filter_map(|t| t.record.as_ref()).collect();
+    let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
+    if records.len() >= 2 && one_goal {
+        let rows = records
+            .iter()
+            .map(|r| (r.part, r.measured_error, r.true_error))
+            .collect();
+        figures::render(&ErrorsFigure { rows }, &out, "errors", png)?;
+        figs.push(FigureRef {
+            file: ext("errors"),
+            caption: "Error norms per throw: camera (red) and simulator truth (blue)".into(),
+        });
+        figures::render(
+            &SuccessiveFigure {
+                views: views.iter().collect(),
+            },
+            &out,
+            "successive",
+            png,
+        )?;
+        figs.push(FigureRef {
+            file: ext("successive"),
+            caption: "Trajectories of successive throws, first light to last dark".into(),
+        });
+    }
+    let title = format!(
+        "throwcell run {}",
+        dir.file_name()
+            .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
+    );
+    let index = out.join("index.html");
+    std::fs::write(&index, html::index(&title, data.summary.as_ref(), &figs)).map_err(|e| {
+        ReportError::Write {
+            path: index.clone(),
+            why: e.to_string(),
+        }
+        .to_string()
+    })?;
+    Ok(index)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let started = Instant::now();
+    match run(&args) {
+        Ok(index) => {
+            eprintln!("throwcell-report: rendered in {:.2} s", started.elapsed().as_secs_f64());
+            println!("{}", index.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("throwcell-report: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

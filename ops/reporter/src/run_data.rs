@@ -1,0 +1,171 @@
+//! What the report reads from a run directory: its configuration (`cell.toml`, with the
+//! simulated plant of its `[sim]`), its record (`summary.json`, else `outcomes.jsonl`) and its
+//! recording (`recording.mcap`), sorted by throw.
+
+use crate::series::StateSample;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use throwcell_bus::topics::{ArmLoad, ArmState, CameraMarkers, CellLanding, PlanStatus, PlanTrajectory, ThrowStarted};
+use throwcell_bus::Topic;
+use throwcell_config::CellConfig;
+use throwcell_plant::{PlantError, PlantParams};
+use throwcell_rundir::recording::{recording_path, Recording, RecordingError};
+use throwcell_rundir::summary::{Summary, ThrowRecord};
+
+/// Why a run cannot be reported.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{0} holds no recording: run the launcher with --record")]
+    NoRecording(PathBuf),
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    #[error("{0}")]
+    Config(String),
+    #[error("{path}: {topic} was not recorded")]
+    Missing { path: PathBuf, topic: &'static str },
+    #[error("{path}: {why}")]
+    Record { path: PathBuf, why: String },
+    #[error("cannot write {path}: {why}")]
+    Write { path: PathBuf, why: String },
+}
+
+/// Everything recorded of one throw.
+#[derive(Debug, Clone, Default)]
+pub struct ThrowData {
+    pub part: u64,
+    pub started: Option<ThrowStarted>,
+    pub plan: Option<PlanTrajectory>,
+    pub radius: Option<f64>,
+    /// The arm's states while this part was the cell's, in cell time order.
+    pub states: Vec<StateSample>,
+    /// The camera frames of its flight.
+    pub frames: Vec<CameraMarkers>,
+    pub landing: Option<CellLanding>,
+    pub record: Option<ThrowRecord>,
+}
+
+impl ThrowData {
+    /// The plan, when one was made.
+    pub fn planned(&self) -> Option<&PlanTrajectory> {
+        self.plan
+            .as_ref()
+            .filter(|p| p.status() == Some(PlanStatus::Planned) && p.control_points().is_some())
+    }
+}
+
+/// A run, ready to be drawn.
+#[derive(Debug, Clone)]
+pub struct RunData {
+    pub dir: PathBuf,
+    pub config: CellConfig,
+    /// The simulated plant of `[sim]`, or why it cannot be read.
+    pub plant: Result<PlantParams, PlantError>,
+    pub summary: Option<Summary>,
+    pub throws: Vec<ThrowData>,
+}
+
+/// Reads run directory `run`.
+pub fn load(run: &Path) -> Result<RunData, ReportError> {
+    let path = recording_path(run);
+    if !path.exists() {
+        return Err(ReportError::NoRecording(run.into()));
+    }
+    let recording = Recording::read(&path)?;
+    if recording.channel(ArmState::NAME).is_none() {
+        return Err(ReportError::Missing {
+            path,
+            topic: ArmState::NAME,
+        });
+    }
+    let config_path = run.join("cell.toml");
+    let config = match config_path.exists() {
+        true => CellConfig::load(Some(&config_path)).map_err(ReportError::Config)?,
+        false => CellConfig::default(),
+    };
+    let plant = PlantParams::from_sim_table(&config.sim, &config.part.markers, None);
+    let mut throws: BTreeMap<u64, ThrowData> = BTreeMap::new();
+    fn of(throws: &mut BTreeMap<u64, ThrowData>, part: u64) -> &mut ThrowData {
+        throws.entry(part).or_insert_with(|| ThrowData {
+            part,
+            ..ThrowData::default()
+        })
+    }
+    for (_, s) in recording.samples::<ArmState>()? {
+        if s.header.throw_id != 0 {
+            let d = of(&mut throws, s.header.throw_id);
+            let t = s.header.time_ns as f64 * 1e-9;
+            // The simulator sends a state again while it waits: keep one per tick.
+            if d.states.last().is_none_or(|l| l.t < t) {
+                d.states.push(StateSample {
+                    t,
+                    theta: s.theta,
+                    theta_dot: s.theta_dot,
+                    tau: s.tau_applied,
+                });
+            }
+        }
+    }
+    for (_, p) in recording.samples::<PlanTrajectory>()? {
+        of(&mut throws, p.part_id).plan = Some(p);
+    }
+
+    for (_, s) in recording.samples::<ThrowStarted>()? {
+        of(&mut throws, s.part_id).started = Some(s);
+    }
+
+    for (_, l) in recording.samples::<ArmLoad>()? {
+        of(&mut throws, l.part_id).radius = Some(l.radius);
+    }
+
+    for (_, f) in recording.samples::<CameraMarkers>()? {
+        if f.header.throw_id != 0 && f.count >= 2 {
+            of(&mut throws, f.header.throw_id).frames.push(f);
+        }
+    }
+
+    for (_, l) in recording.samples::<CellLanding>()? {
+        of(&mut throws, l.part_id).landing = Some(l);
+    }
+
+    let summary = read_summary(run)?;
+    let records: Vec<ThrowRecord> = match &summary {
+        Some(s) => s.throws.clone(),
+        None => read_outcomes(run)?,
+    };
+    for r in records {
+        let part = r.part;
+        of(&mut throws, part).record = Some(r);
+    }
+    Ok(RunData {
+        dir: run.into(),
+        config,
+        plant,
+        summary,
+        throws: throws.into_values().collect(),
+    })
+}
+
+fn read_summary(run: &Path) -> Result<Option<Summary>, ReportError> {
+    let path = run.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    serde_json::from_str(&text).map(Some).map_err(|e| ReportError::Record {
+        path,
+        why: e.to_string(),
+    })
+}
+
+fn read_outcomes(run: &Path) -> Result<Vec<ThrowRecord>, ReportError> {
+    let path = run.join("outcomes.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            serde_json::from_str(l).map_err(|e| ReportError::Record {
+                path: path.clone(),
+                why: e.to_string(),
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,284 @@
+//! What a run records: one [`ThrowRecord`] per throw (`outcomes.jsonl`) and the [`Summary`]
+//! of the run (`summary.json`).
+
+use serde::{Deserialize, Serialize};
+use throwcell_model::FlightParams;
+
+/// Errors of a state z = (x, y, φ, ẏ) against a reference.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ZError {
+    /// Norm of the (x, y) error, mm.
+    pub pos_mm: f64,
+    /// |φ error| wrapped to ±180°, degrees.
+    pub phi_deg: f64,
+    /// |ẏ error|, m/s.
+    pub vy_mps: f64,
+}
+
+impl ZError {
+    /// `z` against `reference`, both (x m, y m, φ rad, ẏ m/s).
+    pub fn between(z: &[f64; 4], reference: &[f64; 4]) -> ZError {
+        ZError {
+            pos_mm: (z[0] - reference[0]).hypot(z[1] - reference[1]) * 1e3,
+            phi_deg: wrap_deg((z[2] - reference[2]).to_degrees()).abs(),
+            vy_mps: (z[3] - reference[3]).abs(),
+        }
+    }
+}
+
+/// An angle in degrees wrapped to [−180, 180).
+pub fn wrap_deg(a: f64) -> f64 {
+    (a + 180.0).rem_euclid(360.0) - 180.0
+}
+
+/// z in the run files' units: [x m, y m, φ degrees, ẏ m/s].
+pub fn z_deg(z: &[f64; 4]) -> [f64; 4] {
+    [z[0], z[1], z[2].to_degrees(), z[3]]
+}
+
+/// `planned_release` as the run files write it: u of eq (11) as an object
+/// `{theta, theta_dot, radius, flight_time}` (or null).
+mod planned_release {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use throwcell_model::FlightParams;
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(remote = "FlightParams")]
+    struct Fields {
+        theta: f64,
+        theta_dot: f64,
+        radius: f64,
+        flight_time: f64,
+    }
+
+    #[derive(Serialize, Deserialize)]
+    struct Wrapped(#[serde(with = "Fields")] FlightParams);
+
+    pub fn serialize<S: Serializer>(u: &Option<FlightParams>, s: S) -> Result<S::Ok, S::Error> {
+        u.map(Wrapped).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<FlightParams>, D::Error> {
+        Ok(Option::<Wrapped>::deserialize(d)?.map(|w| w.0))
+    }
+}
+
+/// One throw, as `outcomes.jsonl` holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ThrowRecord {
+    pub part: u64,
+    /// [x, y, φ°, ẏ]
+    pub goal: [f64; 4],
+    /// The release state u the plan aimed for; none when no plan was made.
+    #[serde(with = "planned_release", default)]
+    pub planned_release: Option<FlightParams>,
+    /// z at the goal time from the camera fit, and from the simulator: [x, y, φ°, ẏ].
+    pub measured: Option<[f64; 4]>,
+    pub truth: Option<[f64; 4]>,
+    pub measured_error: Option<ZError>,
+    pub true_error: Option<ZError>,
+    /// Camera against truth.
+    pub fit_error: Option<ZError>,
+    pub nest: Option<u32>,
+    pub caught: bool,
+    /// False when the part was taken off the line because the arm never took it.
+    #[serde(default = "thrown_by_default")]
+    pub thrown: bool,
+    /// Camera samples used by the fit.
+    pub samples: u32,
+}
+
+fn thrown_by_default() -> bool {
+    true
+}
+
+impl ThrowRecord {
+    /// Fills in the errors from goal, measured and true z (all in radians for φ).
+    pub fn new(
+        part: u64,
+        goal: [f64; 4],
+        planned_release: Option<FlightParams>,
+        measured: Option<[f64; 4]>,
+        truth: Option<[f64; 4]>,
+    ) -> ThrowRecord {
+        ThrowRecord {
+            part,
+            goal: z_deg(&goal),
+            planned_release,
+            measured: measured.as_ref().map(z_deg),
+            truth: truth.as_ref().map(z_deg),
+            measured_error: measured.map(|m| ZError::between(&m, &goal)),
+            true_error: truth.map(|t| ZError::between(&t, &goal)),
+            fit_error: measured.zip(truth).map(|(m, t)| ZError::between(&m, &t)),
+            nest: None,
+            caught: false,
+            thrown: true,
+            samples: 0,
+        }
+    }
+}
+
+/// Servo loop figures.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ServoStats {
+    pub ticks: u64,
+    pub deadline_misses: u64,
+}
+
+/// Planner solve times, ms.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlannerMs {
+    pub p50: f64,
+    pub max: f64,
+}
+
+impl PlannerMs {
+    pub fn of(times: &[f64]) -> PlannerMs {
+        let mut t: Vec<f64> = times.iter().copied().filter(|v| v.is_finite()).collect();
+        t.sort_by(|a, b| a.total_cmp(b));
+        match t.len() {
+            0 => PlannerMs::default(),
+            n => PlannerMs {
+                p50: t[n / 2],
+                max: t[n - 1],
+            },
+        }
+    }
+}
+
+/// What became of one part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fate {
+    /// Caught by a nest.
+    Placed,
+    /// No plan was made for it.
+    Rejected,
+    /// Planned, but the arm never took it: back to the conveyor's start.
+    Recirculated,
+    /// Thrown and not caught.
+    Lost,
+}
+
+impl ThrowRecord {
+    pub fn fate(&self) -> Fate {
+        match (self.planned_release.is_some(), self.thrown, self.caught) {
+            (false, _, _) => Fate::Rejected,
+            (true, false, _) => Fate::Recirculated,
+            (true, true, true) => Fate::Placed,
+            (true, true, false) => Fate::Lost,
+        }
+    }
+}
+
+impl ThrowRecord {
+    /// Where the throw ended, in words.
+    pub fn place(&self) -> String {
+        match (self.fate(), self.nest) {
+            (Fate::Rejected, _) => "rejected (no plan)".into(),
+            (Fate::Recirculated, _) => "not thrown (the arm never took it)".into(),
+            (Fate::Placed | Fate::Lost, Some(n)) => format!("nest {n}"),
+            (Fate::Placed | Fate::Lost, None) => "lost".into(),
+        }
+    }
+}
+
+/// What became of the parts.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Parts {
+    pub total: u64,
+    pub placed: u64,
+    pub rejected: u64,
+    pub recirculated: u64,
+    pub lost: u64,
+}
+
+impl Parts {
+    /// The counts over `throws`.
+    pub fn of(throws: &[ThrowRecord]) -> Parts {
+        let count = |fate| throws.iter().filter(|t| t.fate() == fate).count() as u64;
+        Parts {
+            total: throws.len() as u64,
+            placed: count(Fate::Placed),
+            rejected: count(Fate::Rejected),
+            recirculated: count(Fate::Recirculated),
+            lost: count(Fate::Lost),
+        }
+    }
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    /// "lockstep" or "realtime".
+    pub mode: String,
+    pub completed: bool,
+    pub throws: Vec<ThrowRecord>,
+    pub servo: ServoStats,
+    pub planner_ms: PlannerMs,
+    pub parts: Parts,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_wrap_orientation_and_use_mm() {
+        let e = ZError::between(
+            &[0.003, 0.404, (179f64).to_radians(), 0.02],
+            &[0.0, 0.4, (-179f64).to_radians(), 0.0],
+        );
+        assert!((e.pos_mm - 5.0).abs() < 1e-9);
+        assert!((e.phi_deg - 2.0).abs() < 1e-9);
+        assert!((e.vy_mps - 0.02).abs() < 1e-12);
+        assert_eq!(wrap_deg(540.0), -180.0);
+    }
+
+    #[test]
+    fn record_carries_goal_in_degrees_and_all_errors() {
+        let goal = [0.0, 0.4, 150f64.to_radians(), 0.0];
+        let r = ThrowRecord::new(
+            1,
+            goal,
+            None,
+            Some([0.001, 0.4, goal[2], 0.0]),
+            Some([0.0, 0.4, goal[2], 0.0]),
+        );
+        assert!((r.goal[2] - 150.0).abs() < 1e-9);
+        assert!((r.measured_error.unwrap().pos_mm - 1.0).abs() < 1e-9);
+        assert_eq!(r.true_error.unwrap().pos_mm, 0.0);
+        assert!((r.fit_error.unwrap().pos_mm - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_planned_release_reads_and_writes_as_an_object() {
+        let u = FlightParams {
+            theta: 0.36,
+            theta_dot: 9.3,
+            radius: 0.28,
+            flight_time: 0.3,
+        };
+        let r = ThrowRecord::new(2, [0.0, 0.4, 1.0, 0.0], Some(u), None, None);
+        let line = serde_json::to_string(&r).unwrap();
+        assert!(
+            line.contains(r#""planned_release":{"theta":0.36,"theta_dot":9.3,"radius":0.28,"flight_time":0.3}"#),
+            "{line}"
+        );
+        assert!(!line.contains("virtual_goal"), "{line}");
+        let back: ThrowRecord = serde_json::from_str(&line).unwrap();
+        assert_eq!(back, r);
+        assert_eq!(back.place(), "lost");
+        let none = ThrowRecord::new(3, [0.0; 4], None, None, None);
+        let back: ThrowRecord = serde_json::from_str(&serde_json::to_string(&none).unwrap()).unwrap();
+        assert_eq!(back.planned_release, None);
+        assert_eq!(back.place(), "rejected (no plan)");
+    }
+
+    #[test]
+    fn planner_percentiles() {
+        let p = PlannerMs::of(&[3.0, 1.0, 2.0, f64::NAN]);
+        assert_eq!((p.p50, p.max), (2.0, 3.0));
+    }
+}
