@@ -21,23 +21,41 @@ pub trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Res;
 }
 
+/// A figure that could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("cannot draw {path}: {why}")]
+pub struct FigureError {
+    pub path: PathBuf,
+    pub why: String,
+}
+
 /// Writes `fig` as `dir/name.svg` and, when `png`, `dir/name.png`; returns the files written.
-pub fn render<F: Figure>(fig: &F, dir: &Path, name: &str, png: bool) -> Result<Vec<PathBuf>, String> {
+pub fn render<F: Figure>(fig: &F, dir: &Path, name: &str, png: bool) -> Result<Vec<PathBuf>, FigureError> {
     let svg = dir.join(format!("{name}.svg"));
+    let failed = |path: &Path| {
+        let path = path.to_path_buf();
+        move |why: String| FigureError { path, why }
+    };
     {
         let root = SVGBackend::new(&svg, fig.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(e)?;
-        fig.draw(&root)?;
-        root.present().map_err(e)?;
+        let draw = || -> Res {
+            root.fill(&WHITE).map_err(e)?;
+            fig.draw(&root)?;
+            root.present().map_err(e)
+        };
+        draw().map_err(failed(&svg))?;
     }
     let mut written = vec![svg];
     if png {
         let path = dir.join(format!("{name}.png"));
         {
             let root = BitMapBackend::new(&path, fig.size()).into_drawing_area();
-            root.fill(&WHITE).map_err(e)?;
-            fig.draw(&root)?;
-            root.present().map_err(e)?;
+            let draw = || -> Res {
+                root.fill(&WHITE).map_err(e)?;
+                fig.draw(&root)?;
+                root.present().map_err(e)
+            };
+            draw().map_err(failed(&path))?;
         }
         written.push(path);
     }

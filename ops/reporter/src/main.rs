@@ -29,24 +29,20 @@ struct Args {
     no_png: bool,
 }
 
-fn run(args: &Args) -> Result<PathBuf, String> {
+fn run(args: &Args) -> Result<PathBuf, ReportError> {
     let dir = match &args.run_dir {
         Some(d) => d.clone(),
-        None => rundir::newest_run(&rundir::runs_root())
-            .ok_or_else(|| format!("no run under {}", rundir::runs_root().display()))?,
+        None => rundir::newest_run(&rundir::runs_root()).ok_or_else(|| ReportError::NoRun(rundir::runs_root()))?,
     };
-    let data = run_data::load(&dir).map_err(|e| e.to_string())?;
-    let cell = data
-        .config
-        .cell()
-        .map_err(|e| format!("{}: {e}", dir.join("cell.toml").display()))?;
+    let data = run_data::load(&dir)?;
+    let cell = data.config.cell().map_err(|e| ReportError::Cell {
+        path: dir.join("cell.toml"),
+        why: e.to_string(),
+    })?;
     let out = dir.join("report");
-    std::fs::create_dir_all(&out).map_err(|e| {
-        ReportError::Write {
-            path: out.clone(),
-            why: e.to_string(),
-        }
-        .to_string()
+    std::fs::create_dir_all(&out).map_err(|e| ReportError::Write {
+        path: out.clone(),
+        why: e.to_string(),
     })?;
     let png = !args.no_png && figures::register_png_font();
     if !args.no_png && !png {
@@ -116,12 +112,9 @@ fn run(args: &Args) -> Result<PathBuf, String> {
             .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
     );
     let index = out.join("index.html");
-    std::fs::write(&index, html::index(&title, data.summary.as_ref(), &figs)).map_err(|e| {
-        ReportError::Write {
-            path: index.clone(),
-            why: e.to_string(),
-        }
-        .to_string()
+    std::fs::write(&index, html::index(&title, data.summary.as_ref(), &figs)).map_err(|e| ReportError::Write {
+        path: index.clone(),
+        why: e.to_string(),
     })?;
     Ok(index)
 }

@@ -15,6 +15,12 @@ use throwcell_rundir::summary::{Summary, ThrowRecord};
 /// Why a run cannot be reported.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    #[error("no run under {}", .0.display())]
+    NoRun(PathBuf),
+    #[error("{path}: {why}")]
+    Cell { path: PathBuf, why: String },
+    #[error(transparent)]
+    Figure(#[from] crate::figures::FigureError),
     #[error("{0} holds no recording: run the launcher with --record")]
     NoRecording(PathBuf),
     #[error(transparent)]

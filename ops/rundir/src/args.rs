@@ -5,43 +5,49 @@
 /// The longest time any tool waits or runs for, s (a year).
 pub const MAX_SECONDS: f64 = 365.0 * 86_400.0;
 
+/// A number a tool cannot take.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BadNumber {
+    #[error("`{0}` is not a number")]
+    NotANumber(String),
+    /// NaN, an infinity, or outside the argument's range; `what` says what it should be.
+    #[error("`{text}` is not {what}")]
+    OutOfRange { text: String, what: &'static str },
+}
+
 /// A finite number within `[min, max]`; `what` says what it should be.
-pub fn within(s: &str, min: f64, max: f64, what: &str) -> Result<f64, String> {
+pub fn within(s: &str, min: f64, max: f64, what: &'static str) -> Result<f64, BadNumber> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && (min..=max).contains(&v) => Ok(v),
-        Ok(_) => Err(format!("`{s}` is not {what}")),
-        Err(_) => Err(format!("`{s}` is not a number")),
+        Ok(_) => Err(BadNumber::OutOfRange { text: s.into(), what }),
+        Err(_) => Err(BadNumber::NotANumber(s.into())),
     }
 }
 
 /// A time in seconds above 0 and at most [`MAX_SECONDS`].
-pub fn seconds(s: &str) -> Result<f64, String> {
-    match within(
-        s,
-        0.0,
-        MAX_SECONDS,
-        "a number of seconds above 0, at most a year (31536000)",
-    ) {
-        Ok(v) if v > 0.0 => Ok(v),
-        Ok(_) => Err(format!(
-            "`{s}` is not a number of seconds above 0, at most a year (31536000)"
-        )),
-        Err(e) => Err(e),
+pub fn seconds(s: &str) -> Result<f64, BadNumber> {
+    const WHAT: &str = "a number of seconds above 0, at most a year (31536000)";
+    match within(s, 0.0, MAX_SECONDS, WHAT)? {
+        v if v > 0.0 => Ok(v),
+        _ => Err(BadNumber::OutOfRange {
+            text: s.into(),
+            what: WHAT,
+        }),
     }
 }
 
 /// A time in seconds from 0 to [`MAX_SECONDS`].
-pub fn seconds_or_zero(s: &str) -> Result<f64, String> {
+pub fn seconds_or_zero(s: &str) -> Result<f64, BadNumber> {
     within(s, 0.0, MAX_SECONDS, "a number of seconds from 0 to a year (31536000)")
 }
 
 /// A pace factor: from 0.001 to 1000.
-pub fn speed(s: &str) -> Result<f64, String> {
+pub fn speed(s: &str) -> Result<f64, BadNumber> {
     within(s, 1e-3, 1e3, "a pace factor from 0.001 to 1000")
 }
 
 /// A coordinate of a goal (x m, y m, φ degrees, ẏ m/s): within ±1000.
-pub fn goal_value(s: &str) -> Result<f64, String> {
+pub fn goal_value(s: &str) -> Result<f64, BadNumber> {
     within(s, -1e3, 1e3, "a goal coordinate within ±1000")
 }
 
@@ -70,8 +76,9 @@ mod tests {
         assert_eq!(seconds_or_zero("0"), Ok(0.0));
         assert_eq!(speed("1e-3"), Ok(0.001));
         assert_eq!(goal_value("-0.03061"), Ok(-0.03061));
-        assert!(seconds("1e300").unwrap_err().contains("seconds"));
-        assert!(speed("1e-300").unwrap_err().contains("pace factor"));
+        assert!(seconds("1e300").unwrap_err().to_string().contains("seconds"));
+        assert!(speed("1e-300").unwrap_err().to_string().contains("pace factor"));
+        assert_eq!(seconds("x"), Err(BadNumber::NotANumber("x".into())));
     }
 
     #[test]
