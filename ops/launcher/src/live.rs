@@ -67,7 +67,11 @@ impl Live {
         self.draw();
         if let Some(bar) = &self.bar {
             match drawn {
-                true => bar.finish(),
+                true => {
+                    bar.finish();
+                    // The bar leaves the cursor on its line.
+                    println!();
+                }
                 false => bar.finish_and_clear(),
             }
         }
