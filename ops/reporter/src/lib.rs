@@ -7,7 +7,7 @@
 //! - [`series`]: measured and planned θ, θ̇, τ, N, M_A, M_B with limits and margins (Figs. 4, 5).
 //! - [`scene`]: the throw to scale (Figs. 3, 10).
 //! - [`throw_views`]: a throw's data turned into series and scene.
-//! - [`figures`]: the plots (plotters), as SVG and PNG.
+//! - [`figures`]: the plots (plotters) of one throw and of a run's throws, as SVG and PNG.
 //! - [`html`]: `index.html` with the figures and the summary table.
 
 pub mod figures;
