@@ -421,3 +421,18 @@ fn every_tool_refuses_absurd_numbers_naming_the_argument() {
         refused("launch", &args, "--goal");
     }
 }
+
+#[test]
+fn the_bus_tools_link_neither_the_planner_nor_the_plant_nor_plotters() {
+    let out = Command::new(env!("CARGO"))
+        .args(["tree", "-e", "normal", "-p", "throwcell-bustools", "--prefix", "none"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let tree = String::from_utf8_lossy(&out.stdout);
+    assert!(tree.contains("throwcell-bus "), "{tree}");
+    for heavy in ["rapier2d", "clarabel", "plotters"] {
+        assert!(!tree.lines().any(|l| l.starts_with(heavy)), "{heavy} in\n{tree}");
+    }
+}

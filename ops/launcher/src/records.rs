@@ -35,6 +35,7 @@ pub fn record(id: u64, p: &Part) -> ThrowRecord {
     r
 }
 
+/// The throw's `throw_result` log line (what `ops/tail` shows as one sentence).
 pub fn log_result(r: &ThrowRecord) {
     let m = r.measured_error;
     let t = r.true_error;

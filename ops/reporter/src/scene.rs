@@ -72,7 +72,7 @@ pub fn thinned<T: Clone>(items: &[T], every: usize) -> Vec<T> {
     let every = every.max(1);
     let mut out: Vec<T> = items.iter().step_by(every).cloned().collect();
     if let Some(last) = items.last() {
-        if (items.len() - 1) % every != 0 {
+        if !(items.len() - 1).is_multiple_of(every) {
             out.push(last.clone());
         }
     }
