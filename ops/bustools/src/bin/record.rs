@@ -13,7 +13,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
 use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor, TOPIC_NAMES};
 use throwcell_bus::topics::{CellStatus, Header, ProcessState};
-use throwcell_bus::{Bus, BusError, RawSample, WaitStrategy};
+use throwcell_bus::{Bus, BusError, Publisher, RawSample, WaitStrategy};
 use throwcell_rundir::recording::{ChannelId, RecordingWriter, TopicLayout};
 
 #[derive(Parser)]
@@ -163,6 +163,9 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
         threads.push(visit_topic(topic, listener).map_err(|e| e.to_string())?);
     }
     drop(events);
+    // Kept open to the end: a subscriber that attaches late still gets the newest status.
+    let bus = Bus::open(cell, "record").map_err(|e| e.to_string())?;
+    let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
     let (mut subscribed, mut done) = (0, 0);
     let mut seq_gaps = BTreeMap::new();
     let mut samples = 0u64;
@@ -174,7 +177,7 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
             Ok(Event::Subscribed) => {
                 subscribed += 1;
                 if subscribed == topics.len() {
-                    announce_ready(cell)?;
+                    announce_ready(&status)?;
                     tracing::info!(cell, topics = topics.len(), out = %args.out.display(), "recorder ready");
                 }
             }
@@ -218,9 +221,8 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
     failure.map_or(Ok(()), Err)
 }
 
-fn announce_ready(cell: &str) -> Result<(), String> {
-    let bus = Bus::open(cell, "record").map_err(|e| e.to_string())?;
-    let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
+/// Says on `cell/status` that the recorder is ready.
+fn announce_ready(status: &Publisher<CellStatus>) -> Result<(), String> {
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "record", ProcessState::Ready) {
         status.send(&s).map_err(|e| e.to_string())?;
     }
