@@ -135,7 +135,6 @@ fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
         for key in [
             "part",
             "goal",
-            "virtual_goal",
             "measured",
             "truth",
             "measured_error",
