@@ -1,6 +1,7 @@
 //! Listening in on a topic without disturbing the cell: a thread of its own takes every sample
-//! off the bus as it arrives (so a lossless publisher never waits for a slow terminal) and hands
-//! it on through a channel, with the time it was received.
+//! off the bus as it arrives and hands it on through a channel, with the time it was received.
+//! It subscribes as an onlooker, so a lossless publisher never waits for it even when the tool
+//! is stopped.
 
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
@@ -21,7 +22,7 @@ pub fn tap<T: RawSample>(cell: &str, node: &str) -> Receiver<Result<Tapped<T>, B
     std::thread::spawn(move || {
         let run = || -> Result<(), BusError> {
             let bus = Bus::open(&cell, &node)?;
-            let sub = bus.subscriber::<T>(WaitStrategy::Block)?;
+            let sub = bus.onlooker::<T>(WaitStrategy::Block)?;
             loop {
                 match sub.recv_timeout(Duration::from_millis(100)) {
                     Ok(Some(sample)) => {

@@ -28,8 +28,11 @@
 //! | `arm/state` | [`ArmState`](topics::ArmState) | simulator → servo | newest wins, may drop |
 //! | `arm/command` | [`ArmCommand`](topics::ArmCommand) | servo → simulator | newest wins, may drop |
 //! | `camera/markers` | [`CameraMarkers`](topics::CameraMarkers) | simulator → vision | newest wins, may drop |
+//! | `camera/ack` | [`FrameAck`](topics::FrameAck) | vision → simulator (lock-step) | newest wins, may drop |
+//! | `record/ack` | [`RecordAck`](topics::RecordAck) | recorder → simulator (lock-step) | newest wins, may drop |
 //! | `cell/status` | [`CellStatus`](topics::CellStatus) | every process | newest wins, may drop |
 //! | `conveyor/part` | [`ConveyorPart`](topics::ConveyorPart) | conveyor → cell | lossless |
+//! | `conveyor/route` | [`ConveyorRoute`](topics::ConveyorRoute) | scheduler → conveyor | lossless |
 //! | `plan/request` | [`PlanRequest`](topics::PlanRequest) | cell → planner | lossless |
 //! | `plan/trajectory` | [`PlanTrajectory`](topics::PlanTrajectory) | planner → servo | lossless |
 //! | `throw/outcome` | [`ThrowOutcome`](topics::ThrowOutcome) | vision → learning | lossless |
@@ -42,7 +45,8 @@
 //! *Lossless* ([`Delivery::Lossless`]): a subscriber holds 64 samples; when full, the publisher
 //! waits until there is room (at most [`DELIVERY_TIMEOUT`], after which only that subscriber
 //! misses the sample and the send reports [`BusError::Undelivered`]); a late subscriber gets the
-//! 16 most recent samples. A subscriber attaches to a publisher that appeared after it on its
+//! 16 most recent samples; an [onlooker](Bus::onlooker) (an operator's tool) is never waited
+//! for and misses the sample instead. A subscriber attaches to a publisher that appeared after it on its
 //! next receive (a sleeping one is woken for that); before, the publisher can get at most 64
 //! samples ahead of it, so a process that starts a burst waits until its peers are ready (see
 //! [`Subscriber::publishers`]). Every topic admits [`MAX_SUBSCRIBERS`] subscribers (room for

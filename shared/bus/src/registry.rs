@@ -3,8 +3,8 @@
 //! the list below.
 
 use crate::topics::{
-    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, PlanRequest, PlanTrajectory,
-    ThrowOutcome, ThrowStarted,
+    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute, FrameAck,
+    PlanRequest, PlanTrajectory, RecordAck, ThrowOutcome, ThrowStarted,
 };
 use crate::{RawSample, Topic};
 use serde::Serialize;
@@ -45,13 +45,16 @@ registry!(
     ArmCommand,
     ArmLoad,
     CameraMarkers,
+    FrameAck,
     CellStatus,
     CellLanding,
     ConveyorPart,
+    ConveyorRoute,
     PlanRequest,
     PlanTrajectory,
     ThrowStarted,
     ThrowOutcome,
+    RecordAck,
 );
 
 /// Checks a topic name (a clap value parser): the name, or an error listing the valid ones.
@@ -80,7 +83,7 @@ mod tests {
             assert!(visit_topic(name, Size).unwrap() >= 24, "{name}");
             assert_eq!(TOPIC_NAMES.iter().filter(|n| *n == name).count(), 1, "{name}");
         }
-        assert_eq!(TOPIC_NAMES.len(), 11);
+        assert_eq!(TOPIC_NAMES.len(), 14);
         assert_eq!(visit_topic("camera/markers", Size), Ok(104));
     }
 
