@@ -11,7 +11,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 use throwcell_bus::registry::TOPIC_NAMES;
-use throwcell_bus::topics::{ArmState, ThrowOutcome};
+use throwcell_bus::topics::{ArmCommand, ArmState, CameraMarkers, FrameAck, RecordAck, ThrowOutcome};
 use throwcell_bus::{RawSample, Topic};
 
 mod common;
@@ -43,17 +43,7 @@ fn recorded_run() -> &'static Path {
         let dir = tmp.path();
         let out = Command::new(bin("launch"))
             .args([
-                "--goal",
-                "0",
-                "0.4",
-                "50",
-                "0",
-                "--throws",
-                "2",
-                "--seed",
-                "5",
-                "--record",
-                "--realtime",
+                "--goal", "0", "0.4", "50", "0", "--throws", "2", "--seed", "5", "--record",
             ])
             .arg("--config")
             .arg(config())
@@ -100,7 +90,8 @@ fn the_recording_is_mcap_with_a_channel_per_topic() {
     let channels: BTreeMap<u16, _> = summary.channels.iter().map(|(id, c)| (*id, c.clone())).collect();
     let mut topics: Vec<&str> = channels.values().map(|c| c.topic.as_str()).collect();
     topics.sort();
-    let mut expected = TOPIC_NAMES.to_vec();
+    // Every topic but the recorder's own progress reports.
+    let mut expected: Vec<&str> = TOPIC_NAMES.iter().copied().filter(|t| *t != RecordAck::NAME).collect();
     expected.sort();
     assert_eq!(topics, expected, "one channel per topic");
     for c in channels.values() {
@@ -134,9 +125,23 @@ fn the_recording_is_mcap_with_a_channel_per_topic() {
     let count = |topic: &str| all.iter().filter(|m| m.0 == topic).count();
     assert_eq!(count(ThrowOutcome::NAME), 2, "one outcome per throw");
     assert!(count(ArmState::NAME) > 1000, "the arm's state at 1 kHz");
-    for topic in TOPIC_NAMES {
+    for topic in &expected {
         let times: Vec<u64> = all.iter().filter(|m| m.0 == *topic).map(|m| m.1).collect();
         assert!(times.windows(2).all(|w| w[0] <= w[1]), "{topic}: receive times advance");
+    }
+    // A lock-step run waits for its recorder: no sample of the fast topics is missing (their
+    // sequence numbers count up by one; the simulator may repeat a state nobody answered).
+    for topic in [ArmState::NAME, ArmCommand::NAME, CameraMarkers::NAME, FrameAck::NAME] {
+        let seqs: Vec<u64> = all
+            .iter()
+            .filter(|m| m.0 == topic)
+            .map(|m| u64::from_le_bytes(m.3[..8].try_into().unwrap()))
+            .collect();
+        assert!(!seqs.is_empty(), "{topic} recorded");
+        assert!(
+            seqs.windows(2).all(|w| w[1] == w[0] || w[1] == w[0] + 1),
+            "{topic}: a sample is missing"
+        );
     }
 
     // One sample, byte for byte: the first throw's outcome, as the launcher wrote it down.
@@ -346,7 +351,7 @@ fn echo_hz_and_topics_see_a_running_cell() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(topics.len(), 11);
+    assert_eq!(topics.len(), TOPIC_NAMES.len());
     let state = topics.iter().find(|t| t["topic"] == "arm/state").unwrap();
     assert_eq!(state["publishers"][0]["node"], "sim", "{state}");
     assert!(

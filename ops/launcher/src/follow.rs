@@ -162,9 +162,15 @@ fn drive(
     ]
     .concat();
     procs.spawn("scheduler", &sched, &logs)?;
+    // In lock-step the simulator keeps pace with the recorder, so the recording misses nothing.
+    let recorder: Vec<String> = match args.record {
+        true => vec!["--recorder".into()],
+        false => vec![],
+    };
     let sim = [
         common("sim"),
         realtime,
+        recorder,
         vec![
             "--seed".into(),
             args.seed.to_string(),

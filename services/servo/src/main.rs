@@ -51,7 +51,8 @@ struct Out {
     commands: Publisher<ArmCommand>,
     loads: Publisher<ArmLoad>,
     started: Publisher<ThrowStarted>,
-    seq: u64,
+    /// Samples sent on `arm/load` and on `throw/started`.
+    sent: (u64, u64),
 }
 
 fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtime: bool) -> Result<(), BusError> {
@@ -62,7 +63,7 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         commands: bus.publisher()?,
         loads: bus.publisher()?,
         started: bus.publisher()?,
-        seq: 0,
+        sent: (0, 0),
     };
     let status = bus.publisher::<CellStatus>()?;
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Ready) {
@@ -154,9 +155,9 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
     for e in events.drain(..) {
         match e {
             Event::Load { part, radius } => {
-                out.seq += 1;
+                out.sent.0 += 1;
                 out.loads.send(&ArmLoad {
-                    header: Header::new(out.seq, time_ns, part),
+                    header: Header::new(out.sent.0, time_ns, part),
                     part_id: part,
                     radius,
                 })?;
@@ -167,9 +168,9 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
                 release,
                 goal,
             } => {
-                out.seq += 1;
+                out.sent.1 += 1;
                 out.started.send(&ThrowStarted {
-                    header: Header::new(out.seq, ns(start), part),
+                    header: Header::new(out.sent.1, ns(start), part),
                     part_id: part,
                     start_ns: ns(start),
                     release_ns: ns(release),

@@ -60,7 +60,10 @@ fn ns(t: f64) -> u64 {
 fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "sim")?;
     let states = bus.publisher::<ArmState>()?;
-    let frames = bus.publisher::<CameraMarkers>()?;
+    let mut frames = Camera {
+        frames: bus.publisher()?,
+        sent: 0,
+    };
     let parts = bus.publisher::<ConveyorPart>()?;
     let landings = bus.publisher::<CellLanding>()?;
     let status = bus.publisher::<CellStatus>()?;
@@ -130,7 +133,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             route(&r, plant, &mut current, &landings)?;
         }
         tick += 1;
-        if !held(&mut lockstep, |l| l.before_tick(&bus, tick))? {
+        if !held(&mut lockstep, |l| l.before_tick(&bus, ns(now)))? {
             break;
         }
         let reading = plant.arm();
@@ -170,9 +173,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             if plant.camera().is_some() && !held(&mut lockstep, |l| l.before_frame(&bus))? {
                 break;
             }
-            if camera(plant, c, &frames, frame_no)? {
+            if let Some(sent_ns) = frames.frame(plant, c, frame_no)? {
                 if let Some(l) = lockstep.as_mut() {
-                    l.frame_sent(frame_no, c.id);
+                    l.frame_sent(frame_no, c.id, sent_ns);
                 }
             }
             if finished(plant, c, &landings)? {
@@ -258,32 +261,47 @@ fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad) {
     }
 }
 
-/// Sends the camera's frame of this tick, if any; true when it saw the part.
-fn camera(plant: &Plant, c: &mut Current, frames: &Publisher<CameraMarkers>, frame: u64) -> Result<bool, BusError> {
-    let Some(f) = plant.camera() else {
-        if c.camera_open {
+/// The camera's output: `camera/markers`, numbered per sample.
+struct Camera {
+    frames: Publisher<CameraMarkers>,
+    sent: u64,
+}
+
+impl Camera {
+    /// Sends the camera's frame of this tick (`frame`, counted over every tick with a part), if
+    /// any: with the part's markers, or the empty frame that ends a flight. Its cell time, ns.
+    fn frame(&mut self, plant: &Plant, c: &mut Current, frame: u64) -> Result<Option<u64>, BusError> {
+        let Some(f) = plant.camera() else {
+            if !c.camera_open {
+                return Ok(None);
+            }
             // The flight is over: one empty frame tells the camera fit.
             c.camera_open = false;
-            frames.send(&CameraMarkers {
-                header: Header::new(frame, ns(plant.time()), c.id),
+            return self.send(CameraMarkers {
+                header: Header::new(0, ns(plant.time()), c.id),
                 frame,
                 ..Default::default()
-            })?;
-        }
-        return Ok(false);
-    };
-    c.camera_open = true;
-    c.frames += 1;
-    let mut out = CameraMarkers {
-        header: Header::new(frame, ns(f.time), c.id),
-        frame,
-        ..Default::default()
-    };
-    let n = f.markers.len().min(MAX_MARKERS);
-    out.markers[..n].copy_from_slice(&f.markers[..n]);
-    out.count = n as u32;
-    frames.send(&out)?;
-    Ok(true)
+            });
+        };
+        c.camera_open = true;
+        c.frames += 1;
+        let mut out = CameraMarkers {
+            header: Header::new(0, ns(f.time), c.id),
+            frame,
+            ..Default::default()
+        };
+        let n = f.markers.len().min(MAX_MARKERS);
+        out.markers[..n].copy_from_slice(&f.markers[..n]);
+        out.count = n as u32;
+        self.send(out)
+    }
+
+    fn send(&mut self, mut out: CameraMarkers) -> Result<Option<u64>, BusError> {
+        self.sent += 1;
+        out.header.seq = self.sent;
+        self.frames.send(&out)?;
+        Ok(Some(out.header.time_ns))
+    }
 }
 
 /// Reports a landed part (or one never thrown) and says whether its run is over.

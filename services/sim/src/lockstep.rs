@@ -26,20 +26,28 @@ const _: () = assert!(FRAMES_AHEAD < CameraMarkers::DELIVERY.buffer());
 
 /// Ticks the simulator steps ahead of the recorder's `record/ack`; each tick sends at most one
 /// sample of each fast topic, so none of the recorder's buffers fills.
-const TICKS_AHEAD: u64 = 4;
-const _: () = assert!((TICKS_AHEAD as usize) + 2 < ArmState::DELIVERY.buffer());
+const TICKS_AHEAD: usize = 4;
+const _: () = assert!(TICKS_AHEAD + 2 < ArmState::DELIVERY.buffer());
 
 /// The readers the simulator waits for, and how far they have read.
 pub struct Lockstep {
     acks: Subscriber<FrameAck>,
     outcomes: Subscriber<ThrowOutcome>,
-    recorder: Option<Subscriber<RecordAck>>,
+    recorder: Option<Recorder>,
     /// Frames sent and not yet acknowledged by vision.
     unacked: VecDeque<u64>,
     /// The part whose flight the camera saw and whose outcome vision has not sent yet.
     outcome_of: Option<u64>,
-    /// The newest tick the recorder acknowledged.
-    recorded: u64,
+}
+
+/// The recorder's progress against what was sent.
+struct Recorder {
+    acks: Subscriber<RecordAck>,
+    /// The newest progress it reported.
+    read: RecordAck,
+    /// The last ticks: their cell time and the time of the newest camera frame sent up to
+    /// them (0: none), ns.
+    ticks: VecDeque<(u64, u64)>,
 }
 
 impl Lockstep {
@@ -50,19 +58,26 @@ impl Lockstep {
             acks: bus.subscriber(wait)?,
             outcomes: bus.subscriber(wait)?,
             recorder: match recorder {
-                true => Some(bus.subscriber(wait)?),
+                true => Some(Recorder {
+                    acks: bus.subscriber(wait)?,
+                    read: RecordAck::default(),
+                    ticks: VecDeque::with_capacity(TICKS_AHEAD + 1),
+                }),
                 false => None,
             },
             unacked: VecDeque::new(),
             outcome_of: None,
-            recorded: 0,
         })
     }
 
-    /// A camera frame with markers of `part` was sent.
-    pub fn frame_sent(&mut self, frame: u64, part: u64) {
+    /// A camera frame of `part` (with markers, or the end of its flight), number `frame`, cell
+    /// time `time_ns`, was sent.
+    pub fn frame_sent(&mut self, frame: u64, part: u64, time_ns: u64) {
         self.unacked.push_back(frame);
         self.outcome_of = Some(part);
+        if let Some(tick) = self.recorder.as_mut().and_then(|r| r.ticks.back_mut()) {
+            tick.1 = time_ns;
+        }
     }
 
     /// Before the next part: until vision's outcome of the last flight the camera saw.
@@ -100,25 +115,48 @@ impl Lockstep {
         })
     }
 
-    /// Before tick `tick`, with a recorder: until it has read up to [`TICKS_AHEAD`] ticks before.
-    pub fn before_tick(&mut self, bus: &Bus, tick: u64) -> Result<bool, BusError> {
-        let Some(acks) = &self.recorder else {
+    /// Before the tick at cell time `now_ns`, with a recorder: until it has read everything
+    /// the fast topics carried up to [`TICKS_AHEAD`] ticks before.
+    pub fn before_tick(&mut self, bus: &Bus, now_ns: u64) -> Result<bool, BusError> {
+        let Some(r) = &mut self.recorder else {
             return Ok(true);
         };
-        let recorded = &mut self.recorded;
-        let what = || format!("the recorder's record/ack of tick {}", tick.saturating_sub(TICKS_AHEAD));
+        let frames_up_to_now = r.ticks.back().map_or(0, |t| t.1);
+        r.ticks.push_back((now_ns, frames_up_to_now));
+        if r.ticks.len() <= TICKS_AHEAD {
+            return Ok(true);
+        }
+        let Some((tick_ns, frame_ns)) = r.ticks.pop_front() else {
+            return Ok(true);
+        };
+        let (acks, read) = (&r.acks, &mut r.read);
+        let caught_up = |a: &RecordAck| {
+            a.state_ns >= tick_ns && a.command_ns >= tick_ns && a.markers_ns >= frame_ns && a.frame_ack_ns >= frame_ns
+        };
+        let what = || format!("the recorder's record/ack of cell time {tick_ns} ns");
         hold(bus, &what, || {
             while let Some(a) = acks.try_recv()? {
-                *recorded = (*recorded).max(a.tick);
+                *read = newest(read, &a);
             }
-            if *recorded + TICKS_AHEAD >= tick {
+            if caught_up(read) {
                 return Ok(true);
             }
             if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
-                *recorded = (*recorded).max(a.tick);
+                *read = newest(read, &a);
             }
-            Ok(*recorded + TICKS_AHEAD >= tick)
+            Ok(caught_up(read))
         })
+    }
+}
+
+/// The later of two progress reports, topic by topic (the recorder's threads report apart).
+fn newest(a: &RecordAck, b: &RecordAck) -> RecordAck {
+    RecordAck {
+        header: b.header,
+        state_ns: a.state_ns.max(b.state_ns),
+        command_ns: a.command_ns.max(b.command_ns),
+        markers_ns: a.markers_ns.max(b.markers_ns),
+        frame_ack_ns: a.frame_ack_ns.max(b.frame_ack_ns),
     }
 }
 

@@ -43,7 +43,7 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
     let layout = &config.part.markers;
     let mut segmenter = Segmenter::new();
     let mut closed = Vec::new();
-    let mut seq = 0;
+    let (mut seq, mut acked) = (0, 0);
     loop {
         let frame = match frames.recv_timeout(Duration::from_millis(20)) {
             Ok(f) => f,
@@ -64,8 +64,9 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
                     }
                 };
                 segmenter.frame(f.header.throw_id, time, layout, seen, &mut closed);
+                acked += 1;
                 acks.send(&FrameAck {
-                    header: f.header,
+                    header: Header::new(acked, f.header.time_ns, f.header.throw_id),
                     frame: f.frame,
                 })?;
             }

@@ -4,16 +4,24 @@
 //! thread, so that it neither spins nor keeps a lossless publisher waiting. Announces itself
 //! ready on `cell/status` as `record` once every topic is subscribed; stops on SIGINT/SIGTERM,
 //! finishing the file.
+//!
+//! After each sample of a fast topic (`arm/state`, `arm/command`, `camera/markers`,
+//! `camera/ack`) it reports on `record/ack` how far it has read them, so that a lock-step
+//! simulator started with `--recorder` never gets far enough ahead for a sample to be lost.
+//! Its own `record/ack` it does not record.
 
 use clap::Parser;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant, SystemTime};
 use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor, TOPIC_NAMES};
-use throwcell_bus::topics::{CellStatus, Header, ProcessState};
-use throwcell_bus::{Bus, BusError, Publisher, RawSample, WaitStrategy};
+use throwcell_bus::topics::{
+    ArmCommand, ArmState, CameraMarkers, CellStatus, FrameAck, Header, ProcessState, RecordAck,
+};
+use throwcell_bus::{Bus, BusError, Publisher, RawSample, Topic, WaitStrategy};
 use throwcell_rundir::recording::{ChannelId, RecordingWriter, TopicLayout};
 
 #[derive(Parser)]
@@ -72,6 +80,27 @@ struct Listener {
     channel: ChannelId,
     clock: Clock,
     events: mpsc::Sender<Event>,
+    progress: Arc<Progress>,
+}
+
+/// The fast topics whose progress `record/ack` reports, in its order.
+const FAST: [&str; 4] = [ArmState::NAME, ArmCommand::NAME, CameraMarkers::NAME, FrameAck::NAME];
+
+/// The cell time of the newest sample taken of each fast topic, ns.
+#[derive(Default)]
+struct Progress([AtomicU64; 4]);
+
+impl Progress {
+    fn ack(&self) -> RecordAck {
+        let t = |i: usize| self.0[i].load(Ordering::Acquire);
+        RecordAck {
+            header: Header::new(0, t(0), 0),
+            state_ns: t(0),
+            command_ns: t(1),
+            markers_ns: t(2),
+            frame_ack_ns: t(3),
+        }
+    }
 }
 
 impl TopicVisitor for Listener {
@@ -95,9 +124,15 @@ impl TopicVisitor for Listener {
 fn listen<T: RawSample>(l: &Listener) -> Result<u64, BusError> {
     let bus = Bus::open(&l.cell, "record")?;
     let sub = bus.subscriber::<T>(WaitStrategy::Block)?;
+    // A fast topic's thread reports its progress.
+    let fast = FAST.iter().position(|&name| name == T::NAME);
+    let acks = match fast {
+        Some(_) => Some(bus.publisher::<RecordAck>()?),
+        None => None,
+    };
     let _ = l.events.send(Event::Subscribed);
     let (mut last_seq, mut gaps) = (None::<u64>, 0u64);
-    let mut take = |sample: T| {
+    let mut take = |sample: T| -> Result<(), BusError> {
         let seq = sample.header().seq;
         if let Some(prev) = last_seq.filter(|p| seq > p.saturating_add(1)) {
             gaps += seq - prev - 1;
@@ -109,10 +144,15 @@ fn listen<T: RawSample>(l: &Listener) -> Result<u64, BusError> {
             cell_time_ns: sample.header().time_ns,
             bytes: sample.as_bytes().to_vec(),
         }));
+        if let (Some(i), Some(acks)) = (fast, &acks) {
+            l.progress.0[i].fetch_max(sample.header().time_ns, Ordering::AcqRel);
+            acks.send(&l.progress.ack())?;
+        }
+        Ok(())
     };
     loop {
         match sub.recv_timeout(Duration::from_millis(100)) {
-            Ok(Some(sample)) => take(sample),
+            Ok(Some(sample)) => take(sample)?,
             Ok(None) => {}
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
@@ -120,7 +160,7 @@ fn listen<T: RawSample>(l: &Listener) -> Result<u64, BusError> {
     }
     // What arrived while stopping.
     while let Ok(Some(sample)) = sub.try_recv() {
-        take(sample);
+        take(sample)?;
     }
     Ok(gaps)
 }
@@ -139,7 +179,7 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
     let topics: Vec<&str> = match args.topics.is_empty() {
-        true => TOPIC_NAMES.to_vec(),
+        true => TOPIC_NAMES.iter().copied().filter(|&t| t != RecordAck::NAME).collect(),
         false => args.topics.iter().map(String::as_str).collect(),
     };
     let mut writer = RecordingWriter::create(&args.out).map_err(|e| e.to_string())?;
@@ -150,6 +190,7 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
             .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)),
     };
     let (events, received) = mpsc::channel();
+    let progress = Arc::new(Progress::default());
     let mut threads = Vec::new();
     for topic in &topics {
         let layout = visit_topic(topic, Layout).map_err(|e| e.to_string())?;
@@ -159,6 +200,7 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
             channel,
             clock,
             events: events.clone(),
+            progress: progress.clone(),
         };
         threads.push(visit_topic(topic, listener).map_err(|e| e.to_string())?);
     }

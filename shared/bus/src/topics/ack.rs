@@ -14,7 +14,7 @@ use crate::{Delivery, SampleError};
 #[repr(C)]
 #[type_name("throwcell::FrameAck")]
 pub struct FrameAck {
-    /// `time_ns` and `throw_id` are the frame's.
+    /// `seq` counts the acknowledgements; `time_ns` and `throw_id` are the frame's.
     pub header: Header,
     /// The `frame` number of the newest `camera/markers` sample read.
     pub frame: u64,
@@ -30,24 +30,32 @@ impl FrameAck {
     }
 }
 
-/// How far the run's recorder has read the cell's streams: the newest `arm/state` tick it had
-/// seen when it last emptied every subscription, sent after each such pass. In lock-step with a
-/// recorder the simulator steps a tick only while the recorder is at most a few ticks behind, so
-/// a recording holds every sample of every topic, however fast the cell runs.
+/// How far the run's recorder has read the fast topics: the cell time (`header.time_ns`) of
+/// the newest sample it took of each, sent after each of those samples. In lock-step with a
+/// recorder the simulator steps a tick only while the recorder is at most a few ticks behind
+/// on every one of them, so the recording misses none of their samples, however fast the cell
+/// runs; the lossless topics wait for the recorder anyway.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::RecordAck")]
 pub struct RecordAck {
     pub header: Header,
-    /// The `tick` of the newest `arm/state` sample read.
-    pub tick: u64,
+    /// `arm/state`, ns.
+    pub state_ns: u64,
+    /// `arm/command`, ns.
+    pub command_ns: u64,
+    /// `camera/markers`, ns.
+    pub markers_ns: u64,
+    /// `camera/ack`, ns.
+    pub frame_ack_ns: u64,
 }
 
-const _: () = assert!(size_of::<RecordAck>() == 32);
-topic!(RecordAck, "record/ack", Delivery::LatestWins);
+const _: () = assert!(size_of::<RecordAck>() == 56);
+// One publisher for each of the recorder's topic threads that reports.
+topic!(RecordAck, "record/ack", Delivery::LatestWins, 8);
 
 impl RecordAck {
-    /// Every tick is acceptable.
+    /// Every time is acceptable.
     fn check(&self) -> Result<(), SampleError> {
         Ok(())
     }
