@@ -102,14 +102,6 @@ pub fn finite_f64(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A clap value parser for finite numbers above 0.
-pub fn positive_f64(s: &str) -> Result<f64, String> {
-    match finite_f64(s) {
-        Ok(v) if v > 0.0 => Ok(v),
-        _ => Err(format!("`{s}` is not a positive number")),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,10 +110,6 @@ mod tests {
     fn finite_numbers_only() {
         assert_eq!(finite_f64("-0.25"), Ok(-0.25));
         assert!(finite_f64("nan").unwrap_err().contains("finite"));
-        assert_eq!(positive_f64("0.5"), Ok(0.5));
-        for bad in ["0", "-1", "inf", "x"] {
-            assert!(positive_f64(bad).unwrap_err().contains("positive"), "{bad}");
-        }
         assert!(finite_f64("inf").is_err());
         assert!(finite_f64("x").unwrap_err().contains("not a number"));
     }
