@@ -124,10 +124,10 @@ mod tests {
             e.to_string().starts_with("cannot read config /nonexistent/cell.toml: "),
             "{e}"
         );
-        let bad = std::env::temp_dir().join(format!("throwcell-process-{}.toml", std::process::id()));
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("cell.toml");
         std::fs::write(&bad, "[arm]\ninertai = 0.06\n").unwrap();
         let e = load_config(Some(&bad)).unwrap_err();
-        let _ = std::fs::remove_file(&bad);
         assert!(matches!(e, LoadError::Invalid { .. }), "{e}");
         assert!(e.to_string().contains("inertai"), "{e}");
     }
