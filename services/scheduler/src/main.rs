@@ -125,22 +125,14 @@ fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), 
                 .iter()
                 .map(|&[min, max]| PhiInterval { min, max })
                 .collect();
-            if band.is_empty() {
-                tracing::warn!(
-                    part = plan.part_id,
-                    status = plan.status,
-                    reason,
-                    "part rejected: no plan"
-                );
-            } else {
-                tracing::warn!(
-                    part = plan.part_id,
-                    status = plan.status,
-                    reason,
-                    reachable = %describe(&band),
-                    "part rejected: no plan"
-                );
-            }
+            let reachable = (!band.is_empty()).then(|| describe(&band));
+            tracing::warn!(
+                part = plan.part_id,
+                status = plan.status,
+                reason,
+                reachable = reachable.as_deref(),
+                "part rejected: no plan"
+            );
             send_route(plan.part_id, plan.header.time_ns, Route::Reject)?;
         }
         read_outcomes(&outcomes, &mut list)?;

@@ -81,8 +81,9 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
             Ok(Some(s)) => s,
             Ok(None) => {
                 if let Some((s, _)) = last.filter(|_| realtime && !sequencer.is_idle()) {
-                    let silent_ms = watch.silent_for(wall_s()).unwrap_or(0.0) * 1e3;
-                    if watch.expired(wall_s()) {
+                    let wall_now = wall_s();
+                    let silent_ms = watch.silent_for(wall_now).unwrap_or(0.0) * 1e3;
+                    if watch.expired(wall_now) {
                         stale_events += 1;
                         tracing::warn!(silent_ms, "arm/state is stale: safe stop");
                         let c = sequencer.stale(s.theta, s.theta_dot, &mut events);

@@ -10,7 +10,7 @@ use throwcell_bus::topics::{
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
 use crate::lockstep::{self, Lockstep};
-use throwcell_plant::{Plant, PlantParams};
+use throwcell_plant::{MarkerFrame, Plant, PlantParams};
 
 pub struct Options {
     pub realtime: bool,
@@ -96,7 +96,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             break;
         }
         let now = plant.time();
-        if !o.realtime && fed == o.parts && current.is_none() && arm_at_rest {
+        if lockstep.is_some() && fed == o.parts && current.is_none() && arm_at_rest {
             // Lock-step: every part is done and the arm rests, so the cell clock stops here.
             tracing::info!(tick, "every part done, the arm at rest: the cell clock stops");
             while !bus.stop_requested() {
@@ -170,10 +170,11 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         plant.step(tau);
         if let Some(c) = current.as_mut() {
             frame_no += 1;
-            if plant.camera().is_some() && !held(&mut lockstep, |l| l.before_frame(&bus))? {
+            let seen = plant.camera();
+            if seen.is_some() && !held(&mut lockstep, |l| l.before_frame(&bus))? {
                 break;
             }
-            if let Some(sent_ns) = frames.frame(plant, c, frame_no)? {
+            if let Some(sent_ns) = frames.frame(seen, plant.time(), c, frame_no)? {
                 if let Some(l) = lockstep.as_mut() {
                     l.frame_sent(frame_no, c.id, sent_ns);
                 }
@@ -268,17 +269,24 @@ struct Camera {
 }
 
 impl Camera {
-    /// Sends the camera's frame of this tick (`frame`, counted over every tick with a part), if
-    /// any: with the part's markers, or the empty frame that ends a flight. Its cell time, ns.
-    fn frame(&mut self, plant: &Plant, c: &mut Current, frame: u64) -> Result<Option<u64>, BusError> {
-        let Some(f) = plant.camera() else {
+    /// Sends the camera's frame of this tick (`frame`, counted over every tick with a part) at
+    /// cell time `now` (s), if any: the part's markers `seen`, or the empty frame that ends a
+    /// flight. Its cell time, ns.
+    fn frame(
+        &mut self,
+        seen: Option<MarkerFrame>,
+        now: f64,
+        c: &mut Current,
+        frame: u64,
+    ) -> Result<Option<u64>, BusError> {
+        let Some(f) = seen else {
             if !c.camera_open {
                 return Ok(None);
             }
             // The flight is over: one empty frame tells the camera fit.
             c.camera_open = false;
             return self.send(CameraMarkers {
-                header: Header::new(0, ns(plant.time()), c.id),
+                header: Header::new(0, ns(now), c.id),
                 frame,
                 ..Default::default()
             });

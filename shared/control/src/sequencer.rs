@@ -81,9 +81,20 @@ pub enum Event {
 #[derive(Debug, Clone, PartialEq)]
 enum Stage {
     Idle,
-    ToStart { plan: ThrowPlan, retries: u32 },
-    Loading { plan: ThrowPlan, since: f64 },
-    Throwing { part: u64, done_before: u64 },
+    /// Moving to the plan's start θ_0.
+    ToStart {
+        plan: ThrowPlan,
+        theta0: f64,
+        retries: u32,
+    },
+    Loading {
+        plan: ThrowPlan,
+        since: f64,
+    },
+    Throwing {
+        part: u64,
+        done_before: u64,
+    },
 }
 
 /// The throw sequence around one [`Servo`].
@@ -153,11 +164,14 @@ impl Sequencer {
                 None => Stage::Idle,
                 Some(plan) => self.begin(plan, now, theta, events),
             },
-            Stage::ToStart { plan, mut retries } => {
-                let theta0 = plan.reference.at(0.0).0;
+            Stage::ToStart {
+                plan,
+                theta0,
+                mut retries,
+            } => {
                 let at_start = (theta - theta0).abs() < self.settings.start_tolerance && at_rest;
                 if !self.servo.is_idle() {
-                    return Stage::ToStart { plan, retries };
+                    return Stage::ToStart { plan, theta0, retries };
                 }
                 if at_start {
                     events.push(Event::Load {
@@ -167,7 +181,7 @@ impl Sequencer {
                     return Stage::Loading { plan, since: now };
                 }
                 if !at_rest {
-                    return Stage::ToStart { plan, retries };
+                    return Stage::ToStart { plan, theta0, retries };
                 }
                 // Holding short of the start: a safe stop interrupted the move, or something
                 // in the cell holds the arm.
@@ -191,7 +205,7 @@ impl Sequencer {
                     });
                     return Stage::Idle;
                 }
-                Stage::ToStart { plan, retries }
+                Stage::ToStart { plan, theta0, retries }
             }
             Stage::Loading { plan, since } => {
                 if now - since < self.settings.settle {
@@ -257,7 +271,11 @@ impl Sequencer {
             part: plan.part,
             theta0,
         });
-        Stage::ToStart { plan, retries: 0 }
+        Stage::ToStart {
+            plan,
+            theta0,
+            retries: 0,
+        }
     }
 }
 
