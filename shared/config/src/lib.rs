@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};
 use throwcell_control::ServoSettings;
 use throwcell_fit::FitSettings;
+use throwcell_learn::{LearnSettings, Strategy, Threshold};
 use throwcell_model::{
     Arm, Cell, CellError, FlightModel, IdealFlight, Part, PartShape, ReleaseError, ReleaseFlight, ReleaseParams,
 };
@@ -48,9 +49,69 @@ pub struct CellConfig {
     pub servo: ServoSettings,
     /// `[vision]`: the camera fit, see [`FitSettings`].
     pub vision: FitSettings,
+    pub learn: LearnConfig,
     /// `[sim]`: the simulated plant's parameters, read by the simulator (its own schema, which
     /// differs from the nominal cell above on purpose).
     pub sim: toml::Table,
+}
+
+/// `[learn]`: the learning loop of the learn scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearnConfig {
+    /// How the virtual goal follows the error: "secant" (default) or "paper" (K = I in (27)).
+    pub strategy: String,
+    /// A throw is on its goal when its position error is under this, mm (the paper's 2.5) …
+    pub threshold_pos_mm: f64,
+    /// … its orientation error under this, degrees (0.1) …
+    pub threshold_phi_deg: f64,
+    /// … and its vertical-velocity error under this, m/s (0.01).
+    pub threshold_y_dot: f64,
+}
+
+impl Default for LearnConfig {
+    fn default() -> Self {
+        LearnConfig {
+            strategy: "secant".into(),
+            threshold_pos_mm: 2.5,
+            threshold_phi_deg: 0.1,
+            threshold_y_dot: 0.01,
+        }
+    }
+}
+
+impl LearnConfig {
+    /// The learning settings with strategy `strategy` (this section's when `None`).
+    pub fn settings(&self, strategy: Option<&str>) -> Result<LearnSettings, ConfigError> {
+        let name = strategy.unwrap_or(&self.strategy);
+        let strategy = Strategy::from_name(name).ok_or_else(|| ConfigError::Invalid {
+            field: "learn.strategy".into(),
+            why: format!("\"{name}\" is not a strategy (paper, secant)"),
+        })?;
+        let mut settings = LearnSettings::with_threshold(Threshold {
+            pos: self.threshold_pos_mm * 1e-3,
+            phi: self.threshold_phi_deg.to_radians(),
+            y_dot: self.threshold_y_dot,
+        });
+        settings.strategy = strategy;
+        Ok(settings)
+    }
+
+    fn check(&self) -> Result<(), ConfigError> {
+        for (field, v) in [
+            ("threshold_pos_mm", self.threshold_pos_mm),
+            ("threshold_phi_deg", self.threshold_phi_deg),
+            ("threshold_y_dot", self.threshold_y_dot),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ConfigError::Invalid {
+                    field: format!("learn.{field}"),
+                    why: format!("{v} must be positive"),
+                });
+            }
+        }
+        self.settings(None).map(|_| ())
+    }
 }
 
 /// `[bus]`: how the cell's processes meet.
@@ -119,6 +180,7 @@ impl Default for CellConfig {
             bus: BusConfig::default(),
             servo: ServoSettings::default(),
             vision: FitSettings::default(),
+            learn: LearnConfig::default(),
             sim: toml::Table::new(),
         }
     }
@@ -205,6 +267,7 @@ impl CellConfig {
             field: "bus.cell".into(),
             why: e.to_string(),
         })?;
+        self.learn.check()?;
         // Builds the flight model, which checks `[release]` against the part.
         self.flight_model(&cell)?;
         self.planner.check(&cell).map_err(|e| match e {
@@ -280,6 +343,16 @@ mod tests {
         let e = CellConfig::from_toml_str("[planner]\nstarts = 0\n").unwrap_err();
         assert!(
             matches!(&e, ConfigError::Invalid { field, .. } if field == "planner.starts"),
+            "{e}"
+        );
+        let e = CellConfig::from_toml_str("[learn]\nthreshold_phi_deg = -0.1\n").unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Invalid { field, .. } if field == "learn.threshold_phi_deg"),
+            "{e}"
+        );
+        let e = CellConfig::from_toml_str("[learn]\nstrategy = \"newton\"\n").unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Invalid { field, .. } if field == "learn.strategy"),
             "{e}"
         );
         let e = CellConfig::from_toml_str("[planner]\nbraking_deceleration = 1000.0\n").unwrap_err();

@@ -63,7 +63,13 @@ pub struct LearnSettings {
 
 impl Default for LearnSettings {
     fn default() -> Self {
-        let threshold = Threshold::default();
+        LearnSettings::with_threshold(Threshold::default())
+    }
+}
+
+impl LearnSettings {
+    /// The defaults with `threshold` (and the secant's smallest change, half of it).
+    pub fn with_threshold(threshold: Threshold) -> Self {
         LearnSettings {
             strategy: Strategy::Secant,
             threshold,
@@ -241,6 +247,13 @@ impl Learner {
         self.virtual_goal
     }
 
+    /// The planner reported the virtual goal out of reach: move it into `reach` without a
+    /// throw, and return it.
+    pub fn pull_back(&mut self, reach: &dyn Reach) -> Goal {
+        self.virtual_goal = reach.pull_back(&self.virtual_goal);
+        self.virtual_goal
+    }
+
     fn check(&self, m: &Measurement) -> Result<(), Skip> {
         let s = &self.settings;
         if !to_array(&m.z).iter().all(|v| v.is_finite()) {
@@ -288,11 +301,11 @@ fn delta(a: &Goal, b: &Goal) -> [f64; 4] {
     [b.x - a.x, b.y - a.y, wrap(b.phi - a.phi), b.y_dot - a.y_dot]
 }
 
-fn to_array(g: &Goal) -> [f64; 4] {
+pub(crate) fn to_array(g: &Goal) -> [f64; 4] {
     [g.x, g.y, g.phi, g.y_dot]
 }
 
-fn from_array(v: [f64; 4]) -> Goal {
+pub(crate) fn from_array(v: [f64; 4]) -> Goal {
     Goal {
         x: v[0],
         y: v[1],

@@ -22,8 +22,12 @@
 //!
 //! Pure computation: no I/O, no clock; each call is a few dozen flops.
 
+mod band;
 mod learner;
+mod memory;
 mod norms;
 
+pub use band::PhiBand;
+pub use memory::{Learned, Memory, MemoryError, SameGoal, Source, Start, FORMAT};
 pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
 pub use norms::{error, ErrorNorms, Threshold};

@@ -3,7 +3,12 @@
 //! [`ThrowList`] is the simplest schedule: a fixed list of goals, one per arriving part, each
 //! thrown once (repeating one goal N times measures the cell's repeatability). It keeps the
 //! journal of every part — assigned, thrown, measured — so that none is lost or thrown twice.
+//! [`LearnRun`] is the learn scenario's: each part a trial of the learning loop at one goal.
 //! Pure bookkeeping; the scheduler process wires it to the bus.
+
+mod learning;
+
+pub use learning::{LearnRun, Progress, Refused, Replan};
 
 use std::collections::BTreeMap;
 use throwcell_model::Goal;

@@ -1,0 +1,217 @@
+//! The learn scenario's decisions: every arriving part is a trial thrown at the virtual goal
+//! of section V-B's loop, until a measured throw meets the threshold or the trials run out.
+//! Pure bookkeeping; the scheduler process wires it to the bus and keeps the state file.
+
+use std::collections::BTreeMap;
+use throwcell_learn::{Learned, LearnSettings, Learner, Measurement, Outcome, PhiBand, Reach, Start, Unbounded};
+use throwcell_model::{Goal, PhiInterval};
+
+/// How far inside the planner's reachable band a pulled-back orientation lands: 0.2°.
+const BAND_INSET: f64 = 0.2 * std::f64::consts::PI / 180.0;
+/// Plans tried for one part; the last is for the goal itself.
+const MAX_PLANS_PER_PART: u32 = 6;
+
+/// Why the planner refused a virtual goal.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Refused {
+    /// The landing point is reachable only with these orientations.
+    Orientation(Vec<PhiInterval>),
+    /// Anything else: beyond the arm's limits, no flight, no feasible plan.
+    Other,
+}
+
+/// What to do after a refusal.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Replan {
+    /// Plan the same part again for this virtual goal.
+    Again(Goal),
+    /// The goal itself is out of reach: the run ends, and says where the cell can reach
+    /// (the band, when the planner gave one).
+    OutOfReach(Vec<PhiInterval>),
+}
+
+/// Where the run is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Progress {
+    Learning,
+    /// Trial `trial` (1-based) met the threshold on the measured error.
+    Converged { trial: u32 },
+    /// Every trial was thrown without meeting the threshold.
+    Exhausted,
+    /// The goal cannot be planned at all.
+    OutOfReach(Vec<PhiInterval>),
+}
+
+/// A trial's part.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Trial {
+    Planning { requested: Goal, plans: u32 },
+    Thrown,
+    Done,
+}
+
+/// The learning loop over the parts of one run.
+#[derive(Debug, Clone)]
+pub struct LearnRun {
+    kind: String,
+    learner: Learner,
+    trials: u32,
+    started: u32,
+    learned_from: u32,
+    earlier_throws: u32,
+    band: Option<PhiBand>,
+    progress: Progress,
+    parts: BTreeMap<u64, (u32, Trial)>,
+}
+
+impl LearnRun {
+    /// At most `trials` throws of part kind `kind` at `goal`, starting from `start` (see
+    /// [`throwcell_learn::Memory::start`]); `earlier_throws` were learned from in earlier runs.
+    pub fn new(kind: &str, goal: Goal, settings: LearnSettings, trials: u32, start: &Start, earlier_throws: u32) -> Self {
+        LearnRun {
+            kind: kind.into(),
+            learner: Learner::resume(goal, start.virtual_goal, start.slope, settings),
+            trials,
+            started: 0,
+            learned_from: 0,
+            earlier_throws,
+            band: None,
+            progress: Progress::Learning,
+            parts: BTreeMap::new(),
+        }
+    }
+
+    pub fn progress(&self) -> &Progress {
+        &self.progress
+    }
+
+    /// Whether the run needs no more parts and every trial has ended.
+    pub fn done(&self) -> bool {
+        self.progress != Progress::Learning && self.parts.values().all(|(_, t)| *t == Trial::Done)
+    }
+
+    pub fn learner(&self) -> &Learner {
+        &self.learner
+    }
+
+    /// A part arrived: its trial number and the virtual goal to plan for, or `None` to let it
+    /// pass (the run is over, or the last trial's outcome is not in yet: each trial aims from
+    /// the one before).
+    pub fn assign(&mut self, part: u64) -> Option<(u32, Goal)> {
+        if let Some((trial, Trial::Planning { requested, .. })) = self.parts.get(&part) {
+            return Some((*trial, *requested));
+        }
+        let busy = self.parts.values().any(|(_, t)| *t != Trial::Done);
+        if self.progress != Progress::Learning || busy || self.started >= self.trials || self.parts.contains_key(&part) {
+            return None;
+        }
+        self.started += 1;
+        let requested = self.learner.virtual_goal();
+        self.parts.insert(part, (self.started, Trial::Planning { requested, plans: 1 }));
+        Some((self.started, requested))
+    }
+
+    /// The part's plan was made: it is thrown.
+    pub fn planned(&mut self, part: u64) -> bool {
+        match self.parts.get_mut(&part) {
+            Some((_, t @ Trial::Planning { .. })) => {
+                *t = Trial::Thrown;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The planner refused the part's virtual goal.
+    pub fn refused(&mut self, part: u64, why: Refused) -> Option<Replan> {
+        let Some((trial, Trial::Planning { requested, plans })) = self.parts.get(&part).copied() else {
+            return None;
+        };
+        let goal = self.learner.goal();
+        let band = match &why {
+            Refused::Orientation(b) => b.clone(),
+            Refused::Other => Vec::new(),
+        };
+        let decision = if requested == goal {
+            Replan::OutOfReach(band)
+        } else if plans + 1 >= MAX_PLANS_PER_PART {
+            // The last plan tried is the goal itself: either it plans, or the run learns that
+            // it is out of reach.
+            Replan::Again(goal)
+        } else {
+            let next = match why {
+                Refused::Orientation(band) => {
+                    let band = PhiBand::new(band, BAND_INSET);
+                    let next = self.learner.pull_back(&band);
+                    self.band = Some(band);
+                    next
+                }
+                Refused::Other => self.learner.plan_refused(),
+            };
+            // Nothing left to try: the goal itself.
+            Replan::Again(if next == requested { goal } else { next })
+        };
+        match &decision {
+            Replan::Again(g) => {
+                self.parts.insert(
+                    part,
+                    (
+                        trial,
+                        Trial::Planning {
+                            requested: *g,
+                            plans: plans + 1,
+                        },
+                    ),
+                );
+            }
+            Replan::OutOfReach(band) => {
+                self.progress = Progress::OutOfReach(band.clone());
+                self.parts.insert(part, (trial, Trial::Done));
+            }
+        }
+        Some(decision)
+    }
+
+    /// The camera's outcome of the part's throw; `None` when the flight was not measured. The
+    /// learner's verdict, or `None` for a part that was not thrown in this run or is not
+    /// learned from.
+    pub fn measured(&mut self, part: u64, m: Option<&Measurement>) -> Option<Outcome> {
+        let (trial, Trial::Thrown) = self.parts.get(&part).copied()? else {
+            return None;
+        };
+        let outcome = m.map(|m| {
+            let reach: &dyn Reach = match &self.band {
+                Some(b) => b,
+                None => &Unbounded,
+            };
+            self.learner.observe(m, reach)
+        });
+        match outcome {
+            Some(Outcome::Converged { .. }) => {
+                self.learned_from += 1;
+                self.progress = Progress::Converged { trial };
+            }
+            Some(Outcome::Step { .. }) => self.learned_from += 1,
+            Some(Outcome::NotLearned { .. }) | None => {}
+        }
+        self.end_trial(part, trial);
+        outcome
+    }
+
+    fn end_trial(&mut self, part: u64, trial: u32) {
+        self.parts.insert(part, (trial, Trial::Done));
+        if self.progress == Progress::Learning && self.started >= self.trials {
+            self.progress = Progress::Exhausted;
+        }
+    }
+
+    /// What the run has learned, for the state file.
+    pub fn learned(&self) -> Learned {
+        let converged = matches!(self.progress, Progress::Converged { .. });
+        Learned::of(&self.kind, &self.learner, self.earlier_throws + self.learned_from, converged)
+    }
+}
+
+#[cfg(test)]
+#[path = "learning_tests.rs"]
+mod tests;
