@@ -29,17 +29,16 @@ pub struct Part {
 }
 
 impl Part {
-    fn rejected(&self) -> bool {
-        self.plan.is_some_and(|p| p.status() != Some(PlanStatus::Planned))
-    }
-
     /// Taken off the line unthrown: the arm never took it.
     pub fn unthrown(&self) -> bool {
         self.landing.is_some_and(|l| !l.was_thrown())
     }
 
+    /// The simulator reports every part's end: off the line unthrown (recirculated or
+    /// rejected), or landed, and a thrown part also needs the camera's outcome. (A refused plan
+    /// alone does not end a part: a learn run may plan it again.)
     fn complete(&self) -> bool {
-        self.rejected() || self.unthrown() || (self.outcome.is_some() && self.landing.is_some())
+        self.unthrown() || (self.outcome.is_some() && self.landing.is_some())
     }
 }
 
@@ -51,8 +50,17 @@ struct Ports {
     landings: Subscriber<CellLanding>,
 }
 
-/// Runs the scenario; true when it completed and every process stopped cleanly.
-pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<bool, String> {
+/// How a run ended.
+pub enum Ended {
+    /// The scenario completed and every process stopped cleanly.
+    Completed,
+    Failed,
+    /// The learn scenario's goal cannot be planned; why, with the reachable band.
+    OutOfReach(String),
+}
+
+/// Runs the scenario.
+pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, String> {
     let base: String = config.bus.cell.chars().take(14).collect();
     let cell = format!("{base}-{}", std::process::id());
     let bus = Bus::open(&cell, "launch").map_err(|e| e.to_string())?;
@@ -67,7 +75,7 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<bool, Str
     let logs = run_dir.join("logs");
     write_cell_files(&cell, config, run_dir)?;
     let mut procs = Processes { list: Vec::new() };
-    let mut view = Live::new(args.throws);
+    let mut view = Live::new(if learning(args) { args.trials } else { args.throws });
     let result = drive(args, &cell, &ports, &mut procs, run_dir, &mut view);
     // The recorder stops last, so that it sees everything the others sent.
     let mut unclean = procs.stop_where(Duration::from_secs(5), |name| name != RECORDER);
@@ -83,12 +91,32 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<bool, Str
         Err(e) => tracing::warn!(error = %e, "could not check for leftover shared memory"),
     }
     view.finish();
-    let (records, completed) = result?;
-    let summary = write_summary(args, run_dir, &logs, records, completed)?;
+    let (records, end) = result?;
+    let summary = write_summary(args, config, run_dir, &logs, records, end == End::Completed)?;
     if view.tty() {
         println!("{}", crate::progress::summary_table(&summary));
     }
-    Ok(completed && unclean.is_empty())
+    Ok(match end {
+        End::OutOfReach(why) => Ended::OutOfReach(why),
+        // A learn run succeeds when the truth says it converged.
+        End::Completed if unclean.is_empty() && summary.learn.as_ref().is_none_or(|l| l.converged_at.is_some()) => {
+            Ended::Completed
+        }
+        _ => Ended::Failed,
+    })
+}
+
+/// Whether the run is the learn scenario.
+pub fn learning(args: &Args) -> bool {
+    args.scenario == "learn"
+}
+
+/// How the scenario's follow ended.
+#[derive(Debug, PartialEq)]
+enum End {
+    Completed,
+    Incomplete,
+    OutOfReach(String),
 }
 
 /// The recorder's process name.
@@ -111,7 +139,7 @@ fn drive(
     procs: &mut Processes,
     run_dir: &Path,
     view: &mut Live,
-) -> Result<(Vec<ThrowRecord>, bool), String> {
+) -> Result<(Vec<ThrowRecord>, End), String> {
     let logs = run_dir.join("logs");
     let common = |name: &str| {
         let mut a = vec![
@@ -154,13 +182,20 @@ fn drive(
     )?;
     procs.spawn("vision", &common("vision"), &logs)?;
     procs.spawn("servo", &[common("servo"), realtime.clone()].concat(), &logs)?;
-    let sched = [
-        common("scheduler"),
-        vec!["--goal".into()],
-        goal,
-        vec!["--throws".into(), args.throws.to_string()],
-    ]
-    .concat();
+    let schedule: Vec<String> = if learning(args) {
+        let mut a = vec!["--learn".into(), "--trials".into(), args.trials.to_string()];
+        if let Some(s) = &args.strategy {
+            a.extend(["--strategy".into(), s.clone()]);
+        }
+        if let Some(f) = &args.state {
+            let f = std::path::absolute(f).unwrap_or_else(|_| f.clone());
+            a.extend(["--state".into(), f.display().to_string()]);
+        }
+        a
+    } else {
+        vec!["--throws".into(), args.throws.to_string()]
+    };
+    let sched = [common("scheduler"), vec!["--goal".into()], goal, schedule].concat();
     procs.spawn("scheduler", &sched, &logs)?;
     // In lock-step the simulator keeps pace with the recorder, so the recording misses nothing.
     let recorder: Vec<String> = match args.record {
@@ -175,7 +210,7 @@ fn drive(
             "--seed".into(),
             args.seed.to_string(),
             "--parts".into(),
-            args.throws.to_string(),
+            part_count(args).to_string(),
         ],
     ]
     .concat();
@@ -217,10 +252,13 @@ fn drive(
     tracing::info!(ms = started.elapsed().as_millis() as u64, "every process ready");
 
     let mut parts: BTreeMap<u64, Part> = BTreeMap::new();
+    let mut scheduler_done = false;
     let mut records = Vec::new();
     let mut outcomes_file = std::fs::File::create(run_dir.join("outcomes.jsonl")).map_err(|e| e.to_string())?;
-    let deadline = Instant::now() + Duration::from_secs(60 + 30 * args.throws);
-    let mut completed = false;
+    let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(args));
+    let z_d = goal_rad(args);
+    let mut trials = 0;
+    let mut end = End::Incomplete;
     loop {
         if let Some((name, status)) = procs.exited() {
             tracing::error!(process = name, %status, "a process exited during the run");
@@ -234,7 +272,7 @@ fn drive(
             tracing::error!("the scenario did not complete in time");
             break;
         }
-        match drain(ports, &mut parts) {
+        match drain(ports, &mut parts, &mut scheduler_done) {
             Ok(()) => {}
             Err(throwcell_bus::BusError::StopRequested) => {
                 tracing::warn!("stopped by the operator");
@@ -242,9 +280,21 @@ fn drive(
             }
             Err(e) => return Err(e.to_string()),
         }
-        for (id, p) in parts.iter_mut().filter(|(_, p)| p.complete() && !p.written) {
+        // A learn run's parts that were no trial pass unthrown: they have no record.
+        let learn = learning(args);
+        for (id, p) in parts
+            .iter_mut()
+            .filter(|(_, p)| p.complete() && !p.written && !(learn && p.goal.is_none()))
+        {
             p.written = true;
-            let record = record(*id, p);
+            let mut record = record(*id, p, learn.then_some(z_d));
+            if learn {
+                trials += 1;
+                record.trial = Some(trials);
+                if let Some(why) = out_of_reach(p, &z_d) {
+                    end = End::OutOfReach(why);
+                }
+            }
             log_result(&record);
             view.throw(&record);
             let line = serde_json::to_string(&record).map_err(|e| e.to_string())?;
@@ -252,16 +302,62 @@ fn drive(
             records.push(record);
         }
         view.tick();
-        if records.len() as u64 >= args.throws {
-            completed = true;
+        if matches!(end, End::OutOfReach(_)) {
+            break;
+        }
+        let finished = match learn {
+            // Every trial the scheduler started has its record.
+            true => scheduler_done && parts.values().all(|p| p.goal.is_none() || p.written),
+            false => records.len() as u64 >= args.throws,
+        };
+        if finished {
+            end = End::Completed;
             tracing::info!(throws = records.len(), "scenario complete");
             break;
         }
     }
-    Ok((records, completed))
+    Ok((records, end))
 }
 
-fn drain(ports: &Ports, parts: &mut BTreeMap<u64, Part>) -> Result<(), throwcell_bus::BusError> {
+/// The parts the simulator brings: in a learn run a part that comes while a trial is still
+/// out passes unthrown, so in real time it brings three per trial.
+fn part_count(args: &Args) -> u64 {
+    match (learning(args), args.realtime) {
+        (true, true) => 3 * args.trials,
+        (true, false) => args.trials,
+        (false, _) => args.throws,
+    }
+}
+
+/// The goal as the processes take it: x m, y m, φ rad, ẏ m/s.
+fn goal_rad(args: &Args) -> [f64; 4] {
+    [args.goal[0], args.goal[1], args.goal[2].to_radians(), args.goal[3]]
+}
+
+/// Why the learn scenario's goal is out of reach, when this part's plan for the goal itself
+/// was refused.
+fn out_of_reach(p: &Part, z_d: &[f64; 4]) -> Option<String> {
+    let plan = p.plan.filter(|pl| pl.status() != Some(PlanStatus::Planned))?;
+    if p.goal != Some(*z_d) {
+        return None;
+    }
+    let reason = plan.refusal().map_or("unknown", throwcell_bus::topics::PlanRefusal::name);
+    let band: Vec<throwcell_model::PhiInterval> = plan
+        .reach_band()
+        .unwrap_or_default()
+        .iter()
+        .map(|&[min, max]| throwcell_model::PhiInterval { min, max })
+        .collect();
+    Some(match band.is_empty() {
+        true => format!("the goal is out of reach ({reason})"),
+        false => format!(
+            "the goal is out of reach ({reason}); its landing point is reached with φ {}",
+            throwcell_model::orientation::describe(&band)
+        ),
+    })
+}
+
+fn drain(ports: &Ports, parts: &mut BTreeMap<u64, Part>, scheduler_done: &mut bool) -> Result<(), throwcell_bus::BusError> {
     if let Some(o) = ports.outcomes.recv_timeout(Duration::from_millis(10))? {
         parts.entry(o.header.throw_id).or_default().outcome = Some(o);
     }
@@ -277,6 +373,10 @@ fn drain(ports: &Ports, parts: &mut BTreeMap<u64, Part>) -> Result<(), throwcell
     while let Some(l) = ports.landings.try_recv()? {
         parts.entry(l.part_id).or_default().landing = Some(l);
     }
-    while ports.status.try_recv()?.is_some() {}
+    while let Some(s) = ports.status.try_recv()? {
+        if s.state() == Some(ProcessState::Done) && s.process_name() == Some("scheduler") {
+            *scheduler_done = true;
+        }
+    }
     Ok(())
 }

@@ -3,7 +3,8 @@
 //! directory (`summary.json`, `outcomes.jsonl`, `logs/`, `pids.json`, `cell`, `cell.toml`,
 //! with `--record` `recording.mcap`), stops everything
 //! cleanly (also on Ctrl-C) and leaves no process or shared memory behind. Exit code 0 only
-//! when the scenario completed; the run directory's path is the last line printed.
+//! when the scenario completed (`learn`: converged by the simulator's truth), 3 when the learn
+//! scenario's goal is out of reach; the run directory's path is the last line printed.
 
 mod follow;
 mod live;
@@ -23,16 +24,29 @@ use throwcell_rundir::args;
     about = "Runs a scenario on the throwing cell's processes"
 )]
 pub struct Args {
-    /// The scenario: `throw` repeats one planned throw.
-    #[arg(long, value_parser = ["throw"], default_value = "throw")]
+    /// The scenario: `throw` repeats one planned throw; `learn` throws at a virtual goal that
+    /// learns from each throw's measured error until it meets the threshold.
+    #[arg(long, value_parser = ["throw", "learn"], default_value = "throw")]
     scenario: String,
     /// Goal of the throws: x (m), y (m), φ (degrees), ẏ (m/s), each within ±1000.
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
           value_parser = args::goal_value, required = true)]
     goal: Vec<f64>,
-    /// Number of throws (their spread is the cell's repeatability).
+    /// Number of throws of `throw` (their spread is the cell's repeatability).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     throws: u64,
+    /// Most trials of `learn`.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    trials: u64,
+    /// The learning strategy of `learn`: `paper` (the paper's update with K = I) or `secant`
+    /// (default: the config's `[learn] strategy`).
+    #[arg(long, value_parser = ["paper", "secant"])]
+    strategy: Option<String>,
+    /// The learning state of `learn`: read at the start (a goal learned before resumes, a new
+    /// goal starts from what was learned elsewhere) and updated after every throw. Without it
+    /// a run starts fresh.
+    #[arg(long)]
+    state: Option<PathBuf>,
     /// Step the simulator on a 1 kHz wall clock instead of lock-step.
     #[arg(long)]
     realtime: bool,
@@ -81,9 +95,17 @@ fn main() -> ExitCode {
         eprintln!("throwcell-launch: {e}");
         return ExitCode::from(2);
     }
+    if args.scenario != "learn" && (args.strategy.is_some() || args.state.is_some()) {
+        eprintln!("throwcell-launch: --strategy and --state belong to --scenario learn");
+        return ExitCode::from(2);
+    }
     let code = match follow::run(&args, &config, &run_dir) {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(1),
+        Ok(follow::Ended::Completed) => ExitCode::SUCCESS,
+        Ok(follow::Ended::Failed) => ExitCode::from(1),
+        Ok(follow::Ended::OutOfReach(why)) => {
+            eprintln!("throwcell-launch: {why}");
+            ExitCode::from(3)
+        }
         Err(e) => {
             tracing::error!(error = %e, "launch failed");
             eprintln!("throwcell-launch: {e}");

@@ -166,6 +166,7 @@ mod tests {
                 rejected: 1,
                 ..Parts::default()
             },
+            learn: None,
         };
         let text = summary_table(&s);
         assert!(text.contains("nest 0") && text.contains("rejected"), "{text}");

@@ -6,11 +6,16 @@ use crate::Args;
 use std::path::Path;
 use throwcell_bus::topics::{PlanStatus, ThrowStatus};
 use throwcell_model::FlightParams;
-use throwcell_rundir::summary::{Parts, PlannerMs, ServoStats, Summary, ThrowRecord};
+use throwcell_config::{CellConfig, FlightModelKind};
+use throwcell_rundir::summary::{
+    LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord,
+};
 
-/// The record of part `id`.
-pub fn record(id: u64, p: &Part) -> ThrowRecord {
-    let goal = p.goal.unwrap_or([f64::NAN; 4]);
+/// The record of part `id`. A learn run's errors are against its goal `z_d`, while the plan
+/// aimed at the requested virtual goal.
+pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
+    let requested = p.goal.unwrap_or([f64::NAN; 4]);
+    let goal = z_d.unwrap_or(requested);
     let planned = p
         .plan
         .filter(|pl| pl.status() == Some(PlanStatus::Planned))
@@ -26,6 +31,9 @@ pub fn record(id: u64, p: &Part) -> ThrowRecord {
         .map(|o| o.z);
     let truth = p.landing.and_then(|l| l.truth());
     let mut r = ThrowRecord::new(id, goal, planned, measured, truth);
+    if z_d.is_some() {
+        r.virtual_goal = Some(throwcell_rundir::summary::z_deg(&requested));
+    }
     r.thrown = !p.unthrown();
     if let Some(l) = p.landing {
         r.caught = l.is_caught();
@@ -56,26 +64,61 @@ pub fn log_result(r: &ThrowRecord) {
     );
 }
 
-/// Numbers a process logged as `event = <event>`: the field `field` of each such line.
-fn logged(logs: &Path, process: &str, event: &str, field: &str) -> Vec<f64> {
+/// The field `field` of each line a process logged as `event = <event>`.
+fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<serde_json::Value> {
     let Ok(text) = std::fs::read_to_string(logs.join(format!("{process}.jsonl"))) else {
         return Vec::new();
     };
     text.lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter(|v| v["fields"]["event"] == event)
-        .filter_map(|v| v["fields"][field].as_f64())
+        .map(|v| v["fields"][field].clone())
         .collect()
+}
+
+/// [`logged_values`] that are numbers.
+fn logged(logs: &Path, process: &str, event: &str, field: &str) -> Vec<f64> {
+    logged_values(logs, process, event, field)
+        .iter()
+        .filter_map(serde_json::Value::as_f64)
+        .collect()
+}
+
+/// The learn scenario's result, judged with the simulator's truth.
+fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowRecord]) -> LearnSummary {
+    let l = &config.learn;
+    let threshold = ThresholdSummary {
+        pos_mm: l.threshold_pos_mm,
+        phi_deg: l.threshold_phi_deg,
+        y_dot: l.threshold_y_dot,
+    };
+    let first = |on: &dyn Fn(&ThrowRecord) -> bool| throws.iter().find(|t| on(t)).and_then(|t| t.trial);
+    let measured = |t: &ThrowRecord| t.measured_error.is_some_and(|e| threshold.met(&e));
+    let start = logged_values(logs, "scheduler", "learn_start", "source");
+    LearnSummary {
+        converged_at: first(&|t| measured(t) && t.true_error.is_some_and(|e| threshold.met(&e))),
+        measured_converged_at: first(&measured),
+        strategy: args.strategy.clone().unwrap_or_else(|| l.strategy.clone()),
+        model: match config.flight.model {
+            FlightModelKind::Release => "release",
+            FlightModelKind::Ideal => "ideal",
+        }
+        .into(),
+        threshold,
+        start: start.first().and_then(|v| v.as_str()).unwrap_or("unknown").into(),
+    }
 }
 
 pub fn write_summary(
     args: &Args,
+    config: &CellConfig,
     run_dir: &Path,
     logs: &Path,
     throws: Vec<ThrowRecord>,
     completed: bool,
 ) -> Result<Summary, String> {
     let parts = Parts::of(&throws);
+    let learn = crate::follow::learning(args).then(|| learn_summary(args, config, logs, &throws));
     let summary = Summary {
         scenario: args.scenario.clone(),
         seed: args.seed,
@@ -94,6 +137,7 @@ pub fn write_summary(
         },
         planner_ms: PlannerMs::of(&logged(logs, "planner", "plan", "solve_ms")),
         parts,
+        learn,
     };
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(run_dir.join("summary.json"), text).map_err(|e| format!("cannot write summary.json: {e}"))?;

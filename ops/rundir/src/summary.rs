@@ -69,6 +69,12 @@ pub struct ThrowRecord {
     pub part: u64,
     /// [x, y, φ°, ẏ]
     pub goal: [f64; 4],
+    /// The learn scenario's trial (1-based) and the virtual goal ẑ it was planned for
+    /// [x, y, φ°, ẏ]; absent in other scenarios, where the plan aims at `goal`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trial: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub virtual_goal: Option<[f64; 4]>,
     /// The release state u the plan aimed for; none when no plan was made.
     #[serde(with = "planned_release", default)]
     pub planned_release: Option<FlightParams>,
@@ -110,6 +116,8 @@ impl ThrowRecord {
         ThrowRecord {
             part,
             goal: z_deg(&goal),
+            trial: None,
+            virtual_goal: None,
             planned_release,
             measured: measured.as_ref().map(z_deg),
             truth: truth.as_ref().map(z_deg),
@@ -226,6 +234,42 @@ pub struct Summary {
     pub servo: ServoStats,
     pub planner_ms: PlannerMs,
     pub parts: Parts,
+    /// The learn scenario's result.
+    #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
+    pub learn: Option<LearnSummary>,
+}
+
+/// The learn scenario's result in `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnSummary {
+    /// The first trial whose measured and true errors are both under the threshold (judged
+    /// with the simulator's truth), or null.
+    pub converged_at: Option<u32>,
+    /// The trial at which the scheduler, seeing only the camera, stopped on the threshold.
+    pub measured_converged_at: Option<u32>,
+    /// "paper" or "secant".
+    pub strategy: String,
+    /// The planner's flight model: "release" or "ideal".
+    pub model: String,
+    pub threshold: ThresholdSummary,
+    /// Where the first trial aimed from: "fresh", "resumed" (this goal's learned state) or
+    /// "transferred" (the correction learned at other goals).
+    pub start: String,
+}
+
+/// A threshold in the run files' units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ThresholdSummary {
+    pub pos_mm: f64,
+    pub phi_deg: f64,
+    pub y_dot: f64,
+}
+
+impl ThresholdSummary {
+    /// Whether every norm of `e` is under the threshold.
+    pub fn met(&self, e: &ZError) -> bool {
+        e.pos_mm < self.pos_mm && e.phi_deg < self.phi_deg && e.vy_mps < self.y_dot
+    }
 }
 
 #[cfg(test)]

@@ -1,20 +1,30 @@
-//! `throwcell-scheduler`: for each part on `conveyor/part` it chooses the goal (here: a fixed
-//! list of throws) and sends `plan/request`; once the part's `plan/trajectory` is in it routes
-//! the part on `conveyor/route` (thrown, or rejected when there is no plan; recirculated when
-//! no throw is left for it). It follows `throw/outcome` to keep the journal of every part.
+//! `throwcell-scheduler`: for each part on `conveyor/part` it chooses the goal and sends
+//! `plan/request`; once the part's `plan/trajectory` is in it routes the part on
+//! `conveyor/route` (thrown, or rejected when there is no plan; recirculated when no throw is
+//! left for it). It follows `throw/outcome` to keep the journal of every part.
+//!
+//! Two schedules: a fixed list of throws to one goal (`--throws N`), or the learning loop of
+//! section V-B (`--learn`): each part is a trial aimed at the virtual goal that the camera's
+//! outcome of the trial before moved, until a measured throw meets the threshold or
+//! `--trials` run out. With `--state FILE` it starts from what earlier runs learned and writes
+//! back what this one learns, after every throw. Once its work is done it announces `Done` on
+//! `cell/status`.
 //!
 //! Before it decides on a part it reads every outcome already sent: in lock-step the simulator
 //! sends the next part only after the last flight's outcome, so each decision sees the same
 //! outcomes in every run.
 
+mod learn;
+
 use clap::Parser;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
     CellStatus, ConveyorPart, ConveyorRoute, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory,
     ProcessState, Route, ThrowOutcome,
 };
-use throwcell_bus::{Bus, BusError, Subscriber};
+use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
 use throwcell_model::{orientation::describe, Goal, PhiInterval};
 use throwcell_process::{finite_f64, CommonArgs};
@@ -29,9 +39,21 @@ struct Args {
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
           value_parser = finite_f64, required = true)]
     goal: Vec<f64>,
-    /// Number of throws.
-    #[arg(long, default_value_t = 1)]
+    /// Number of throws (without `--learn`).
+    #[arg(long, default_value_t = 1, conflicts_with = "learn")]
     throws: usize,
+    /// Learn the goal: throw at a virtual goal that follows the measured error.
+    #[arg(long)]
+    learn: bool,
+    /// Most trials of the learning loop.
+    #[arg(long, default_value_t = 10, requires = "learn", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    trials: u32,
+    /// The learning strategy, `paper` or `secant` (default: the config's `[learn] strategy`).
+    #[arg(long, requires = "learn")]
+    strategy: Option<String>,
+    /// The learning state to start from and to update (JSON; created when missing).
+    #[arg(long, requires = "learn")]
+    state: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -42,121 +64,196 @@ fn main() -> ExitCode {
         phi: args.goal[2].to_radians(),
         y_dot: args.goal[3],
     };
-    match args.common.start("scheduler") {
-        Ok(s) => throwcell_process::finish(
-            "scheduler",
-            run(&s.config, &s.cell, ThrowList::repeat(goal, args.throws)),
-        ),
-        Err(code) => code,
+    let s = match args.common.start("scheduler") {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let schedule = if args.learn {
+        match learn::Learning::start(&s.config, goal, args.trials, args.strategy.as_deref(), args.state) {
+            Ok(l) => Schedule::Learn(Box::new(l)),
+            Err(message) => {
+                tracing::error!(%message, "cannot start learning");
+                eprintln!("throwcell-scheduler: {message}");
+                return ExitCode::from(2);
+            }
+        }
+    } else {
+        Schedule::List(ThrowList::repeat(goal, args.throws))
+    };
+    throwcell_process::finish("scheduler", run(&s.config, &s.cell, schedule))
+}
+
+/// What decides the parts' goals.
+enum Schedule {
+    List(ThrowList),
+    Learn(Box<learn::Learning>),
+}
+
+/// The ports a schedule answers on.
+pub struct Out {
+    requests: Publisher<PlanRequest>,
+    routes: Publisher<ConveyorRoute>,
+    request_seq: u64,
+    route_seq: u64,
+}
+
+impl Out {
+    fn request(&mut self, part: u64, time_ns: u64, goal: Goal) -> Result<(), BusError> {
+        self.request_seq += 1;
+        self.requests.send(&PlanRequest {
+            header: Header::new(self.request_seq, time_ns, part),
+            part_id: part,
+            goal: [goal.x, goal.y, goal.phi, goal.y_dot],
+        })?;
+        Ok(())
+    }
+
+    fn route(&mut self, part: u64, time_ns: u64, route: Route) -> Result<(), BusError> {
+        self.route_seq += 1;
+        self.routes.send(&ConveyorRoute {
+            header: Header::new(self.route_seq, time_ns, part),
+            part_id: part,
+            route: route.code(),
+            _pad: 0,
+        })?;
+        Ok(())
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str, mut list: ThrowList) -> Result<(), BusError> {
+fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "scheduler")?;
     let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
     let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
-    let requests = bus.publisher::<PlanRequest>()?;
-    let routes = bus.publisher::<ConveyorRoute>()?;
-    let status = bus.publisher::<CellStatus>()?;
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "scheduler", ProcessState::Ready) {
-        status.send(&s)?;
-    }
-    tracing::info!(cell = cell_name, "scheduler ready");
-    let (mut seq, mut route_seq) = (0, 0);
-    let mut send_route = |part: u64, time_ns: u64, route: Route| {
-        route_seq += 1;
-        routes.send(&ConveyorRoute {
-            header: Header::new(route_seq, time_ns, part),
-            part_id: part,
-            route: route.code(),
-            _pad: 0,
-        })
+    let mut out = Out {
+        requests: bus.publisher::<PlanRequest>()?,
+        routes: bus.publisher::<ConveyorRoute>()?,
+        request_seq: 0,
+        route_seq: 0,
     };
+    let status = bus.publisher::<CellStatus>()?;
+    announce(&status, ProcessState::Ready)?;
+    tracing::info!(cell = cell_name, "scheduler ready");
     let mut announced_done = false;
     loop {
         match parts.recv_timeout(Duration::from_millis(10)) {
             Ok(Some(part)) => {
-                read_outcomes(&outcomes, &mut list)?;
-                match list.assign(part.part_id) {
-                    Some(goal) => {
-                        seq += 1;
-                        let request = PlanRequest {
-                            header: Header::new(seq, part.header.time_ns, part.part_id),
-                            part_id: part.part_id,
-                            goal: [goal.x, goal.y, goal.phi, goal.y_dot],
-                        };
-                        requests.send(&request)?;
-                        tracing::info!(
-                            part = part.part_id,
-                            x = goal.x,
-                            y = goal.y,
-                            phi_deg = goal.phi.to_degrees(),
-                            y_dot = goal.y_dot,
-                            "part assigned"
-                        );
-                    }
-                    None => {
-                        tracing::info!(part = part.part_id, "no throw left for this part: recirculated");
-                        send_route(part.part_id, part.header.time_ns, Route::Recirculate)?;
-                    }
+                while let Some(o) = outcomes.try_recv()? {
+                    schedule.outcome(&o);
                 }
+                schedule.part(&part, &mut out)?;
             }
             Ok(None) => {
-                requests.update_connections()?;
-                routes.update_connections()?;
+                out.requests.update_connections()?;
+                out.routes.update_connections()?;
             }
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
         }
         while let Some(plan) = plans.try_recv()? {
-            if plan.status() == Some(PlanStatus::Planned) {
-                send_route(plan.part_id, plan.header.time_ns, Route::Throw)?;
-                continue;
-            }
-            if !list.rejected(plan.part_id) {
-                tracing::warn!(part = plan.part_id, "plan of a part not in the journal");
-            }
-            let reason = plan.refusal().map_or("unknown", PlanRefusal::name);
-            // The orientations the landing point can be reached with, when that is the reason.
-            let band: Vec<PhiInterval> = plan
-                .reach_band()
-                .unwrap_or_default()
-                .iter()
-                .map(|&[min, max]| PhiInterval { min, max })
-                .collect();
-            let reachable = (!band.is_empty()).then(|| describe(&band));
-            tracing::warn!(
-                part = plan.part_id,
-                status = plan.status,
-                reason,
-                reachable = reachable.as_deref(),
-                "part rejected: no plan"
-            );
-            send_route(plan.part_id, plan.header.time_ns, Route::Reject)?;
+            schedule.plan(&plan, &mut out)?;
         }
-        read_outcomes(&outcomes, &mut list)?;
-        if list.done() && !announced_done {
+        while let Some(o) = outcomes.try_recv()? {
+            schedule.outcome(&o);
+        }
+        if schedule.done() && !announced_done {
             announced_done = true;
-            tracing::info!(
-                event = "schedule_done",
-                parts = list.journal().len(),
-                "every throw measured"
-            );
+            tracing::info!(event = "schedule_done", "every throw measured");
+            announce(&status, ProcessState::Done)?;
         }
     }
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "scheduler", ProcessState::Stopping) {
-        let _ = status.send(&s);
-    }
+    let _ = announce(&status, ProcessState::Stopping);
     Ok(())
 }
 
-/// Journals every outcome sent so far.
-fn read_outcomes(outcomes: &Subscriber<ThrowOutcome>, list: &mut ThrowList) -> Result<(), BusError> {
-    while let Some(o) = outcomes.try_recv()? {
-        if !list.measured(o.header.throw_id, o.z) {
-            tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
+fn announce(status: &Publisher<CellStatus>, state: ProcessState) -> Result<(), BusError> {
+    match CellStatus::new(Header::new(0, 0, 0), "scheduler", state) {
+        Some(s) => status.send(&s).map(drop),
+        None => Ok(()),
+    }
+}
+
+impl Schedule {
+    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), BusError> {
+        let (id, t) = (part.part_id, part.header.time_ns);
+        match self {
+            Schedule::List(list) => match list.assign(id) {
+                Some(goal) => {
+                    tracing::info!(
+                        part = id,
+                        x = goal.x,
+                        y = goal.y,
+                        phi_deg = goal.phi.to_degrees(),
+                        y_dot = goal.y_dot,
+                        "part assigned"
+                    );
+                    out.request(id, t, goal)
+                }
+                None => {
+                    tracing::info!(part = id, "no throw left for this part: recirculated");
+                    out.route(id, t, Route::Recirculate)
+                }
+            },
+            Schedule::Learn(l) => l.part(part, out),
         }
     }
-    Ok(())
+
+    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), BusError> {
+        let (id, t) = (plan.part_id, plan.header.time_ns);
+        let list = match self {
+            Schedule::Learn(l) => return l.plan(plan, out),
+            Schedule::List(list) => list,
+        };
+        if plan.status() == Some(PlanStatus::Planned) {
+            return out.route(id, t, Route::Throw);
+        }
+        if !list.rejected(id) {
+            tracing::warn!(part = id, "plan of a part not in the journal");
+        }
+        tracing::warn!(
+            part = id,
+            status = plan.status,
+            reason = refusal_name(plan),
+            reachable = reachable(plan).as_deref(),
+            "part rejected: no plan"
+        );
+        out.route(id, t, Route::Reject)
+    }
+
+    fn outcome(&mut self, o: &ThrowOutcome) {
+        match self {
+            Schedule::List(list) => {
+                if !list.measured(o.header.throw_id, o.z) {
+                    tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
+                }
+            }
+            Schedule::Learn(l) => l.outcome(o),
+        }
+    }
+
+    fn done(&self) -> bool {
+        match self {
+            Schedule::List(list) => list.done(),
+            Schedule::Learn(l) => l.done(),
+        }
+    }
+}
+
+fn refusal_name(plan: &PlanTrajectory) -> &'static str {
+    plan.refusal().map_or("unknown", PlanRefusal::name)
+}
+
+/// The orientations the plan's landing point can be reached with, when the planner sent them.
+fn band(plan: &PlanTrajectory) -> Vec<PhiInterval> {
+    plan.reach_band()
+        .unwrap_or_default()
+        .iter()
+        .map(|&[min, max]| PhiInterval { min, max })
+        .collect()
+}
+
+/// [`band`] in words, `None` when there is none.
+fn reachable(plan: &PlanTrajectory) -> Option<String> {
+    let band = band(plan);
+    (!band.is_empty()).then(|| describe(&band))
 }

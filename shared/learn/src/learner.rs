@@ -48,7 +48,8 @@ pub struct LearnSettings {
     pub min_samples: u32,
     /// Largest RMS position residual of a fit that is learned from, m (1e-3).
     pub max_residual_pos: f64,
-    /// Largest RMS angle residual of a fit that is learned from, rad (0.5°).
+    /// Largest RMS angle residual of a fit that is learned from, rad (2°: the camera's noise
+    /// alone leaves about 0.6° on two markers 40 mm apart).
     pub max_residual_phi: f64,
     /// Largest change of each component of the virtual goal in one step (x, y 0.02 m, φ 10°,
     /// ẏ 0.1 m/s); a longer step is shortened along its direction.
@@ -75,7 +76,7 @@ impl LearnSettings {
             threshold,
             min_samples: 50,
             max_residual_pos: 1e-3,
-            max_residual_phi: 0.5_f64.to_radians(),
+            max_residual_phi: 2f64.to_radians(),
             max_step: Goal {
                 x: 0.02,
                 y: 0.02,

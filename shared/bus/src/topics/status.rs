@@ -19,6 +19,8 @@ pub enum ProcessState {
     Ready = 1,
     /// Shutting down; it takes no more samples.
     Stopping = 2,
+    /// Its work is done (the scheduler: no more throws to make); it still takes samples.
+    Done = 3,
 }
 
 impl ProcessState {
@@ -28,6 +30,7 @@ impl ProcessState {
             0 => Some(ProcessState::Starting),
             1 => Some(ProcessState::Ready),
             2 => Some(ProcessState::Stopping),
+            3 => Some(ProcessState::Done),
             _ => None,
         }
     }
@@ -47,7 +50,7 @@ pub struct CellStatus {
     pub header: Header,
     /// The process's name, UTF-8 padded with NUL bytes.
     pub process: [u8; PROCESS_NAME_LEN],
-    /// [`ProcessState`] code: 0 starting, 1 ready, 2 stopping.
+    /// [`ProcessState`] code: 0 starting, 1 ready, 2 stopping, 3 done.
     pub state: u32,
     pub _pad: u32,
 }
@@ -85,7 +88,7 @@ impl CellStatus {
     }
 
     fn check(&self) -> Result<(), SampleError> {
-        check_at_most("cell/status", "state", self.state, 2, "0..=2")?;
+        check_at_most("cell/status", "state", self.state, 3, "0..=3")?;
         match self.process_name() {
             Some(name) if !name.is_empty() => Ok(()),
             _ => Err(SampleError::Invalid {

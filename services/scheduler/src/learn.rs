@@ -1,0 +1,215 @@
+//! The learn schedule on the bus: [`LearnRun`] decides, this keeps the state file and logs.
+
+use std::path::PathBuf;
+use throwcell_bus::topics::{ConveyorPart, PlanRefusal, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
+use throwcell_bus::BusError;
+use throwcell_config::CellConfig;
+use throwcell_learn::{Measurement, Memory, Outcome, SameGoal};
+use throwcell_model::{orientation::describe, Goal};
+use throwcell_schedule::{LearnRun, Progress, Refused, Replan};
+
+use crate::{band, refusal_name, Out};
+
+/// The learning state's name for a part kind.
+fn kind_name(kind: u32) -> String {
+    match kind {
+        0 => "block".into(),
+        k => format!("kind-{k}"),
+    }
+}
+
+pub struct Learning {
+    run: LearnRun,
+    memory: Memory,
+    state: Option<PathBuf>,
+    kind: String,
+}
+
+impl Learning {
+    /// The learning of `goal`, from the state file when there is one.
+    pub fn start(
+        config: &CellConfig,
+        goal: Goal,
+        trials: u32,
+        strategy: Option<&str>,
+        state: Option<PathBuf>,
+    ) -> Result<Learning, String> {
+        let settings = config.learn.settings(strategy).map_err(|e| e.to_string())?;
+        let memory = match &state {
+            Some(path) if path.exists() => {
+                let text =
+                    std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+                Memory::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?
+            }
+            _ => Memory::default(),
+        };
+        let kind = kind_name(0);
+        let same = SameGoal::default();
+        let start = memory.start(&kind, &goal, &same);
+        let earlier = memory.find(&kind, &goal, &same).map_or(0, |e| e.throws);
+        tracing::info!(
+            event = "learn_start",
+            source = start.source.name(),
+            strategy = settings.strategy.name(),
+            phi_hat_deg = start.virtual_goal.phi.to_degrees(),
+            slope_phi = start.slope[2],
+            trials,
+            "learning starts"
+        );
+        Ok(Learning {
+            run: LearnRun::new(&kind, goal, settings, trials, &start, earlier),
+            memory,
+            state,
+            kind,
+        })
+    }
+
+    pub fn done(&self) -> bool {
+        self.run.done()
+    }
+
+    pub fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), BusError> {
+        let (id, t) = (part.part_id, part.header.time_ns);
+        match self.run.assign(id) {
+            Some((trial, zhat)) => {
+                tracing::info!(
+                    event = "learn_trial",
+                    part = id,
+                    trial,
+                    x = zhat.x,
+                    y = zhat.y,
+                    phi_deg = zhat.phi.to_degrees(),
+                    y_dot = zhat.y_dot,
+                    "trial at the virtual goal"
+                );
+                out.request(id, t, zhat)
+            }
+            None => {
+                tracing::info!(part = id, "no trial for this part: recirculated");
+                out.route(id, t, Route::Recirculate)
+            }
+        }
+    }
+
+    pub fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), BusError> {
+        let (id, t) = (plan.part_id, plan.header.time_ns);
+        if plan.status() == Some(PlanStatus::Planned) {
+            if !self.run.planned(id) {
+                tracing::warn!(part = id, "plan of a part that is not a trial");
+            }
+            return out.route(id, t, Route::Throw);
+        }
+        let why = match plan.refusal() {
+            Some(PlanRefusal::OrientationOutOfReach) => Refused::Orientation(band(plan)),
+            _ => Refused::Other,
+        };
+        match self.run.refused(id, why) {
+            Some(Replan::Again(zhat)) => {
+                tracing::warn!(
+                    part = id,
+                    reason = refusal_name(plan),
+                    phi_hat_deg = zhat.phi.to_degrees(),
+                    "virtual goal refused: planning again"
+                );
+                out.request(id, t, zhat)
+            }
+            Some(Replan::OutOfReach(band)) => {
+                let reachable = (!band.is_empty()).then(|| describe(&band));
+                tracing::error!(
+                    event = "goal_out_of_reach",
+                    part = id,
+                    reason = refusal_name(plan),
+                    reachable = reachable.as_deref(),
+                    "the goal is out of reach: learning stops"
+                );
+                out.route(id, t, Route::Reject)
+            }
+            None => {
+                tracing::warn!(part = id, "refusal of a part that is not a trial");
+                out.route(id, t, Route::Reject)
+            }
+        }
+    }
+
+    pub fn outcome(&mut self, o: &ThrowOutcome) {
+        let id = o.header.throw_id;
+        let m = o.fitted_z().map(|z| Measurement {
+            z: Goal {
+                x: z[0],
+                y: z[1],
+                phi: z[2],
+                y_dot: z[3],
+            },
+            samples: o.samples,
+            residual_pos: o.residual_pos,
+            residual_phi: o.residual_phi,
+        });
+        let outcome = self.run.measured(id, m.as_ref());
+        match outcome {
+            Some(Outcome::Converged { norms }) => tracing::info!(
+                event = "learn_step",
+                part = id,
+                result = "converged",
+                pos_mm = norms.pos * 1e3,
+                phi_deg = norms.phi.to_degrees(),
+                y_dot = norms.y_dot,
+                "on the goal"
+            ),
+            Some(Outcome::Step {
+                virtual_goal,
+                norms,
+                cut,
+                pulled_back,
+            }) => tracing::info!(
+                event = "learn_step",
+                part = id,
+                result = "step",
+                pos_mm = norms.pos * 1e3,
+                phi_deg = norms.phi.to_degrees(),
+                y_dot = norms.y_dot,
+                phi_hat_deg = virtual_goal.phi.to_degrees(),
+                cut,
+                pulled_back,
+                "virtual goal moved"
+            ),
+            Some(Outcome::NotLearned { skip }) => {
+                tracing::warn!(event = "learn_step", part = id, result = "not_learned", %skip, "not learned from")
+            }
+            None if m.is_none() => {
+                tracing::warn!(event = "learn_step", part = id, result = "unmeasured", "not learned from")
+            }
+            None => tracing::warn!(part = id, "outcome of a part that is not a trial"),
+        }
+        if let Some(Outcome::Converged { .. } | Outcome::Step { .. }) = outcome {
+            self.save();
+        }
+        match self.run.progress() {
+            Progress::Exhausted if self.run.done() => {
+                tracing::warn!(event = "learn_end", result = "exhausted", "the trials ran out")
+            }
+            Progress::Converged { trial } if self.run.done() => {
+                tracing::info!(event = "learn_end", result = "converged", trial, "learned")
+            }
+            _ => {}
+        }
+    }
+
+    /// Writes the state file, whole or not at all.
+    fn save(&mut self) {
+        let Some(path) = &self.state else { return };
+        let goal = self.run.learner().goal();
+        self.memory
+            .remember(&self.kind, &goal, self.run.learned(), &SameGoal::default());
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let written = tempfile::NamedTempFile::new_in(dir)
+            .and_then(|mut f| {
+                std::io::Write::write_all(&mut f, self.memory.to_json().as_bytes())?;
+                f.as_file().sync_all()?;
+                Ok(f)
+            })
+            .and_then(|f| f.persist(path).map_err(|e| e.error));
+        if let Err(e) = written {
+            tracing::error!(path = %path.display(), error = %e, "cannot write the learning state");
+        }
+    }
+}
