@@ -88,10 +88,14 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
             .iter()
             .map(|r| (r.part, r.measured_error, r.true_error))
             .collect();
-        figures::render(&ErrorsFigure { rows }, &out, "errors", png)?;
+        let threshold = data.summary.as_ref().and_then(|s| s.learn.as_ref()).map(|l| l.threshold);
+        figures::render(&ErrorsFigure { rows, threshold }, &out, "errors", png)?;
         figs.push(FigureRef {
             file: ext("errors"),
-            caption: "Error norms per throw: camera (red) and simulator truth (blue)".into(),
+            caption: match threshold {
+                Some(_) => "Error norms per trial of the learning loop (Fig. 7): camera (red) and simulator truth (blue), threshold dashed".into(),
+                None => "Error norms per throw: camera (red) and simulator truth (blue)".into(),
+            },
         });
         figures::render(
             &SuccessiveFigure {
@@ -103,7 +107,7 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         )?;
         figs.push(FigureRef {
             file: ext("successive"),
-            caption: "Trajectories of successive throws, first light to last dark".into(),
+            caption: "Trajectories of successive throws (Fig. 8), first light to last dark".into(),
         });
     }
     let title = format!(

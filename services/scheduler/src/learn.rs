@@ -172,6 +172,15 @@ impl Learning {
                 pulled_back,
                 "virtual goal moved"
             ),
+            Some(Outcome::Diverged { norms }) => tracing::error!(
+                event = "learn_step",
+                part = id,
+                result = "diverged",
+                pos_mm = norms.pos * 1e3,
+                phi_deg = norms.phi.to_degrees(),
+                y_dot = norms.y_dot,
+                "the error grew throw after throw: learning stops"
+            ),
             Some(Outcome::NotLearned { skip }) => {
                 tracing::warn!(event = "learn_step", part = id, result = "not_learned", %skip, "not learned from")
             }

@@ -54,9 +54,12 @@ pub struct LearnSettings {
     /// Largest change of each component of the virtual goal in one step (x, y 0.02 m, φ 10°,
     /// ẏ 0.1 m/s); a longer step is shortened along its direction.
     pub max_step: Goal,
-    /// The slopes the secant accepts, (min, max) (0.1, 3): a flatter response is taken as 0.1,
-    /// so that the step stays bounded where the outcome hardly moves with the command.
+    /// The slope magnitudes the secant accepts, (min, max) (0.1, 3), each slope keeping its
+    /// sign: a flatter response is taken as ±0.1, so that the step stays bounded where the
+    /// outcome hardly moves with the command (the flat top of the spin curve).
     pub slope_range: (f64, f64),
+    /// Throws in a row whose error grew, after which the loop gives up (3).
+    pub max_growth: u32,
     /// Smallest change of a virtual-goal component the secant takes a slope from: half the
     /// threshold in each component, so that measurement noise is not read as a slope.
     pub min_delta: Goal,
@@ -84,6 +87,7 @@ impl LearnSettings {
                 y_dot: 0.1,
             },
             slope_range: (0.1, 3.0),
+            max_growth: 3,
             min_delta: Goal {
                 x: threshold.pos / 2.0,
                 y: threshold.pos / 2.0,
@@ -133,6 +137,8 @@ pub enum Outcome {
     },
     /// Not learned from; the virtual goal stays.
     NotLearned { skip: Skip },
+    /// The error grew on `max_growth` throws in a row: the loop stops rather than walk away.
+    Diverged { norms: ErrorNorms },
 }
 
 /// The set of virtual goals the cell can plan for.
@@ -163,6 +169,10 @@ pub struct Learner {
     last: Option<(Goal, Goal)>,
     /// The virtual goal before the last step, for [`Learner::plan_refused`].
     before_step: Option<Goal>,
+    /// The last learned throw's error in units of the threshold, and how many throws in a
+    /// row it grew.
+    last_scaled: Option<f64>,
+    growth: u32,
 }
 
 impl Learner {
@@ -178,9 +188,11 @@ impl Learner {
             goal,
             settings,
             virtual_goal,
-            slope: slope.map(|s| if s.is_finite() { s.clamp(lo, hi) } else { 1.0 }),
+            slope: slope.map(|s| if s.is_finite() { clamp_magnitude(s, lo, hi) } else { 1.0 }),
             last: None,
             before_step: None,
+            last_scaled: None,
+            growth: 0,
         }
     }
 
@@ -211,6 +223,12 @@ impl Learner {
         self.last = Some((self.virtual_goal, m.z));
         if self.settings.threshold.met(&norms) {
             return Outcome::Converged { norms };
+        }
+        let size = scaled(&norms, &self.settings.threshold);
+        self.growth = if self.last_scaled.is_some_and(|last| size > last) { self.growth + 1 } else { 0 };
+        self.last_scaled = Some(size);
+        if self.growth >= self.settings.max_growth {
+            return Outcome::Diverged { norms };
         }
         let e = to_array(&e);
         let step: [f64; 4] = match self.settings.strategy {
@@ -284,7 +302,7 @@ impl Learner {
         let (lo, hi) = self.settings.slope_range;
         for i in 0..4 {
             if d_hat[i].abs() > min[i] {
-                self.slope[i] = (d_z[i] / d_hat[i]).clamp(lo, hi);
+                self.slope[i] = clamp_magnitude(d_z[i] / d_hat[i], lo, hi);
             }
         }
     }
@@ -295,6 +313,16 @@ impl Learner {
         let over = (0..4).map(|i| step[i].abs() / max[i]).fold(1.0, f64::max);
         (step.map(|s| s / over), over > 1.0)
     }
+}
+
+/// `s` with its magnitude in [lo, hi] and its sign kept (0 counts as positive).
+fn clamp_magnitude(s: f64, lo: f64, hi: f64) -> f64 {
+    s.abs().clamp(lo, hi).copysign(if s == 0.0 { 1.0 } else { s })
+}
+
+/// The largest error norm in units of its threshold.
+fn scaled(n: &ErrorNorms, t: &Threshold) -> f64 {
+    (n.pos / t.pos).max(n.phi / t.phi).max(n.y_dot / t.y_dot)
 }
 
 /// b − a, the orientation wrapped.

@@ -61,6 +61,7 @@ fn learn(strategy: Strategy, cell: &mut Cell, trials: usize) -> Option<usize> {
             Outcome::Converged { .. } => return Some(trial),
             Outcome::Step { virtual_goal, .. } => assert!(virtual_goal.phi.is_finite()),
             Outcome::NotLearned { skip } => panic!("{skip}"),
+            Outcome::Diverged { .. } => return None,
         }
     }
     None
@@ -232,4 +233,93 @@ fn strategies_are_named() {
         assert_eq!(Strategy::from_name(s.name()), Some(s));
     }
     assert_eq!(Strategy::from_name("newton"), None);
+}
+
+/// A linear cell with a full Jacobian J: z = z_d + J (ẑ − z_d) + bias, over (x, y, φ, ẏ).
+struct Linear {
+    j: [[f64; 4]; 4],
+    bias: [f64; 4],
+}
+
+impl Linear {
+    fn throw(&self, zhat: &Goal) -> Measurement {
+        let (g, v) = (to_array(&GOAL), to_array(zhat));
+        let z: [f64; 4] = std::array::from_fn(|i| g[i] + (0..4).map(|k| self.j[i][k] * (v[k] - g[k])).sum::<f64>() + self.bias[i]);
+        Measurement {
+            z: from_array(z),
+            samples: 300,
+            residual_pos: 3e-4,
+            residual_phi: deg(0.6),
+        }
+    }
+}
+
+/// Throws at `cell` until converged, diverged or `trials` are done.
+fn run_linear(strategy: Strategy, cell: &Linear, trials: usize) -> (Option<usize>, Outcome, Learner) {
+    let mut l = Learner::new(
+        GOAL,
+        LearnSettings {
+            strategy,
+            ..LearnSettings::default()
+        },
+    );
+    let mut last = None;
+    for trial in 1..=trials {
+        let o = l.observe(&cell.throw(&l.virtual_goal()), &Unbounded);
+        match o {
+            Outcome::Converged { .. } => return (Some(trial), o, l),
+            Outcome::Diverged { .. } => return (None, o, l),
+            _ => last = Some(o),
+        }
+    }
+    (None, last.expect("a throw"), l)
+}
+
+#[test]
+fn a_coupled_linear_cell_with_a_known_jacobian_is_learned() {
+    // φ also answers ẏ, and y answers x: the diagonal secant still converges where the
+    // diagonal dominates.
+    let cell = Linear {
+        j: [
+            [0.9, 0.0, 0.0, 0.0],
+            [0.1, 1.1, 0.0, 0.0],
+            [0.0, 0.0, 0.45, 0.05],
+            [0.0, 0.0, 0.0, 0.8],
+        ],
+        bias: [1e-3, -1.5e-3, deg(-3.4), 0.02],
+    };
+    let (secant, _, _) = run_linear(Strategy::Secant, &cell, 10);
+    let (paper, _, _) = run_linear(Strategy::PAPER, &cell, 10);
+    let secant = secant.expect("the secant converges");
+    assert!(secant <= 5, "secant took {secant} throws");
+    assert!(paper.is_none_or(|p| p >= secant), "paper {paper:?} vs secant {secant}");
+}
+
+#[test]
+fn a_biased_cell_that_answers_one_to_one_is_learned_in_two_throws_by_both() {
+    let cell = Linear {
+        j: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        bias: [2e-3, 1e-3, deg(5.0), -0.05],
+    };
+    assert_eq!(run_linear(Strategy::PAPER, &cell, 10).0, Some(2));
+    assert_eq!(run_linear(Strategy::Secant, &cell, 10).0, Some(2));
+}
+
+#[test]
+fn a_response_with_a_negative_slope_is_learned_by_the_secant_and_stops_the_paper() {
+    // Past the top of the spin curve φ falls as the command rises: J_φφ < 0.
+    let cell = Linear {
+        j: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, -0.5, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        bias: [0.0, 0.0, deg(-3.4), 0.0],
+    };
+    // The paper's K = I steps the wrong way: the error grows and the loop stops itself,
+    // every step inside the step limit.
+    let (paper, o, l) = run_linear(Strategy::PAPER, &cell, 20);
+    assert_eq!(paper, None);
+    assert!(matches!(o, Outcome::Diverged { .. }), "{o:?}");
+    assert!((l.virtual_goal().phi - GOAL.phi).abs() < 4.0 * deg(10.0));
+    // The secant reads the negative slope off its first step and turns round.
+    let (secant, _, l) = run_linear(Strategy::Secant, &cell, 10);
+    assert!(secant.is_some_and(|n| n <= 5), "{secant:?}");
+    assert!(l.slope()[2] < 0.0);
 }

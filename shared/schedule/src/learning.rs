@@ -38,6 +38,8 @@ pub enum Progress {
     Converged { trial: u32 },
     /// Every trial was thrown without meeting the threshold.
     Exhausted,
+    /// The error grew throw after throw: the loop stopped (see [`Outcome::Diverged`]).
+    Diverged,
     /// The goal cannot be planned at all.
     OutOfReach(Vec<PhiInterval>),
 }
@@ -192,6 +194,10 @@ impl LearnRun {
                 self.progress = Progress::Converged { trial };
             }
             Some(Outcome::Step { .. }) => self.learned_from += 1,
+            Some(Outcome::Diverged { .. }) => {
+                self.learned_from += 1;
+                self.progress = Progress::Diverged;
+            }
             Some(Outcome::NotLearned { .. }) | None => {}
         }
         self.end_trial(part, trial);

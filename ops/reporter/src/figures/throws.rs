@@ -5,12 +5,15 @@ use super::{e, finite_range, points, Figure, Res};
 use crate::throw_views::ThrowView;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use throwcell_rundir::summary::ZError;
+use throwcell_rundir::summary::{ThresholdSummary, ZError};
 
-/// Fig. 7: the error norms of each throw, measured (camera, red) and true (simulator, blue).
+/// Fig. 7: the error norms of each throw, measured (camera, red) and true (simulator, blue),
+/// with a learn run's threshold dashed.
 pub struct ErrorsFigure {
     /// (part, measured error, true error) per throw.
     pub rows: Vec<(u64, Option<ZError>, Option<ZError>)>,
+    /// A learn run's threshold, drawn dashed.
+    pub threshold: Option<ThresholdSummary>,
 }
 
 impl Figure for ErrorsFigure {
@@ -20,13 +23,13 @@ impl Figure for ErrorsFigure {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Res {
         type Pick = fn(&ZError) -> f64;
-        let panels: [(&str, Pick); 3] = [
-            ("position error [mm]", |z| z.pos_mm),
-            ("orientation error [°]", |z| z.phi_deg),
-            ("ẏ error [m/s]", |z| z.vy_mps),
+        let panels: [(&str, Pick, Option<f64>); 3] = [
+            ("position error [mm]", |z| z.pos_mm, self.threshold.map(|t| t.pos_mm)),
+            ("orientation error [°]", |z| z.phi_deg, self.threshold.map(|t| t.phi_deg)),
+            ("ẏ error [m/s]", |z| z.vy_mps, self.threshold.map(|t| t.y_dot)),
         ];
         let n = self.rows.len().max(1) as f64;
-        for (area, (name, pick)) in root.split_evenly((1, 3)).iter().zip(panels) {
+        for (area, (name, pick, bound)) in root.split_evenly((1, 3)).iter().zip(panels) {
             let series = |k: usize| -> Vec<(f64, f64)> {
                 self.rows
                     .iter()
@@ -35,7 +38,7 @@ impl Figure for ErrorsFigure {
                     .collect()
             };
             let (meas, truth) = (series(0), series(1));
-            let (_, hi) = finite_range(meas.iter().chain(&truth).map(|p| p.1));
+            let (_, hi) = finite_range(meas.iter().chain(&truth).map(|p| p.1).chain(bound));
             let mut chart = ChartBuilder::on(area)
                 .caption(name, ("sans-serif", 16))
                 .margin(10)
@@ -49,6 +52,11 @@ impl Figure for ErrorsFigure {
                 .max_light_lines(2)
                 .draw()
                 .map_err(e)?;
+            if let Some(b) = bound {
+                chart
+                    .draw_series(DashedLineSeries::new([(0.5, b), (n + 0.5, b)], 6, 4, BLACK.stroke_width(1)))
+                    .map_err(e)?;
+            }
             for (pts, color) in [(meas, RED), (truth, BLUE)] {
                 chart
                     .draw_series(LineSeries::new(pts.clone(), color.stroke_width(1)))
