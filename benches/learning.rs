@@ -1,6 +1,7 @@
 //! The learning loop on the real processes, side by side: `cargo bench --bench learning`.
 //!
-//! On five goals spread over the workspace it runs `throwcell-launch --scenario learn` (lock-step,
+//! On five goals spread over the workspace, and two whose orientation the ideal model also
+//! reaches, it runs `throwcell-launch --scenario learn` (lock-step,
 //! at most 10 trials, seed 1) with
 //! - the paper's update (27), K = I, and the ideal flight model (eq 11);
 //! - the paper's update with the release model;
@@ -26,6 +27,10 @@ const GOALS: [[f64; 4]; 5] = [
     [0.05, 0.5, 10.0, 0.0],
     [-0.05, 0.4, 40.0, -0.8],
 ];
+
+/// Goals whose orientation both models reach: the ideal model's band and the release
+/// model's are disjoint at most landing points (see `throwcell-planner reach`).
+const SHARED_GOALS: [[f64; 4]; 2] = [[-0.2, 0.42, -80.0, -1.0], [-0.05, 0.4, -110.0, -0.8]];
 
 /// Goals never thrown to, each at least 5 cm from every learned goal.
 const NEW_GOALS: [[f64; 4]; 3] = [[0.05, 0.42, 30.0, -0.4], [-0.2, 0.5, 35.0, -0.3], [0.1, 0.46, 15.0, -0.2]];
@@ -56,8 +61,8 @@ const VARIANTS: [Variant; 3] = [
     },
 ];
 
-/// One learn run; its summary.
-fn learn(dir: &Path, config: &Path, goal: &[f64; 4], strategy: &str, trials: u32, state: Option<&Path>) -> Value {
+/// One learn run; its exit code and summary.
+fn learn(dir: &Path, config: &Path, goal: &[f64; 4], strategy: &str, trials: u32, state: Option<&Path>) -> (Option<i32>, Value) {
     let _ = std::fs::remove_dir_all(dir);
     let mut cmd = Command::new(common::bin("launch"));
     cmd.args(["--scenario", "learn", "--seed", "1", "--strategy", strategy])
@@ -78,7 +83,7 @@ fn learn(dir: &Path, config: &Path, goal: &[f64; 4], strategy: &str, trials: u32
             String::from_utf8_lossy(&out.stderr)
         )
     });
-    serde_json::from_str(&text).expect("summary.json parses")
+    (out.status.code(), serde_json::from_str(&text).expect("summary.json parses"))
 }
 
 /// The errors of a summary's last (or first) trial: [measured φ°, true φ°, true pos mm].
@@ -109,23 +114,29 @@ fn main() {
 
     println!("learning on the real processes: at most {TRIALS} trials, lock-step, seed 1");
     println!(
-        "{:<24} {:<30} {:>9} {:>13} {:>11} {:>11}",
+        "{:<24} {:<30} {:>11} {:>13} {:>11} {:>11}",
         "strategy", "goal (x, y, φ°, ẏ)", "converged", "meas. φ err°", "true φ err°", "true pos mm"
     );
     let mut rows = Vec::new();
     for v in &VARIANTS {
         let mut converged = Vec::new();
-        for (i, goal) in GOALS.iter().enumerate() {
-            let keep = (v.strategy == "secant").then_some(state.as_path());
+        for (i, goal) in GOALS.iter().chain(&SHARED_GOALS).enumerate() {
+            // The learning state keeps the five spread goals of the default strategy.
+            let keep = (v.strategy == "secant" && i < GOALS.len()).then_some(state.as_path());
             let dir = work.join(format!("{}-{}-{i}", v.strategy, v.model));
-            let s = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep);
+            let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep);
             let at = s["converged_at"].as_u64();
             let [m, t, p] = errors(&s, true);
+            let verdict = match (at, code) {
+                (Some(n), _) => n.to_string(),
+                (None, Some(3)) => "unplannable".into(),
+                (None, _) => "no".into(),
+            };
             println!(
-                "{:<24} {:<30} {:>9} {:>13.3} {:>11.3} {:>11.2}",
+                "{:<24} {:<30} {:>11} {:>13.3} {:>11.3} {:>11.2}",
                 v.name,
                 format!("{goal:?}"),
-                at.map_or("no".into(), |n| n.to_string()),
+                verdict,
                 m,
                 t,
                 p
@@ -143,7 +154,7 @@ fn main() {
                 .collect();
             rows.push(json!({
                 "strategy": v.strategy, "model": v.model, "goal": goal,
-                "converged_at": at, "final": {"measured_phi_deg": m, "true_phi_deg": t, "true_pos_mm": p},
+                "converged_at": at, "out_of_reach": code == Some(3), "final": {"measured_phi_deg": m, "true_phi_deg": t, "true_pos_mm": p},
                 "trials": trials,
             }));
         }
@@ -152,7 +163,7 @@ fn main() {
         println!(
             "{:<24} {n} of {} goals converged, {:.1} throws on average where they did\n",
             v.name,
-            GOALS.len(),
+            converged.len(),
             throws as f64 / n.max(1) as f64
         );
     }
@@ -161,11 +172,11 @@ fn main() {
     println!("{:<30} {:>16} {:>16} {:>12}", "goal (x, y, φ°, ẏ)", "fresh true φ°", "learned true φ°", "start");
     let mut transfer = Vec::new();
     for (i, goal) in NEW_GOALS.iter().enumerate() {
-        let fresh = learn(&work.join(format!("fresh-{i}")), config("release"), goal, "secant", 1, None);
+        let (_, fresh) = learn(&work.join(format!("fresh-{i}")), config("release"), goal, "secant", 1, None);
         // A copy, so that the transfer runs do not learn from each other.
         let copy = work.join(format!("learned-{i}.json"));
         let _ = std::fs::copy(&state, &copy);
-        let moved = learn(&work.join(format!("transfer-{i}")), config("release"), goal, "secant", 1, Some(&copy));
+        let (_, moved) = learn(&work.join(format!("transfer-{i}")), config("release"), goal, "secant", 1, Some(&copy));
         let (f, t) = (errors(&fresh, false)[1], errors(&moved, false)[1]);
         println!(
             "{:<30} {f:>16.3} {t:>16.3} {:>12}",

@@ -99,6 +99,16 @@ fn main() -> ExitCode {
         eprintln!("throwcell-launch: --strategy and --state belong to --scenario learn");
         return ExitCode::from(2);
     }
+    // A learning state that cannot be used stops the run before anything starts.
+    if let Some(path) = args.state.as_ref().filter(|p| p.exists()) {
+        let checked = std::fs::read_to_string(path)
+            .map_err(|e| e.to_string())
+            .and_then(|text| throwcell_learn::Memory::from_json(&text).map_err(|e| e.to_string()));
+        if let Err(e) = checked {
+            eprintln!("throwcell-launch: --state {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    }
     let code = match follow::run(&args, &config, &run_dir) {
         Ok(follow::Ended::Completed) => ExitCode::SUCCESS,
         Ok(follow::Ended::Failed) => ExitCode::from(1),

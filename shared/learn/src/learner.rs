@@ -12,7 +12,8 @@ pub enum Strategy {
     /// ẑ ← ẑ + K e (27), K = diag(`gain`) over (x, y, φ, ẏ).
     Paper { gain: [f64; 4] },
     /// ẑ_i ← ẑ_i + e_i / s_i, with s_i = Δz_i / Δẑ_i the slope the last two throws showed
-    /// (1 until they show one, so the first step is the paper's with K = I).
+    /// (1 until they show one, so the first step is the paper's with K = I), each update
+    /// bounded by a factor.
     Secant,
 }
 
@@ -60,9 +61,12 @@ pub struct LearnSettings {
     pub slope_range: (f64, f64),
     /// Throws in a row whose error grew, after which the loop gives up (3).
     pub max_growth: u32,
-    /// Smallest change of a virtual-goal component the secant takes a slope from: half the
+    /// Smallest change of a virtual-goal component the secant takes a slope from: twice the
     /// threshold in each component, so that measurement noise is not read as a slope.
     pub min_delta: Goal,
+    /// Most a slope changes in one update, as a factor (3): one odd throw cannot turn a
+    /// slope of 0.5 into 0.1 and a step five times too long.
+    pub max_slope_change: f64,
 }
 
 impl Default for LearnSettings {
@@ -89,11 +93,12 @@ impl LearnSettings {
             slope_range: (0.1, 3.0),
             max_growth: 3,
             min_delta: Goal {
-                x: threshold.pos / 2.0,
-                y: threshold.pos / 2.0,
-                phi: threshold.phi / 2.0,
-                y_dot: threshold.y_dot / 2.0,
+                x: 2.0 * threshold.pos,
+                y: 2.0 * threshold.pos,
+                phi: 2.0 * threshold.phi,
+                y_dot: 2.0 * threshold.y_dot,
             },
+            max_slope_change: 3.0,
         }
     }
 }
@@ -302,7 +307,13 @@ impl Learner {
         let (lo, hi) = self.settings.slope_range;
         for i in 0..4 {
             if d_hat[i].abs() > min[i] {
-                self.slope[i] = clamp_magnitude(d_z[i] / d_hat[i], lo, hi);
+                let seen = d_z[i] / d_hat[i];
+                // A slope that keeps its sign moves by at most the factor; one that flips is
+                // taken as seen (the response turned over).
+                let c = self.settings.max_slope_change;
+                let s = self.slope[i];
+                let bounded = if seen * s > 0.0 { seen.abs().clamp(s.abs() / c, s.abs() * c).copysign(s) } else { seen };
+                self.slope[i] = clamp_magnitude(bounded, lo, hi);
             }
         }
     }
