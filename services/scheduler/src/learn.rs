@@ -145,54 +145,48 @@ impl Learning {
             residual_phi: o.residual_phi,
         });
         let outcome = self.run.measured(id, m.as_ref());
-        match outcome {
-            Some(Outcome::Converged { norms }) => tracing::info!(
-                event = "learn_step",
-                part = id,
-                result = "converged",
-                pos_mm = norms.pos * 1e3,
-                phi_deg = norms.phi.to_degrees(),
-                y_dot = norms.y_dot,
-                "on the goal"
-            ),
-            Some(Outcome::Step {
-                virtual_goal,
-                norms,
-                cut,
-                pulled_back,
-            }) => tracing::info!(
-                event = "learn_step",
-                part = id,
-                result = "step",
-                pos_mm = norms.pos * 1e3,
-                phi_deg = norms.phi.to_degrees(),
-                y_dot = norms.y_dot,
-                phi_hat_deg = virtual_goal.phi.to_degrees(),
-                cut,
-                pulled_back,
-                "virtual goal moved"
-            ),
-            Some(Outcome::Diverged { norms }) => tracing::error!(
-                event = "learn_step",
-                part = id,
-                result = "diverged",
-                pos_mm = norms.pos * 1e3,
-                phi_deg = norms.phi.to_degrees(),
-                y_dot = norms.y_dot,
-                "the error grew throw after throw: learning stops"
-            ),
+        let learned = match outcome {
+            Some(Outcome::Converged { norms }) => Some(("converged", norms)),
+            Some(Outcome::Step { norms, .. }) => Some(("step", norms)),
+            Some(Outcome::Diverged { norms }) => Some(("diverged", norms)),
             Some(Outcome::NotLearned { skip }) => {
-                tracing::warn!(event = "learn_step", part = id, result = "not_learned", %skip, "not learned from")
+                tracing::warn!(event = "learn_step", part = id, result = "not_learned", %skip, "not learned from");
+                None
             }
             None if m.is_none() => {
-                tracing::warn!(event = "learn_step", part = id, result = "unmeasured", "not learned from")
+                tracing::warn!(event = "learn_step", part = id, result = "unmeasured", "not learned from");
+                None
             }
-            None => tracing::warn!(part = id, "outcome of a part that is not a trial"),
-        }
-        if let Some(Outcome::Converged { .. } | Outcome::Step { .. }) = outcome {
+            None => {
+                tracing::warn!(part = id, "outcome of a part that is not a trial");
+                None
+            }
+        };
+        if let Some((result, norms)) = learned {
+            let (cut, pulled_back) = match outcome {
+                Some(Outcome::Step { cut, pulled_back, .. }) => (cut, pulled_back),
+                _ => (false, false),
+            };
+            tracing::info!(
+                event = "learn_step",
+                part = id,
+                result,
+                pos_mm = norms.pos * 1e3,
+                phi_deg = norms.phi.to_degrees(),
+                y_dot = norms.y_dot,
+                phi_hat_deg = self.run.learner().virtual_goal().phi.to_degrees(),
+                cut,
+                pulled_back,
+                "learned from the throw"
+            );
             self.save();
         }
         match self.run.progress() {
+            Progress::Diverged if self.run.done() => tracing::error!(
+                event = "learn_end",
+                result = "diverged",
+                "the error grew throw after throw: learning stops"
+            ),
             Progress::Exhausted if self.run.done() => {
                 tracing::warn!(event = "learn_end", result = "exhausted", "the trials ran out")
             }
