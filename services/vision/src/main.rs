@@ -129,10 +129,16 @@ fn publish(
                 y = m.z[1],
                 phi_deg = m.z[2].to_degrees(),
                 y_dot = m.z[3],
+                x_dot = m.fit.vx,
+                phi_dot = m.fit.omega,
                 frames = closed.frames_received,
                 samples = m.fit.samples,
                 outliers = m.fit.outliers,
                 residual_mm = m.fit.residual_pos * 1e3,
+                noise_mm = m.fit.noise_sigma * 1e3,
+                phi_sigma_deg = m.fit.sigma_at(goal_time)[2].to_degrees(),
+                first_frame_ms = (m.fit.first_time - goal_time) * 1e3,
+                last_frame_ms = (m.fit.last_time - goal_time) * 1e3,
                 end = ?closed.end,
                 "flight measured"
             );

@@ -83,8 +83,10 @@ pub struct PartConfig {
     /// `{ kind = "rectangle", width, height }` or `{ kind = "polygon", vertices = [[u, v], …] }`,
     /// m (the paper's 0.06 × 0.03 block).
     pub shape: PartShape,
-    /// Camera markers on the part, (u, v) in its frame from the centre of mass, m; at least two
-    /// ([[−0.02, 0.0], [0.02, 0.0]]).
+    /// Camera markers on the part, (u, v) in its frame from the centre of mass, m: 2 to 4 of
+    /// them, inside the part's outline (the four corners of the 60 × 30 mm block, 1 mm in:
+    /// [[−0.029, −0.014], [0.029, −0.014], [0.029, 0.014], [−0.029, 0.014]]). The fit's φ
+    /// error scales as 1/√Σ|u_k − ū|².
     pub markers: Vec<[f64; 2]>,
 }
 
@@ -132,7 +134,7 @@ impl Default for PartConfig {
                 width: 0.06,
                 height: 0.03,
             },
-            markers: vec![[-0.02, 0.0], [0.02, 0.0]],
+            markers: vec![[-0.029, -0.014], [0.029, -0.014], [0.029, 0.014], [-0.029, 0.014]],
         }
     }
 }
@@ -201,6 +203,16 @@ impl CellConfig {
                 why: format!("needs 2 to 4 finite (u, v) positions, got {}", m.len()),
             });
         }
+        let outline = self.part.shape.outline_about_com().map_err(|e| ConfigError::Invalid {
+            field: "part.shape".into(),
+            why: e.to_string(),
+        })?;
+        if let Some(k) = m.iter().position(|p| !inside(&outline, *p)) {
+            return Err(ConfigError::Invalid {
+                field: format!("part.markers[{k}]"),
+                why: format!("({}, {}) m is not on the part's outline", m[k][0], m[k][1]),
+            });
+        }
         check_cell_name(&self.bus.cell).map_err(|e| ConfigError::Invalid {
             field: "bus.cell".into(),
             why: e.to_string(),
@@ -219,6 +231,27 @@ impl CellConfig {
         })?;
         Ok(())
     }
+}
+
+/// Is `p` inside the simple polygon `outline` or on its edge (even–odd rule)?
+fn inside(outline: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let on_edge = |a: [f64; 2], b: [f64; 2]| {
+        let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
+        let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+        let t = ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0);
+        (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1]) <= 1e-9
+    };
+    let mut odd = false;
+    for (k, &a) in outline.iter().enumerate() {
+        let b = outline[(k + 1) % outline.len()];
+        if on_edge(a, b) {
+            return true;
+        }
+        if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) {
+            odd = !odd;
+        }
+    }
+    odd
 }
 
 fn cell_error(e: CellError) -> ConfigError {
@@ -310,8 +343,29 @@ mod tests {
 
     #[test]
     fn polygon_parts_parse() {
-        let text = "[part]\nmass = 0.02\nshape = { kind = \"polygon\", vertices = [[-0.03, 0.0], [0.03, 0.0], [0.03, 0.01], [0.005, 0.01], [0.005, 0.05], [-0.005, 0.05], [-0.005, 0.01], [-0.03, 0.01]] }\n";
-        let c = CellConfig::from_toml_str(text).unwrap();
+        let shape = "shape = { kind = \"polygon\", vertices = [[-0.03, 0.0], [0.03, 0.0], [0.03, 0.01], [0.005, 0.01], [0.005, 0.05], [-0.005, 0.05], [-0.005, 0.01], [-0.03, 0.01]] }";
+        // The T's centre of mass is 15 mm above its base: markers on its bar and its stem.
+        let text = format!("[part]\nmass = 0.02\n{shape}\nmarkers = [[-0.028, -0.01], [0.028, -0.01], [0.0, 0.03]]\n");
+        let c = CellConfig::from_toml_str(&text).unwrap();
         assert!((c.cell().unwrap().part.d - 0.015).abs() < 1e-12);
+        // The block's corner markers are off the T.
+        let e = CellConfig::from_toml_str(&format!("[part]\nmass = 0.02\n{shape}\n")).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Invalid { field, .. } if field == "part.markers[2]"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn markers_must_lie_on_the_part() {
+        let corners = "[part]\nmarkers = [[-0.03, -0.015], [0.03, 0.015]]\n";
+        assert!(CellConfig::from_toml_str(corners).is_ok(), "the outline's corners are on it");
+        let e = CellConfig::from_toml_str("[part]\nmarkers = [[-0.02, 0.0], [0.031, 0.0]]\n").unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Invalid { field, .. } if field == "part.markers[1]"),
+            "{e}"
+        );
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert!(inside(&square, [0.5, 0.5]) && inside(&square, [1.0, 0.3]) && !inside(&square, [1.2, 0.5]));
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::pose::Pose;
 use crate::stats::median;
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 /// Settings of the fit, with their defaults (the `[vision]` section of the cell configuration).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,12 +32,48 @@ impl Default for FitSettings {
     }
 }
 
+/// One frame's pose and how much it tells: the information matrix of (x, y, φ) in units of
+/// 1/σ² (σ the camera's noise per marker coordinate), from the marker layout that gave it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time of the frame, s.
+    pub time: f64,
+    pub pose: Pose,
+    /// Σ Jᵀ J over the markers seen, J = ∂(marker position)/∂(x, y, φ).
+    pub information: [[f64; 3]; 3],
+}
+
+impl Sample {
+    /// A frame's pose seen through `layout` (the markers used for it, part frame, m). The
+    /// information is that of the rigid-body model m_k = p + R(φ) u_k linearised at the pose:
+    /// n I for the position, Σ|u_k|² for φ, and the coupling n·(R ū)⊥ when the layout's
+    /// centroid ū is off the part's centre of mass.
+    pub fn new(time: f64, pose: Pose, layout: &[[f64; 2]]) -> Sample {
+        let n = layout.len() as f64;
+        let (s, c) = pose.phi.sin_cos();
+        let (mut ux, mut uy, mut uu) = (0.0, 0.0, 0.0);
+        for u in layout {
+            ux += u[0];
+            uy += u[1];
+            uu += u[0] * u[0] + u[1] * u[1];
+        }
+        // ∂m/∂φ = (−(R u)_y, (R u)_x), summed over the markers.
+        let (px, py) = (-(s * ux + c * uy), c * ux - s * uy);
+        Sample {
+            time,
+            pose,
+            information: [[n, 0.0, px], [0.0, n, py], [px, py, uu]],
+        }
+    }
+}
+
 /// A fitted flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightFit {
-    /// Reference time t₀ of the fit, s (the first sample's).
-    pub t0: f64,
-    /// x₀, y₀, φ₀ at t₀ and ẋ₀, ẏ₀, φ̇ (m, rad, m/s, rad/s).
+    /// Reference time t_c of the fit, s: the information-weighted mean time of the samples
+    /// used, where the estimates of φ₀ and φ̇ are uncorrelated.
+    pub t_ref: f64,
+    /// x₀, y₀, φ₀ at t_c and ẋ₀, ẏ₀, φ̇ (m, rad, m/s, rad/s).
     pub x0: f64,
     pub y0: f64,
     pub phi0: f64,
@@ -45,23 +81,46 @@ pub struct FlightFit {
     pub vy: f64,
     pub omega: f64,
     pub gravity: f64,
+    /// Times of the first and last samples used, s.
+    pub first_time: f64,
+    pub last_time: f64,
     /// RMS residuals of the samples used: position (m) and φ (rad).
     pub residual_pos: f64,
     pub residual_phi: f64,
+    /// The camera's noise per marker coordinate, m, as the weighted residuals show it.
+    pub noise_sigma: f64,
     /// Samples used and rejected as outliers.
     pub samples: usize,
     pub outliers: usize,
+    /// Inverse of the normal matrix of (x₀, ẋ₀, y₀, ẏ₀, φ₀, φ̇), in units of σ²: the
+    /// estimates' covariance is `noise_sigma² · covariance`.
+    covariance: [[f64; 6]; 6],
 }
 
 impl FlightFit {
     /// z = (x, y, φ, ẏ) at time t (φ unwrapped, continuing the fit).
     pub fn z_at(&self, t: f64) -> [f64; 4] {
-        let s = t - self.t0;
+        let s = t - self.t_ref;
         [
             self.x0 + self.vx * s,
             self.y0 + self.vy * s - 0.5 * self.gravity * s * s,
             self.phi0 + self.omega * s,
             self.vy - self.gravity * s,
+        ]
+    }
+
+    /// Standard deviations of z = (x, y, φ, ẏ) at time t from the camera noise alone (m, rad,
+    /// m/s): σ_φ(t)² = σ² (C₄₄ + 2 s C₄₅ + s² C₅₅), s = t − t_c, and likewise for the others.
+    /// With equal frames, σ_φ at the window's end is 2 σ_φ,frame / √N.
+    pub fn sigma_at(&self, t: f64) -> [f64; 4] {
+        let s = t - self.t_ref;
+        let c = &self.covariance;
+        let line = |a: usize| (c[a][a] + 2.0 * s * c[a][a + 1] + s * s * c[a + 1][a + 1]).max(0.0).sqrt();
+        [
+            self.noise_sigma * line(0),
+            self.noise_sigma * line(2),
+            self.noise_sigma * line(4),
+            self.noise_sigma * c[3][3].max(0.0).sqrt(),
         ]
     }
 }
@@ -75,12 +134,18 @@ pub enum FitError {
     NoTimeSpan,
 }
 
-/// Fits `samples` (time s, pose) of one flight.
-pub fn fit_flight(samples: &[(f64, Pose)], settings: &FitSettings) -> Result<FlightFit, FitError> {
-    let usable: Vec<(f64, Pose)> = samples
+/// Fits the `samples` of one flight.
+pub fn fit_flight(samples: &[Sample], settings: &FitSettings) -> Result<FlightFit, FitError> {
+    let mut usable: Vec<Sample> = samples
         .iter()
         .copied()
-        .filter(|(t, p)| t.is_finite() && p.x.is_finite() && p.y.is_finite() && p.phi.is_finite())
+        .filter(|s| {
+            s.time.is_finite()
+                && s.pose.x.is_finite()
+                && s.pose.y.is_finite()
+                && s.pose.phi.is_finite()
+                && s.information.iter().flatten().all(|w| w.is_finite())
+        })
         .collect();
     if usable.len() < settings.min_samples {
         return Err(FitError::TooFewSamples {
@@ -88,30 +153,25 @@ pub fn fit_flight(samples: &[(f64, Pose)], settings: &FitSettings) -> Result<Fli
             need: settings.min_samples,
         });
     }
-    let t0 = usable[0].0;
     // Unwrap φ along the flight.
-    let mut phis = Vec::with_capacity(usable.len());
-    let mut last = usable[0].1.phi;
-    for (_, p) in &usable {
-        let mut phi = p.phi;
-        while phi - last > std::f64::consts::PI {
-            phi -= std::f64::consts::TAU;
+    let mut last = usable[0].pose.phi;
+    for s in &mut usable {
+        while s.pose.phi - last > std::f64::consts::PI {
+            s.pose.phi -= std::f64::consts::TAU;
         }
-        while phi - last < -std::f64::consts::PI {
-            phi += std::f64::consts::TAU;
+        while s.pose.phi - last < -std::f64::consts::PI {
+            s.pose.phi += std::f64::consts::TAU;
         }
-        phis.push(phi);
-        last = phi;
+        last = s.pose.phi;
     }
     let mut keep = vec![true; usable.len()];
-    let mut fit = solve(&usable, &phis, &keep, t0, settings)?;
+    let mut fit = solve(&usable, &keep, settings)?;
     for _ in 0..4 {
         let (rp, rf): (Vec<f64>, Vec<f64>) = usable
             .iter()
-            .zip(&phis)
-            .map(|((t, p), phi)| {
-                let z = fit.z_at(*t);
-                ((p.x - z[0]).hypot(p.y - z[1]), (phi - z[2]).abs())
+            .map(|s| {
+                let z = fit.z_at(s.time);
+                ((s.pose.x - z[0]).hypot(s.pose.y - z[1]), (s.pose.phi - z[2]).abs())
             })
             .unzip();
         let sp = (1.4826 * median(&rp).unwrap_or(0.0)).max(settings.min_sigma_pos);
@@ -125,65 +185,91 @@ pub fn fit_flight(samples: &[(f64, Pose)], settings: &FitSettings) -> Result<Fli
             break;
         }
         keep = next;
-        fit = solve(&usable, &phis, &keep, t0, settings)?;
+        fit = solve(&usable, &keep, settings)?;
     }
     Ok(fit)
 }
 
-/// Least squares on the kept samples: each of x, y + ½ g s², φ is a line a + b s.
-fn solve(
-    samples: &[(f64, Pose)],
-    phis: &[f64],
-    keep: &[bool],
-    t0: f64,
-    settings: &FitSettings,
-) -> Result<FlightFit, FitError> {
+/// Generalised least squares (Gauss–Markov) on the kept samples: minimises Σ rᵢᵀ Wᵢ rᵢ over
+/// the pose residuals rᵢ of x = x₀ + ẋ₀ s, y = y₀ + ẏ₀ s − ½ g s², φ = φ₀ + φ̇ s (eq 11) with
+/// each frame's information Wᵢ, s = t − t_c.
+fn solve(samples: &[Sample], keep: &[bool], settings: &FitSettings) -> Result<FlightFit, FitError> {
     let g = settings.gravity;
-    let used: Vec<usize> = (0..samples.len()).filter(|&i| keep[i]).collect();
+    let used: Vec<&Sample> = samples.iter().zip(keep).filter(|(_, k)| **k).map(|(s, _)| s).collect();
     if used.len() < settings.min_samples {
         return Err(FitError::TooFewSamples {
             got: used.len(),
             need: settings.min_samples,
         });
     }
-    let mut ata = Matrix2::zeros();
-    let (mut bx, mut by, mut bf) = (Vector2::zeros(), Vector2::zeros(), Vector2::zeros());
-    for &i in &used {
-        let (t, p) = samples[i];
-        let s = t - t0;
-        let row = Vector2::new(1.0, s);
-        ata += row * row.transpose();
-        bx += row * p.x;
-        by += row * (p.y + 0.5 * g * s * s);
-        bf += row * phis[i];
+    // t_c: the mean time weighted by the trace of the information.
+    let (tw, w) = used.iter().fold((0.0, 0.0), |(tw, w), s| {
+        let tr = s.information[0][0] + s.information[1][1] + s.information[2][2];
+        (tw + tr * s.time, w + tr)
+    });
+    let t_ref = if w > 0.0 { tw / w } else { used[0].time };
+    let mut normal = Matrix6::zeros();
+    let mut rhs = Vector6::zeros();
+    for s in &used {
+        let dt = s.time - t_ref;
+        let a = design(dt);
+        let info = Matrix3::from_fn(|r, c| s.information[r][c]);
+        let obs = Vector3::new(s.pose.x, s.pose.y + 0.5 * g * dt * dt, s.pose.phi);
+        let atw = a.transpose() * info;
+        normal += atw * a;
+        rhs += atw * obs;
     }
-    let lu = ata.lu();
-    let (Some(cx), Some(cy), Some(cf)) = (lu.solve(&bx), lu.solve(&by), lu.solve(&bf)) else {
+    if used.iter().all(|s| s.time == used[0].time) {
+        return Err(FitError::NoTimeSpan);
+    }
+    let Some(covariance) = normal.try_inverse().filter(|c| c.iter().all(|v| v.is_finite())) else {
         return Err(FitError::NoTimeSpan);
     };
+    let beta = covariance * rhs;
     let mut fit = FlightFit {
-        t0,
-        x0: cx[0],
-        vx: cx[1],
-        y0: cy[0],
-        vy: cy[1],
-        phi0: cf[0],
-        omega: cf[1],
+        t_ref,
+        x0: beta[0],
+        vx: beta[1],
+        y0: beta[2],
+        vy: beta[3],
+        phi0: beta[4],
+        omega: beta[5],
         gravity: g,
+        first_time: used.iter().map(|s| s.time).fold(f64::INFINITY, f64::min),
+        last_time: used.iter().map(|s| s.time).fold(f64::NEG_INFINITY, f64::max),
         residual_pos: 0.0,
         residual_phi: 0.0,
+        noise_sigma: 0.0,
         samples: used.len(),
         outliers: samples.len() - used.len(),
+        covariance: std::array::from_fn(|r| std::array::from_fn(|c| covariance[(r, c)])),
     };
-    let (mut sp, mut sf) = (0.0, 0.0);
-    for &i in &used {
-        let z = fit.z_at(samples[i].0);
-        sp += (samples[i].1.x - z[0]).powi(2) + (samples[i].1.y - z[1]).powi(2);
-        sf += (phis[i] - z[2]).powi(2);
+    let (mut sp, mut sf, mut chi2) = (0.0, 0.0, 0.0);
+    for s in &used {
+        let z = fit.z_at(s.time);
+        let r = Vector3::new(s.pose.x - z[0], s.pose.y - z[1], s.pose.phi - z[2]);
+        sp += r[0] * r[0] + r[1] * r[1];
+        sf += r[2] * r[2];
+        chi2 += (r.transpose() * Matrix3::from_fn(|a, b| s.information[a][b]) * r)[0];
     }
-    fit.residual_pos = (sp / used.len() as f64).sqrt();
-    fit.residual_phi = (sf / used.len() as f64).sqrt();
+    let n = used.len() as f64;
+    fit.residual_pos = (sp / n).sqrt();
+    fit.residual_phi = (sf / n).sqrt();
+    // A frame's pose has covariance σ² W⁻¹, so E[Σ rᵀ W r] = (3N − 6) σ².
+    fit.noise_sigma = (chi2 / (3.0 * n - 6.0).max(1.0)).sqrt();
     Ok(fit)
+}
+
+/// The rows of (x, y + ½ g s², φ) in the parameters (x₀, ẋ₀, y₀, ẏ₀, φ₀, φ̇) at s.
+fn design(s: f64) -> Matrix3x6<f64> {
+    let mut a = Matrix3x6::zeros();
+    a[(0, 0)] = 1.0;
+    a[(0, 1)] = s;
+    a[(1, 2)] = 1.0;
+    a[(1, 3)] = s;
+    a[(2, 4)] = 1.0;
+    a[(2, 5)] = s;
+    a
 }
 
 #[cfg(test)]
@@ -198,6 +284,12 @@ mod tests {
         }
     }
 
+    const LAYOUT: [[f64; 2]; 2] = [[-0.02, 0.0], [0.02, 0.0]];
+
+    fn sample(t: f64, pose: Pose) -> Sample {
+        Sample::new(t, pose, &LAYOUT)
+    }
+
     /// A deterministic ±1 pseudo-noise.
     fn noise(i: usize) -> f64 {
         ((i * 7919 % 1000) as f64 / 500.0) - 1.0
@@ -205,8 +297,8 @@ mod tests {
 
     #[test]
     fn exact_flight_is_recovered() {
-        let samples: Vec<(f64, Pose)> = (0..100)
-            .map(|i| (0.01 + i as f64 * 1e-3, flight(0.01 + i as f64 * 1e-3)))
+        let samples: Vec<Sample> = (0..100)
+            .map(|i| sample(0.01 + i as f64 * 1e-3, flight(0.01 + i as f64 * 1e-3)))
             .collect();
         let fit = fit_flight(&samples, &FitSettings::default()).unwrap();
         let z = fit.z_at(0.24);
@@ -218,11 +310,11 @@ mod tests {
 
     #[test]
     fn noise_averages_out_and_outliers_are_rejected() {
-        let mut samples: Vec<(f64, Pose)> = (0..150)
+        let mut samples: Vec<Sample> = (0..150)
             .map(|i| {
                 let t = i as f64 * 1e-3;
                 let p = flight(t);
-                (
+                sample(
                     t,
                     Pose {
                         x: p.x + 3e-4 * noise(i),
@@ -234,8 +326,8 @@ mod tests {
             .collect();
         // Three wild frames (a marker mistaken for another).
         for &k in &[20, 70, 120] {
-            samples[k].1.x += 0.05;
-            samples[k].1.phi += 1.0;
+            samples[k].pose.x += 0.05;
+            samples[k].pose.phi += 1.0;
         }
         let fit = fit_flight(&samples, &FitSettings::default()).unwrap();
         assert_eq!(fit.outliers, 3, "{fit:?}");
@@ -247,12 +339,12 @@ mod tests {
 
     #[test]
     fn phi_wrapping_is_undone() {
-        let samples: Vec<(f64, Pose)> = (0..60)
+        let samples: Vec<Sample> = (0..60)
             .map(|i| {
                 let t = i as f64 * 1e-3;
                 let mut p = flight(t);
                 p.phi = (p.phi + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-                (t, p)
+                sample(t, p)
             })
             .collect();
         let fit = fit_flight(&samples, &FitSettings::default()).unwrap();
@@ -261,14 +353,14 @@ mod tests {
 
     #[test]
     fn too_few_or_bad_samples_are_errors() {
-        let few: Vec<(f64, Pose)> = (0..3).map(|i| (i as f64, flight(i as f64))).collect();
+        let few: Vec<Sample> = (0..3).map(|i| sample(i as f64, flight(i as f64))).collect();
         assert!(matches!(
             fit_flight(&few, &FitSettings::default()),
             Err(FitError::TooFewSamples { .. })
         ));
-        let same: Vec<(f64, Pose)> = (0..10).map(|_| (0.1, flight(0.1))).collect();
+        let same: Vec<Sample> = (0..10).map(|_| sample(0.1, flight(0.1))).collect();
         assert_eq!(fit_flight(&same, &FitSettings::default()), Err(FitError::NoTimeSpan));
-        let nan: Vec<(f64, Pose)> = (0..10).map(|i| (f64::NAN, flight(i as f64))).collect();
+        let nan: Vec<Sample> = (0..10).map(|i| sample(f64::NAN, flight(i as f64))).collect();
         assert!(fit_flight(&nan, &FitSettings::default()).is_err());
     }
 }

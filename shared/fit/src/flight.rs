@@ -1,13 +1,13 @@
 //! Collecting one flight's camera frames and measuring it.
 
-use crate::ballistic::{fit_flight, FitError, FitSettings, FlightFit};
-use crate::pose::{pose, Pose};
+use crate::ballistic::{fit_flight, FitError, FitSettings, FlightFit, Sample};
+use crate::pose::pose;
 
 /// The frames of one throw's flight, as poses.
 #[derive(Debug, Clone, Default)]
 pub struct Flight {
-    /// (time s, pose) of every frame where the layout could be fitted.
-    samples: Vec<(f64, Pose)>,
+    /// The pose of every frame where the layout could be fitted, with its information.
+    samples: Vec<Sample>,
     /// Frames that gave no pose (too few or bad markers).
     rejected: usize,
 }
@@ -26,10 +26,12 @@ impl Flight {
     }
 
     /// Adds a frame seen at `time` (s): marker positions in the world (m) for the marker
-    /// `layout` of the part (its frame, m), in the same order.
+    /// `layout` of the part (its frame, m), in the same order; a frame with fewer markers than
+    /// the layout holds its first ones.
     pub fn push(&mut self, time: f64, layout: &[[f64; 2]], seen: &[[f64; 2]]) {
+        let n = layout.len().min(seen.len());
         match pose(layout, seen) {
-            Some(p) if time.is_finite() => self.samples.push((time, p)),
+            Some(p) if time.is_finite() => self.samples.push(Sample::new(time, p, &layout[..n])),
             _ => self.rejected += 1,
         }
     }

@@ -17,7 +17,7 @@ mod pose;
 mod segment;
 mod stats;
 
-pub use ballistic::{fit_flight, FitError, FitSettings, FlightFit};
+pub use ballistic::{fit_flight, FitError, FitSettings, FlightFit, Sample};
 pub use flight::{Flight, Measurement};
 pub use pose::{pose, Pose};
 pub use segment::{ClosedFlight, FlightEnd, Segmenter};

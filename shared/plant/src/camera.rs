@@ -23,15 +23,15 @@ pub struct CameraParams {
 }
 
 impl Default for CameraParams {
-    /// σ = 0.3 mm, a 1 mm calibration error in x and y, 1 kHz, two markers 40 mm apart on the
-    /// part's long axis.
+    /// σ = 0.3 mm, a 1 mm calibration error in x and y, 1 kHz, four markers at the corners of
+    /// the 60 × 30 mm part, 1 mm in from its edges.
     fn default() -> Self {
         CameraParams {
             noise_sigma: 0.3e-3,
             offset_x: 1.0e-3,
             offset_y: 1.0e-3,
             frame_rate: 1000.0,
-            markers: vec![[-0.02, 0.0], [0.02, 0.0]],
+            markers: vec![[-0.029, -0.014], [0.029, -0.014], [0.029, 0.014], [-0.029, 0.014]],
         }
     }
 }
@@ -45,9 +45,10 @@ pub struct MarkerFrame {
     pub markers: Vec<[f64; 2]>,
 }
 
-/// The camera's noise source and frame schedule.
+/// The camera's noise source and frame schedule. The plant runs one while the part flies;
+/// it can also film any other motion (a fit's tests film exact free flights with it).
 #[derive(Debug, Clone)]
-pub(crate) struct Camera {
+pub struct Camera {
     params: CameraParams,
     rng: ChaCha8Rng,
     spare: Option<f64>,
@@ -55,7 +56,8 @@ pub(crate) struct Camera {
 }
 
 impl Camera {
-    pub(crate) fn new(params: &CameraParams, seed: u64) -> Self {
+    /// A camera with the noise of `params`, seeded by `seed`.
+    pub fn new(params: &CameraParams, seed: u64) -> Self {
         Camera {
             params: params.clone(),
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -66,7 +68,7 @@ impl Camera {
 
     /// Is a frame due at `time`, s? Advances the schedule when it is. Frames fall on the first
     /// tick at or after each frame time; after a pause the schedule restarts at once.
-    pub(crate) fn frame_due(&mut self, time: f64) -> bool {
+    pub fn frame_due(&mut self, time: f64) -> bool {
         if time + 1.0e-9 < self.next_frame {
             return false;
         }
@@ -80,7 +82,7 @@ impl Camera {
     }
 
     /// A frame of the part at (x, y, φ) (m, m, rad) at `time`, s.
-    pub(crate) fn capture(&mut self, time: f64, x: f64, y: f64, phi: f64) -> MarkerFrame {
+    pub fn capture(&mut self, time: f64, x: f64, y: f64, phi: f64) -> MarkerFrame {
         let (s, c) = phi.sin_cos();
         let mut markers = Vec::with_capacity(self.params.markers.len());
         for k in 0..self.params.markers.len() {
@@ -145,7 +147,8 @@ mod tests {
             ..CameraParams::default()
         };
         let frame = Camera::new(&quiet, 1).capture(0.5, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
-        let expect = [[0.001, -0.019], [0.001, 0.021]];
+        // Turned by 90°: (u, v) → (−v, u), then offset by 1 mm.
+        let expect = [[0.015, -0.028], [0.015, 0.030], [-0.013, 0.030], [-0.013, -0.028]];
         for (m, e) in frame.markers.iter().zip(expect) {
             assert!((m[0] - e[0]).abs() < 1e-12 && (m[1] - e[1]).abs() < 1e-12, "{m:?}");
         }

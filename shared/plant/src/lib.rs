@@ -43,7 +43,7 @@
 //! | joint friction | 0 | 0.002 N·m·s/rad viscous |
 //! | part mass | 29 g | 29.58 g (+2 %) |
 //! | grasp | ideal: the part follows the arm until N < 0, then flies | 2 mm stoppers, μ = 0.4 on plate and stoppers, 1 mm inner clearance: the part slides up the stopper on release |
-//! | sensing | exact state | camera σ 0.3 mm, 1 mm offset in x and y, two markers, 1 kHz |
+//! | sensing | exact state | camera σ 0.3 mm, 1 mm offset in x and y, four markers (the part's corners), 1 kHz |
 //!
 //! ## Time stepping
 //! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
@@ -79,7 +79,7 @@ mod sim_table;
 mod solver;
 mod validate;
 
-pub use camera::{CameraParams, MarkerFrame};
+pub use camera::{Camera, CameraParams, MarkerFrame};
 pub use drive::{DrivenOutcome, DrivenThrow};
 pub use error::PlantError;
 pub use flight::Separation;

@@ -22,23 +22,24 @@ fn frames_only_in_flight_with_noise_and_offset() {
         let released = plant.released_at().expect("frames only after release");
         assert!(frame.time > released && frame.time == reading.time);
         assert!(plant.touchdown_at().is_none());
-        assert_eq!(frame.markers.len(), 2);
+        assert_eq!(frame.markers.len(), params.camera.markers.len());
         let p = plant.part_pose().unwrap();
         let (s, c) = p.phi.sin_cos();
-        for (m, u) in frame.markers.iter().zip([-0.02, 0.02]) {
-            let (dx, dy) = (m[0] - (p.x + c * u), m[1] - (p.y + s * u));
+        for (m, [u, v]) in frame.markers.iter().zip(&params.camera.markers) {
+            let (dx, dy) = (m[0] - (p.x + c * u - s * v), m[1] - (p.y + s * u + c * v));
             ex += dx;
             ey += dy;
             ex2 += dx * dx;
             ey2 += dy * dy;
         }
+        // Markers 0 and 1 lie along the part's long axis.
         let seen = (frame.markers[1][1] - frame.markers[0][1]).atan2(frame.markers[1][0] - frame.markers[0][0]);
         let d = (seen - p.phi).rem_euclid(std::f64::consts::TAU);
         dphi = dphi.max(d.min(std::f64::consts::TAU - d));
         frames += 1;
     }
     assert!(frames > 100, "{frames} frames");
-    let n = 2.0 * frames as f64;
+    let n = (params.camera.markers.len() * frames) as f64;
     let (mx, my) = (ex / n, ey / n);
     let (sx, sy) = ((ex2 / n - mx * mx).sqrt(), (ey2 / n - my * my).sqrt());
     eprintln!(
