@@ -116,7 +116,12 @@ fn the_default_camera_measures_orientation_within_three_hundredths_of_a_degree()
             vy * 1e3
         );
         if case.target {
-            assert!(phi.to_degrees() <= 0.03, "{}: φ {:.4}° rms", case.name, phi.to_degrees());
+            assert!(
+                phi.to_degrees() <= 0.03,
+                "{}: φ {:.4}° rms",
+                case.name,
+                phi.to_degrees()
+            );
         }
         // The fit knows its uncertainty: 20 throws put the rms within ±40 % of it.
         let ratio = phi / sigma;

@@ -359,7 +359,10 @@ mod tests {
     #[test]
     fn markers_must_lie_on_the_part() {
         let corners = "[part]\nmarkers = [[-0.03, -0.015], [0.03, 0.015]]\n";
-        assert!(CellConfig::from_toml_str(corners).is_ok(), "the outline's corners are on it");
+        assert!(
+            CellConfig::from_toml_str(corners).is_ok(),
+            "the outline's corners are on it"
+        );
         let e = CellConfig::from_toml_str("[part]\nmarkers = [[-0.02, 0.0], [0.031, 0.0]]\n").unwrap_err();
         assert!(
             matches!(&e, ConfigError::Invalid { field, .. } if field == "part.markers[1]"),

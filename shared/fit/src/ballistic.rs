@@ -1,4 +1,4 @@
-//! Least-squares ballistic fit of a sequence of poses, robust to outliers.
+//! Generalised least-squares ballistic fit of a sequence of poses, robust to outliers.
 
 use crate::pose::Pose;
 use crate::stats::median;
@@ -115,7 +115,11 @@ impl FlightFit {
     pub fn sigma_at(&self, t: f64) -> [f64; 4] {
         let s = t - self.t_ref;
         let c = &self.covariance;
-        let line = |a: usize| (c[a][a] + 2.0 * s * c[a][a + 1] + s * s * c[a + 1][a + 1]).max(0.0).sqrt();
+        let line = |a: usize| {
+            (c[a][a] + 2.0 * s * c[a][a + 1] + s * s * c[a + 1][a + 1])
+                .max(0.0)
+                .sqrt()
+        };
         [
             self.noise_sigma * line(0),
             self.noise_sigma * line(2),
@@ -275,6 +279,8 @@ fn design(s: f64) -> Matrix3x6<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     fn flight(t: f64) -> Pose {
         Pose {
@@ -362,5 +368,110 @@ mod tests {
         assert_eq!(fit_flight(&same, &FitSettings::default()), Err(FitError::NoTimeSpan));
         let nan: Vec<Sample> = (0..10).map(|i| sample(f64::NAN, flight(i as f64))).collect();
         assert!(fit_flight(&nan, &FitSettings::default()).is_err());
+    }
+    /// Marker frames of `flight` through `layout` over `n` frames 1 ms apart, each coordinate
+    /// off by Gaussian noise of standard deviation `sigma` from `rng`.
+    fn filmed(layout: &[[f64; 2]], sigma: f64, n: usize, rng: &mut ChaCha8Rng) -> Vec<Sample> {
+        let mut gauss = || {
+            // Box–Muller.
+            let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random());
+            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        };
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * 1e-3;
+                let p = flight(t);
+                let (s, c) = p.phi.sin_cos();
+                let seen: Vec<[f64; 2]> = layout
+                    .iter()
+                    .map(|u| {
+                        [
+                            p.x + c * u[0] - s * u[1] + sigma * gauss(),
+                            p.y + s * u[0] + c * u[1] + sigma * gauss(),
+                        ]
+                    })
+                    .collect();
+                Sample::new(t, crate::pose::pose(layout, &seen).unwrap(), layout)
+            })
+            .collect()
+    }
+
+    fn rng() -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(11)
+    }
+
+    #[test]
+    fn information_follows_the_layout() {
+        let at = |phi: f64| Pose { x: 0.0, y: 0.0, phi };
+        let centred = Sample::new(0.0, at(0.7), &[[-0.02, -0.01], [0.02, 0.01]]);
+        assert_eq!(centred.information[0], [2.0, 0.0, 0.0]);
+        assert!(centred.information[2][..2].iter().all(|w| w.abs() < 1e-15));
+        assert!((centred.information[2][2] - 2.0 * 0.0005).abs() < 1e-15);
+        // Off the centre of mass, position and φ are coupled: ∂m/∂φ = (R u)⊥.
+        let off = Sample::new(0.0, at(0.0), &[[0.01, 0.0], [0.03, 0.0]]);
+        assert_eq!(off.information[1][2], 0.04);
+        assert_eq!(off.information[0][2], 0.0);
+        let turned = Sample::new(0.0, at(std::f64::consts::FRAC_PI_2), &[[0.01, 0.0], [0.03, 0.0]]);
+        assert!((turned.information[0][2] + 0.04).abs() < 1e-15 && turned.information[1][2].abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_layout_off_the_centre_of_mass_is_fitted_exactly() {
+        let layout = [[0.01, 0.005], [0.03, 0.0], [0.02, 0.012]];
+        let fit = fit_flight(&filmed(&layout, 0.0, 200, &mut rng()), &FitSettings::default()).unwrap();
+        let (z, p) = (fit.z_at(0.25), flight(0.25));
+        assert!((z[0] - p.x).abs() < 1e-9 && (z[1] - p.y).abs() < 1e-9 && (z[2] - p.phi).abs() < 1e-9);
+        assert!(fit.sigma_at(0.25).iter().all(|s| *s < 1e-9), "no noise, no uncertainty");
+    }
+
+    #[test]
+    fn the_fit_predicts_its_own_uncertainty() {
+        // Two markers 40 mm apart: σ_φ,frame = σ/√(8e-4).
+        let (layout, n) = ([[-0.02, 0.0], [0.02, 0.0]], 300);
+        let fit = fit_flight(&filmed(&layout, 3e-4, n, &mut rng()), &FitSettings::default()).unwrap();
+        assert!((fit.noise_sigma - 3e-4).abs() < 0.2e-4, "σ {}", fit.noise_sigma);
+        assert!(
+            (fit.t_ref - 0.1495).abs() < 1e-12,
+            "the reference is the samples' mean time"
+        );
+        assert_eq!((fit.first_time, fit.last_time), (0.0, 0.299));
+        let frame = fit.noise_sigma / 8e-4f64.sqrt();
+        let root_n = (n as f64).sqrt();
+        // At the window's end: 2 σ_φ,frame/√N; at the centroid half as much.
+        let end = fit.sigma_at(fit.last_time)[2];
+        assert!((end / (2.0 * frame / root_n) - 1.0).abs() < 0.01, "{end}");
+        let mid = fit.sigma_at(fit.t_ref)[2];
+        assert!((mid / (frame / root_n) - 1.0).abs() < 1e-9, "{mid}");
+    }
+
+    #[test]
+    fn frames_with_fewer_markers_weigh_less() {
+        // Half the frames see the four corners, half only two markers 10 mm apart with the same
+        // noise (σ_φ 9× larger). Weighted by information, the fit is as good as the
+        // four-marker frames alone; equal weights would give the poor frames the same say.
+        let four = [[-0.029, -0.014], [0.029, -0.014], [0.029, 0.014], [-0.029, 0.014]];
+        let two = [[-0.005, 0.0], [0.005, 0.0]];
+        let s = FitSettings::default();
+        let err = |f: &FlightFit| (f.z_at(0.4)[2] - flight(0.4).phi).powi(2);
+        let (mut weighted, mut alone, mut equal) = (0.0, 0.0, 0.0);
+        let mut r = rng();
+        for _ in 0..40 {
+            let (all4, all2) = (filmed(&four, 3e-4, 400, &mut r), filmed(&two, 3e-4, 400, &mut r));
+            let mixed: Vec<Sample> = (0..400).map(|i| if i % 2 == 0 { all4[i] } else { all2[i] }).collect();
+            let only4: Vec<Sample> = mixed.iter().copied().step_by(2).collect();
+            let same: Vec<Sample> = mixed
+                .iter()
+                .map(|m| Sample {
+                    information: all4[0].information,
+                    ..*m
+                })
+                .collect();
+            weighted += err(&fit_flight(&mixed, &s).unwrap());
+            alone += err(&fit_flight(&only4, &s).unwrap());
+            equal += err(&fit_flight(&same, &s).unwrap());
+        }
+        let (weighted, alone, equal) = (weighted.sqrt(), alone.sqrt(), equal.sqrt());
+        assert!(weighted < 1.05 * alone, "{weighted} vs {alone}");
+        assert!(equal > 2.5 * weighted, "equal weights {equal} vs {weighted}");
     }
 }
