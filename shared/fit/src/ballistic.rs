@@ -70,8 +70,9 @@ impl Sample {
 /// A fitted flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightFit {
-    /// Reference time t_c of the fit, s: the information-weighted mean time of the samples
-    /// used, where the estimates of φ₀ and φ̇ are uncorrelated.
+    /// Reference time t_c of the fit, s: the mean time of the samples used, weighted by their
+    /// information's trace (with equal frames, where the estimates of φ₀ and φ̇ are
+    /// uncorrelated).
     pub t_ref: f64,
     /// x₀, y₀, φ₀ at t_c and ẋ₀, ẏ₀, φ̇ (m, rad, m/s, rad/s).
     pub x0: f64,
