@@ -48,7 +48,7 @@ impl Figure for ErrorsFigure {
                 .map_err(e)?;
             chart
                 .configure_mesh()
-                .x_desc("throw")
+                .x_desc(if self.threshold.is_some() { "trial" } else { "throw" })
                 .max_light_lines(2)
                 .draw()
                 .map_err(e)?;
