@@ -205,6 +205,13 @@ impl CellConfig {
             field: "bus.cell".into(),
             why: e.to_string(),
         })?;
+        let tick = self.servo.tick;
+        if !(tick.is_finite() && (1.0e-5..=0.1).contains(&tick)) {
+            return Err(ConfigError::Invalid {
+                field: "servo.tick".into(),
+                why: format!("{tick} s is not a control period in [1e-5, 0.1] s"),
+            });
+        }
         // Builds the flight model, which checks `[release]` against the part.
         self.flight_model(&cell)?;
         self.planner.check(&cell).map_err(|e| match e {

@@ -3,7 +3,9 @@
 //! [`Servo::update`] is the pure core of the 1 kHz servo loop: given the time and the arm's
 //! measured (θ, θ̇) it returns the joint torque. It tracks a planned throw by PD plus
 //! feed-forward, τ = τ_ff + k_p (θ_r − θ) + k_d (θ̇_r − θ̇), with τ_ff from eq (20) of the arm
-//! carrying the part; after release it follows the planned braking, then returns to the home
+//! carrying the part; after release it follows the planned braking (the command of the tick
+//! that holds past the release time t_t blends the two feed-forwards by the tick's share on
+//! each side, so the throw varies continuously with t_t), then returns to the home
 //! angle on a minimum-jerk path and holds there. Whatever it is asked, every torque passes the
 //! [`limits`] guard: |τ| ≤ τ_max, no push beyond θ̇_max, and braking early enough that the arm
 //! stops inside its angle limits. Stale or non-finite inputs bring it to a safe stop.

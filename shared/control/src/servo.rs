@@ -35,6 +35,8 @@ pub struct ServoSettings {
     pub stop_deceleration: f64,
     /// Distance kept from the angle limits by the guard, rad (0.05).
     pub angle_margin: f64,
+    /// Control period, s (0.001): each command is held until the next tick.
+    pub tick: f64,
 }
 
 impl Default for ServoSettings {
@@ -46,6 +48,7 @@ impl Default for ServoSettings {
             return_time: 0.8,
             stop_deceleration: 100.0,
             angle_margin: 0.05,
+            tick: 1.0e-3,
         }
     }
 }
@@ -184,12 +187,20 @@ impl Servo {
                 released,
             } => {
                 let t = now - *start;
-                *released = t > reference.release_time();
+                let t_t = reference.release_time();
+                *released = t > t_t;
                 let (th_r, w_r, a_r, on_arm) = reference.at(t);
-                let ff = if on_arm {
-                    grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau
-                } else {
+                let ff = if !on_arm {
                     grasp::arm_torque(cell, th_r, w_r, a_r)
+                } else if t + s.tick > t_t {
+                    // The command is held past t_t: the planned braking gets its share of the
+                    // tick, so the torque, and the throw, vary continuously with t_t.
+                    let track = grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau;
+                    let (th_b, w_b, a_b) = reference.braking_start();
+                    let f = ((t_t - t) / s.tick).clamp(0.0, 1.0);
+                    f * track + (1.0 - f) * grasp::arm_torque(cell, th_b, w_b, a_b)
+                } else {
+                    grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau
                 };
                 let tau = ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot);
                 let mode = if on_arm { Mode::Tracking } else { Mode::Braking };

@@ -50,6 +50,12 @@ impl FlightEvents {
         self.released_at.is_some() && self.touchdown_at.is_none() && self.landing.is_none()
     }
 
+    /// Is the part leaving the arm: not released yet, and the plate did not push on it in the
+    /// physics step that ended at `time`, s (the stoppers may still)?
+    pub(crate) fn leaving_arm(&self, time: f64, physics_dt: f64) -> bool {
+        self.released_at.is_none() && self.separation.plate.is_some_and(|t| t < time - 0.5 * physics_dt)
+    }
+
     /// Notes the contacts of one physics step ending at `time`, s.
     pub(crate) fn physics_step(&mut self, contacts: &PartContacts, time: f64) {
         if self.released_at.is_none() {

@@ -47,12 +47,15 @@
 //!
 //! ## Time stepping
 //! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
-//! solver substep each. The step is that short because the stopper contact ends abruptly
-//! when the part's corner clears the sharp stopper edge: the last contact step's impulse is
-//! of the order of the contact force times the step, so the outcome jumps with the step
-//! length. For release-speed changes of 0.01 rad/s the orientation 0.12 s after braking
-//! scatters by 0.05° (standard deviation after a linear fit) at this setting, by 0.08° with
-//! 8 steps of 4 substeps and by 0.37° with 2 steps of 4 substeps. The stale-contact issue of parry's box–box manifolds
+//! solver substep each, and of 256 steps of 3.9 µs while the part clears the outer stopper
+//! (from 1 mm before its lower outer corner reaches the stopper's top until it is released).
+//! The stopper contact ends abruptly when that corner clears the sharp stopper edge, and the
+//! last contact step's impulse is of the order of the contact force times the step, so the
+//! outcome jumps each time the end of the contact moves by a step: at 62.5 µs throughout, the
+//! orientation 0.26 s after release jumps by 0.4° about every 0.05 rad/s of release speed;
+//! with the finer steps neighbours 0.002 rad/s apart differ by 0.04° at most. Finer steps than
+//! 3.9 µs make it worse, not better: rapier computes in f32, and at 1 µs a step's motion is
+//! near the resolution of the positions. The stale-contact issue of parry's box–box manifolds
 //! is avoided by recomputing every manifold each step, and contact recycling is off.
 //!
 //! ## Units and frames

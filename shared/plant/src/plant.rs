@@ -151,15 +151,25 @@ impl Plant {
         Ok(())
     }
 
-    /// Advances one control tick holding the torque command `tau_command`, N·m. A NaN or
-    /// infinite command is treated as 0 and flagged in the reading; the command saturates at
-    /// the drive's limit.
+    /// Advances one control tick holding the torque command `tau_command`, N·m, in
+    /// [`SolverParams::steps_per_tick`](crate::SolverParams) physics steps, or in the finer
+    /// `release_steps_per_tick` while the part clears the outer stopper. A NaN or infinite command is
+    /// treated as 0 and flagged in the reading; the command saturates at the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
         let out = self.motor.apply(tau_command);
         self.invalid_commands += u64::from(out.invalid);
         let start = self.time();
-        let steps = self.params.solver.steps_per_tick.max(1);
-        let dt = self.params.solver.physics_dt();
+        let solver = &self.params.solver;
+        let leaving = self.events.as_ref().is_some_and(|e| e.leaving_arm(start, solver.physics_dt()));
+        let clearing = leaving
+            && self.scene.outer_corner_height(&self.params.part).is_some_and(|h| {
+                h > self.params.stoppers.height - solver.release_window
+            });
+        let (steps, dt) = match clearing {
+            true => (solver.release_steps_per_tick.max(1), solver.release_physics_dt()),
+            false => (solver.steps_per_tick.max(1), solver.physics_dt()),
+        };
+        self.scene.world.integration_parameters.dt = dt as f32;
         let friction = self.params.arm.viscous_friction;
         for k in 1..=steps {
             let arm = &mut self.scene.world.bodies[self.scene.arm];

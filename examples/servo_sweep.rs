@@ -1,0 +1,116 @@
+//! Diagnosis: plans from stdin (planner `once --json`, one per line) thrown in-process by the
+//! servo's sequencer on the plant, as the simulator and servo processes do in lock-step.
+//! Args: knob (none|amp|time) lo hi n — each plan is varied by the knob over [lo, hi].
+
+use std::io::BufRead;
+use throwcell_config::CellConfig;
+use throwcell_control::{Event, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
+use throwcell_plant::{Plant, PlantParams};
+
+fn ns(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let knob = args.get(1).cloned().unwrap_or("none".into());
+    let lo: f64 = args.get(2).map_or(1.0, |s| s.parse().unwrap());
+    let hi: f64 = args.get(3).map_or(1.0, |s| s.parse().unwrap());
+    let n: usize = args.get(4).map_or(1, |s| s.parse().unwrap());
+    let steps: u32 = std::env::var("STEPS").map_or(0, |s| s.parse().unwrap());
+    let config = CellConfig::default();
+    let cell = config.cell().unwrap();
+    let mut params = PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(1)).unwrap();
+    if std::env::var("NONEST").is_ok() {
+        params.nests.clear();
+    }
+    if let Ok(r) = std::env::var("RSTEPS") {
+        params.solver.release_steps_per_tick = r.parse().unwrap();
+    }
+    if steps > 0 {
+        params.solver.steps_per_tick = steps;
+    }
+    let mut servo = config.servo;
+    if let Ok(kp) = std::env::var("KP") {
+        servo.kp = kp.parse().unwrap();
+    }
+    for line in std::io::stdin().lock().lines() {
+        let p: serde_json::Value = serde_json::from_str(&line.unwrap()).unwrap();
+        let control: Vec<f64> = p["control_points"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let dt = p["dt"].as_f64().unwrap();
+        let rel = &p["release"];
+        for k in 0..n {
+            let s = if n > 1 { lo + (hi - lo) * k as f64 / (n - 1) as f64 } else { lo };
+            let (mut c, mut d) = (control.clone(), dt);
+            match knob.as_str() {
+                "amp" => {
+                    let th0 = p["theta0"].as_f64().unwrap();
+                    c.iter_mut().for_each(|v| *v = th0 + s * (*v - th0));
+                }
+                "time" => d *= s,
+                _ => {}
+            }
+            let reference = ThrowReference {
+                control: c,
+                dt: d,
+                braking_deceleration: p["braking"]["deceleration"].as_f64().unwrap(),
+                radius: rel["radius"].as_f64().unwrap(),
+            };
+            let (_, w_t) = reference.release_state();
+            let t_t = reference.release_time();
+            let plan = ThrowPlan { part: 1, reference, flight_time: rel["flight_time"].as_f64().unwrap() };
+            let row = throw(&cell, &params, &config, servo, plan);
+            println!("{s:.6} {w_t:.6} {t_t:.9} {row}");
+        }
+    }
+}
+
+fn throw(
+    cell: &throwcell_model::Cell,
+    params: &PlantParams,
+    config: &CellConfig,
+    servo: throwcell_control::ServoSettings,
+    plan: ThrowPlan,
+) -> String {
+    let mut plant = Plant::new(params).unwrap();
+    plant.reset(config.servo.home).unwrap();
+    let mut seq = Sequencer::new(cell.clone(), servo, SequencerSettings::default());
+    seq.offer(plan);
+    let mut events = Vec::new();
+    let (mut goal, mut start) = (None, 0.0);
+    for _ in 0..6000 {
+        let now = ns(plant.time()) as f64 * 1e-9;
+        let r = plant.arm();
+        let c = seq.update(now, r.theta, r.theta_dot, &mut events);
+        for e in events.drain(..) {
+            match e {
+                Event::Load { radius, .. } => plant.load_part(radius, plant.arm().theta).unwrap(),
+                Event::Started { start: s, goal: g, .. } => {
+                    goal = Some(g);
+                    start = s;
+                }
+                _ => {}
+            }
+        }
+        plant.step(c.tau);
+        if std::env::var("DUMP").is_ok() && plant.released_at().is_some() && (plant.time() - start - 0.393).abs() < 0.0045 {
+            let st = plant.part_state().unwrap();
+            eprintln!("td {:?} arm {:.3} t {:.4} x {:.4} y {:.4} phi {:.2} cam {:?}", plant.touchdown_at().map(|t| t - start), plant.arm().theta, plant.time() - start, st.pose.x, st.pose.y, st.pose.phi.to_degrees(), plant.camera().map(|f| f.markers));
+        }
+        if goal.is_some_and(|g| plant.time() > g + 0.01) || plant.landing().is_some() {
+            break;
+        }
+    }
+    let g = goal.unwrap();
+    let rel = plant.released_at().unwrap_or(f64::NAN);
+    let sep = plant.separation();
+    let spin = plant.true_state_at_time(rel + 2e-3).map_or(f64::NAN, |s| s.velocity.phi_dot);
+    let st = plant.true_state_at_time(g);
+    let (x, y, phi) = st.map_or((f64::NAN, f64::NAN, f64::NAN), |s| (s.pose.x, s.pose.y, s.pose.phi.to_degrees()));
+    format!(
+        "rel {:.7} plate {:?} stop {:?} spin {spin:.5} goal x {x:.5} y {y:.5} phi {phi:.4}",
+        rel - start,
+        sep.and_then(|s| s.plate).map(|t| ((t - start) * 1e7).round() / 1e7),
+        sep.and_then(|s| s.stopper).map(|t| ((t - start) * 1e7).round() / 1e7),
+    )
+}
