@@ -47,9 +47,10 @@
 //!
 //! ## Time stepping
 //! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
-//! solver substep each, and of 256 steps of 3.9 µs while the part clears the outer stopper
-//! (from 1 mm before its lower outer corner reaches the stopper's top until it is released).
-//! The stopper contact ends abruptly when that corner clears the sharp stopper edge, and the
+//! solver substep each, and of 256 steps of 3.9 µs while the part leaves the arm (from the
+//! first tick after the plate stopped pushing on it until it is released, about 12 ticks).
+//! The stopper contact ends abruptly when the part's lower outer corner clears the sharp
+//! stopper edge, and the
 //! last contact step's impulse is of the order of the contact force times the step, so the
 //! outcome jumps each time the end of the contact moves by a step: at 62.5 µs throughout, the
 //! orientation 0.26 s after release jumps by 0.4° about every 0.05 rad/s of release speed;

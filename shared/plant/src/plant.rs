@@ -153,7 +153,7 @@ impl Plant {
 
     /// Advances one control tick holding the torque command `tau_command`, N·m, in
     /// [`SolverParams::steps_per_tick`](crate::SolverParams) physics steps, or in the finer
-    /// `release_steps_per_tick` while the part clears the outer stopper. A NaN or infinite command is
+    /// `release_steps_per_tick` while the part leaves the arm. A NaN or infinite command is
     /// treated as 0 and flagged in the reading; the command saturates at the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
         let out = self.motor.apply(tau_command);
@@ -161,11 +161,7 @@ impl Plant {
         let start = self.time();
         let solver = &self.params.solver;
         let leaving = self.events.as_ref().is_some_and(|e| e.leaving_arm(start, solver.physics_dt()));
-        let clearing = leaving
-            && self.scene.outer_corner_height(&self.params.part).is_some_and(|h| {
-                h > self.params.stoppers.height - solver.release_window
-            });
-        let (steps, dt) = match clearing {
+        let (steps, dt) = match leaving {
             true => (solver.release_steps_per_tick.max(1), solver.release_physics_dt()),
             false => (solver.steps_per_tick.max(1), solver.physics_dt()),
         };

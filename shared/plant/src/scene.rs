@@ -9,7 +9,7 @@
 
 use crate::dispatcher::FreshManifolds;
 use crate::nest::NestParams;
-use crate::params::{PartParams, PlantParams};
+use crate::params::PlantParams;
 use rapier2d::dynamics::{CoefficientCombineRule, RigidBodyBuilder, RigidBodyHandle};
 use rapier2d::geometry::{ColliderBuilder, ColliderHandle, NarrowPhase};
 use rapier2d::math::{Pose, Vector};
@@ -159,16 +159,6 @@ impl Scene {
         if let Some((body, _)) = self.part.take() {
             self.world.remove_body(body);
         }
-    }
-
-    /// Height above the plate of the part's outer lower corner (the one that slides up the
-    /// outer stopper), m, in the arm's frame.
-    pub(crate) fn outer_corner_height(&self, part: &PartParams) -> Option<f64> {
-        let (body, _) = self.part?;
-        let rb = &self.world.bodies[body];
-        let corner = rb.position().transform_point(v(0.5 * part.length, -0.5 * part.height));
-        let arm = self.world.bodies[self.arm].position();
-        Some(f64::from(arm.inverse_transform_point(corner).y))
     }
 
     /// The surfaces that pushed on the part in the last physics step.

@@ -13,16 +13,13 @@ pub struct SolverParams {
     pub tick: f64,
     /// Physics steps per tick (1–64).
     pub steps_per_tick: u32,
-    /// Physics steps per tick while the part is about to clear the outer stopper (1–1024):
-    /// the plate no longer pushes on it and its outer lower corner is within `release_window`
-    /// of the stopper's top (or above it), until it is released. The stopper's push ends
-    /// abruptly when that corner clears the stopper's edge, and the last contact step still
-    /// applies the whole contact force for the whole step, so the part's spin jumps each time
-    /// that end moves by a step; the jumps shrink in proportion to the step.
+    /// Physics steps per tick while the part leaves the arm (1–1024): from the first tick
+    /// after the plate stopped pushing on it until it is released. The outer stopper's push
+    /// ends abruptly when the part's lower outer corner clears the stopper's edge, and the last
+    /// contact step still applies the whole contact force for the whole step, so the part's
+    /// spin jumps each time that end moves by a step; the jumps shrink in proportion to the
+    /// step.
     pub release_steps_per_tick: u32,
-    /// How far below the outer stopper's top the part's outer lower corner is when the finer
-    /// steps start, m (0–0.01).
-    pub release_window: f64,
     /// Solver substeps per physics step (1–64).
     pub substeps: u32,
     /// Natural frequency of the contact constraint's error correction, Hz. Higher is stiffer:
@@ -35,15 +32,13 @@ pub struct SolverParams {
 }
 
 impl Default for SolverParams {
-    /// A 1 ms tick of 16 physics steps (62.5 µs), of 256 (3.9 µs) from 1 mm before the part
-    /// clears the outer stopper until it is released, with one substep each, and stiff
-    /// contacts.
+    /// A 1 ms tick of 16 physics steps (62.5 µs), of 256 (3.9 µs) while the part leaves the
+    /// arm, with one substep each, and stiff contacts.
     fn default() -> Self {
         SolverParams {
             tick: 1.0e-3,
             steps_per_tick: 16,
             release_steps_per_tick: 256,
-            release_window: 1.0e-3,
             substeps: 1,
             contact_frequency: 1000.0,
             contact_damping_ratio: 1.0,
@@ -58,7 +53,7 @@ impl SolverParams {
         self.tick / f64::from(self.steps_per_tick.max(1))
     }
 
-    /// Length of one physics step while the part clears the outer stopper, s.
+    /// Length of one physics step while the part leaves the arm, s.
     pub fn release_physics_dt(&self) -> f64 {
         self.tick / f64::from(self.release_steps_per_tick.max(1))
     }
