@@ -18,7 +18,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The goals: x (m), y (m), the first φ̂ (°), ẏ (m/s).
-const GOALS: [[f64; 4]; 3] = [[0.0, 0.4, 50.0, 0.0], [-0.15, 0.35, 20.0, -0.5], [0.08, 0.48, -40.0, -0.2]];
+const GOALS: [[f64; 4]; 3] = [
+    [0.0, 0.4, 50.0, 0.0],
+    [-0.15, 0.35, 20.0, -0.5],
+    [0.08, 0.48, -40.0, -0.2],
+];
 const STEP_DEG: f64 = 0.025;
 const POINTS: usize = 41;
 const TARGET_DEG: f64 = 0.05;

@@ -1,6 +1,14 @@
-//! Diagnosis: plans from stdin (planner `once --json`, one per line) thrown in-process by the
-//! servo's sequencer on the plant, as the simulator and servo processes do in lock-step.
-//! Args: knob (none|amp|time) lo hi n — each plan is varied by the knob over [lo, hi].
+//! Diagnosis of the throw's continuity without the bus: plans on stdin (`throwcell-planner once
+//! --json`, one per line) thrown by the servo's sequencer on the plant, tick by tick as the
+//! simulator and the servo do in lock-step (built-in cell and plant, seed 1).
+//!
+//! `cargo run --release --example servo_sweep -- KNOB LO HI N < plans.jsonl` throws each plan N
+//! times with a factor s from LO to HI: `none` leaves the plan as it is, `amp` scales its motion
+//! about θ_0 (θ̇_t times s, t_t unchanged), `time` stretches it (θ̇_t / s, t_t times s, so t_t
+//! moves across the ticks). One line per throw: s, planned θ̇_t, t_t, then the release time,
+//! the last pushes of plate and stopper (s after the start), the spin 2 ms after release and
+//! the true x, y, φ (°) at the goal time. Environment: NONEST=1 removes the pallet nest,
+//! STEPS / RSTEPS set the physics steps per tick (leaving the arm: RSTEPS), KP the servo's k_p.
 
 use std::io::BufRead;
 use throwcell_config::CellConfig;
@@ -36,11 +44,20 @@ fn main() {
     }
     for line in std::io::stdin().lock().lines() {
         let p: serde_json::Value = serde_json::from_str(&line.unwrap()).unwrap();
-        let control: Vec<f64> = p["control_points"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let control: Vec<f64> = p["control_points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         let dt = p["dt"].as_f64().unwrap();
         let rel = &p["release"];
         for k in 0..n {
-            let s = if n > 1 { lo + (hi - lo) * k as f64 / (n - 1) as f64 } else { lo };
+            let s = if n > 1 {
+                lo + (hi - lo) * k as f64 / (n - 1) as f64
+            } else {
+                lo
+            };
             let (mut c, mut d) = (control.clone(), dt);
             match knob.as_str() {
                 "amp" => {
@@ -58,7 +75,11 @@ fn main() {
             };
             let (_, w_t) = reference.release_state();
             let t_t = reference.release_time();
-            let plan = ThrowPlan { part: 1, reference, flight_time: rel["flight_time"].as_f64().unwrap() };
+            let plan = ThrowPlan {
+                part: 1,
+                reference,
+                flight_time: rel["flight_time"].as_f64().unwrap(),
+            };
             let row = throw(&cell, &params, &config, servo, plan);
             println!("{s:.6} {w_t:.6} {t_t:.9} {row}");
         }
@@ -93,10 +114,6 @@ fn throw(
             }
         }
         plant.step(c.tau);
-        if std::env::var("DUMP").is_ok() && plant.released_at().is_some() && (plant.time() - start - 0.393).abs() < 0.0045 {
-            let st = plant.part_state().unwrap();
-            eprintln!("td {:?} arm {:.3} t {:.4} x {:.4} y {:.4} phi {:.2} cam {:?}", plant.touchdown_at().map(|t| t - start), plant.arm().theta, plant.time() - start, st.pose.x, st.pose.y, st.pose.phi.to_degrees(), plant.camera().map(|f| f.markers));
-        }
         if goal.is_some_and(|g| plant.time() > g + 0.01) || plant.landing().is_some() {
             break;
         }
@@ -104,9 +121,13 @@ fn throw(
     let g = goal.unwrap();
     let rel = plant.released_at().unwrap_or(f64::NAN);
     let sep = plant.separation();
-    let spin = plant.true_state_at_time(rel + 2e-3).map_or(f64::NAN, |s| s.velocity.phi_dot);
+    let spin = plant
+        .true_state_at_time(rel + 2e-3)
+        .map_or(f64::NAN, |s| s.velocity.phi_dot);
     let st = plant.true_state_at_time(g);
-    let (x, y, phi) = st.map_or((f64::NAN, f64::NAN, f64::NAN), |s| (s.pose.x, s.pose.y, s.pose.phi.to_degrees()));
+    let (x, y, phi) = st.map_or((f64::NAN, f64::NAN, f64::NAN), |s| {
+        (s.pose.x, s.pose.y, s.pose.phi.to_degrees())
+    });
     format!(
         "rel {:.7} plate {:?} stop {:?} spin {spin:.5} goal x {x:.5} y {y:.5} phi {phi:.4}",
         rel - start,

@@ -31,7 +31,11 @@ impl ThrowReference {
     /// (θ_r, θ̇_r, θ̈_r) as the braking starts, just after t_t.
     pub fn braking_start(&self) -> (f64, f64, f64) {
         let (th_t, w_t) = self.release_state();
-        let acc = if self.braking_time() > 0.0 { -self.braking_deceleration } else { 0.0 };
+        let acc = if self.braking_time() > 0.0 {
+            -self.braking_deceleration
+        } else {
+            0.0
+        };
         (th_t, w_t, acc)
     }
 

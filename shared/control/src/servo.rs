@@ -323,6 +323,29 @@ mod tests {
     }
 
     #[test]
+    fn the_command_is_continuous_in_the_release_time() {
+        // t_t just before and just after the tick at 0.2 s: the tick's command barely changes,
+        // though tracking and braking feed-forward differ by tens of N·m.
+        let cell = Cell::paper();
+        let command = |stretch: f64, t: f64| {
+            let mut r = paper_reference();
+            r.dt *= stretch;
+            let (th, w, _, _) = r.at(t);
+            let mut servo = Servo::new(cell.clone(), ServoSettings::default());
+            servo.start(0.0, r).unwrap();
+            servo.update(t, th, w).tau
+        };
+        for t in [0.199, 0.2, 0.2005] {
+            let (before, after) = (command(1.0 - 1e-7, t), command(1.0 + 1e-7, t));
+            assert!((before - after).abs() < 0.01, "at {t} s: {before} vs {after} N·m");
+        }
+        // Half a tick of braking is half the step from tracking to braking.
+        let (track, half, brake) = (command(1.0, 0.1985), command(1.0, 0.1995), command(1.0, 0.2005));
+        assert!(track > 0.0 && brake < -5.0, "{track} {brake}");
+        assert!((half - 0.5 * (track + brake)).abs() < 0.5, "{track} {half} {brake}");
+    }
+
+    #[test]
     fn rejects_plans_outside_the_limits_or_while_busy() {
         let cell = Cell::paper();
         let mut servo = Servo::new(cell, ServoSettings::default());

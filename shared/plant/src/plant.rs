@@ -160,7 +160,10 @@ impl Plant {
         self.invalid_commands += u64::from(out.invalid);
         let start = self.time();
         let solver = &self.params.solver;
-        let leaving = self.events.as_ref().is_some_and(|e| e.leaving_arm(start, solver.physics_dt()));
+        let leaving = self
+            .events
+            .as_ref()
+            .is_some_and(|e| e.leaving_arm(start, solver.physics_dt()));
         let (steps, dt) = match leaving {
             true => (solver.release_steps_per_tick.max(1), solver.release_physics_dt()),
             false => (solver.steps_per_tick.max(1), solver.physics_dt()),

@@ -50,7 +50,12 @@ impl PlantParams {
         let v = &self.solver;
         within("solver.tick", v.tick, 1.0e-5, 0.02)?;
         within("solver.steps_per_tick", f64::from(v.steps_per_tick), 1.0, 64.0)?;
-        within("solver.release_steps_per_tick", f64::from(v.release_steps_per_tick), 1.0, 1024.0)?;
+        within(
+            "solver.release_steps_per_tick",
+            f64::from(v.release_steps_per_tick),
+            1.0,
+            1024.0,
+        )?;
         within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
         positive("solver.contact_frequency", v.contact_frequency)?;
         non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;

@@ -46,5 +46,8 @@ pub fn quadratic(x: &[f64], y: &[f64]) -> Vec<f64> {
             det(&mj) / d
         })
         .collect();
-    u.iter().zip(y).map(|(v, w)| w - c[0] - c[1] * v - c[2] * v * v).collect()
+    u.iter()
+        .zip(y)
+        .map(|(v, w)| w - c[0] - c[1] * v - c[2] * v * v)
+        .collect()
 }

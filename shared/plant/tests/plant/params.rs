@@ -44,6 +44,9 @@ fn validation_names_the_bad_field() {
     p.solver.steps_per_tick = 0;
     assert_eq!(field_of(&p), "solver.steps_per_tick");
     let mut p = PlantParams::default();
+    p.solver.release_steps_per_tick = 2048;
+    assert_eq!(field_of(&p), "solver.release_steps_per_tick");
+    let mut p = PlantParams::default();
     p.stoppers.height = 0.05;
     assert_eq!(field_of(&p), "stoppers.height");
     let mut p = PlantParams::default();
