@@ -35,6 +35,8 @@ pub struct ServoSettings {
     pub stop_deceleration: f64,
     /// Distance kept from the angle limits by the guard, rad (0.05).
     pub angle_margin: f64,
+    /// Control period, s (0.001): each command is held until the next tick.
+    pub tick: f64,
 }
 
 impl Default for ServoSettings {
@@ -46,6 +48,7 @@ impl Default for ServoSettings {
             return_time: 0.8,
             stop_deceleration: 100.0,
             angle_margin: 0.05,
+            tick: 1.0e-3,
         }
     }
 }
@@ -184,12 +187,20 @@ impl Servo {
                 released,
             } => {
                 let t = now - *start;
-                *released = t > reference.release_time();
+                let t_t = reference.release_time();
+                *released = t > t_t;
                 let (th_r, w_r, a_r, on_arm) = reference.at(t);
-                let ff = if on_arm {
-                    grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau
-                } else {
+                let ff = if !on_arm {
                     grasp::arm_torque(cell, th_r, w_r, a_r)
+                } else if t + s.tick > t_t {
+                    // The command is held past t_t: the planned braking gets its share of the
+                    // tick, so the torque, and the throw, vary continuously with t_t.
+                    let track = grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau;
+                    let (th_b, w_b, a_b) = reference.braking_start();
+                    let f = ((t_t - t) / s.tick).clamp(0.0, 1.0);
+                    f * track + (1.0 - f) * grasp::arm_torque(cell, th_b, w_b, a_b)
+                } else {
+                    grasp::loads(cell, th_r, w_r, a_r, reference.radius).tau
                 };
                 let tau = ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot);
                 let mode = if on_arm { Mode::Tracking } else { Mode::Braking };
@@ -309,6 +320,29 @@ mod tests {
         );
         assert_eq!(servo.throws_done(), 1);
         assert!(servo.is_idle());
+    }
+
+    #[test]
+    fn the_command_is_continuous_in_the_release_time() {
+        // t_t just before and just after the tick at 0.2 s: the tick's command barely changes,
+        // though tracking and braking feed-forward differ by tens of N·m.
+        let cell = Cell::paper();
+        let command = |stretch: f64, t: f64| {
+            let mut r = paper_reference();
+            r.dt *= stretch;
+            let (th, w, _, _) = r.at(t);
+            let mut servo = Servo::new(cell.clone(), ServoSettings::default());
+            servo.start(0.0, r).unwrap();
+            servo.update(t, th, w).tau
+        };
+        for t in [0.199, 0.2, 0.2005] {
+            let (before, after) = (command(1.0 - 1e-7, t), command(1.0 + 1e-7, t));
+            assert!((before - after).abs() < 0.01, "at {t} s: {before} vs {after} N·m");
+        }
+        // Half a tick of braking is half the step from tracking to braking.
+        let (track, half, brake) = (command(1.0, 0.1985), command(1.0, 0.1995), command(1.0, 0.2005));
+        assert!(track > 0.0 && brake < -5.0, "{track} {brake}");
+        assert!((half - 0.5 * (track + brake)).abs() < 0.5, "{track} {half} {brake}");
     }
 
     #[test]
