@@ -121,8 +121,11 @@ fn main() {
     for v in &VARIANTS {
         let mut converged = Vec::new();
         for (i, goal) in GOALS.iter().chain(&SHARED_GOALS).enumerate() {
-            // The learning state keeps the five spread goals of the default strategy.
-            let keep = (v.strategy == "secant" && i < GOALS.len()).then_some(state.as_path());
+            // Every goal starts fresh; the default strategy keeps what it learned at the five
+            // spread goals, each in a file of its own, for the transfer below.
+            let own = work.join(format!("learned-{i}.json"));
+            let _ = std::fs::remove_file(&own);
+            let keep = (v.strategy == "secant" && i < GOALS.len()).then_some(own.as_path());
             let dir = work.join(format!("{}-{}-{i}", v.strategy, v.model));
             let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep);
             let at = s["converged_at"].as_u64();
@@ -168,13 +171,22 @@ fn main() {
         );
     }
 
+    // The five goals' states in one.
+    let entries: Vec<Value> = (0..GOALS.len())
+        .filter_map(|i| std::fs::read_to_string(work.join(format!("learned-{i}.json"))).ok())
+        .filter_map(|text| serde_json::from_str::<Value>(&text).ok())
+        .flat_map(|m| m["entries"].as_array().cloned().unwrap_or_default())
+        .collect();
+    let merged = json!({"format": 1, "entries": entries});
+    std::fs::write(&state, serde_json::to_string_pretty(&merged).unwrap_or_default()).expect("state written");
+
     println!("transfer: the first throw at a new goal, from the learned state and without it");
     println!("{:<30} {:>16} {:>16} {:>12}", "goal (x, y, φ°, ẏ)", "fresh true φ°", "learned true φ°", "start");
     let mut transfer = Vec::new();
     for (i, goal) in NEW_GOALS.iter().enumerate() {
         let (_, fresh) = learn(&work.join(format!("fresh-{i}")), config("release"), goal, "secant", 1, None);
         // A copy, so that the transfer runs do not learn from each other.
-        let copy = work.join(format!("learned-{i}.json"));
+        let copy = work.join(format!("transfer-{i}.json"));
         let _ = std::fs::copy(&state, &copy);
         let (_, moved) = learn(&work.join(format!("transfer-{i}")), config("release"), goal, "secant", 1, Some(&copy));
         let (f, t) = (errors(&fresh, false)[1], errors(&moved, false)[1]);
