@@ -114,7 +114,7 @@ fn crossings(
     branches: &[Branch],
     opts: &SearchOptions,
 ) -> Vec<ReleaseSolution> {
-    let tol = model.resolution()[2].max(opts.tolerance);
+    let accept = model.resolution()[2].max(opts.tolerance);
     let mut found = Vec::new();
     for branch in branches {
         for pair in branch.windows(2) {
@@ -124,7 +124,7 @@ fn crossings(
             let k_max = ((hi - phi) / TAU).floor() as i32;
             for turns in k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns) {
                 let target = phi + TAU * turns as f64;
-                if let Some(c) = refine(model, cell, at, p, q, target, tol, opts) {
+                if let Some(c) = refine(model, cell, at, p, q, target, accept, opts) {
                     if found.iter().any(|f: &ReleaseSolution| {
                         f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
                     }) {
@@ -152,7 +152,11 @@ fn crossings(
     found
 }
 
-/// The point between `p` and `q` on their branch where φ = `target`.
+/// The point between `p` and `q` on their branch where φ = `target`: the Illinois method on
+/// θ̇_t until φ is within [`SearchOptions::tolerance`] of it or the bracket is narrower than
+/// [`SPEED_TOLERANCE`]. Converging past the model's resolution keeps the crossing a smooth
+/// function of the goal (stopping at the first guess within the resolution would not); a
+/// crossing that ends farther than `accept` from the target is dropped.
 #[allow(clippy::too_many_arguments)]
 fn refine(
     model: &dyn FlightModel,
@@ -161,9 +165,10 @@ fn refine(
     p: CurvePoint,
     q: CurvePoint,
     target: f64,
-    tol: f64,
+    accept: f64,
     opts: &SearchOptions,
 ) -> Option<CurvePoint> {
+    let tol = opts.tolerance;
     let (mut a, mut b) = (p, q);
     let (mut fa, mut fb) = (p.phi - target, q.phi - target);
     if fa.abs() < tol {
@@ -173,7 +178,8 @@ fn refine(
         return Some(b);
     }
     let mut side = 0;
-    for _ in 0..60 {
+    let mut best: Option<(f64, CurvePoint)> = None;
+    for _ in 0..MAX_REFINE {
         let w = (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa);
         let s = ((w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot)).clamp(0.0, 1.0);
         let guess = FlightParams {
@@ -184,8 +190,11 @@ fn refine(
         };
         let c = curve::point_near(model, cell, at, w, &guess, opts)?;
         let fc = c.phi - target;
-        if fc.abs() < tol || (b.u.theta_dot - a.u.theta_dot).abs() < 1e-12 {
-            return Some(c);
+        if best.is_none_or(|(f, _)| fc.abs() < f) {
+            best = Some((fc.abs(), c));
+        }
+        if fc.abs() < tol || (b.u.theta_dot - a.u.theta_dot).abs() < SPEED_TOLERANCE {
+            break;
         }
         if fc.signum() == fa.signum() {
             (a, fa) = (c, fc);
@@ -201,8 +210,13 @@ fn refine(
             side = 1;
         }
     }
-    None
+    best.filter(|(f, _)| *f < accept).map(|(_, c)| c)
 }
+
+/// Width of θ̇_t's bracket at which [`refine`] stops, rad/s.
+const SPEED_TOLERANCE: f64 = 1e-9;
+/// Most Illinois iterations of [`refine`].
+const MAX_REFINE: usize = 60;
 
 #[cfg(test)]
 mod tests {
@@ -312,6 +326,51 @@ mod tests {
             // generating one reach the goal as well within the model's resolution.
             assert!(!sols.is_empty(), "no release reaches the goal of {u:?}");
         }
+    }
+
+    /// The release states for goals a fine step of φ apart move smoothly: along a 0.5° sweep
+    /// in steps of 0.025°, θ̇_t on one branch is monotone, its second difference is a fraction
+    /// of its step, and every crossing lands within the model's resolution of the goal.
+    #[test]
+    fn release_speed_follows_a_fine_phi_sweep_smoothly() {
+        let c = Cell::paper();
+        let shape = crate::PartShape::Rectangle {
+            width: 0.06,
+            height: 0.03,
+        };
+        let m = crate::ReleaseFlight::new(&c, &shape, &crate::ReleaseParams::default(), 250.0).unwrap();
+        let opts = SearchOptions::default();
+        let mut speeds: Vec<f64> = Vec::new();
+        let mut first: Option<ReleaseSolution> = None;
+        for i in 0..21 {
+            let goal = Goal {
+                x: 0.0,
+                y: 0.4,
+                phi: (50.0 + 0.025 * i as f64).to_radians(),
+                y_dot: 0.0,
+            };
+            let sols = release_states(&m, &c, &goal, &opts).unwrap();
+            // The solution on the first goal's branch and turns, nearest the last speed.
+            let f = *first.get_or_insert(sols[0]);
+            let s = sols
+                .iter()
+                .filter(|s| s.turns == f.turns && s.rising() == f.rising())
+                .min_by(|a, b| {
+                    let last = speeds.last().copied().unwrap_or(f.u.theta_dot);
+                    (a.u.theta_dot - last).abs().total_cmp(&(b.u.theta_dot - last).abs())
+                })
+                .unwrap();
+            assert!(s.residual < m.resolution()[2], "{s:?} misses φ {i}");
+            speeds.push(s.u.theta_dot);
+        }
+        let steps: Vec<f64> = speeds.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(
+            steps.iter().all(|d| d.signum() == steps[0].signum()),
+            "θ̇_t is not monotone: {speeds:?}"
+        );
+        let mean = steps.iter().map(|d| d.abs()).sum::<f64>() / steps.len() as f64;
+        let worst = steps.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        assert!(worst < 0.5 * mean, "second difference {worst:.2e} against steps of {mean:.2e}: {speeds:?}");
     }
 
     proptest! {

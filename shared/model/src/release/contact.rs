@@ -10,13 +10,22 @@
 //!
 //! The arm is driven, not simulated: it follows θ̈ = −β from (θ_t, θ̇_t) until it stops,
 //! which is what the servo commands. The part's state is integrated in the cell frame by
-//! semi-implicit Euler.
+//! semi-implicit Euler with a fixed step, split into finer parts while a corner of the part is
+//! at a stopper's rounded edge: the corner rolls off that edge within a step or two, and on
+//! the plain step grid the impulse of that last contact jumps with where the grid falls (a
+//! sawtooth of about 0.3° of φ, repeating every 0.02 rad/s of θ̇_t); split, it stays a
+//! hundredth of that.
 
 use super::{ReleaseError, ReleaseParams, Separation};
 use crate::cell::Cell;
 
 /// Slip speed below which friction is proportional to slip, m/s.
 const SLIP_REGULARISATION: f64 = 1e-3;
+/// Steps in which a vertex of the part comes within this distance of a stopper's rounded edge
+/// are integrated in [`SUBSTEPS`] parts, m: a corner rolls off the edge within a step or two.
+const EDGE_MARGIN: f64 = 5e-5;
+/// Parts of such a step.
+const SUBSTEPS: usize = 16;
 /// Depth over which a contact's damping fades in, m.
 const DAMPING_DEPTH: f64 = 1e-6;
 
@@ -88,6 +97,8 @@ struct Wrench {
     torque: f64,
     touching: bool,
     outer_stopper: f64,
+    /// Is a vertex within [`EDGE_MARGIN`] of a stopper's rounded edge?
+    near_edge: bool,
 }
 
 fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -162,26 +173,7 @@ impl ContactPhase {
         let quiet_steps = (p.quiet_time / dt).ceil() as usize;
         let mut quiet = 0;
         for _ in 0..max_steps {
-            let (theta, theta_dot) = self.arm(theta_t, theta_dot_t, t);
-            let (sin, cos) = theta.sin_cos();
-            let w = self.wrench(
-                &body,
-                radius,
-                ArmNow {
-                    theta,
-                    theta_dot,
-                    sin,
-                    cos,
-                },
-            );
-            // Back to the cell frame; then semi-implicit Euler.
-            let (fx, fy) = (cos * w.force[0] - sin * w.force[1], sin * w.force[0] + cos * w.force[1]);
-            body.vx += fx / self.mass * dt;
-            body.vy += (fy / self.mass - self.gravity) * dt;
-            body.omega += w.torque / self.inertia * dt;
-            body.x += body.vx * dt;
-            body.y += body.vy * dt;
-            body.phi += body.omega * dt;
+            let w = self.advance(&mut body, radius, theta_t, theta_dot_t, t, dt, SUBSTEPS);
             t += dt;
             stopper_impulse += w.outer_stopper * dt;
             if w.touching {
@@ -207,6 +199,54 @@ impl ContactPhase {
             body_time: t,
             stopper_impulse,
         }
+    }
+
+    /// Advances `body` by one step of `dt` from time `t`, in `substeps` equal parts if a vertex
+    /// of the part is near a stopper's rounded edge; returns the contact forces averaged over
+    /// the step.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        &self,
+        body: &mut PartBody,
+        radius: f64,
+        theta_t: f64,
+        theta_dot_t: f64,
+        t: f64,
+        dt: f64,
+        substeps: usize,
+    ) -> Wrench {
+        let wrench_at = |body: &PartBody, t: f64| {
+            let (theta, theta_dot) = self.arm(theta_t, theta_dot_t, t);
+            let (sin, cos) = theta.sin_cos();
+            let arm = ArmNow {
+                theta,
+                theta_dot,
+                sin,
+                cos,
+            };
+            (self.wrench(body, radius, arm), sin, cos)
+        };
+        let (first, sin, cos) = wrench_at(body, t);
+        if first.near_edge && substeps > 1 {
+            let h = dt / substeps as f64;
+            let mut sum = Wrench::default();
+            for k in 0..substeps {
+                let w = self.advance(body, radius, theta_t, theta_dot_t, t + h * k as f64, h, 1);
+                sum.touching |= w.touching;
+                sum.outer_stopper += w.outer_stopper / substeps as f64;
+            }
+            return sum;
+        }
+        // Back to the cell frame; then semi-implicit Euler.
+        let w = first;
+        let (fx, fy) = (cos * w.force[0] - sin * w.force[1], sin * w.force[0] + cos * w.force[1]);
+        body.vx += fx / self.mass * dt;
+        body.vy += (fy / self.mass - self.gravity) * dt;
+        body.omega += w.torque / self.inertia * dt;
+        body.x += body.vx * dt;
+        body.y += body.vy * dt;
+        body.phi += body.omega * dt;
+        w
     }
 
     /// The part relative to the arm.
@@ -244,6 +284,11 @@ impl ContactPhase {
             return w;
         }
         for stopper in self.stoppers(radius) {
+            let reach = p.stopper_edge_radius + EDGE_MARGIN;
+            w.near_edge |= vertices.iter().any(|&q| {
+                let d = sub(q, stopper.edge);
+                dot(d, d) < reach * reach
+            });
             let (f_vertices, touched) = self.stopper_vertices(&mut w, &rel, vertices, &stopper);
             let f_edges = if touched || self.near(vertices, &stopper) {
                 self.stopper_edge(&mut w, &rel, vertices, &stopper)

@@ -14,9 +14,10 @@
 //! flies ballistically, exactly as in eq (11). Its Jacobian is the ballistic flight's analytic
 //! derivative in t_f and central differences of the contact phase in θ_t, θ̇_t and l_t.
 //!
-//! The fixed-step integration leaves a ripple of about 0.05° (rms) in φ as the release state
-//! varies, about what the rapier plant shows; [`FlightModel::resolution`] reports it so that
-//! solvers do not chase it.
+//! The fixed-step integration leaves a ripple of about 0.003° (rms, at most 0.01°) in φ as
+//! the release state varies, and some 1e-6 m in position; [`FlightModel::resolution`] reports
+//! about its largest: the landing curve's Newton stops there, and the inverse, which converges
+//! in φ past it, accepts a crossing within it.
 
 mod contact;
 
@@ -216,8 +217,8 @@ impl FlightModel for ReleaseFlight {
         let sep = self.separation(u.theta, u.theta_dot, u.radius);
         let z = self.ballistic(&sep, u.flight_time);
         let mut dz_du = Matrix4::zeros();
-        // Central differences over the contact phase, with steps wide enough to average out the
-        // ripple (~0.05°) that the fixed-step integration of the contacts leaves in the outcome.
+        // Central differences over the contact phase, with steps wide enough that the ripple
+        // the fixed-step integration of the contacts leaves in the outcome does not show.
         for (k, h) in FD_STEPS.into_iter().enumerate() {
             let at = |sign: f64| {
                 let mut v = [u.theta, u.theta_dot, u.radius];
@@ -253,8 +254,8 @@ impl FlightModel for ReleaseFlight {
     }
 
     fn resolution(&self) -> Vector4<f64> {
-        // A few times the integration's ripple: 0.05 mm, 0.05 mm, 0.3°, 0.5 mm/s.
-        Vector4::new(5e-5, 5e-5, 0.3f64.to_radians(), 5e-4)
+        // About the integration's largest ripple: 2 µm, 2 µm, 0.02°, 0.01 mm/s.
+        Vector4::new(2e-6, 2e-6, 0.02f64.to_radians(), 1e-5)
     }
 }
 

@@ -131,3 +131,34 @@ fn bad_parameters_are_named() {
         .contains("release.step"));
     assert!(ReleaseFlight::new(&cell, &block(), &ReleaseParams::default(), -3.0).is_err());
 }
+
+/// Along a fine scan of θ̇_t the arrival φ stays within a few thousandths of a degree of a
+/// smooth curve: the step grid's sawtooth (0.3° peak to peak every 0.02 rad/s on the plain
+/// grid) is gone.
+#[test]
+fn phi_is_smooth_in_the_release_speed() {
+    let m = model(&ReleaseParams::default(), 250.0);
+    let n = 81;
+    let (w0, dw) = (10.9, 0.0005);
+    let phi: Vec<f64> = (0..n)
+        .map(|i| {
+            m.value(&FlightParams {
+                theta: 0.2445,
+                theta_dot: w0 + dw * i as f64,
+                radius: 0.2492,
+                flight_time: 0.2573,
+            })[2]
+        })
+        .collect();
+    // Least-squares quadratic in s ∈ [−1, 1].
+    let s: Vec<f64> = (0..n).map(|i| 2.0 * i as f64 / (n - 1) as f64 - 1.0).collect();
+    let a = nalgebra::Matrix3::<f64>::from_fn(|r, c| s.iter().map(|x| x.powi((r + c) as i32)).sum());
+    let b = nalgebra::Vector3::<f64>::from_fn(|r, _| s.iter().zip(&phi).map(|(x, p)| x.powi(r as i32) * p).sum());
+    let k = a.lu().solve(&b).unwrap();
+    let worst = s
+        .iter()
+        .zip(&phi)
+        .map(|(x, p): (&f64, &f64)| (p - (k[0] + k[1] * x + k[2] * x * x)).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.015f64.to_radians(), "φ strays {:.4}° from a smooth curve", worst.to_degrees());
+}
