@@ -168,15 +168,11 @@ fn refine(
     accept: f64,
     opts: &SearchOptions,
 ) -> Option<CurvePoint> {
+    // The ends are tracing points, solved more loosely than a crossing: even one on the
+    // target is solved again.
     let tol = opts.tolerance;
     let (mut a, mut b) = (p, q);
     let (mut fa, mut fb) = (p.phi - target, q.phi - target);
-    if fa.abs() < tol {
-        return Some(a);
-    }
-    if fb.abs() < tol {
-        return Some(b);
-    }
     let mut side = 0;
     let mut best: Option<(f64, CurvePoint)> = None;
     for _ in 0..MAX_REFINE {
@@ -188,7 +184,7 @@ fn refine(
             radius: a.u.radius + s * (b.u.radius - a.u.radius),
             flight_time: a.u.flight_time + s * (b.u.flight_time - a.u.flight_time),
         };
-        let c = curve::point_near(model, cell, at, w, &guess, opts)?;
+        let c = curve::point_near(model, cell, at, w, &guess, opts, curve::Accuracy::Crossing)?;
         let fc = c.phi - target;
         if best.is_none_or(|(f, _)| fc.abs() < f) {
             best = Some((fc.abs(), c));

@@ -69,7 +69,7 @@ fn boundary(
     let (mut a, mut b) = (*inside, *outside);
     for _ in 0..8 {
         let w = 0.5 * (a.u.theta_dot + b.u.theta_dot);
-        let c = curve::point_near(model, cell, at, w, &a.u, opts)?;
+        let c = curve::point_near(model, cell, at, w, &a.u, opts, curve::Accuracy::Trace)?;
         if violation(cell, &c.u).is_none() {
             a = c;
         } else {

@@ -284,11 +284,6 @@ impl ContactPhase {
             return w;
         }
         for stopper in self.stoppers(radius) {
-            let reach = p.stopper_edge_radius + EDGE_MARGIN;
-            w.near_edge |= vertices.iter().any(|&q| {
-                let d = sub(q, stopper.edge);
-                dot(d, d) < reach * reach
-            });
             let (f_vertices, touched) = self.stopper_vertices(&mut w, &rel, vertices, &stopper);
             let f_edges = if touched || self.near(vertices, &stopper) {
                 self.stopper_edge(&mut w, &rel, vertices, &stopper)
@@ -333,12 +328,16 @@ impl ContactPhase {
 
     /// Vertices of the part inside a stopper: below its rounded edge pushed out of its face,
     /// beside the edge pushed away from the edge's centre. Returns the normal force and
-    /// whether any vertex touched.
+    /// whether any vertex touched; marks the wrench if a vertex is near the edge.
     fn stopper_vertices(&self, w: &mut Wrench, rel: &Relative, vertices: &[[f64; 2]], s: &Stopper) -> (f64, bool) {
         let p = &self.params;
         let rho = p.stopper_edge_radius;
         let (mut force, mut touched) = (0.0, false);
+        let near = rho + EDGE_MARGIN;
         for &q in vertices {
+            let d = sub(q, s.edge);
+            let dist2 = dot(d, d);
+            w.near_edge |= dist2 < near * near;
             let depth = (q[0] - s.face) * -s.outward;
             if depth <= 0.0 || depth >= p.stopper_width {
                 continue;
@@ -347,8 +346,7 @@ impl ContactPhase {
                 force += self.push(w, rel, q, [s.outward, 0.0], depth, p.stopper_friction);
                 touched = true;
             } else {
-                let d = sub(q, s.edge);
-                let dist = dot(d, d).sqrt();
+                let dist = dist2.sqrt();
                 if dist < rho && dist > 0.0 {
                     force += self.push(w, rel, q, [d[0] / dist, d[1] / dist], rho - dist, p.stopper_friction);
                     touched = true;
