@@ -10,9 +10,7 @@
 //! ẏ fix l_t and t_f in closed form, and Newton on the ideal flight finds its release states
 //! from there. Newton's method then solves the three equations under the actual model. Its
 //! (x, y, ẏ) rows differ little from the ideal flight's, so the ideal Jacobian steers Newton
-//! and each iteration costs one model evaluation. The points that trace the curve are solved
-//! to [`TRACE_FACTOR`] times the model's resolution, the crossings that become release states
-//! to the resolution itself ([`Accuracy`]).
+//! and each iteration costs one model evaluation.
 
 use crate::cell::Cell;
 use crate::flight::{FlightModel, FlightParams, IdealFlight};
@@ -28,19 +26,6 @@ pub struct LandingPoint {
     pub y: f64,
     pub y_dot: f64,
 }
-
-/// How closely Newton solves for a point of the curve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Accuracy {
-    /// To [`TRACE_FACTOR`] times the model's resolution: enough for the points that trace the
-    /// curve, bracket its crossings and bound its orientations.
-    Trace,
-    /// To the model's resolution: for the crossings that become release states.
-    Crossing,
-}
-
-/// How much looser than the model's resolution the tracing points are solved.
-pub const TRACE_FACTOR: f64 = 25.0;
 
 /// One release state on the curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,7 +107,7 @@ fn extend(
         if w < lowest - 1e-12 || w > speed_max + 1e-12 {
             return;
         }
-        match point_near(model, cell, at, w, &end.u, opts, Accuracy::Trace) {
+        match point_near(model, cell, at, w, &end.u, opts) {
             Some(p) if (p.u.theta - end.u.theta).abs() < 0.1 => {
                 if step < 0.0 {
                     branch.insert(0, p);
@@ -144,9 +129,8 @@ pub fn point_near(
     theta_dot: f64,
     near: &FlightParams,
     opts: &SearchOptions,
-    accuracy: Accuracy,
 ) -> Option<CurvePoint> {
-    solve(model, cell, at, FlightParams { theta_dot, ..*near }, opts, accuracy)
+    solve(model, cell, at, FlightParams { theta_dot, ..*near }, opts)
 }
 
 /// Every point of the curve at one θ̇_t.
@@ -159,7 +143,7 @@ fn points_at(
 ) -> Vec<CurvePoint> {
     let mut found: Vec<CurvePoint> = Vec::new();
     for seed in ideal_seeds(cell, at, theta_dot, opts) {
-        if let Some(p) = solve(model, cell, at, seed, opts, Accuracy::Trace) {
+        if let Some(p) = solve(model, cell, at, seed, opts) {
             if !found.iter().any(|f| (f.u.theta - p.u.theta).abs() < 1e-6) {
                 found.push(p);
             }
@@ -216,7 +200,7 @@ fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &SearchOpti
                 radius,
                 flight_time,
             };
-            if let Some(p) = solve(&ideal, cell, at, seed, opts, Accuracy::Trace) {
+            if let Some(p) = solve(&ideal, cell, at, seed, opts) {
                 if !seeds.iter().any(|q| (q.theta - p.u.theta).abs() < 1e-6) {
                     seeds.push(p.u);
                 }
@@ -234,16 +218,11 @@ fn solve(
     at: &LandingPoint,
     seed: FlightParams,
     opts: &SearchOptions,
-    accuracy: Accuracy,
 ) -> Option<CurvePoint> {
     let ideal = IdealFlight::new(cell);
     let target = Vector3::new(at.x, at.y, at.y_dot);
     let res = model.resolution();
-    let factor = match accuracy {
-        Accuracy::Trace => TRACE_FACTOR,
-        Accuracy::Crossing => 1.0,
-    };
-    let tol = Vector3::new(res[0], res[1], res[3]).map(|r| (factor * r).max(opts.tolerance));
+    let tol = Vector3::new(res[0], res[1], res[3]).map(|r| r.max(opts.tolerance));
     let mut u = seed;
     let mut z = model.value(&u);
     let residual = |z: &Vector4<f64>| Vector3::new(z[0], z[1], z[3]) - target;

@@ -90,6 +90,11 @@ pub trait FlightModel: Send + Sync {
     fn resolution(&self) -> Vector4<f64> {
         Vector4::repeat(1e-10)
     }
+    /// A cheaper, rougher version of the model to trace landing curves with, if there is one:
+    /// its crossings of a goal's φ are then solved again under this model.
+    fn tracer(&self) -> Option<Box<dyn FlightModel>> {
+        None
+    }
     /// The braking deceleration after release the model assumes, rad/s², if it depends on one.
     fn braking(&self) -> Option<f64> {
         None

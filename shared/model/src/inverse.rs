@@ -65,8 +65,12 @@ pub fn release_states(
         y: goal.y,
         y_dot: goal.y_dot,
     };
-    let branches = curve::trace(model, cell, &at, cell.arm.theta_dot_max, opts);
-    let mut admissible: Vec<ReleaseSolution> = crossings(model, cell, &at, goal.phi, &branches, opts)
+    // The curve is traced with the model's tracer if it has one; the crossings are solved
+    // under the model itself.
+    let tracer_box = model.tracer();
+    let tracer = tracer_box.as_deref().unwrap_or(model);
+    let branches = curve::trace(tracer, cell, &at, cell.arm.theta_dot_max, opts);
+    let mut admissible: Vec<ReleaseSolution> = crossings(model, tracer_box.is_some(), cell, &at, goal.phi, &branches, opts)
         .into_iter()
         .filter(|s| violation(cell, &s.u).is_none())
         .collect();
@@ -78,7 +82,7 @@ pub fn release_states(
         });
         return Ok(admissible);
     }
-    let intervals = reach::intervals(model, cell, &at, &branches, opts);
+    let intervals = reach::intervals(tracer, cell, &at, &branches, opts);
     if !intervals.is_empty() {
         return Err(ReachError::OrientationOutOfReach {
             phi_deg: goal.phi.to_degrees(),
@@ -91,7 +95,7 @@ pub fn release_states(
     // The landing point itself is out of reach: diagnose from the release state, at any
     // speed, that misses the limits by the least.
     let wide = curve::trace(
-        model,
+        tracer,
         cell,
         &at,
         opts.speed_search_factor * cell.arm.theta_dot_max,
@@ -105,9 +109,11 @@ pub fn release_states(
         .unwrap_or(Err(ReachError::NoFlight))
 }
 
-/// Where φ crosses `phi` + 2πk along each branch, refined by the Illinois method on θ̇_t.
+/// Where φ crosses `phi` + 2πk along each branch, refined by the Illinois method on θ̇_t
+/// under `model`; `traced` says the branches were traced with another (rougher) model.
 fn crossings(
     model: &dyn FlightModel,
+    traced: bool,
     cell: &Cell,
     at: &LandingPoint,
     phi: f64,
@@ -124,7 +130,7 @@ fn crossings(
             let k_max = ((hi - phi) / TAU).floor() as i32;
             for turns in k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns) {
                 let target = phi + TAU * turns as f64;
-                if let Some(c) = refine(model, cell, at, p, q, target, accept, opts) {
+                if let Some((c, slope)) = refine(model, traced, cell, at, p, q, target, accept, opts) {
                     if found.iter().any(|f: &ReleaseSolution| {
                         f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
                     }) {
@@ -143,7 +149,7 @@ fn crossings(
                         u: c.u,
                         turns,
                         residual,
-                        slope: (q.phi - p.phi) / (q.u.theta_dot - p.u.theta_dot),
+                        slope,
                     });
                 }
             }
@@ -152,14 +158,19 @@ fn crossings(
     found
 }
 
-/// The point between `p` and `q` on their branch where φ = `target`: the Illinois method on
-/// θ̇_t until φ is within [`SearchOptions::tolerance`] of it or the bracket is narrower than
-/// [`SPEED_TOLERANCE`]. Converging past the model's resolution keeps the crossing a smooth
-/// function of the goal (stopping at the first guess within the resolution would not); a
-/// crossing that ends farther than `accept` from the target is dropped.
+/// The point near `p` and `q` on their branch where φ = `target`, and dφ/dθ̇_t between
+/// them: the Illinois method on θ̇_t until φ is within [`SearchOptions::tolerance`] of it or the
+/// bracket is narrower than [`SPEED_TOLERANCE`]. Converging past the model's resolution keeps
+/// the crossing a smooth function of the goal (stopping at the first guess within the
+/// resolution would not); a crossing that ends farther than `accept` from the target is
+/// dropped. If `p` and `q` were `traced` with a rougher model they are solved again under
+/// `model` first; should they then not bracket the target (it lay within the tracer's
+/// roughness of one of them), the secant method looks for it beyond them, at most one
+/// bracket's width away.
 #[allow(clippy::too_many_arguments)]
 fn refine(
     model: &dyn FlightModel,
+    traced: bool,
     cell: &Cell,
     at: &LandingPoint,
     p: CurvePoint,
@@ -167,24 +178,37 @@ fn refine(
     target: f64,
     accept: f64,
     opts: &SearchOptions,
-) -> Option<CurvePoint> {
-    // The ends are tracing points, solved more loosely than a crossing: even one on the
-    // target is solved again.
+) -> Option<(CurvePoint, f64)> {
     let tol = opts.tolerance;
-    let (mut a, mut b) = (p, q);
-    let (mut fa, mut fb) = (p.phi - target, q.phi - target);
+    let (mut a, mut b) = if traced {
+        (
+            curve::point_near(model, cell, at, p.u.theta_dot, &p.u, opts)?,
+            curve::point_near(model, cell, at, q.u.theta_dot, &q.u, opts)?,
+        )
+    } else {
+        (p, q)
+    };
+    let slope = (b.phi - a.phi) / (b.u.theta_dot - a.u.theta_dot);
+    let (mut fa, mut fb) = (a.phi - target, b.phi - target);
+    let bracketed = fa.signum() != fb.signum();
+    let width = (q.u.theta_dot - p.u.theta_dot).abs();
+    let (lo, hi) = (p.u.theta_dot.min(q.u.theta_dot) - width, p.u.theta_dot.max(q.u.theta_dot) + width);
     let mut side = 0;
     let mut best: Option<(f64, CurvePoint)> = None;
     for _ in 0..MAX_REFINE {
         let w = (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa);
-        let s = ((w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot)).clamp(0.0, 1.0);
+        if !(w.is_finite() && (lo..=hi).contains(&w)) {
+            break;
+        }
+        let s = (w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot);
+        let s = if bracketed { s.clamp(0.0, 1.0) } else { s };
         let guess = FlightParams {
             theta: a.u.theta + s * (b.u.theta - a.u.theta),
             theta_dot: w,
             radius: a.u.radius + s * (b.u.radius - a.u.radius),
             flight_time: a.u.flight_time + s * (b.u.flight_time - a.u.flight_time),
         };
-        let c = curve::point_near(model, cell, at, w, &guess, opts, curve::Accuracy::Crossing)?;
+        let c = curve::point_near(model, cell, at, w, &guess, opts)?;
         let fc = c.phi - target;
         if best.is_none_or(|(f, _)| fc.abs() < f) {
             best = Some((fc.abs(), c));
@@ -192,7 +216,10 @@ fn refine(
         if fc.abs() < tol || (b.u.theta_dot - a.u.theta_dot).abs() < SPEED_TOLERANCE {
             break;
         }
-        if fc.signum() == fa.signum() {
+        if !bracketed {
+            // Secant: the newest two points.
+            (a, fa, b, fb) = (b, fb, c, fc);
+        } else if fc.signum() == fa.signum() {
             (a, fa) = (c, fc);
             if side == -1 {
                 fb *= 0.5;
@@ -206,7 +233,7 @@ fn refine(
             side = 1;
         }
     }
-    best.filter(|(f, _)| *f < accept).map(|(_, c)| c)
+    best.filter(|(f, _)| *f < accept).map(|(_, c)| (c, slope))
 }
 
 /// Width of θ̇_t's bracket at which [`refine`] stops, rad/s.

@@ -17,8 +17,11 @@ pub fn reachable_orientations(
     at: &LandingPoint,
     opts: &SearchOptions,
 ) -> Vec<PhiInterval> {
-    let branches = curve::trace(model, cell, at, cell.arm.theta_dot_max, opts);
-    intervals(model, cell, at, &branches, opts)
+    // The model's tracer, if it has one, is accurate enough for the bounds of φ.
+    let tracer_box = model.tracer();
+    let tracer = tracer_box.as_deref().unwrap_or(model);
+    let branches = curve::trace(tracer, cell, at, cell.arm.theta_dot_max, opts);
+    intervals(tracer, cell, at, &branches, opts)
 }
 
 /// The intervals of φ over the admissible stretches of `branches`, merged.
@@ -69,7 +72,7 @@ fn boundary(
     let (mut a, mut b) = (*inside, *outside);
     for _ in 0..8 {
         let w = 0.5 * (a.u.theta_dot + b.u.theta_dot);
-        let c = curve::point_near(model, cell, at, w, &a.u, opts, curve::Accuracy::Trace)?;
+        let c = curve::point_near(model, cell, at, w, &a.u, opts)?;
         if violation(cell, &c.u).is_none() {
             a = c;
         } else {

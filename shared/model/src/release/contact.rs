@@ -25,7 +25,7 @@ const SLIP_REGULARISATION: f64 = 1e-3;
 /// are integrated in [`SUBSTEPS`] parts, m: a corner rolls off the edge within a step or two.
 const EDGE_MARGIN: f64 = 5e-5;
 /// Parts of such a step.
-const SUBSTEPS: usize = 16;
+pub const SUBSTEPS: usize = 16;
 /// Depth over which a contact's damping fades in, m.
 const DAMPING_DEPTH: f64 = 1e-6;
 
@@ -54,6 +54,8 @@ pub struct ContactPhase {
     params: ReleaseParams,
     /// β, rad/s².
     pub(super) braking: f64,
+    /// Parts of a step near a stopper's edge: [`SUBSTEPS`], or 1 for the plain step grid.
+    pub(super) substeps: usize,
     stiffness: f64,
     damping: f64,
 }
@@ -91,7 +93,7 @@ struct Stopper {
 }
 
 /// Sums of the contact forces of one step.
-#[derive(Default)]
+#[derive(Clone, Copy, Default)]
 struct Wrench {
     force: [f64; 2],
     torque: f64,
@@ -137,6 +139,7 @@ impl ContactPhase {
             hull,
             params: params.clone(),
             braking,
+            substeps: SUBSTEPS,
             stiffness,
             damping: 2.0 * (stiffness * m).sqrt(),
         })
@@ -173,7 +176,7 @@ impl ContactPhase {
         let quiet_steps = (p.quiet_time / dt).ceil() as usize;
         let mut quiet = 0;
         for _ in 0..max_steps {
-            let w = self.advance(&mut body, radius, theta_t, theta_dot_t, t, dt, SUBSTEPS);
+            let w = self.advance(&mut body, radius, theta_t, theta_dot_t, t, dt);
             t += dt;
             stopper_impulse += w.outer_stopper * dt;
             if w.touching {
@@ -201,44 +204,50 @@ impl ContactPhase {
         }
     }
 
-    /// Advances `body` by one step of `dt` from time `t`, in `substeps` equal parts if a vertex
-    /// of the part is near a stopper's rounded edge; returns the contact forces averaged over
-    /// the step.
-    #[allow(clippy::too_many_arguments)]
-    fn advance(
-        &self,
-        body: &mut PartBody,
-        radius: f64,
-        theta_t: f64,
-        theta_dot_t: f64,
-        t: f64,
-        dt: f64,
-        substeps: usize,
-    ) -> Wrench {
-        let wrench_at = |body: &PartBody, t: f64| {
-            let (theta, theta_dot) = self.arm(theta_t, theta_dot_t, t);
-            let (sin, cos) = theta.sin_cos();
-            let arm = ArmNow {
-                theta,
-                theta_dot,
-                sin,
-                cos,
-            };
-            (self.wrench(body, radius, arm), sin, cos)
-        };
-        let (first, sin, cos) = wrench_at(body, t);
-        if first.near_edge && substeps > 1 {
-            let h = dt / substeps as f64;
-            let mut sum = Wrench::default();
-            for k in 0..substeps {
-                let w = self.advance(body, radius, theta_t, theta_dot_t, t + h * k as f64, h, 1);
-                sum.touching |= w.touching;
-                sum.outer_stopper += w.outer_stopper / substeps as f64;
-            }
-            return sum;
+    /// Advances `body` by one step of `dt` from time `t`, in [`SUBSTEPS`] equal parts (if the
+    /// phase splits steps) while a vertex of the part is near a stopper's rounded edge;
+    /// returns the contact forces averaged over the step.
+    #[inline(always)]
+    fn advance(&self, body: &mut PartBody, radius: f64, theta_t: f64, theta_dot_t: f64, t: f64, dt: f64) -> Wrench {
+        let (first, sin_cos) = self.wrench_at(body, radius, theta_t, theta_dot_t, t);
+        if !(first.near_edge && self.substeps > 1) {
+            self.euler(body, &first, sin_cos, dt);
+            return first;
         }
-        // Back to the cell frame; then semi-implicit Euler.
-        let w = first;
+        let n = self.substeps;
+        let h = dt / n as f64;
+        let mut step = Wrench::default();
+        for k in 0..n {
+            let (w, sin_cos) = if k == 0 {
+                (first, sin_cos)
+            } else {
+                self.wrench_at(body, radius, theta_t, theta_dot_t, t + h * k as f64)
+            };
+            self.euler(body, &w, sin_cos, h);
+            step.touching |= w.touching;
+            step.outer_stopper += w.outer_stopper / n as f64;
+        }
+        step
+    }
+
+    /// The contact forces on the part at time `t`, and the arm's (sin θ, cos θ) then.
+    #[inline]
+    fn wrench_at(&self, body: &PartBody, radius: f64, theta_t: f64, theta_dot_t: f64, t: f64) -> (Wrench, (f64, f64)) {
+        let (theta, theta_dot) = self.arm(theta_t, theta_dot_t, t);
+        let (sin, cos) = theta.sin_cos();
+        let arm = ArmNow {
+            theta,
+            theta_dot,
+            sin,
+            cos,
+        };
+        (self.wrench(body, radius, arm), (sin, cos))
+    }
+
+    /// One semi-implicit Euler step of `dt` under gravity and the arm-frame wrench `w`, the
+    /// arm at (sin θ, cos θ).
+    #[inline]
+    fn euler(&self, body: &mut PartBody, w: &Wrench, (sin, cos): (f64, f64), dt: f64) {
         let (fx, fy) = (cos * w.force[0] - sin * w.force[1], sin * w.force[0] + cos * w.force[1]);
         body.vx += fx / self.mass * dt;
         body.vy += (fy / self.mass - self.gravity) * dt;
@@ -246,7 +255,6 @@ impl ContactPhase {
         body.x += body.vx * dt;
         body.y += body.vy * dt;
         body.phi += body.omega * dt;
-        w
     }
 
     /// The part relative to the arm.
@@ -334,10 +342,14 @@ impl ContactPhase {
         let rho = p.stopper_edge_radius;
         let (mut force, mut touched) = (0.0, false);
         let near = rho + EDGE_MARGIN;
+        // Only a phase that splits steps needs to know.
+        let mut watch = self.substeps > 1;
         for &q in vertices {
-            let d = sub(q, s.edge);
-            let dist2 = dot(d, d);
-            w.near_edge |= dist2 < near * near;
+            if watch {
+                let d = sub(q, s.edge);
+                w.near_edge |= dot(d, d) < near * near;
+                watch = !w.near_edge;
+            }
             let depth = (q[0] - s.face) * -s.outward;
             if depth <= 0.0 || depth >= p.stopper_width {
                 continue;
@@ -346,7 +358,8 @@ impl ContactPhase {
                 force += self.push(w, rel, q, [s.outward, 0.0], depth, p.stopper_friction);
                 touched = true;
             } else {
-                let dist = dist2.sqrt();
+                let d = sub(q, s.edge);
+                let dist = dot(d, d).sqrt();
                 if dist < rho && dist > 0.0 {
                     force += self.push(w, rel, q, [d[0] / dist, d[1] / dist], rho - dist, p.stopper_friction);
                     touched = true;

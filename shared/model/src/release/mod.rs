@@ -17,7 +17,10 @@
 //! The fixed-step integration leaves a ripple of about 0.003° (rms, at most 0.01°) in φ as
 //! the release state varies, and some 1e-6 m in position; [`FlightModel::resolution`] reports
 //! about its largest: the landing curve's Newton stops there, and the inverse, which converges
-//! in φ past it, accepts a crossing within it.
+//! in φ past it, accepts a crossing within it. Landing curves are traced on the plain step
+//! grid ([`ReleaseFlight::plain_grid`], the model's [`FlightModel::tracer`]), at about half the
+//! cost and with about 0.1° (rms) of ripple; the inverse solves their crossings again under
+//! the model itself.
 
 mod contact;
 
@@ -188,6 +191,15 @@ impl ReleaseFlight {
         Ok(ReleaseFlight { phase })
     }
 
+    /// The same model integrated on the plain step grid, without the finer parts of the steps
+    /// in which a corner meets a stopper's edge: about half the cost, with the grid's ripple in
+    /// the outcome (about 0.1° rms, 0.3° peak to peak in φ).
+    pub fn plain_grid(&self) -> ReleaseFlight {
+        let mut m = self.clone();
+        m.phase.substeps = 1;
+        m
+    }
+
     /// The contact phase from release state (θ_t, θ̇_t) with the part at `radius`.
     pub fn separation(&self, theta: f64, theta_dot: f64, radius: f64) -> Separation {
         self.phase.run(theta, theta_dot, radius)
@@ -236,6 +248,10 @@ impl FlightModel for ReleaseFlight {
         Prediction { z, dz_du }
     }
 
+    fn tracer(&self) -> Option<Box<dyn FlightModel>> {
+        (self.phase.substeps > 1).then(|| Box::new(self.plain_grid()) as Box<dyn FlightModel>)
+    }
+
     fn braking(&self) -> Option<f64> {
         Some(self.phase.braking)
     }
@@ -254,8 +270,13 @@ impl FlightModel for ReleaseFlight {
     }
 
     fn resolution(&self) -> Vector4<f64> {
-        // About the integration's largest ripple: 2 µm, 2 µm, 0.02°, 0.01 mm/s.
-        Vector4::new(2e-6, 2e-6, 0.02f64.to_radians(), 1e-5)
+        if self.phase.substeps > 1 {
+            // About the integration's largest ripple: 2 µm, 2 µm, 0.02°, 0.01 mm/s.
+            Vector4::new(2e-6, 2e-6, 0.02f64.to_radians(), 1e-5)
+        } else {
+            // A few times the plain grid's ripple: 0.05 mm, 0.05 mm, 0.3°, 0.5 mm/s.
+            Vector4::new(5e-5, 5e-5, 0.3f64.to_radians(), 5e-4)
+        }
     }
 }
 
