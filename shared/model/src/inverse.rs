@@ -159,14 +159,16 @@ fn crossings(
 }
 
 /// The point near `p` and `q` on their branch where φ = `target`, and dφ/dθ̇_t between
-/// them: the Illinois method on θ̇_t until φ is within [`SearchOptions::tolerance`] of it or the
-/// bracket is narrower than [`SPEED_TOLERANCE`]. Converging past the model's resolution keeps
+/// them: the Illinois method on θ̇_t until φ is within [`REFINE_FRACTION`] of `accept` (the
+/// model's resolution) of it, or [`SearchOptions::tolerance`] if that is larger, or the bracket
+/// is narrower than [`SPEED_TOLERANCE`]. Converging past the model's resolution keeps
 /// the crossing a smooth function of the goal (stopping at the first guess within the
 /// resolution would not); a crossing that ends farther than `accept` from the target is
-/// dropped. If `p` and `q` were `traced` with a rougher model they are solved again under
-/// `model` first; should they then not bracket the target (it lay within the tracer's
-/// roughness of one of them), the secant method looks for it beyond them, at most one
-/// bracket's width away.
+/// dropped. If `p` and `q` were `traced` with a rougher model, the crossing under `model` may
+/// lie a little outside them: the search then starts from two points solved under `model`,
+/// where the tracer's secant puts the crossing and a Newton step on from there with the
+/// tracer's slope, and goes on by secant until those bracket it, by Illinois after; it stays
+/// within one bracket's width of `p` and `q`.
 #[allow(clippy::too_many_arguments)]
 fn refine(
     model: &dyn FlightModel,
@@ -179,36 +181,58 @@ fn refine(
     accept: f64,
     opts: &SearchOptions,
 ) -> Option<(CurvePoint, f64)> {
-    let tol = opts.tolerance;
-    let (mut a, mut b) = if traced {
-        (
-            curve::point_near(model, cell, at, p.u.theta_dot, &p.u, opts)?,
-            curve::point_near(model, cell, at, q.u.theta_dot, &q.u, opts)?,
-        )
-    } else {
-        (p, q)
-    };
-    let slope = (b.phi - a.phi) / (b.u.theta_dot - a.u.theta_dot);
-    let (mut fa, mut fb) = (a.phi - target, b.phi - target);
-    let bracketed = fa.signum() != fb.signum();
+    // Well past the model's resolution, as far as its roughness lets the iteration go.
+    let tol = (REFINE_FRACTION * accept).max(opts.tolerance);
+    let slope = (q.phi - p.phi) / (q.u.theta_dot - p.u.theta_dot);
     let width = (q.u.theta_dot - p.u.theta_dot).abs();
     let (lo, hi) = (p.u.theta_dot.min(q.u.theta_dot) - width, p.u.theta_dot.max(q.u.theta_dot) + width);
-    let mut side = 0;
-    let mut best: Option<(f64, CurvePoint)> = None;
-    for _ in 0..MAX_REFINE {
-        let w = (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa);
+    // The point at θ̇_t = w, from a guess interpolated (or extrapolated) between `a` and `b`.
+    let at_speed = |a: &CurvePoint, b: &CurvePoint, w: f64| {
         if !(w.is_finite() && (lo..=hi).contains(&w)) {
-            break;
+            return None;
         }
         let s = (w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot);
-        let s = if bracketed { s.clamp(0.0, 1.0) } else { s };
         let guess = FlightParams {
             theta: a.u.theta + s * (b.u.theta - a.u.theta),
             theta_dot: w,
             radius: a.u.radius + s * (b.u.radius - a.u.radius),
             flight_time: a.u.flight_time + s * (b.u.flight_time - a.u.flight_time),
         };
-        let c = curve::point_near(model, cell, at, w, &guess, opts)?;
+        curve::point_near(model, cell, at, w, &guess, opts)
+    };
+    let secant = |a: &CurvePoint, fa: f64, b: &CurvePoint, fb: f64| {
+        (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa)
+    };
+    let (mut a, mut b) = (p, q);
+    let (mut fa, mut fb) = (p.phi - target, q.phi - target);
+    if traced {
+        let c1 = at_speed(&p, &q, secant(&p, fa, &q, fb))?;
+        let f1 = c1.phi - target;
+        if f1.abs() < tol {
+            return Some((c1, slope));
+        }
+        let c2 = at_speed(&p, &q, c1.u.theta_dot - f1 / slope)?;
+        (a, fa, b, fb) = (c1, f1, c2, c2.phi - target);
+    }
+    let mut side = 0;
+    let mut best: Option<(f64, CurvePoint)> = None;
+    for (f, c) in [(fa, a), (fb, b)] {
+        if traced && best.is_none_or(|(g, _)| f.abs() < g) {
+            best = Some((f.abs(), c));
+        }
+    }
+    for _ in 0..MAX_REFINE {
+        if best.is_some_and(|(f, _)| f < tol) {
+            break;
+        }
+        let bracketed = fa.signum() != fb.signum();
+        let w = secant(&a, fa, &b, fb);
+        let w = if bracketed {
+            w.clamp(a.u.theta_dot.min(b.u.theta_dot), a.u.theta_dot.max(b.u.theta_dot))
+        } else {
+            w
+        };
+        let Some(c) = at_speed(&a, &b, w) else { break };
         let fc = c.phi - target;
         if best.is_none_or(|(f, _)| fc.abs() < f) {
             best = Some((fc.abs(), c));
@@ -219,6 +243,7 @@ fn refine(
         if !bracketed {
             // Secant: the newest two points.
             (a, fa, b, fb) = (b, fb, c, fc);
+            side = 0;
         } else if fc.signum() == fa.signum() {
             (a, fa) = (c, fc);
             if side == -1 {
@@ -237,7 +262,9 @@ fn refine(
 }
 
 /// Width of θ̇_t's bracket at which [`refine`] stops, rad/s.
-const SPEED_TOLERANCE: f64 = 1e-9;
+const SPEED_TOLERANCE: f64 = 1e-8;
+/// How far below the model's resolution [`refine`] takes φ.
+const REFINE_FRACTION: f64 = 0.01;
 /// Most Illinois iterations of [`refine`].
 const MAX_REFINE: usize = 60;
 

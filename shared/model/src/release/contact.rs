@@ -63,10 +63,34 @@ pub struct ContactPhase {
 /// Most vertices of a part's convex hull.
 pub const MAX_VERTICES: usize = 16;
 
+/// An angle with its sine and cosine, turned by small steps without evaluating them anew.
+#[derive(Debug, Clone, Copy)]
+struct Angle {
+    value: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Angle {
+    fn new(value: f64) -> Self {
+        let (sin, cos) = value.sin_cos();
+        Angle { value, sin, cos }
+    }
+
+    /// Turns to `value`, at most a few 1e-4 rad on: a rotation whose sine and cosine are their
+    /// series to the fifth power of the step, exact to rounding for such steps.
+    fn turn_to(&mut self, value: f64) {
+        let d = value - self.value;
+        let d2 = d * d;
+        let (s, c) = (d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)), 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0));
+        (self.sin, self.cos) = (self.sin * c + self.cos * s, self.cos * c - self.sin * s);
+        self.value = value;
+    }
+}
+
 /// The arm at one instant.
 #[derive(Debug, Clone, Copy)]
 struct ArmNow {
-    theta: f64,
     theta_dot: f64,
     sin: f64,
     cos: f64,
@@ -168,15 +192,27 @@ impl ContactPhase {
 
     /// Integrates from the grasp at release until the part has been free for the quiet time.
     pub(super) fn run(&self, theta_t: f64, theta_dot_t: f64, radius: f64) -> Separation {
+        // One loop for each, so that the plain grid's carries no test for split steps.
+        if self.substeps > 1 {
+            self.integrate::<true>(theta_t, theta_dot_t, radius)
+        } else {
+            self.integrate::<false>(theta_t, theta_dot_t, radius)
+        }
+    }
+
+    /// [`Self::run`], splitting steps near a stopper's edge if `SPLIT`.
+    fn integrate<const SPLIT: bool>(&self, theta_t: f64, theta_dot_t: f64, radius: f64) -> Separation {
         let p = &self.params;
         let dt = p.step;
         let mut body = self.grasped(theta_t, theta_dot_t, radius);
+        // The arm's θ and the part's φ, with their sines and cosines.
+        let mut angles = [Angle::new(theta_t), Angle::new(body.phi)];
         let (mut t, mut last_contact, mut stopper_impulse) = (0.0, 0.0, 0.0);
         let max_steps = (p.max_contact_time / dt).ceil() as usize;
         let quiet_steps = (p.quiet_time / dt).ceil() as usize;
         let mut quiet = 0;
         for _ in 0..max_steps {
-            let w = self.advance(&mut body, radius, theta_t, theta_dot_t, t, dt);
+            let w = self.advance::<SPLIT>(&mut body, &mut angles, radius, theta_t, theta_dot_t, t, dt);
             t += dt;
             stopper_impulse += w.outer_stopper * dt;
             if w.touching {
@@ -204,50 +240,86 @@ impl ContactPhase {
         }
     }
 
-    /// Advances `body` by one step of `dt` from time `t`, in [`SUBSTEPS`] equal parts (if the
-    /// phase splits steps) while a vertex of the part is near a stopper's rounded edge;
-    /// returns the contact forces averaged over the step.
+    /// Advances `body` by one step of `dt` from time `t`, in [`SUBSTEPS`] equal parts if
+    /// `SPLIT` while a vertex of the part is near a stopper's rounded edge; returns the contact
+    /// forces averaged over the step. `angles` are the arm's θ and the part's φ, kept up.
     #[inline(always)]
-    fn advance(&self, body: &mut PartBody, radius: f64, theta_t: f64, theta_dot_t: f64, t: f64, dt: f64) -> Wrench {
-        let (first, sin_cos) = self.wrench_at(body, radius, theta_t, theta_dot_t, t);
-        if !(first.near_edge && self.substeps > 1) {
-            self.euler(body, &first, sin_cos, dt);
-            return first;
+    #[allow(clippy::too_many_arguments)]
+    fn advance<const SPLIT: bool>(
+        &self,
+        body: &mut PartBody,
+        angles: &mut [Angle; 2],
+        radius: f64,
+        theta_t: f64,
+        theta_dot_t: f64,
+        t: f64,
+        dt: f64,
+    ) -> Wrench {
+        let first = self.wrench_at::<SPLIT>(body, angles, radius, theta_t, theta_dot_t, t);
+        if SPLIT && first.near_edge {
+            return self.split_step(body, angles, radius, theta_t, theta_dot_t, t, dt, first);
         }
+        self.euler(body, angles, &first, dt);
+        first
+    }
+
+    /// [`Self::advance`]'s step in [`SUBSTEPS`] parts, the first's wrench already known.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn split_step(
+        &self,
+        body: &mut PartBody,
+        angles: &mut [Angle; 2],
+        radius: f64,
+        theta_t: f64,
+        theta_dot_t: f64,
+        t: f64,
+        dt: f64,
+        first: Wrench,
+    ) -> Wrench {
         let n = self.substeps;
         let h = dt / n as f64;
         let mut step = Wrench::default();
         for k in 0..n {
-            let (w, sin_cos) = if k == 0 {
-                (first, sin_cos)
+            let w = if k == 0 {
+                first
             } else {
-                self.wrench_at(body, radius, theta_t, theta_dot_t, t + h * k as f64)
+                self.wrench_at::<true>(body, angles, radius, theta_t, theta_dot_t, t + h * k as f64)
             };
-            self.euler(body, &w, sin_cos, h);
+            self.euler(body, angles, &w, h);
             step.touching |= w.touching;
             step.outer_stopper += w.outer_stopper / n as f64;
         }
         step
     }
 
-    /// The contact forces on the part at time `t`, and the arm's (sin θ, cos θ) then.
+    /// The contact forces on the part at time `t`, the arm's angle in `angles` turned to then.
     #[inline]
-    fn wrench_at(&self, body: &PartBody, radius: f64, theta_t: f64, theta_dot_t: f64, t: f64) -> (Wrench, (f64, f64)) {
+    #[allow(clippy::too_many_arguments)]
+    fn wrench_at<const WATCH: bool>(
+        &self,
+        body: &PartBody,
+        angles: &mut [Angle; 2],
+        radius: f64,
+        theta_t: f64,
+        theta_dot_t: f64,
+        t: f64,
+    ) -> Wrench {
         let (theta, theta_dot) = self.arm(theta_t, theta_dot_t, t);
-        let (sin, cos) = theta.sin_cos();
+        angles[0].turn_to(theta);
         let arm = ArmNow {
-            theta,
             theta_dot,
-            sin,
-            cos,
+            sin: angles[0].sin,
+            cos: angles[0].cos,
         };
-        (self.wrench(body, radius, arm), (sin, cos))
+        self.wrench::<WATCH>(body, &angles[1], radius, arm)
     }
 
     /// One semi-implicit Euler step of `dt` under gravity and the arm-frame wrench `w`, the
-    /// arm at (sin θ, cos θ).
+    /// arm at `angles[0]`; turns `angles[1]` with φ.
     #[inline]
-    fn euler(&self, body: &mut PartBody, w: &Wrench, (sin, cos): (f64, f64), dt: f64) {
+    fn euler(&self, body: &mut PartBody, angles: &mut [Angle; 2], w: &Wrench, dt: f64) {
+        let (sin, cos) = (angles[0].sin, angles[0].cos);
         let (fx, fy) = (cos * w.force[0] - sin * w.force[1], sin * w.force[0] + cos * w.force[1]);
         body.vx += fx / self.mass * dt;
         body.vy += (fy / self.mass - self.gravity) * dt;
@@ -255,6 +327,7 @@ impl ContactPhase {
         body.x += body.vx * dt;
         body.y += body.vy * dt;
         body.phi += body.omega * dt;
+        angles[1].turn_to(body.phi);
     }
 
     /// The part relative to the arm.
@@ -271,11 +344,11 @@ impl ContactPhase {
     }
 
     /// The sum of every contact force on the part, arm frame, and its moment about the centre of mass.
-    fn wrench(&self, body: &PartBody, radius: f64, arm: ArmNow) -> Wrench {
+    fn wrench<const WATCH: bool>(&self, body: &PartBody, phi: &Angle, radius: f64, arm: ArmNow) -> Wrench {
         let p = &self.params;
         let rel = self.relative(body, arm);
         // The part's orientation relative to the arm, α = φ − θ.
-        let (sa, ca) = (body.phi - arm.theta).sin_cos();
+        let (sa, ca) = (phi.sin * arm.cos - phi.cos * arm.sin, phi.cos * arm.cos + phi.sin * arm.sin);
         let mut vertices = [[0.0; 2]; MAX_VERTICES];
         let n = self.hull.len();
         for (q, h) in vertices.iter_mut().zip(&self.hull) {
@@ -292,7 +365,7 @@ impl ContactPhase {
             return w;
         }
         for stopper in self.stoppers(radius) {
-            let (f_vertices, touched) = self.stopper_vertices(&mut w, &rel, vertices, &stopper);
+            let (f_vertices, touched) = self.stopper_vertices::<WATCH>(&mut w, &rel, vertices, &stopper);
             let f_edges = if touched || self.near(vertices, &stopper) {
                 self.stopper_edge(&mut w, &rel, vertices, &stopper)
             } else {
@@ -337,13 +410,19 @@ impl ContactPhase {
     /// Vertices of the part inside a stopper: below its rounded edge pushed out of its face,
     /// beside the edge pushed away from the edge's centre. Returns the normal force and
     /// whether any vertex touched; marks the wrench if a vertex is near the edge.
-    fn stopper_vertices(&self, w: &mut Wrench, rel: &Relative, vertices: &[[f64; 2]], s: &Stopper) -> (f64, bool) {
+    fn stopper_vertices<const WATCH: bool>(
+        &self,
+        w: &mut Wrench,
+        rel: &Relative,
+        vertices: &[[f64; 2]],
+        s: &Stopper,
+    ) -> (f64, bool) {
         let p = &self.params;
         let rho = p.stopper_edge_radius;
         let (mut force, mut touched) = (0.0, false);
         let near = rho + EDGE_MARGIN;
-        // Only a phase that splits steps needs to know.
-        let mut watch = self.substeps > 1;
+        // Only a phase that splits steps (`WATCH`) needs to know.
+        let mut watch = WATCH;
         for &q in vertices {
             if watch {
                 let d = sub(q, s.edge);
@@ -371,6 +450,7 @@ impl ContactPhase {
 
     /// The stopper's rounded edge against the inside of the part's sides (their ends are
     /// vertices, handled by [`Self::stopper_vertices`]). Returns the normal force.
+    #[inline(always)]
     fn stopper_edge(&self, w: &mut Wrench, rel: &Relative, vertices: &[[f64; 2]], s: &Stopper) -> f64 {
         let p = &self.params;
         let rho = p.stopper_edge_radius;
@@ -497,9 +577,18 @@ mod tests {
         assert!(area > 0.0, "counter-clockwise");
     }
 
+    #[test]
+    fn an_angle_turned_in_small_steps_keeps_its_sine_and_cosine() {
+        let mut a = Angle::new(0.3);
+        for k in 1..=20_000 {
+            a.turn_to(0.3 + 2.5e-4 * k as f64 - 1e-9 * (k * k) as f64);
+        }
+        let (s, c) = a.value.sin_cos();
+        assert!((a.sin - s).abs() < 1e-12 && (a.cos - c).abs() < 1e-12, "{a:?} vs {s} {c}");
+    }
+
     /// The arm level and still.
     const STILL: ArmNow = ArmNow {
-        theta: 0.0,
         theta_dot: 0.0,
         sin: 0.0,
         cos: 1.0,
@@ -525,7 +614,7 @@ mod tests {
             y: 0.015 + 1e-4,
             ..PartBody::default()
         };
-        let w = phase.wrench(&body, radius, STILL);
+        let w = phase.wrench::<false>(&body, &Angle::new(body.phi), radius, STILL);
         assert!(w.touching && w.force[0] < 0.0, "{:?}", w.force);
         assert!(w.force[1].abs() < 1e-12 * w.force[0].abs());
         assert!(w.torque.abs() < 1e-12 * w.force[0].abs(), "torque {}", w.torque);
@@ -540,7 +629,7 @@ mod tests {
             250.0,
         )
         .unwrap();
-        let w = low.wrench(&body, radius, STILL);
+        let w = low.wrench::<false>(&body, &Angle::new(body.phi), radius, STILL);
         assert!(w.torque < 0.0, "torque {}", w.torque);
     }
 }
