@@ -262,9 +262,9 @@ fn refine(
 }
 
 /// Width of θ̇_t's bracket at which [`refine`] stops, rad/s.
-const SPEED_TOLERANCE: f64 = 1e-8;
+const SPEED_TOLERANCE: f64 = 1e-6;
 /// How far below the model's resolution [`refine`] takes φ.
-const REFINE_FRACTION: f64 = 0.01;
+const REFINE_FRACTION: f64 = 0.05;
 /// Most Illinois iterations of [`refine`].
 const MAX_REFINE: usize = 60;
 
