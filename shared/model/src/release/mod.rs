@@ -18,7 +18,7 @@
 //! the release state varies, and some 1e-6 m in position; [`FlightModel::resolution`] reports
 //! about its largest: the landing curve's Newton stops there, and the inverse, which converges
 //! in φ past it, accepts a crossing within it. Landing curves are traced on the plain step
-//! grid ([`ReleaseFlight::plain_grid`], the model's [`FlightModel::tracer`]), at about half the
+//! grid ([`ReleaseFlight::plain_grid`], the model's [`FlightModel::tracer`]), at about 60% of the
 //! cost and with about 0.1° (rms) of ripple; the inverse solves their crossings again under
 //! the model itself.
 
@@ -192,7 +192,7 @@ impl ReleaseFlight {
     }
 
     /// The same model integrated on the plain step grid, without the finer parts of the steps
-    /// in which a corner meets a stopper's edge: about half the cost, with the grid's ripple in
+    /// in which a corner meets a stopper's edge: about 60% of the cost, with the grid's ripple in
     /// the outcome (about 0.1° rms, 0.3° peak to peak in φ).
     pub fn plain_grid(&self) -> ReleaseFlight {
         let mut m = self.clone();
