@@ -65,8 +65,12 @@ pub fn release_states(
         y: goal.y,
         y_dot: goal.y_dot,
     };
-    let branches = curve::trace(model, cell, &at, cell.arm.theta_dot_max, opts);
-    let mut admissible: Vec<ReleaseSolution> = crossings(model, cell, &at, goal.phi, &branches, opts)
+    // The curve is traced with the model's tracer if it has one; the crossings are solved
+    // under the model itself.
+    let tracer_box = model.tracer();
+    let tracer = tracer_box.as_deref().unwrap_or(model);
+    let branches = curve::trace(tracer, cell, &at, cell.arm.theta_dot_max, opts);
+    let mut admissible: Vec<ReleaseSolution> = crossings(model, tracer_box.is_some(), cell, &at, goal.phi, &branches, opts)
         .into_iter()
         .filter(|s| violation(cell, &s.u).is_none())
         .collect();
@@ -78,7 +82,7 @@ pub fn release_states(
         });
         return Ok(admissible);
     }
-    let intervals = reach::intervals(model, cell, &at, &branches, opts);
+    let intervals = reach::intervals(tracer, cell, &at, &branches, opts);
     if !intervals.is_empty() {
         return Err(ReachError::OrientationOutOfReach {
             phi_deg: goal.phi.to_degrees(),
@@ -91,7 +95,7 @@ pub fn release_states(
     // The landing point itself is out of reach: diagnose from the release state, at any
     // speed, that misses the limits by the least.
     let wide = curve::trace(
-        model,
+        tracer,
         cell,
         &at,
         opts.speed_search_factor * cell.arm.theta_dot_max,
@@ -105,16 +109,18 @@ pub fn release_states(
         .unwrap_or(Err(ReachError::NoFlight))
 }
 
-/// Where φ crosses `phi` + 2πk along each branch, refined by the Illinois method on θ̇_t.
+/// Where φ crosses `phi` + 2πk along each branch, refined by the Illinois method on θ̇_t
+/// under `model`; `traced` says the branches were traced with another (rougher) model.
 fn crossings(
     model: &dyn FlightModel,
+    traced: bool,
     cell: &Cell,
     at: &LandingPoint,
     phi: f64,
     branches: &[Branch],
     opts: &SearchOptions,
 ) -> Vec<ReleaseSolution> {
-    let tol = model.resolution()[2].max(opts.tolerance);
+    let accept = model.resolution()[2].max(opts.tolerance);
     let mut found = Vec::new();
     for branch in branches {
         for pair in branch.windows(2) {
@@ -124,7 +130,7 @@ fn crossings(
             let k_max = ((hi - phi) / TAU).floor() as i32;
             for turns in k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns) {
                 let target = phi + TAU * turns as f64;
-                if let Some(c) = refine(model, cell, at, p, q, target, tol, opts) {
+                if let Some((c, slope)) = refine(model, traced, cell, at, p, q, target, accept, opts) {
                     if found.iter().any(|f: &ReleaseSolution| {
                         f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
                     }) {
@@ -143,7 +149,7 @@ fn crossings(
                         u: c.u,
                         turns,
                         residual,
-                        slope: (q.phi - p.phi) / (q.u.theta_dot - p.u.theta_dot),
+                        slope,
                     });
                 }
             }
@@ -152,42 +158,93 @@ fn crossings(
     found
 }
 
-/// The point between `p` and `q` on their branch where φ = `target`.
+/// The point near `p` and `q` on their branch where φ = `target`, and dφ/dθ̇_t between
+/// them: the Illinois method on θ̇_t until φ is within [`REFINE_FRACTION`] of `accept` (the
+/// model's resolution) of it, or [`SearchOptions::tolerance`] if that is larger, or the bracket
+/// is narrower than [`SPEED_TOLERANCE`]. Converging past the model's resolution keeps
+/// the crossing a smooth function of the goal (stopping at the first guess within the
+/// resolution would not); a crossing that ends farther than `accept` from the target is
+/// dropped. If `p` and `q` were `traced` with a rougher model, the crossing under `model` may
+/// lie a little outside them: the search then starts from two points solved under `model`,
+/// where the tracer's secant puts the crossing and a Newton step on from there with the
+/// tracer's slope, and goes on by secant until those bracket it, by Illinois after; it stays
+/// within one bracket's width of `p` and `q`.
 #[allow(clippy::too_many_arguments)]
 fn refine(
     model: &dyn FlightModel,
+    traced: bool,
     cell: &Cell,
     at: &LandingPoint,
     p: CurvePoint,
     q: CurvePoint,
     target: f64,
-    tol: f64,
+    accept: f64,
     opts: &SearchOptions,
-) -> Option<CurvePoint> {
-    let (mut a, mut b) = (p, q);
-    let (mut fa, mut fb) = (p.phi - target, q.phi - target);
-    if fa.abs() < tol {
-        return Some(a);
-    }
-    if fb.abs() < tol {
-        return Some(b);
-    }
-    let mut side = 0;
-    for _ in 0..60 {
-        let w = (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa);
-        let s = ((w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot)).clamp(0.0, 1.0);
+) -> Option<(CurvePoint, f64)> {
+    // Well past the model's resolution, as far as its roughness lets the iteration go.
+    let tol = (REFINE_FRACTION * accept).max(opts.tolerance);
+    let slope = (q.phi - p.phi) / (q.u.theta_dot - p.u.theta_dot);
+    let width = (q.u.theta_dot - p.u.theta_dot).abs();
+    let (lo, hi) = (p.u.theta_dot.min(q.u.theta_dot) - width, p.u.theta_dot.max(q.u.theta_dot) + width);
+    // The point at θ̇_t = w, from a guess interpolated (or extrapolated) between `a` and `b`.
+    let at_speed = |a: &CurvePoint, b: &CurvePoint, w: f64| {
+        if !(w.is_finite() && (lo..=hi).contains(&w)) {
+            return None;
+        }
+        let s = (w - a.u.theta_dot) / (b.u.theta_dot - a.u.theta_dot);
         let guess = FlightParams {
             theta: a.u.theta + s * (b.u.theta - a.u.theta),
             theta_dot: w,
             radius: a.u.radius + s * (b.u.radius - a.u.radius),
             flight_time: a.u.flight_time + s * (b.u.flight_time - a.u.flight_time),
         };
-        let c = curve::point_near(model, cell, at, w, &guess, opts)?;
-        let fc = c.phi - target;
-        if fc.abs() < tol || (b.u.theta_dot - a.u.theta_dot).abs() < 1e-12 {
-            return Some(c);
+        curve::point_near(model, cell, at, w, &guess, opts)
+    };
+    let secant = |a: &CurvePoint, fa: f64, b: &CurvePoint, fb: f64| {
+        (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa)
+    };
+    let (mut a, mut b) = (p, q);
+    let (mut fa, mut fb) = (p.phi - target, q.phi - target);
+    if traced {
+        let c1 = at_speed(&p, &q, secant(&p, fa, &q, fb))?;
+        let f1 = c1.phi - target;
+        if f1.abs() < tol {
+            return Some((c1, slope));
         }
-        if fc.signum() == fa.signum() {
+        let c2 = at_speed(&p, &q, c1.u.theta_dot - f1 / slope)?;
+        (a, fa, b, fb) = (c1, f1, c2, c2.phi - target);
+    }
+    let mut side = 0;
+    let mut best: Option<(f64, CurvePoint)> = None;
+    for (f, c) in [(fa, a), (fb, b)] {
+        if traced && best.is_none_or(|(g, _)| f.abs() < g) {
+            best = Some((f.abs(), c));
+        }
+    }
+    for _ in 0..MAX_REFINE {
+        if best.is_some_and(|(f, _)| f < tol) {
+            break;
+        }
+        let bracketed = fa.signum() != fb.signum();
+        let w = secant(&a, fa, &b, fb);
+        let w = if bracketed {
+            w.clamp(a.u.theta_dot.min(b.u.theta_dot), a.u.theta_dot.max(b.u.theta_dot))
+        } else {
+            w
+        };
+        let Some(c) = at_speed(&a, &b, w) else { break };
+        let fc = c.phi - target;
+        if best.is_none_or(|(f, _)| fc.abs() < f) {
+            best = Some((fc.abs(), c));
+        }
+        if fc.abs() < tol || (b.u.theta_dot - a.u.theta_dot).abs() < SPEED_TOLERANCE {
+            break;
+        }
+        if !bracketed {
+            // Secant: the newest two points.
+            (a, fa, b, fb) = (b, fb, c, fc);
+            side = 0;
+        } else if fc.signum() == fa.signum() {
             (a, fa) = (c, fc);
             if side == -1 {
                 fb *= 0.5;
@@ -201,8 +258,15 @@ fn refine(
             side = 1;
         }
     }
-    None
+    best.filter(|(f, _)| *f < accept).map(|(_, c)| (c, slope))
 }
+
+/// Width of θ̇_t's bracket at which [`refine`] stops, rad/s.
+const SPEED_TOLERANCE: f64 = 1e-6;
+/// How far below the model's resolution [`refine`] takes φ.
+const REFINE_FRACTION: f64 = 0.05;
+/// Most Illinois iterations of [`refine`].
+const MAX_REFINE: usize = 60;
 
 #[cfg(test)]
 mod tests {
@@ -312,6 +376,51 @@ mod tests {
             // generating one reach the goal as well within the model's resolution.
             assert!(!sols.is_empty(), "no release reaches the goal of {u:?}");
         }
+    }
+
+    /// The release states for goals a fine step of φ apart move smoothly: along a 0.5° sweep
+    /// in steps of 0.025°, θ̇_t on one branch is monotone, its second difference is a fraction
+    /// of its step, and every crossing lands within the model's resolution of the goal.
+    #[test]
+    fn release_speed_follows_a_fine_phi_sweep_smoothly() {
+        let c = Cell::paper();
+        let shape = crate::PartShape::Rectangle {
+            width: 0.06,
+            height: 0.03,
+        };
+        let m = crate::ReleaseFlight::new(&c, &shape, &crate::ReleaseParams::default(), 250.0).unwrap();
+        let opts = SearchOptions::default();
+        let mut speeds: Vec<f64> = Vec::new();
+        let mut first: Option<ReleaseSolution> = None;
+        for i in 0..21 {
+            let goal = Goal {
+                x: 0.0,
+                y: 0.4,
+                phi: (50.0 + 0.025 * i as f64).to_radians(),
+                y_dot: 0.0,
+            };
+            let sols = release_states(&m, &c, &goal, &opts).unwrap();
+            // The solution on the first goal's branch and turns, nearest the last speed.
+            let f = *first.get_or_insert(sols[0]);
+            let s = sols
+                .iter()
+                .filter(|s| s.turns == f.turns && s.rising() == f.rising())
+                .min_by(|a, b| {
+                    let last = speeds.last().copied().unwrap_or(f.u.theta_dot);
+                    (a.u.theta_dot - last).abs().total_cmp(&(b.u.theta_dot - last).abs())
+                })
+                .unwrap();
+            assert!(s.residual < m.resolution()[2], "{s:?} misses φ {i}");
+            speeds.push(s.u.theta_dot);
+        }
+        let steps: Vec<f64> = speeds.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(
+            steps.iter().all(|d| d.signum() == steps[0].signum()),
+            "θ̇_t is not monotone: {speeds:?}"
+        );
+        let mean = steps.iter().map(|d| d.abs()).sum::<f64>() / steps.len() as f64;
+        let worst = steps.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        assert!(worst < 0.5 * mean, "second difference {worst:.2e} against steps of {mean:.2e}: {speeds:?}");
     }
 
     proptest! {

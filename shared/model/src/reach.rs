@@ -17,8 +17,11 @@ pub fn reachable_orientations(
     at: &LandingPoint,
     opts: &SearchOptions,
 ) -> Vec<PhiInterval> {
-    let branches = curve::trace(model, cell, at, cell.arm.theta_dot_max, opts);
-    intervals(model, cell, at, &branches, opts)
+    // The model's tracer, if it has one, is accurate enough for the bounds of φ.
+    let tracer_box = model.tracer();
+    let tracer = tracer_box.as_deref().unwrap_or(model);
+    let branches = curve::trace(tracer, cell, at, cell.arm.theta_dot_max, opts);
+    intervals(tracer, cell, at, &branches, opts)
 }
 
 /// The intervals of φ over the admissible stretches of `branches`, merged.
