@@ -49,6 +49,7 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
         let mut out = PlanTrajectory {
             header: Header::new(seq, request.header.time_ns, request.part_id),
             part_id: request.part_id,
+            intent: request.intent,
             ..Default::default()
         };
         if let Err(e) = request.validate() {

@@ -1,12 +1,12 @@
 //! The learn schedule on the bus: [`LearnRun`] decides, this keeps the state file and logs.
 
 use std::path::PathBuf;
-use throwcell_bus::topics::{ConveyorPart, PlanRefusal, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
+use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanRefusal, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_bus::BusError;
 use throwcell_config::CellConfig;
-use throwcell_learn::{Measurement, Memory, Outcome, SameGoal};
+use throwcell_learn::{Measurement, Memory, Outcome, SameGoal, Source};
 use throwcell_model::{orientation::describe, Goal};
-use throwcell_schedule::{LearnRun, Progress, Refused, Replan};
+use throwcell_schedule::{LearnRun, Planned, Progress, Refused, Replan};
 
 use crate::{band, refusal_name, Out};
 
@@ -46,10 +46,20 @@ impl Learning {
         let kind = kind_name(0);
         let same = SameGoal::default();
         let start = memory.start(&kind, &goal, &same);
-        let earlier = memory.find(&kind, &goal, &same).map_or(0, |e| e.throws);
+        let entry = memory.find(&kind, &goal, &same);
+        let earlier = entry.map_or(0, |e| e.throws);
+        let mut run = LearnRun::new(&kind, goal, settings, trials, &start, earlier).with_release(entry.and_then(|e| e.release));
+        if let Some(t) = memory.transfer(&kind) {
+            run = run.with_transfer(t);
+        }
+        // A pending transfer is applied once the goal's own plan is in.
+        let source = match (start.source, memory.transfer(&kind)) {
+            (Source::Fresh, Some(_)) => "transferred",
+            (s, _) => s.name(),
+        };
         tracing::info!(
             event = "learn_start",
-            source = start.source.name(),
+            source,
             strategy = settings.strategy.name(),
             phi_hat_deg = start.virtual_goal.phi.to_degrees(),
             slope_phi = start.slope[2],
@@ -57,7 +67,7 @@ impl Learning {
             "learning starts"
         );
         Ok(Learning {
-            run: LearnRun::new(&kind, goal, settings, trials, &start, earlier),
+            run,
             memory,
             state,
             kind,
@@ -82,7 +92,8 @@ impl Learning {
                     y_dot = zhat.y_dot,
                     "trial at the virtual goal"
                 );
-                out.request(id, t, zhat)
+                let intent = if self.run.preview(id) { PlanIntent::Preview } else { PlanIntent::Throw };
+                out.request(id, t, zhat, intent)
             }
             None => {
                 tracing::info!(part = id, "no trial for this part: recirculated");
@@ -94,10 +105,23 @@ impl Learning {
     pub fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), BusError> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {
-            if !self.run.planned(id) {
-                tracing::warn!(part = id, "plan of a part that is not a trial");
-            }
-            return out.route(id, t, Route::Throw);
+            return match self.run.planned(id, plan.release) {
+                Some(Planned::Again(zhat)) => {
+                    tracing::info!(
+                        event = "learn_transfer",
+                        part = id,
+                        phi_hat_deg = zhat.phi.to_degrees(),
+                        source = self.run.source().name(),
+                        "the goal placed among the learned ones: planning for the transferred virtual goal"
+                    );
+                    out.request(id, t, zhat, PlanIntent::Throw)
+                }
+                Some(Planned::Throw) => out.route(id, t, Route::Throw),
+                None => {
+                    tracing::warn!(part = id, "plan of a part that is not a trial");
+                    out.route(id, t, Route::Throw)
+                }
+            };
         }
         let why = match plan.refusal() {
             Some(PlanRefusal::OrientationOutOfReach) => Refused::Orientation(band(plan)),
@@ -111,7 +135,7 @@ impl Learning {
                     phi_hat_deg = zhat.phi.to_degrees(),
                     "virtual goal refused: planning again"
                 );
-                out.request(id, t, zhat)
+                out.request(id, t, zhat, PlanIntent::Throw)
             }
             Some(Replan::OutOfReach(band)) => {
                 let reachable = (!band.is_empty()).then(|| describe(&band));

@@ -21,7 +21,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellStatus, ConveyorPart, ConveyorRoute, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory,
+    CellStatus, ConveyorPart, ConveyorRoute, Header, PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory,
     ProcessState, Route, ThrowOutcome,
 };
 use throwcell_bus::{Bus, BusError, Publisher};
@@ -98,12 +98,14 @@ pub struct Out {
 }
 
 impl Out {
-    fn request(&mut self, part: u64, time_ns: u64, goal: Goal) -> Result<(), BusError> {
+    fn request(&mut self, part: u64, time_ns: u64, goal: Goal, intent: PlanIntent) -> Result<(), BusError> {
         self.request_seq += 1;
         self.requests.send(&PlanRequest {
             header: Header::new(self.request_seq, time_ns, part),
             part_id: part,
             goal: [goal.x, goal.y, goal.phi, goal.y_dot],
+            intent: intent.code(),
+            _pad: 0,
         })?;
         Ok(())
     }
@@ -187,7 +189,7 @@ impl Schedule {
                         y_dot = goal.y_dot,
                         "part assigned"
                     );
-                    out.request(id, t, goal)
+                    out.request(id, t, goal, PlanIntent::Throw)
                 }
                 None => {
                     tracing::info!(part = id, "no throw left for this part: recirculated");

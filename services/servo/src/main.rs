@@ -12,7 +12,7 @@ use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanStatus, PlanTrajectory, ProcessState, ThrowStarted,
+    ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory, ProcessState, ThrowStarted,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Topic};
 use throwcell_config::CellConfig;
@@ -197,6 +197,9 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
 
 /// A plan as the sequencer takes it, or why there is none.
 fn throw_plan(plan: &PlanTrajectory) -> Option<ThrowPlan> {
+    if plan.intent() != Some(PlanIntent::Throw) {
+        return None;
+    }
     if plan.status() != Some(PlanStatus::Planned) {
         tracing::info!(part = plan.part_id, status = plan.status, "no trajectory for this part");
         return None;

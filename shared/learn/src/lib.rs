@@ -28,6 +28,6 @@ mod memory;
 mod norms;
 
 pub use band::PhiBand;
-pub use memory::{Learned, Memory, MemoryError, SameGoal, Source, Start, FORMAT};
+pub use memory::{Learned, Memory, MemoryError, SameGoal, Source, Start, Transfer, FORMAT};
 pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
 pub use norms::{error, ErrorNorms, Threshold};

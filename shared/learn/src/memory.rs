@@ -1,6 +1,7 @@
 //! What the cell has learned, kept across runs: per part kind and goal, the virtual goal that
 //! met the threshold and the slopes seen there. A goal learned before resumes from its entry; a
-//! goal never thrown to starts from a correction fitted over the goals learned nearby.
+//! goal never thrown to starts from a correction fitted over the goals learned before, in the
+//! coordinates of the release state the planner chooses for each goal ([`Transfer`]).
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -25,11 +26,22 @@ pub struct Learned {
     pub throws: u32,
     /// Whether the last throw met the threshold.
     pub converged: bool,
+    /// The release state u = [θ, θ̇_t, r, t_f] the planner chose for the goal itself (not the
+    /// virtual goal): where the transfer places this goal.
+    #[serde(default)]
+    pub release: Option<[f64; 4]>,
 }
 
 impl Learned {
-    /// What `learner` holds now, for part kind `kind`.
-    pub fn of(kind: &str, learner: &crate::Learner, throws: u32, converged: bool) -> Learned {
+    /// What `learner` holds now, for part kind `kind`; `release`: the plan's release state for
+    /// the goal itself, when known.
+    pub fn of(
+        kind: &str,
+        learner: &crate::Learner,
+        throws: u32,
+        converged: bool,
+        release: Option<[f64; 4]>,
+    ) -> Learned {
         Learned {
             kind: kind.into(),
             goal: to_array(&learner.goal()),
@@ -37,6 +49,7 @@ impl Learned {
             slope: learner.slope(),
             throws,
             converged,
+            release,
         }
     }
 }
@@ -125,12 +138,14 @@ impl Source {
     }
 }
 
-/// The scale of each goal component in the transfer's distance: 0.1 m, 0.1 m, 0.5 rad, 0.5 m/s.
-const SCALE: [f64; 4] = [0.1, 0.1, 0.5, 0.5];
-/// The transfer's kernel width in scaled units.
-const BANDWIDTH: f64 = 1.0;
-/// The ridge on the correction's slopes, relative to the total weight.
-const RIDGE: f64 = 0.2;
+/// The scale of each release-state component in the transfer's distance: θ 0.2 rad, θ̇_t
+/// 0.5 rad/s, r 0.02 m, t_f 0.05 s.
+const SCALE: [f64; 4] = [0.2, 0.5, 0.02, 0.05];
+/// The transfer's kernel width in scaled units, and its ridge on the correction's slopes
+/// relative to the total weight: the pair that predicted each of five learned goals best from
+/// the other four (leave one out, 0.17° rms in φ).
+const BANDWIDTH: f64 = 2.0;
+const RIDGE: f64 = 0.05;
 
 impl Memory {
     /// Reads a state file's text (JSON has no NaN or infinity, so every value read is finite).
@@ -152,22 +167,14 @@ impl Memory {
         self.entries.iter().find(|e| e.kind == kind && same.holds(&e.goal, goal))
     }
 
-    /// Where the learning of `kind` at `goal` starts: its own entry, else the correction
-    /// transferred from the converged goals of the same kind, else the goal itself.
+    /// Where the learning of `kind` at `goal` starts when nothing is transferred: its own
+    /// entry, else the goal itself.
     pub fn start(&self, kind: &str, goal: &Goal, same: &SameGoal) -> Start {
-        if let Some(e) = self.find(kind, goal, same) {
-            return Start {
+        match self.find(kind, goal, same) {
+            Some(e) => Start {
                 virtual_goal: from_array(e.virtual_goal),
                 slope: e.slope,
                 source: Source::Resumed,
-            };
-        }
-        let learned: Vec<&Learned> = self.entries.iter().filter(|e| e.kind == kind && e.converged).collect();
-        match transfer(&learned, goal) {
-            Some((virtual_goal, slope)) => Start {
-                virtual_goal,
-                slope,
-                source: Source::Transferred { goals: learned.len() },
             },
             None => Start {
                 virtual_goal: *goal,
@@ -177,6 +184,18 @@ impl Memory {
         }
     }
 
+    /// The correction learned for `kind` at the goals that converged, to start a new goal
+    /// from; `None` when there are none.
+    pub fn transfer(&self, kind: &str) -> Option<Transfer> {
+        let learned: Vec<Learned> = self
+            .entries
+            .iter()
+            .filter(|e| e.kind == kind && e.converged && e.release.is_some())
+            .cloned()
+            .collect();
+        (!learned.is_empty()).then_some(Transfer { learned })
+    }
+
     /// Keeps what was learned of `kind` at `goal`, replacing the goal's earlier entry.
     pub fn remember(&mut self, kind: &str, goal: &Goal, learned: Learned, same: &SameGoal) {
         self.entries.retain(|e| !(e.kind == kind && same.holds(&e.goal, goal)));
@@ -184,43 +203,64 @@ impl Memory {
     }
 }
 
-/// The virtual goal for `goal` from the corrections ẑ − z_d learned at `learned`: a locally
-/// weighted affine fit in the goal (Gaussian weights, ridge on the slopes so that a few goals
-/// give their weighted mean), and the weighted mean of their slopes. `None` without data.
-fn transfer(learned: &[&Learned], goal: &Goal) -> Option<(Goal, [f64; 4])> {
-    if learned.is_empty() {
-        return None;
+/// The corrections ẑ − z_d learned at some goals, to start a goal never thrown to. What the
+/// plant does differently from the model follows the throw (how fast, how far out, how long
+/// the flight), so the corrections are fitted over the release state u the planner chose for
+/// each goal: a locally weighted affine fit in u (Gaussian weights, a ridge on the slopes so
+/// that a few goals give their weighted mean), and the weighted mean of their slopes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transfer {
+    learned: Vec<Learned>,
+}
+
+impl Transfer {
+    /// The goals it was learned at.
+    pub fn goals(&self) -> usize {
+        self.learned.len()
     }
-    let at = to_array(goal);
-    let mut a = SMatrix::<f64, 5, 5>::zeros();
-    let mut b = SMatrix::<f64, 5, 4>::zeros();
-    let (mut total, mut slope) = (0.0, [0.0; 4]);
-    for e in learned {
-        let du: [f64; 4] = std::array::from_fn(|i| wrap_if_phi(i, e.goal[i] - at[i]) / SCALE[i]);
-        let w = (-du.iter().map(|d| d * d).sum::<f64>() / (2.0 * BANDWIDTH * BANDWIDTH)).exp();
-        let row = SVector::<f64, 5>::from([1.0, du[0], du[1], du[2], du[3]]);
-        let offset: [f64; 4] = std::array::from_fn(|i| wrap_if_phi(i, e.virtual_goal[i] - e.goal[i]));
-        a += w * row * row.transpose();
-        for (k, o) in offset.iter().enumerate() {
-            b.set_column(k, &(b.column(k) + w * *o * row));
+
+    /// Where the learning of `goal` starts, given the release state `release` the planner
+    /// chose for the goal itself.
+    pub fn start(&self, goal: &Goal, release: &[f64; 4]) -> Start {
+        let mut a = SMatrix::<f64, 5, 5>::zeros();
+        let mut b = SMatrix::<f64, 5, 4>::zeros();
+        let (mut total, mut slope) = (0.0, [0.0; 4]);
+        for e in &self.learned {
+            let Some(u) = e.release else { continue };
+            let du: [f64; 4] = std::array::from_fn(|i| (u[i] - release[i]) / SCALE[i]);
+            let w = (-du.iter().map(|d| d * d).sum::<f64>() / (2.0 * BANDWIDTH * BANDWIDTH)).exp();
+            let row = SVector::<f64, 5>::from([1.0, du[0], du[1], du[2], du[3]]);
+            let offset: [f64; 4] = std::array::from_fn(|i| wrap_if_phi(i, e.virtual_goal[i] - e.goal[i]));
+            a += w * row * row.transpose();
+            for (k, o) in offset.iter().enumerate() {
+                b.set_column(k, &(b.column(k) + w * *o * row));
+            }
+            total += w;
+            for (s, es) in slope.iter_mut().zip(e.slope) {
+                *s += w * es;
+            }
         }
-        total += w;
-        for (s, es) in slope.iter_mut().zip(e.slope) {
-            *s += w * es;
+        let fresh = Start {
+            virtual_goal: *goal,
+            slope: [1.0; 4],
+            source: Source::Fresh,
+        };
+        if !(total > 1e-12) {
+            return fresh;
+        }
+        for i in 1..5 {
+            a[(i, i)] += RIDGE * total;
+        }
+        let Some(coef) = a.lu().solve(&b) else { return fresh };
+        let at = to_array(goal);
+        let mut virtual_goal = from_array(std::array::from_fn(|k| at[k] + coef[(0, k)]));
+        virtual_goal.phi = wrap(virtual_goal.phi);
+        Start {
+            virtual_goal,
+            slope: slope.map(|s| s / total),
+            source: Source::Transferred { goals: self.goals() },
         }
     }
-    if !(total > 1e-12) {
-        return None;
-    }
-    for i in 1..5 {
-        a[(i, i)] += RIDGE * total;
-    }
-    let coef = a.lu().solve(&b)?;
-    let offset: [f64; 4] = std::array::from_fn(|k| coef[(0, k)]);
-    let virtual_goal: [f64; 4] = std::array::from_fn(|i| at[i] + offset[i]);
-    let mut vg = from_array(virtual_goal);
-    vg.phi = wrap(vg.phi);
-    Some((vg, slope.map(|s| s / total)))
 }
 
 fn wrap_if_phi(i: usize, v: f64) -> f64 {
@@ -255,7 +295,13 @@ mod tests {
             slope: [1.0, 1.0, 0.45, 1.0],
             throws: 3,
             converged: true,
+            release: Some(release_of(&goal)),
         }
+    }
+
+    /// A release state that varies with the goal, as the planner's does.
+    fn release_of(q: &Goal) -> [f64; 4] {
+        [0.1 - q.x, 11.5 + q.y_dot * 0.3, 0.22 + 0.1 * q.y, 0.3 + 0.05 * q.phi]
     }
 
     #[test]
@@ -302,8 +348,11 @@ mod tests {
 
     #[test]
     fn a_goal_never_thrown_to_starts_from_the_corrections_learned_around_it() {
-        // A correction that varies smoothly over the goal space, learned at five goals.
-        let offset = |q: &Goal| [0.5e-3, -0.3e-3, (6.0 + 4.0 * q.x + 3.0 * q.y_dot).to_radians(), 0.004];
+        // A correction that varies smoothly with the release state, learned at five goals.
+        let offset = |q: &Goal| {
+            let u = release_of(q);
+            [0.5e-3, -0.3e-3, (6.0 + 4.0 * u[0] - 2.0 * (u[1] - 11.5)).to_radians(), 0.004]
+        };
         let mut m = Memory::default();
         for q in [
             g(-0.2, 0.3, 40.0, -1.0),
@@ -315,7 +364,9 @@ mod tests {
             m.remember("block", &q, entry(q, offset), &SameGoal::default());
         }
         let new = g(0.0, 0.45, 48.0, -0.4);
-        let s = m.start("block", &new, &SameGoal::default());
+        assert_eq!(m.start("block", &new, &SameGoal::default()).source, Source::Fresh);
+        let t = m.transfer("block").expect("five converged goals");
+        let s = t.start(&new, &release_of(&new));
         assert_eq!(s.source, Source::Transferred { goals: 5 });
         let want = offset(&new);
         let got = to_array(&s.virtual_goal);
@@ -323,9 +374,13 @@ mod tests {
         assert!(phi_err < 0.3, "transferred φ correction off by {phi_err}°");
         assert!((got[0] - new.x - want[0]).abs() < 1e-4);
         assert!((s.slope[2] - 0.45).abs() < 1e-12);
-        // Goals that did not converge are not transferred from.
+        // Goals that did not converge, or whose release state is unknown, are not transferred from.
         let mut unconverged = m.clone();
         unconverged.entries.iter_mut().for_each(|e| e.converged = false);
-        assert_eq!(unconverged.start("block", &new, &SameGoal::default()).source, Source::Fresh);
+        assert!(unconverged.transfer("block").is_none());
+        let mut unknown = m.clone();
+        unknown.entries.iter_mut().for_each(|e| e.release = None);
+        assert!(unknown.transfer("block").is_none());
+        assert!(m.transfer("h").is_none());
     }
 }

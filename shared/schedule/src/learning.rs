@@ -3,7 +3,9 @@
 //! Pure bookkeeping; the scheduler process wires it to the bus and keeps the state file.
 
 use std::collections::BTreeMap;
-use throwcell_learn::{Learned, LearnSettings, Learner, Measurement, Outcome, PhiBand, Reach, Start, Unbounded};
+use throwcell_learn::{
+    Learned, LearnSettings, Learner, Measurement, Outcome, PhiBand, Reach, Source, Start, Transfer, Unbounded,
+};
 use throwcell_model::{Goal, PhiInterval};
 
 /// How far inside the planner's reachable band a pulled-back orientation lands: 0.2°.
@@ -30,6 +32,16 @@ pub enum Replan {
     OutOfReach(Vec<PhiInterval>),
 }
 
+/// What to do once a part's plan is made.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Planned {
+    /// Throw it.
+    Throw,
+    /// The plan was for the goal itself, to place it for the transfer: plan the part again for
+    /// this virtual goal.
+    Again(Goal),
+}
+
 /// Where the run is.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
@@ -47,7 +59,8 @@ pub enum Progress {
 /// A trial's part.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Trial {
-    Planning { requested: Goal, plans: u32 },
+    /// `probe`: the plan asked for is the goal's own, for the transfer's coordinates.
+    Planning { requested: Goal, plans: u32, probe: bool },
     Thrown,
     Done,
 }
@@ -56,7 +69,13 @@ enum Trial {
 #[derive(Debug, Clone)]
 pub struct LearnRun {
     kind: String,
+    settings: LearnSettings,
     learner: Learner,
+    /// Where the first trial aimed from; a pending transfer waits for the goal's own plan.
+    source: Source,
+    transfer: Option<Transfer>,
+    /// The release state of the goal's own plan.
+    release: Option<[f64; 4]>,
     trials: u32,
     started: u32,
     learned_from: u32,
@@ -72,7 +91,11 @@ impl LearnRun {
     pub fn new(kind: &str, goal: Goal, settings: LearnSettings, trials: u32, start: &Start, earlier_throws: u32) -> Self {
         LearnRun {
             kind: kind.into(),
+            settings,
             learner: Learner::resume(goal, start.virtual_goal, start.slope, settings),
+            source: start.source,
+            transfer: None,
+            release: None,
             trials,
             started: 0,
             learned_from: 0,
@@ -81,6 +104,26 @@ impl LearnRun {
             progress: Progress::Learning,
             parts: BTreeMap::new(),
         }
+    }
+
+    /// A fresh run that starts from `transfer`: its first part is planned for the goal itself
+    /// first, and that plan's release state places the goal among the learned ones.
+    pub fn with_transfer(mut self, transfer: Transfer) -> Self {
+        if self.source == Source::Fresh {
+            self.transfer = Some(transfer);
+        }
+        self
+    }
+
+    /// The release state of the goal's own plan, known from an earlier run.
+    pub fn with_release(mut self, release: Option<[f64; 4]>) -> Self {
+        self.release = release;
+        self
+    }
+
+    /// Where the first trial aimed from.
+    pub fn source(&self) -> Source {
+        self.source
     }
 
     pub fn progress(&self) -> &Progress {
@@ -108,25 +151,59 @@ impl LearnRun {
             return None;
         }
         self.started += 1;
-        let requested = self.learner.virtual_goal();
-        self.parts.insert(part, (self.started, Trial::Planning { requested, plans: 1 }));
+        let probe = self.transfer.is_some();
+        let requested = if probe { self.learner.goal() } else { self.learner.virtual_goal() };
+        self.parts.insert(
+            part,
+            (
+                self.started,
+                Trial::Planning {
+                    requested,
+                    plans: 1,
+                    probe,
+                },
+            ),
+        );
         Some((self.started, requested))
     }
 
-    /// The part's plan was made: it is thrown.
-    pub fn planned(&mut self, part: u64) -> bool {
-        match self.parts.get_mut(&part) {
-            Some((_, t @ Trial::Planning { .. })) => {
-                *t = Trial::Thrown;
-                true
-            }
-            _ => false,
+    /// Whether the plan asked for the part is a preview of the goal's own (for the transfer),
+    /// not to be thrown.
+    pub fn preview(&self, part: u64) -> bool {
+        matches!(self.parts.get(&part), Some((_, Trial::Planning { probe: true, .. })))
+    }
+
+    /// The part's plan was made, with release state `release` = [θ, θ̇_t, r, t_f]; `None` for
+    /// a part that is not planning.
+    pub fn planned(&mut self, part: u64, release: [f64; 4]) -> Option<Planned> {
+        let (trial, Trial::Planning { requested, plans, probe }) = self.parts.get(&part).copied()? else {
+            return None;
+        };
+        let goal = self.learner.goal();
+        if requested == goal {
+            self.release = Some(release);
         }
+        if let (true, Some(transfer)) = (probe, self.transfer.take()) {
+            let start = transfer.start(&goal, &release);
+            self.learner = Learner::resume(goal, start.virtual_goal, start.slope, self.settings);
+            self.source = start.source;
+            if start.virtual_goal != goal {
+                let again = Trial::Planning {
+                    requested: start.virtual_goal,
+                    plans: plans + 1,
+                    probe: false,
+                };
+                self.parts.insert(part, (trial, again));
+                return Some(Planned::Again(start.virtual_goal));
+            }
+        }
+        self.parts.insert(part, (trial, Trial::Thrown));
+        Some(Planned::Throw)
     }
 
     /// The planner refused the part's virtual goal.
     pub fn refused(&mut self, part: u64, why: Refused) -> Option<Replan> {
-        let Some((trial, Trial::Planning { requested, plans })) = self.parts.get(&part).copied() else {
+        let Some((trial, Trial::Planning { requested, plans, .. })) = self.parts.get(&part).copied() else {
             return None;
         };
         let goal = self.learner.goal();
@@ -162,6 +239,7 @@ impl LearnRun {
                         Trial::Planning {
                             requested: *g,
                             plans: plans + 1,
+                            probe: false,
                         },
                     ),
                 );
@@ -214,7 +292,13 @@ impl LearnRun {
     /// What the run has learned, for the state file.
     pub fn learned(&self) -> Learned {
         let converged = matches!(self.progress, Progress::Converged { .. });
-        Learned::of(&self.kind, &self.learner, self.earlier_throws + self.learned_from, converged)
+        Learned::of(
+            &self.kind,
+            &self.learner,
+            self.earlier_throws + self.learned_from,
+            converged,
+            self.release,
+        )
     }
 }
 

@@ -1,12 +1,17 @@
 use super::*;
 use throwcell_learn::{Memory, SameGoal, Source};
 
+use crate::Planned;
+
 const GOAL: Goal = Goal {
     x: 0.0,
     y: 0.4,
     phi: 0.872_664_625_997_164_8, // 50°
     y_dot: 0.0,
 };
+
+/// A release state [θ, θ̇_t, r, t_f].
+const RELEASE: [f64; 4] = [0.24, 10.95, 0.25, 0.26];
 
 fn run(trials: u32) -> LearnRun {
     let start = Memory::default().start("block", &GOAL, &SameGoal::default());
@@ -35,7 +40,7 @@ fn each_trial_aims_from_the_last_until_the_measured_error_meets_the_threshold() 
         part += 1;
         let (trial, zhat) = r.assign(part).expect("a trial");
         assert!(r.assign(part + 1).is_none(), "no second part while a trial is out");
-        assert!(r.planned(part));
+        assert_eq!(r.planned(part, RELEASE), Some(Planned::Throw));
         match r.measured(part, Some(&throw(&zhat))) {
             Some(Outcome::Converged { .. }) => break trial,
             Some(Outcome::Step { .. }) => {}
@@ -58,7 +63,7 @@ fn an_unmeasured_throw_is_not_learned_from_and_the_trials_run_out() {
     for part in 1..=2 {
         let (_, zhat) = r.assign(part).unwrap();
         assert_eq!(zhat, GOAL, "nothing learned, the virtual goal stays");
-        r.planned(part);
+        r.planned(part, RELEASE);
         assert_eq!(r.measured(part, None), None);
     }
     assert_eq!(r.progress(), &Progress::Exhausted);
@@ -83,7 +88,7 @@ fn a_goal_out_of_reach_ends_the_run_at_once_with_the_band() {
 fn a_virtual_goal_outside_the_band_is_pulled_back_into_it() {
     let mut r = run(10);
     let (_, zhat) = r.assign(1).unwrap();
-    r.planned(1);
+    r.planned(1, RELEASE);
     r.measured(1, Some(&throw(&zhat)));
     let (_, zhat) = r.assign(2).unwrap();
     assert!(zhat.phi > GOAL.phi);
@@ -100,7 +105,7 @@ fn a_virtual_goal_outside_the_band_is_pulled_back_into_it() {
 fn a_refused_step_is_halved_then_the_goal_itself_is_tried() {
     let mut r = run(10);
     let (_, zhat) = r.assign(1).unwrap();
-    r.planned(1);
+    r.planned(1, RELEASE);
     r.measured(1, Some(&throw(&zhat)));
     let (_, stepped) = r.assign(2).unwrap();
     let mut requested = stepped;
@@ -118,4 +123,34 @@ fn a_refused_step_is_halved_then_the_goal_itself_is_tried() {
         assert!(plans < 6);
     }
     assert_eq!(requested, GOAL, "the last plan tried was the goal itself");
+}
+
+#[test]
+fn a_new_goal_is_planned_for_itself_first_then_aimed_with_the_transferred_correction() {
+    // What an earlier run learned at a nearby goal: 7° more φ̂ than the goal.
+    let mut learned = run(10);
+    let (_, zhat) = learned.assign(1).unwrap();
+    learned.planned(1, RELEASE);
+    learned.measured(1, Some(&throw(&zhat)));
+    let mut memory = Memory::default();
+    let near = Goal { phi: GOAL.phi + 0.01, ..GOAL };
+    let mut entry = learned.learned();
+    entry.converged = true;
+    entry.goal = [near.x, near.y, near.phi, near.y_dot];
+    entry.virtual_goal[2] = near.phi + 7f64.to_radians();
+    memory.remember("block", &near, entry, &SameGoal::default());
+
+    let start = memory.start("block", &GOAL, &SameGoal::default());
+    let mut r = LearnRun::new("block", GOAL, LearnSettings::default(), 10, &start, 0)
+        .with_transfer(memory.transfer("block").unwrap());
+    assert_eq!(r.assign(1), Some((1, GOAL)), "the goal's own plan first");
+    assert!(r.preview(1), "a preview, not to be thrown");
+    let Some(Planned::Again(zhat)) = r.planned(1, RELEASE) else {
+        panic!("planned again")
+    };
+    assert!((zhat.phi - GOAL.phi - 7f64.to_radians()).abs() < 1e-9, "{}", zhat.phi);
+    assert_eq!(r.source(), Source::Transferred { goals: 1 });
+    assert!(!r.preview(1), "the transferred plan is thrown");
+    assert_eq!(r.planned(1, [0.3, 11.0, 0.25, 0.26]), Some(Planned::Throw));
+    assert_eq!(r.learned().release, Some(RELEASE), "the goal's own release state is kept");
 }

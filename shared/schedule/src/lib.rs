@@ -8,7 +8,7 @@
 
 mod learning;
 
-pub use learning::{LearnRun, Progress, Refused, Replan};
+pub use learning::{LearnRun, Planned, Progress, Refused, Replan};
 
 use std::collections::BTreeMap;
 use throwcell_model::Goal;

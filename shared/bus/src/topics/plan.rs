@@ -3,7 +3,7 @@
 use iceoryx2::prelude::*;
 
 use super::{topic, Header};
-use crate::topic::{check_finite, SampleError};
+use crate::topic::{check_at_most, check_finite, SampleError};
 use crate::Delivery;
 
 /// Control points a trajectory sample can carry.
@@ -24,14 +24,45 @@ pub struct PlanRequest {
     pub part_id: u64,
     /// Goal z_d = (x m, y m, φ rad, ẏ m/s).
     pub goal: [f64; 4],
+    /// [`PlanIntent`] code: 0 a throw, 1 a preview; the plan carries it on.
+    pub intent: u32,
+    pub _pad: u32,
 }
 
-const _: () = assert!(size_of::<PlanRequest>() == 64);
+const _: () = assert!(size_of::<PlanRequest>() == 72);
 topic!(PlanRequest, "plan/request", Delivery::Lossless);
 
 impl PlanRequest {
     fn check(&self) -> Result<(), SampleError> {
-        check_finite("plan/request", "goal", &self.goal)
+        check_finite("plan/request", "goal", &self.goal)?;
+        check_at_most("plan/request", "intent", self.intent, 1, "0..=1")
+    }
+}
+
+/// What a plan is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum PlanIntent {
+    /// The servo throws it.
+    Throw = 0,
+    /// Only its release state is wanted (the scheduler places a new goal among the learned
+    /// ones with it): the servo never throws it.
+    Preview = 1,
+}
+
+impl PlanIntent {
+    /// The intent for its wire code, `None` for an unknown code.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(PlanIntent::Throw),
+            1 => Some(PlanIntent::Preview),
+            _ => None,
+        }
+    }
+
+    /// The wire code.
+    pub const fn code(self) -> u32 {
+        self as u32
     }
 }
 
@@ -181,6 +212,9 @@ pub struct PlanTrajectory {
     /// Valid intervals in `reach`, 0..=8: set when the refusal is
     /// [`PlanRefusal::OrientationOutOfReach`], else 0.
     pub reach_intervals: u32,
+    /// The request's [`PlanIntent`] code: the servo throws only plans of intent 0.
+    pub intent: u32,
+    pub _pad: u32,
     /// Knot spacing Δt, s.
     pub dt: f64,
     /// Start angle θ_0, rad.
@@ -198,13 +232,18 @@ pub struct PlanTrajectory {
     pub reach: [[f64; 2]; MAX_REACH_INTERVALS],
 }
 
-const _: () = assert!(size_of::<PlanTrajectory>() == 496);
+const _: () = assert!(size_of::<PlanTrajectory>() == 504);
 topic!(PlanTrajectory, "plan/trajectory", Delivery::Lossless);
 
 impl PlanTrajectory {
     /// The plan's status, `None` when the code is unknown.
     pub const fn status(&self) -> Option<PlanStatus> {
         PlanStatus::from_code(self.status)
+    }
+
+    /// What the plan is for, `None` when the code is unknown.
+    pub const fn intent(&self) -> Option<PlanIntent> {
+        PlanIntent::from_code(self.intent)
     }
 
     /// Why there is no plan ([`PlanRefusal::None`] for a plan), `None` when the code is unknown.
@@ -261,6 +300,9 @@ impl PlanTrajectory {
             value,
             allowed,
         };
+        if self.intent().is_none() {
+            return Err(out_of_range("intent", i64::from(self.intent), "0..=1"));
+        }
         match self.status() {
             None => Err(out_of_range("status", i64::from(self.status), "0..=3")),
             Some(PlanStatus::Planned) => {
