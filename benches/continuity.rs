@@ -14,7 +14,8 @@
 //! flight at the goal time (the nest at (0, 0.4) would stop throws to that point before it).
 
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use nalgebra::{DMatrix, DVector};
+use std::path::Path;
 use std::process::Command;
 
 /// The goals: x (m), y (m), the first φ̂ (°), ẏ (m/s).
@@ -27,28 +28,15 @@ const STEP_DEG: f64 = 0.025;
 const POINTS: usize = 41;
 const TARGET_DEG: f64 = 0.05;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
 
-/// The release executables, built first.
-fn bin_dir() -> PathBuf {
-    let status = Command::new(env!("CARGO"))
-        .args(["build", "--release", "--quiet", "--workspace", "--bins"])
-        .current_dir(root())
-        .status()
-        .expect("cargo runs");
-    assert!(status.success(), "building the cell's processes failed");
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target"))
-        .join("release")
-}
+use common::root;
 
 /// One lock-step throw: (planned θ̇_t rad/s, true φ at the goal time °).
-fn throw(bin: &Path, config: &Path, run_dir: &Path, goal: [f64; 4]) -> Option<(f64, f64)> {
+fn throw(config: &Path, run_dir: &Path, goal: [f64; 4]) -> Option<(f64, f64)> {
     let g: Vec<String> = goal.iter().map(|v| format!("{v}")).collect();
-    let out = Command::new(bin.join("throwcell-launch"))
+    let out = Command::new(common::bin("launch"))
         .args(["--scenario", "throw", "--goal", &g[0], &g[1], &g[2], &g[3]])
         .args(["--throws", "1", "--seed", "1", "--config"])
         .arg(config)
@@ -71,37 +59,16 @@ fn max_step(v: &[f64]) -> f64 {
 
 /// Largest |residual| of the least-squares quadratic y(x).
 fn quadratic_residual(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let mx = x.iter().sum::<f64>() / n;
-    let u: Vec<f64> = x.iter().map(|v| v - mx).collect();
-    // Normal equations of y = a + b u + c u², solved by Cramer's rule.
-    let s = |k: i32| u.iter().map(|v| v.powi(k)).sum::<f64>();
-    let t = |k: i32| u.iter().zip(y).map(|(v, w)| v.powi(k) * w).sum::<f64>();
-    let m = [[n, s(1), s(2)], [s(1), s(2), s(3)], [s(2), s(3), s(4)]];
-    let r = [t(0), t(1), t(2)];
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&m);
-    if d.abs() < 1e-300 {
-        return f64::NAN;
+    let mx = x.iter().sum::<f64>() / x.len() as f64;
+    let a = DMatrix::from_fn(x.len(), 3, |i, j| (x[i] - mx).powi(j as i32));
+    let b = DVector::from_column_slice(y);
+    match a.clone().svd(true, true).solve(&b, 1e-12) {
+        Ok(coef) => (a * coef - b).amax(),
+        Err(_) => f64::NAN,
     }
-    let coef: Vec<f64> = (0..3)
-        .map(|j| {
-            let mut mj = m;
-            (0..3).for_each(|i| mj[i][j] = r[i]);
-            det(&mj) / d
-        })
-        .collect();
-    u.iter()
-        .zip(y)
-        .map(|(v, w)| (w - coef[0] - coef[1] * v - coef[2] * v * v).abs())
-        .fold(0.0, f64::max)
 }
 
 fn main() {
-    let bin = bin_dir();
     let work = tempfile::tempdir().expect("a temporary directory");
     let config = work.path().join("cell.toml");
     std::fs::write(&config, "[sim]\nnests = []\n").expect("write the cell configuration");
@@ -116,7 +83,7 @@ fn main() {
             let phi_hat = goal[2] + STEP_DEG * k as f64;
             let g = [goal[0], goal[1], (phi_hat * 1e4).round() / 1e4, goal[3]];
             let dir = work.path().join(format!("run-{}-{k}", goals.len()));
-            match throw(&bin, &config, &dir, g) {
+            match throw(&config, &dir, g) {
                 Some((theta_dot, phi)) => rows.push((g[2], theta_dot, phi)),
                 None => eprintln!("no outcome at {g:?}"),
             }
