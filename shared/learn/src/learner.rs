@@ -61,6 +61,10 @@ pub struct LearnSettings {
     pub slope_range: (f64, f64),
     /// Throws in a row whose error grew, after which the loop gives up (3).
     pub max_growth: u32,
+    /// Largest error of each component a throw is learned from (x, y 5 cm, φ 45°, ẏ 0.5 m/s):
+    /// a larger one is a throw that failed (interrupted, or a fit of something else), not one
+    /// to correct.
+    pub max_error: Goal,
     /// Smallest change of a virtual-goal component the secant takes a slope from: twice the
     /// threshold in each component, so that measurement noise is not read as a slope.
     pub min_delta: Goal,
@@ -92,6 +96,12 @@ impl LearnSettings {
             },
             slope_range: (0.1, 3.0),
             max_growth: 3,
+            max_error: Goal {
+                x: 0.05,
+                y: 0.05,
+                phi: 45f64.to_radians(),
+                y_dot: 0.5,
+            },
             min_delta: Goal {
                 x: 2.0 * threshold.pos,
                 y: 2.0 * threshold.pos,
@@ -125,6 +135,8 @@ pub enum Skip {
     PoorFit { residual_pos: f64, residual_phi: f64 },
     #[error("the measurement is not finite")]
     NotFinite,
+    #[error("the error ({pos} m, {phi} rad, {y_dot} m/s) is beyond what a throw is learned from")]
+    Implausible { pos: f64, phi: f64, y_dot: f64 },
 }
 
 /// What a throw's measurement led to.
@@ -222,6 +234,16 @@ impl Learner {
         }
         let e = error(&self.goal, &m.z); // (26)
         let norms = ErrorNorms::of(&e);
+        let (ea, max) = (to_array(&e), to_array(&self.settings.max_error));
+        if (0..4).any(|i| ea[i].abs() > max[i]) {
+            return Outcome::NotLearned {
+                skip: Skip::Implausible {
+                    pos: norms.pos,
+                    phi: norms.phi,
+                    y_dot: norms.y_dot,
+                },
+            };
+        }
         if let (Strategy::Secant, Some((zhat, z))) = (self.settings.strategy, self.last) {
             self.learn_slope(&zhat, &z, &m.z);
         }

@@ -323,3 +323,24 @@ fn a_response_with_a_negative_slope_is_learned_by_the_secant_and_stops_the_paper
     assert!(secant.is_some_and(|n| n <= 5), "{secant:?}");
     assert!(l.slope()[2] < 0.0);
 }
+
+#[test]
+fn a_throw_far_off_its_goal_is_not_learned_from() {
+    let mut l = Learner::new(GOAL, LearnSettings::default());
+    let wild = Measurement {
+        z: Goal {
+            phi: GOAL.phi + deg(120.0),
+            ..GOAL
+        },
+        samples: 300,
+        residual_pos: 3e-4,
+        residual_phi: deg(0.6),
+    };
+    assert!(matches!(
+        l.observe(&wild, &Unbounded),
+        Outcome::NotLearned {
+            skip: Skip::Implausible { .. }
+        }
+    ));
+    assert_eq!(l.virtual_goal(), GOAL, "the virtual goal stays");
+}

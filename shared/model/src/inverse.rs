@@ -8,6 +8,7 @@
 //! names the orientations the landing point can be reached with, or, if it cannot be reached
 //! at all, the limit that stops the nearest release state.
 
+use crate::parallel;
 use crate::cell::Cell;
 use crate::curve::{self, Branch, CurvePoint, LandingPoint};
 use crate::flight::{FlightModel, FlightParams, Goal};
@@ -121,38 +122,43 @@ fn crossings(
     opts: &SearchOptions,
 ) -> Vec<ReleaseSolution> {
     let accept = model.resolution()[2].max(opts.tolerance);
-    let mut found = Vec::new();
-    for branch in branches {
-        for pair in branch.windows(2) {
-            let (p, q) = (pair[0], pair[1]);
+    // Every bracket of a crossing, in the branches' order; solved in parallel, kept in order.
+    let brackets: Vec<_> = branches
+        .iter()
+        .flat_map(|branch| branch.windows(2).map(|pair| (pair[0], pair[1])))
+        .flat_map(|(p, q)| {
             let (lo, hi) = (p.phi.min(q.phi), p.phi.max(q.phi));
             let k_min = ((lo - phi) / TAU).ceil() as i32;
             let k_max = ((hi - phi) / TAU).floor() as i32;
-            for turns in k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns) {
-                let target = phi + TAU * turns as f64;
-                if let Some((c, slope)) = refine(model, traced, cell, at, p, q, target, accept, opts) {
-                    if found.iter().any(|f: &ReleaseSolution| {
-                        f.turns == turns && (f.u.to_vector() - c.u.to_vector()).amax() < 1e-3
-                    }) {
-                        continue;
-                    }
-                    let z = model.value(&c.u);
-                    let residual = [
-                        (z[0] - at.x).abs(),
-                        (z[1] - at.y).abs(),
-                        (z[2] - target).abs(),
-                        (z[3] - at.y_dot).abs(),
-                    ]
-                    .into_iter()
-                    .fold(0.0, f64::max);
-                    found.push(ReleaseSolution {
-                        u: c.u,
-                        turns,
-                        residual,
-                        slope,
-                    });
-                }
-            }
+            (k_min.max(-opts.max_turns)..=k_max.min(opts.max_turns)).map(move |turns| (p, q, turns))
+        })
+        .collect();
+    let solved = parallel::map(&brackets, opts.threads, |&(p, q, turns)| {
+        let target = phi + TAU * turns as f64;
+        let (c, slope) = refine(model, traced, cell, at, p, q, target, accept, opts)?;
+        let z = model.value(&c.u);
+        let residual = [
+            (z[0] - at.x).abs(),
+            (z[1] - at.y).abs(),
+            (z[2] - target).abs(),
+            (z[3] - at.y_dot).abs(),
+        ]
+        .into_iter()
+        .fold(0.0, f64::max);
+        Some(ReleaseSolution {
+            u: c.u,
+            turns,
+            residual,
+            slope,
+        })
+    });
+    let mut found: Vec<ReleaseSolution> = Vec::new();
+    for s in solved.into_iter().flatten() {
+        let duplicate = found
+            .iter()
+            .any(|f| f.turns == s.turns && (f.u.to_vector() - s.u.to_vector()).amax() < 1e-3);
+        if !duplicate {
+            found.push(s);
         }
     }
     found
