@@ -15,12 +15,17 @@
 //! throws, where a fixed K needs many.
 //!
 //! The [`Learner`] stops when every error norm of Fig. 7 is under its [`Threshold`], and guards
-//! the loop: a throw whose fit is poor is not learned from, a step larger than the configured
-//! limits is cut back, a virtual goal outside the reachable set is pulled back into it, and the
-//! secant's slope is kept inside limits so that a flat response (the top of the spin curve)
-//! cannot blow a step up.
+//! the loop: a throw whose fit is poor, or that landed implausibly far off, is not learned
+//! from; a step larger than the configured limits is cut back; a virtual goal outside the
+//! reachable set ([`PhiBand`], the planner's band) is pulled back into it; the secant's slope
+//! keeps its sign inside magnitude limits, so that a flat response (the top of the spin curve)
+//! cannot blow a step up; and a loop whose error keeps growing stops.
 //!
-//! Pure computation: no I/O, no clock; each call is a few dozen flops.
+//! [`Memory`] is what the cell learned, kept across runs (the `--state` file): a goal learned
+//! before resumes from its entry, and [`Transfer`] starts a goal never thrown to from the
+//! corrections learned elsewhere, fitted over the release states the planner chose.
+//!
+//! Pure computation: no I/O, no clock; each call is at most a 5 × 5 linear solve.
 
 mod band;
 mod learner;
