@@ -13,8 +13,8 @@
 //! The cell is the built-in one without its pallet nest, so that every part is still in free
 //! flight at the goal time (the nest at (0, 0.4) would stop throws to that point before it).
 
-use serde_json::{json, Value};
 use nalgebra::{DMatrix, DVector};
+use serde_json::{json, Value};
 use std::path::Path;
 use std::process::Command;
 

@@ -33,7 +33,11 @@ const GOALS: [[f64; 4]; 5] = [
 const SHARED_GOALS: [[f64; 4]; 2] = [[-0.2, 0.42, -80.0, -1.0], [-0.05, 0.4, -110.0, -0.8]];
 
 /// Goals never thrown to, each at least 5 cm from every learned goal.
-const NEW_GOALS: [[f64; 4]; 3] = [[0.05, 0.42, 30.0, -0.4], [-0.2, 0.5, 35.0, -0.3], [0.1, 0.46, 15.0, -0.2]];
+const NEW_GOALS: [[f64; 4]; 3] = [
+    [0.05, 0.42, 30.0, -0.4],
+    [-0.2, 0.5, 35.0, -0.3],
+    [0.1, 0.46, 15.0, -0.2],
+];
 
 const TRIALS: u32 = 10;
 
@@ -62,7 +66,14 @@ const VARIANTS: [Variant; 3] = [
 ];
 
 /// One learn run; its exit code and summary.
-fn learn(dir: &Path, config: &Path, goal: &[f64; 4], strategy: &str, trials: u32, state: Option<&Path>) -> (Option<i32>, Value) {
+fn learn(
+    dir: &Path,
+    config: &Path,
+    goal: &[f64; 4],
+    strategy: &str,
+    trials: u32,
+    state: Option<&Path>,
+) -> (Option<i32>, Value) {
     let _ = std::fs::remove_dir_all(dir);
     let mut cmd = Command::new(common::bin("launch"));
     cmd.args(["--scenario", "learn", "--seed", "1", "--strategy", strategy])
@@ -77,13 +88,12 @@ fn learn(dir: &Path, config: &Path, goal: &[f64; 4], strategy: &str, trials: u32
         cmd.arg("--state").arg(s);
     }
     let out = cmd.output().expect("the launcher runs");
-    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_else(|_| {
-        panic!(
-            "no summary for {goal:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
-    (out.status.code(), serde_json::from_str(&text).expect("summary.json parses"))
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .unwrap_or_else(|_| panic!("no summary for {goal:?}: {}", String::from_utf8_lossy(&out.stderr)));
+    (
+        out.status.code(),
+        serde_json::from_str(&text).expect("summary.json parses"),
+    )
 }
 
 /// The errors of a summary's last (or first) trial: [measured φ°, true φ°, true pos mm].
@@ -91,7 +101,11 @@ fn errors(s: &Value, last: bool) -> [f64; 3] {
     let throws = s["throws"].as_array().cloned().unwrap_or_default();
     let t = if last { throws.last() } else { throws.first() };
     let f = |k: &str, f: &str| t.and_then(|t| t[k][f].as_f64()).unwrap_or(f64::NAN);
-    [f("measured_error", "phi_deg"), f("true_error", "phi_deg"), f("true_error", "pos_mm")]
+    [
+        f("measured_error", "phi_deg"),
+        f("true_error", "phi_deg"),
+        f("true_error", "pos_mm"),
+    ]
 }
 
 fn main() {
@@ -181,22 +195,41 @@ fn main() {
     std::fs::write(&state, serde_json::to_string_pretty(&merged).unwrap_or_default()).expect("state written");
 
     println!("transfer: the first throw at a new goal, from the learned state and without it");
-    println!("{:<30} {:>16} {:>16} {:>12}", "goal (x, y, φ°, ẏ)", "fresh true φ°", "learned true φ°", "start");
+    println!(
+        "{:<30} {:>16} {:>16} {:>12}",
+        "goal (x, y, φ°, ẏ)", "fresh true φ°", "learned true φ°", "start"
+    );
     let mut transfer = Vec::new();
     for (i, goal) in NEW_GOALS.iter().enumerate() {
-        let (_, fresh) = learn(&work.join(format!("fresh-{i}")), config("release"), goal, "secant", 1, None);
+        let (_, fresh) = learn(
+            &work.join(format!("fresh-{i}")),
+            config("release"),
+            goal,
+            "secant",
+            1,
+            None,
+        );
         // A copy, so that the transfer runs do not learn from each other.
         let copy = work.join(format!("transfer-{i}.json"));
         let _ = std::fs::copy(&state, &copy);
-        let (_, moved) = learn(&work.join(format!("transfer-{i}")), config("release"), goal, "secant", 1, Some(&copy));
+        let (_, moved) = learn(
+            &work.join(format!("transfer-{i}")),
+            config("release"),
+            goal,
+            "secant",
+            1,
+            Some(&copy),
+        );
         let (f, t) = (errors(&fresh, false)[1], errors(&moved, false)[1]);
         println!(
             "{:<30} {f:>16.3} {t:>16.3} {:>12}",
             format!("{goal:?}"),
             moved["start"].as_str().unwrap_or("?")
         );
-        transfer.push(json!({"goal": goal, "fresh_true_phi_deg": f, "transferred_true_phi_deg": t,
-                             "start": moved["start"]}));
+        transfer.push(
+            json!({"goal": goal, "fresh_true_phi_deg": f, "transferred_true_phi_deg": t,
+                             "start": moved["start"]}),
+        );
     }
     let out = root.join("target/bench/learning.json");
     let doc = json!({"trials": TRIALS, "seed": 1, "learn": rows, "transfer": transfer});

@@ -48,7 +48,12 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
     let state = tmp.path().join("learned.json");
     let out = learn(&tmp.path().join("first"), GOAL, &["--trials", "10"], Some(&state));
     let summary = read_json(&tmp.path().join("first/summary.json"));
-    assert_eq!(out.status.code(), Some(0), "{}\n{summary}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{summary}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(summary["scenario"], "learn");
     assert_eq!(summary["strategy"], "secant");
     assert_eq!(summary["model"], "release");
@@ -66,8 +71,14 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
         assert_eq!(t["goal"][2], 50.0);
         assert!(t["virtual_goal"][2].is_f64());
     }
-    assert_eq!(trials[0]["virtual_goal"], trials[0]["goal"], "a fresh start aims at the goal");
-    assert_ne!(trials[1]["virtual_goal"], trials[0]["virtual_goal"], "the second trial aims elsewhere");
+    assert_eq!(
+        trials[0]["virtual_goal"], trials[0]["goal"],
+        "a fresh start aims at the goal"
+    );
+    assert_ne!(
+        trials[1]["virtual_goal"], trials[0]["virtual_goal"],
+        "the second trial aims elsewhere"
+    );
     let first = trials[0]["true_error"]["phi_deg"].as_f64().unwrap();
     let last = &trials[at as usize - 1];
     for (kind, bound) in [("measured_error", 0.1), ("true_error", 0.1)] {
@@ -88,7 +99,10 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
     let phi_hat = saved["entries"][0]["virtual_goal"][2].as_f64().unwrap().to_degrees();
     let resumed = lines(&tmp.path().join("again/outcomes.jsonl"));
     let aimed = resumed[0]["virtual_goal"][2].as_f64().unwrap();
-    assert!((aimed - phi_hat).abs() < 1e-9, "resumed at {aimed}°, learned {phi_hat}°");
+    assert!(
+        (aimed - phi_hat).abs() < 1e-9,
+        "resumed at {aimed}°, learned {phi_hat}°"
+    );
 }
 
 #[test]

@@ -341,7 +341,9 @@ fn out_of_reach(p: &Part, z_d: &[f64; 4]) -> Option<String> {
     if p.goal != Some(*z_d) {
         return None;
     }
-    let reason = plan.refusal().map_or("unknown", throwcell_bus::topics::PlanRefusal::name);
+    let reason = plan
+        .refusal()
+        .map_or("unknown", throwcell_bus::topics::PlanRefusal::name);
     let band: Vec<throwcell_model::PhiInterval> = plan
         .reach_band()
         .unwrap_or_default()
@@ -357,7 +359,11 @@ fn out_of_reach(p: &Part, z_d: &[f64; 4]) -> Option<String> {
     })
 }
 
-fn drain(ports: &Ports, parts: &mut BTreeMap<u64, Part>, scheduler_done: &mut bool) -> Result<(), throwcell_bus::BusError> {
+fn drain(
+    ports: &Ports,
+    parts: &mut BTreeMap<u64, Part>,
+    scheduler_done: &mut bool,
+) -> Result<(), throwcell_bus::BusError> {
     if let Some(o) = ports.outcomes.recv_timeout(Duration::from_millis(10))? {
         parts.entry(o.header.throw_id).or_default().outcome = Some(o);
     }

@@ -5,11 +5,9 @@ use crate::follow::Part;
 use crate::Args;
 use std::path::Path;
 use throwcell_bus::topics::{PlanStatus, ThrowStatus};
-use throwcell_model::FlightParams;
 use throwcell_config::{CellConfig, FlightModelKind};
-use throwcell_rundir::summary::{
-    LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord,
-};
+use throwcell_model::FlightParams;
+use throwcell_rundir::summary::{LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord};
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, while the plan
 /// aimed at the requested virtual goal.

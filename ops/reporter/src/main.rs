@@ -88,7 +88,11 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
             .iter()
             .map(|r| (r.part, r.measured_error, r.true_error))
             .collect();
-        let threshold = data.summary.as_ref().and_then(|s| s.learn.as_ref()).map(|l| l.threshold);
+        let threshold = data
+            .summary
+            .as_ref()
+            .and_then(|s| s.learn.as_ref())
+            .map(|l| l.threshold);
         figures::render(&ErrorsFigure { rows, threshold }, &out, "errors", png)?;
         figs.push(FigureRef {
             file: ext("errors"),

@@ -37,8 +37,7 @@ impl Learning {
         let settings = config.learn.settings(strategy).map_err(|e| e.to_string())?;
         let memory = match &state {
             Some(path) if path.exists() => {
-                let text =
-                    std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+                let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
                 Memory::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?
             }
             _ => Memory::default(),
@@ -48,13 +47,14 @@ impl Learning {
         let start = memory.start(&kind, &goal, &same);
         let entry = memory.find(&kind, &goal, &same);
         let earlier = entry.map_or(0, |e| e.throws);
-        let mut run = LearnRun::new(&kind, goal, settings, trials, &start, earlier).with_release(entry.and_then(|e| e.release));
-        if let Some(t) = memory.transfer(&kind) {
-            run = run.with_transfer(t);
-        }
-        // A pending transfer is applied once the goal's own plan is in.
+        let mut run =
+            LearnRun::new(&kind, goal, settings, trials, &start, earlier).with_release(entry.and_then(|e| e.release));
+        // A fresh goal starts from the transfer, applied once the goal's own plan is in.
         let source = match (start.source, memory.transfer(&kind)) {
-            (Source::Fresh, Some(_)) => "transferred",
+            (Source::Fresh, Some(t)) => {
+                run = run.with_transfer(t);
+                "transferred"
+            }
             (s, _) => s.name(),
         };
         tracing::info!(
@@ -92,7 +92,11 @@ impl Learning {
                     y_dot = zhat.y_dot,
                     "trial at the virtual goal"
                 );
-                let intent = if self.run.preview(id) { PlanIntent::Preview } else { PlanIntent::Throw };
+                let intent = if self.run.preview(id) {
+                    PlanIntent::Preview
+                } else {
+                    PlanIntent::Throw
+                };
                 out.request(id, t, zhat, intent)
             }
             None => {
@@ -178,7 +182,12 @@ impl Learning {
                 None
             }
             None if m.is_none() => {
-                tracing::warn!(event = "learn_step", part = id, result = "unmeasured", "not learned from");
+                tracing::warn!(
+                    event = "learn_step",
+                    part = id,
+                    result = "unmeasured",
+                    "not learned from"
+                );
                 None
             }
             None => {
@@ -227,7 +236,10 @@ impl Learning {
         let goal = self.run.learner().goal();
         self.memory
             .remember(&self.kind, &goal, self.run.learned(), &SameGoal::default());
-        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
         let written = tempfile::NamedTempFile::new_in(dir)
             .and_then(|mut f| {
                 std::io::Write::write_all(&mut f, self.memory.to_json().as_bytes())?;

@@ -12,7 +12,8 @@ use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory, ProcessState, ThrowStarted,
+    ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory, ProcessState,
+    ThrowStarted,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Topic};
 use throwcell_config::CellConfig;

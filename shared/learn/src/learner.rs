@@ -252,7 +252,11 @@ impl Learner {
             return Outcome::Converged { norms };
         }
         let size = scaled(&norms, &self.settings.threshold);
-        self.growth = if self.last_scaled.is_some_and(|last| size > last) { self.growth + 1 } else { 0 };
+        self.growth = if self.last_scaled.is_some_and(|last| size > last) {
+            self.growth + 1
+        } else {
+            0
+        };
         self.last_scaled = Some(size);
         if self.growth >= self.settings.max_growth {
             return Outcome::Diverged { norms };
@@ -334,7 +338,11 @@ impl Learner {
                 // taken as seen (the response turned over).
                 let c = self.settings.max_slope_change;
                 let s = self.slope[i];
-                let bounded = if seen * s > 0.0 { seen.abs().clamp(s.abs() / c, s.abs() * c).copysign(s) } else { seen };
+                let bounded = if seen * s > 0.0 {
+                    seen.abs().clamp(s.abs() / c, s.abs() * c).copysign(s)
+                } else {
+                    seen
+                };
                 self.slope[i] = clamp_magnitude(bounded, lo, hi);
             }
         }

@@ -244,7 +244,8 @@ struct Linear {
 impl Linear {
     fn throw(&self, zhat: &Goal) -> Measurement {
         let (g, v) = (to_array(&GOAL), to_array(zhat));
-        let z: [f64; 4] = std::array::from_fn(|i| g[i] + (0..4).map(|k| self.j[i][k] * (v[k] - g[k])).sum::<f64>() + self.bias[i]);
+        let z: [f64; 4] =
+            std::array::from_fn(|i| g[i] + (0..4).map(|k| self.j[i][k] * (v[k] - g[k])).sum::<f64>() + self.bias[i]);
         Measurement {
             z: from_array(z),
             samples: 300,
@@ -298,7 +299,12 @@ fn a_coupled_linear_cell_with_a_known_jacobian_is_learned() {
 #[test]
 fn a_biased_cell_that_answers_one_to_one_is_learned_in_two_throws_by_both() {
     let cell = Linear {
-        j: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        j: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ],
         bias: [2e-3, 1e-3, deg(5.0), -0.05],
     };
     assert_eq!(run_linear(Strategy::PAPER, &cell, 10).0, Some(2));
@@ -309,7 +315,12 @@ fn a_biased_cell_that_answers_one_to_one_is_learned_in_two_throws_by_both() {
 fn a_response_with_a_negative_slope_is_learned_by_the_secant_and_stops_the_paper() {
     // Past the top of the spin curve φ falls as the command rises: J_φφ < 0.
     let cell = Linear {
-        j: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, -0.5, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        j: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, -0.5, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ],
         bias: [0.0, 0.0, deg(-3.4), 0.0],
     };
     // The paper's K = I steps the wrong way: the error grows and the loop stops itself,

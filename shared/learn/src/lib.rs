@@ -33,6 +33,6 @@ mod memory;
 mod norms;
 
 pub use band::PhiBand;
-pub use memory::{Learned, Memory, MemoryError, SameGoal, Source, Start, Transfer, FORMAT};
 pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
+pub use memory::{Learned, Memory, MemoryError, SameGoal, Source, Start, Transfer, FORMAT};
 pub use norms::{error, ErrorNorms, Threshold};

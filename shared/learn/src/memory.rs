@@ -164,7 +164,9 @@ impl Memory {
 
     /// The entry of `kind` at `goal`, if one was learned.
     pub fn find(&self, kind: &str, goal: &Goal, same: &SameGoal) -> Option<&Learned> {
-        self.entries.iter().find(|e| e.kind == kind && same.holds(&e.goal, goal))
+        self.entries
+            .iter()
+            .find(|e| e.kind == kind && same.holds(&e.goal, goal))
     }
 
     /// Where the learning of `kind` at `goal` starts when nothing is transferred: its own
@@ -308,7 +310,12 @@ mod tests {
     fn the_state_file_round_trips_and_resumes_its_goal() {
         let mut m = Memory::default();
         let goal = g(0.0, 0.4, 50.0, 0.0);
-        m.remember("block", &goal, entry(goal, |_| [1e-3, 0.0, 0.1, 0.0]), &SameGoal::default());
+        m.remember(
+            "block",
+            &goal,
+            entry(goal, |_| [1e-3, 0.0, 0.1, 0.0]),
+            &SameGoal::default(),
+        );
         let back = Memory::from_json(&m.to_json()).unwrap();
         assert_eq!(back, m);
         // Within the tolerance it is the same goal.
@@ -339,9 +346,15 @@ mod tests {
             format: 7,
             entries: vec![],
         };
-        assert!(matches!(Memory::from_json(&m.to_json()), Err(MemoryError::Format { found: 7 })));
-        let text = Memory::default().to_json().replace("[]", r#"[{"kind":"block","goal":[0,0.4,1,0],
-            "virtual_goal":[0,0.4,1e999,0],"slope":[1,1,1,1],"throws":1,"converged":true}]"#);
+        assert!(matches!(
+            Memory::from_json(&m.to_json()),
+            Err(MemoryError::Format { found: 7 })
+        ));
+        let text = Memory::default().to_json().replace(
+            "[]",
+            r#"[{"kind":"block","goal":[0,0.4,1,0],
+            "virtual_goal":[0,0.4,1e999,0],"slope":[1,1,1,1],"throws":1,"converged":true}]"#,
+        );
         let e = Memory::from_json(&text).unwrap_err();
         assert!(e.to_string().contains("out of range"), "{e}");
     }
@@ -351,7 +364,12 @@ mod tests {
         // A correction that varies smoothly with the release state, learned at five goals.
         let offset = |q: &Goal| {
             let u = release_of(q);
-            [0.5e-3, -0.3e-3, (6.0 + 4.0 * u[0] - 2.0 * (u[1] - 11.5)).to_radians(), 0.004]
+            [
+                0.5e-3,
+                -0.3e-3,
+                (6.0 + 4.0 * u[0] - 2.0 * (u[1] - 11.5)).to_radians(),
+                0.004,
+            ]
         };
         let mut m = Memory::default();
         for q in [

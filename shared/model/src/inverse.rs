@@ -8,11 +8,11 @@
 //! names the orientations the landing point can be reached with, or, if it cannot be reached
 //! at all, the limit that stops the nearest release state.
 
-use crate::parallel;
 use crate::cell::Cell;
 use crate::curve::{self, Branch, CurvePoint, LandingPoint};
 use crate::flight::{FlightModel, FlightParams, Goal};
 use crate::limits::{violation, ReachError};
+use crate::parallel;
 use crate::reach;
 use crate::search::SearchOptions;
 use std::f64::consts::TAU;
@@ -71,10 +71,11 @@ pub fn release_states(
     let tracer_box = model.tracer();
     let tracer = tracer_box.as_deref().unwrap_or(model);
     let branches = curve::trace(tracer, cell, &at, cell.arm.theta_dot_max, opts);
-    let mut admissible: Vec<ReleaseSolution> = crossings(model, tracer_box.is_some(), cell, &at, goal.phi, &branches, opts)
-        .into_iter()
-        .filter(|s| violation(cell, &s.u).is_none())
-        .collect();
+    let mut admissible: Vec<ReleaseSolution> =
+        crossings(model, tracer_box.is_some(), cell, &at, goal.phi, &branches, opts)
+            .into_iter()
+            .filter(|s| violation(cell, &s.u).is_none())
+            .collect();
     if !admissible.is_empty() {
         admissible.sort_by(|a, b| {
             b.rising()
@@ -191,7 +192,10 @@ fn refine(
     let tol = (REFINE_FRACTION * accept).max(opts.tolerance);
     let slope = (q.phi - p.phi) / (q.u.theta_dot - p.u.theta_dot);
     let width = (q.u.theta_dot - p.u.theta_dot).abs();
-    let (lo, hi) = (p.u.theta_dot.min(q.u.theta_dot) - width, p.u.theta_dot.max(q.u.theta_dot) + width);
+    let (lo, hi) = (
+        p.u.theta_dot.min(q.u.theta_dot) - width,
+        p.u.theta_dot.max(q.u.theta_dot) + width,
+    );
     // The point at θ̇_t = w, from a guess interpolated (or extrapolated) between `a` and `b`.
     let at_speed = |a: &CurvePoint, b: &CurvePoint, w: f64| {
         if !(w.is_finite() && (lo..=hi).contains(&w)) {
@@ -206,9 +210,8 @@ fn refine(
         };
         curve::point_near(model, cell, at, w, &guess, opts)
     };
-    let secant = |a: &CurvePoint, fa: f64, b: &CurvePoint, fb: f64| {
-        (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa)
-    };
+    let secant =
+        |a: &CurvePoint, fa: f64, b: &CurvePoint, fb: f64| (a.u.theta_dot * fb - b.u.theta_dot * fa) / (fb - fa);
     let (mut a, mut b) = (p, q);
     let (mut fa, mut fb) = (p.phi - target, q.phi - target);
     if traced {
@@ -426,7 +429,10 @@ mod tests {
         );
         let mean = steps.iter().map(|d| d.abs()).sum::<f64>() / steps.len() as f64;
         let worst = steps.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
-        assert!(worst < 0.5 * mean, "second difference {worst:.2e} against steps of {mean:.2e}: {speeds:?}");
+        assert!(
+            worst < 0.5 * mean,
+            "second difference {worst:.2e} against steps of {mean:.2e}: {speeds:?}"
+        );
     }
 
     proptest! {

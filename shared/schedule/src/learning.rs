@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use throwcell_learn::{
-    Learned, LearnSettings, Learner, Measurement, Outcome, PhiBand, Reach, Source, Start, Transfer, Unbounded,
+    LearnSettings, Learned, Learner, Measurement, Outcome, PhiBand, Reach, Source, Start, Transfer, Unbounded,
 };
 use throwcell_model::{Goal, PhiInterval};
 
@@ -47,7 +47,9 @@ pub enum Planned {
 pub enum Progress {
     Learning,
     /// Trial `trial` (1-based) met the threshold on the measured error.
-    Converged { trial: u32 },
+    Converged {
+        trial: u32,
+    },
     /// Every trial was thrown without meeting the threshold.
     Exhausted,
     /// The error grew throw after throw: the loop stopped (see [`Outcome::Diverged`]).
@@ -60,7 +62,11 @@ pub enum Progress {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Trial {
     /// `probe`: the plan asked for is the goal's own, for the transfer's coordinates.
-    Planning { requested: Goal, plans: u32, probe: bool },
+    Planning {
+        requested: Goal,
+        plans: u32,
+        probe: bool,
+    },
     Thrown,
     Done,
 }
@@ -88,7 +94,14 @@ pub struct LearnRun {
 impl LearnRun {
     /// At most `trials` throws of part kind `kind` at `goal`, starting from `start` (see
     /// [`throwcell_learn::Memory::start`]); `earlier_throws` were learned from in earlier runs.
-    pub fn new(kind: &str, goal: Goal, settings: LearnSettings, trials: u32, start: &Start, earlier_throws: u32) -> Self {
+    pub fn new(
+        kind: &str,
+        goal: Goal,
+        settings: LearnSettings,
+        trials: u32,
+        start: &Start,
+        earlier_throws: u32,
+    ) -> Self {
         LearnRun {
             kind: kind.into(),
             settings,
@@ -147,12 +160,17 @@ impl LearnRun {
             return Some((*trial, *requested));
         }
         let busy = self.parts.values().any(|(_, t)| *t != Trial::Done);
-        if self.progress != Progress::Learning || busy || self.started >= self.trials || self.parts.contains_key(&part) {
+        if self.progress != Progress::Learning || busy || self.started >= self.trials || self.parts.contains_key(&part)
+        {
             return None;
         }
         self.started += 1;
         let probe = self.transfer.is_some();
-        let requested = if probe { self.learner.goal() } else { self.learner.virtual_goal() };
+        let requested = if probe {
+            self.learner.goal()
+        } else {
+            self.learner.virtual_goal()
+        };
         self.parts.insert(
             part,
             (
@@ -176,7 +194,15 @@ impl LearnRun {
     /// The part's plan was made, with release state `release` = [θ, θ̇_t, r, t_f]; `None` for
     /// a part that is not planning.
     pub fn planned(&mut self, part: u64, release: [f64; 4]) -> Option<Planned> {
-        let (trial, Trial::Planning { requested, plans, probe }) = self.parts.get(&part).copied()? else {
+        let (
+            trial,
+            Trial::Planning {
+                requested,
+                plans,
+                probe,
+            },
+        ) = self.parts.get(&part).copied()?
+        else {
             return None;
         };
         let goal = self.learner.goal();

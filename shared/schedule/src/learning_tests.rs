@@ -78,7 +78,10 @@ fn a_goal_out_of_reach_ends_the_run_at_once_with_the_band() {
     let mut r = run(10);
     r.assign(1).unwrap();
     let band = vec![PhiInterval { min: 0.1, max: 0.5 }];
-    assert_eq!(r.refused(1, Refused::Orientation(band.clone())), Some(Replan::OutOfReach(band.clone())));
+    assert_eq!(
+        r.refused(1, Refused::Orientation(band.clone())),
+        Some(Replan::OutOfReach(band.clone()))
+    );
     assert_eq!(r.progress(), &Progress::OutOfReach(band));
     assert!(r.done());
     assert!(r.assign(2).is_none());
@@ -97,7 +100,11 @@ fn a_virtual_goal_outside_the_band_is_pulled_back_into_it() {
     let Some(Replan::Again(next)) = r.refused(2, Refused::Orientation(band)) else {
         panic!("replanned")
     };
-    assert!(next.phi < top && next.phi > top - 0.01, "{} inside the band's top", next.phi);
+    assert!(
+        next.phi < top && next.phi > top - 0.01,
+        "{} inside the band's top",
+        next.phi
+    );
     assert_eq!(r.assign(2), Some((2, next)), "the part keeps its trial and new goal");
 }
 
@@ -133,7 +140,10 @@ fn a_new_goal_is_planned_for_itself_first_then_aimed_with_the_transferred_correc
     learned.planned(1, RELEASE);
     learned.measured(1, Some(&throw(&zhat)));
     let mut memory = Memory::default();
-    let near = Goal { phi: GOAL.phi + 0.01, ..GOAL };
+    let near = Goal {
+        phi: GOAL.phi + 0.01,
+        ..GOAL
+    };
     let mut entry = learned.learned();
     entry.converged = true;
     entry.goal = [near.x, near.y, near.phi, near.y_dot];
@@ -152,5 +162,9 @@ fn a_new_goal_is_planned_for_itself_first_then_aimed_with_the_transferred_correc
     assert_eq!(r.source(), Source::Transferred { goals: 1 });
     assert!(!r.preview(1), "the transferred plan is thrown");
     assert_eq!(r.planned(1, [0.3, 11.0, 0.25, 0.26]), Some(Planned::Throw));
-    assert_eq!(r.learned().release, Some(RELEASE), "the goal's own release state is kept");
+    assert_eq!(
+        r.learned().release,
+        Some(RELEASE),
+        "the goal's own release state is kept"
+    );
 }

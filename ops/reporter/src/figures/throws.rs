@@ -25,7 +25,11 @@ impl Figure for ErrorsFigure {
         type Pick = fn(&ZError) -> f64;
         let panels: [(&str, Pick, Option<f64>); 3] = [
             ("position error [mm]", |z| z.pos_mm, self.threshold.map(|t| t.pos_mm)),
-            ("orientation error [°]", |z| z.phi_deg, self.threshold.map(|t| t.phi_deg)),
+            (
+                "orientation error [°]",
+                |z| z.phi_deg,
+                self.threshold.map(|t| t.phi_deg),
+            ),
             ("ẏ error [m/s]", |z| z.vy_mps, self.threshold.map(|t| t.y_dot)),
         ];
         let n = self.rows.len().max(1) as f64;
@@ -54,7 +58,12 @@ impl Figure for ErrorsFigure {
                 .map_err(e)?;
             if let Some(b) = bound {
                 chart
-                    .draw_series(DashedLineSeries::new([(0.5, b), (n + 0.5, b)], 6, 4, BLACK.stroke_width(1)))
+                    .draw_series(DashedLineSeries::new(
+                        [(0.5, b), (n + 0.5, b)],
+                        6,
+                        4,
+                        BLACK.stroke_width(1),
+                    ))
                     .map_err(e)?;
             }
             for (pts, color) in [(meas, RED), (truth, BLUE)] {

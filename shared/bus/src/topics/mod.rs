@@ -23,7 +23,8 @@ pub use conveyor::ConveyorPart;
 pub use landing::CellLanding;
 pub use outcome::{ThrowOutcome, ThrowStatus};
 pub use plan::{
-    PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_REACH_INTERVALS, MAX_SEGMENTS,
+    PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_REACH_INTERVALS,
+    MAX_SEGMENTS,
 };
 pub use route::{ConveyorRoute, Route};
 pub use status::{CellStatus, ProcessState, PROCESS_NAME_LEN};

@@ -82,7 +82,10 @@ impl Angle {
     fn turn_to(&mut self, value: f64) {
         let d = value - self.value;
         let d2 = d * d;
-        let (s, c) = (d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)), 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0));
+        let (s, c) = (
+            d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+            1.0 - d2 / 2.0 * (1.0 - d2 / 12.0),
+        );
         (self.sin, self.cos) = (self.sin * c + self.cos * s, self.cos * c - self.sin * s);
         self.value = value;
     }
@@ -348,7 +351,10 @@ impl ContactPhase {
         let p = &self.params;
         let rel = self.relative(body, arm);
         // The part's orientation relative to the arm, α = φ − θ.
-        let (sa, ca) = (phi.sin * arm.cos - phi.cos * arm.sin, phi.cos * arm.cos + phi.sin * arm.sin);
+        let (sa, ca) = (
+            phi.sin * arm.cos - phi.cos * arm.sin,
+            phi.cos * arm.cos + phi.sin * arm.sin,
+        );
         let mut vertices = [[0.0; 2]; MAX_VERTICES];
         let n = self.hull.len();
         for (q, h) in vertices.iter_mut().zip(&self.hull) {
@@ -584,7 +590,10 @@ mod tests {
             a.turn_to(0.3 + 2.5e-4 * k as f64 - 1e-9 * (k * k) as f64);
         }
         let (s, c) = a.value.sin_cos();
-        assert!((a.sin - s).abs() < 1e-12 && (a.cos - c).abs() < 1e-12, "{a:?} vs {s} {c}");
+        assert!(
+            (a.sin - s).abs() < 1e-12 && (a.cos - c).abs() < 1e-12,
+            "{a:?} vs {s} {c}"
+        );
     }
 
     /// The arm level and still.

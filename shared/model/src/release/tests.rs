@@ -160,5 +160,9 @@ fn phi_is_smooth_in_the_release_speed() {
         .zip(&phi)
         .map(|(x, p): (&f64, &f64)| (p - (k[0] + k[1] * x + k[2] * x * x)).abs())
         .fold(0.0, f64::max);
-    assert!(worst < 0.015f64.to_radians(), "φ strays {:.4}° from a smooth curve", worst.to_degrees());
+    assert!(
+        worst < 0.015f64.to_radians(),
+        "φ strays {:.4}° from a smooth curve",
+        worst.to_degrees()
+    );
 }
