@@ -137,11 +137,12 @@ fn main() {
         for (i, goal) in GOALS.iter().chain(&SHARED_GOALS).enumerate() {
             // Every goal starts fresh; the default strategy keeps what it learned at the five
             // spread goals, each in a file of its own, for the transfer below.
-            let own = work.join(format!("learned-{i}.json"));
-            let _ = std::fs::remove_file(&own);
-            let keep = (v.strategy == "secant" && i < GOALS.len()).then_some(own.as_path());
+            let keep = (v.strategy == "secant" && i < GOALS.len()).then(|| work.join(format!("learned-{i}.json")));
+            if let Some(own) = &keep {
+                let _ = std::fs::remove_file(own);
+            }
             let dir = work.join(format!("{}-{}-{i}", v.strategy, v.model));
-            let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep);
+            let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep.as_deref());
             let at = s["converged_at"].as_u64();
             let [m, t, p] = errors(&s, true);
             let verdict = match (at, code) {

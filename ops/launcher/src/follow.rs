@@ -257,6 +257,7 @@ fn drive(
     let mut outcomes_file = std::fs::File::create(run_dir.join("outcomes.jsonl")).map_err(|e| e.to_string())?;
     let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(args));
     let z_d = goal_rad(args);
+    let learn = learning(args);
     let mut trials = 0;
     let mut end = End::Incomplete;
     loop {
@@ -281,7 +282,6 @@ fn drive(
             Err(e) => return Err(e.to_string()),
         }
         // A learn run's parts that were no trial pass unthrown: they have no record.
-        let learn = learning(args);
         for (id, p) in parts
             .iter_mut()
             .filter(|(_, p)| p.complete() && !p.written && !(learn && p.goal.is_none()))
@@ -344,12 +344,7 @@ fn out_of_reach(p: &Part, z_d: &[f64; 4]) -> Option<String> {
     let reason = plan
         .refusal()
         .map_or("unknown", throwcell_bus::topics::PlanRefusal::name);
-    let band: Vec<throwcell_model::PhiInterval> = plan
-        .reach_band()
-        .unwrap_or_default()
-        .iter()
-        .map(|&[min, max]| throwcell_model::PhiInterval { min, max })
-        .collect();
+    let band = throwcell_model::PhiInterval::from_pairs(plan.reach_band().unwrap_or_default());
     Some(match band.is_empty() {
         true => format!("the goal is out of reach ({reason})"),
         false => format!(

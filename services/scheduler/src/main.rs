@@ -247,11 +247,7 @@ fn refusal_name(plan: &PlanTrajectory) -> &'static str {
 
 /// The orientations the plan's landing point can be reached with, when the planner sent them.
 fn band(plan: &PlanTrajectory) -> Vec<PhiInterval> {
-    plan.reach_band()
-        .unwrap_or_default()
-        .iter()
-        .map(|&[min, max]| PhiInterval { min, max })
-        .collect()
+    PhiInterval::from_pairs(plan.reach_band().unwrap_or_default())
 }
 
 /// [`band`] in words, `None` when there is none.

@@ -11,6 +11,11 @@ pub struct PhiInterval {
 }
 
 impl PhiInterval {
+    /// The intervals of (min, max) pairs, as a plan's reachable band carries them.
+    pub fn from_pairs(pairs: &[[f64; 2]]) -> Vec<PhiInterval> {
+        pairs.iter().map(|&[min, max]| PhiInterval { min, max }).collect()
+    }
+
     /// Does it contain `phi` (modulo 2π)?
     pub fn contains(&self, phi: f64) -> bool {
         let k = ((self.min - phi) / TAU).ceil();
