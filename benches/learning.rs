@@ -5,10 +5,13 @@
 //! at most 10 trials, seed 1) with
 //! - the paper's update (27), K = I, and the ideal flight model (eq 11);
 //! - the paper's update with the release model;
-//! - the default strategy (secant) with the release model, keeping a learning state;
+//! - the default strategy (secant) with the release model, every goal fresh;
+//! - the default strategy with the release model and one learning state kept across the five
+//!   goals in the order listed (`--state`), as the cell learns: each goal after the first
+//!   starts from what was learned at the ones before it (the transfer);
 //!
-//! then, with that state, the first throw at three goals at least 5 cm from every learned one
-//! (the transfer), beside the first throw there without a state. Convergence is judged with the
+//! then, with the state of all five, the first throw at three goals at least 5 cm from every
+//! learned one, beside the first throw there without a state. Convergence is judged with the
 //! simulator's truth (`converged_at`: measured and true errors both under the threshold). It
 //! prints a table and writes `target/bench/learning.json`.
 
@@ -45,23 +48,34 @@ struct Variant {
     name: &'static str,
     strategy: &'static str,
     model: &'static str,
+    /// One learning state kept across the five goals, in order.
+    memory: bool,
 }
 
-const VARIANTS: [Variant; 3] = [
+const VARIANTS: [Variant; 4] = [
     Variant {
         name: "paper, ideal model",
         strategy: "paper",
         model: "ideal",
+        memory: false,
     },
     Variant {
         name: "paper, release model",
         strategy: "paper",
         model: "release",
+        memory: false,
     },
     Variant {
         name: "secant, release model",
         strategy: "secant",
         model: "release",
+        memory: false,
+    },
+    Variant {
+        name: "secant + memory",
+        strategy: "secant",
+        model: "release",
+        memory: true,
     },
 ];
 
@@ -134,15 +148,15 @@ fn main() {
     let mut rows = Vec::new();
     for v in &VARIANTS {
         let mut converged = Vec::new();
-        for (i, goal) in GOALS.iter().chain(&SHARED_GOALS).enumerate() {
-            // Every goal starts fresh; the default strategy keeps what it learned at the five
-            // spread goals, each in a file of its own, for the transfer below.
-            let keep = (v.strategy == "secant" && i < GOALS.len()).then(|| work.join(format!("learned-{i}.json")));
-            if let Some(own) = &keep {
-                let _ = std::fs::remove_file(own);
-            }
-            let dir = work.join(format!("{}-{}-{i}", v.strategy, v.model));
-            let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep.as_deref());
+        let goals: Vec<&[f64; 4]> = match v.memory {
+            true => GOALS.iter().collect(),
+            false => GOALS.iter().chain(&SHARED_GOALS).collect(),
+        };
+        for (i, goal) in goals.into_iter().enumerate() {
+            let keep = v.memory.then_some(state.as_path());
+            let memory = if v.memory { "-memory" } else { "" };
+            let dir = work.join(format!("{}-{}{memory}-{i}", v.strategy, v.model));
+            let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep);
             let at = s["converged_at"].as_u64();
             let [m, t, p] = errors(&s, true);
             let verdict = match (at, code) {
@@ -171,8 +185,8 @@ fn main() {
                 })
                 .collect();
             rows.push(json!({
-                "strategy": v.strategy, "model": v.model, "goal": goal,
-                "converged_at": at, "out_of_reach": code == Some(3), "final": {"measured_phi_deg": m, "true_phi_deg": t, "true_pos_mm": p},
+                "strategy": v.strategy, "model": v.model, "memory": v.memory, "goal": goal,
+                "start": s["start"], "converged_at": at, "out_of_reach": code == Some(3), "final": {"measured_phi_deg": m, "true_phi_deg": t, "true_pos_mm": p},
                 "trials": trials,
             }));
         }
@@ -185,15 +199,6 @@ fn main() {
             throws as f64 / n.max(1) as f64
         );
     }
-
-    // The five goals' states in one.
-    let entries: Vec<Value> = (0..GOALS.len())
-        .filter_map(|i| std::fs::read_to_string(work.join(format!("learned-{i}.json"))).ok())
-        .filter_map(|text| serde_json::from_str::<Value>(&text).ok())
-        .flat_map(|m| m["entries"].as_array().cloned().unwrap_or_default())
-        .collect();
-    let merged = json!({"format": 1, "entries": entries});
-    std::fs::write(&state, serde_json::to_string_pretty(&merged).unwrap_or_default()).expect("state written");
 
     println!("transfer: the first throw at a new goal, from the learned state and without it");
     println!(

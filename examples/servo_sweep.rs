@@ -7,8 +7,9 @@
 //! about θ_0 (θ̇_t times s, t_t unchanged), `time` stretches it (θ̇_t / s, t_t times s, so t_t
 //! moves across the ticks). One line per throw: s, planned θ̇_t, t_t, then the release time,
 //! the last pushes of plate and stopper (s after the start), the spin 2 ms after release and
-//! the true x, y, φ (°) at the goal time. Environment: NONEST=1 removes the pallet nest,
-//! STEPS / RSTEPS set the physics steps per tick (leaving the arm: RSTEPS), KP the servo's k_p.
+//! the true x, y, φ (°) at the goal time; on stderr, the wall time of the slowest tick. Environment: NONEST=1 removes the pallet nest,
+//! STEPS / RSTEPS set the physics steps per tick (leaving the arm: RSTEPS), EDGE the band about
+//! a stopper's edge where the finest steps are taken (m, 0 for none), ESTEPS their count per tick, KP the servo's k_p.
 
 use std::io::BufRead;
 use throwcell_config::CellConfig;
@@ -34,6 +35,12 @@ fn main() {
     }
     if let Ok(r) = std::env::var("RSTEPS") {
         params.solver.release_steps_per_tick = r.parse().unwrap();
+    }
+    if let Ok(n) = std::env::var("ESTEPS") {
+        params.solver.edge_steps_per_tick = n.parse().unwrap();
+    }
+    if let Ok(b) = std::env::var("EDGE") {
+        params.solver.edge_band = b.parse().unwrap();
     }
     if steps > 0 {
         params.solver.steps_per_tick = steps;
@@ -99,6 +106,7 @@ fn throw(
     seq.offer(plan);
     let mut events = Vec::new();
     let (mut goal, mut start) = (None, 0.0);
+    let mut slowest = std::time::Duration::ZERO;
     for _ in 0..6000 {
         let now = ns(plant.time()) as f64 * 1e-9;
         let r = plant.arm();
@@ -113,11 +121,14 @@ fn throw(
                 _ => {}
             }
         }
+        let wall = std::time::Instant::now();
         plant.step(c.tau);
+        slowest = slowest.max(wall.elapsed());
         if goal.is_some_and(|g| plant.time() > g + 0.01) || plant.landing().is_some() {
             break;
         }
     }
+    eprintln!("slowest tick {} µs", slowest.as_micros());
     let g = goal.unwrap();
     let rel = plant.released_at().unwrap_or(f64::NAN);
     let sep = plant.separation();

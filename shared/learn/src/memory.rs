@@ -138,14 +138,16 @@ impl Source {
     }
 }
 
-/// The scale of each release-state component in the transfer's distance: θ 0.2 rad, θ̇_t
-/// 0.5 rad/s, r 0.02 m, t_f 0.05 s.
-const SCALE: [f64; 4] = [0.2, 0.5, 0.02, 0.05];
+/// The release-state components the transfer fits over, with their scales in its distance:
+/// θ̇_t 0.5 rad/s, r 0.02 m, t_f 0.05 s. The orientation error grows with the spin the
+/// stopper's push leaves (θ̇_t, r) times the flight time; the release angle θ is left out,
+/// which predicted each of five learned goals from the other four better (leave one out,
+/// 0.02° rms in φ against 0.10° with θ at 0.2 rad).
+const FEATURES: [(usize, f64); 3] = [(1, 0.5), (2, 0.02), (3, 0.05)];
 /// The transfer's kernel width in scaled units, and its ridge on the correction's slopes
-/// relative to the total weight: the pair that predicted each of five learned goals best from
-/// the other four (leave one out, 0.17° rms in φ).
+/// relative to the total weight (leave one out: a ridge of 0.05 gave 0.23° rms, 1e-2 0.06°).
 const BANDWIDTH: f64 = 2.0;
-const RIDGE: f64 = 0.05;
+const RIDGE: f64 = 1e-3;
 
 impl Memory {
     /// Reads a state file's text (JSON has no NaN or infinity, so every value read is finite).
@@ -208,7 +210,7 @@ impl Memory {
 /// The corrections ẑ − z_d learned at some goals, to start a goal never thrown to. What the
 /// plant does differently from the model follows the throw (how fast, how far out, how long
 /// the flight), so the corrections are fitted over the release state u the planner chose for
-/// each goal: a locally weighted affine fit in u (Gaussian weights, a ridge on the slopes so
+/// each goal: a locally weighted affine fit in u's θ̇_t, r and t_f (Gaussian weights, a ridge on the slopes so
 /// that a few goals give their weighted mean), and the weighted mean of their slopes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Transfer {
@@ -224,14 +226,14 @@ impl Transfer {
     /// Where the learning of `goal` starts, given the release state `release` the planner
     /// chose for the goal itself.
     pub fn start(&self, goal: &Goal, release: &[f64; 4]) -> Start {
-        let mut a = SMatrix::<f64, 5, 5>::zeros();
-        let mut b = SMatrix::<f64, 5, 4>::zeros();
+        let mut a = SMatrix::<f64, 4, 4>::zeros();
+        let mut b = SMatrix::<f64, 4, 4>::zeros();
         let (mut total, mut slope) = (0.0, [0.0; 4]);
         for e in &self.learned {
             let Some(u) = e.release else { continue };
-            let du: [f64; 4] = std::array::from_fn(|i| (u[i] - release[i]) / SCALE[i]);
+            let du = FEATURES.map(|(i, scale)| (u[i] - release[i]) / scale);
             let w = (-du.iter().map(|d| d * d).sum::<f64>() / (2.0 * BANDWIDTH * BANDWIDTH)).exp();
-            let row = SVector::<f64, 5>::from([1.0, du[0], du[1], du[2], du[3]]);
+            let row = SVector::<f64, 4>::from([1.0, du[0], du[1], du[2]]);
             let offset: [f64; 4] = std::array::from_fn(|i| wrap_if_phi(i, e.virtual_goal[i] - e.goal[i]));
             a += w * row * row.transpose();
             for (k, o) in offset.iter().enumerate() {
@@ -250,7 +252,7 @@ impl Transfer {
         if !(total > 1e-12) {
             return fresh;
         }
-        for i in 1..5 {
+        for i in 1..4 {
             a[(i, i)] += RIDGE * total;
         }
         let Some(coef) = a.lu().solve(&b) else { return fresh };

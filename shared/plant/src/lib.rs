@@ -47,23 +47,24 @@
 //!
 //! ## Time stepping
 //! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
-//! solver substep each, and of 256 steps of 3.9 µs while the part leaves the arm (from the
-//! first tick after the plate stopped pushing on it until it is released, about 12 ticks).
-//! The stopper contact ends abruptly when the part's lower outer corner clears the sharp
-//! stopper edge, and the
-//! last contact step's impulse is of the order of the contact force times the step, so the
-//! outcome jumps each time the end of the contact moves by a step: at 62.5 µs throughout, the
-//! orientation 0.26 s after release jumps by 0.4° about every 0.05 rad/s of release speed;
-//! with the finer steps neighbours 0.002 rad/s apart differ by 0.04° at most. Finer steps than
-//! 3.9 µs make it worse, not better: rapier computes in f32, and at 1 µs a step's motion is
-//! near the resolution of the positions. The stale-contact issue of parry's box–box manifolds
-//! is avoided by recomputing every manifold each step, and contact recycling is off.
+//! solver substep each. While the part leaves the arm (from the first tick after the plate
+//! stopped pushing on it until it is released, about 12 ticks) the steps are 3.9 µs (256 a
+//! tick), and 0.49 µs (2048 a tick) while a corner of the part is within 5 µm of a stopper's
+//! top corner. The stopper contact ends abruptly when the part's lower outer corner clears
+//! the sharp stopper edge, and the last contact step's impulse is of the order of the contact
+//! force times the step, so the outcome jumps each time the end of the contact moves by a
+//! step: at 62.5 µs throughout, the orientation 0.26 s after release jumps by 0.4° about
+//! every 0.05 rad/s of release speed. Refining the steps where the contact ends, and only
+//! there, keeps the cost of a throw low. Rapier computes in f64 (`rapier2d-f64`): in f32 a
+//! step of 1 µs moves the part by little more than the resolution of its position. The
+//! stale-contact issue of parry's box–box manifolds is avoided by recomputing every manifold
+//! each step, and contact recycling is off.
 //!
 //! ## Units and frames
 //! SI throughout (m, kg, s, rad, N, N·m). The cell frame has x to the right and y up, the
 //! joint at the origin, gravity along −y. θ is the arm's angle counter-clockwise from the x
 //! axis (θ = 0 level), φ the angle of the part's long axis, both unwrapped (continuous over
-//! turns). Rapier computes in f32; the plant reports f64.
+//! turns).
 
 mod camera;
 mod dispatcher;

@@ -153,7 +153,8 @@ impl Plant {
 
     /// Advances one control tick holding the torque command `tau_command`, N·m, in
     /// [`SolverParams::steps_per_tick`](crate::SolverParams) physics steps, or in the finer
-    /// `release_steps_per_tick` while the part leaves the arm. A NaN or infinite command is
+    /// `release_steps_per_tick` while the part leaves the arm, refined to
+    /// `edge_steps_per_tick` while a corner of the part passes a stopper's edge. A NaN or infinite command is
     /// treated as 0 and flagged in the reading; the command saturates at the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
         let out = self.motor.apply(tau_command);
@@ -164,20 +165,30 @@ impl Plant {
             .events
             .as_ref()
             .is_some_and(|e| e.leaving_arm(start, solver.physics_dt()));
-        let (steps, dt) = match leaving {
-            true => (solver.release_steps_per_tick.max(1), solver.release_physics_dt()),
-            false => (solver.steps_per_tick.max(1), solver.physics_dt()),
+        // The tick in units of the finest step; a step is `coarse` units, or one near a
+        // stopper's edge while the part leaves the arm.
+        let (units, coarse, band) = match leaving {
+            true => {
+                let fine = solver.edge_steps_per_tick.max(1);
+                (fine, fine / solver.release_steps_per_tick.max(1), solver.edge_band)
+            }
+            false => (solver.steps_per_tick.max(1), 1, f64::NEG_INFINITY),
         };
-        self.scene.world.integration_parameters.dt = dt as f32;
+        let unit_dt = solver.tick / f64::from(units);
         let friction = self.params.arm.viscous_friction;
-        for k in 1..=steps {
+        let mut done = 0;
+        while done < units {
+            let near_edge = band > 0.0 && self.scene.stopper_edge_gap().is_some_and(|gap| gap < band);
+            let n = if near_edge { 1 } else { coarse.max(1).min(units - done) };
+            self.scene.world.integration_parameters.dt = f64::from(n) * unit_dt;
             let arm = &mut self.scene.world.bodies[self.scene.arm];
-            let torque = out.torque - friction * f64::from(arm.angvel());
+            let torque = out.torque - friction * arm.angvel();
             arm.reset_torques(false);
-            arm.add_torque(torque as f32, true);
+            arm.add_torque(torque, true);
             self.scene.world.step();
+            done += n;
             if let Some(events) = self.events.as_mut() {
-                events.physics_step(&self.scene.part_contacts(), start + f64::from(k) * dt);
+                events.physics_step(&self.scene.part_contacts(), start + f64::from(done) * unit_dt);
             }
         }
         self.ticks += 1;

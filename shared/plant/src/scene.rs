@@ -60,14 +60,14 @@ pub(crate) struct Scene {
 fn surface(builder: ColliderBuilder, friction: f64) -> ColliderBuilder {
     builder
         .density(0.0)
-        .friction(friction as f32)
+        .friction(friction)
         .friction_combine_rule(CoefficientCombineRule::Max)
         .restitution(0.0)
         .restitution_combine_rule(CoefficientCombineRule::Max)
 }
 
 fn v(x: f64, y: f64) -> Vector {
-    Vector::new(x as f32, y as f32)
+    Vector::new(x, y)
 }
 
 impl Scene {
@@ -83,16 +83,15 @@ impl Scene {
         let mut roles = Vec::new();
 
         let a = &params.arm;
-        let mass = MassProperties::new(Vector::ZERO, a.plate_mass() as f32, a.inertia() as f32);
+        let mass = MassProperties::new(Vector::ZERO, a.plate_mass(), a.inertia());
         let arm_body = RigidBodyBuilder::dynamic()
-            .rotation(theta0 as f32)
+            .rotation(theta0)
             .lock_translations()
             .additional_mass_properties(mass)
             .can_sleep(false)
             .allow_fast_rotation(true);
         let arm = world.insert_body(arm_body);
-        let plate = ColliderBuilder::cuboid((0.5 * a.length) as f32, (0.5 * a.thickness) as f32)
-            .translation(v(0.0, -0.5 * a.thickness));
+        let plate = ColliderBuilder::cuboid(0.5 * a.length, 0.5 * a.thickness).translation(v(0.0, -0.5 * a.thickness));
         let h = world.insert_collider(surface(plate, a.plate_friction), Some(arm));
         roles.push((h, Role::Plate));
 
@@ -103,8 +102,8 @@ impl Scene {
             let outer = radius + 0.5 * p.length + s.outer_clearance + 0.5 * s.width;
             let inner = radius - 0.5 * p.length - s.inner_clearance - 0.5 * s.width;
             for centre in [outer, inner] {
-                let stopper = ColliderBuilder::cuboid((0.5 * s.width) as f32, (0.5 * s.height) as f32)
-                    .translation(v(centre, 0.5 * s.height));
+                let stopper =
+                    ColliderBuilder::cuboid(0.5 * s.width, 0.5 * s.height).translation(v(centre, 0.5 * s.height));
                 let h = world.insert_collider(surface(stopper, s.friction), Some(arm));
                 roles.push((h, Role::Stopper));
             }
@@ -112,15 +111,15 @@ impl Scene {
             let (u, w) = (radius, 0.5 * p.height);
             let body = RigidBodyBuilder::dynamic()
                 .translation(v(cs * u - sn * w, sn * u + cs * w))
-                .rotation(theta0 as f32)
+                .rotation(theta0)
                 .can_sleep(false)
                 .allow_fast_rotation(true);
             let body = world.insert_body(body);
-            let block = ColliderBuilder::cuboid((0.5 * p.length) as f32, (0.5 * p.height) as f32)
-                .mass(p.mass as f32)
+            let block = ColliderBuilder::cuboid(0.5 * p.length, 0.5 * p.height)
+                .mass(p.mass)
                 .friction(0.0)
                 .friction_combine_rule(CoefficientCombineRule::Max)
-                .restitution(p.restitution as f32)
+                .restitution(p.restitution)
                 .restitution_combine_rule(CoefficientCombineRule::Max);
             let collider = world.insert_collider(block, Some(body));
             part = Some((body, collider));
@@ -147,8 +146,7 @@ impl Scene {
         let mut handles = Vec::new();
         for b in nest.boxes() {
             let [x, y] = nest.to_cell(b.centre[0], b.centre[1]);
-            let shape = ColliderBuilder::cuboid(b.half[0] as f32, b.half[1] as f32)
-                .position(Pose::new(v(x, y), nest.angle as f32));
+            let shape = ColliderBuilder::cuboid(b.half[0], b.half[1]).position(Pose::new(v(x, y), nest.angle));
             handles.push(world.insert_collider(surface(shape, nest.friction), None));
         }
         handles
@@ -159,6 +157,29 @@ impl Scene {
         if let Some((body, _)) = self.part.take() {
             self.world.remove_body(body);
         }
+    }
+
+    /// The least distance between a corner of the part and a top corner of a stopper, m, or
+    /// `None` without a part: small only while a corner of the part passes a stopper's edge.
+    pub(crate) fn stopper_edge_gap(&self) -> Option<f64> {
+        let (_, part) = self.part?;
+        let corners = |h: ColliderHandle, top_only: bool| {
+            let c = &self.world.colliders[h];
+            let e = c.shape().as_cuboid().map(|b| b.half_extents).unwrap_or(Vector::ZERO);
+            let pose = *c.position();
+            let signs: &[(f64, f64)] = match top_only {
+                true => &[(-1.0, 1.0), (1.0, 1.0)],
+                false => &[(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)],
+            };
+            signs
+                .iter()
+                .map(move |&(a, b)| pose.transform_point(v(a * e.x, b * e.y)))
+        };
+        let stoppers = self.roles.iter().filter(|(_, r)| *r == Role::Stopper);
+        stoppers
+            .flat_map(|(h, _)| corners(*h, true))
+            .flat_map(|edge| corners(part, false).map(move |corner| (corner - edge).length()))
+            .reduce(f64::min)
     }
 
     /// The surfaces that pushed on the part in the last physics step.

@@ -20,6 +20,13 @@ pub struct SolverParams {
     /// spin jumps each time that end moves by a step; the jumps shrink in proportion to the
     /// step.
     pub release_steps_per_tick: u32,
+    /// Physics steps per tick while a corner of the part is within `edge_band` of a
+    /// stopper's top corner as it leaves the arm (a multiple of `release_steps_per_tick`, at
+    /// most 16384): the steps are refined where the contact ends, and only there.
+    pub edge_steps_per_tick: u32,
+    /// Distance between a corner of the part and a stopper's top corner under which the
+    /// finest steps are taken, m.
+    pub edge_band: f64,
     /// Solver substeps per physics step (1–64).
     pub substeps: u32,
     /// Natural frequency of the contact constraint's error correction, Hz. Higher is stiffer:
@@ -33,12 +40,15 @@ pub struct SolverParams {
 
 impl Default for SolverParams {
     /// A 1 ms tick of 16 physics steps (62.5 µs), of 256 (3.9 µs) while the part leaves the
-    /// arm, with one substep each, and stiff contacts.
+    /// arm and of 2048 (0.49 µs) while its corner passes within 5 µm of a stopper's edge,
+    /// with one substep each, and stiff contacts.
     fn default() -> Self {
         SolverParams {
             tick: 1.0e-3,
             steps_per_tick: 16,
             release_steps_per_tick: 256,
+            edge_steps_per_tick: 2048,
+            edge_band: 5.0e-6,
             substeps: 1,
             contact_frequency: 1000.0,
             contact_damping_ratio: 1.0,
@@ -61,13 +71,13 @@ impl SolverParams {
     /// rapier's integration parameters for these settings. Contact recycling is off: reusing
     /// contacts across steps lets the part sink into the 2 mm stoppers.
     pub(crate) fn integration_parameters(&self) -> IntegrationParameters {
-        let spring = SpringCoefficients::new(self.contact_frequency as f32, self.contact_damping_ratio as f32);
+        let spring = SpringCoefficients::new(self.contact_frequency, self.contact_damping_ratio);
         IntegrationParameters {
-            dt: self.physics_dt() as f32,
+            dt: self.physics_dt(),
             contact_softness: spring,
             static_contact_softness: spring,
             num_solver_iterations: self.substeps.max(1) as usize,
-            normalized_allowed_linear_error: self.allowed_penetration as f32,
+            normalized_allowed_linear_error: self.allowed_penetration,
             contact_recycling: false,
             ..IntegrationParameters::default()
         }

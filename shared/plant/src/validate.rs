@@ -56,6 +56,20 @@ impl PlantParams {
             1.0,
             1024.0,
         )?;
+        within(
+            "solver.edge_steps_per_tick",
+            f64::from(v.edge_steps_per_tick),
+            f64::from(v.release_steps_per_tick),
+            16384.0,
+        )?;
+        if v.edge_steps_per_tick % v.release_steps_per_tick.max(1) != 0 {
+            return Err(PlantError::param(
+                "solver.edge_steps_per_tick",
+                f64::from(v.edge_steps_per_tick),
+                "must be a multiple of solver.release_steps_per_tick",
+            ));
+        }
+        within("solver.edge_band", v.edge_band, 0.0, 1.0e-3)?;
         within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
         positive("solver.contact_frequency", v.contact_frequency)?;
         non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;

@@ -47,6 +47,12 @@ fn validation_names_the_bad_field() {
     p.solver.release_steps_per_tick = 2048;
     assert_eq!(field_of(&p), "solver.release_steps_per_tick");
     let mut p = PlantParams::default();
+    p.solver.edge_steps_per_tick = 1000;
+    assert_eq!(field_of(&p), "solver.edge_steps_per_tick", "not a multiple of 256");
+    let mut p = PlantParams::default();
+    p.solver.edge_band = -1.0e-6;
+    assert_eq!(field_of(&p), "solver.edge_band");
+    let mut p = PlantParams::default();
     p.stoppers.height = 0.05;
     assert_eq!(field_of(&p), "stoppers.height");
     let mut p = PlantParams::default();
