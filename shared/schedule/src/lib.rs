@@ -6,9 +6,21 @@
 //! [`LearnRun`] is the learn scenario's: each part a trial of the learning loop at one goal.
 //! Pure bookkeeping; the scheduler process wires it to the bus.
 
+mod clearance;
+mod geometry;
+mod layout;
 mod learning;
+mod predictor;
+mod symmetry;
+mod y_dot;
 
+pub use clearance::{clearance, Clearance, ClearanceError, ClearanceOptions, Obstacle, Owner, PoseAt};
+pub use geometry::{check_simple, segments_intersect, PolygonError};
+pub use layout::{Layout, LayoutError, Nest, Pallet, PartKind};
 pub use learning::{LearnRun, Planned, Progress, Refused, Replan};
+pub use predictor::{sample_flight, ModelPredictor};
+pub use symmetry::{equivalent_in_band, SymmetryError};
+pub use y_dot::{choose_y_dot, Preference, Scene, YDotCandidates, YDotChoice, YDotError};
 
 use std::collections::BTreeMap;
 use throwcell_model::Goal;

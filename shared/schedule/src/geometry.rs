@@ -1,0 +1,231 @@
+//! Polygons as the clearance checks see them: simple-polygon checks, the split of a polygon
+//! into convex pieces (ear clipping and Hertel–Mehlhorn, both parry's) and their distances.
+
+use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::query;
+use parry2d_f64::shape::{ConvexPolygon, TriMesh};
+use parry2d_f64::transformation::hertel_mehlhorn;
+
+/// Why a polygon cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PolygonError {
+    #[error("a polygon needs at least 3 vertices, got {0}")]
+    TooFewVertices(usize),
+    #[error("vertex {0} is not a finite number")]
+    NonFinite(usize),
+    #[error("edges {0} and {1} cross: the polygon is not simple")]
+    SelfIntersecting(usize, usize),
+    #[error("the polygon encloses no area")]
+    ZeroArea,
+    #[error("the polygon could not be split into convex pieces")]
+    Decomposition,
+}
+
+/// Twice the signed area (positive: counter-clockwise).
+fn signed_area2(p: &[[f64; 2]]) -> f64 {
+    (0..p.len())
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum()
+}
+
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
+    p[0] >= a[0].min(b[0]) && p[0] <= a[0].max(b[0]) && p[1] >= a[1].min(b[1]) && p[1] <= a[1].max(b[1])
+}
+
+/// Do the closed segments ab and cd share a point?
+pub fn segments_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+        return true;
+    }
+    (d1 == 0.0 && on_segment(c, d, a))
+        || (d2 == 0.0 && on_segment(c, d, b))
+        || (d3 == 0.0 && on_segment(a, b, c))
+        || (d4 == 0.0 && on_segment(a, b, d))
+}
+
+/// Checks that `p` is a simple polygon of finite vertices enclosing an area: no two edges meet
+/// except neighbours at their shared vertex.
+pub fn check_simple(p: &[[f64; 2]]) -> Result<(), PolygonError> {
+    let n = p.len();
+    if n < 3 {
+        return Err(PolygonError::TooFewVertices(n));
+    }
+    if let Some(i) = p.iter().position(|v| !(v[0].is_finite() && v[1].is_finite())) {
+        return Err(PolygonError::NonFinite(i));
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let neighbours = j == i + 1 || (i == 0 && j == n - 1);
+            let (a, b, c, d) = (p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]);
+            if neighbours {
+                // Adjacent edges share one vertex; they may not fold back onto each other.
+                let (shared, x, y) = if j == i + 1 { (b, a, d) } else { (a, b, c) };
+                if orient(shared, x, y) == 0.0
+                    && (x[0] - shared[0]) * (y[0] - shared[0]) + (x[1] - shared[1]) * (y[1] - shared[1]) > 0.0
+                {
+                    return Err(PolygonError::SelfIntersecting(i, j));
+                }
+            } else if segments_intersect(a, b, c, d) {
+                return Err(PolygonError::SelfIntersecting(i, j));
+            }
+        }
+    }
+    if signed_area2(p).abs() < 1e-18 {
+        return Err(PolygonError::ZeroArea);
+    }
+    Ok(())
+}
+
+/// The polygon counter-clockwise.
+pub fn counter_clockwise(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut v = p.to_vec();
+    if signed_area2(&v) < 0.0 {
+        v.reverse();
+    }
+    v
+}
+
+/// A simple polygon as convex pieces, with a bounding circle for quick rejection.
+#[derive(Debug, Clone)]
+pub struct Pieces {
+    pub pieces: Vec<ConvexPolygon>,
+    /// Centre and radius of a circle holding the polygon, in the polygon's own frame.
+    pub centre: [f64; 2],
+    pub radius: f64,
+}
+
+impl Pieces {
+    /// Splits a simple polygon (checked by [`check_simple`]) into convex pieces.
+    pub fn new(p: &[[f64; 2]]) -> Result<Self, PolygonError> {
+        check_simple(p)?;
+        let ccw = counter_clockwise(p);
+        let pts: Vec<Vector> = ccw.iter().map(|v| Vector::new(v[0], v[1])).collect();
+        let pieces: Vec<ConvexPolygon> = if is_convex(&ccw) {
+            vec![ConvexPolygon::from_convex_polyline(pts).ok_or(PolygonError::Decomposition)?]
+        } else {
+            let mesh = TriMesh::from_polygon(pts).ok_or(PolygonError::Decomposition)?;
+            hertel_mehlhorn(mesh.vertices(), mesh.indices())
+                .into_iter()
+                .map(|piece| ConvexPolygon::from_convex_polyline(piece).ok_or(PolygonError::Decomposition))
+                .collect::<Result<_, _>>()?
+        };
+        let n = ccw.len() as f64;
+        let centre = [
+            ccw.iter().map(|v| v[0]).sum::<f64>() / n,
+            ccw.iter().map(|v| v[1]).sum::<f64>() / n,
+        ];
+        let radius = ccw
+            .iter()
+            .map(|v| (v[0] - centre[0]).hypot(v[1] - centre[1]))
+            .fold(0.0, f64::max);
+        Ok(Pieces { pieces, centre, radius })
+    }
+
+    /// The centre of the bounding circle with the polygon at `pose`.
+    pub fn centre_at(&self, pose: &Pose) -> Vector {
+        pose.transform_point(Vector::new(self.centre[0], self.centre[1]))
+    }
+}
+
+fn is_convex(ccw: &[[f64; 2]]) -> bool {
+    let n = ccw.len();
+    (0..n).all(|i| orient(ccw[i], ccw[(i + 1) % n], ccw[(i + 2) % n]) >= 0.0)
+}
+
+/// The pose (x, y) + R(φ).
+pub fn pose(x: f64, y: f64, phi: f64) -> Pose {
+    Pose::new(Vector::new(x, y), phi)
+}
+
+/// The least distance between two polygons at their poses; 0 when they touch or overlap.
+pub fn distance(a: &Pieces, pa: &Pose, b: &Pieces, pb: &Pose) -> f64 {
+    let mut best = f64::INFINITY;
+    for ca in &a.pieces {
+        for cb in &b.pieces {
+            // Convex polygon pairs are always supported by parry's dispatcher.
+            let d = query::distance(pa, ca, pb, cb).map(|d| d.distance).unwrap_or(0.0);
+            best = best.min(d);
+            if best <= 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    best
+}
+
+/// Do two polygons at their poses share any point?
+pub fn intersect(a: &Pieces, pa: &Pose, b: &Pieces, pb: &Pose) -> bool {
+    a.pieces.iter().any(|ca| {
+        b.pieces.iter().any(|cb| {
+            query::intersection_test(pa, ca, pb, cb)
+                .map(|r| r.intersecting)
+                .unwrap_or(true)
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const T_PART: [[f64; 2]; 8] = [
+        [-0.03, 0.0],
+        [0.03, 0.0],
+        [0.03, 0.01],
+        [0.005, 0.01],
+        [0.005, 0.05],
+        [-0.005, 0.05],
+        [-0.005, 0.01],
+        [-0.03, 0.01],
+    ];
+
+    #[test]
+    fn a_bow_tie_is_not_simple_and_a_t_is() {
+        let bow = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
+        assert_eq!(check_simple(&bow), Err(PolygonError::SelfIntersecting(0, 2)));
+        assert_eq!(check_simple(&T_PART), Ok(()));
+        let spike = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.5, 1.0]];
+        assert!(matches!(check_simple(&spike), Err(PolygonError::SelfIntersecting(..))));
+        assert_eq!(
+            check_simple(&[[0.0, 0.0], [1.0, 0.0]]),
+            Err(PolygonError::TooFewVertices(2))
+        );
+        assert_eq!(
+            check_simple(&[[0.0, 0.0], [f64::INFINITY, 0.0], [0.0, 1.0]]),
+            Err(PolygonError::NonFinite(1))
+        );
+    }
+
+    #[test]
+    fn a_t_splits_into_convex_pieces_that_keep_its_notch_free() {
+        let mut cw = T_PART.to_vec();
+        cw.reverse();
+        let t = Pieces::new(&cw).unwrap();
+        assert!(t.pieces.len() >= 2);
+        let area: f64 = t
+            .pieces
+            .iter()
+            .map(|c| {
+                let p: Vec<[f64; 2]> = c.points().iter().map(|v| [v.x, v.y]).collect();
+                signed_area2(&p) / 2.0
+            })
+            .sum();
+        assert!((area - 1e-3).abs() < 1e-12, "area {area}");
+        // A 2 mm square in the notch beside the stem, 1 mm from the stem and 1 mm above the bar.
+        let dot = Pieces::new(&[[0.0, 0.0], [0.002, 0.0], [0.002, 0.002], [0.0, 0.002]]).unwrap();
+        let (pt, pd) = (pose(0.0, 0.0, 0.0), pose(0.006, 0.011, 0.0));
+        assert!((distance(&t, &pt, &dot, &pd) - 0.001).abs() < 1e-9);
+        assert!(!intersect(&t, &pt, &dot, &pd));
+        assert!(intersect(&t, &pt, &dot, &pose(0.004, 0.011, 0.0)));
+        assert!(t.radius >= 0.03);
+    }
+}
