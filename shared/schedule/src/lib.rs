@@ -4,21 +4,36 @@
 //! thrown once (repeating one goal N times measures the cell's repeatability). It keeps the
 //! journal of every part — assigned, thrown, measured — so that none is lost or thrown twice.
 //! [`LearnRun`] is the learn scenario's: each part a trial of the learning loop at one goal.
-//! Pure bookkeeping; the scheduler process wires it to the bus.
+//!
+//! [`SortRun`] is the sortation scenario's (section VI-C): a [`Layout`] of part kinds and
+//! pallets with nests; each arriving part gets the first free nest of its kind
+//! ([`Occupancy`]), a φ that its kind's symmetry turns into the reachable band
+//! ([`equivalent_in_band`]) and the ẏ whose predicted flight best clears the pallets and the
+//! parts already placed ([`choose_y_dot`], with [`clearance`] sweeping the part's polygon along
+//! the flight, and [`ModelPredictor`] sampling flights from the cell's flight model, eq 11). Every
+//! decision is an [`Event`], one JSON line of the journal, and [`SortRun::replay`] rebuilds the
+//! run from them after a crash. Pure bookkeeping and geometry; the scheduler process wires it
+//! to the bus and keeps the journal file.
 
 mod clearance;
 mod geometry;
+mod journal;
 mod layout;
 mod learning;
+mod nests;
 mod predictor;
+mod sort;
 mod symmetry;
 mod y_dot;
 
 pub use clearance::{clearance, Clearance, ClearanceError, ClearanceOptions, Obstacle, Owner, PoseAt};
 pub use geometry::{check_simple, segments_intersect, PolygonError};
+pub use journal::{parse_journal, Event, JournalError, Reason};
 pub use layout::{Layout, LayoutError, Nest, Pallet, PartKind};
 pub use learning::{LearnRun, Planned, Progress, Refused, Replan};
+pub use nests::{NestError, NestState, Occupancy};
 pub use predictor::{sample_flight, ModelPredictor};
+pub use sort::{Fate, SortError, SortRun, SortSettings, Stage, Summary};
 pub use symmetry::{equivalent_in_band, SymmetryError};
 pub use y_dot::{choose_y_dot, Preference, Scene, YDotCandidates, YDotChoice, YDotError};
 

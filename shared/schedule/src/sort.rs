@@ -1,0 +1,522 @@
+//! The sortation run (section VI-C): every arriving part is given a free nest of its kind, a
+//! goal whose φ is reachable and whose ẏ clears the pallets and the parts already placed, is
+//! thrown, and ends exactly once: placed, missed, rejected, unmeasured or recirculated.
+//!
+//! Each decision records its [`Event`] in the run and returns it; the service appends and
+//! fsyncs the event to the journal before acting on it, and after a failed append or a crash
+//! rebuilds the run with [`SortRun::replay`]. An event equal to the last one recorded for its
+//! part (an append retried after a crash) is ignored; any other event out of a part's order is
+//! a [`JournalError`] naming the part.
+
+use crate::clearance::{ClearanceOptions, Obstacle, Owner, PoseAt};
+use crate::journal::{Event, JournalError, Reason};
+use crate::layout::{Layout, LayoutError};
+use crate::nests::{NestError, NestState, Occupancy};
+use crate::symmetry::equivalent_in_band;
+use crate::y_dot::{choose_y_dot, Preference, Scene, YDotCandidates, YDotError};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::f64::consts::TAU;
+use throwcell_model::{Goal, PhiInterval};
+
+/// How the run chooses goals and judges landings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SortSettings {
+    pub y_dot: YDotCandidates,
+    /// Least clearance of a flight, m.
+    pub margin: f64,
+    pub preference: Preference,
+    pub clearance: ClearanceOptions,
+    /// How far a seated part's centre of mass may be from its nest's, m.
+    pub position_tolerance: f64,
+}
+
+/// Where a part is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stage {
+    Arrived,
+    Assigned { nest: u32, goal: Goal },
+    Planned { nest: u32, goal: Goal },
+    Thrown { nest: u32, goal: Goal },
+    Ended(Fate),
+}
+
+/// How a part's life ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Fate {
+    Placed { nest: u32 },
+    Missed { nest: u32 },
+    Rejected(Reason),
+    Unmeasured { nest: u32 },
+    Recirculated,
+}
+
+impl Stage {
+    fn name(&self) -> &'static str {
+        match self {
+            Stage::Arrived => "arrived",
+            Stage::Assigned { .. } => "assigned",
+            Stage::Planned { .. } => "planned",
+            Stage::Thrown { .. } => "thrown",
+            Stage::Ended(Fate::Placed { .. }) => "placed",
+            Stage::Ended(Fate::Missed { .. }) => "missed",
+            Stage::Ended(Fate::Rejected(_)) => "rejected",
+            Stage::Ended(Fate::Unmeasured { .. }) => "unmeasured",
+            Stage::Ended(Fate::Recirculated) => "recirculated",
+        }
+    }
+
+    fn nest(&self) -> Option<u32> {
+        match *self {
+            Stage::Assigned { nest, .. } | Stage::Planned { nest, .. } | Stage::Thrown { nest, .. } => Some(nest),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Life {
+    kind: String,
+    presentation: f64,
+    stage: Stage,
+    last: Event,
+}
+
+/// A decision that cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SortError {
+    #[error("part {part}: {why} is not a finite number")]
+    NonFinite { part: u64, why: &'static str },
+    #[error("part {part} is {stage}, not {expected}")]
+    NotAt {
+        part: u64,
+        stage: &'static str,
+        expected: &'static str,
+    },
+    #[error("the ẏ choice: {0}")]
+    YDot(YDotError),
+    #[error("{0}")]
+    Journal(#[from] JournalError),
+}
+
+/// Counts of the parts' fates.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Summary {
+    pub arrived: usize,
+    pub thrown: usize,
+    pub placed: usize,
+    pub missed: usize,
+    pub rejected: usize,
+    pub unmeasured: usize,
+    pub recirculated: usize,
+    /// Parts with no end yet.
+    pub lost: usize,
+    /// placed / thrown; every part is thrown at most once. `None` before the first throw.
+    pub first_throw_success_rate: Option<f64>,
+}
+
+/// The sortation run's state: the layout, its nests and every part's life.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SortRun {
+    layout: Layout,
+    settings: SortSettings,
+    outlines: BTreeMap<String, Vec<[f64; 2]>>,
+    nests: Occupancy,
+    parts: BTreeMap<u64, Life>,
+}
+
+impl SortRun {
+    /// A run with every nest free; the layout is validated.
+    pub fn new(layout: Layout, settings: SortSettings) -> Result<Self, LayoutError> {
+        layout.validate()?;
+        let outlines = layout
+            .kinds
+            .iter()
+            .map(|k| {
+                Ok((
+                    k.name.clone(),
+                    k.outline().map_err(|source| LayoutError::Shape {
+                        kind: k.name.clone(),
+                        source,
+                    })?,
+                ))
+            })
+            .collect::<Result<_, LayoutError>>()?;
+        let nests = Occupancy::new(&layout);
+        Ok(SortRun {
+            layout,
+            settings,
+            outlines,
+            nests,
+            parts: BTreeMap::new(),
+        })
+    }
+
+    /// The run the journal's `events` describe.
+    pub fn replay<'e>(
+        layout: Layout,
+        settings: SortSettings,
+        events: impl IntoIterator<Item = &'e Event>,
+    ) -> Result<Self, JournalError> {
+        let mut run = SortRun::new(layout, settings)?;
+        for e in events {
+            run.apply(e)?;
+        }
+        Ok(run)
+    }
+
+    /// Records `event`; false if it was ignored as a repeat of its part's last event.
+    pub fn apply(&mut self, event: &Event) -> Result<bool, JournalError> {
+        let part = match (event, event.part()) {
+            (Event::PalletSwapped { pallet }, _) => {
+                self.nests
+                    .pallet_swapped(&self.layout, *pallet)
+                    .map_err(JournalError::Pallet)?;
+                return Ok(true);
+            }
+            (_, Some(p)) => p,
+            (_, None) => unreachable!("every other event names its part"),
+        };
+        let ev = event.name();
+        if let Event::Arrived { kind, presentation, .. } = event {
+            return match self.parts.get(&part) {
+                Some(l) if l.last == *event => Ok(false),
+                Some(l) => Err(JournalError::OutOfOrder {
+                    part,
+                    event: ev,
+                    stage: l.stage.name(),
+                }),
+                None => {
+                    let life = Life {
+                        kind: kind.clone(),
+                        presentation: *presentation,
+                        stage: Stage::Arrived,
+                        last: event.clone(),
+                    };
+                    self.parts.insert(part, life);
+                    Ok(true)
+                }
+            };
+        }
+        let life = self
+            .parts
+            .get(&part)
+            .ok_or(JournalError::UnknownPart { part, event: ev })?;
+        if life.last == *event {
+            return Ok(false);
+        }
+        let out_of_order = || match &life.stage {
+            s @ Stage::Ended(_) if event.is_end() => JournalError::SecondEnd {
+                part,
+                event: ev,
+                ended: s.name(),
+            },
+            s => JournalError::OutOfOrder {
+                part,
+                event: ev,
+                stage: s.name(),
+            },
+        };
+        let nest_err = |source: NestError| JournalError::Nest { part, source };
+        let check_nest = |named: u32, assigned: u32| {
+            (named == assigned).then_some(()).ok_or(JournalError::WrongNest {
+                part,
+                event: ev,
+                nest: named,
+                assigned,
+            })
+        };
+        let stage = match (event, &life.stage) {
+            (&Event::Assigned { nest, goal, .. }, Stage::Arrived) => {
+                let wants = self.layout.nest(nest).map(|n| n.kind.clone());
+                match wants {
+                    Some(w) if w != life.kind => {
+                        return Err(JournalError::WrongKind {
+                            part,
+                            nest,
+                            kind: life.kind.clone(),
+                            wants: w,
+                        })
+                    }
+                    _ => self.nests.reserve(nest, part).map_err(nest_err)?,
+                }
+                Stage::Assigned { nest, goal }
+            }
+            (&Event::Planned { goal, .. }, &Stage::Assigned { nest, .. }) => Stage::Planned { nest, goal },
+            (Event::Thrown { .. }, &Stage::Planned { nest, goal }) => Stage::Thrown { nest, goal },
+            (&Event::Placed { nest, .. }, &Stage::Thrown { nest: n, .. }) => {
+                check_nest(nest, n)?;
+                self.nests.fill(nest, part).map_err(nest_err)?;
+                Stage::Ended(Fate::Placed { nest })
+            }
+            (&Event::Missed { nest, .. }, &Stage::Thrown { nest: n, .. }) => {
+                check_nest(nest, n)?;
+                self.nests.release(nest, part).map_err(nest_err)?;
+                Stage::Ended(Fate::Missed { nest })
+            }
+            (Event::Unmeasured { .. }, &Stage::Thrown { nest, .. }) => {
+                self.nests.block(nest, part).map_err(nest_err)?;
+                Stage::Ended(Fate::Unmeasured { nest })
+            }
+            (Event::Rejected { reason, .. }, s @ (Stage::Arrived | Stage::Assigned { .. } | Stage::Planned { .. })) => {
+                if let Some(n) = s.nest() {
+                    self.nests.release(n, part).map_err(nest_err)?;
+                }
+                Stage::Ended(Fate::Rejected(reason.clone()))
+            }
+            (Event::Recirculated { .. }, s @ (Stage::Arrived | Stage::Assigned { .. } | Stage::Planned { .. })) => {
+                if let Some(n) = s.nest() {
+                    self.nests.release(n, part).map_err(nest_err)?;
+                }
+                Stage::Ended(Fate::Recirculated)
+            }
+            _ => return Err(out_of_order()),
+        };
+        let life = self.parts.get_mut(&part).expect("checked above");
+        life.stage = stage;
+        life.last = event.clone();
+        Ok(true)
+    }
+
+    fn record(&mut self, event: Event) -> Result<Event, SortError> {
+        self.apply(&event)?;
+        Ok(event)
+    }
+
+    /// The part's life, for a decision that would record `event`.
+    fn life_of(&self, part: u64, event: &'static str) -> Result<&Life, SortError> {
+        Ok(self.parts.get(&part).ok_or(JournalError::UnknownPart { part, event })?)
+    }
+
+    fn not_at(&self, part: u64, expected: &'static str) -> SortError {
+        SortError::NotAt {
+            part,
+            stage: self.parts.get(&part).map_or("unknown", |l| l.stage.name()),
+            expected,
+        }
+    }
+
+    /// A part of kind `kind` came down the conveyor, lying turned by `presentation` rad.
+    pub fn arrive(&mut self, part: u64, kind: &str, presentation: f64) -> Result<Event, SortError> {
+        if !presentation.is_finite() {
+            return Err(SortError::NonFinite {
+                part,
+                why: "presentation",
+            });
+        }
+        self.record(Event::Arrived {
+            part,
+            kind: kind.into(),
+            presentation,
+        })
+    }
+
+    /// The free nest of its kind (lowest pallet id, then nest id), or its rejection.
+    pub fn assign(&mut self, part: u64) -> Result<Event, SortError> {
+        let life = self.life_of(part, "assigned")?;
+        if life.stage != Stage::Arrived {
+            return Err(self.not_at(part, "arrived"));
+        }
+        let event = if self.layout.kind(&life.kind).is_none() {
+            Event::Rejected {
+                part,
+                reason: Reason::UnknownKind {
+                    kind: life.kind.clone(),
+                },
+            }
+        } else if let Some(n) = self.nests.free_nest(&self.layout, &life.kind) {
+            let goal = Goal {
+                x: n.pose[0],
+                y: n.pose[1],
+                phi: n.pose[2] - life.presentation,
+                y_dot: 0.0,
+            };
+            Event::Assigned { part, nest: n.id, goal }
+        } else {
+            Event::Rejected {
+                part,
+                reason: Reason::NoFreeNest {
+                    kind: life.kind.clone(),
+                },
+            }
+        };
+        self.record(event)
+    }
+
+    /// The goal to throw to: φ turned by the kind's symmetry into `band` (the orientations the
+    /// landing point is reachable with), ẏ by [`choose_y_dot`] with `predict`'s flights against
+    /// [`SortRun::obstacles`]; or the part's rejection.
+    pub fn plan(
+        &mut self,
+        part: u64,
+        band: &[PhiInterval],
+        predict: impl FnMut(&Goal) -> Option<Vec<PoseAt>>,
+    ) -> Result<Event, SortError> {
+        let life = self.life_of(part, "planned")?;
+        let Stage::Assigned { goal, .. } = life.stage else {
+            return Err(self.not_at(part, "assigned"));
+        };
+        let kind = self
+            .layout
+            .kind(&life.kind)
+            .expect("an assigned part's kind is in the layout");
+        let Ok(phi) = equivalent_in_band(goal.phi, kind.symmetry, band) else {
+            let band = band.iter().map(|i| [i.min, i.max]).collect();
+            return self.record(Event::Rejected {
+                part,
+                reason: Reason::OutOfReach { band },
+            });
+        };
+        // The outline in the arm's frame, whose angle the flight's φ is.
+        let (s, c) = life.presentation.sin_cos();
+        let outline: Vec<[f64; 2]> = self.outlines[&life.kind]
+            .iter()
+            .map(|&[u, v]| [c * u - s * v, s * u + c * v])
+            .collect();
+        let obstacles = self.obstacles();
+        let scene = Scene {
+            outline: &outline,
+            obstacles: &obstacles,
+            options: self.settings.clearance,
+            margin: self.settings.margin,
+            preference: self.settings.preference,
+        };
+        let event = match choose_y_dot(&Goal { phi, ..goal }, &self.settings.y_dot, predict, &scene) {
+            Ok(choice) => Event::Planned {
+                part,
+                goal: choice.goal,
+                clearance: choice
+                    .clearance
+                    .distance
+                    .is_finite()
+                    .then_some(choice.clearance.distance),
+            },
+            Err(YDotError::Unreachable { tried }) => Event::Rejected {
+                part,
+                reason: Reason::Unreachable { tried },
+            },
+            Err(YDotError::TooClose {
+                best, y_dot, obstacle, ..
+            }) => Event::Rejected {
+                part,
+                reason: Reason::NoClearPath { best, y_dot, obstacle },
+            },
+            Err(e) => return Err(SortError::YDot(e)),
+        };
+        self.record(event)
+    }
+
+    /// The planned part was thrown.
+    pub fn thrown(&mut self, part: u64) -> Result<Event, SortError> {
+        self.record(Event::Thrown { part })
+    }
+
+    /// What the camera saw of a thrown part: its pose [x, y, φ] at rest, or nothing. Placed when
+    /// within [`SortSettings::position_tolerance`] of its nest and its φ within the nest's
+    /// tolerance, modulo the kind's symmetry.
+    pub fn observed(&mut self, part: u64, pose: Option<[f64; 3]>) -> Result<Event, SortError> {
+        let life = self.life_of(part, "placed")?;
+        let Stage::Thrown { nest, .. } = life.stage else {
+            return Err(self.not_at(part, "thrown"));
+        };
+        let Some(pose) = pose else {
+            return self.record(Event::Unmeasured { part });
+        };
+        if !pose.iter().all(|v| v.is_finite()) {
+            return Err(SortError::NonFinite {
+                part,
+                why: "the seen pose",
+            });
+        }
+        let n = self.layout.nest(nest).expect("an assigned nest is in the layout");
+        let order = self.layout.kind(&life.kind).map_or(1, |k| k.symmetry);
+        let step = TAU / order as f64;
+        let dphi = (pose[2] - n.pose[2]).rem_euclid(step);
+        let seated = (pose[0] - n.pose[0]).hypot(pose[1] - n.pose[1]) <= self.settings.position_tolerance
+            && dphi.min(step - dphi) <= n.tolerance_phi;
+        self.record(if seated {
+            Event::Placed { part, nest, pose }
+        } else {
+            Event::Missed {
+                part,
+                nest,
+                pose: Some(pose),
+            }
+        })
+    }
+
+    /// The part stays on the conveyor unthrown.
+    pub fn recirculate(&mut self, part: u64) -> Result<Event, SortError> {
+        self.record(Event::Recirculated { part })
+    }
+
+    /// An empty pallet replaced `pallet`: its nests are free, its parts no obstacles.
+    pub fn pallet_swapped(&mut self, pallet: u32) -> Result<Event, SortError> {
+        self.record(Event::PalletSwapped { pallet })
+    }
+
+    /// Every nest of `pallet` holds a part (or may: thrown and never seen).
+    pub fn pallet_full(&self, pallet: u32) -> Result<bool, NestError> {
+        self.nests.pallet_full(&self.layout, pallet)
+    }
+
+    /// What a flight must clear: every pallet's body and every part seated in a nest.
+    pub fn obstacles(&self) -> Vec<Obstacle> {
+        let pallets = self.layout.pallets.iter().map(|p| Obstacle {
+            polygon: p.outline.clone(),
+            owner: Owner::Pallet(p.id),
+        });
+        let placed = self.nests.filled().filter_map(|(nest, part)| {
+            let n = self.layout.nest(nest)?;
+            Some(Obstacle::placed(part, &self.outlines[&n.kind], n.pose))
+        });
+        pallets.chain(placed).collect()
+    }
+
+    pub fn stage(&self, part: u64) -> Option<&Stage> {
+        self.parts.get(&part).map(|l| &l.stage)
+    }
+
+    pub fn nest_state(&self, nest: u32) -> Option<NestState> {
+        self.nests.state(nest)
+    }
+
+    /// Every ended part's fate, by part id.
+    pub fn fates(&self) -> BTreeMap<u64, Fate> {
+        self.parts
+            .iter()
+            .filter_map(|(&p, l)| match &l.stage {
+                Stage::Ended(f) => Some((p, f.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    pub fn summary(&self) -> Summary {
+        let mut s = Summary {
+            arrived: self.parts.len(),
+            ..Summary::default()
+        };
+        for l in self.parts.values() {
+            match &l.stage {
+                Stage::Ended(Fate::Placed { .. }) => s.placed += 1,
+                Stage::Ended(Fate::Missed { .. }) => s.missed += 1,
+                Stage::Ended(Fate::Rejected(_)) => s.rejected += 1,
+                Stage::Ended(Fate::Unmeasured { .. }) => s.unmeasured += 1,
+                Stage::Ended(Fate::Recirculated) => s.recirculated += 1,
+                Stage::Thrown { .. } => {
+                    s.thrown += 1;
+                    s.lost += 1;
+                }
+                _ => s.lost += 1,
+            }
+        }
+        s.thrown += s.placed + s.missed + s.unmeasured;
+        s.first_throw_success_rate = (s.thrown > 0).then(|| s.placed as f64 / s.thrown as f64);
+        s
+    }
+}
+
+#[cfg(test)]
+#[path = "sort_tests.rs"]
+mod tests;
