@@ -146,7 +146,7 @@ impl Event {
 
     /// One JSON line, without the newline.
     pub fn to_line(&self) -> String {
-        serde_json::to_string(self).expect("an event's numbers are finite")
+        serde_json::to_string(self).expect("an event serialises to JSON")
     }
 
     pub fn from_line(line: &str) -> Result<Event, JournalError> {

@@ -7,8 +7,9 @@ use throwcell_model::{release_states, Cell, FlightModel, FlightParams, Goal, Sea
 /// The part's pose at `samples` + 1 evenly spaced times from release (t = 0) to the goal time
 /// t_f, each z = g(u) with t_f replaced by that time (eq 11): x, y, and φ unwrapped, turning
 /// with the spin. For [`throwcell_model::ReleaseFlight`] the poses before the part leaves the
-/// stopper (about the first 10 ms) are its free flight extrapolated back from the separation,
-/// within a few millimetres of the contact phase's; each pose costs one contact integration.
+/// stopper (about the first 10 ms) are its free flight extrapolated back from the separation
+/// (for the paper's block, the first some 0.4 mm from the part on the arm); each pose costs
+/// one integration of the contact phase.
 pub fn sample_flight(model: &dyn FlightModel, u: &FlightParams, samples: usize) -> Vec<PoseAt> {
     let n = samples.max(1);
     (0..=n)
@@ -49,7 +50,7 @@ impl ModelPredictor<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use throwcell_model::IdealFlight;
+    use throwcell_model::{IdealFlight, PartShape, ReleaseFlight, ReleaseParams};
 
     #[test]
     fn the_ideal_model_flies_from_the_arm_to_the_goal() {
@@ -83,5 +84,39 @@ mod tests {
         assert!(f.windows(2).all(|w| w[1].t > w[0].t));
         // Out of reach: 3 m up.
         assert_eq!(p.predict(&Goal { y: 3.0, ..goal }), None);
+    }
+
+    #[test]
+    fn the_release_model_flies_with_the_spin_the_stopper_leaves() {
+        let cell = Cell::paper();
+        let shape = PartShape::Rectangle {
+            width: 0.06,
+            height: 0.03,
+        };
+        let model = ReleaseFlight::new(&cell, &shape, &ReleaseParams::default(), 250.0).unwrap();
+        let u = FlightParams {
+            theta: 0.3636,
+            theta_dot: 9.319,
+            radius: 0.2782,
+            flight_time: 0.2,
+        };
+        let f = sample_flight(&model, &u, 10);
+        let z = model.value(&u);
+        let end = f.last().unwrap();
+        assert_eq!([end.x, end.y, end.phi], [z[0], z[1], z[2]]);
+        // Free flight: the spin is constant and below the arm's (the stopper robs some of it).
+        let spins: Vec<f64> = f
+            .windows(2)
+            .map(|w| (w[1].phi - w[0].phi) / (w[1].t - w[0].t))
+            .collect();
+        assert!(
+            spins.iter().all(|w| (w - spins[0]).abs() < 1e-9 && *w < u.theta_dot),
+            "{spins:?}"
+        );
+        // The first pose, extrapolated back from the separation, is near the part on the arm.
+        let (s, c) = u.theta.sin_cos();
+        let on_arm = [u.radius * c - cell.part.d * s, u.radius * s + cell.part.d * c];
+        let off = (f[0].x - on_arm[0]).hypot(f[0].y - on_arm[1]);
+        assert!(off < 0.002, "{off} m from the arm");
     }
 }
