@@ -75,8 +75,16 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
     let logs = run_dir.join("logs");
     write_cell_files(&cell, config, run_dir)?;
     let mut procs = Processes { list: Vec::new() };
-    let mut view = Live::new(if learning(args) { args.trials } else { args.throws });
-    let result = drive(args, &cell, &ports, &mut procs, run_dir, &mut view);
+    let mut view = Live::new(match args.scenario.as_str() {
+        "learn" => args.trials,
+        "sort" => args.parts,
+        _ => args.throws,
+    });
+    let judge = match sorting(args) {
+        true => Some(crate::sorting::Judge::new(config)?),
+        false => None,
+    };
+    let result = drive(args, &cell, &ports, &mut procs, run_dir, &mut view, judge.as_ref());
     // The recorder stops last, so that it sees everything the others sent.
     let mut unclean = procs.stop_where(Duration::from_secs(5), |name| name != RECORDER);
     unclean.extend(procs.stop(Duration::from_secs(5)));
@@ -91,8 +99,8 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         Err(e) => tracing::warn!(error = %e, "could not check for leftover shared memory"),
     }
     view.finish();
-    let (records, end) = result?;
-    let summary = write_summary(args, config, run_dir, &logs, records, end == End::Completed)?;
+    let (records, end, end_s) = result?;
+    let summary = write_summary(args, config, run_dir, &logs, records, end == End::Completed, end_s)?;
     if view.tty() {
         println!("{}", crate::progress::summary_table(&summary));
     }
@@ -109,6 +117,16 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
 /// Whether the run is the learn scenario.
 pub fn learning(args: &Args) -> bool {
     args.scenario == "learn"
+}
+
+/// Whether the run is the sort scenario.
+pub fn sorting(args: &Args) -> bool {
+    args.scenario == "sort"
+}
+
+/// The sort scenario's journal in the run directory.
+pub fn journal_path(run_dir: &Path) -> std::path::PathBuf {
+    run_dir.join("journal.jsonl")
 }
 
 /// How the scenario's follow ended.
@@ -139,7 +157,8 @@ fn drive(
     procs: &mut Processes,
     run_dir: &Path,
     view: &mut Live,
-) -> Result<(Vec<ThrowRecord>, End), String> {
+    judge: Option<&crate::sorting::Judge>,
+) -> Result<(Vec<ThrowRecord>, End, f64), String> {
     let logs = run_dir.join("logs");
     let common = |name: &str| {
         let mut a = vec![
@@ -192,20 +211,38 @@ fn drive(
             a.extend(["--state".into(), f.display().to_string()]);
         }
         a
+    } else if sorting(args) {
+        let journal = journal_path(&std::path::absolute(run_dir).unwrap_or_else(|_| run_dir.to_path_buf()));
+        vec![
+            "--sort".into(),
+            "--parts".into(),
+            args.parts.to_string(),
+            "--journal".into(),
+            journal.display().to_string(),
+        ]
     } else {
         vec!["--throws".into(), args.throws.to_string()]
     };
-    let sched = [common("scheduler"), vec!["--goal".into()], goal, schedule].concat();
+    let goal = match goal.is_empty() {
+        true => vec![],
+        false => [vec!["--goal".to_string()], goal].concat(),
+    };
+    let sched = [common("scheduler"), goal, schedule].concat();
     procs.spawn("scheduler", &sched, &logs)?;
     // In lock-step the simulator keeps pace with the recorder, so the recording misses nothing.
     let recorder: Vec<String> = match args.record {
         true => vec!["--recorder".into()],
         false => vec![],
     };
+    let pallets: Vec<String> = match sorting(args) {
+        true => vec!["--sort".into()],
+        false => vec![],
+    };
     let sim = [
         common("sim"),
         realtime,
         recorder,
+        pallets,
         vec![
             "--seed".into(),
             args.seed.to_string(),
@@ -258,6 +295,7 @@ fn drive(
     let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(args));
     let z_d = goal_rad(args);
     let learn = learning(args);
+    let sort = sorting(args);
     let mut trials = 0;
     let mut end = End::Incomplete;
     loop {
@@ -288,6 +326,9 @@ fn drive(
         {
             p.written = true;
             let mut record = record(*id, p, learn.then_some(z_d));
+            if let Some(j) = judge {
+                j.judge(&mut record, p.landing.as_ref(), &journal_path(run_dir));
+            }
             if learn {
                 trials += 1;
                 record.trial = Some(trials);
@@ -305,10 +346,12 @@ fn drive(
         if matches!(end, End::OutOfReach(_)) {
             break;
         }
-        let finished = match learn {
+        let finished = match (learn, sort) {
             // Every trial the scheduler started has its record.
-            true => scheduler_done && parts.values().all(|p| p.goal.is_none() || p.written),
-            false => records.len() as u64 >= args.throws,
+            (true, _) => scheduler_done && parts.values().all(|p| p.goal.is_none() || p.written),
+            // Every part the conveyor brought has its end.
+            (_, true) => scheduler_done && records.len() as u64 >= args.parts,
+            _ => records.len() as u64 >= args.throws,
         };
         if finished {
             end = End::Completed;
@@ -316,22 +359,30 @@ fn drive(
             break;
         }
     }
-    Ok((records, end))
+    let end_s = parts
+        .values()
+        .filter_map(|p| p.landing.map(|l| l.header.time_ns as f64 * 1e-9))
+        .fold(0.0, f64::max);
+    Ok((records, end, end_s))
 }
 
 /// The parts the simulator brings: in a learn run a part that comes while a trial is still
 /// out passes unthrown, so in real time it brings three per trial.
-fn part_count(args: &Args) -> u64 {
-    match (learning(args), args.realtime) {
-        (true, true) => 3 * args.trials,
-        (true, false) => args.trials,
-        (false, _) => args.throws,
+pub fn part_count(args: &Args) -> u64 {
+    match (args.scenario.as_str(), args.realtime) {
+        ("learn", true) => 3 * args.trials,
+        ("learn", false) => args.trials,
+        ("sort", _) => args.parts,
+        _ => args.throws,
     }
 }
 
-/// The goal as the processes take it: x m, y m, φ rad, ẏ m/s.
+/// The goal as the processes take it: x m, y m, φ rad, ẏ m/s (zero without one).
 fn goal_rad(args: &Args) -> [f64; 4] {
-    [args.goal[0], args.goal[1], args.goal[2].to_radians(), args.goal[3]]
+    match args.goal[..] {
+        [x, y, phi, y_dot] => [x, y, phi.to_radians(), y_dot],
+        _ => [0.0; 4],
+    }
 }
 
 /// Why the learn scenario's goal is out of reach, when this part's plan for the goal itself

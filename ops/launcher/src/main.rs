@@ -11,6 +11,7 @@ mod live;
 mod processes;
 mod progress;
 mod records;
+mod sorting;
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -25,13 +26,18 @@ use throwcell_rundir::args;
 )]
 pub struct Args {
     /// The scenario: `throw` repeats one planned throw; `learn` throws at a virtual goal that
-    /// learns from each throw's measured error until it meets the threshold.
-    #[arg(long, value_parser = ["throw", "learn"], default_value = "throw")]
+    /// learns from each throw's measured error until it meets the threshold; `sort` throws the
+    /// conveyor's parts into the nests of the config's `[sort]` pallets.
+    #[arg(long, value_parser = ["throw", "learn", "sort"], default_value = "throw")]
     scenario: String,
-    /// Goal of the throws: x (m), y (m), φ (degrees), ẏ (m/s), each within ±1000.
+    /// Goal of the throws of `throw` and `learn`: x (m), y (m), φ (degrees), ẏ (m/s), each
+    /// within ±1000.
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
-          value_parser = args::goal_value, required = true)]
+          value_parser = args::goal_value)]
     goal: Vec<f64>,
+    /// Parts the conveyor brings in `sort`.
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    parts: u64,
     /// Number of throws of `throw` (their spread is the cell's repeatability).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     throws: u64,
@@ -93,6 +99,17 @@ fn main() -> ExitCode {
     };
     if let Err(e) = throwcell_telemetry::init_with("launch", Some(&run_dir.join("logs/launch.jsonl")), to_stderr) {
         eprintln!("throwcell-launch: {e}");
+        return ExitCode::from(2);
+    }
+    if args.scenario != "sort" && args.goal.len() != 4 {
+        eprintln!(
+            "throwcell-launch: --scenario {} needs --goal X Y PHI_DEG YDOT",
+            args.scenario
+        );
+        return ExitCode::from(2);
+    }
+    if args.scenario == "sort" && !args.goal.is_empty() {
+        eprintln!("throwcell-launch: --scenario sort takes its goals from the nests of [sort]: no --goal");
         return ExitCode::from(2);
     }
     if args.scenario != "learn" && (args.strategy.is_some() || args.state.is_some()) {

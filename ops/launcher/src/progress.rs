@@ -11,7 +11,7 @@ pub struct Progress {
     pub total: u64,
     pub placed: u64,
     pub rejected: u64,
-    pub lost: u64,
+    pub dropped: u64,
     pub last: Option<ThrowRecord>,
 }
 
@@ -23,18 +23,19 @@ impl Progress {
         }
     }
 
-    /// Counts a finished throw; a recirculated part counts as rejected here.
+    /// Counts a finished throw; a recirculated part counts as rejected here, a misplaced one
+    /// as dropped.
     pub fn add(&mut self, r: &ThrowRecord) {
         match r.fate() {
             Fate::Rejected | Fate::Recirculated => self.rejected += 1,
             Fate::Placed => self.placed += 1,
-            Fate::Lost => self.lost += 1,
+            Fate::Dropped | Fate::Misplaced => self.dropped += 1,
         }
         self.last = Some(r.clone());
     }
 
     pub fn done(&self) -> u64 {
-        self.placed + self.rejected + self.lost
+        self.placed + self.rejected + self.dropped
     }
 
     /// The status line after `elapsed_s` seconds of run.
@@ -48,8 +49,8 @@ impl Progress {
             None => String::new(),
         };
         format!(
-            "placed {}/{} │ rejected {} │ lost {}{last} │ {rate:.1} throws/min │ {elapsed_s:.0} s",
-            self.placed, self.total, self.rejected, self.lost
+            "placed {}/{} │ rejected {} │ dropped {}{last} │ {rate:.1} throws/min │ {elapsed_s:.0} s",
+            self.placed, self.total, self.rejected, self.dropped
         )
     }
 }
@@ -94,12 +95,14 @@ pub fn summary_table(s: &Summary) -> String {
     }
     let p = &s.parts;
     format!(
-        "{t}\n{} run, seed {}, {}: {} of {} placed, {} rejected, {} lost; {} servo ticks, {} deadline misses; planner p50 {:.0} ms, max {:.0} ms",
+        "{t}\n{} run, seed {}, {}: {} of {} placed, {} misplaced, {} dropped, {} rejected, {} lost; {} servo ticks, {} deadline misses; planner p50 {:.0} ms, max {:.0} ms",
         s.mode,
         s.seed,
         if s.completed { "completed" } else { "NOT completed" },
         p.placed,
         p.total,
+        p.misplaced,
+        p.dropped,
         p.rejected,
         p.lost,
         s.servo.ticks,
@@ -140,12 +143,12 @@ mod tests {
         let mut p = Progress::new(5);
         assert!(p
             .line(0.0)
-            .starts_with("placed 0/5 │ rejected 0 │ lost 0 │ 0.0 throws/min"));
+            .starts_with("placed 0/5 │ rejected 0 │ dropped 0 │ 0.0 throws/min"));
         p.add(&throw(1, true, true));
         p.add(&throw(2, false, false));
         p.add(&throw(3, false, true));
         let line = p.line(60.0);
-        assert!(line.contains("placed 1/5 │ rejected 1 │ lost 1"), "{line}");
+        assert!(line.contains("placed 1/5 │ rejected 1 │ dropped 1"), "{line}");
         assert!(line.contains("last: part 3 10.0 mm 0.0° 0.000 m/s"), "{line}");
         assert!(line.contains("3.0 throws/min"), "{line}");
     }
@@ -167,10 +170,14 @@ mod tests {
                 ..Parts::default()
             },
             learn: None,
+            sort: None,
         };
         let text = summary_table(&s);
         assert!(text.contains("nest 0") && text.contains("rejected"), "{text}");
         assert!(text.contains("10.0"), "{text}");
-        assert!(text.contains("1 of 2 placed, 1 rejected, 0 lost"), "{text}");
+        assert!(
+            text.contains("1 of 2 placed, 0 misplaced, 0 dropped, 1 rejected, 0 lost"),
+            "{text}"
+        );
     }
 }

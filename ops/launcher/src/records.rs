@@ -114,8 +114,13 @@ pub fn write_summary(
     logs: &Path,
     throws: Vec<ThrowRecord>,
     completed: bool,
+    end_s: f64,
 ) -> Result<Summary, String> {
-    let parts = Parts::of(&throws);
+    let parts = Parts::of(&throws, crate::follow::part_count(args));
+    let sort = match crate::follow::sorting(args) {
+        true => Some(crate::sorting::Judge::new(config)?.summary(&throws, end_s)),
+        false => None,
+    };
     let learn = crate::follow::learning(args).then(|| learn_summary(args, config, logs, &throws));
     let summary = Summary {
         scenario: args.scenario.clone(),
@@ -136,6 +141,7 @@ pub fn write_summary(
         planner_ms: PlannerMs::of(&logged(logs, "planner", "plan", "solve_ms")),
         parts,
         learn,
+        sort,
     };
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(run_dir.join("summary.json"), text).map_err(|e| format!("cannot write summary.json: {e}"))?;

@@ -98,6 +98,22 @@ pub struct ThrowRecord {
     /// Of those, the frames that reached the camera fit.
     #[serde(default)]
     pub frames_received: u32,
+    /// The sort scenario's nest the part was assigned to, by the scheduler's journal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assigned_nest: Option<u32>,
+    /// Where the part came to rest by the truth [x, y, φ°], and how far its φ is there from
+    /// its nest's, modulo the part's symmetry, °.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rest: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat_error_deg: Option<f64>,
+    /// Caught by a nest, but not its own or not in the wanted orientation.
+    #[serde(default)]
+    pub misplaced: bool,
+    /// The least distance between the flying part and every pallet and placed part other
+    /// than its own nest, by the truth, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_clearance_mm: Option<f64>,
 }
 
 fn thrown_by_default() -> bool {
@@ -130,6 +146,11 @@ impl ThrowRecord {
             samples: 0,
             frames_published: 0,
             frames_received: 0,
+            assigned_nest: None,
+            rest: None,
+            seat_error_deg: None,
+            misplaced: false,
+            min_clearance_mm: None,
         }
     }
 }
@@ -165,14 +186,16 @@ impl PlannerMs {
 /// What became of one part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fate {
-    /// Caught by a nest.
+    /// Caught by a nest (in the sort scenario: its own, in the wanted orientation).
     Placed,
+    /// Caught by a nest, but not its own or not in the wanted orientation.
+    Misplaced,
     /// No plan was made for it.
     Rejected,
     /// Planned, but the arm never took it: back to the conveyor's start.
     Recirculated,
     /// Thrown and not caught.
-    Lost,
+    Dropped,
 }
 
 impl ThrowRecord {
@@ -180,8 +203,9 @@ impl ThrowRecord {
         match (self.planned_release.is_some(), self.thrown, self.caught) {
             (false, _, _) => Fate::Rejected,
             (true, false, _) => Fate::Recirculated,
+            (true, true, true) if self.misplaced => Fate::Misplaced,
             (true, true, true) => Fate::Placed,
-            (true, true, false) => Fate::Lost,
+            (true, true, false) => Fate::Dropped,
         }
     }
 }
@@ -192,8 +216,9 @@ impl ThrowRecord {
         match (self.fate(), self.nest) {
             (Fate::Rejected, _) => "rejected (no plan)".into(),
             (Fate::Recirculated, _) => "not thrown (the arm never took it)".into(),
-            (Fate::Placed | Fate::Lost, Some(n)) => format!("nest {n}"),
-            (Fate::Placed | Fate::Lost, None) => "lost".into(),
+            (Fate::Misplaced, Some(n)) => format!("nest {n} (misplaced)"),
+            (Fate::Placed | Fate::Dropped, Some(n)) => format!("nest {n}"),
+            (_, None) => "dropped".into(),
         }
     }
 }
@@ -201,23 +226,33 @@ impl ThrowRecord {
 /// What became of the parts.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Parts {
+    /// Parts the conveyor brought.
     pub total: u64,
     pub placed: u64,
+    #[serde(default)]
+    pub misplaced: u64,
+    /// Thrown and not caught.
+    #[serde(default)]
+    pub dropped: u64,
     pub rejected: u64,
     pub recirculated: u64,
+    /// Parts with no fate at all.
     pub lost: u64,
 }
 
 impl Parts {
-    /// The counts over `throws`.
-    pub fn of(throws: &[ThrowRecord]) -> Parts {
+    /// The counts over `throws`, of the `brought` parts the conveyor brought.
+    pub fn of(throws: &[ThrowRecord], brought: u64) -> Parts {
         let count = |fate| throws.iter().filter(|t| t.fate() == fate).count() as u64;
+        let total = brought.max(throws.len() as u64);
         Parts {
-            total: throws.len() as u64,
+            total,
             placed: count(Fate::Placed),
+            misplaced: count(Fate::Misplaced),
+            dropped: count(Fate::Dropped),
             rejected: count(Fate::Rejected),
             recirculated: count(Fate::Recirculated),
-            lost: count(Fate::Lost),
+            lost: total - throws.len() as u64,
         }
     }
 }
@@ -237,6 +272,33 @@ pub struct Summary {
     /// The learn scenario's result.
     #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
     pub learn: Option<LearnSummary>,
+    /// The sort scenario's result.
+    #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
+    pub sort: Option<SortSummary>,
+}
+
+/// The sort scenario's result in `summary.json`, by the simulator's truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SortSummary {
+    /// Parts placed by their first throw over parts thrown.
+    pub first_throw_success_rate: Option<f64>,
+    /// The least clearance of any flight to every pallet and placed part but its own nest, mm.
+    pub min_clearance_mm: Option<f64>,
+    /// Parts placed per hour of simulated time.
+    pub throughput_parts_per_hour: Option<f64>,
+    pub nests: Vec<NestSummary>,
+}
+
+/// One nest and what came to rest in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NestSummary {
+    pub id: u32,
+    pub pallet: u32,
+    pub kind: String,
+    /// The goal it holds a part at: x m, y m, φ°.
+    pub pose: [f64; 3],
+    /// The parts at rest in it.
+    pub held: Vec<u64>,
 }
 
 /// The learn scenario's result in `summary.json`.

@@ -3,7 +3,10 @@
 //! `conveyor/route` (thrown, or rejected when there is no plan; recirculated when no throw is
 //! left for it). It follows `throw/outcome` to keep the journal of every part.
 //!
-//! Two schedules: a fixed list of throws to one goal (`--throws N`), or the learning loop of
+//! Three schedules: a fixed list of throws to one goal (`--throws N`); the sort of `--parts N`
+//! parts into the nests of `[sort]`'s pallets (`--sort --journal FILE`), each goal's orientation
+//! turned by the part's symmetry into reach and its ẏ chosen for the largest clearance of the
+//! flight, aimed with what the throws before taught; or the learning loop of
 //! section V-B (`--learn`): each part is a trial aimed at the virtual goal that the camera's
 //! outcome of the trial before moved, until a measured throw meets the threshold or
 //! `--trials` run out. With `--state FILE` it starts from what earlier runs learned and writes
@@ -15,6 +18,7 @@
 //! outcomes in every run.
 
 mod learn;
+mod sort;
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -37,11 +41,20 @@ struct Args {
     common: CommonArgs,
     /// The goal of every throw: x (m), y (m), φ (degrees), ẏ (m/s).
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
-          value_parser = finite_f64, required = true)]
+          value_parser = finite_f64, required_unless_present = "sort")]
     goal: Vec<f64>,
-    /// Number of throws (without `--learn`).
-    #[arg(long, default_value_t = 1, conflicts_with = "learn")]
+    /// Number of throws (without `--learn` or `--sort`).
+    #[arg(long, default_value_t = 1, conflicts_with_all = ["learn", "sort"])]
     throws: usize,
+    /// Sort the conveyor's parts into the nests of `[sort]`'s pallets.
+    #[arg(long, conflicts_with_all = ["learn", "goal"], requires = "journal")]
+    sort: bool,
+    /// Parts the conveyor brings (with `--sort`).
+    #[arg(long, default_value_t = 1, requires = "sort")]
+    parts: u64,
+    /// The sort's journal: one JSON line per event, resumed from when it exists.
+    #[arg(long, requires = "sort")]
+    journal: Option<PathBuf>,
     /// Learn the goal: throw at a virtual goal that follows the measured error.
     #[arg(long)]
     learn: bool,
@@ -58,17 +71,35 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let goal = Goal {
-        x: args.goal[0],
-        y: args.goal[1],
-        phi: args.goal[2].to_radians(),
-        y_dot: args.goal[3],
+    let goal = match args.goal[..] {
+        [x, y, phi_deg, y_dot] => Goal {
+            x,
+            y,
+            phi: phi_deg.to_radians(),
+            y_dot,
+        },
+        _ => Goal {
+            x: 0.0,
+            y: 0.0,
+            phi: 0.0,
+            y_dot: 0.0,
+        },
     };
     let s = match args.common.start("scheduler") {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let schedule = if args.learn {
+    let schedule = if args.sort {
+        let journal = args.journal.clone().unwrap_or_default();
+        match sort::Sorting::start(&s.config, args.parts, journal) {
+            Ok(sorting) => Schedule::Sort(Box::new(sorting)),
+            Err(message) => {
+                tracing::error!(%message, "cannot start sorting");
+                eprintln!("throwcell-scheduler: {message}");
+                return ExitCode::from(2);
+            }
+        }
+    } else if args.learn {
         match learn::Learning::start(&s.config, goal, args.trials, args.strategy.as_deref(), args.state) {
             Ok(l) => Schedule::Learn(Box::new(l)),
             Err(message) => {
@@ -87,6 +118,17 @@ fn main() -> ExitCode {
 enum Schedule {
     List(ThrowList),
     Learn(Box<learn::Learning>),
+    Sort(Box<sort::Sorting>),
+}
+
+/// Why the scheduler stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    /// The journal could not be written: no decision may go on without it.
+    #[error("journal: {0}")]
+    Journal(String),
 }
 
 /// The ports a schedule answers on.
@@ -122,7 +164,7 @@ impl Out {
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(), BusError> {
+fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(), Failure> {
     let bus = Bus::open(cell_name, "scheduler")?;
     let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
@@ -141,7 +183,7 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(
         match parts.recv_timeout(Duration::from_millis(10)) {
             Ok(Some(part)) => {
                 while let Some(o) = outcomes.try_recv()? {
-                    schedule.outcome(&o);
+                    schedule.outcome(&o)?;
                 }
                 schedule.part(&part, &mut out)?;
             }
@@ -150,13 +192,13 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(
                 out.routes.update_connections()?;
             }
             Err(BusError::StopRequested) => break,
-            Err(e) => return Err(e),
+            Err(e) => return Err(e.into()),
         }
         while let Some(plan) = plans.try_recv()? {
             schedule.plan(&plan, &mut out)?;
         }
         while let Some(o) = outcomes.try_recv()? {
-            schedule.outcome(&o);
+            schedule.outcome(&o)?;
         }
         if schedule.done() && !announced_done {
             announced_done = true;
@@ -176,9 +218,10 @@ fn announce(status: &Publisher<CellStatus>, state: ProcessState) -> Result<(), B
 }
 
 impl Schedule {
-    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), BusError> {
+    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (part.part_id, part.header.time_ns);
         match self {
+            Schedule::Sort(s) => s.part(part, out),
             Schedule::List(list) => match list.assign(id) {
                 Some(goal) => {
                     tracing::info!(
@@ -189,25 +232,26 @@ impl Schedule {
                         y_dot = goal.y_dot,
                         "part assigned"
                     );
-                    out.request(id, t, goal, PlanIntent::Throw)
+                    Ok(out.request(id, t, goal, PlanIntent::Throw)?)
                 }
                 None => {
                     tracing::info!(part = id, "no throw left for this part: recirculated");
-                    out.route(id, t, Route::Recirculate)
+                    Ok(out.route(id, t, Route::Recirculate)?)
                 }
             },
-            Schedule::Learn(l) => l.part(part, out),
+            Schedule::Learn(l) => Ok(l.part(part, out)?),
         }
     }
 
-    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), BusError> {
+    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         let list = match self {
-            Schedule::Learn(l) => return l.plan(plan, out),
+            Schedule::Learn(l) => return Ok(l.plan(plan, out)?),
+            Schedule::Sort(s) => return s.plan_reply(plan, out),
             Schedule::List(list) => list,
         };
         if plan.status() == Some(PlanStatus::Planned) {
-            return out.route(id, t, Route::Throw);
+            return Ok(out.route(id, t, Route::Throw)?);
         }
         if !list.rejected(id) {
             tracing::warn!(part = id, "plan of a part not in the journal");
@@ -219,10 +263,10 @@ impl Schedule {
             reachable = reachable(plan).as_deref(),
             "part rejected: no plan"
         );
-        out.route(id, t, Route::Reject)
+        Ok(out.route(id, t, Route::Reject)?)
     }
 
-    fn outcome(&mut self, o: &ThrowOutcome) {
+    fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {
         match self {
             Schedule::List(list) => {
                 if !list.measured(o.header.throw_id, o.z) {
@@ -230,13 +274,16 @@ impl Schedule {
                 }
             }
             Schedule::Learn(l) => l.outcome(o),
+            Schedule::Sort(s) => s.outcome(o)?,
         }
+        Ok(())
     }
 
     fn done(&self) -> bool {
         match self {
             Schedule::List(list) => list.done(),
             Schedule::Learn(l) => l.done(),
+            Schedule::Sort(s) => s.done(),
         }
     }
 }

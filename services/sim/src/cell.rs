@@ -337,7 +337,8 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         z_true: truth.unwrap_or([0.0; 4]),
         rest_pose: [landing.pose.x, landing.pose.y, landing.pose.phi],
         frames_published: c.frames,
-        _pad: 0,
+        clearance_known: 0,
+        min_clearance: 0.0,
     };
     landings.send(&out)?;
     tracing::info!(

@@ -7,8 +7,10 @@
 //! reads it for the services). No I/O here.
 
 mod planner;
+mod sort;
 
 pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
+pub use sort::{NestConfig, PalletConfig, SortConfig};
 
 use serde::{Deserialize, Serialize};
 pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};
@@ -50,6 +52,8 @@ pub struct CellConfig {
     /// `[vision]`: the camera fit, see [`FitSettings`].
     pub vision: FitSettings,
     pub learn: LearnConfig,
+    /// `[sort]`: the pallets and nests of the sort scenario, see [`SortConfig`].
+    pub sort: SortConfig,
     /// `[sim]`: the simulated plant's parameters, read by the simulator (its own schema, which
     /// differs from the nominal cell above on purpose).
     pub sim: toml::Table,
@@ -149,6 +153,11 @@ pub struct PartConfig {
     /// [[−0.029, −0.014], [0.029, −0.014], [0.029, 0.014], [−0.029, 0.014]]). The fit's φ
     /// error scales as 1/√Σ|u_k − ū|².
     pub markers: Vec<[f64; 2]>,
+    /// The kind's name, which nests ask for ("block").
+    pub name: String,
+    /// Rotational symmetry order: the part looks the same turned by 2π/`symmetry` (2 for the
+    /// block).
+    pub symmetry: u32,
 }
 
 /// `[flight]`: how the planner predicts the flight from release to the goal.
@@ -183,6 +192,7 @@ impl Default for CellConfig {
             servo: ServoSettings::default(),
             vision: FitSettings::default(),
             learn: LearnConfig::default(),
+            sort: SortConfig::default(),
             sim: toml::Table::new(),
         }
     }
@@ -197,6 +207,8 @@ impl Default for PartConfig {
                 height: 0.03,
             },
             markers: vec![[-0.029, -0.014], [0.029, -0.014], [0.029, 0.014], [-0.029, 0.014]],
+            name: "block".into(),
+            symmetry: 2,
         }
     }
 }
@@ -227,6 +239,23 @@ impl CellConfig {
         };
         cell.validate().map_err(cell_error)?;
         Ok(cell)
+    }
+
+    /// The sort scenario's layout: `[sort]`'s pallets holding the `[part]`, checked.
+    pub fn layout(&self) -> Result<throwcell_schedule::Layout, ConfigError> {
+        let d = self.cell()?.part.d;
+        let kind = throwcell_schedule::PartKind {
+            name: self.part.name.clone(),
+            shape: self.part.shape.clone(),
+            mass: self.part.mass,
+            symmetry: self.part.symmetry,
+        };
+        let layout = self.sort.layout(kind, d);
+        layout.validate().map_err(|e| ConfigError::Invalid {
+            field: "sort".into(),
+            why: e.to_string(),
+        })?;
+        Ok(layout)
     }
 
     /// The configured flight model for `cell`.
@@ -280,6 +309,8 @@ impl CellConfig {
             why: e.to_string(),
         })?;
         self.learn.check()?;
+        self.sort.check()?;
+        self.layout()?;
         let tick = self.servo.tick;
         if !(tick.is_finite() && (1.0e-5..=0.1).contains(&tick)) {
             return Err(ConfigError::Invalid {
@@ -434,6 +465,29 @@ mod tests {
             matches!(&e, ConfigError::Invalid { field, .. } if field == "part.markers[2]"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn the_sort_layout_is_checked_and_named() {
+        let layout = CellConfig::default().layout().unwrap();
+        assert_eq!(layout.nests().count(), 6);
+        // Nest 1 is seated on pallet 1's face: d = 15 mm above it, at its tilt.
+        let n = layout.nest(1).unwrap();
+        assert!((n.pose[2] + 0.45).abs() < 1e-12);
+        let overlap = "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = []\n\
+                       [[sort.pallets]]\nid = 2\npose = [-0.25, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = []\n";
+        let e = CellConfig::from_toml_str(overlap).unwrap_err();
+        assert!(e.to_string().contains("pallets 1 and 2 overlap"), "{e}");
+        let off =
+            "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = [{ id = 1, at = 0.2 }]\n";
+        let e = CellConfig::from_toml_str(off).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Invalid { field, .. } if field == "sort.pallets[0].nests[0].at"),
+            "{e}"
+        );
+        let kind = "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = [{ id = 1, at = 0.0, kind = \"gear\" }]\n";
+        let e = CellConfig::from_toml_str(kind).unwrap_err();
+        assert!(e.to_string().contains("gear"), "{e}");
     }
 
     #[test]

@@ -30,10 +30,14 @@ pub struct CellLanding {
     pub rest_pose: [f64; 3],
     /// Camera frames that saw the part (`camera/markers` with markers) during its flight.
     pub frames_published: u32,
-    pub _pad: u32,
+    /// 1 when `min_clearance` holds the flight's least clearance, 0 when nothing was in its way.
+    pub clearance_known: u32,
+    /// The least distance between the flying part and every pallet and placed part other than
+    /// its own nest, up to its nest's mouth, m (≤ 0: they touched).
+    pub min_clearance: f64,
 }
 
-const _: () = assert!(size_of::<CellLanding>() == 112);
+const _: () = assert!(size_of::<CellLanding>() == 120);
 topic!(CellLanding, "cell/landing", Delivery::Lossless);
 
 impl CellLanding {
@@ -47,6 +51,11 @@ impl CellLanding {
         self.thrown == 1
     }
 
+    /// The flight's least clearance, m, if anything was in its way.
+    pub fn clearance(&self) -> Option<f64> {
+        (self.clearance_known == 1).then_some(self.min_clearance)
+    }
+
     /// The true z at the goal time, if known.
     pub fn truth(&self) -> Option<[f64; 4]> {
         (self.truth_known == 1).then_some(self.z_true)
@@ -56,6 +65,8 @@ impl CellLanding {
         check_at_most("cell/landing", "caught", self.caught, 1, "0 or 1")?;
         check_at_most("cell/landing", "thrown", self.thrown, 1, "0 or 1")?;
         check_at_most("cell/landing", "truth_known", self.truth_known, 1, "0 or 1")?;
+        check_at_most("cell/landing", "clearance_known", self.clearance_known, 1, "0 or 1")?;
+        check_finite("cell/landing", "min_clearance", &[self.min_clearance])?;
         check_finite("cell/landing", "z_true", &self.z_true)?;
         check_finite("cell/landing", "rest_pose", &self.rest_pose)
     }

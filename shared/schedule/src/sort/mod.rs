@@ -286,6 +286,11 @@ impl SortRun {
         self.record(event)
     }
 
+    /// The planner refused the part's throw: it is taken off the line for `reason`.
+    pub fn reject(&mut self, part: u64, reason: Reason) -> Result<Event, SortError> {
+        self.record(Event::Rejected { part, reason })
+    }
+
     /// The planned part was thrown.
     pub fn thrown(&mut self, part: u64) -> Result<Event, SortError> {
         self.record(Event::Thrown { part })

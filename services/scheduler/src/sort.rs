@@ -1,0 +1,355 @@
+//! The sort schedule on the bus: [`SortRun`] decides, this keeps its journal and the learned
+//! corrections, and asks the model for the flights and reachable bands it decides on.
+//!
+//! Every event is appended to the journal and synced to disk before the scheduler acts on it
+//! (sends a plan request or a route). A scheduler started on an existing journal replays it
+//! and goes on from there.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::Write;
+use std::path::PathBuf;
+use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
+use throwcell_config::CellConfig;
+use throwcell_learn::{Learned, Memory, SameGoal};
+use throwcell_model::orientation::merge;
+use throwcell_model::{
+    reachable_orientations, release_states, Cell, FlightModel, Goal, LandingPoint, PhiInterval, SearchOptions,
+};
+use throwcell_schedule::{parse_journal, sample_flight, Event, Fate, Reason, SortRun, Stage};
+
+use crate::{band, refusal_name, Failure, Out};
+
+/// A throw on its way: the goal the planner was asked for (the virtual goal) and the nest's.
+struct Aimed {
+    goal: Goal,
+    virtual_goal: Goal,
+    release: Option<[f64; 4]>,
+}
+
+pub struct Sorting {
+    run: SortRun,
+    journal: File,
+    journal_path: PathBuf,
+    parts: u64,
+    kind: String,
+    cell: Cell,
+    model: Box<dyn FlightModel>,
+    search: SearchOptions,
+    samples: usize,
+    y_dots: Vec<f64>,
+    memory: Memory,
+    aimed: BTreeMap<u64, Aimed>,
+}
+
+impl Sorting {
+    /// The sort of `parts` parts into the config's layout, journalled at `journal` (resumed
+    /// from it when it exists).
+    pub fn start(config: &CellConfig, parts: u64, journal: PathBuf) -> Result<Sorting, String> {
+        let layout = config.layout().map_err(|e| e.to_string())?;
+        let settings = config.sort.settings();
+        let y_dots = settings.y_dot.values().map_err(|e| e.to_string())?;
+        let run = match std::fs::read_to_string(&journal) {
+            Ok(text) => {
+                let events = parse_journal(&text).map_err(|e| format!("{}: {e}", journal.display()))?;
+                tracing::info!(events = events.len(), path = %journal.display(), "resuming from the journal");
+                SortRun::replay(layout, settings, &events).map_err(|e| format!("{}: {e}", journal.display()))?
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                SortRun::new(layout, settings).map_err(|e| e.to_string())?
+            }
+            Err(e) => return Err(format!("cannot read {}: {e}", journal.display())),
+        };
+        let file = File::options()
+            .create(true)
+            .append(true)
+            .open(&journal)
+            .map_err(|e| format!("cannot open {}: {e}", journal.display()))?;
+        let cell = config.cell().map_err(|e| e.to_string())?;
+        let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
+        Ok(Sorting {
+            run,
+            journal: file,
+            journal_path: journal,
+            parts,
+            kind: config.part.name.clone(),
+            cell,
+            model,
+            search: SearchOptions::default(),
+            samples: config.sort.flight_samples,
+            y_dots,
+            memory: Memory::default(),
+            aimed: BTreeMap::new(),
+        })
+    }
+
+    /// Every part the conveyor brings has come to an end.
+    pub fn done(&self) -> bool {
+        let s = self.run.summary();
+        s.arrived as u64 >= self.parts && s.lost == 0
+    }
+
+    /// Appends `event` to the journal and syncs it.
+    fn journal(&mut self, event: &Event) -> Result<(), Failure> {
+        let line = event.to_line();
+        writeln!(self.journal, "{line}")
+            .and_then(|_| self.journal.sync_data())
+            .map_err(|e| Failure::Journal(format!("cannot write {}: {e}", self.journal_path.display())))
+    }
+
+    /// Records the outcome of a decision.
+    fn decided(&mut self, event: Result<Event, throwcell_schedule::SortError>) -> Result<Option<Event>, Failure> {
+        match event {
+            Ok(e) => {
+                self.journal(&e)?;
+                Ok(Some(e))
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "decision refused");
+                Ok(None)
+            }
+        }
+    }
+
+    pub fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
+        let (id, t) = (part.part_id, part.header.time_ns);
+        if let Some(stage) = self.run.stage(id).cloned() {
+            // Seen before: a resumed run whose journal already holds this part.
+            return self.resume(id, t, &stage, out);
+        }
+        let kind = self.kind.clone();
+        {
+            let e = self.run.arrive(id, &kind, 0.0);
+            self.decided(e)
+        }?;
+        let Some(event) = {
+            let e = self.run.assign(id);
+            self.decided(e)
+        }?
+        else {
+            return route(out, id, t, Route::Reject);
+        };
+        match event {
+            Event::Assigned { nest, goal, .. } => {
+                tracing::info!(
+                    event = "assigned",
+                    part = id,
+                    nest,
+                    x = goal.x,
+                    y = goal.y,
+                    phi_deg = goal.phi.to_degrees(),
+                    "part assigned to a nest"
+                );
+                self.plan(id, t, out)
+            }
+            other => self.ended_before_throw(id, t, &other, out),
+        }
+    }
+
+    /// A part of a resumed run that arrives again.
+    fn resume(&mut self, id: u64, t: u64, stage: &Stage, out: &mut Out) -> Result<(), Failure> {
+        match stage {
+            Stage::Arrived => match {
+                let e = self.run.assign(id);
+                self.decided(e)
+            }? {
+                Some(Event::Assigned { .. }) => self.plan(id, t, out),
+                Some(other) => self.ended_before_throw(id, t, &other, out),
+                None => route(out, id, t, Route::Reject),
+            },
+            Stage::Assigned { .. } => self.plan(id, t, out),
+            Stage::Planned { goal, .. } => {
+                let goal = *goal;
+                self.aim(id, t, goal, out)
+            }
+            Stage::Thrown { .. }
+            | Stage::Ended(Fate::Placed { .. } | Fate::Missed { .. } | Fate::Unmeasured { .. }) => {
+                tracing::warn!(part = id, "a part already thrown arrived again: recirculated");
+                route(out, id, t, Route::Recirculate)
+            }
+            Stage::Ended(Fate::Rejected(_)) => route(out, id, t, Route::Reject),
+            Stage::Ended(Fate::Recirculated) => route(out, id, t, Route::Recirculate),
+        }
+    }
+
+    fn ended_before_throw(&mut self, id: u64, t: u64, event: &Event, out: &mut Out) -> Result<(), Failure> {
+        match event {
+            Event::Rejected { reason, .. } => {
+                tracing::warn!(event = "rejected", part = id, reason = %describe(reason), "part rejected");
+                route(out, id, t, Route::Reject)
+            }
+            _ => {
+                tracing::info!(event = "recirculated", part = id, "part recirculated");
+                route(out, id, t, Route::Recirculate)
+            }
+        }
+    }
+
+    /// The orientations reachable at the goal's landing point, over the candidate ẏ.
+    fn band(&self, goal: &Goal) -> Vec<PhiInterval> {
+        let n = self.y_dots.len();
+        let probes = [0, n / 2, n.saturating_sub(1)];
+        let mut all = Vec::new();
+        for k in probes {
+            let Some(&y_dot) = self.y_dots.get(k) else { continue };
+            let at = LandingPoint {
+                x: goal.x,
+                y: goal.y,
+                y_dot,
+            };
+            all.extend(reachable_orientations(
+                self.model.as_ref(),
+                &self.cell,
+                &at,
+                &self.search,
+            ));
+        }
+        merge(all)
+    }
+
+    /// Chooses the goal's orientation and ẏ, then asks for the throw.
+    fn plan(&mut self, id: u64, t: u64, out: &mut Out) -> Result<(), Failure> {
+        let Some(Stage::Assigned { goal, .. }) = self.run.stage(id).cloned() else {
+            return route(out, id, t, Route::Reject);
+        };
+        let band = self.band(&goal);
+        let (model, cell, search, samples) = (self.model.as_ref(), &self.cell, self.search, self.samples);
+        let predict = |g: &Goal| {
+            let best = release_states(model, cell, g, &search).ok()?.into_iter().next()?;
+            Some(sample_flight(model, &best.u, samples))
+        };
+        let event = self.run.plan(id, &band, predict);
+        match self.decided(event)? {
+            Some(Event::Planned { goal, clearance, .. }) => {
+                tracing::info!(
+                    event = "planned",
+                    part = id,
+                    phi_deg = goal.phi.to_degrees(),
+                    y_dot = goal.y_dot,
+                    clearance_mm = clearance.map(|c| c * 1e3),
+                    "goal chosen"
+                );
+                self.aim(id, t, goal, out)
+            }
+            Some(other) => self.ended_before_throw(id, t, &other, out),
+            None => route(out, id, t, Route::Reject),
+        }
+    }
+
+    /// Asks the planner for the throw to `goal`, aimed at the virtual goal that what was
+    /// learned at other goals gives.
+    fn aim(&mut self, id: u64, t: u64, goal: Goal, out: &mut Out) -> Result<(), Failure> {
+        let release = release_states(self.model.as_ref(), &self.cell, &goal, &self.search)
+            .ok()
+            .and_then(|s| s.into_iter().next())
+            .map(|s| [s.u.theta, s.u.theta_dot, s.u.radius, s.u.flight_time]);
+        let virtual_goal = match (self.memory.transfer(&self.kind), release) {
+            (Some(transfer), Some(u)) => transfer.start(&goal, &u).virtual_goal,
+            _ => goal,
+        };
+        tracing::info!(
+            event = "aimed",
+            part = id,
+            phi_hat_deg = virtual_goal.phi.to_degrees(),
+            learned_goals = self.memory.transfer(&self.kind).map_or(0, |t| t.goals()),
+            "virtual goal"
+        );
+        self.aimed.insert(
+            id,
+            Aimed {
+                goal,
+                virtual_goal,
+                release,
+            },
+        );
+        request(out, id, t, virtual_goal, PlanIntent::Throw)
+    }
+
+    pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
+        let (id, t) = (plan.part_id, plan.header.time_ns);
+        if plan.status() == Some(PlanStatus::Planned) {
+            {
+                let e = self.run.thrown(id);
+                self.decided(e)
+            }?;
+            return route(out, id, t, Route::Throw);
+        }
+        let band = band(plan).iter().map(|i| [i.min, i.max]).collect();
+        tracing::warn!(part = id, reason = refusal_name(plan), "the planner refused the throw");
+        self.aimed.remove(&id);
+        let event = self.run.reject(id, Reason::OutOfReach { band });
+        self.decided(event)?;
+        route(out, id, t, Route::Reject)
+    }
+
+    pub fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {
+        let id = o.header.throw_id;
+        let z = o.fitted_z();
+        let event = self.run.observed(id, z.map(|z| [z[0], z[1], z[2]]));
+        match self.decided(event)? {
+            Some(Event::Placed { nest, .. }) => tracing::info!(event = "placed", part = id, nest, "part placed"),
+            Some(Event::Missed { nest, pose, .. }) => {
+                tracing::warn!(event = "missed", part = id, nest, seen = ?pose, "part missed its nest")
+            }
+            Some(Event::Unmeasured { .. }) => tracing::warn!(event = "unmeasured", part = id, "part not measured"),
+            _ => {}
+        }
+        if let (Some(z), Some(aimed)) = (z, self.aimed.remove(&id)) {
+            self.learn(&aimed, z);
+        }
+        Ok(())
+    }
+
+    /// The paper's update (eq 27, K = I) from one throw: the virtual goal that would have
+    /// landed it, kept as what the cell learned at the goal.
+    fn learn(&mut self, aimed: &Aimed, z: [f64; 4]) {
+        let d = [aimed.goal.x, aimed.goal.y, aimed.goal.phi, aimed.goal.y_dot];
+        let v = [
+            aimed.virtual_goal.x,
+            aimed.virtual_goal.y,
+            aimed.virtual_goal.phi,
+            aimed.virtual_goal.y_dot,
+        ];
+        let e: [f64; 4] = std::array::from_fn(|i| d[i] - z[i]);
+        // A throw that landed far off is a failure, not a correction.
+        if e[0].hypot(e[1]) > 0.05 || e[2].abs() > 45f64.to_radians() || e[3].abs() > 0.5 {
+            tracing::warn!(
+                part_error_phi_deg = e[2].to_degrees(),
+                "throw too far off to learn from"
+            );
+            return;
+        }
+        let learned = Learned {
+            kind: self.kind.clone(),
+            goal: d,
+            virtual_goal: std::array::from_fn(|i| v[i] + e[i]),
+            slope: [1.0; 4],
+            throws: 1,
+            converged: true,
+            release: aimed.release,
+        };
+        self.memory
+            .remember(&self.kind, &aimed.goal, learned, &SameGoal::default());
+    }
+}
+
+fn describe(reason: &Reason) -> String {
+    match reason {
+        Reason::OutOfReach { band } if !band.is_empty() => {
+            let band: Vec<String> = band
+                .iter()
+                .map(|[a, b]| format!("{:.0}°–{:.0}°", a.to_degrees(), b.to_degrees()))
+                .collect();
+            format!("out of reach: reachable with φ {}", band.join(", "))
+        }
+        other => format!("{other:?}"),
+    }
+}
+
+fn route(out: &mut Out, id: u64, t: u64, r: Route) -> Result<(), Failure> {
+    Ok(out.route(id, t, r)?)
+}
+
+fn request(out: &mut Out, id: u64, t: u64, goal: Goal, intent: PlanIntent) -> Result<(), Failure> {
+    Ok(out.request(id, t, goal, intent)?)
+}
