@@ -68,7 +68,7 @@ impl DrivenThrow {
                 )
             }
         };
-        let (m, d) = (params.part.mass, 0.5 * params.part.height);
+        let (m, d) = (params.part.mass, params.part.com_height());
         let inertia_part = params.part.inertia() + m * (self.radius * self.radius + d * d);
         let gain = 1.0 + params.arm.torque_constant_error;
         let mut reading = plant.arm();

@@ -1,7 +1,7 @@
 //! The events of one throw: the part leaving the arm, touching down, and coming to rest.
 
 use crate::landing::{Landing, LandingSite, LostReason};
-use crate::nest::NestParams;
+use crate::nest::{wrap_symmetric, NestParams};
 use crate::reading::PartState;
 use crate::scene::PartContacts;
 
@@ -31,6 +31,13 @@ pub(crate) struct FlightEvents {
     pub released_at: Option<f64>,
     pub touchdown_at: Option<f64>,
     pub landing: Option<Landing>,
+    /// The nest the throw aims at (flat index), if known.
+    pub target: Option<usize>,
+    /// The least clearance to the obstacles since release, m, until the part entered the
+    /// target's mouth (without a target: until touchdown).
+    pub clearance: Option<f64>,
+    /// The part entered the target nest's mouth.
+    pub in_mouth: bool,
     arm_contact_this_tick: bool,
     floor_at: Option<f64>,
     rest_since: Option<f64>,
@@ -38,11 +45,28 @@ pub(crate) struct FlightEvents {
 
 impl FlightEvents {
     /// The events of a part loaded at `time`, s.
-    pub(crate) fn new(time: f64) -> Self {
+    pub(crate) fn new(time: f64, target: Option<usize>) -> Self {
         FlightEvents {
             loaded_at: time,
+            target,
             ..FlightEvents::default()
         }
+    }
+
+    /// Is the clearance being watched: after release, before the target's mouth (without a
+    /// target: before touchdown), before landing?
+    pub(crate) fn watching(&self) -> bool {
+        self.released_at.is_some()
+            && self.landing.is_none()
+            && match self.target {
+                Some(_) => !self.in_mouth,
+                None => self.touchdown_at.is_none(),
+            }
+    }
+
+    /// Takes a clearance `gap`, m, into the least one.
+    pub(crate) fn note_clearance(&mut self, gap: f64) {
+        self.clearance = Some(self.clearance.map_or(gap, |c| c.min(gap)));
     }
 
     /// Is the part between release and touchdown?
@@ -66,7 +90,9 @@ impl FlightEvents {
                 self.separation.stopper = Some(time);
             }
             self.arm_contact_this_tick |= contacts.arm();
-        } else if self.touchdown_at.is_none() && (contacts.arm() || contacts.nest.is_some() || contacts.floor) {
+        } else if self.touchdown_at.is_none()
+            && (contacts.arm() || contacts.nest.is_some() || contacts.floor || contacts.obstacle)
+        {
             self.touchdown_at = Some(time);
         }
         if self.released_at.is_some() && contacts.floor && self.floor_at.is_none() {
@@ -76,8 +102,9 @@ impl FlightEvents {
 
     /// Closes a control tick with the part in `state`. The part is released once a whole tick
     /// passed without any push of the arm; the release time is the end of the last push.
-    /// `part_reach` is the distance from the part's centre of mass to its farthest corner, m.
-    pub(crate) fn tick(&mut self, state: &PartState, nests: &[NestParams], part_reach: f64) {
+    /// `part_reach` is the distance from the part's centre of mass to its farthest corner, m;
+    /// `nests` are all nests in their flat numbering; `symmetry` is the part's.
+    pub(crate) fn tick(&mut self, state: &PartState, nests: &[NestParams], part_reach: f64, symmetry: u32) {
         if self.released_at.is_none() && !std::mem::take(&mut self.arm_contact_this_tick) {
             let last = [self.separation.plate, self.separation.stopper]
                 .into_iter()
@@ -92,11 +119,7 @@ impl FlightEvents {
             return;
         }
         if let Some(time) = self.floor_at {
-            self.landing = Some(Landing {
-                site: LandingSite::Lost(LostReason::Floor),
-                pose: state.pose,
-                time,
-            });
+            self.landing = Some(self.lost(LostReason::Floor, state, time));
             return;
         }
         let v = &state.velocity;
@@ -108,21 +131,32 @@ impl FlightEvents {
         }
         if let Some(since) = self.rest_since.filter(|since| state.time - since >= REST_TIME) {
             let (x, y) = (state.pose.x, state.pose.y);
-            let site = match nests.iter().position(|n| n.contains(x, y, part_reach)) {
-                Some(k) => LandingSite::Nest(k),
-                None => LandingSite::Lost(LostReason::RestedOutside),
-            };
-            self.landing = Some(Landing {
-                site,
-                pose: state.pose,
-                time: since,
+            self.landing = Some(match nests.iter().position(|n| n.contains(x, y, part_reach)) {
+                Some(k) => {
+                    let goal = nests[k].goal;
+                    Landing {
+                        site: LandingSite::Nest(k),
+                        orientation_error: goal.map(|g| wrap_symmetric(state.pose.phi - g[2], symmetry)),
+                        position_error: goal.map(|g| (x - g[0]).hypot(y - g[1])),
+                        ..self.lost(LostReason::RestedOutside, state, since)
+                    }
+                }
+                None => self.lost(LostReason::RestedOutside, state, since),
             });
         } else if state.time - released > TIMEOUT {
-            self.landing = Some(Landing {
-                site: LandingSite::Lost(LostReason::Timeout),
-                pose: state.pose,
-                time: state.time,
-            });
+            self.landing = Some(self.lost(LostReason::Timeout, state, state.time));
+        }
+    }
+
+    /// A landing lost for `reason` at `time`, s, in `state`.
+    fn lost(&self, reason: LostReason, state: &PartState, time: f64) -> Landing {
+        Landing {
+            site: LandingSite::Lost(reason),
+            pose: state.pose,
+            time,
+            orientation_error: None,
+            position_error: None,
+            clearance: self.clearance,
         }
     }
 }

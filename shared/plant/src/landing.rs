@@ -5,7 +5,8 @@ use crate::reading::PartPose;
 /// Where the part ended up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LandingSite {
-    /// At rest in the nest of this index into [`crate::PlantParams::nests`].
+    /// At rest in the nest of this flat index ([`crate::PlantParams::all_nests`]: the cell's
+    /// `nests`, then each pallet's nests, pallet by pallet).
     Nest(usize),
     /// Not in any nest.
     Lost(LostReason),
@@ -31,6 +32,13 @@ pub struct Landing {
     pub pose: PartPose,
     /// When, s: the time it came to rest, touched the floor, or timed out.
     pub time: f64,
+    /// At rest in a nest with a goal: the angle from the goal's φ to the part's, modulo
+    /// 2π / symmetry of the part's kind, within ±π / symmetry, rad.
+    pub orientation_error: Option<f64>,
+    /// At rest in a nest with a goal: the distance of the centre of mass from the goal's, m.
+    pub position_error: Option<f64>,
+    /// The least clearance of the flight ([`crate::Plant::clearance`]), m.
+    pub clearance: Option<f64>,
 }
 
 impl Landing {

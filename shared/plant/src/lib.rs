@@ -67,15 +67,20 @@
 //! turns).
 
 mod camera;
+mod clearance;
 mod dispatcher;
 mod drive;
 mod error;
 mod flight;
+mod kinds;
 mod landing;
 mod motor;
 mod nest;
 mod observe;
+mod outline;
+mod pallet;
 mod params;
+mod placed;
 mod plant;
 mod reading;
 mod record;
@@ -89,7 +94,9 @@ pub use drive::{DrivenOutcome, DrivenThrow};
 pub use error::PlantError;
 pub use flight::Separation;
 pub use landing::{Landing, LandingSite, LostReason};
-pub use nest::NestParams;
+pub use nest::{NestParams, NestStyle, POCKET_TILT};
+pub use outline::Presentation;
+pub use pallet::PalletParams;
 pub use params::{ArmParams, PartParams, PlantParams, StopperParams};
 pub use plant::Plant;
 pub use reading::{ArmReading, PartPose, PartState, PartVelocity};

@@ -1,9 +1,43 @@
-//! A pallet nest: a small open box (a floor and two side walls) fixed in the cell.
+//! A nest: an open box (a floor and two side walls), or a pocket that catches a thrown part
+//! and seats it at a goal pose.
 
+use crate::error::PlantError;
+use crate::outline::Presentation;
+use crate::params::PartParams;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
 
-/// One nest. Its frame has the origin at the centre of the floor's top surface and its first
-/// axis along the floor; `angle` turns it counter-clockwise from the cell's x axis.
+/// Tilts φ (modulo 2π / symmetry) at which a pocket holds a part, rad: from −10° (the floor
+/// falls away from the backstop; only friction holds the part there) to 60° (steeper, the
+/// part arrives nearly along the floor and the backstop carries most of its weight).
+pub const POCKET_TILT: (f64, f64) = (-10.0 * std::f64::consts::PI / 180.0, 60.0 * std::f64::consts::PI / 180.0);
+
+/// What a nest is made of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NestStyle {
+    /// A floor between two walls `inner_width` apart, `wall_height` high; the frame's origin is
+    /// the centre of the floor's top surface.
+    #[default]
+    Box,
+    /// A catching pocket: a floor `floor_length` long (along the frame's first axis) with a
+    /// backstop `backstop_height` high at its start and an optional lip at its open end; the
+    /// frame's origin is the corner where the floor's top meets the backstop's face.
+    ///
+    /// A part thrown up and to the left arrives moving along −u and onto the floor (its
+    /// velocity has a component into the floor): the backstop stops it where its −u end
+    /// touches the backstop, and for a tilt φ > 0 the backstop is also the floor's downhill
+    /// end, so gravity keeps it seated there. The floor is the open mouth's lead-in (twice the
+    /// part's length), so a part arriving low lands on it and slides into the seat. The liner
+    /// has no restitution and μ = 0.9.
+    ///
+    /// Accepted arrival errors (see `tests/plant/pocket.rs`), all with ẋ −2 m/s: the part is
+    /// seated within ±5° and 3 mm of the goal for every combination measured there.
+    Pocket,
+}
+
+/// One nest. Its frame has its first axis along the floor; `angle` turns it counter-clockwise
+/// from the cell's x axis; the origin depends on the [`NestStyle`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NestParams {
@@ -21,6 +55,21 @@ pub struct NestParams {
     pub thickness: f64,
     /// Friction coefficient of the nest against the part.
     pub friction: f64,
+    /// Box or pocket.
+    pub style: NestStyle,
+    /// The pose (x, y, φ) of the part's centre of mass seated in the nest, m, m, rad: what a
+    /// throw into it aims at; `None` for a box.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<[f64; 3]>,
+    /// Pocket: length of the floor from the backstop's face, m.
+    pub floor_length: f64,
+    /// Pocket: height of the backstop above the floor, m.
+    pub backstop_height: f64,
+    /// Pocket: height of the lip at the floor's open end, m (0: none).
+    pub lip_height: f64,
+    /// Pocket: a part whose centre of mass is within this distance of the goal is in the
+    /// nest's mouth, m.
+    pub mouth_radius: f64,
 }
 
 impl Default for NestParams {
@@ -35,6 +84,12 @@ impl Default for NestParams {
             wall_height: 0.025,
             thickness: 0.005,
             friction: 0.4,
+            style: NestStyle::Box,
+            goal: None,
+            floor_length: 0.0,
+            backstop_height: 0.0,
+            lip_height: 0.0,
+            mouth_radius: 0.0,
         }
     }
 }
@@ -46,10 +101,67 @@ pub(crate) struct NestBox {
     pub half: [f64; 2],
 }
 
+/// `angle` wrapped into [−π/n, π/n), rad, for an n-fold symmetric part.
+pub(crate) fn wrap_symmetric(angle: f64, symmetry: u32) -> f64 {
+    let period = TAU / f64::from(symmetry.max(1));
+    angle - period * ((angle + 0.5 * period) / period).floor()
+}
+
 impl NestParams {
-    /// The floor and the two walls, in the nest's frame.
-    pub(crate) fn boxes(&self) -> [NestBox; 3] {
+    /// A pocket that seats `part`, presented as `presentation`, with its centre of mass at
+    /// `goal` = (x, y, φ), m, m, rad. Fails if the part's outline is bad or no pocket holds a
+    /// part at the tilt φ modulo 2π / symmetry ([`POCKET_TILT`]).
+    pub fn seated(goal: [f64; 3], part: &PartParams, presentation: Presentation) -> Result<NestParams, PlantError> {
+        if let Some(k) = goal.iter().position(|g| !g.is_finite()) {
+            return Err(PlantError::param(format!("goal[{k}]"), goal[k], "must be a finite number"));
+        }
+        let body = part.body(presentation)?;
+        let tilt = wrap_symmetric(goal[2], part.symmetry);
+        check_tilt("goal[2]", tilt)?;
+        let [u_min, u_max, v_min, v_max] = body.outline.bounds();
+        let (length, height) = (u_max - u_min, v_max - v_min);
+        let mut nest = NestParams {
+            angle: tilt,
+            friction: 0.9,
+            style: NestStyle::Pocket,
+            goal: Some(goal),
+            floor_length: 2.0 * length,
+            backstop_height: 1.5 * height,
+            lip_height: 0.0,
+            mouth_radius: body.outline.reach() + 0.01,
+            ..NestParams::default()
+        };
+        // The seated centre of mass is at (−u_min, −v_min) in the nest's frame.
+        let (s, c) = tilt.sin_cos();
+        let (cu, cv) = (-u_min, -v_min);
+        nest.x = goal[0] - (c * cu - s * cv);
+        nest.y = goal[1] - (s * cu + c * cv);
+        Ok(nest)
+    }
+
+    /// The nest's boxes in its frame: a box's floor and two walls, or a pocket's floor,
+    /// backstop and lip.
+    pub(crate) fn boxes(&self) -> Vec<NestBox> {
         let t = self.thickness;
+        if self.style == NestStyle::Pocket {
+            let mut boxes = vec![
+                NestBox {
+                    centre: [0.5 * (self.floor_length - t), -0.5 * t],
+                    half: [0.5 * (self.floor_length + t), 0.5 * t],
+                },
+                NestBox {
+                    centre: [-0.5 * t, 0.5 * self.backstop_height],
+                    half: [0.5 * t, 0.5 * self.backstop_height],
+                },
+            ];
+            if self.lip_height > 0.0 {
+                boxes.push(NestBox {
+                    centre: [self.floor_length - 0.5 * t, 0.5 * self.lip_height],
+                    half: [0.5 * t, 0.5 * self.lip_height],
+                });
+            }
+            return boxes;
+        }
         let half_outer = 0.5 * self.inner_width + t;
         let floor = NestBox {
             centre: [0.0, -0.5 * t],
@@ -59,7 +171,7 @@ impl NestParams {
             centre: [side * (0.5 * self.inner_width + 0.5 * t), 0.5 * self.wall_height],
             half: [0.5 * t, 0.5 * self.wall_height],
         };
-        [floor, wall(-1.0), wall(1.0)]
+        vec![floor, wall(-1.0), wall(1.0)]
     }
 
     /// A point (x, y) of the cell in the nest's frame, m.
@@ -77,10 +189,39 @@ impl NestParams {
 
     /// Is a centre of mass at (x, y), m, inside the nest: between the walls and above the floor,
     /// no higher than `reach` above the walls' top?
+    /// For a pocket: on the floor and no higher than `reach` above the backstop's top.
     pub fn contains(&self, x: f64, y: f64, reach: f64) -> bool {
         let [u, v] = self.to_local(x, y);
-        u.abs() <= 0.5 * self.inner_width && v >= 0.0 && v <= self.wall_height + reach
+        match self.style {
+            NestStyle::Box => u.abs() <= 0.5 * self.inner_width && v >= 0.0 && v <= self.wall_height + reach,
+            NestStyle::Pocket => (0.0..=self.floor_length).contains(&u) && v >= 0.0 && v <= self.backstop_height + reach,
+        }
     }
+
+    /// Has a part whose centre of mass is at (x, y), m, entered the nest's mouth: within
+    /// `mouth_radius` of a pocket's goal, or inside a box ([`NestParams::contains`])?
+    pub fn in_mouth(&self, x: f64, y: f64, reach: f64) -> bool {
+        match (self.style, self.goal) {
+            (NestStyle::Pocket, Some(g)) => (x - g[0]).hypot(y - g[1]) <= self.mouth_radius,
+            _ => self.contains(x, y, reach),
+        }
+    }
+}
+
+/// Checks that a pocket's tilt (`field`, rad) is one at which it holds a part.
+pub(crate) fn check_tilt(field: &str, tilt: f64) -> Result<(), PlantError> {
+    let (lo, hi) = POCKET_TILT;
+    if (lo..=hi).contains(&tilt) {
+        return Ok(());
+    }
+    let why = format!(
+        "no pocket holds a part tilted {:.1}° (modulo its symmetry): its floor must tilt within [{:.0}°, {:.0}°], \
+         where the floor and the backstop carry the part's weight",
+        tilt.to_degrees(),
+        lo.to_degrees(),
+        hi.to_degrees()
+    );
+    Err(PlantError::param(field, tilt, why))
 }
 
 #[cfg(test)]
@@ -93,7 +234,9 @@ mod tests {
             angle: std::f64::consts::FRAC_PI_2,
             ..NestParams::default()
         };
-        let [floor, left, right] = nest.boxes();
+        let [floor, left, right] = nest.boxes()[..] else {
+            panic!("a box has three parts")
+        };
         assert!((floor.half[0] - 0.05).abs() < 1e-12 && (floor.centre[1] + 0.0025).abs() < 1e-12);
         assert!((left.centre[0] + 0.0475).abs() < 1e-12 && (right.centre[0] - 0.0475).abs() < 1e-12);
         // Turned by 90°: the nest's "up" is the cell's −x.

@@ -7,6 +7,7 @@
 
 use crate::camera::CameraParams;
 use crate::nest::NestParams;
+use crate::pallet::PalletParams;
 use crate::solver::SolverParams;
 use serde::{Deserialize, Serialize};
 
@@ -22,8 +23,13 @@ pub struct PlantParams {
     pub stoppers: StopperParams,
     /// The camera that sees the part in flight.
     pub camera: CameraParams,
-    /// The pallet nests, in the order [`crate::LandingSite::Nest`] indexes them.
+    /// Nests fixed in the cell, outside any pallet: the first entries of the flat nest
+    /// numbering ([`PlantParams::all_nests`]). A part resting in one leaves it at the next load.
     pub nests: Vec<NestParams>,
+    /// Pallets: fixed bodies with nests; their nests follow [`PlantParams::nests`] in the flat
+    /// numbering, pallet by pallet. A part resting in a pallet's nest stays there, as a fixed
+    /// obstacle, until [`crate::Plant::swap_pallet`].
+    pub pallets: Vec<PalletParams>,
     /// Height of the cell's floor (its top surface), m. A part touching it is lost.
     pub floor_y: f64,
     /// Friction coefficient of the floor against the part.
@@ -62,18 +68,26 @@ pub struct ArmParams {
     pub plate_friction: f64,
 }
 
-/// The part: a uniform rectangular block lying on its long side on the arm.
+/// The part: a uniform planar body lying on its lowest edge on the arm, a `length` × `height`
+/// rectangle or the polygon `outline`. Constructors of the cell's kinds are in `kinds.rs`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PartParams {
     /// Mass, kg.
     pub mass: f64,
-    /// Length along its long axis, m (the axis that lies along the arm).
+    /// Length along its long axis, m (the axis that lies along the arm); with an `outline`,
+    /// its extent along u.
     pub length: f64,
-    /// Height across the long axis, m.
+    /// Height across the long axis, m; with an `outline`, its extent along v.
     pub height: f64,
     /// Restitution of every contact of the part (0: no bounce).
     pub restitution: f64,
+    /// The part's polygon [u, v], m, in either sense, in any frame with u along the arm and v
+    /// away from the plate; empty: the `length` × `height` rectangle.
+    pub outline: Vec<[f64; 2]>,
+    /// Order of the outline's rotational symmetry (2: it looks the same turned by π);
+    /// orientation errors are taken modulo 2π / symmetry.
+    pub symmetry: u32,
 }
 
 /// The two stoppers: sharp-edged square-section bars on the plate's top surface, one beyond
@@ -113,12 +127,6 @@ impl ArmParams {
     }
 }
 
-impl PartParams {
-    /// Inertia about the centre of mass, kg·m².
-    pub fn inertia(&self) -> f64 {
-        self.mass * (self.length * self.length + self.height * self.height) / 12.0
-    }
-}
 
 impl Default for PlantParams {
     fn default() -> Self {
@@ -128,6 +136,7 @@ impl Default for PlantParams {
             stoppers: StopperParams::default(),
             camera: CameraParams::default(),
             nests: vec![NestParams::default()],
+            pallets: Vec::new(),
             floor_y: -0.40,
             floor_friction: 0.4,
             gravity: 9.81,
@@ -165,6 +174,8 @@ impl Default for PartParams {
             length: 0.06,
             height: 0.03,
             restitution: 0.0,
+            outline: Vec::new(),
+            symmetry: 2,
         }
     }
 }

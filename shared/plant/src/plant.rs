@@ -1,30 +1,39 @@
-//! The plant: one arm, at most one part, the nests, the floor and the camera, advanced one
-//! control tick at a time.
+//! The plant: one arm, at most one part in play, the nests and pallets with the parts placed
+//! in them, the floor and the camera, advanced one control tick at a time.
 
 use crate::camera::{Camera, MarkerFrame};
 use crate::error::PlantError;
 use crate::flight::FlightEvents;
+use crate::kinds::PartBody;
 use crate::motor::Motor;
-use crate::params::PlantParams;
+use crate::nest::NestParams;
+use crate::outline::Presentation;
+use crate::params::{PartParams, PlantParams};
 use crate::reading::ArmReading;
 use crate::record::Trajectory;
-use crate::scene::{Placement, Scene};
+use crate::scene::{Placement, PlacedPart, Scene};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// The simulated cell. Time starts at 0 and advances only through [`Plant::step`].
 pub struct Plant {
-    params: PlantParams,
+    pub(crate) params: PlantParams,
     pub(crate) scene: Scene,
     motor: Motor,
     camera: Camera,
     pub(crate) frame: Option<MarkerFrame>,
     ticks: u64,
-    theta: f64,
+    pub(crate) theta: f64,
     pub(crate) phi: f64,
     pub(crate) events: Option<FlightEvents>,
     pub(crate) trajectory: Trajectory,
     pub(crate) last: ArmReading,
     pub(crate) invalid_commands: u64,
+    /// All nests, flat numbering.
+    pub(crate) nests: Vec<NestParams>,
+    /// The part in play (its body and its symmetry), once one was loaded or launched.
+    pub(crate) kind: Option<(PartBody, u32)>,
+    /// The parts resting in pallet nests.
+    pub(crate) placed: Vec<PlacedPart>,
 }
 
 impl std::fmt::Debug for Plant {
@@ -50,7 +59,8 @@ impl Plant {
     pub fn new(params: &PlantParams) -> Result<Plant, PlantError> {
         params.validate()?;
         let params = params.clone();
-        let scene = Scene::build(&params, 0.0, None);
+        let scene = Scene::build(&params, 0.0, None, &[]);
+        let nests = params.all_nests();
         let motor = Motor {
             tau_max: params.arm.tau_max,
             torque_constant_error: params.arm.torque_constant_error,
@@ -76,6 +86,9 @@ impl Plant {
                 invalid_command: false,
             },
             invalid_commands: 0,
+            nests,
+            kind: None,
+            placed: Vec::new(),
         })
     }
 
@@ -92,24 +105,63 @@ impl Plant {
     /// Radii at which [`Plant::load_part`] accepts a part, m: the part's outer end on the plate
     /// (the outer stopper may sit on the plate's end) and the inner stopper on the plate.
     pub fn radius_range(&self) -> (f64, f64) {
-        let (p, s, reach) = (&self.params.part, &self.params.stoppers, self.params.arm.reach());
-        let max = reach - 0.5 * p.length - s.outer_clearance;
-        let min = -reach + 0.5 * p.length + s.inner_clearance + s.width;
+        let body = self.params.part.body(Presentation::Upright);
+        body.map_or((0.0, 0.0), |b| self.radius_range_of(&b))
+    }
+
+    /// [`Plant::radius_range`] for the part `body`.
+    pub(crate) fn radius_range_of(&self, body: &PartBody) -> (f64, f64) {
+        let (s, reach) = (&self.params.stoppers, self.params.arm.reach());
+        let (lo, hi) = body.outline.resting_edge();
+        let max = reach - hi - s.outer_clearance;
+        let min = -reach - lo + s.inner_clearance + s.width;
         (min, max)
     }
 
-    /// Puts the arm at rest at `theta0`, rad, with the part at rest on the plate, its centre of
-    /// mass at `radius`, m, along the arm and its outer end against the outer stopper. Any
-    /// previous part and its events are forgotten; the whole physics state is rebuilt, so equal
-    /// throws give equal results whatever came before.
+    /// Puts the arm at rest at `theta0`, rad, with the part of [`PlantParams::part`] at rest
+    /// on the plate, its centre of mass at `radius`, m, along the arm and its outer end against
+    /// the outer stopper. Any previous part and its events are forgotten; the whole physics
+    /// state is rebuilt (with the parts placed in pallet nests as fixed obstacles), so equal
+    /// throws into equal cells give equal results whatever came before.
     pub fn load_part(&mut self, radius: f64, theta0: f64) -> Result<(), PlantError> {
-        let (min, max) = self.radius_range();
+        let part = self.params.part.clone();
+        self.load_part_as(&part, Presentation::Upright, radius, theta0, None)
+    }
+
+    /// [`Plant::load_part`] with the part `part` (any kind) presented as `presentation`, thrown
+    /// at the nest `target_nest` (flat index, [`PlantParams::all_nests`]), if given: the
+    /// clearance is watched until the part enters that nest's mouth.
+    pub fn load_part_as(
+        &mut self,
+        part: &PartParams,
+        presentation: Presentation,
+        radius: f64,
+        theta0: f64,
+        target_nest: Option<usize>,
+    ) -> Result<(), PlantError> {
+        let body = self.checked_part(part, presentation, target_nest)?;
+        let (min, max) = self.radius_range_of(&body);
         if !(radius.is_finite() && (min..=max).contains(&radius)) {
             return Err(PlantError::RadiusOutOfRange { radius, min, max });
         }
-        self.rebuild(theta0, Some(Placement { radius }))?;
-        self.events = Some(FlightEvents::new(self.time()));
+        self.rebuild(theta0, Some((body, part.symmetry, Placement::Arm { radius })))?;
+        self.events = Some(FlightEvents::new(self.time(), target_nest));
         Ok(())
+    }
+
+    /// `part` as presented, after checking it and the target nest's index.
+    pub(crate) fn checked_part(
+        &self,
+        part: &PartParams,
+        presentation: Presentation,
+        target_nest: Option<usize>,
+    ) -> Result<PartBody, PlantError> {
+        crate::validate::check_part(part, &self.params, "part")?;
+        if let Some(k) = target_nest.filter(|&k| k >= self.nests.len()) {
+            let why = format!("there are {} nests", self.nests.len());
+            return Err(PlantError::param("target_nest", k as f64, why));
+        }
+        part.body(presentation)
     }
 
     /// Puts the arm at rest at `theta0`, rad, without a part.
@@ -117,21 +169,39 @@ impl Plant {
         self.rebuild(theta0, None)
     }
 
-    /// Takes the part out of the cell (the arm keeps moving) and forgets its events.
+    /// Takes the part out of the cell (the arm keeps moving) and forgets its events; a part
+    /// placed in a pallet nest stays there.
     pub fn remove_part(&mut self) {
-        self.scene.remove_part();
+        match self.scene.part.is_some_and(|(b, _)| self.scene.placed.iter().any(|(_, p)| *p == b)) {
+            true => self.scene.part = None,
+            false => self.scene.remove_part(),
+        }
         self.events = None;
         self.trajectory.clear();
         self.frame = None;
     }
 
-    fn rebuild(&mut self, theta0: f64, placement: Option<Placement>) -> Result<(), PlantError> {
+    pub(crate) fn rebuild(
+        &mut self,
+        theta0: f64,
+        part: Option<(PartBody, u32, Placement)>,
+    ) -> Result<(), PlantError> {
         if !(theta0.is_finite() && theta0.abs() <= FRAC_PI_2) {
             return Err(PlantError::InvalidAngle { theta0 });
         }
-        self.scene = Scene::build(&self.params, theta0, placement);
+        let placement = part.as_ref().map(|(_, _, p)| *p);
+        self.scene = Scene::build(
+            &self.params,
+            theta0,
+            part.as_ref().map(|(b, _, p)| (b, *p)),
+            &self.placed,
+        );
+        self.kind = part.map(|(b, n, _)| (b, n));
         self.theta = theta0;
-        self.phi = theta0;
+        self.phi = match placement {
+            Some(Placement::Free { pose, .. }) => pose.rotation.angle(),
+            _ => theta0,
+        };
         self.events = None;
         self.trajectory.clear();
         self.frame = None;
@@ -188,7 +258,11 @@ impl Plant {
             self.scene.world.step();
             done += n;
             if let Some(events) = self.events.as_mut() {
-                events.physics_step(&self.scene.part_contacts(), start + f64::from(done) * unit_dt);
+                let contacts = self.scene.part_contacts(events.target);
+                if let Some(gap) = contacts.obstacle_gap.filter(|_| events.watching()) {
+                    events.note_clearance(gap);
+                }
+                events.physics_step(&contacts, start + f64::from(done) * unit_dt);
             }
         }
         self.ticks += 1;
@@ -204,8 +278,19 @@ impl Plant {
             if events.landing.is_none() {
                 self.trajectory.push(state);
             }
-            let reach = 0.5 * self.params.part.length.hypot(self.params.part.height);
-            events.tick(&state, &self.params.nests, reach);
+            let (reach, symmetry) = self.kind.as_ref().map_or((0.0, 1), |(b, n)| (b.outline.reach(), *n));
+            if events.watching() {
+                if let Some(gap) = self.scene.clearance(events.target) {
+                    events.note_clearance(gap);
+                }
+                let (x, y) = (state.pose.x, state.pose.y);
+                events.in_mouth = events.target.is_some_and(|k| self.nests[k].in_mouth(x, y, reach));
+            }
+            let landed = events.landing.is_some();
+            events.tick(&state, &self.nests, reach, symmetry);
+            if let Some(k) = events.landing.filter(|_| !landed).and_then(|l| l.nest()) {
+                self.place(k);
+            }
             if events.in_flight() && self.camera.frame_due(time) {
                 let p = state.pose;
                 self.frame = Some(self.camera.capture(time, p.x, p.y, p.phi));

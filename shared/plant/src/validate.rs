@@ -1,7 +1,9 @@
 //! Checks of [`PlantParams`]: the first bad field is named in the error.
 
 use crate::error::PlantError;
-use crate::params::PlantParams;
+use crate::nest::{check_tilt, wrap_symmetric, NestParams, NestStyle};
+use crate::outline::{Outline, Presentation};
+use crate::params::{PartParams, PlantParams};
 
 type Check = Result<(), PlantError>;
 
@@ -21,17 +23,7 @@ impl PlantParams {
         non_negative("arm.plate_friction", a.plate_friction)?;
 
         let p = &self.part;
-        positive("part.mass", p.mass)?;
-        positive("part.length", p.length)?;
-        positive("part.height", p.height)?;
-        within("part.restitution", p.restitution, 0.0, 1.0)?;
-        if p.length >= a.length {
-            return Err(PlantError::param(
-                "part.length",
-                p.length,
-                "the part must be shorter than the arm",
-            ));
-        }
+        check_part(p, self, "part")?;
 
         let s = &self.stoppers;
         positive("stoppers.height", s.height)?;
@@ -94,13 +86,15 @@ impl PlantParams {
         }
 
         for (k, n) in self.nests.iter().enumerate() {
-            finite(&format!("nests[{k}].x"), n.x)?;
-            finite(&format!("nests[{k}].y"), n.y)?;
-            finite(&format!("nests[{k}].angle"), n.angle)?;
-            positive(&format!("nests[{k}].inner_width"), n.inner_width)?;
-            positive(&format!("nests[{k}].wall_height"), n.wall_height)?;
-            positive(&format!("nests[{k}].thickness"), n.thickness)?;
-            non_negative(&format!("nests[{k}].friction"), n.friction)?;
+            check_nest(n, &format!("nests[{k}]"))?;
+        }
+        for (k, pallet) in self.pallets.iter().enumerate() {
+            if !pallet.outline.is_empty() {
+                Outline::new(&pallet.outline, Presentation::Upright, &format!("pallets[{k}].outline"))?;
+            }
+            for (j, n) in pallet.nests.iter().enumerate() {
+                check_nest(n, &format!("pallets[{k}].nests[{j}]"))?;
+            }
         }
 
         finite("floor_y", self.floor_y)?;
@@ -115,6 +109,73 @@ impl PlantParams {
         positive("gravity", self.gravity)?;
         Ok(())
     }
+}
+
+/// Checks a part's fields (named `{prefix}.mass`, …) against the cell's arm: positive sizes
+/// and mass, a simple outline whose extents are `length` × `height` (within 0.1 mm) with its
+/// centre of mass above its resting edge, a symmetry order from 1 to 12.
+pub(crate) fn check_part(p: &PartParams, cell: &PlantParams, prefix: &str) -> Check {
+    positive(&format!("{prefix}.mass"), p.mass)?;
+    positive(&format!("{prefix}.length"), p.length)?;
+    positive(&format!("{prefix}.height"), p.height)?;
+    within(&format!("{prefix}.restitution"), p.restitution, 0.0, 1.0)?;
+    within(&format!("{prefix}.symmetry"), f64::from(p.symmetry), 1.0, 12.0)?;
+    if p.length >= cell.arm.length {
+        return Err(PlantError::param(
+            format!("{prefix}.length"),
+            p.length,
+            "the part must be shorter than the arm",
+        ));
+    }
+    if p.outline.is_empty() {
+        return Ok(());
+    }
+    let o = Outline::new(&p.outline, Presentation::Upright, &format!("{prefix}.outline"))?;
+    let [u0, u1, v0, v1] = o.bounds();
+    for (field, size, extent) in [("length", p.length, u1 - u0), ("height", p.height, v1 - v0)] {
+        if (size - extent).abs() > 1.0e-4 {
+            let why = format!("must be the outline's extent, {extent:.4} m");
+            return Err(PlantError::param(format!("{prefix}.{field}"), size, why));
+        }
+    }
+    let (lo, hi) = o.resting_edge();
+    if !(lo < 0.0 && 0.0 < hi) {
+        let why = "the centre of mass must lie above the resting edge (the lowest vertices)";
+        return Err(PlantError::param(format!("{prefix}.outline"), o.centroid[0], why));
+    }
+    Ok(())
+}
+
+/// Checks a nest's fields, named `{prefix}.x`, …; a pocket needs a goal and a tilt at which
+/// it holds a part.
+fn check_nest(n: &NestParams, prefix: &str) -> Check {
+    finite(&format!("{prefix}.x"), n.x)?;
+    finite(&format!("{prefix}.y"), n.y)?;
+    finite(&format!("{prefix}.angle"), n.angle)?;
+    positive(&format!("{prefix}.thickness"), n.thickness)?;
+    non_negative(&format!("{prefix}.friction"), n.friction)?;
+    if let Some(g) = n.goal {
+        for (k, value) in g.iter().enumerate() {
+            finite(&format!("{prefix}.goal[{k}]"), *value)?;
+        }
+    }
+    match n.style {
+        NestStyle::Box => {
+            positive(&format!("{prefix}.inner_width"), n.inner_width)?;
+            positive(&format!("{prefix}.wall_height"), n.wall_height)?;
+        }
+        NestStyle::Pocket => {
+            if n.goal.is_none() {
+                return Err(PlantError::param(format!("{prefix}.goal"), f64::NAN, "a pocket needs a goal"));
+            }
+            check_tilt(&format!("{prefix}.angle"), wrap_symmetric(n.angle, 1))?;
+            positive(&format!("{prefix}.floor_length"), n.floor_length)?;
+            positive(&format!("{prefix}.backstop_height"), n.backstop_height)?;
+            non_negative(&format!("{prefix}.lip_height"), n.lip_height)?;
+            positive(&format!("{prefix}.mouth_radius"), n.mouth_radius)?;
+        }
+    }
+    Ok(())
 }
 
 fn finite(field: &str, value: f64) -> Check {
