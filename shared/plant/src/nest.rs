@@ -7,10 +7,14 @@ use crate::params::PartParams;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
-/// Tilts φ (modulo 2π / symmetry) at which a pocket holds a part, rad: from −10° (the floor
-/// falls away from the backstop; only friction holds the part there) to 60° (steeper, the
-/// part arrives nearly along the floor and the backstop carries most of its weight).
-pub const POCKET_TILT: (f64, f64) = (-10.0 * std::f64::consts::PI / 180.0, 60.0 * std::f64::consts::PI / 180.0);
+/// Tilts φ (modulo 2π / symmetry) at which a pocket seats a part, rad: from 12°, where
+/// gravity along the floor (tan φ) beats the liner's friction (μ 0.15) so that the part slides
+/// down into the seat wherever it stopped, to 50°, beyond which a part arriving steeply enough
+/// to meet the floor comes nearly straight down onto the backstop.
+pub const POCKET_TILT: (f64, f64) = (12.0 * std::f64::consts::PI / 180.0, 50.0 * std::f64::consts::PI / 180.0);
+
+/// Friction coefficient of a pocket's liner made by [`NestParams::seated`].
+pub const POCKET_FRICTION: f64 = 0.15;
 
 /// What a nest is made of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -24,15 +28,31 @@ pub enum NestStyle {
     /// backstop `backstop_height` high at its start and an optional lip at its open end; the
     /// frame's origin is the corner where the floor's top meets the backstop's face.
     ///
-    /// A part thrown up and to the left arrives moving along −u and onto the floor (its
-    /// velocity has a component into the floor): the backstop stops it where its −u end
-    /// touches the backstop, and for a tilt φ > 0 the backstop is also the floor's downhill
-    /// end, so gravity keeps it seated there. The floor is the open mouth's lead-in (twice the
-    /// part's length), so a part arriving low lands on it and slides into the seat. The liner
-    /// has no restitution and μ = 0.9.
+    /// A thrown part arrives moving along −u (left and down) and onto the floor: the
+    /// backstop stops it where its −u end touches the backstop, and since the pocket tilts up
+    /// to the right (φ > 0, [`POCKET_TILT`]) the backstop is the floor's downhill end, so
+    /// gravity slides the part back into the seat after any rebound. The floor, twice the
+    /// part's length, is the open mouth's lead-in: a part arriving low lands on it and slides
+    /// into the seat. The liner has no restitution and little friction (μ 0.15), so that the
+    /// part slides rather than tips over a corner.
     ///
-    /// Accepted arrival errors (see `tests/plant/pocket.rs`), all with ẋ −2 m/s: the part is
-    /// seated within ±5° and 3 mm of the goal for every combination measured there.
+    /// The arrival must come into the floor: its descent angle atan(−ẏ / −ẋ) must exceed the
+    /// tilt by an approach angle α. Measured (`tests/plant/pocket.rs`, launches 40 ms before
+    /// the goal, every combination of position ±5 mm in x and y, orientation ±3°, speed ±10 %,
+    /// spin 0 and 6 rad/s: 108 arrivals a case; seated = within 5° and 3 mm of the goal):
+    ///
+    /// | α | tilt 12° and 15° (ẋ −2 m/s) | tilt 30° (ẋ −1.5) | tilt 45° (ẋ −1) |
+    /// |---|---|---|---|
+    /// | 3° | block 97 %, H 61 %, T 68 % | block 99 %, H 78 %, T 83 % | block 100 %, H 99 %, T 87 % |
+    /// | 6° | block 100 %, H 73 %, T 89 % | block 100 %, H 86 %, T 100 % | block 100 %, H 100 %, T 99 % |
+    /// | 10° | block 100 %, H 98 %, T 97 % | block 100 %, H 98 %, T 100 % | all 100 % |
+    /// | 20° | all 100 % | all 100 % | block 95 %, H 100 %, T 94 % |
+    ///
+    /// With the cell's accuracy (±3 mm, ±1°, same speeds and spins) every arrival with α of
+    /// 10° or 20° at tilts 15° and 30° is seated, for all three kinds. At tilt 15° and
+    /// ẋ −2 m/s, α 10° is ẏ −0.93 m/s and α 20° is ẏ −1.40 m/s; an arrival with ẏ above
+    /// −0.5 m/s there meets the floor from below and is not caught (nor at any tilt that
+    /// seats a part, for ẏ ≥ 0).
     Pocket,
 }
 
@@ -122,7 +142,7 @@ impl NestParams {
         let (length, height) = (u_max - u_min, v_max - v_min);
         let mut nest = NestParams {
             angle: tilt,
-            friction: 0.9,
+            friction: POCKET_FRICTION,
             style: NestStyle::Pocket,
             goal: Some(goal),
             floor_length: 2.0 * length,

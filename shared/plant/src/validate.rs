@@ -168,7 +168,12 @@ fn check_nest(n: &NestParams, prefix: &str) -> Check {
             if n.goal.is_none() {
                 return Err(PlantError::param(format!("{prefix}.goal"), f64::NAN, "a pocket needs a goal"));
             }
-            check_tilt(&format!("{prefix}.angle"), wrap_symmetric(n.angle, 1))?;
+            let tilt = wrap_symmetric(n.angle, 1);
+            check_tilt(&format!("{prefix}.angle"), tilt)?;
+            if n.friction >= tilt.tan() {
+                let why = "a pocket's friction must be below tan(angle), so that the part slides into the seat";
+                return Err(PlantError::param(format!("{prefix}.friction"), n.friction, why));
+            }
             positive(&format!("{prefix}.floor_length"), n.floor_length)?;
             positive(&format!("{prefix}.backstop_height"), n.backstop_height)?;
             non_negative(&format!("{prefix}.lip_height"), n.lip_height)?;

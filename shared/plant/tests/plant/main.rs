@@ -2,9 +2,12 @@
 
 mod camera;
 mod fit;
+mod kinds;
 mod flight;
 mod nest;
+mod pallet;
 mod params;
+mod pocket;
 mod rest;
 mod roughness;
 mod throw;

@@ -98,3 +98,31 @@ pub fn run_on(plant: &mut Plant, throw: &Throw, duration: f64) -> f64 {
     }
     start + throw.brake_start()
 }
+
+/// Runs `throw` with `part` (any kind) on a fresh plant for `duration`, s.
+pub fn run_part(params: &PlantParams, part: &throwcell_plant::PartParams, throw: &Throw, duration: f64) -> Outcome {
+    let mut plant = Plant::new(params).expect("valid parameters");
+    let presentation = throwcell_plant::Presentation::Upright;
+    plant
+        .load_part_as(part, presentation, throw.radius, throw.theta0, None)
+        .expect("part fits");
+    fly(&mut plant, throw, duration);
+    Outcome {
+        plant,
+        brake_time: throw.brake_start(),
+    }
+}
+
+/// Drives the loaded `plant` through `throw` for `duration`, s (until it lands).
+fn fly(plant: &mut Plant, throw: &Throw, duration: f64) {
+    let start = plant.time();
+    let tick = plant.params().solver.tick;
+    let mut reading = plant.arm();
+    for _ in 0..(duration / tick).round() as usize {
+        let on = plant.released_at().is_none();
+        reading = plant.step(throw.command(reading.time - start, tick, reading.theta, reading.theta_dot, on));
+        if plant.landing().is_some() {
+            break;
+        }
+    }
+}
