@@ -14,18 +14,28 @@
 //! - **Drive**: the torque command is held over the tick, saturates at ±τ_max and is scaled by
 //!   (1 + torque-constant error). A NaN or infinite command is applied as 0 and flagged in the
 //!   [`ArmReading`] (and counted by [`Plant::invalid_commands`]).
-//! - **Part**: a uniform rectangular block on its long side on the plate, its outer end
-//!   against the outer stopper; the inner stopper leaves a clearance. Stoppers are sharp-edged
-//!   square bars. Contacts have Coulomb friction, no restitution by default, and are stiff:
-//!   the part sinks about 2 µm into the plate at rest.
+//! - **Part**: a uniform planar body on its lowest edge on the plate, its outer end against
+//!   the outer stopper; the inner stopper leaves a clearance. By default the 60 × 30 mm block;
+//!   [`PartParams::outline`] makes it any simple polygon ([`PartParams::h_part`],
+//!   [`PartParams::t_part`]), presented as described or mirrored ([`Presentation`]), a
+//!   non-convex one a compound of the convex pieces of an exact partition. Stoppers are
+//!   sharp-edged square bars. Contacts have Coulomb friction, no restitution by default, and
+//!   are stiff: the part sinks about 2 µm into the plate at rest.
 //! - **Release**: the part leaves the arm when neither the plate nor a stopper pushes on it any
 //!   more ([`Plant::released_at`], [`Plant::separation`]). On hard braking the plate lets go
 //!   within a physics step, but the part slides up the outer stopper for about 9 ms, which
 //!   pushes below its centre of mass and cuts its spin: braking at 270 rad/s² from 9.3 rad/s
 //!   with r = 0.27 m, the part leaves spinning at 4.1 rad/s.
-//! - **Flight and landing**: free flight under gravity; pallet nests are open boxes (a floor
-//!   and two walls) fixed in the cell; a part touching the cell's floor is lost, one coming to
-//!   rest is in the nest that contains it or lost ([`Plant::landing`]).
+//! - **Flight and landing**: free flight under gravity into nests fixed in the cell: open
+//!   boxes, or pockets that catch a part and seat it at a goal pose ([`NestStyle::Pocket`],
+//!   [`NestParams::seated`]). Pallets ([`PalletParams`]) are fixed polygon bodies holding
+//!   nests; all nests are numbered flat, the cell's `nests` first, then each pallet's
+//!   ([`PlantParams::all_nests`]). A part touching the cell's floor is lost, one coming to
+//!   rest is in the nest that contains it or lost ([`Plant::landing`], with its orientation
+//!   and position errors from the nest's goal). A part at rest in a pallet's nest stays there
+//!   as a fixed obstacle for later flights until [`Plant::swap_pallet`]. The flight's least
+//!   clearance to the obstacles other than its target nest is watched from release until the
+//!   part enters the target's mouth ([`Plant::clearance`]).
 //! - **Camera**: once per frame while the part flies (after release, before it touches
 //!   anything) it reports the positions of markers on the part with Gaussian noise and a
 //!   calibration offset ([`Plant::camera`]). The true state is always available

@@ -133,7 +133,11 @@ impl NestParams {
     /// part at the tilt φ modulo 2π / symmetry ([`POCKET_TILT`]).
     pub fn seated(goal: [f64; 3], part: &PartParams, presentation: Presentation) -> Result<NestParams, PlantError> {
         if let Some(k) = goal.iter().position(|g| !g.is_finite()) {
-            return Err(PlantError::param(format!("goal[{k}]"), goal[k], "must be a finite number"));
+            return Err(PlantError::param(
+                format!("goal[{k}]"),
+                goal[k],
+                "must be a finite number",
+            ));
         }
         let body = part.body(presentation)?;
         let tilt = wrap_symmetric(goal[2], part.symmetry);
@@ -214,7 +218,9 @@ impl NestParams {
         let [u, v] = self.to_local(x, y);
         match self.style {
             NestStyle::Box => u.abs() <= 0.5 * self.inner_width && v >= 0.0 && v <= self.wall_height + reach,
-            NestStyle::Pocket => (0.0..=self.floor_length).contains(&u) && v >= 0.0 && v <= self.backstop_height + reach,
+            NestStyle::Pocket => {
+                (0.0..=self.floor_length).contains(&u) && v >= 0.0 && v <= self.backstop_height + reach
+            }
         }
     }
 

@@ -33,14 +33,14 @@ impl Plant {
         Some(PartState {
             time: self.time(),
             pose: PartPose {
-                x: f64::from(c.x),
-                y: f64::from(c.y),
+                x: c.x,
+                y: c.y,
                 phi: self.phi,
             },
             velocity: PartVelocity {
-                x_dot: f64::from(v.x),
-                y_dot: f64::from(v.y),
-                phi_dot: f64::from(rb.angvel()),
+                x_dot: v.x,
+                y_dot: v.y,
+                phi_dot: rb.angvel(),
             },
         })
     }

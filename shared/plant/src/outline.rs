@@ -74,15 +74,27 @@ impl Outline {
     pub(crate) fn new(vertices: &[[f64; 2]], presentation: Presentation, field: &str) -> Result<Outline, PlantError> {
         let n = vertices.len();
         if n < 3 {
-            return Err(PlantError::param(field, n as f64, "an outline needs at least 3 vertices"));
+            return Err(PlantError::param(
+                field,
+                n as f64,
+                "an outline needs at least 3 vertices",
+            ));
         }
         if let Some(k) = vertices.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
-            return Err(PlantError::param(format!("{field}[{k}]"), f64::NAN, "must be finite numbers"));
+            return Err(PlantError::param(
+                format!("{field}[{k}]"),
+                f64::NAN,
+                "must be finite numbers",
+            ));
         }
         for i in 0..n {
             let (p, q) = (vertices[i], vertices[(i + 1) % n]);
             if (p[0] - q[0]).hypot(p[1] - q[1]) < 1.0e-9 {
-                return Err(PlantError::param(format!("{field}[{i}]"), i as f64, "repeats the next vertex"));
+                return Err(PlantError::param(
+                    format!("{field}[{i}]"),
+                    i as f64,
+                    "repeats the next vertex",
+                ));
             }
             for j in i + 2..n {
                 if i == 0 && j == n - 1 {
@@ -140,7 +152,9 @@ impl Outline {
         self.vertices
             .iter()
             .filter(|p| p[1] - v_min < 1.0e-9)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[0]), hi.max(p[0])))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[0]), hi.max(p[0]))
+            })
     }
 
     /// Distance from the centre of mass to the farthest vertex, m.
@@ -163,7 +177,9 @@ impl Outline {
                 return s;
             }
         }
-        let triangles = TriMesh::from_polygon(points.clone()).map(|m| m.indices().to_vec()).unwrap_or_default();
+        let triangles = TriMesh::from_polygon(points.clone())
+            .map(|m| m.indices().to_vec())
+            .unwrap_or_default();
         let pieces: Vec<(Pose, SharedShape)> = hertel_mehlhorn(&points, &triangles)
             .into_iter()
             .filter_map(SharedShape::convex_polyline)
@@ -182,11 +198,22 @@ mod tests {
 
     #[test]
     fn moments_and_checks() {
-        let r = Outline::new(&[[0.0, 0.0], [0.06, 0.0], [0.06, 0.03], [0.0, 0.03]], Presentation::Upright, "o").unwrap();
+        let r = Outline::new(
+            &[[0.0, 0.0], [0.06, 0.0], [0.06, 0.03], [0.0, 0.03]],
+            Presentation::Upright,
+            "o",
+        )
+        .unwrap();
         let box_ = Outline::rectangle(0.06, 0.03);
         assert!((r.area - box_.area).abs() < 1e-15 && (r.gyration2 - box_.gyration2).abs() < 1e-15);
         let b = r.bounds();
-        assert!([-0.03, 0.03, -0.015, 0.015].iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12), "{b:?}");
+        assert!(
+            [-0.03, 0.03, -0.015, 0.015]
+                .iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() < 1e-12),
+            "{b:?}"
+        );
         let bow = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
         let e = Outline::new(&bow, Presentation::Upright, "o").unwrap_err();
         assert!(e.to_string().contains("intersects"), "{e}");

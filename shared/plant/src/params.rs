@@ -127,7 +127,6 @@ impl ArmParams {
     }
 }
 
-
 impl Default for PlantParams {
     fn default() -> Self {
         PlantParams {

@@ -42,7 +42,14 @@ impl Plant {
         target_nest: Option<usize>,
     ) -> Result<(), PlantError> {
         let body = self.checked_part(part, presentation, target_nest)?;
-        let state = [pose.x, pose.y, pose.phi, velocity.x_dot, velocity.y_dot, velocity.phi_dot];
+        let state = [
+            pose.x,
+            pose.y,
+            pose.phi,
+            velocity.x_dot,
+            velocity.y_dot,
+            velocity.phi_dot,
+        ];
         if let Some(k) = state.iter().position(|s| !s.is_finite()) {
             return Err(PlantError::param("launch state", state[k], "must be finite numbers"));
         }
@@ -85,7 +92,14 @@ impl Plant {
             .iter()
             .map(|p| {
                 let (x, y) = (p.pose.translation.x, p.pose.translation.y);
-                (p.nest, PartPose { x, y, phi: p.pose.rotation.angle() })
+                (
+                    p.nest,
+                    PartPose {
+                        x,
+                        y,
+                        phi: p.pose.rotation.angle(),
+                    },
+                )
             })
             .collect()
     }

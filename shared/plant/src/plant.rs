@@ -11,7 +11,7 @@ use crate::outline::Presentation;
 use crate::params::{PartParams, PlantParams};
 use crate::reading::ArmReading;
 use crate::record::Trajectory;
-use crate::scene::{Placement, PlacedPart, Scene};
+use crate::scene::{PlacedPart, Placement, Scene};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// The simulated cell. Time starts at 0 and advances only through [`Plant::step`].
@@ -172,7 +172,11 @@ impl Plant {
     /// Takes the part out of the cell (the arm keeps moving) and forgets its events; a part
     /// placed in a pallet nest stays there.
     pub fn remove_part(&mut self) {
-        match self.scene.part.is_some_and(|(b, _)| self.scene.placed.iter().any(|(_, p)| *p == b)) {
+        match self
+            .scene
+            .part
+            .is_some_and(|(b, _)| self.scene.placed.iter().any(|(_, p)| *p == b))
+        {
             true => self.scene.part = None,
             false => self.scene.remove_part(),
         }
@@ -181,11 +185,7 @@ impl Plant {
         self.frame = None;
     }
 
-    pub(crate) fn rebuild(
-        &mut self,
-        theta0: f64,
-        part: Option<(PartBody, u32, Placement)>,
-    ) -> Result<(), PlantError> {
+    pub(crate) fn rebuild(&mut self, theta0: f64, part: Option<(PartBody, u32, Placement)>) -> Result<(), PlantError> {
         if !(theta0.is_finite() && theta0.abs() <= FRAC_PI_2) {
             return Err(PlantError::InvalidAngle { theta0 });
         }
@@ -268,10 +268,10 @@ impl Plant {
         self.ticks += 1;
         let time = self.time();
         let arm = &self.scene.world.bodies[self.scene.arm];
-        self.theta = unwrap(f64::from(arm.rotation().angle()), self.theta);
-        let theta_dot = f64::from(arm.angvel());
+        self.theta = unwrap(arm.rotation().angle(), self.theta);
+        let theta_dot = arm.angvel();
         if let Some((body, _)) = self.scene.part {
-            self.phi = unwrap(f64::from(self.scene.world.bodies[body].rotation().angle()), self.phi);
+            self.phi = unwrap(self.scene.world.bodies[body].rotation().angle(), self.phi);
         }
         self.frame = None;
         if let (Some(state), Some(mut events)) = (self.part_state(), self.events.take()) {

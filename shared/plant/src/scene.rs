@@ -99,7 +99,8 @@ fn is_rectangle(outline: &Outline) -> bool {
     let [u0, u1, v0, v1] = outline.bounds();
     outline.vertices.len() == 4
         && outline.vertices.iter().all(|p| {
-            ((p[0] - u0).abs() < 1e-12 || (p[0] - u1).abs() < 1e-12) && ((p[1] - v0).abs() < 1e-12 || (p[1] - v1).abs() < 1e-12)
+            ((p[0] - u0).abs() < 1e-12 || (p[0] - u1).abs() < 1e-12)
+                && ((p[1] - v0).abs() < 1e-12 || (p[1] - v1).abs() < 1e-12)
         })
 }
 
@@ -150,7 +151,11 @@ impl Scene {
                     }
                     let (sn, cs) = theta0.sin_cos();
                     let (u, w) = (radius, body.com_height());
-                    (Pose::new(v(cs * u - sn * w, sn * u + cs * w), theta0), Vector::ZERO, 0.0)
+                    (
+                        Pose::new(v(cs * u - sn * w, sn * u + cs * w), theta0),
+                        Vector::ZERO,
+                        0.0,
+                    )
                 }
                 Placement::Free { pose, velocity, spin } => (pose, velocity, spin),
             };
@@ -276,7 +281,11 @@ impl Scene {
     pub(crate) fn stopper_edge_gap(&self) -> Option<f64> {
         let (_, part) = self.part?;
         let pose = *self.world.colliders[part].position();
-        let vertices: Vec<Vector> = self.part_outline.iter().map(|p| pose.transform_point(v(p[0], p[1]))).collect();
+        let vertices: Vec<Vector> = self
+            .part_outline
+            .iter()
+            .map(|p| pose.transform_point(v(p[0], p[1])))
+            .collect();
         let stoppers = self.roles.iter().filter(|(_, r)| *r == Role::Stopper);
         let edges = stoppers.flat_map(|(h, _)| {
             let c = &self.world.colliders[*h];

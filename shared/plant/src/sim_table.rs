@@ -45,6 +45,23 @@ mod tests {
     }
 
     #[test]
+    fn pallets_with_pockets_round_trip_through_a_table() {
+        let part = PlantParams::default().part;
+        let nest = crate::NestParams::seated([-0.1, 0.4, 0.3], &part, crate::Presentation::Upright).unwrap();
+        let params = PlantParams {
+            pallets: vec![crate::PalletParams {
+                outline: vec![[-0.3, 0.2], [0.0, 0.2], [0.0, 0.25], [-0.3, 0.25]],
+                nests: vec![nest],
+            }],
+            ..PlantParams::default()
+        };
+        let text = toml::to_string(&params).unwrap();
+        let back = PlantParams::from_sim_table(&table(&text), &params.camera.markers, None).unwrap();
+        assert_eq!(back.pallets, params.pallets);
+        assert!(text.contains("style = \"pocket\""), "{text}");
+    }
+
+    #[test]
     fn unknown_and_bad_fields_are_named() {
         let markers = [[-0.01, 0.0], [0.01, 0.0]];
         let e = PlantParams::from_sim_table(&table("[arm]\ntau_mx = 2.5"), &markers, None).unwrap_err();

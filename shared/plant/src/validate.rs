@@ -54,7 +54,7 @@ impl PlantParams {
             f64::from(v.release_steps_per_tick),
             16384.0,
         )?;
-        if v.edge_steps_per_tick % v.release_steps_per_tick.max(1) != 0 {
+        if !v.edge_steps_per_tick.is_multiple_of(v.release_steps_per_tick.max(1)) {
             return Err(PlantError::param(
                 "solver.edge_steps_per_tick",
                 f64::from(v.edge_steps_per_tick),
@@ -166,7 +166,11 @@ fn check_nest(n: &NestParams, prefix: &str) -> Check {
         }
         NestStyle::Pocket => {
             if n.goal.is_none() {
-                return Err(PlantError::param(format!("{prefix}.goal"), f64::NAN, "a pocket needs a goal"));
+                return Err(PlantError::param(
+                    format!("{prefix}.goal"),
+                    f64::NAN,
+                    "a pocket needs a goal",
+                ));
             }
             let tilt = wrap_symmetric(n.angle, 1);
             check_tilt(&format!("{prefix}.angle"), tilt)?;

@@ -7,7 +7,11 @@ use throwcell_model::PartShape;
 use throwcell_plant::{PartParams, Plant, PlantParams, Presentation};
 
 fn kinds() -> [(&'static str, PartParams); 3] {
-    [("block", PartParams::block()), ("H", PartParams::h_part()), ("T", PartParams::t_part())]
+    [
+        ("block", PartParams::block()),
+        ("H", PartParams::h_part()),
+        ("T", PartParams::t_part()),
+    ]
 }
 
 /// The model's shape of a kind, for an independent check of the mass properties.
@@ -27,7 +31,10 @@ fn model_shape(p: &PartParams) -> PartShape {
 fn kinds_rest_against_the_stopper_with_their_polygons_mass_properties() {
     for (name, part) in kinds() {
         let model = model_shape(&part).mass_properties(part.mass).unwrap();
-        assert!((part.inertia() - model.inertia).abs() < 1e-12 * model.inertia.max(1.0), "{name}");
+        assert!(
+            (part.inertia() - model.inertia).abs() < 1e-12 * model.inertia.max(1.0),
+            "{name}"
+        );
         assert!((part.com_height() - model.d).abs() < 1e-12, "{name}");
         for presentation in [Presentation::Upright, Presentation::Mirrored] {
             for theta0 in [0.0, 0.3] {
@@ -71,7 +78,11 @@ fn an_h_and_a_t_are_thrown_and_fly() {
         assert!(released - out.brake_time < 20e-3, "{name}: released {released}");
         let touchdown = plant.touchdown_at().unwrap_or(plant.time());
         let (t0, t1) = (released + 2e-3, touchdown - 2e-3);
-        let flight: Vec<_> = plant.trajectory().iter().filter(|s| s.time >= t0 && s.time <= t1).collect();
+        let flight: Vec<_> = plant
+            .trajectory()
+            .iter()
+            .filter(|s| s.time >= t0 && s.time <= t1)
+            .collect();
         assert!(flight.len() > 100, "{name}: flew {} ticks", flight.len());
         let t: Vec<f64> = flight.iter().map(|s| s.time - t0).collect();
         let x: Vec<f64> = flight.iter().map(|s| s.pose.x).collect();
@@ -79,7 +90,13 @@ fn an_h_and_a_t_are_thrown_and_fly() {
         let (_, vx, rx) = fit::line(&t, &x);
         let (_, spin, rphi) = fit::line(&t, &phi);
         eprintln!("{name}: vx {vx:.3} m/s, spin {spin:.3} rad/s");
-        assert!(fit::max_abs(&rx) < 0.5e-3 && fit::max_abs(&rphi) < 1e-3, "{name}: not ballistic");
-        assert!(vx < 0.0 && spin > 0.0 && spin < reference_throw().release_speed, "{name}");
+        assert!(
+            fit::max_abs(&rx) < 0.5e-3 && fit::max_abs(&rphi) < 1e-3,
+            "{name}: not ballistic"
+        );
+        assert!(
+            vx < 0.0 && spin > 0.0 && spin < reference_throw().release_speed,
+            "{name}"
+        );
     }
 }

@@ -2,8 +2,8 @@
 
 mod camera;
 mod fit;
-mod kinds;
 mod flight;
+mod kinds;
 mod nest;
 mod pallet;
 mod params;

@@ -68,7 +68,10 @@ fn a_placed_part_stays_and_a_later_part_hits_it() {
     let second = plant.landing().unwrap();
     eprintln!("second: {second:?}");
     let clearance = plant.clearance().unwrap();
-    assert!(clearance <= 0.0, "the second part touched the first: clearance {clearance}");
+    assert!(
+        clearance <= 0.0,
+        "the second part touched the first: clearance {clearance}"
+    );
     assert!(
         second.position_error.is_none_or(|e| e > 0.03),
         "the seat was free: {second:?}"
@@ -106,23 +109,27 @@ fn swapping_a_pallet_empties_its_nests() {
 #[test]
 fn clearance_is_negative_on_a_pallet_hit_and_positive_past_it() {
     let part = PartParams::block();
-    // The part starts 40 ms before the goal, 80 mm to its right, coming down.
+    // The part starts 40 ms before the goal, 80 mm to its right, coming down; 15 ms before
+    // the goal its lowest corner is about 4 mm below the goal's height (0.4 m).
     let goal_x = -0.1;
     let run = |bottom: f64| {
         let (mut params, goals) = cell(&part, &[goal_x]);
-        // A 20 mm high block of pallet under the path, 50 mm right of the goal, its top at `bottom`.
-        let (x0, x1) = (goal_x + 0.05, goal_x + 0.07);
+        // A 20 mm high block of pallet under the path, 25–40 mm right of the goal, its top at `bottom`.
+        let (x0, x1) = (goal_x + 0.025, goal_x + 0.04);
         params.pallets[0].outline = vec![[x0, bottom - 0.02], [x1, bottom - 0.02], [x1, bottom], [x0, bottom]];
         let mut plant = Plant::new(&params).unwrap();
         launch(&mut plant, &part, goals[0], &arrival(), Some(1));
         land(&mut plant);
         plant.clearance()
     };
-    let hit = run(0.45).expect("a clearance");
-    let pass = run(0.36).expect("a clearance");
-    eprintln!("clearance: hit {hit:.5} m, pass {pass:.5} m");
-    assert!(hit <= 0.0, "hit {hit}");
-    assert!(pass > 0.0 && pass < 0.1, "pass {pass}");
+    let hit = run(0.42).expect("a clearance");
+    let pass = run(0.37).expect("a clearance");
+    eprintln!("clearance: hit {hit:.6} m, pass {pass:.6} m");
+    assert!(
+        hit <= 0.0 && hit > -2e-3,
+        "hit {hit}: a contact, not an overlap at launch"
+    );
+    assert!(pass > 0.0 && pass < 0.05, "pass {pass}");
 }
 
 #[test]
@@ -131,8 +138,10 @@ fn validation_names_bad_outlines_and_pallet_fields() {
         Err(throwcell_plant::PlantError::InvalidParam { field, why, .. }) => (field, why),
         other => panic!("expected an invalid field, got {other:?}"),
     };
-    let mut p = PlantParams::default();
-    p.part = PartParams::h_part();
+    let mut p = PlantParams {
+        part: PartParams::h_part(),
+        ..PlantParams::default()
+    };
     p.validate().unwrap();
     p.part.outline[6] = [-0.05, 0.0]; // edges now cross
     let (f, why) = field(&p);
@@ -159,14 +168,34 @@ fn validation_names_bad_outlines_and_pallet_fields() {
     p.pallets[0].nests[0].floor_length = 0.1;
     p.pallets[0].nests[0].angle = 0.0;
     let (f, why) = field(&p);
-    assert!(f == "pallets[0].nests[0].angle" && why.contains("no pocket holds"), "{f}: {why}");
+    assert!(
+        f == "pallets[0].nests[0].angle" && why.contains("no pocket holds"),
+        "{f}: {why}"
+    );
 
     // A goal tilted beyond what a pocket holds, modulo the block's symmetry (80° and 260°).
     for phi in [80f64, 260.0, -30.0] {
-        let e = NestParams::seated([0.0, 0.4, phi.to_radians()], &PartParams::block(), Presentation::Upright);
-        assert!(matches!(&e, Err(throwcell_plant::PlantError::InvalidParam { field, .. }) if field == "goal[2]"), "{phi}: {e:?}");
+        let e = NestParams::seated(
+            [0.0, 0.4, phi.to_radians()],
+            &PartParams::block(),
+            Presentation::Upright,
+        );
+        assert!(
+            matches!(&e, Err(throwcell_plant::PlantError::InvalidParam { field, .. }) if field == "goal[2]"),
+            "{phi}: {e:?}"
+        );
     }
     // 200° is 20° for the block, not for the T.
-    assert!(NestParams::seated([0.0, 0.4, 200f64.to_radians()], &PartParams::block(), Presentation::Upright).is_ok());
-    assert!(NestParams::seated([0.0, 0.4, 200f64.to_radians()], &PartParams::t_part(), Presentation::Upright).is_err());
+    assert!(NestParams::seated(
+        [0.0, 0.4, 200f64.to_radians()],
+        &PartParams::block(),
+        Presentation::Upright
+    )
+    .is_ok());
+    assert!(NestParams::seated(
+        [0.0, 0.4, 200f64.to_radians()],
+        &PartParams::t_part(),
+        Presentation::Upright
+    )
+    .is_err());
 }

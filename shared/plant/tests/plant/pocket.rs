@@ -22,15 +22,14 @@ pub struct Caught {
     pub site: LandingSite,
     pub orientation_error: f64,
     pub position_error: f64,
-    /// Where the centre of mass came to rest relative to the goal, along and across the floor, m.
-    pub along: f64,
-    pub across: f64,
 }
 
 impl Caught {
     /// Seated within 5° and 3 mm of the goal.
     pub fn seated(&self) -> bool {
-        self.site == LandingSite::Nest(0) && self.orientation_error.abs() < 5f64.to_radians() && self.position_error < 3e-3
+        self.site == LandingSite::Nest(0)
+            && self.orientation_error.abs() < 5f64.to_radians()
+            && self.position_error < 3e-3
     }
 }
 
@@ -50,18 +49,12 @@ pub fn arrive(part: &PartParams, goal: [f64; 3], a: &Arrival) -> Caught {
             site: LandingSite::Lost(throwcell_plant::LostReason::Timeout),
             orientation_error: f64::NAN,
             position_error: f64::NAN,
-            along: f64::NAN,
-            across: f64::NAN,
         };
     };
-    let (s, c) = goal[2].sin_cos();
-    let (ex, ey) = (l.pose.x - goal[0], l.pose.y - goal[1]);
     Caught {
         site: l.site,
         orientation_error: l.orientation_error.unwrap_or(f64::NAN),
         position_error: l.position_error.unwrap_or(f64::NAN),
-        along: c * ex + s * ey,
-        across: -s * ex + c * ey,
     }
 }
 
@@ -89,11 +82,20 @@ pub fn launch(plant: &mut Plant, part: &PartParams, goal: [f64; 3], a: &Arrival,
         y_dot: a.y_dot + g * t,
         phi_dot: a.spin,
     };
-    plant.launch_free(part, Presentation::Upright, pose, velocity, target).unwrap();
+    plant
+        .launch_free(part, Presentation::Upright, pose, velocity, target)
+        .unwrap();
 }
 
 /// Every combination of the arrival errors at one tilt: the failures, and the count.
-pub fn sweep(part: &PartParams, tilt_deg: f64, pos: f64, ang_deg: f64, y_dots: &[f64], x_dot: f64) -> (Vec<(Arrival, Caught)>, usize) {
+pub fn sweep(
+    part: &PartParams,
+    tilt_deg: f64,
+    pos: f64,
+    ang_deg: f64,
+    y_dots: &[f64],
+    x_dot: f64,
+) -> (Vec<(Arrival, Caught)>, usize) {
     let goal = [-0.1, 0.4, tilt_deg.to_radians()];
     let mut failures = Vec::new();
     let mut n = 0;
@@ -131,7 +133,11 @@ fn y_dot(tilt: f64, alpha: f64, x_dot: f64) -> f64 {
 }
 
 fn kinds() -> [(&'static str, PartParams); 3] {
-    [("block", PartParams::block()), ("H", PartParams::h_part()), ("T", PartParams::t_part())]
+    [
+        ("block", PartParams::block()),
+        ("H", PartParams::h_part()),
+        ("T", PartParams::t_part()),
+    ]
 }
 
 #[test]
@@ -140,7 +146,10 @@ fn pockets_seat_every_arrival_within_the_cells_accuracy() {
         for (tilt, x_dot) in [(15.0, -2.0), (30.0, -1.5)] {
             for alpha in [10.0, 20.0] {
                 let (failures, n) = sweep(&part, tilt, 3e-3, 1.0, &[y_dot(tilt, alpha, x_dot)], x_dot);
-                assert!(n == 108 && failures.is_empty(), "{name} tilt {tilt}° α {alpha}°: {failures:?}");
+                assert!(
+                    n == 108 && failures.is_empty(),
+                    "{name} tilt {tilt}° α {alpha}°: {failures:?}"
+                );
             }
         }
     }
@@ -181,7 +190,10 @@ fn pocket_table() {
         for (tilt, x_dot) in [(12.0f64, -2.0f64), (15.0, -2.0), (30.0, -1.5), (45.0, -1.0)] {
             for alpha in [3.0f64, 6.0, 10.0, 20.0] {
                 let (f, n) = sweep(&part, tilt, 5e-3, 3.0, &[y_dot(tilt, alpha, x_dot)], x_dot);
-                eprintln!("{name} tilt {tilt}° α {alpha}° ẋ {x_dot}: {} of {n} seated", n - f.len());
+                eprintln!(
+                    "{name} tilt {tilt}° α {alpha}° ẋ {x_dot}: {} of {n} seated",
+                    n - f.len()
+                );
             }
         }
     }
