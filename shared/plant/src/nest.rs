@@ -41,18 +41,20 @@ pub enum NestStyle {
     /// the goal, every combination of position ±5 mm in x and y, orientation ±3°, speed ±10 %,
     /// spin 0 and 6 rad/s: 108 arrivals a case; seated = within 5° and 3 mm of the goal):
     ///
-    /// | α | tilt 12° and 15° (ẋ −2 m/s) | tilt 30° (ẋ −1.5) | tilt 45° (ẋ −1) |
-    /// |---|---|---|---|
-    /// | 3° | block 97 %, H 61 %, T 68 % | block 99 %, H 78 %, T 83 % | block 100 %, H 99 %, T 87 % |
-    /// | 6° | block 100 %, H 73 %, T 89 % | block 100 %, H 86 %, T 100 % | block 100 %, H 100 %, T 99 % |
-    /// | 10° | block 100 %, H 98 %, T 97 % | block 100 %, H 98 %, T 100 % | all 100 % |
-    /// | 20° | all 100 % | all 100 % | block 95 %, H 100 %, T 94 % |
+    /// | α | tilt 12°, ẋ −2 m/s | 15°, ẋ −2 | 30°, ẋ −1.5 | 45°, ẋ −1 |
+    /// |---|---|---|---|---|
+    /// | 3° | 105 / 66 / 73 | 103 / 69 / 76 | 107 / 84 / 90 | 108 / 107 / 94 |
+    /// | 6° | 108 / 79 / 97 | 108 / 80 / 96 | 108 / 93 / 108 | 108 / 108 / 107 |
+    /// | 10° | 108 / 107 / 105 | 108 / 106 / 106 | 108 / 106 / 108 | 108 / 108 / 108 |
+    /// | 20° | 108 / 108 / 108 | 108 / 108 / 108 | 108 / 108 / 108 | 103 / 108 / 102 |
+    ///
+    /// (seated of 108 for the block / H / T).
     ///
     /// With the cell's accuracy (±3 mm, ±1°, same speeds and spins) every arrival with α of
     /// 10° or 20° at tilts 15° and 30° is seated, for all three kinds. At tilt 15° and
-    /// ẋ −2 m/s, α 10° is ẏ −0.93 m/s and α 20° is ẏ −1.40 m/s; an arrival with ẏ above
-    /// −0.5 m/s there meets the floor from below and is not caught (nor at any tilt that
-    /// seats a part, for ẏ ≥ 0).
+    /// ẋ −2 m/s, α 10° is ẏ −0.93 m/s and α 20° is ẏ −1.40 m/s; ẏ −0.5 m/s (α ≈ −1°, grazing
+    /// the floor) seats 84 / 52 / 36 of 108, and ẏ ≥ 0 comes at the floor from below, which
+    /// no tilt that seats a part (φ > 0) can catch.
     Pocket,
 }
 

@@ -185,8 +185,9 @@ impl Outline {
             .filter_map(SharedShape::convex_polyline)
             .map(|s| (Pose::IDENTITY, s))
             .collect();
+        // A checked outline always triangulates; were it not to, its convex hull stands in.
         match pieces.is_empty() {
-            true => SharedShape::convex_polyline(points).unwrap_or_else(|| SharedShape::ball(1.0e-3)),
+            true => SharedShape::convex_hull(&points).unwrap_or_else(|| SharedShape::ball(self.reach())),
             false => SharedShape::compound(pieces),
         }
     }
@@ -221,5 +222,33 @@ mod tests {
         let cw = [[0.0, 0.03], [0.06, 0.03], [0.06, 0.0], [0.0, 0.0]];
         let m = Outline::new(&cw, Presentation::Mirrored, "o").unwrap();
         assert!((m.area - 0.0018).abs() < 1e-12);
+        // An H splits into convex pieces whose areas add up to the outline's.
+        let h = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [2.0, 1.0],
+            [2.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 3.0],
+            [2.0, 3.0],
+            [2.0, 2.0],
+            [1.0, 2.0],
+            [1.0, 3.0],
+            [0.0, 3.0],
+        ];
+        let h = Outline::new(&h, Presentation::Upright, "o").unwrap();
+        let shape = h.shape();
+        let compound = shape.as_compound().expect("a non-convex outline is a compound");
+        let area: f64 = compound
+            .shapes()
+            .iter()
+            .map(|(_, s)| s.mass_properties(1.0).mass())
+            .sum();
+        assert!(
+            compound.shapes().len() >= 3 && (area - h.area).abs() < 1e-9,
+            "{area} vs {}",
+            h.area
+        );
     }
 }
