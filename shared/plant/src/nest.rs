@@ -1,9 +1,65 @@
-//! A pallet nest: a small open box (a floor and two side walls) fixed in the cell.
+//! A nest: an open box (a floor and two side walls), or a pocket that catches a thrown part
+//! and seats it at a goal pose.
 
+use crate::error::PlantError;
+use crate::outline::Presentation;
+use crate::params::PartParams;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
 
-/// One nest. Its frame has the origin at the centre of the floor's top surface and its first
-/// axis along the floor; `angle` turns it counter-clockwise from the cell's x axis.
+/// Tilts φ (modulo 2π / symmetry) at which a pocket seats a part, rad: from 12°, where
+/// gravity along the floor (tan φ) beats the liner's friction (μ 0.15) so that the part slides
+/// down into the seat wherever it stopped, to 50°, beyond which a part arriving steeply enough
+/// to meet the floor comes nearly straight down onto the backstop.
+pub const POCKET_TILT: (f64, f64) = (12.0 * std::f64::consts::PI / 180.0, 50.0 * std::f64::consts::PI / 180.0);
+
+/// Friction coefficient of a pocket's liner made by [`NestParams::seated`].
+pub const POCKET_FRICTION: f64 = 0.15;
+
+/// What a nest is made of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NestStyle {
+    /// A floor between two walls `inner_width` apart, `wall_height` high; the frame's origin is
+    /// the centre of the floor's top surface.
+    #[default]
+    Box,
+    /// A catching pocket: a floor `floor_length` long (along the frame's first axis) with a
+    /// backstop `backstop_height` high at its start and an optional lip at its open end; the
+    /// frame's origin is the corner where the floor's top meets the backstop's face.
+    ///
+    /// A thrown part arrives moving along −u (left and down) and onto the floor: the
+    /// backstop stops it where its −u end touches the backstop, and since the pocket tilts up
+    /// to the right (φ > 0, [`POCKET_TILT`]) the backstop is the floor's downhill end, so
+    /// gravity slides the part back into the seat after any rebound. The floor, twice the
+    /// part's length, is the open mouth's lead-in: a part arriving low lands on it and slides
+    /// into the seat. The liner has no restitution and little friction (μ 0.15), so that the
+    /// part slides rather than tips over a corner.
+    ///
+    /// The arrival must come into the floor: its descent angle atan(−ẏ / −ẋ) must exceed the
+    /// tilt by an approach angle α. Measured (`tests/plant/pocket.rs`, launches 40 ms before
+    /// the goal, every combination of position ±5 mm in x and y, orientation ±3°, speed ±10 %,
+    /// spin 0 and 6 rad/s: 108 arrivals a case; seated = within 5° and 3 mm of the goal):
+    ///
+    /// | α | tilt 12°, ẋ −2 m/s | 15°, ẋ −2 | 30°, ẋ −1.5 | 45°, ẋ −1 |
+    /// |---|---|---|---|---|
+    /// | 3° | 105 / 66 / 73 | 103 / 69 / 76 | 107 / 84 / 90 | 108 / 107 / 94 |
+    /// | 6° | 108 / 79 / 97 | 108 / 80 / 96 | 108 / 93 / 108 | 108 / 108 / 107 |
+    /// | 10° | 108 / 107 / 105 | 108 / 106 / 106 | 108 / 106 / 108 | 108 / 108 / 108 |
+    /// | 20° | 108 / 108 / 108 | 108 / 108 / 108 | 108 / 108 / 108 | 103 / 108 / 102 |
+    ///
+    /// (seated of 108 for the block / H / T).
+    ///
+    /// With the cell's accuracy (±3 mm, ±1°, same speeds and spins) every arrival with α of
+    /// 10° or 20° at tilts 15° and 30° is seated, for all three kinds. At tilt 15° and
+    /// ẋ −2 m/s, α 10° is ẏ −0.93 m/s and α 20° is ẏ −1.40 m/s; ẏ −0.5 m/s (α ≈ −1°, grazing
+    /// the floor) seats 84 / 52 / 36 of 108, and ẏ ≥ 0 comes at the floor from below, which
+    /// no tilt that seats a part (φ > 0) can catch.
+    Pocket,
+}
+
+/// One nest. Its frame has its first axis along the floor; `angle` turns it counter-clockwise
+/// from the cell's x axis; the origin depends on the [`NestStyle`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NestParams {
@@ -21,6 +77,21 @@ pub struct NestParams {
     pub thickness: f64,
     /// Friction coefficient of the nest against the part.
     pub friction: f64,
+    /// Box or pocket.
+    pub style: NestStyle,
+    /// The pose (x, y, φ) of the part's centre of mass seated in the nest, m, m, rad: what a
+    /// throw into it aims at; `None` for a box.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<[f64; 3]>,
+    /// Pocket: length of the floor from the backstop's face, m.
+    pub floor_length: f64,
+    /// Pocket: height of the backstop above the floor, m.
+    pub backstop_height: f64,
+    /// Pocket: height of the lip at the floor's open end, m (0: none).
+    pub lip_height: f64,
+    /// Pocket: a part whose centre of mass is within this distance of the goal is in the
+    /// nest's mouth, m.
+    pub mouth_radius: f64,
 }
 
 impl Default for NestParams {
@@ -35,6 +106,12 @@ impl Default for NestParams {
             wall_height: 0.025,
             thickness: 0.005,
             friction: 0.4,
+            style: NestStyle::Box,
+            goal: None,
+            floor_length: 0.0,
+            backstop_height: 0.0,
+            lip_height: 0.0,
+            mouth_radius: 0.0,
         }
     }
 }
@@ -46,10 +123,71 @@ pub(crate) struct NestBox {
     pub half: [f64; 2],
 }
 
+/// `angle` wrapped into [−π/n, π/n), rad, for an n-fold symmetric part.
+pub(crate) fn wrap_symmetric(angle: f64, symmetry: u32) -> f64 {
+    let period = TAU / f64::from(symmetry.max(1));
+    angle - period * ((angle + 0.5 * period) / period).floor()
+}
+
 impl NestParams {
-    /// The floor and the two walls, in the nest's frame.
-    pub(crate) fn boxes(&self) -> [NestBox; 3] {
+    /// A pocket that seats `part`, presented as `presentation`, with its centre of mass at
+    /// `goal` = (x, y, φ), m, m, rad. Fails if the part's outline is bad or no pocket holds a
+    /// part at the tilt φ modulo 2π / symmetry ([`POCKET_TILT`]).
+    pub fn seated(goal: [f64; 3], part: &PartParams, presentation: Presentation) -> Result<NestParams, PlantError> {
+        if let Some(k) = goal.iter().position(|g| !g.is_finite()) {
+            return Err(PlantError::param(
+                format!("goal[{k}]"),
+                goal[k],
+                "must be a finite number",
+            ));
+        }
+        let body = part.body(presentation)?;
+        let tilt = wrap_symmetric(goal[2], part.symmetry);
+        check_tilt("goal[2]", tilt)?;
+        let [u_min, u_max, v_min, v_max] = body.outline.bounds();
+        let (length, height) = (u_max - u_min, v_max - v_min);
+        let mut nest = NestParams {
+            angle: tilt,
+            friction: POCKET_FRICTION,
+            style: NestStyle::Pocket,
+            goal: Some(goal),
+            floor_length: 2.0 * length,
+            backstop_height: 1.5 * height,
+            lip_height: 0.0,
+            mouth_radius: body.outline.reach() + 0.01,
+            ..NestParams::default()
+        };
+        // The seated centre of mass is at (−u_min, −v_min) in the nest's frame.
+        let (s, c) = tilt.sin_cos();
+        let (cu, cv) = (-u_min, -v_min);
+        nest.x = goal[0] - (c * cu - s * cv);
+        nest.y = goal[1] - (s * cu + c * cv);
+        Ok(nest)
+    }
+
+    /// The nest's boxes in its frame: a box's floor and two walls, or a pocket's floor,
+    /// backstop and lip.
+    pub(crate) fn boxes(&self) -> Vec<NestBox> {
         let t = self.thickness;
+        if self.style == NestStyle::Pocket {
+            let mut boxes = vec![
+                NestBox {
+                    centre: [0.5 * (self.floor_length - t), -0.5 * t],
+                    half: [0.5 * (self.floor_length + t), 0.5 * t],
+                },
+                NestBox {
+                    centre: [-0.5 * t, 0.5 * self.backstop_height],
+                    half: [0.5 * t, 0.5 * self.backstop_height],
+                },
+            ];
+            if self.lip_height > 0.0 {
+                boxes.push(NestBox {
+                    centre: [self.floor_length - 0.5 * t, 0.5 * self.lip_height],
+                    half: [0.5 * t, 0.5 * self.lip_height],
+                });
+            }
+            return boxes;
+        }
         let half_outer = 0.5 * self.inner_width + t;
         let floor = NestBox {
             centre: [0.0, -0.5 * t],
@@ -59,7 +197,7 @@ impl NestParams {
             centre: [side * (0.5 * self.inner_width + 0.5 * t), 0.5 * self.wall_height],
             half: [0.5 * t, 0.5 * self.wall_height],
         };
-        [floor, wall(-1.0), wall(1.0)]
+        vec![floor, wall(-1.0), wall(1.0)]
     }
 
     /// A point (x, y) of the cell in the nest's frame, m.
@@ -77,10 +215,41 @@ impl NestParams {
 
     /// Is a centre of mass at (x, y), m, inside the nest: between the walls and above the floor,
     /// no higher than `reach` above the walls' top?
+    /// For a pocket: on the floor and no higher than `reach` above the backstop's top.
     pub fn contains(&self, x: f64, y: f64, reach: f64) -> bool {
         let [u, v] = self.to_local(x, y);
-        u.abs() <= 0.5 * self.inner_width && v >= 0.0 && v <= self.wall_height + reach
+        match self.style {
+            NestStyle::Box => u.abs() <= 0.5 * self.inner_width && v >= 0.0 && v <= self.wall_height + reach,
+            NestStyle::Pocket => {
+                (0.0..=self.floor_length).contains(&u) && v >= 0.0 && v <= self.backstop_height + reach
+            }
+        }
     }
+
+    /// Has a part whose centre of mass is at (x, y), m, entered the nest's mouth: within
+    /// `mouth_radius` of a pocket's goal, or inside a box ([`NestParams::contains`])?
+    pub fn in_mouth(&self, x: f64, y: f64, reach: f64) -> bool {
+        match (self.style, self.goal) {
+            (NestStyle::Pocket, Some(g)) => (x - g[0]).hypot(y - g[1]) <= self.mouth_radius,
+            _ => self.contains(x, y, reach),
+        }
+    }
+}
+
+/// Checks that a pocket's tilt (`field`, rad) is one at which it holds a part.
+pub(crate) fn check_tilt(field: &str, tilt: f64) -> Result<(), PlantError> {
+    let (lo, hi) = POCKET_TILT;
+    if (lo..=hi).contains(&tilt) {
+        return Ok(());
+    }
+    let why = format!(
+        "no pocket holds a part tilted {:.1}° (modulo its symmetry): its floor must tilt within [{:.0}°, {:.0}°], \
+         where the floor and the backstop carry the part's weight",
+        tilt.to_degrees(),
+        lo.to_degrees(),
+        hi.to_degrees()
+    );
+    Err(PlantError::param(field, tilt, why))
 }
 
 #[cfg(test)]
@@ -93,7 +262,9 @@ mod tests {
             angle: std::f64::consts::FRAC_PI_2,
             ..NestParams::default()
         };
-        let [floor, left, right] = nest.boxes();
+        let [floor, left, right] = nest.boxes()[..] else {
+            panic!("a box has three parts")
+        };
         assert!((floor.half[0] - 0.05).abs() < 1e-12 && (floor.centre[1] + 0.0025).abs() < 1e-12);
         assert!((left.centre[0] + 0.0475).abs() < 1e-12 && (right.centre[0] - 0.0475).abs() < 1e-12);
         // Turned by 90°: the nest's "up" is the cell's −x.

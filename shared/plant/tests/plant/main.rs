@@ -3,8 +3,11 @@
 mod camera;
 mod fit;
 mod flight;
+mod kinds;
 mod nest;
+mod pallet;
 mod params;
+mod pocket;
 mod rest;
 mod roughness;
 mod throw;
