@@ -26,7 +26,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
     CellStatus, ConveyorPart, ConveyorRoute, Header, PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory,
-    ProcessState, Route, ThrowOutcome,
+    ProcessState, Route, ThrowOutcome, NO_NEST,
 };
 use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
@@ -153,12 +153,21 @@ impl Out {
     }
 
     fn route(&mut self, part: u64, time_ns: u64, route: Route) -> Result<(), BusError> {
+        self.send_route(part, time_ns, route, NO_NEST)
+    }
+
+    /// The part is thrown, aimed at `nest`.
+    fn throw_to(&mut self, part: u64, time_ns: u64, nest: u32) -> Result<(), BusError> {
+        self.send_route(part, time_ns, Route::Throw, nest)
+    }
+
+    fn send_route(&mut self, part: u64, time_ns: u64, route: Route, nest: u32) -> Result<(), BusError> {
         self.route_seq += 1;
         self.routes.send(&ConveyorRoute {
             header: Header::new(self.route_seq, time_ns, part),
             part_id: part,
             route: route.code(),
-            _pad: 0,
+            nest,
         })?;
         Ok(())
     }

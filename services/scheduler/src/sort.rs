@@ -6,6 +6,7 @@
 //! and goes on from there.
 
 use std::collections::BTreeMap;
+use std::f64::consts::TAU;
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
@@ -13,10 +14,9 @@ use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory
 use throwcell_config::CellConfig;
 use throwcell_learn::{Learned, Memory, SameGoal};
 use throwcell_model::orientation::merge;
-use throwcell_model::{
-    reachable_orientations, release_states, Cell, FlightModel, Goal, LandingPoint, PhiInterval, SearchOptions,
-};
-use throwcell_schedule::{parse_journal, sample_flight, Event, Fate, Reason, SortRun, Stage};
+use throwcell_model::{release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, SearchOptions};
+use throwcell_plan::{Planner, PlannerSettings};
+use throwcell_schedule::{parse_journal, sample_flight, Event, Fate, PoseAt, Reason, SortRun, Stage};
 
 use crate::{band, refusal_name, Failure, Out};
 
@@ -37,6 +37,9 @@ pub struct Sorting {
     model: Box<dyn FlightModel>,
     search: SearchOptions,
     samples: usize,
+    planner: PlannerSettings,
+    approach: f64,
+    symmetry: u32,
     y_dots: Vec<f64>,
     memory: Memory,
     aimed: BTreeMap<u64, Aimed>,
@@ -77,6 +80,9 @@ impl Sorting {
             model,
             search: SearchOptions::default(),
             samples: config.sort.flight_samples,
+            approach: config.sort.approach,
+            planner: config.planner.clone(),
+            symmetry: config.part.symmetry,
             y_dots,
             memory: Memory::default(),
             aimed: BTreeMap::new(),
@@ -185,26 +191,11 @@ impl Sorting {
         }
     }
 
-    /// The orientations reachable at the goal's landing point, over the candidate ẏ.
-    fn band(&self, goal: &Goal) -> Vec<PhiInterval> {
-        let n = self.y_dots.len();
-        let probes = [0, n / 2, n.saturating_sub(1)];
-        let mut all = Vec::new();
-        for k in probes {
-            let Some(&y_dot) = self.y_dots.get(k) else { continue };
-            let at = LandingPoint {
-                x: goal.x,
-                y: goal.y,
-                y_dot,
-            };
-            all.extend(reachable_orientations(
-                self.model.as_ref(),
-                &self.cell,
-                &at,
-                &self.search,
-            ));
-        }
-        merge(all)
+    /// The planner's view of the cell: its brakings and the reach they give.
+    fn planner(&self) -> Option<Planner<'_>> {
+        Planner::new(&self.cell, self.model.as_ref(), self.planner.clone())
+            .map_err(|e| tracing::error!(error = %e, "planner settings"))
+            .ok()
     }
 
     /// Chooses the goal's orientation and ẏ, then asks for the throw.
@@ -212,11 +203,33 @@ impl Sorting {
         let Some(Stage::Assigned { goal, .. }) = self.run.stage(id).cloned() else {
             return route(out, id, t, Route::Reject);
         };
-        let band = self.band(&goal);
+        let Some(planner) = self.planner() else {
+            return route(out, id, t, Route::Reject);
+        };
+        // The orientations reachable at the goal's landing point over the candidate ẏ: which
+        // of the part's symmetric orientations to aim at.
+        let band = merge(
+            self.y_dots
+                .iter()
+                .flat_map(|&y_dot| {
+                    planner.reach(&LandingPoint {
+                        x: goal.x,
+                        y: goal.y,
+                        y_dot,
+                    })
+                })
+                .collect(),
+        );
+        let models = planner.brakings();
         let (model, cell, search, samples) = (self.model.as_ref(), &self.cell, self.search, self.samples);
+        // The nest's floor tilt, and how much more steeply the part must come down into it.
+        let tilt = goal.phi.rem_euclid(TAU / f64::from(self.symmetry.max(1)));
+        let approach = self.approach;
         let predict = |g: &Goal| {
-            let best = release_states(model, cell, g, &search).ok()?.into_iter().next()?;
-            Some(sample_flight(model, &best.u, samples))
+            let (m, u) = first_release(&models, model, cell, g, &search)?;
+            let flight = sample_flight(m, &u, samples);
+            let descent = descent_angle(&flight, g.y_dot)?;
+            (descent >= tilt + approach).then_some(flight)
         };
         let event = self.run.plan(id, &band, predict);
         match self.decided(event)? {
@@ -239,10 +252,11 @@ impl Sorting {
     /// Asks the planner for the throw to `goal`, aimed at the virtual goal that what was
     /// learned at other goals gives.
     fn aim(&mut self, id: u64, t: u64, goal: Goal, out: &mut Out) -> Result<(), Failure> {
-        let release = release_states(self.model.as_ref(), &self.cell, &goal, &self.search)
-            .ok()
-            .and_then(|s| s.into_iter().next())
-            .map(|s| [s.u.theta, s.u.theta_dot, s.u.radius, s.u.flight_time]);
+        let release = self.planner().and_then(|p| {
+            let models = p.brakings();
+            let (_, u) = first_release(&models, self.model.as_ref(), &self.cell, &goal, &self.search)?;
+            Some([u.theta, u.theta_dot, u.radius, u.flight_time])
+        });
         let virtual_goal = match (self.memory.transfer(&self.kind), release) {
             (Some(transfer), Some(u)) => transfer.start(&goal, &u).virtual_goal,
             _ => goal,
@@ -268,10 +282,11 @@ impl Sorting {
     pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {
-            {
-                let e = self.run.thrown(id);
-                self.decided(e)
-            }?;
+            let e = self.run.thrown(id);
+            self.decided(e)?;
+            if let Some(Stage::Thrown { nest, .. }) = self.run.stage(id) {
+                return Ok(out.throw_to(id, t, *nest)?);
+            }
             return route(out, id, t, Route::Throw);
         }
         let band = band(plan).iter().map(|i| [i.min, i.max]).collect();
@@ -352,4 +367,30 @@ fn route(out: &mut Out, id: u64, t: u64, r: Route) -> Result<(), Failure> {
 
 fn request(out: &mut Out, id: u64, t: u64, goal: Goal, intent: PlanIntent) -> Result<(), Failure> {
     Ok(out.request(id, t, goal, intent)?)
+}
+
+/// The angle below the horizontal at which `flight` arrives moving left, with `y_dot` at its
+/// end, rad (the horizontal speed from its last two samples); `None` for a part moving right,
+/// which no nest whose floor tilts up to the right catches.
+fn descent_angle(flight: &[PoseAt], y_dot: f64) -> Option<f64> {
+    let [a, b] = flight.get(flight.len().checked_sub(2)?..)? else {
+        return None;
+    };
+    let x_dot = (b.x - a.x) / (b.t - a.t);
+    (x_dot < 0.0).then(|| (-y_dot).atan2(-x_dot))
+}
+
+/// The release state of the first braking whose flight model reaches `goal`, with that model.
+fn first_release<'m>(
+    models: &'m [(f64, Option<Box<dyn FlightModel>>)],
+    own: &'m dyn FlightModel,
+    cell: &Cell,
+    goal: &Goal,
+    search: &SearchOptions,
+) -> Option<(&'m dyn FlightModel, FlightParams)> {
+    models.iter().find_map(|(_, m)| {
+        let m = m.as_deref().unwrap_or(own);
+        let best = release_states(m, cell, goal, search).ok()?.into_iter().next()?;
+        Some((m, best.u))
+    })
 }

@@ -10,7 +10,7 @@ use throwcell_bus::topics::{
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
 use crate::lockstep::{self, Lockstep};
-use throwcell_plant::{MarkerFrame, Plant, PlantParams};
+use throwcell_plant::{MarkerFrame, Plant, PlantParams, Presentation};
 
 pub struct Options {
     pub realtime: bool,
@@ -20,6 +20,8 @@ pub struct Options {
     pub wait: WaitStrategy,
     /// Lock-step waits for the run's recorder too.
     pub recorder: bool,
+    /// The plant's flat index of each nest id a route may aim at (the sort scenario's).
+    pub nests: std::collections::BTreeMap<u32, usize>,
 }
 
 /// Ticks between offers of recent samples to late subscribers.
@@ -37,6 +39,8 @@ struct Current {
     camera_open: bool,
     /// Frames with markers sent during its flight.
     frames: u32,
+    /// The nest it is thrown at (the plant's flat index), when its route named one.
+    target: Option<usize>,
 }
 
 /// The subscriptions the simulator reads.
@@ -124,13 +128,14 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 goal_time: None,
                 camera_open: false,
                 frames: 0,
+                target: None,
             });
-            if lockstep.is_some() && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings)? {
+            if lockstep.is_some() && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings, o)? {
                 break;
             }
         }
         while let Some(r) = inputs.routes.try_recv()? {
-            route(&r, plant, &mut current, &landings)?;
+            route(&r, plant, &mut current, &landings, o)?;
         }
         tick += 1;
         if !held(&mut lockstep, |l| l.before_tick(&bus, ns(now)))? {
@@ -253,7 +258,8 @@ fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad) {
         return;
     };
     let theta = plant.arm().theta;
-    match plant.load_part(load.radius, theta) {
+    let part = plant.params().part.clone();
+    match plant.load_part_as(&part, Presentation::Upright, load.radius, theta, c.target) {
         Ok(()) => {
             c.loaded = true;
             tracing::info!(part = c.id, radius = load.radius, theta, "part on the arm");
@@ -337,8 +343,8 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         z_true: truth.unwrap_or([0.0; 4]),
         rest_pose: [landing.pose.x, landing.pose.y, landing.pose.phi],
         frames_published: c.frames,
-        clearance_known: 0,
-        min_clearance: 0.0,
+        clearance_known: u32::from(landing.clearance.is_some()),
+        min_clearance: landing.clearance.unwrap_or(0.0),
     };
     landings.send(&out)?;
     tracing::info!(
@@ -376,13 +382,23 @@ fn route(
     plant: &mut Plant,
     current: &mut Option<Current>,
     landings: &Publisher<CellLanding>,
+    o: &Options,
 ) -> Result<(), BusError> {
-    let Some(c) = current.as_ref().filter(|c| c.id == r.part_id && !c.loaded) else {
+    let Some(c) = current.as_mut().filter(|c| c.id == r.part_id && !c.loaded) else {
         tracing::warn!(part = r.part_id, "conveyor/route for a part that is not waiting");
         return Ok(());
     };
     match r.route() {
-        Some(Route::Throw) => {}
+        Some(Route::Throw) => {
+            c.target = r.nest().and_then(|id| o.nests.get(&id).copied());
+            if let (Some(id), None) = (r.nest(), c.target) {
+                tracing::warn!(
+                    part = c.id,
+                    nest = id,
+                    "conveyor/route aims at a nest the cell does not have"
+                );
+            }
+        }
         Some(way @ (Route::Recirculate | Route::Reject)) => {
             tracing::info!(part = c.id, route = ?way, "part leaves the line unthrown");
             off_the_line(c.id, plant.time(), landings)?;
@@ -401,13 +417,14 @@ fn hold_for_route(
     plant: &mut Plant,
     current: &mut Option<Current>,
     landings: &Publisher<CellLanding>,
+    o: &Options,
 ) -> Result<bool, BusError> {
     let what = || format!("the scheduler's conveyor/route of part {part}");
     lockstep::hold(bus, &what, || {
         let Some(r) = routes.recv_timeout(Duration::from_millis(10))? else {
             return Ok(false);
         };
-        route(&r, plant, current, landings)?;
+        route(&r, plant, current, landings, o)?;
         Ok(r.part_id == part)
     })
 }

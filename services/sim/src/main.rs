@@ -9,8 +9,10 @@ mod cell;
 mod lockstep;
 
 use clap::Parser;
+use std::collections::BTreeMap;
 use std::process::ExitCode;
-use throwcell_plant::PlantParams;
+use throwcell_config::CellConfig;
+use throwcell_plant::{NestParams, PalletParams, PartParams, PlantParams, Presentation};
 use throwcell_process::CommonArgs;
 
 #[derive(Parser)]
@@ -31,6 +33,10 @@ struct Args {
     /// no sample.
     #[arg(long)]
     recorder: bool,
+    /// The sort scenario's cell: `[sort]`'s pallets, each nest a pocket that seats the part at
+    /// its goal, in place of `[sim]`'s nests.
+    #[arg(long)]
+    sort: bool,
 }
 
 fn main() -> ExitCode {
@@ -40,7 +46,7 @@ fn main() -> ExitCode {
         Err(code) => return code,
     };
     let config = &started.config;
-    let params = match PlantParams::from_sim_table(&config.sim, &config.part.markers, args.seed) {
+    let mut params = match PlantParams::from_sim_table(&config.sim, &config.part.markers, args.seed) {
         Ok(p) => p,
         Err(e) => {
             let message = format!("sim: {e}");
@@ -48,12 +54,53 @@ fn main() -> ExitCode {
             return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
     };
+    let mut nests = BTreeMap::new();
+    if args.sort {
+        match pallets(config, &params.part) {
+            Ok((pallets, index)) => {
+                params.nests.clear();
+                params.pallets = pallets;
+                nests = index;
+            }
+            Err(message) => {
+                tracing::error!(%message, "bad [sort] layout");
+                eprintln!("throwcell-sim: {message}");
+                return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
+            }
+        }
+    }
     let options = cell::Options {
         realtime: args.realtime,
         parts: args.parts,
         home: config.servo.home,
         wait: config.bus.wait,
         recorder: args.recorder,
+        nests,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
+}
+
+/// The plant's pallets for `[sort]`'s layout, each nest a pocket seating `part` at its goal,
+/// and the plant's flat index of each nest id (pallets and nests in the layout's id order).
+fn pallets(config: &CellConfig, part: &PartParams) -> Result<(Vec<PalletParams>, BTreeMap<u32, usize>), String> {
+    let mut layout = config.layout().map_err(|e| e.to_string())?;
+    layout.pallets.sort_by_key(|p| p.id);
+    let (mut pallets, mut index) = (Vec::new(), BTreeMap::new());
+    for p in &mut layout.pallets {
+        p.nests.sort_by_key(|n| n.id);
+        let mut nests = Vec::new();
+        for n in &p.nests {
+            let nest = NestParams::seated(n.pose, part, Presentation::Upright)
+                .map_err(|e| format!("sort: pallet {}, nest {}: {e}", p.id, n.id))?;
+            index.insert(n.id, index.len());
+            nests.push(nest);
+        }
+        // The plant's pallet is the slab; its nests' backstops are the pockets' own.
+        let slab = config.sort.pallets.iter().find(|c| c.id == p.id).map(|c| c.slab());
+        pallets.push(PalletParams {
+            outline: slab.unwrap_or_default(),
+            nests,
+        });
+    }
+    Ok((pallets, index))
 }

@@ -243,14 +243,14 @@ impl CellConfig {
 
     /// The sort scenario's layout: `[sort]`'s pallets holding the `[part]`, checked.
     pub fn layout(&self) -> Result<throwcell_schedule::Layout, ConfigError> {
-        let d = self.cell()?.part.d;
+        let part = self.cell()?.part;
         let kind = throwcell_schedule::PartKind {
             name: self.part.name.clone(),
             shape: self.part.shape.clone(),
             mass: self.part.mass,
             symmetry: self.part.symmetry,
         };
-        let layout = self.sort.layout(kind, d);
+        let layout = self.sort.layout(kind, part.d, part.l_b);
         layout.validate().map_err(|e| ConfigError::Invalid {
             field: "sort".into(),
             why: e.to_string(),
@@ -470,10 +470,10 @@ mod tests {
     #[test]
     fn the_sort_layout_is_checked_and_named() {
         let layout = CellConfig::default().layout().unwrap();
-        assert_eq!(layout.nests().count(), 6);
+        assert_eq!(layout.nests().count(), 3);
         // Nest 1 is seated on pallet 1's face: d = 15 mm above it, at its tilt.
         let n = layout.nest(1).unwrap();
-        assert!((n.pose[2] + 0.45).abs() < 1e-12);
+        assert!((n.pose[2] - 15f64.to_radians()).abs() < 1e-12);
         let overlap = "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = []\n\
                        [[sort.pallets]]\nid = 2\npose = [-0.25, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = []\n";
         let e = CellConfig::from_toml_str(overlap).unwrap_err();

@@ -29,6 +29,9 @@ pub struct SortConfig {
     pub position_tolerance: f64,
     /// Samples of each predicted flight; the clearance check interpolates between them.
     pub flight_samples: usize,
+    /// How much more steeply than its nest's floor a part must come down at its goal, rad: a
+    /// pocket catches a part that comes down into its floor.
+    pub approach: f64,
     /// The pallets, in the order their nests are numbered.
     pub pallets: Vec<PalletConfig>,
 }
@@ -42,7 +45,8 @@ pub struct PalletConfig {
     pub pose: [f64; 3],
     /// Length along the top face and thickness of the slab, m.
     pub size: [f64; 2],
-    /// Height of the nests' walls above the top face, m: the pallet's outline reaches that high.
+    /// Height of the nests' backstops above the top face, m: the pallet's outline reaches that
+    /// high.
     #[serde(default = "default_wall")]
     pub wall: f64,
     pub nests: Vec<NestConfig>,
@@ -67,8 +71,33 @@ pub struct NestConfig {
     pub tolerance_phi: f64,
 }
 
+/// How far below its top face (where the nests' floors are) a pallet's slab begins, m: the
+/// nests stand on it.
+const SLAB_GAP: f64 = 0.01;
+
+impl PalletConfig {
+    /// The point `u` along the top face from its middle and `v` above it, cell frame.
+    fn at(&self, u: f64, v: f64) -> [f64; 2] {
+        let [x, y, tilt] = self.pose;
+        let (s, c) = tilt.sin_cos();
+        [x + c * u - s * v, y + s * u + c * v]
+    }
+
+    /// The slab the nests stand on: `size` long and thick, its top 1 cm below the top face.
+    pub fn slab(&self) -> Vec<[f64; 2]> {
+        let [l, t] = [0.5 * self.size[0], self.size[1]];
+        let top = -SLAB_GAP;
+        vec![
+            self.at(-l, top - t),
+            self.at(l, top - t),
+            self.at(l, top),
+            self.at(-l, top),
+        ]
+    }
+}
+
 fn default_wall() -> f64 {
-    0.02
+    0.045
 }
 
 fn default_kind() -> String {
@@ -80,29 +109,28 @@ fn default_tolerance() -> f64 {
 }
 
 impl Default for SortConfig {
-    /// Three pallets as in Fig. 10 of the paper, two nests each: one high, reached near the
-    /// flight's apex; one low, reached descending; and one beyond, between the two.
+    /// Three pallets as in Fig. 10 of the paper, a nest on each: one high, one low and near,
+    /// and one beyond them, whose flights pass between the two. Their floors tilt 15° up to
+    /// the right, so that a part thrown to the left comes down into them.
     fn default() -> Self {
-        let pallet = |id: u32, pose: [f64; 3]| PalletConfig {
+        let pallet = |id: u32, x: f64, y: f64| PalletConfig {
             id,
-            pose,
-            size: [0.18, 0.02],
+            pose: [x, y, 15f64.to_radians()],
+            size: [0.32, 0.02],
             wall: default_wall(),
-            nests: (0..2)
-                .map(|k| NestConfig {
-                    id: 2 * id + k - 1,
-                    at: if k == 0 { -0.045 } else { 0.045 },
-                    kind: default_kind(),
-                    turn: 0.0,
-                    tolerance_phi: default_tolerance(),
-                })
-                .collect(),
+            nests: vec![NestConfig {
+                id,
+                at: 0.0,
+                kind: default_kind(),
+                turn: 0.0,
+                tolerance_phi: default_tolerance(),
+            }],
         };
         SortConfig {
             y_dot: YDotCandidates::Range {
-                from: -2.0,
-                to: 0.5,
-                step: 0.25,
+                from: -2.5,
+                to: -0.5,
+                step: 0.5,
             },
             margin: 0.005,
             preference: Preference::LargestClearance,
@@ -110,35 +138,47 @@ impl Default for SortConfig {
             mouth: 0.05,
             position_tolerance: 0.01,
             flight_samples: 24,
-            pallets: vec![
-                pallet(1, [-0.14, 0.44, -0.45]),
-                pallet(2, [-0.4, 0.2, -0.4]),
-                pallet(3, [-0.6, 0.31, -0.4]),
-            ],
+            approach: 10f64.to_radians(),
+            pallets: vec![pallet(1, -0.4, 0.46), pallet(2, -0.48, 0.06), pallet(3, -0.7, 0.16)],
         }
     }
 }
 
 impl SortConfig {
-    /// The layout of pallets and nests, for a cell whose one kind of part is `kind` with its
-    /// centre of mass `d` above its resting edge.
-    pub fn layout(&self, kind: PartKind, d: f64) -> Layout {
+    /// The layout of pallets and nests, for a cell whose one kind of part is `kind`, its
+    /// centre of mass `d` above its resting edge and `back` from its inner end. A pallet's
+    /// outline is its slab (see [`PalletConfig::slab`]) with each nest's backstop: a wall of
+    /// the nest's thickness (5 mm) and `wall` high, against which the part's inner end is
+    /// seated. The nests' floors, on the top face, are not in it: they are what a part lands on.
+    pub fn layout(&self, kind: PartKind, d: f64, back: f64) -> Layout {
+        const BACKSTOP: f64 = 0.005;
         let pallets = self
             .pallets
             .iter()
             .map(|p| {
-                let [x, y, tilt] = p.pose;
-                let (s, c) = tilt.sin_cos();
-                let at = |u: f64, v: f64| [x + c * u - s * v, y + s * u + c * v];
+                let at = |u: f64, v: f64| p.at(u, v);
                 let [l, t] = [0.5 * p.size[0], p.size[1]];
+                let top = -SLAB_GAP;
+                // Counter-clockwise: the slab's underside, then its top from right to left
+                // with a tooth for each nest's backstop.
+                let mut outline = vec![at(-l, top - t), at(l, top - t), at(l, top)];
+                let mut stops: Vec<f64> = p.nests.iter().map(|n| n.at - back).collect();
+                stops.sort_by(|a, b| b.total_cmp(a));
+                for u in stops {
+                    let u0 = (u - BACKSTOP).max(-l);
+                    outline.extend([at(u, top), at(u, p.wall), at(u0, p.wall), at(u0, top)]);
+                }
+                outline.push(at(-l, top));
+                outline.dedup();
+                let tilt = p.pose[2];
                 Pallet {
                     id: p.id,
-                    outline: vec![at(-l, -t), at(l, -t), at(l, p.wall), at(-l, p.wall)],
+                    outline,
                     nests: p
                         .nests
                         .iter()
                         .map(|n| {
-                            let [nx, ny] = at(n.at, d);
+                            let [nx, ny] = p.at(n.at, d);
                             Nest {
                                 id: n.id,
                                 pallet: p.id,
@@ -179,9 +219,10 @@ impl SortConfig {
             ("clearance_step", self.clearance_step, 1e-4, 0.05),
             ("mouth", self.mouth, 0.0, 0.5),
             ("position_tolerance", self.position_tolerance, 1e-4, 0.5),
+            ("approach", self.approach, 0.0, 1.5),
         ] {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                return bad(format!("sort.{name}"), format!("{v} m is outside [{lo}, {hi}] m"));
+                return bad(format!("sort.{name}"), format!("{v} is outside [{lo}, {hi}]"));
             }
         }
         if !(2..=1000).contains(&self.flight_samples) {
@@ -202,7 +243,7 @@ impl SortConfig {
                 return bad(field("size"), "size and wall must be finite and positive".into());
             }
             for (k, n) in p.nests.iter().enumerate() {
-                if !(n.at.abs() <= 0.5 * p.size[0]) {
+                if !(n.at.abs() < 0.5 * p.size[0]) {
                     return bad(
                         field(&format!("nests[{k}].at")),
                         format!("{} m is off the pallet's {} m top face", n.at, p.size[0]),

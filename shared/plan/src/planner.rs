@@ -154,8 +154,9 @@ impl<'a> Planner<'a> {
     }
 
     /// The braking decelerations a plan may use, in the order they are tried, each with the
-    /// flight model braking so (one, the configured, if the model does not depend on it).
-    fn brakings(&self) -> Vec<(f64, Option<Box<dyn FlightModel>>)> {
+    /// flight model braking so (`None`: the planner's own model; one, the configured, if the
+    /// model does not depend on it).
+    pub fn brakings(&self) -> Vec<(f64, Option<Box<dyn FlightModel>>)> {
         let s = &self.settings;
         if self.model.braking().is_none() {
             return vec![(s.braking_deceleration, None)];

@@ -26,7 +26,7 @@ pub use plan::{
     PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_REACH_INTERVALS,
     MAX_SEGMENTS,
 };
-pub use route::{ConveyorRoute, Route};
+pub use route::{ConveyorRoute, Route, NO_NEST};
 pub use status::{CellStatus, ProcessState, PROCESS_NAME_LEN};
 pub use throw::{ArmLoad, ThrowStarted};
 

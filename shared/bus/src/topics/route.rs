@@ -47,8 +47,12 @@ pub struct ConveyorRoute {
     pub part_id: u64,
     /// A [`Route`] code.
     pub route: u32,
-    pub _pad: u32,
+    /// The nest a thrown part is aimed at (sort scenario), [`NO_NEST`] for none.
+    pub nest: u32,
 }
+
+/// [`ConveyorRoute::nest`] of a part not aimed at a nest.
+pub const NO_NEST: u32 = u32::MAX;
 
 const _: () = assert!(size_of::<ConveyorRoute>() == 40);
 topic!(ConveyorRoute, "conveyor/route", Delivery::Lossless);
@@ -57,6 +61,14 @@ impl ConveyorRoute {
     /// The route, if the code is one.
     pub const fn route(&self) -> Option<Route> {
         Route::from_code(self.route)
+    }
+
+    /// The nest id the part is aimed at, if any.
+    pub const fn nest(&self) -> Option<u32> {
+        match self.nest {
+            NO_NEST => None,
+            n => Some(n),
+        }
     }
 
     fn check(&self) -> Result<(), SampleError> {

@@ -2,7 +2,7 @@
 //! does not fit; and the replay of a whole journal.
 
 use super::{Fate, Life, SortRun, SortSettings, Stage};
-use crate::journal::{Event, JournalError};
+use crate::journal::{Event, JournalError, Reason};
 use crate::layout::Layout;
 use crate::nests::NestError;
 
@@ -104,9 +104,18 @@ impl SortRun {
                 self.nests.fill(nest, part).map_err(nest_err)?;
                 Stage::Ended(Fate::Placed { nest })
             }
-            (&Event::Missed { nest, .. }, &Stage::Thrown { nest: n, .. }) => {
+            (&Event::Missed { nest, pose, .. }, &Stage::Thrown { nest: n, .. }) => {
                 check_nest(nest, n)?;
-                self.nests.release(nest, part).map_err(nest_err)?;
+                // A part seen arriving in the nest's mouth may rest in it all the same: the
+                // nest is not used again until its pallet is swapped.
+                let goal = self.layout.nest(nest).map(|n| n.pose);
+                let near = pose
+                    .zip(goal)
+                    .is_some_and(|(p, g)| (p[0] - g[0]).hypot(p[1] - g[1]) <= self.settings.clearance.mouth);
+                match near {
+                    true => self.nests.block(nest, part).map_err(nest_err)?,
+                    false => self.nests.release(nest, part).map_err(nest_err)?,
+                }
                 Stage::Ended(Fate::Missed { nest })
             }
             (Event::Unmeasured { .. }, &Stage::Thrown { nest, .. }) => {
@@ -115,7 +124,16 @@ impl SortRun {
             }
             (Event::Rejected { reason, .. }, s @ (Stage::Arrived | Stage::Assigned { .. } | Stage::Planned { .. })) => {
                 if let Some(n) = s.nest() {
-                    self.nests.release(n, part).map_err(nest_err)?;
+                    // No throw reaches the nest: it is not tried again until its pallet is
+                    // swapped.
+                    let unreachable = matches!(
+                        reason,
+                        Reason::OutOfReach { .. } | Reason::Unreachable { .. } | Reason::NoClearPath { .. }
+                    );
+                    match unreachable {
+                        true => self.nests.block(n, part).map_err(nest_err)?,
+                        false => self.nests.release(n, part).map_err(nest_err)?,
+                    }
                 }
                 Stage::Ended(Fate::Rejected(reason.clone()))
             }

@@ -118,6 +118,8 @@ fn script() -> Vec<Step> {
     ]);
     s.extend([Arrive(7, "block", 0.0), Assign(7), Recirculate(7)]);
     s.extend([Arrive(8, "block", 0.0), Assign(8), Plan(8, [1.0, 1.2])]);
+    // Out of reach blocks nest 31 until its pallet is swapped.
+    s.push(Swap(3));
     s.extend(life(9, "block", 0.0, None));
     s.push(Swap(2));
     s.extend(life(10, "t", 0.0, Some([0.85, 0.02, 0.05])));
@@ -393,9 +395,13 @@ fn a_margin_no_flight_keeps_rejects_the_part_with_the_best_found() {
         panic!("{e:?}")
     };
     assert!(best < 0.5 && obstacle.is_some());
-    assert_eq!(run.nest_state(11), Some(NestState::Free), "its nest is free again");
+    assert_eq!(
+        run.nest_state(11),
+        Some(NestState::Blocked(1)),
+        "no throw reaches its nest: it is not tried again"
+    );
     let e = run.arrive(2, "block", 0.0).and_then(|_| run.assign(2)).unwrap();
-    assert!(matches!(e, Event::Assigned { nest: 11, .. }));
+    assert!(matches!(e, Event::Assigned { nest: 12, .. }), "{e:?}");
     let e = run.plan(2, &PhiInterval::from_pairs(&[WIDE]), |_: &Goal| None).unwrap();
     assert!(matches!(
         e,
