@@ -383,7 +383,7 @@ mod tests {
         assert!(!line.contains("virtual_goal"), "{line}");
         let back: ThrowRecord = serde_json::from_str(&line).unwrap();
         assert_eq!(back, r);
-        assert_eq!(back.place(), "lost");
+        assert_eq!(back.place(), "dropped");
         let none = ThrowRecord::new(3, [0.0; 4], None, None, None);
         let back: ThrowRecord = serde_json::from_str(&serde_json::to_string(&none).unwrap()).unwrap();
         assert_eq!(back.planned_release, None);
