@@ -124,15 +124,10 @@ impl Sorting {
             return self.resume(id, t, &stage, out);
         }
         let kind = self.kind.clone();
-        {
-            let e = self.run.arrive(id, &kind, 0.0);
-            self.decided(e)
-        }?;
-        let Some(event) = {
-            let e = self.run.assign(id);
-            self.decided(e)
-        }?
-        else {
+        let e = self.run.arrive(id, &kind, 0.0);
+        self.decided(e)?;
+        let e = self.run.assign(id);
+        let Some(event) = self.decided(e)? else {
             return route(out, id, t, Route::Reject);
         };
         match event {
@@ -155,14 +150,14 @@ impl Sorting {
     /// A part of a resumed run that arrives again.
     fn resume(&mut self, id: u64, t: u64, stage: &Stage, out: &mut Out) -> Result<(), Failure> {
         match stage {
-            Stage::Arrived => match {
+            Stage::Arrived => {
                 let e = self.run.assign(id);
-                self.decided(e)
-            }? {
-                Some(Event::Assigned { .. }) => self.plan(id, t, out),
-                Some(other) => self.ended_before_throw(id, t, &other, out),
-                None => route(out, id, t, Route::Reject),
-            },
+                match self.decided(e)? {
+                    Some(Event::Assigned { .. }) => self.plan(id, t, out),
+                    Some(other) => self.ended_before_throw(id, t, &other, out),
+                    None => route(out, id, t, Route::Reject),
+                }
+            }
             Stage::Assigned { .. } => self.plan(id, t, out),
             Stage::Planned { goal, .. } => {
                 let goal = *goal;

@@ -411,3 +411,26 @@ fn a_margin_no_flight_keeps_rejects_the_part_with_the_best_found() {
         }
     ));
 }
+
+#[test]
+fn a_part_seen_off_in_its_nests_mouth_blocks_the_nest_and_one_seen_far_frees_it() {
+    let mut run = SortRun::new(layout(), settings()).unwrap();
+    let throw = |run: &mut SortRun, part: u64, seen: [f64; 3]| {
+        run.arrive(part, "block", 0.0).unwrap();
+        let Event::Assigned { nest, .. } = run.assign(part).unwrap() else {
+            panic!("part {part} not assigned")
+        };
+        run.plan(part, &PhiInterval::from_pairs(&[WIDE]), ballistic(1.5, 0.0, 0.4, 20))
+            .unwrap();
+        run.thrown(part).unwrap();
+        (nest, run.observed(part, Some(seen)).unwrap())
+    };
+    // Nest 11 is at (0.55, 0.02, 0): seen 1 cm away and 20° off, the part may rest in it.
+    let (nest, e) = throw(&mut run, 1, [0.56, 0.02, 0.35]);
+    assert!(matches!(e, Event::Missed { .. }), "{e:?}");
+    assert_eq!(run.nest_state(nest), Some(NestState::Blocked(1)));
+    // Seen 10 cm from nest 12, it is not there: the nest is free again.
+    let (nest, e) = throw(&mut run, 2, [0.75, 0.02, 0.0]);
+    assert!(matches!(e, Event::Missed { .. }), "{e:?}");
+    assert_eq!(run.nest_state(nest), Some(NestState::Free));
+}
