@@ -42,6 +42,8 @@ pub struct Sorting {
     symmetry: u32,
     y_dots: Vec<f64>,
     memory: Memory,
+    /// A throw off by more than this is not learned from.
+    max_error: Goal,
     aimed: BTreeMap<u64, Aimed>,
 }
 
@@ -85,6 +87,7 @@ impl Sorting {
             symmetry: config.part.symmetry,
             y_dots,
             memory: Memory::default(),
+            max_error: config.learn.settings(None).map_err(|e| e.to_string())?.max_error,
             aimed: BTreeMap::new(),
         })
     }
@@ -161,7 +164,12 @@ impl Sorting {
             Stage::Assigned { .. } => self.plan(id, t, out),
             Stage::Planned { goal, .. } => {
                 let goal = *goal;
-                self.aim(id, t, goal, out)
+                let release = self.planner().and_then(|p| {
+                    let models = p.brakings();
+                    let (_, u) = first_release(&models, self.model.as_ref(), &self.cell, &goal, &self.search)?;
+                    Some([u.theta, u.theta_dot, u.radius, u.flight_time])
+                });
+                self.aim(id, t, goal, release, out)
             }
             Stage::Thrown { .. }
             | Stage::Ended(Fate::Placed { .. } | Fate::Missed { .. } | Fate::Unmeasured { .. }) => {
@@ -220,8 +228,11 @@ impl Sorting {
         // The nest's floor tilt, and how much more steeply the part must come down into it.
         let tilt = goal.phi.rem_euclid(TAU / f64::from(self.symmetry.max(1)));
         let approach = self.approach;
+        // The release state of each goal tried, for the one chosen.
+        let mut releases: Vec<(Goal, [f64; 4])> = Vec::new();
         let predict = |g: &Goal| {
             let (m, u) = first_release(&models, model, cell, g, &search)?;
+            releases.push((*g, [u.theta, u.theta_dot, u.radius, u.flight_time]));
             let flight = sample_flight(m, &u, samples);
             let descent = descent_angle(&flight, g.y_dot)?;
             (descent >= tilt + approach).then_some(flight)
@@ -229,6 +240,7 @@ impl Sorting {
         let event = self.run.plan(id, &band, predict);
         match self.decided(event)? {
             Some(Event::Planned { goal, clearance, .. }) => {
+                let release = releases.iter().find(|(g, _)| *g == goal).map(|(_, u)| *u);
                 tracing::info!(
                     event = "planned",
                     part = id,
@@ -237,22 +249,18 @@ impl Sorting {
                     clearance_mm = clearance.map(|c| c * 1e3),
                     "goal chosen"
                 );
-                self.aim(id, t, goal, out)
+                self.aim(id, t, goal, release, out)
             }
             Some(other) => self.ended_before_throw(id, t, &other, out),
             None => route(out, id, t, Route::Reject),
         }
     }
 
-    /// Asks the planner for the throw to `goal`, aimed at the virtual goal that what was
-    /// learned at other goals gives.
-    fn aim(&mut self, id: u64, t: u64, goal: Goal, out: &mut Out) -> Result<(), Failure> {
-        let release = self.planner().and_then(|p| {
-            let models = p.brakings();
-            let (_, u) = first_release(&models, self.model.as_ref(), &self.cell, &goal, &self.search)?;
-            Some([u.theta, u.theta_dot, u.radius, u.flight_time])
-        });
-        let virtual_goal = match (self.memory.transfer(&self.kind), release) {
+    /// Asks the planner for the throw to `goal` (whose release state is `release`), aimed at
+    /// the virtual goal that what was learned at other goals gives.
+    fn aim(&mut self, id: u64, t: u64, goal: Goal, release: Option<[f64; 4]>, out: &mut Out) -> Result<(), Failure> {
+        let transfer = self.memory.transfer(&self.kind);
+        let virtual_goal = match (&transfer, release) {
             (Some(transfer), Some(u)) => transfer.start(&goal, &u).virtual_goal,
             _ => goal,
         };
@@ -260,7 +268,7 @@ impl Sorting {
             event = "aimed",
             part = id,
             phi_hat_deg = virtual_goal.phi.to_degrees(),
-            learned_goals = self.memory.transfer(&self.kind).map_or(0, |t| t.goals()),
+            learned_goals = transfer.map_or(0, |t| t.goals()),
             "virtual goal"
         );
         self.aimed.insert(
@@ -321,8 +329,9 @@ impl Sorting {
             aimed.virtual_goal.y_dot,
         ];
         let e: [f64; 4] = std::array::from_fn(|i| d[i] - z[i]);
-        // A throw that landed far off is a failure, not a correction.
-        if e[0].hypot(e[1]) > 0.05 || e[2].abs() > 45f64.to_radians() || e[3].abs() > 0.5 {
+        // A throw that landed far off is a failure, not a correction (`[learn]`'s bound).
+        let max = &self.max_error;
+        if e[0].hypot(e[1]) > max.x || e[2].abs() > max.phi || e[3].abs() > max.y_dot {
             tracing::warn!(
                 part_error_phi_deg = e[2].to_degrees(),
                 "throw too far off to learn from"

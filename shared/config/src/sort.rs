@@ -156,19 +156,18 @@ impl SortConfig {
             .pallets
             .iter()
             .map(|p| {
-                let at = |u: f64, v: f64| p.at(u, v);
                 let [l, t] = [0.5 * p.size[0], p.size[1]];
                 let top = -SLAB_GAP;
                 // Counter-clockwise: the slab's underside, then its top from right to left
                 // with a tooth for each nest's backstop.
-                let mut outline = vec![at(-l, top - t), at(l, top - t), at(l, top)];
+                let mut outline = vec![p.at(-l, top - t), p.at(l, top - t), p.at(l, top)];
                 let mut stops: Vec<f64> = p.nests.iter().map(|n| n.at - back).collect();
                 stops.sort_by(|a, b| b.total_cmp(a));
                 for u in stops {
                     let u0 = (u - BACKSTOP).max(-l);
-                    outline.extend([at(u, top), at(u, p.wall), at(u0, p.wall), at(u0, top)]);
+                    outline.extend([p.at(u, top), p.at(u, p.wall), p.at(u0, p.wall), p.at(u0, top)]);
                 }
-                outline.push(at(-l, top));
+                outline.push(p.at(-l, top));
                 outline.dedup();
                 let tilt = p.pose[2];
                 Pallet {

@@ -281,11 +281,6 @@ impl Scene {
     pub(crate) fn stopper_edge_gap(&self) -> Option<f64> {
         let (_, part) = self.part?;
         let pose = *self.world.colliders[part].position();
-        let vertices: Vec<Vector> = self
-            .part_outline
-            .iter()
-            .map(|p| pose.transform_point(v(p[0], p[1])))
-            .collect();
         let stoppers = self.roles.iter().filter(|(_, r)| *r == Role::Stopper);
         let edges = stoppers.flat_map(|(h, _)| {
             let c = &self.world.colliders[*h];
@@ -293,8 +288,13 @@ impl Scene {
             let pose = *c.position();
             [-1.0, 1.0].map(|a| pose.transform_point(v(a * e.x, e.y)))
         });
+        // Called every physics step while the part leaves the arm: no allocation.
         edges
-            .flat_map(|edge| vertices.iter().map(move |p| (*p - edge).length()))
+            .flat_map(|edge| {
+                self.part_outline
+                    .iter()
+                    .map(move |p| (pose.transform_point(v(p[0], p[1])) - edge).length())
+            })
             .reduce(f64::min)
     }
 

@@ -177,22 +177,16 @@ pub fn intersect(a: &Pieces, pa: &Pose, b: &Pieces, pb: &Pose) -> bool {
 mod tests {
     use super::*;
 
-    const T_PART: [[f64; 2]; 8] = [
-        [-0.03, 0.0],
-        [0.03, 0.0],
-        [0.03, 0.01],
-        [0.005, 0.01],
-        [0.005, 0.05],
-        [-0.005, 0.05],
-        [-0.005, 0.01],
-        [-0.03, 0.01],
-    ];
+    /// The T standing on its bar, of the layout's tests.
+    fn t_part() -> Vec<[f64; 2]> {
+        crate::layout::tests::t_part().shape.vertices()
+    }
 
     #[test]
     fn a_bow_tie_is_not_simple_and_a_t_is() {
         let bow = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
         assert_eq!(check_simple(&bow), Err(PolygonError::SelfIntersecting(0, 2)));
-        assert_eq!(check_simple(&T_PART), Ok(()));
+        assert_eq!(check_simple(&t_part()), Ok(()));
         let spike = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.5, 1.0]];
         assert!(matches!(check_simple(&spike), Err(PolygonError::SelfIntersecting(..))));
         assert_eq!(
@@ -207,7 +201,7 @@ mod tests {
 
     #[test]
     fn a_t_splits_into_convex_pieces_that_keep_its_notch_free() {
-        let mut cw = T_PART.to_vec();
+        let mut cw = t_part();
         cw.reverse();
         let t = Pieces::new(&cw).unwrap();
         assert!(t.pieces.len() >= 2);
