@@ -42,6 +42,18 @@ fn main() {
     if let Ok(b) = std::env::var("EDGE") {
         params.solver.edge_band = b.parse().unwrap();
     }
+    if let Ok(v) = std::env::var("PEN") {
+        params.solver.allowed_penetration = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("CF") {
+        params.solver.contact_frequency = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("DR") {
+        params.solver.contact_damping_ratio = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("SUB") {
+        params.solver.substeps = v.parse().unwrap();
+    }
     if steps > 0 {
         params.solver.steps_per_tick = steps;
     }
