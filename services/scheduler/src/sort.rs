@@ -13,10 +13,9 @@ use std::path::PathBuf;
 use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_config::CellConfig;
 use throwcell_learn::{Learned, Memory, SameGoal};
-use throwcell_model::orientation::merge;
-use throwcell_model::{release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, SearchOptions};
+use throwcell_model::{Cell, FlightModel, Goal, SearchOptions};
 use throwcell_plan::{Planner, PlannerSettings};
-use throwcell_schedule::{parse_journal, sample_flight, Event, Fate, PoseAt, Reason, SortRun, Stage};
+use throwcell_schedule::{descent_angle, parse_journal, sample_flight, Curves, Event, Fate, Reason, SortRun, Stage};
 
 use crate::{band, refusal_name, Failure, Out};
 
@@ -165,8 +164,13 @@ impl Sorting {
             Stage::Planned { goal, .. } => {
                 let goal = *goal;
                 let release = self.planner().and_then(|p| {
-                    let models = p.brakings();
-                    let (_, u) = first_release(&models, self.model.as_ref(), &self.cell, &goal, &self.search)?;
+                    let brakings = p.brakings();
+                    let models: Vec<&dyn FlightModel> = brakings
+                        .iter()
+                        .map(|(_, m)| m.as_deref().unwrap_or(self.model.as_ref()))
+                        .collect();
+                    let curves = Curves::trace(&models, &self.cell, [goal.x, goal.y], &[goal.y_dot], &self.search);
+                    let (_, u) = curves.release(&goal)?;
                     Some([u.theta, u.theta_dot, u.radius, u.flight_time])
                 });
                 self.aim(id, t, goal, release, out)
@@ -209,29 +213,23 @@ impl Sorting {
         let Some(planner) = self.planner() else {
             return route(out, id, t, Route::Reject);
         };
-        // The orientations reachable at the goal's landing point over the candidate ẏ: which
-        // of the part's symmetric orientations to aim at.
-        let band = merge(
-            self.y_dots
-                .iter()
-                .flat_map(|&y_dot| {
-                    planner.reach(&LandingPoint {
-                        x: goal.x,
-                        y: goal.y,
-                        y_dot,
-                    })
-                })
-                .collect(),
-        );
-        let models = planner.brakings();
-        let (model, cell, search, samples) = (self.model.as_ref(), &self.cell, self.search, self.samples);
+        // The landing curves of the nest's point over the candidate ẏ and brakings, traced
+        // once: the orientations reachable there (which of the part's symmetric orientations
+        // to aim at) and each candidate's release state and flight.
+        let brakings = planner.brakings();
+        let models: Vec<&dyn FlightModel> = brakings
+            .iter()
+            .map(|(_, m)| m.as_deref().unwrap_or(self.model.as_ref()))
+            .collect();
+        let curves = Curves::trace(&models, &self.cell, [goal.x, goal.y], &self.y_dots, &self.search);
+        let band = curves.reach();
         // The nest's floor tilt, and how much more steeply the part must come down into it.
         let tilt = goal.phi.rem_euclid(TAU / f64::from(self.symmetry.max(1)));
-        let approach = self.approach;
+        let (approach, samples) = (self.approach, self.samples);
         // The release state of each goal tried, for the one chosen.
         let mut releases: Vec<(Goal, [f64; 4])> = Vec::new();
         let predict = |g: &Goal| {
-            let (m, u) = first_release(&models, model, cell, g, &search)?;
+            let (m, u) = curves.release(g)?;
             releases.push((*g, [u.theta, u.theta_dot, u.radius, u.flight_time]));
             let flight = sample_flight(m, &u, samples);
             let descent = descent_angle(&flight, g.y_dot)?;
@@ -371,30 +369,4 @@ fn route(out: &mut Out, id: u64, t: u64, r: Route) -> Result<(), Failure> {
 
 fn request(out: &mut Out, id: u64, t: u64, goal: Goal, intent: PlanIntent) -> Result<(), Failure> {
     Ok(out.request(id, t, goal, intent)?)
-}
-
-/// The angle below the horizontal at which `flight` arrives moving left, with `y_dot` at its
-/// end, rad (the horizontal speed from its last two samples); `None` for a part moving right,
-/// which no nest whose floor tilts up to the right catches.
-fn descent_angle(flight: &[PoseAt], y_dot: f64) -> Option<f64> {
-    let [a, b] = flight.get(flight.len().checked_sub(2)?..)? else {
-        return None;
-    };
-    let x_dot = (b.x - a.x) / (b.t - a.t);
-    (x_dot < 0.0).then(|| (-y_dot).atan2(-x_dot))
-}
-
-/// The release state of the first braking whose flight model reaches `goal`, with that model.
-fn first_release<'m>(
-    models: &'m [(f64, Option<Box<dyn FlightModel>>)],
-    own: &'m dyn FlightModel,
-    cell: &Cell,
-    goal: &Goal,
-    search: &SearchOptions,
-) -> Option<(&'m dyn FlightModel, FlightParams)> {
-    models.iter().find_map(|(_, m)| {
-        let m = m.as_deref().unwrap_or(own);
-        let best = release_states(m, cell, goal, search).ok()?.into_iter().next()?;
-        Some((m, best.u))
-    })
 }

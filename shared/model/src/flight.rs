@@ -52,6 +52,15 @@ pub struct Goal {
 }
 
 impl Goal {
+    /// Where and how fast the goal is reached, without its orientation.
+    pub fn landing_point(&self) -> crate::curve::LandingPoint {
+        crate::curve::LandingPoint {
+            x: self.x,
+            y: self.y,
+            y_dot: self.y_dot,
+        }
+    }
+
     pub fn to_vector(&self) -> Vector4<f64> {
         Vector4::new(self.x, self.y, self.phi, self.y_dot)
     }

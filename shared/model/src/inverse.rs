@@ -12,6 +12,7 @@ use crate::cell::Cell;
 use crate::curve::{self, Branch, CurvePoint, LandingPoint};
 use crate::flight::{FlightModel, FlightParams, Goal};
 use crate::limits::{violation, ReachError};
+use crate::orientation::PhiInterval;
 use crate::parallel;
 use crate::reach;
 use crate::search::SearchOptions;
@@ -61,30 +62,12 @@ pub fn release_states(
             return Err(ReachError::NonFiniteGoal { field });
         }
     }
-    let at = LandingPoint {
-        x: goal.x,
-        y: goal.y,
-        y_dot: goal.y_dot,
-    };
-    // The curve is traced with the model's tracer if it has one; the crossings are solved
-    // under the model itself.
-    let tracer_box = model.tracer();
-    let tracer = tracer_box.as_deref().unwrap_or(model);
-    let branches = curve::trace(tracer, cell, &at, cell.arm.theta_dot_max, opts);
-    let mut admissible: Vec<ReleaseSolution> =
-        crossings(model, tracer_box.is_some(), cell, &at, goal.phi, &branches, opts)
-            .into_iter()
-            .filter(|s| violation(cell, &s.u).is_none())
-            .collect();
+    let curve = LandingCurve::trace(model, cell, &goal.landing_point(), opts);
+    let admissible = curve.release_states(goal.phi);
     if !admissible.is_empty() {
-        admissible.sort_by(|a, b| {
-            b.rising()
-                .cmp(&a.rising())
-                .then(a.u.theta_dot.total_cmp(&b.u.theta_dot))
-        });
         return Ok(admissible);
     }
-    let intervals = reach::intervals(tracer, cell, &at, &branches, opts);
+    let intervals = curve.reach();
     if !intervals.is_empty() {
         return Err(ReachError::OrientationOutOfReach {
             phi_deg: goal.phi.to_degrees(),
@@ -94,21 +77,92 @@ pub fn release_states(
             intervals,
         });
     }
-    // The landing point itself is out of reach: diagnose from the release state, at any
-    // speed, that misses the limits by the least.
-    let wide = curve::trace(
-        tracer,
-        cell,
-        &at,
-        opts.speed_search_factor * cell.arm.theta_dot_max,
-        opts,
-    );
-    wide.iter()
-        .flatten()
-        .filter_map(|p| violation(cell, &p.u))
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, e)| Err(e))
-        .unwrap_or(Err(ReachError::NoFlight))
+    Err(curve.why_out_of_reach())
+}
+
+/// The release states that reach one landing point, traced once: the orientations it is
+/// reached with and the release states for any goal orientation there are then found without
+/// tracing it again. The curve is traced with the model's tracer if it has one; crossings are
+/// solved under the model itself.
+pub struct LandingCurve<'a> {
+    model: &'a dyn FlightModel,
+    tracer: Option<Box<dyn FlightModel>>,
+    cell: &'a Cell,
+    at: LandingPoint,
+    opts: SearchOptions,
+    branches: Vec<Branch>,
+}
+
+impl<'a> LandingCurve<'a> {
+    /// Traces the curve of `at` for θ̇_t up to the arm's θ̇_max.
+    pub fn trace(model: &'a dyn FlightModel, cell: &'a Cell, at: &LandingPoint, opts: &SearchOptions) -> Self {
+        let tracer = model.tracer();
+        let branches = curve::trace(
+            tracer.as_deref().unwrap_or(model),
+            cell,
+            at,
+            cell.arm.theta_dot_max,
+            opts,
+        );
+        LandingCurve {
+            model,
+            tracer,
+            cell,
+            at: *at,
+            opts: *opts,
+            branches,
+        }
+    }
+
+    fn tracer(&self) -> &dyn FlightModel {
+        self.tracer.as_deref().unwrap_or(self.model)
+    }
+
+    /// The landing point.
+    pub fn at(&self) -> LandingPoint {
+        self.at
+    }
+
+    /// The admissible release states that land the part with orientation `phi`, those whose
+    /// outcome turns with the command first; empty if there is none.
+    pub fn release_states(&self, phi: f64) -> Vec<ReleaseSolution> {
+        let (cell, at) = (self.cell, &self.at);
+        let mut admissible: Vec<ReleaseSolution> = crossings(
+            self.model,
+            self.tracer.is_some(),
+            cell,
+            at,
+            phi,
+            &self.branches,
+            &self.opts,
+        )
+        .into_iter()
+        .filter(|s| violation(cell, &s.u).is_none())
+        .collect();
+        admissible.sort_by(|a, b| {
+            b.rising()
+                .cmp(&a.rising())
+                .then(a.u.theta_dot.total_cmp(&b.u.theta_dot))
+        });
+        admissible
+    }
+
+    /// The orientations the part can land with here, within every limit of the cell.
+    pub fn reach(&self) -> Vec<PhiInterval> {
+        reach::intervals(self.tracer(), self.cell, &self.at, &self.branches, &self.opts)
+    }
+
+    /// Why the landing point is not reached at all: the limit that stops the release state,
+    /// at any speed, that misses the limits by the least.
+    pub fn why_out_of_reach(&self) -> ReachError {
+        let speed_max = self.opts.speed_search_factor * self.cell.arm.theta_dot_max;
+        let wide = curve::trace(self.tracer(), self.cell, &self.at, speed_max, &self.opts);
+        wide.iter()
+            .flatten()
+            .filter_map(|p| violation(self.cell, &p.u))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(ReachError::NoFlight, |(_, e)| e)
+    }
 }
 
 /// Where φ crosses `phi` + 2πk along each branch, refined by the Illinois method on θ̇_t

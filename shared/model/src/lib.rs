@@ -56,7 +56,7 @@ pub use cell::{Arm, Cell, CellError, Part};
 pub use curve::LandingPoint;
 pub use flight::{FlightModel, FlightParams, Goal, IdealFlight, Prediction};
 pub use grasp::{Loads, LoadsJacobian};
-pub use inverse::{release_states, ReleaseSolution};
+pub use inverse::{release_states, LandingCurve, ReleaseSolution};
 pub use limits::ReachError;
 pub use orientation::PhiInterval;
 pub use reach::reachable_orientations;

@@ -18,10 +18,7 @@ pub fn reachable_orientations(
     opts: &SearchOptions,
 ) -> Vec<PhiInterval> {
     // The model's tracer, if it has one, is accurate enough for the bounds of φ.
-    let tracer_box = model.tracer();
-    let tracer = tracer_box.as_deref().unwrap_or(model);
-    let branches = curve::trace(tracer, cell, at, cell.arm.theta_dot_max, opts);
-    intervals(tracer, cell, at, &branches, opts)
+    crate::inverse::LandingCurve::trace(model, cell, at, opts).reach()
 }
 
 /// The intervals of φ over the admissible stretches of `branches`, merged.

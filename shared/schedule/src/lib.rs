@@ -10,7 +10,7 @@
 //! ([`Occupancy`]), a φ that its kind's symmetry turns into the reachable band
 //! ([`equivalent_in_band`]) and the ẏ whose predicted flight best clears the pallets and the
 //! parts already placed ([`choose_y_dot`], with [`clearance`] sweeping the part's polygon along
-//! the flight, and [`ModelPredictor`] sampling flights from the cell's flight model, eq 11). Every
+//! the flight, and [`Curves`] sampling flights from the cell's flight model, eq 11). Every
 //! decision is an [`Event`], one JSON line of the journal, and [`SortRun::replay`] rebuilds the
 //! run from them after a crash. Pure bookkeeping and geometry; the scheduler process wires it
 //! to the bus and keeps the journal file.
@@ -32,7 +32,7 @@ pub use journal::{parse_journal, Event, JournalError, Reason};
 pub use layout::{Layout, LayoutError, Nest, Pallet, PartKind};
 pub use learning::{LearnRun, Planned, Progress, Refused, Replan};
 pub use nests::{NestError, NestState, Occupancy};
-pub use predictor::{sample_flight, ModelPredictor};
+pub use predictor::{descent_angle, sample_flight, Curves};
 pub use sort::{Fate, SortError, SortRun, SortSettings, Stage, Summary};
 pub use symmetry::{equivalent_in_band, SymmetryError};
 pub use y_dot::{choose_y_dot, Preference, Scene, YDotCandidates, YDotChoice, YDotError};

@@ -2,7 +2,8 @@
 //! state that reaches a goal (the model's inverse), then the part's pose along eq (11).
 
 use crate::clearance::PoseAt;
-use throwcell_model::{release_states, Cell, FlightModel, FlightParams, Goal, SearchOptions};
+use throwcell_model::orientation::merge;
+use throwcell_model::{Cell, FlightModel, FlightParams, Goal, LandingCurve, LandingPoint, PhiInterval, SearchOptions};
 
 /// The part's pose at `samples` + 1 evenly spaced times from release (t = 0) to the goal time
 /// t_f, each z = g(u) with t_f replaced by that time (eq 11): x, y, and φ unwrapped, turning
@@ -26,25 +27,71 @@ pub fn sample_flight(model: &dyn FlightModel, u: &FlightParams, samples: usize) 
         .collect()
 }
 
-/// A predictor for [`crate::choose_y_dot`]: the flight of the first admissible release state
-/// [`release_states`] finds for the goal (the one the planner would start from), or `None`
-/// when the goal is out of reach. It searches as the planner does, so one call costs a landing
-/// curve's trace: for the planner process, not a control loop.
-#[derive(Clone, Copy)]
-pub struct ModelPredictor<'a> {
-    pub model: &'a dyn FlightModel,
-    pub cell: &'a Cell,
-    pub search: SearchOptions,
-    /// Flight samples; the clearance check interpolates between them.
-    pub samples: usize,
+/// The landing curves of one landing point (x, y) at each candidate ẏ under each of the
+/// planner's brakings, traced once (the costly part: for the planner process, not a control
+/// loop): the orientations the cell reaches the point with, and for a goal there the release
+/// state of the first braking that reaches it, the one the planner would start from.
+pub struct Curves<'a> {
+    by_y_dot: Vec<(f64, Vec<(&'a dyn FlightModel, LandingCurve<'a>)>)>,
 }
 
-impl ModelPredictor<'_> {
-    pub fn predict(&self, goal: &Goal) -> Option<Vec<PoseAt>> {
-        let solutions = release_states(self.model, self.cell, goal, &self.search).ok()?;
-        let best = solutions.first()?;
-        Some(sample_flight(self.model, &best.u, self.samples))
+impl<'a> Curves<'a> {
+    /// Traces the curves of (`x`, `y`) at every ẏ of `y_dots` under each of `models`, in the
+    /// order the brakings are tried.
+    pub fn trace(
+        models: &[&'a dyn FlightModel],
+        cell: &'a Cell,
+        [x, y]: [f64; 2],
+        y_dots: &[f64],
+        search: &SearchOptions,
+    ) -> Self {
+        let by_y_dot = y_dots
+            .iter()
+            .map(|&y_dot| {
+                let at = LandingPoint { x, y, y_dot };
+                let curves = models
+                    .iter()
+                    .map(|&m| (m, LandingCurve::trace(m, cell, &at, search)))
+                    .collect();
+                (y_dot, curves)
+            })
+            .collect();
+        Curves { by_y_dot }
     }
+
+    /// The orientations the part can land with at the point, at any of the ẏ and brakings.
+    pub fn reach(&self) -> Vec<PhiInterval> {
+        let all = self
+            .by_y_dot
+            .iter()
+            .flat_map(|(_, curves)| curves.iter().flat_map(|(_, c)| c.reach()))
+            .collect();
+        merge(all)
+    }
+
+    /// The model and release state of the first braking that reaches `goal`, whose ẏ must be
+    /// one the curves were traced at; `None` if none does.
+    pub fn release(&self, goal: &Goal) -> Option<(&'a dyn FlightModel, FlightParams)> {
+        let (_, curves) = self.by_y_dot.iter().find(|(y_dot, _)| *y_dot == goal.y_dot)?;
+        curves.iter().find_map(|(m, c)| {
+            let at = c.at();
+            if at.x != goal.x || at.y != goal.y {
+                return None;
+            }
+            c.release_states(goal.phi).first().map(|s| (*m, s.u))
+        })
+    }
+}
+
+/// The angle below the horizontal at which a flight ending with vertical velocity `y_dot`
+/// comes down, from its last two poses, rad; `None` unless the part then moves towards −x (the
+/// nests lie on the far side of the arm) or the flight has fewer than two poses.
+pub fn descent_angle(flight: &[PoseAt], y_dot: f64) -> Option<f64> {
+    let [a, b] = flight.get(flight.len().checked_sub(2)?..)? else {
+        return None;
+    };
+    let x_dot = (b.x - a.x) / (b.t - a.t);
+    (x_dot < 0.0).then(|| (-y_dot).atan2(-x_dot))
 }
 
 #[cfg(test)]
@@ -56,14 +103,9 @@ mod tests {
     fn the_ideal_model_flies_from_the_arm_to_the_goal() {
         let cell = Cell::paper();
         let model = IdealFlight::new(&cell);
-        let p = ModelPredictor {
-            model: &model,
-            cell: &cell,
-            search: SearchOptions {
-                threads: 1,
-                ..SearchOptions::default()
-            },
-            samples: 20,
+        let search = SearchOptions {
+            threads: 1,
+            ..SearchOptions::default()
         };
         let goal = Goal {
             x: 0.0,
@@ -71,7 +113,9 @@ mod tests {
             phi: 150f64.to_radians(),
             y_dot: 0.0,
         };
-        let f = p.predict(&goal).expect("the paper's goal is reachable");
+        let curves = Curves::trace(&[&model], &cell, [goal.x, goal.y], &[0.0, -1.0], &search);
+        let (m, u) = curves.release(&goal).expect("the paper's goal is reachable");
+        let f = sample_flight(m, &u, 20);
         assert_eq!(f.len(), 21);
         let end = f.last().unwrap();
         assert!((end.x - goal.x).abs() < 1e-6 && (end.y - goal.y).abs() < 1e-6);
@@ -82,8 +126,29 @@ mod tests {
         let on_arm = cell.radius_max().hypot(cell.part.d) + 1e-9;
         assert!(start.x.hypot(start.y) <= on_arm, "{start:?}");
         assert!(f.windows(2).all(|w| w[1].t > w[0].t));
+        // The band holds the goal's orientation; a ẏ not traced, or another point, is refused.
+        let band = curves.reach();
+        let phi = goal.phi.rem_euclid(std::f64::consts::TAU);
+        assert!(
+            band.iter()
+                .any(|i| i.contains(phi) || i.contains(phi - std::f64::consts::TAU)),
+            "{band:?}"
+        );
+        assert!(curves.release(&Goal { y_dot: -0.5, ..goal }).is_none());
+        assert!(curves.release(&Goal { y: 3.0, ..goal }).is_none());
         // Out of reach: 3 m up.
-        assert_eq!(p.predict(&Goal { y: 3.0, ..goal }), None);
+        let high = Curves::trace(&[&model], &cell, [0.0, 3.0], &[0.0], &search);
+        assert!(high.reach().is_empty());
+        assert!(high.release(&Goal { y: 3.0, ..goal }).is_none());
+    }
+
+    #[test]
+    fn a_flight_coming_down_towards_the_nests_has_its_descent_angle() {
+        let pose = |t: f64, x: f64| PoseAt { t, x, y: 0.0, phi: 0.0 };
+        let flight = [pose(0.0, 0.0), pose(0.1, -0.1)];
+        assert!((descent_angle(&flight, -1.0).unwrap() - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        assert_eq!(descent_angle(&[pose(0.0, 0.0), pose(0.1, 0.1)], -1.0), None);
+        assert_eq!(descent_angle(&flight[..1], -1.0), None);
     }
 
     #[test]
