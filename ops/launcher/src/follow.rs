@@ -325,9 +325,15 @@ fn drive(
             .filter(|(_, p)| p.complete() && !p.written && !(learn && p.goal.is_none()))
         {
             p.written = true;
-            let mut record = record(*id, p, learn.then_some(z_d));
-            if let Some(j) = judge {
-                j.judge(&mut record, p.landing.as_ref(), &journal_path(run_dir));
+            // A sort's errors are against the nest's goal, which the scheduler journalled.
+            let journal = judge.map(|_| crate::sorting::read_journal(&journal_path(run_dir)));
+            let goal = match &journal {
+                Some(events) => crate::sorting::planned_goal(events, *id),
+                None => learn.then_some(z_d),
+            };
+            let mut record = record(*id, p, goal);
+            if let (Some(j), Some(events)) = (judge, &journal) {
+                j.judge(&mut record, p.landing.as_ref(), events);
             }
             if learn {
                 trials += 1;

@@ -9,8 +9,8 @@ use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
 use throwcell_rundir::summary::{LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord};
 
-/// The record of part `id`. A learn run's errors are against its goal `z_d`, while the plan
-/// aimed at the requested virtual goal.
+/// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
+/// against its nest's, while the plan aimed at the requested virtual goal.
 pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
     let requested = p.goal.unwrap_or([f64::NAN; 4]);
     let goal = z_d.unwrap_or(requested);

@@ -33,8 +33,11 @@ impl Judge {
 
     /// Fills in the record's sort fields: its assigned nest from `journal`, where it rests by
     /// the truth and whether that is its own nest in the wanted orientation.
-    pub fn judge(&self, record: &mut ThrowRecord, landing: Option<&CellLanding>, journal: &Path) {
-        record.assigned_nest = assigned(journal, record.part);
+    pub fn judge(&self, record: &mut ThrowRecord, landing: Option<&CellLanding>, journal: &[Event]) {
+        record.assigned_nest = journal.iter().find_map(|e| match *e {
+            Event::Assigned { part, nest, .. } if part == record.part => Some(nest),
+            _ => None,
+        });
         let Some(l) = landing.filter(|l| l.was_thrown()) else {
             return;
         };
@@ -88,13 +91,21 @@ impl Judge {
     }
 }
 
-/// The nest `part` was assigned to, by the journal.
-fn assigned(journal: &Path, part: u64) -> Option<u32> {
-    let text = std::fs::read_to_string(journal).ok()?;
-    parse_journal(&text).ok()?.into_iter().find_map(|e| match e {
-        Event::Assigned { part: p, nest, .. } if p == part => Some(nest),
+/// The goal the scheduler chose for `part` (its nest's pose and the ẏ), by the journal: x m,
+/// y m, φ rad, ẏ m/s.
+pub fn planned_goal(journal: &[Event], part: u64) -> Option<[f64; 4]> {
+    journal.iter().find_map(|e| match e {
+        Event::Planned { part: p, goal, .. } if *p == part => Some([goal.x, goal.y, goal.phi, goal.y_dot]),
         _ => None,
     })
+}
+
+/// The scheduler's journal as far as it is written; empty if it cannot be read.
+pub fn read_journal(path: &Path) -> Vec<Event> {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|text| parse_journal(&text).ok())
+        .unwrap_or_default()
 }
 
 #[cfg(test)]

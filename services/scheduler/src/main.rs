@@ -25,8 +25,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellStatus, ConveyorPart, ConveyorRoute, Header, PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory,
-    ProcessState, Route, ThrowOutcome, NO_NEST,
+    CellStatus, ConveyorPart, ConveyorRoute, Header, PalletSwapped, PlanIntent, PlanRefusal, PlanRequest, PlanStatus,
+    PlanTrajectory, ProcessState, Route, ThrowOutcome, NO_NEST,
 };
 use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
@@ -178,6 +178,7 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(
     let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
     let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
+    let swaps = bus.subscriber::<PalletSwapped>(config.bus.wait)?;
     let mut out = Out {
         requests: bus.publisher::<PlanRequest>()?,
         routes: bus.publisher::<ConveyorRoute>()?,
@@ -191,8 +192,12 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(
     loop {
         match parts.recv_timeout(Duration::from_millis(10)) {
             Ok(Some(part)) => {
+                // What came before the part: the last throw's outcome, then a pallet swap.
                 while let Some(o) = outcomes.try_recv()? {
                     schedule.outcome(&o)?;
+                }
+                while let Some(s) = swaps.try_recv()? {
+                    schedule.pallet_swapped(&s)?;
                 }
                 schedule.part(&part, &mut out)?;
             }
@@ -286,6 +291,13 @@ impl Schedule {
             Schedule::Sort(s) => s.outcome(o)?,
         }
         Ok(())
+    }
+
+    fn pallet_swapped(&mut self, swap: &PalletSwapped) -> Result<(), Failure> {
+        match self {
+            Schedule::Sort(s) => s.pallet_swapped(swap.pallet_id),
+            _ => Ok(()),
+        }
     }
 
     fn done(&self) -> bool {

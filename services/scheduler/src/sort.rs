@@ -280,6 +280,15 @@ impl Sorting {
         request(out, id, t, virtual_goal, PlanIntent::Throw)
     }
 
+    /// An empty pallet replaced `pallet`.
+    pub fn pallet_swapped(&mut self, pallet: u32) -> Result<(), Failure> {
+        let e = self.run.pallet_swapped(pallet);
+        if self.decided(e)?.is_some() {
+            tracing::info!(event = "pallet_swapped", pallet, "its nests are free again");
+        }
+        Ok(())
+    }
+
     pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {

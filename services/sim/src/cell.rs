@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmMode, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute,
-    Header, ProcessState, Route, ThrowStarted, MAX_MARKERS,
+    Header, PalletSwapped, ProcessState, Route, ThrowStarted, MAX_MARKERS,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
@@ -22,6 +22,80 @@ pub struct Options {
     pub recorder: bool,
     /// The plant's flat index of each nest id a route may aim at (the sort scenario's).
     pub nests: std::collections::BTreeMap<u32, usize>,
+    /// The sort scenario's pallets in the plant's order: each one's id and its nests' ids.
+    pub pallets: Vec<(u32, Vec<u32>)>,
+    /// How long replacing a full pallet by an empty one takes, s of cell time.
+    pub swap_time: f64,
+}
+
+/// The pallet feeder: once every nest of a pallet has had its part thrown at it, the pallet
+/// is full and is replaced by an empty one `swap_time` later, while the cell goes on with the
+/// other pallets. The conveyor brings the next part only while some nest has not been thrown
+/// at (or no pallet is being replaced): otherwise it waits for the first replacement to be
+/// done, and that wait counts in the cycle.
+#[derive(Default)]
+struct Feeder {
+    /// Nest ids thrown at since their pallet was last replaced.
+    thrown_at: std::collections::BTreeSet<u32>,
+    /// Full pallets (plant index, id) and the cell time their replacement is done, s.
+    swaps: Vec<(usize, u32, f64)>,
+}
+
+impl Feeder {
+    /// A part thrown at nest `nest` (plant index) is done at `now`.
+    fn thrown(&mut self, nest: usize, now: f64, o: &Options) {
+        let Some((&id, _)) = o.nests.iter().find(|(_, &i)| i == nest) else {
+            return;
+        };
+        self.thrown_at.insert(id);
+        let full = o
+            .pallets
+            .iter()
+            .enumerate()
+            .find(|(_, (_, nests))| nests.contains(&id) && nests.iter().all(|n| self.thrown_at.contains(n)));
+        if let Some((index, (pallet, _))) = full {
+            tracing::info!(pallet, swap_s = o.swap_time, "pallet full: replacing it");
+            self.swaps.push((index, *pallet, now + o.swap_time));
+        }
+    }
+
+    /// Whether the conveyor may bring a part: some nest is free, or no pallet is being replaced.
+    fn may_feed(&self, o: &Options) -> bool {
+        self.swaps.is_empty() || o.nests.keys().any(|n| !self.thrown_at.contains(n))
+    }
+
+    /// Replaces the pallets whose swap is due and tells the cell.
+    fn swap_due(
+        &mut self,
+        plant: &mut Plant,
+        tick: u64,
+        o: &Options,
+        swapped: &Publisher<PalletSwapped>,
+    ) -> Result<(), BusError> {
+        let now = plant.time();
+        while let Some(k) = self.swaps.iter().position(|&(_, _, due)| now >= due) {
+            let (index, pallet, _) = self.swaps.remove(k);
+            if let Err(e) = plant.swap_pallet(index) {
+                tracing::error!(pallet, error = %e, "cannot replace the pallet");
+            }
+            if let Some((_, nests)) = o.pallets.get(index) {
+                nests.iter().for_each(|n| {
+                    self.thrown_at.remove(n);
+                });
+            }
+            swapped.send(&PalletSwapped {
+                header: Header::new(tick, ns(now), 0),
+                pallet_id: pallet,
+                _pad: 0,
+            })?;
+            tracing::info!(
+                event = "pallet_swapped",
+                pallet,
+                "an empty pallet stands in the full one's place"
+            );
+        }
+        Ok(())
+    }
 }
 
 /// Ticks between offers of recent samples to late subscribers.
@@ -70,6 +144,8 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     };
     let parts = bus.publisher::<ConveyorPart>()?;
     let landings = bus.publisher::<CellLanding>()?;
+    let swapped = bus.publisher::<PalletSwapped>()?;
+    let mut feeder = Feeder::default();
     let status = bus.publisher::<CellStatus>()?;
     let inputs = Inputs {
         commands: bus.subscriber(o.wait)?,
@@ -108,8 +184,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
             break;
         }
-        // The conveyor brings the next part when the last one is done.
-        if current.is_none() && fed < o.parts {
+        feeder.swap_due(plant, tick, o, &swapped)?;
+        // The conveyor brings the next part when the last one is done and a nest is free.
+        if current.is_none() && fed < o.parts && feeder.may_feed(o) {
             if !held(&mut lockstep, |l| l.before_part(&bus))? {
                 break;
             }
@@ -185,6 +262,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 }
             }
             if finished(plant, c, &landings)? {
+                if let Some(nest) = c.target.filter(|_| c.loaded) {
+                    feeder.thrown(nest, plant.time(), o);
+                }
                 plant.remove_part();
                 current = None;
             }

@@ -54,13 +54,14 @@ fn main() -> ExitCode {
             return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
     };
-    let mut nests = BTreeMap::new();
+    let (mut nests, mut ids) = (BTreeMap::new(), Vec::new());
     if args.sort {
         match pallets(config, &params.part) {
-            Ok((pallets, index)) => {
+            Ok((pallets, index, pallet_ids)) => {
                 params.nests.clear();
                 params.pallets = pallets;
                 nests = index;
+                ids = pallet_ids;
             }
             Err(message) => {
                 tracing::error!(%message, "bad [sort] layout");
@@ -76,16 +77,34 @@ fn main() -> ExitCode {
         wait: config.bus.wait,
         recorder: args.recorder,
         nests,
+        pallets: ids,
+        swap_time: config.sort.swap_time,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }
 
+/// The plant's pallets and nests: each pallet's id and nest ids, in the plant's order.
+type PalletIds = Vec<(u32, Vec<u32>)>;
+
 /// The plant's pallets for `[sort]`'s layout, each nest a pocket seating `part` at its goal,
-/// and the plant's flat index of each nest id (pallets and nests in the layout's id order).
-fn pallets(config: &CellConfig, part: &PartParams) -> Result<(Vec<PalletParams>, BTreeMap<u32, usize>), String> {
+/// the plant's flat index of each nest id (pallets and nests in the layout's id order), and
+/// each pallet's id and nest ids in that order.
+fn pallets(
+    config: &CellConfig,
+    part: &PartParams,
+) -> Result<(Vec<PalletParams>, BTreeMap<u32, usize>, PalletIds), String> {
     let mut layout = config.layout().map_err(|e| e.to_string())?;
     layout.pallets.sort_by_key(|p| p.id);
     let (mut pallets, mut index) = (Vec::new(), BTreeMap::new());
+    let ids = layout
+        .pallets
+        .iter()
+        .map(|p| {
+            let mut nests: Vec<u32> = p.nests.iter().map(|n| n.id).collect();
+            nests.sort();
+            (p.id, nests)
+        })
+        .collect();
     for p in &mut layout.pallets {
         p.nests.sort_by_key(|n| n.id);
         let mut nests = Vec::new();
@@ -102,5 +121,5 @@ fn pallets(config: &CellConfig, part: &PartParams) -> Result<(Vec<PalletParams>,
             nests,
         });
     }
-    Ok((pallets, index))
+    Ok((pallets, index, ids))
 }

@@ -39,6 +39,7 @@
 //! | `throw/started` | [`ThrowStarted`](topics::ThrowStarted) | servo → vision, simulator | lossless |
 //! | `arm/load` | [`ArmLoad`](topics::ArmLoad) | servo → feeder (simulator) | lossless |
 //! | `cell/landing` | [`CellLanding`](topics::CellLanding) | simulator → evaluation | lossless |
+//! | `cell/pallet` | [`PalletSwapped`](topics::PalletSwapped) | simulator (the pallet feeder) → scheduler | lossless |
 //!
 //! *Newest wins* ([`Delivery::LatestWins`]): a subscriber holds 8 samples; when it falls
 //! further behind its oldest is overwritten, and a late subscriber gets the newest one.

@@ -4,7 +4,7 @@
 
 use crate::topics::{
     ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute, FrameAck,
-    PlanRequest, PlanTrajectory, RecordAck, ThrowOutcome, ThrowStarted,
+    PalletSwapped, PlanRequest, PlanTrajectory, RecordAck, ThrowOutcome, ThrowStarted,
 };
 use crate::{RawSample, Topic};
 use serde::Serialize;
@@ -50,6 +50,7 @@ registry!(
     CellLanding,
     ConveyorPart,
     ConveyorRoute,
+    PalletSwapped,
     PlanRequest,
     PlanTrajectory,
     ThrowStarted,
@@ -83,7 +84,7 @@ mod tests {
             assert!(visit_topic(name, Size).unwrap() >= 24, "{name}");
             assert_eq!(TOPIC_NAMES.iter().filter(|n| *n == name).count(), 1, "{name}");
         }
-        assert_eq!(TOPIC_NAMES.len(), 14);
+        assert_eq!(TOPIC_NAMES.len(), 15);
         assert_eq!(visit_topic("camera/markers", Size), Ok(104));
     }
 

@@ -32,6 +32,9 @@ pub struct SortConfig {
     /// How much more steeply than its nest's floor a part must come down at its goal, rad: a
     /// pocket catches a part that comes down into its floor.
     pub approach: f64,
+    /// How long replacing a full pallet by an empty one takes, s: the conveyor brings no part
+    /// meanwhile.
+    pub swap_time: f64,
     /// The pallets, in the order their nests are numbered.
     pub pallets: Vec<PalletConfig>,
 }
@@ -139,6 +142,7 @@ impl Default for SortConfig {
             position_tolerance: 0.01,
             flight_samples: 24,
             approach: 10f64.to_radians(),
+            swap_time: 2.0,
             pallets: vec![pallet(1, -0.4, 0.46), pallet(2, -0.48, 0.06), pallet(3, -0.7, 0.16)],
         }
     }
@@ -218,6 +222,7 @@ impl SortConfig {
             ("clearance_step", self.clearance_step, 1e-4, 0.05),
             ("mouth", self.mouth, 0.0, 0.5),
             ("position_tolerance", self.position_tolerance, 1e-4, 0.5),
+            ("swap_time", self.swap_time, 0.0, 600.0),
             ("approach", self.approach, 0.0, 1.5),
         ] {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {

@@ -11,6 +11,7 @@ mod camera;
 mod conveyor;
 mod landing;
 mod outcome;
+mod pallet;
 mod plan;
 mod route;
 mod status;
@@ -22,6 +23,7 @@ pub use camera::{CameraMarkers, MAX_MARKERS};
 pub use conveyor::ConveyorPart;
 pub use landing::CellLanding;
 pub use outcome::{ThrowOutcome, ThrowStatus};
+pub use pallet::PalletSwapped;
 pub use plan::{
     PlanIntent, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, MAX_CONTROL_POINTS, MAX_REACH_INTERVALS,
     MAX_SEGMENTS,
