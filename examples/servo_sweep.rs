@@ -7,9 +7,12 @@
 //! about θ_0 (θ̇_t times s, t_t unchanged), `time` stretches it (θ̇_t / s, t_t times s, so t_t
 //! moves across the ticks). One line per throw: s, planned θ̇_t, t_t, then the release time,
 //! the last pushes of plate and stopper (s after the start), the spin 2 ms after release and
-//! the true x, y, φ (°) at the goal time; on stderr, the wall time of the slowest tick. Environment: NONEST=1 removes the pallet nest,
-//! STEPS / RSTEPS set the physics steps per tick (leaving the arm: RSTEPS), EDGE the band about
-//! a stopper's edge where the finest steps are taken (m, 0 for none), ESTEPS their count per tick, KP the servo's k_p.
+//! the true x, y, φ (°) at the goal time; on stderr, the wall time of the slowest tick and the
+//! mean wall time of the ticks from the start of braking to the release. Environment:
+//! NONEST=1 removes the pallet nest, STEPS / RSTEPS set the physics steps per tick (leaving
+//! the arm: RSTEPS), EDGE the band about a stopper's edge where the finest steps are taken
+//! (m, 0 for none), ESTEPS their count per tick, KP the servo's k_p, PEN, CF, DR and SUB the
+//! contact's allowed penetration (m), frequency (Hz), damping ratio and the solver substeps.
 
 use std::io::BufRead;
 use throwcell_config::CellConfig;
@@ -99,7 +102,7 @@ fn main() {
                 reference,
                 flight_time: rel["flight_time"].as_f64().unwrap(),
             };
-            let row = throw(&cell, &params, &config, servo, plan);
+            let row = throw(&cell, &params, &config, servo, plan, t_t);
             println!("{s:.6} {w_t:.6} {t_t:.9} {row}");
         }
     }
@@ -111,6 +114,7 @@ fn throw(
     config: &CellConfig,
     servo: throwcell_control::ServoSettings,
     plan: ThrowPlan,
+    t_t: f64,
 ) -> String {
     let mut plant = Plant::new(params).unwrap();
     plant.reset(config.servo.home).unwrap();
@@ -119,6 +123,7 @@ fn throw(
     let mut events = Vec::new();
     let (mut goal, mut start) = (None, 0.0);
     let mut slowest = std::time::Duration::ZERO;
+    let (mut braking, mut braking_ticks) = (std::time::Duration::ZERO, 0u32);
     for _ in 0..6000 {
         let now = ns(plant.time()) as f64 * 1e-9;
         let r = plant.arm();
@@ -135,12 +140,21 @@ fn throw(
         }
         let wall = std::time::Instant::now();
         plant.step(c.tau);
-        slowest = slowest.max(wall.elapsed());
+        let spent = wall.elapsed();
+        slowest = slowest.max(spent);
+        if goal.is_some() && now >= start + t_t - 1e-9 && plant.released_at().is_none() {
+            braking += spent;
+            braking_ticks += 1;
+        }
         if goal.is_some_and(|g| plant.time() > g + 0.01) || plant.landing().is_some() {
             break;
         }
     }
-    eprintln!("slowest tick {} µs", slowest.as_micros());
+    eprintln!(
+        "slowest tick {} µs; {braking_ticks} ticks from braking to release, {:.0} µs each on average",
+        slowest.as_micros(),
+        braking.as_secs_f64() * 1e6 / f64::from(braking_ticks.max(1)),
+    );
     let g = goal.unwrap();
     let rel = plant.released_at().unwrap_or(f64::NAN);
     let sep = plant.separation();

@@ -57,18 +57,23 @@
 //!
 //! ## Time stepping
 //! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
-//! solver substep each. While the part leaves the arm (from the first tick after the plate
-//! stopped pushing on it until it is released, about 12 ticks) the steps are 3.9 µs (256 a
-//! tick), and 0.49 µs (2048 a tick) while a corner of the part is within 5 µm of a stopper's
-//! top corner. The stopper contact ends abruptly when the part's lower outer corner clears
-//! the sharp stopper edge, and the last contact step's impulse is of the order of the contact
-//! force times the step, so the outcome jumps each time the end of the contact moves by a
-//! step: at 62.5 µs throughout, the orientation 0.26 s after release jumps by 0.4° about
-//! every 0.05 rad/s of release speed. Refining the steps where the contact ends, and only
-//! there, keeps the cost of a throw low. Rapier computes in f64 (`rapier2d-f64`): in f32 a
-//! step of 1 µs moves the part by little more than the resolution of its position. The
-//! stale-contact issue of parry's box–box manifolds is avoided by recomputing every manifold
-//! each step, and contact recycling is off.
+//! solver substep each. While the part leaves the arm (from the tick in which braking starts,
+//! when the plate may let go of it, until it is released, about 12 to 20 ticks) the steps
+//! are 3.9 µs (256 a tick), and 0.49 µs (2048 a tick) while a corner of the part is within
+//! 5 µm of a stopper's top corner. In steps of 62.5 µs the part, lifting off and rocking
+//! between the plate and the stopper from step to step, would leave the tick of the lift-off
+//! with one of two spins about 1.5 mrad/s apart, the choice flipping between neighbouring
+//! commands. When the step changes, the contact impulses that start the next step's solve
+//! are scaled by the ratio of the steps, so that they carry the contact forces across. The
+//! stopper contact ends abruptly when the part's lower outer corner clears the sharp stopper
+//! edge, and the last contact step's impulse is of the order of the contact force times the
+//! step, so the outcome jumps each time the end of the contact moves by a step: at 62.5 µs
+//! throughout, the orientation 0.26 s after release jumps by 0.4° about every 0.05 rad/s of
+//! release speed. Refining the steps where the contact ends, and only there, keeps the cost
+//! of a throw low. Rapier computes in f64 (`rapier2d-f64`): in f32 a step of 1 µs moves the
+//! part by little more than the resolution of its position. The stale-contact issue of
+//! parry's box–box manifolds is avoided by recomputing every manifold each step, and contact
+//! recycling is off.
 //!
 //! ## Units and frames
 //! SI throughout (m, kg, s, rad, N, N·m). The cell frame has x to the right and y up, the

@@ -221,20 +221,47 @@ impl Plant {
         Ok(())
     }
 
+    /// Can the plate let go of the part on the arm within this tick, with the arm driven by
+    /// `torque`, N·m? True when the plate's push that would keep the part on it, predicted from
+    /// the arm's angular acceleration under `torque` (and the part's and the joint's loads),
+    /// is no longer positive: the arm brakes so hard that the part's centre of mass would have
+    /// to be pulled down onto the plate, so the part pivots on the outer stopper and lifts off.
+    /// The stopper's friction may hold it a little longer, never less. The tick in which
+    /// braking starts is thus taken in the finer steps of the release (see the crate's
+    /// "Time stepping").
+    fn plate_may_let_go(&self, torque: f64) -> bool {
+        let Some((body, _)) = self.scene.part else {
+            return false;
+        };
+        let arm = &self.scene.world.bodies[self.scene.arm];
+        let (theta, theta_dot) = (arm.rotation().angle(), arm.angvel());
+        let part = &self.scene.world.bodies[body];
+        let (m, c) = (part.mass(), part.center_of_mass());
+        let (sn, cs) = theta.sin_cos();
+        // The part's centre of mass along the arm (u) and above the plate (w).
+        let (u, w) = (cs * c.x + sn * c.y, -sn * c.x + cs * c.y);
+        let g = self.params.gravity;
+        let load = m * g * c.x + self.params.arm.viscous_friction * theta_dot;
+        let theta_ddot = (torque - load) / (self.params.arm.inertia() + m * (u * u + w * w));
+        // Along the plate's normal: the part's acceleration on the arm plus gravity's pull.
+        theta_ddot * u - theta_dot * theta_dot * w + g * cs <= 0.0
+    }
+
     /// Advances one control tick holding the torque command `tau_command`, N·m, in
     /// [`SolverParams::steps_per_tick`](crate::SolverParams) physics steps, or in the finer
-    /// `release_steps_per_tick` while the part leaves the arm, refined to
-    /// `edge_steps_per_tick` while a corner of the part passes a stopper's edge. A NaN or infinite command is
-    /// treated as 0 and flagged in the reading; the command saturates at the drive's limit.
+    /// `release_steps_per_tick` while the part leaves the arm (from the tick in which the plate
+    /// may let go of it under the braking torque until it is released), refined to
+    /// `edge_steps_per_tick` while a corner of the part passes a stopper's edge. A NaN or
+    /// infinite command is treated as 0 and flagged in the reading; the command saturates at
+    /// the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
         let out = self.motor.apply(tau_command);
         self.invalid_commands += u64::from(out.invalid);
         let start = self.time();
         let solver = &self.params.solver;
-        let leaving = self
-            .events
-            .as_ref()
-            .is_some_and(|e| e.leaving_arm(start, solver.physics_dt()));
+        let leaving = self.events.as_ref().is_some_and(|e| {
+            e.leaving_arm(start, solver.physics_dt()) || (e.released_at.is_none() && self.plate_may_let_go(out.torque))
+        });
         // The tick in units of the finest step; a step is `coarse` units, or one near a
         // stopper's edge while the part leaves the arm.
         let (units, coarse, band) = match leaving {
@@ -250,7 +277,13 @@ impl Plant {
         while done < units {
             let near_edge = band > 0.0 && self.scene.stopper_edge_gap().is_some_and(|gap| gap < band);
             let n = if near_edge { 1 } else { coarse.max(1).min(units - done) };
-            self.scene.world.integration_parameters.dt = f64::from(n) * unit_dt;
+            // The contact impulses of the last step start the solve of this one: scaled by the
+            // ratio of the steps, they carry the contact forces over a change of step instead
+            // of applying the last step's impulse over a step several times shorter or longer.
+            let dt = f64::from(n) * unit_dt;
+            let ip = &mut self.scene.world.integration_parameters;
+            ip.warmstart_coefficient = dt / ip.dt;
+            ip.dt = dt;
             let arm = &mut self.scene.world.bodies[self.scene.arm];
             let torque = out.torque - friction * arm.angvel();
             arm.reset_torques(false);

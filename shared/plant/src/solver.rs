@@ -13,12 +13,13 @@ pub struct SolverParams {
     pub tick: f64,
     /// Physics steps per tick (1–64).
     pub steps_per_tick: u32,
-    /// Physics steps per tick while the part leaves the arm (1–1024): from the first tick
-    /// after the plate stopped pushing on it until it is released. The outer stopper's push
-    /// ends abruptly when the part's lower outer corner clears the stopper's edge, and the last
-    /// contact step still applies the whole contact force for the whole step, so the part's
-    /// spin jumps each time that end moves by a step; the jumps shrink in proportion to the
-    /// step.
+    /// Physics steps per tick while the part leaves the arm (1–1024): from the tick in which
+    /// the plate may let go of it (the braking torque would have to pull it onto the plate),
+    /// or else the first tick after the plate stopped pushing on it, until it is released.
+    /// The outer stopper's push ends abruptly when the part's lower outer corner clears the
+    /// stopper's edge, and the last contact step still applies the whole contact force for the
+    /// whole step, so the part's spin jumps each time that end moves by a step; the jumps
+    /// shrink in proportion to the step.
     pub release_steps_per_tick: u32,
     /// Physics steps per tick while a corner of the part is within `edge_band` of a
     /// stopper's top corner as it leaves the arm (a multiple of `release_steps_per_tick`, at
