@@ -23,9 +23,24 @@ pub fn run(args: ServeArgs) -> ExitCode {
 }
 
 fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
-    let cell = config.cell().map_err(|e| e.to_string())?;
-    let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
-    let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
+    // One planner per kind of part, by the requests' kind index.
+    let cells = (0..config.parts().count())
+        .map(|k| config.cell_for(k))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let models = cells
+        .iter()
+        .enumerate()
+        .map(|(k, cell)| config.flight_model_for(k, cell))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let planners = cells
+        .iter()
+        .zip(&models)
+        .map(|(cell, model)| Planner::new(cell, model.as_ref(), config.planner.clone()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let model = &models[0];
     let bus = Bus::open(cell_name, "planner").map_err(|e| e.to_string())?;
     let requests = bus
         .subscriber::<PlanRequest>(config.bus.wait)
@@ -50,12 +65,22 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
             header: Header::new(seq, request.header.time_ns, request.part_id),
             part_id: request.part_id,
             intent: request.intent,
+            kind: request.kind,
             ..Default::default()
         };
+        let planner = planners.get(request.kind as usize);
         if let Err(e) = request.validate() {
             tracing::warn!(part = request.part_id, error = %e, "rejected a plan request");
             out.refuse(PlanRefusal::InvalidRequest, &[]);
-        } else {
+        } else if planner.is_none() {
+            tracing::warn!(
+                part = request.part_id,
+                kind = request.kind,
+                kinds = planners.len(),
+                "a plan request for a kind of part the cell does not have"
+            );
+            out.refuse(PlanRefusal::InvalidRequest, &[]);
+        } else if let Some(planner) = planner {
             let [x, y, phi, y_dot] = request.goal;
             let started = Instant::now();
             let result = planner.plan(&Goal { x, y, phi, y_dot });

@@ -140,14 +140,27 @@ pub struct Out {
 }
 
 impl Out {
+    /// Asks for a plan for a part of the cell's first kind.
     fn request(&mut self, part: u64, time_ns: u64, goal: Goal, intent: PlanIntent) -> Result<(), BusError> {
+        self.request_kind(part, time_ns, 0, goal, intent)
+    }
+
+    /// Asks for a plan for a part of kind `kind`.
+    fn request_kind(
+        &mut self,
+        part: u64,
+        time_ns: u64,
+        kind: u32,
+        goal: Goal,
+        intent: PlanIntent,
+    ) -> Result<(), BusError> {
         self.request_seq += 1;
         self.requests.send(&PlanRequest {
             header: Header::new(self.request_seq, time_ns, part),
             part_id: part,
             goal: [goal.x, goal.y, goal.phi, goal.y_dot],
             intent: intent.code(),
-            _pad: 0,
+            kind,
         })?;
         Ok(())
     }

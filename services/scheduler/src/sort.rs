@@ -21,9 +21,18 @@ use crate::{band, refusal_name, Failure, Out};
 
 /// A throw on its way: the goal the planner was asked for (the virtual goal) and the nest's.
 struct Aimed {
+    kind: usize,
     goal: Goal,
     virtual_goal: Goal,
     release: Option<[f64; 4]>,
+}
+
+/// One kind of part as the scheduler plans for it: the cell throwing it and its flight model.
+struct Kind {
+    name: String,
+    cell: Cell,
+    model: Box<dyn FlightModel>,
+    symmetry: u32,
 }
 
 pub struct Sorting {
@@ -31,14 +40,12 @@ pub struct Sorting {
     journal: File,
     journal_path: PathBuf,
     parts: u64,
-    kind: String,
-    cell: Cell,
-    model: Box<dyn FlightModel>,
+    /// The cell's kinds of part, by the conveyor's kind index.
+    kinds: Vec<Kind>,
     search: SearchOptions,
     samples: usize,
     planner: PlannerSettings,
     approach: f64,
-    symmetry: u32,
     y_dots: Vec<f64>,
     memory: Memory,
     /// A throw off by more than this is not learned from.
@@ -69,21 +76,27 @@ impl Sorting {
             .append(true)
             .open(&journal)
             .map_err(|e| format!("cannot open {}: {e}", journal.display()))?;
-        let cell = config.cell().map_err(|e| e.to_string())?;
-        let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
+        let mut kinds = Vec::new();
+        for (k, p) in config.parts().enumerate() {
+            let cell = config.cell_for(k).map_err(|e| e.to_string())?;
+            let model = config.flight_model_for(k, &cell).map_err(|e| e.to_string())?;
+            kinds.push(Kind {
+                name: p.name.clone(),
+                cell,
+                model,
+                symmetry: p.symmetry,
+            });
+        }
         Ok(Sorting {
             run,
             journal: file,
             journal_path: journal,
             parts,
-            kind: config.part.name.clone(),
-            cell,
-            model,
+            kinds,
             search: SearchOptions::default(),
             samples: config.sort.flight_samples,
             approach: config.sort.approach,
             planner: config.planner.clone(),
-            symmetry: config.part.symmetry,
             y_dots,
             memory: Memory::default(),
             max_error: config.learn.settings(None).map_err(|e| e.to_string())?.max_error,
@@ -125,7 +138,11 @@ impl Sorting {
             // Seen before: a resumed run whose journal already holds this part.
             return self.resume(id, t, &stage, out);
         }
-        let kind = self.kind.clone();
+        // A kind the cell does not know arrives by its number: no nest wants it.
+        let kind = self
+            .kinds
+            .get(part.kind as usize)
+            .map_or(format!("#{}", part.kind), |k| k.name.clone());
         let e = self.run.arrive(id, &kind, 0.0);
         self.decided(e)?;
         let e = self.run.assign(id);
@@ -163,17 +180,21 @@ impl Sorting {
             Stage::Assigned { .. } => self.plan(id, t, out),
             Stage::Planned { goal, .. } => {
                 let goal = *goal;
-                let release = self.planner().and_then(|p| {
+                let Some(k) = self.kind_index(id) else {
+                    return route(out, id, t, Route::Reject);
+                };
+                let release = self.planner(k).and_then(|p| {
                     let brakings = p.brakings();
+                    let kind = &self.kinds[k];
                     let models: Vec<&dyn FlightModel> = brakings
                         .iter()
-                        .map(|(_, m)| m.as_deref().unwrap_or(self.model.as_ref()))
+                        .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
                         .collect();
-                    let curves = Curves::trace(&models, &self.cell, [goal.x, goal.y], &[goal.y_dot], &self.search);
+                    let curves = Curves::trace(&models, &kind.cell, [goal.x, goal.y], &[goal.y_dot], &self.search);
                     let (_, u) = curves.release(&goal)?;
                     Some([u.theta, u.theta_dot, u.radius, u.flight_time])
                 });
-                self.aim(id, t, goal, release, out)
+                self.aim(id, t, k, goal, release, out)
             }
             Stage::Thrown { .. }
             | Stage::Ended(Fate::Placed { .. } | Fate::Missed { .. } | Fate::Unmeasured { .. }) => {
@@ -198,9 +219,16 @@ impl Sorting {
         }
     }
 
-    /// The planner's view of the cell: its brakings and the reach they give.
-    fn planner(&self) -> Option<Planner<'_>> {
-        Planner::new(&self.cell, self.model.as_ref(), self.planner.clone())
+    /// The index of part `id`'s kind, if the cell knows it.
+    fn kind_index(&self, id: u64) -> Option<usize> {
+        let name = self.run.kind_of(id)?;
+        self.kinds.iter().position(|k| k.name == name)
+    }
+
+    /// The planner's view of the cell throwing kind `k`: its brakings and the reach they give.
+    fn planner(&self, k: usize) -> Option<Planner<'_>> {
+        let kind = &self.kinds[k];
+        Planner::new(&kind.cell, kind.model.as_ref(), self.planner.clone())
             .map_err(|e| tracing::error!(error = %e, "planner settings"))
             .ok()
     }
@@ -210,21 +238,25 @@ impl Sorting {
         let Some(Stage::Assigned { goal, .. }) = self.run.stage(id).cloned() else {
             return route(out, id, t, Route::Reject);
         };
-        let Some(planner) = self.planner() else {
+        let Some(k) = self.kind_index(id) else {
             return route(out, id, t, Route::Reject);
         };
+        let Some(planner) = self.planner(k) else {
+            return route(out, id, t, Route::Reject);
+        };
+        let kind = &self.kinds[k];
         // The landing curves of the nest's point over the candidate ẏ and brakings, traced
         // once: the orientations reachable there (which of the part's symmetric orientations
         // to aim at) and each candidate's release state and flight.
         let brakings = planner.brakings();
         let models: Vec<&dyn FlightModel> = brakings
             .iter()
-            .map(|(_, m)| m.as_deref().unwrap_or(self.model.as_ref()))
+            .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
             .collect();
-        let curves = Curves::trace(&models, &self.cell, [goal.x, goal.y], &self.y_dots, &self.search);
+        let curves = Curves::trace(&models, &kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
         let band = curves.reach();
         // The nest's floor tilt, and how much more steeply the part must come down into it.
-        let tilt = goal.phi.rem_euclid(TAU / f64::from(self.symmetry.max(1)));
+        let tilt = goal.phi.rem_euclid(TAU / f64::from(kind.symmetry.max(1)));
         let (approach, samples) = (self.approach, self.samples);
         // The release state of each goal tried, for the one chosen.
         let mut releases: Vec<(Goal, [f64; 4])> = Vec::new();
@@ -247,7 +279,7 @@ impl Sorting {
                     clearance_mm = clearance.map(|c| c * 1e3),
                     "goal chosen"
                 );
-                self.aim(id, t, goal, release, out)
+                self.aim(id, t, k, goal, release, out)
             }
             Some(other) => self.ended_before_throw(id, t, &other, out),
             None => route(out, id, t, Route::Reject),
@@ -256,8 +288,16 @@ impl Sorting {
 
     /// Asks the planner for the throw to `goal` (whose release state is `release`), aimed at
     /// the virtual goal that what was learned at other goals gives.
-    fn aim(&mut self, id: u64, t: u64, goal: Goal, release: Option<[f64; 4]>, out: &mut Out) -> Result<(), Failure> {
-        let transfer = self.memory.transfer(&self.kind);
+    fn aim(
+        &mut self,
+        id: u64,
+        t: u64,
+        k: usize,
+        goal: Goal,
+        release: Option<[f64; 4]>,
+        out: &mut Out,
+    ) -> Result<(), Failure> {
+        let transfer = self.memory.transfer(&self.kinds[k].name);
         let virtual_goal = match (&transfer, release) {
             (Some(transfer), Some(u)) => transfer.start(&goal, &u).virtual_goal,
             _ => goal,
@@ -272,12 +312,13 @@ impl Sorting {
         self.aimed.insert(
             id,
             Aimed {
+                kind: k,
                 goal,
                 virtual_goal,
                 release,
             },
         );
-        request(out, id, t, virtual_goal, PlanIntent::Throw)
+        request(out, id, t, k, virtual_goal, PlanIntent::Throw)
     }
 
     /// An empty pallet replaced `pallet`.
@@ -345,8 +386,9 @@ impl Sorting {
             );
             return;
         }
+        let kind = self.kinds[aimed.kind].name.clone();
         let learned = Learned {
-            kind: self.kind.clone(),
+            kind: kind.clone(),
             goal: d,
             virtual_goal: std::array::from_fn(|i| v[i] + e[i]),
             slope: [1.0; 4],
@@ -354,8 +396,7 @@ impl Sorting {
             converged: true,
             release: aimed.release,
         };
-        self.memory
-            .remember(&self.kind, &aimed.goal, learned, &SameGoal::default());
+        self.memory.remember(&kind, &aimed.goal, learned, &SameGoal::default());
     }
 }
 
@@ -376,6 +417,6 @@ fn route(out: &mut Out, id: u64, t: u64, r: Route) -> Result<(), Failure> {
     Ok(out.route(id, t, r)?)
 }
 
-fn request(out: &mut Out, id: u64, t: u64, goal: Goal, intent: PlanIntent) -> Result<(), Failure> {
-    Ok(out.request(id, t, goal, intent)?)
+fn request(out: &mut Out, id: u64, t: u64, kind: usize, goal: Goal, intent: PlanIntent) -> Result<(), Failure> {
+    Ok(out.request_kind(id, t, kind as u32, goal, intent)?)
 }

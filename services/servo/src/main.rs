@@ -54,6 +54,8 @@ struct Out {
     started: Publisher<ThrowStarted>,
     /// Samples sent on `arm/load` and on `throw/started`.
     sent: (u64, u64),
+    /// The kind of part of each plan taken, until its throw starts.
+    kinds: std::collections::BTreeMap<u64, u32>,
 }
 
 fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtime: bool) -> Result<(), BusError> {
@@ -65,6 +67,7 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         loads: bus.publisher()?,
         started: bus.publisher()?,
         sent: (0, 0),
+        kinds: Default::default(),
     };
     let status = bus.publisher::<CellStatus>()?;
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Ready) {
@@ -111,6 +114,7 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         // makes the tick a plan is taken on independent of how fast it came.
         while let Some(plan) = plans.try_recv()? {
             if let Some(p) = throw_plan(&plan) {
+                out.kinds.insert(p.part, plan.kind);
                 sequencer.offer(p);
             }
         }
@@ -177,6 +181,8 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
                     start_ns: ns(start),
                     release_ns: ns(release),
                     goal_ns: ns(goal),
+                    kind: out.kinds.remove(&part).unwrap_or(0),
+                    _pad: 0,
                 })?;
                 tracing::info!(part, "throw started");
             }

@@ -24,15 +24,30 @@ pub struct Options {
     pub nests: std::collections::BTreeMap<u32, usize>,
     /// The sort scenario's pallets in the plant's order: each one's id and its nests' ids.
     pub pallets: Vec<(u32, Vec<u32>)>,
+    /// The kind (index into `kinds`) each nest id wants.
+    pub nest_kinds: std::collections::BTreeMap<u32, u32>,
     /// How long replacing a full pallet by an empty one takes, s of cell time.
     pub swap_time: f64,
+    /// The kinds the conveyor brings (indices into `kinds`), each part's drawn at random.
+    pub mix: Vec<u32>,
+    /// The plant's kinds of part, by kind index.
+    pub kinds: Vec<PartKind>,
+    /// Seed of the conveyor's stream.
+    pub seed: u64,
+}
+
+/// One kind of part as the plant simulates it, with the markers the camera sees on it.
+#[derive(Debug, Clone)]
+pub struct PartKind {
+    pub part: throwcell_plant::PartParams,
+    pub markers: Vec<[f64; 2]>,
 }
 
 /// The pallet feeder: once every nest of a pallet has had its part thrown at it, the pallet
 /// is full and is replaced by an empty one `swap_time` later, while the cell goes on with the
-/// other pallets. The conveyor brings the next part only while some nest has not been thrown
-/// at (or no pallet is being replaced): otherwise it waits for the first replacement to be
-/// done, and that wait counts in the cycle.
+/// other pallets. The conveyor brings the next part when some nest of its kind has not been
+/// thrown at, or when no pallet being replaced has one: otherwise the part waits for the
+/// replacement, and that wait counts in the cycle.
 #[derive(Default)]
 struct Feeder {
     /// Nest ids thrown at since their pallet was last replaced.
@@ -59,9 +74,16 @@ impl Feeder {
         }
     }
 
-    /// Whether the conveyor may bring a part: some nest is free, or no pallet is being replaced.
-    fn may_feed(&self, o: &Options) -> bool {
-        self.swaps.is_empty() || o.nests.keys().any(|n| !self.thrown_at.contains(n))
+    /// Whether the conveyor may bring a part of kind `kind`: a nest of its kind is free, or no
+    /// pallet being replaced has one.
+    fn may_feed(&self, kind: u32, o: &Options) -> bool {
+        let wants = |n: &u32| o.nest_kinds.get(n) == Some(&kind);
+        let free = o.nests.keys().any(|n| wants(n) && !self.thrown_at.contains(n));
+        let coming = self
+            .swaps
+            .iter()
+            .any(|&(index, ..)| o.pallets.get(index).is_some_and(|(_, nests)| nests.iter().any(wants)));
+        free || !coming
     }
 
     /// Replaces the pallets whose swap is due and tells the cell.
@@ -107,6 +129,7 @@ const UNTHROWN: f64 = 5.0;
 /// The part on its way.
 struct Current {
     id: u64,
+    kind: u32,
     fed_at: f64,
     loaded: bool,
     goal_time: Option<f64>,
@@ -146,6 +169,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let landings = bus.publisher::<CellLanding>()?;
     let swapped = bus.publisher::<PalletSwapped>()?;
     let mut feeder = Feeder::default();
+    let mut conveyor = throwcell_plant::Conveyor::new(o.mix.clone(), o.seed);
+    // The kind of the next part on the conveyor.
+    let mut next_kind = conveyor.next_kind();
     let status = bus.publisher::<CellStatus>()?;
     let inputs = Inputs {
         commands: bus.subscriber(o.wait)?,
@@ -186,20 +212,22 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         }
         feeder.swap_due(plant, tick, o, &swapped)?;
         // The conveyor brings the next part when the last one is done and a nest is free.
-        if current.is_none() && fed < o.parts && feeder.may_feed(o) {
+        if current.is_none() && fed < o.parts && feeder.may_feed(next_kind, o) {
             if !held(&mut lockstep, |l| l.before_part(&bus))? {
                 break;
             }
             fed += 1;
+            let kind = std::mem::replace(&mut next_kind, conveyor.next_kind());
             parts.send(&ConveyorPart {
                 header: Header::new(fed, ns(now), fed),
                 part_id: fed,
-                kind: 0,
+                kind,
                 _pad: 0,
             })?;
-            tracing::info!(part = fed, "part arrived");
+            tracing::info!(part = fed, kind, "part arrived");
             current = Some(Current {
                 id: fed,
+                kind,
                 fed_at: now,
                 loaded: false,
                 goal_time: None,
@@ -242,7 +270,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             None => break, // stop requested while waiting
         }
         while let Some(load) = inputs.loads.try_recv()? {
-            load_part(plant, &mut current, &load);
+            load_part(plant, &mut current, &load, o);
         }
         while let Some(s) = inputs.starts.try_recv()? {
             if let Some(c) = current.as_mut().filter(|c| c.id == s.part_id) {
@@ -332,14 +360,24 @@ fn wait_command(
     }
 }
 
-fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad) {
+fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad, o: &Options) {
     let Some(c) = current.as_mut().filter(|c| c.id == load.part_id && !c.loaded) else {
         tracing::warn!(part = load.part_id, "arm/load for a part that is not waiting");
         return;
     };
     let theta = plant.arm().theta;
-    let part = plant.params().part.clone();
-    match plant.load_part_as(&part, Presentation::Upright, load.radius, theta, c.target) {
+    let Some(kind) = o.kinds.get(c.kind as usize) else {
+        tracing::warn!(
+            part = c.id,
+            kind = c.kind,
+            "cannot load a part of a kind the plant does not have"
+        );
+        return;
+    };
+    if let Err(e) = plant.set_camera_markers(&kind.markers) {
+        tracing::warn!(part = c.id, error = %e, "the camera cannot see this kind's markers");
+    }
+    match plant.load_part_as(&kind.part, Presentation::Upright, load.radius, theta, c.target) {
         Ok(()) => {
             c.loaded = true;
             tracing::info!(part = c.id, radius = load.radius, theta, "part on the arm");

@@ -54,9 +54,10 @@ fn main() -> ExitCode {
             return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
     };
+    let kinds = part_kinds(config, &params.part);
     let (mut nests, mut ids) = (BTreeMap::new(), Vec::new());
     if args.sort {
-        match pallets(config, &params.part) {
+        match pallets(config, &kinds) {
             Ok((pallets, index, pallet_ids)) => {
                 params.nests.clear();
                 params.pallets = pallets;
@@ -78,7 +79,28 @@ fn main() -> ExitCode {
         recorder: args.recorder,
         nests,
         pallets: ids,
+        nest_kinds: config
+            .layout()
+            .map(|l| {
+                l.nests()
+                    .into_iter()
+                    .filter_map(|n| Some((n.id, config.kind_index(&n.kind)? as u32)))
+                    .collect()
+            })
+            .unwrap_or_default(),
         swap_time: config.sort.swap_time,
+        mix: match args.sort {
+            true => config
+                .sort
+                .mix
+                .iter()
+                .filter_map(|n| config.kind_index(n))
+                .map(|k| k as u32)
+                .collect(),
+            false => vec![0],
+        },
+        kinds,
+        seed: params.seed,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }
@@ -91,7 +113,7 @@ type PalletIds = Vec<(u32, Vec<u32>)>;
 /// each pallet's id and nest ids in that order.
 fn pallets(
     config: &CellConfig,
-    part: &PartParams,
+    kinds: &[cell::PartKind],
 ) -> Result<(Vec<PalletParams>, BTreeMap<u32, usize>, PalletIds), String> {
     let mut layout = config.layout().map_err(|e| e.to_string())?;
     layout.pallets.sort_by_key(|p| p.id);
@@ -109,6 +131,10 @@ fn pallets(
         p.nests.sort_by_key(|n| n.id);
         let mut nests = Vec::new();
         for n in &p.nests {
+            let part = config
+                .kind_index(&n.kind)
+                .and_then(|k| kinds.get(k))
+                .map_or(&kinds[0].part, |k| &k.part);
             let nest = NestParams::seated(n.pose, part, Presentation::Upright)
                 .map_err(|e| format!("sort: pallet {}, nest {}: {e}", p.id, n.id))?;
             index.insert(n.id, index.len());
@@ -122,4 +148,35 @@ fn pallets(
         });
     }
     Ok((pallets, index, ids))
+}
+
+/// The plant's kinds of part, by kind index: kind 0 is `[sim]`'s part (which differs from the
+/// nominal `[part]` on purpose), each further kind the nominal `[[kinds]]` polygon and mass with
+/// `[sim]`'s part's material; each with its camera markers.
+fn part_kinds(config: &CellConfig, sim_part: &PartParams) -> Vec<cell::PartKind> {
+    let first = cell::PartKind {
+        part: sim_part.clone(),
+        markers: config.part.markers.clone(),
+    };
+    let rest = config.kinds.iter().map(|k| {
+        let outline = k.shape.vertices();
+        let extent = |i: usize| {
+            let (lo, hi) = outline.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v[i]), hi.max(v[i]))
+            });
+            hi - lo
+        };
+        cell::PartKind {
+            part: PartParams {
+                mass: k.mass,
+                length: extent(0),
+                height: extent(1),
+                outline: outline.clone(),
+                symmetry: k.symmetry,
+                ..sim_part.clone()
+            },
+            markers: k.markers.clone(),
+        }
+    });
+    std::iter::once(first).chain(rest).collect()
 }

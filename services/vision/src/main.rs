@@ -40,7 +40,9 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
         status.send(&s)?;
     }
     tracing::info!(cell = cell_name, markers = config.part.markers.len(), "vision ready");
-    let layout = &config.part.markers;
+    // Each kind's markers; a flight's kind is its throw's (kind 0 until its start is read).
+    let layouts: Vec<&[[f64; 2]]> = config.parts().map(|p| &p.markers[..]).collect();
+    let mut kinds: std::collections::BTreeMap<u64, usize> = Default::default();
     let mut segmenter = Segmenter::new();
     let mut closed = Vec::new();
     let (mut seq, mut acked) = (0, 0);
@@ -52,7 +54,7 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
         };
         // A throw's start is sent before any frame of its flight: read after the frame, it is
         // never missed.
-        read_starts(&starts, &mut segmenter, &mut closed)?;
+        read_starts(&starts, &mut segmenter, &mut kinds, &mut closed)?;
         match frame {
             Some(f) => {
                 let time = f.header.time_ns as f64 * 1e-9;
@@ -63,6 +65,8 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
                         Some(&[[f64::NAN; 2]][..])
                     }
                 };
+                let kind = kinds.get(&f.header.throw_id).copied().unwrap_or(0);
+                let layout = layouts.get(kind).copied().unwrap_or(layouts[0]);
                 segmenter.frame(f.header.throw_id, time, layout, seen, &mut closed);
                 acked += 1;
                 acks.send(&FrameAck {
@@ -87,11 +91,19 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
 fn read_starts(
     starts: &Subscriber<ThrowStarted>,
     segmenter: &mut Segmenter,
+    kinds: &mut std::collections::BTreeMap<u64, usize>,
     closed: &mut Vec<ClosedFlight>,
 ) -> Result<(), BusError> {
     while let Some(s) = starts.try_recv()? {
         match s.validate() {
-            Ok(()) => segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9, closed),
+            Ok(()) => {
+                // Only the newest throws' kinds are needed: one part flies at a time.
+                while kinds.len() > 16 {
+                    kinds.pop_first();
+                }
+                kinds.insert(s.part_id, s.kind as usize);
+                segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9, closed)
+            }
             Err(e) => tracing::warn!(part = s.part_id, error = %e, "bad throw/started sample"),
         }
     }

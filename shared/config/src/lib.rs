@@ -40,7 +40,11 @@ pub struct CellConfig {
     pub gravity: f64,
     /// `[arm]`: see [`Arm`]; defaults are the paper's arm with J_R = 0.06 kg·m².
     pub arm: Arm,
+    /// `[part]`: the cell's first kind of part (kind 0), the one every scenario but the sort
+    /// throws.
     pub part: PartConfig,
+    /// `[[kinds]]`: further kinds of part (kinds 1, 2, …), as `[part]`, for the sort scenario.
+    pub kinds: Vec<PartConfig>,
     pub flight: FlightConfig,
     /// `[release]`: the stoppers and surfaces the part leaves from, see [`ReleaseParams`].
     pub release: ReleaseParams,
@@ -185,6 +189,7 @@ impl Default for CellConfig {
             gravity: 9.81,
             arm: Arm::paper(),
             part: PartConfig::default(),
+            kinds: vec![PartConfig::h_part(), PartConfig::t_part()],
             flight: FlightConfig::default(),
             release: ReleaseParams::default(),
             planner: PlannerSettings::default(),
@@ -213,6 +218,61 @@ impl Default for PartConfig {
     }
 }
 
+impl PartConfig {
+    /// An H standing on its two posts: 64 mm long, 30 mm high, 12 mm posts joined by a 10 mm
+    /// bar at mid height, 30 g, a marker 2 mm inside each post's corners; symmetry 2.
+    pub fn h_part() -> PartConfig {
+        let (a, p, b, h) = (0.032, 0.020, 0.005, 0.015);
+        PartConfig {
+            mass: 0.030,
+            shape: PartShape::Polygon {
+                vertices: vec![
+                    [-a, -h],
+                    [-p, -h],
+                    [-p, -b],
+                    [p, -b],
+                    [p, -h],
+                    [a, -h],
+                    [a, h],
+                    [p, h],
+                    [p, b],
+                    [-p, b],
+                    [-p, h],
+                    [-a, h],
+                ],
+            },
+            markers: vec![[-0.030, -0.013], [0.030, -0.013], [0.030, 0.013], [-0.030, 0.013]],
+            name: "h".into(),
+            symmetry: 2,
+        }
+    }
+
+    /// An upside-down T: a 66 × 10 mm bar with a 14 × 26 mm stem on its middle, 27 g, markers
+    /// near the bar's ends and the stem's top; symmetry 1.
+    pub fn t_part() -> PartConfig {
+        let (a, s, bar, top) = (0.033, 0.007, 0.010, 0.036);
+        PartConfig {
+            mass: 0.027,
+            shape: PartShape::Polygon {
+                vertices: vec![
+                    [-a, 0.0],
+                    [a, 0.0],
+                    [a, bar],
+                    [s, bar],
+                    [s, top],
+                    [-s, top],
+                    [-s, bar],
+                    [-a, bar],
+                ],
+            },
+            // (u, v) from the centre of mass, 11.4 mm above the bar's underside.
+            markers: vec![[-0.031, -0.0096], [0.031, -0.0096], [0.0, 0.0224]],
+            name: "t".into(),
+            symmetry: 1,
+        }
+    }
+}
+
 impl Default for FlightConfig {
     fn default() -> Self {
         FlightConfig {
@@ -231,7 +291,28 @@ impl CellConfig {
 
     /// The cell these parameters describe.
     pub fn cell(&self) -> Result<Cell, ConfigError> {
-        let part = Part::from_shape(self.part.mass, &self.part.shape).map_err(cell_error)?;
+        self.cell_for(0)
+    }
+
+    /// Every kind of part: `[part]` (kind 0), then `[[kinds]]`.
+    pub fn parts(&self) -> impl Iterator<Item = &PartConfig> {
+        std::iter::once(&self.part).chain(&self.kinds)
+    }
+
+    /// Kind `kind` (an index into [`CellConfig::parts`]), if there is one.
+    pub fn part_kind(&self, kind: usize) -> Option<&PartConfig> {
+        self.parts().nth(kind)
+    }
+
+    /// The index of the kind named `name`.
+    pub fn kind_index(&self, name: &str) -> Option<usize> {
+        self.parts().position(|p| p.name == name)
+    }
+
+    /// The cell throwing kind `kind` (0 when there is no such kind).
+    pub fn cell_for(&self, kind: usize) -> Result<Cell, ConfigError> {
+        let p = self.part_kind(kind).unwrap_or(&self.part);
+        let part = Part::from_shape(p.mass, &p.shape).map_err(|e| kind_error(kind, e))?;
         let cell = Cell {
             arm: self.arm.clone(),
             part,
@@ -241,16 +322,20 @@ impl CellConfig {
         Ok(cell)
     }
 
-    /// The sort scenario's layout: `[sort]`'s pallets holding the `[part]`, checked.
+    /// The sort scenario's layout: `[sort]`'s pallets holding the cell's kinds of part, checked.
     pub fn layout(&self) -> Result<throwcell_schedule::Layout, ConfigError> {
-        let part = self.cell()?.part;
-        let kind = throwcell_schedule::PartKind {
-            name: self.part.name.clone(),
-            shape: self.part.shape.clone(),
-            mass: self.part.mass,
-            symmetry: self.part.symmetry,
-        };
-        let layout = self.sort.layout(kind, part.d, part.l_b);
+        let mut kinds = Vec::new();
+        for (k, p) in self.parts().enumerate() {
+            let part = self.cell_for(k)?.part;
+            let kind = throwcell_schedule::PartKind {
+                name: p.name.clone(),
+                shape: p.shape.clone(),
+                mass: p.mass,
+                symmetry: p.symmetry,
+            };
+            kinds.push((kind, part.d, part.l_b));
+        }
+        let layout = self.sort.layout(kinds);
         layout.validate().map_err(|e| ConfigError::Invalid {
             field: "sort".into(),
             why: e.to_string(),
@@ -258,12 +343,18 @@ impl CellConfig {
         Ok(layout)
     }
 
-    /// The configured flight model for `cell`.
+    /// The configured flight model for `cell` (of kind 0).
     pub fn flight_model(&self, cell: &Cell) -> Result<Box<dyn FlightModel>, ConfigError> {
+        self.flight_model_for(0, cell)
+    }
+
+    /// The configured flight model for `cell`, throwing kind `kind`.
+    pub fn flight_model_for(&self, kind: usize, cell: &Cell) -> Result<Box<dyn FlightModel>, ConfigError> {
+        let shape = &self.part_kind(kind).unwrap_or(&self.part).shape;
         Ok(match self.flight.model {
             FlightModelKind::Ideal => Box::new(IdealFlight::new(cell)),
             FlightModelKind::Release => Box::new(
-                ReleaseFlight::new(cell, &self.part.shape, &self.release, self.planner.braking_deceleration).map_err(
+                ReleaseFlight::new(cell, shape, &self.release, self.planner.braking_deceleration).map_err(
                     |e| match e {
                         ReleaseError::Invalid { name: "braking", .. } => ConfigError::Invalid {
                             field: "planner.braking_deceleration".into(),
@@ -274,7 +365,7 @@ impl CellConfig {
                             why: e.to_string(),
                         },
                         ReleaseError::Shape(_) | ReleaseError::TooManyVertices(_) => ConfigError::Invalid {
-                            field: "part.shape".into(),
+                            field: format!("{}.shape", kind_field(kind)),
                             why: e.to_string(),
                         },
                     },
@@ -286,24 +377,23 @@ impl CellConfig {
     /// Checks every field: the cell's parameters, the bus's cell name and the planner's settings
     /// (the `[sim]` section is checked by the simulator, which owns its schema).
     pub fn validate(&self) -> Result<(), ConfigError> {
+        for (kind, p) in self.parts().enumerate() {
+            self.cell_for(kind)?;
+            check_part(kind, p)?;
+            if let Some(first) = self.parts().position(|q| q.name == p.name).filter(|&i| i < kind) {
+                return Err(ConfigError::Invalid {
+                    field: format!("{}.name", kind_field(kind)),
+                    why: format!("{:?} is the name of {} too", p.name, kind_field(first)),
+                });
+            }
+        }
+        if let Some(name) = self.sort.mix.iter().find(|n| self.kind_index(n).is_none()) {
+            return Err(ConfigError::Invalid {
+                field: "sort.mix".into(),
+                why: format!("{name:?} is no kind of part ([part] or [[kinds]] name)"),
+            });
+        }
         let cell = self.cell()?;
-        let m = &self.part.markers;
-        if m.len() < 2 || m.len() > 4 || m.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(ConfigError::Invalid {
-                field: "part.markers".into(),
-                why: format!("needs 2 to 4 finite (u, v) positions, got {}", m.len()),
-            });
-        }
-        let outline = self.part.shape.outline_about_com().map_err(|e| ConfigError::Invalid {
-            field: "part.shape".into(),
-            why: e.to_string(),
-        })?;
-        if let Some(k) = m.iter().position(|p| !inside(&outline, *p)) {
-            return Err(ConfigError::Invalid {
-                field: format!("part.markers[{k}]"),
-                why: format!("({}, {}) m is not on the part's outline", m[k][0], m[k][1]),
-            });
-        }
         check_cell_name(&self.bus.cell).map_err(|e| ConfigError::Invalid {
             field: "bus.cell".into(),
             why: e.to_string(),
@@ -353,6 +443,54 @@ fn inside(outline: &[[f64; 2]], p: [f64; 2]) -> bool {
         }
     }
     odd
+}
+
+/// Where kind `kind` is configured: `part` (kind 0) or `kinds[i]`.
+fn kind_field(kind: usize) -> String {
+    match kind {
+        0 => "part".into(),
+        k => format!("kinds[{}]", k - 1),
+    }
+}
+
+/// [`cell_error`] for kind `kind`, its fields named where the kind is configured.
+fn kind_error(kind: usize, e: CellError) -> ConfigError {
+    match cell_error(e) {
+        ConfigError::Invalid { field, why } if field.starts_with("part.") => ConfigError::Invalid {
+            field: format!("{}{}", kind_field(kind), &field[4..]),
+            why,
+        },
+        other => other,
+    }
+}
+
+/// A kind's markers (2 to 4, on its outline), its outline and its symmetry.
+fn check_part(kind: usize, p: &PartConfig) -> Result<(), ConfigError> {
+    let field = kind_field(kind);
+    let m = &p.markers;
+    if m.len() < 2 || m.len() > 4 || m.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(ConfigError::Invalid {
+            field: format!("{field}.markers"),
+            why: format!("needs 2 to 4 finite (u, v) positions, got {}", m.len()),
+        });
+    }
+    let outline = p.shape.outline_about_com().map_err(|e| ConfigError::Invalid {
+        field: format!("{field}.shape"),
+        why: e.to_string(),
+    })?;
+    if let Some(k) = m.iter().position(|q| !inside(&outline, *q)) {
+        return Err(ConfigError::Invalid {
+            field: format!("{field}.markers[{k}]"),
+            why: format!("({}, {}) m is not on the part's outline", m[k][0], m[k][1]),
+        });
+    }
+    if p.symmetry == 0 || p.symmetry > 12 {
+        return Err(ConfigError::Invalid {
+            field: format!("{field}.symmetry"),
+            why: format!("{} is not an order of rotational symmetry in 1..=12", p.symmetry),
+        });
+    }
+    Ok(())
 }
 
 fn cell_error(e: CellError) -> ConfigError {

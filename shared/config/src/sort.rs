@@ -32,9 +32,11 @@ pub struct SortConfig {
     /// How much more steeply than its nest's floor a part must come down at its goal, rad: a
     /// pocket catches a part that comes down into its floor.
     pub approach: f64,
-    /// How long replacing a full pallet by an empty one takes, s: the conveyor brings no part
-    /// meanwhile.
+    /// How long replacing a full pallet by an empty one takes, s.
     pub swap_time: f64,
+    /// The kinds of part the conveyor brings (`[part]` and `[[kinds]]` names): each part's is
+    /// drawn at random among them with the simulator's seed.
+    pub mix: Vec<String>,
     /// The pallets, in the order their nests are numbered.
     pub pallets: Vec<PalletConfig>,
 }
@@ -112,11 +114,12 @@ fn default_tolerance() -> f64 {
 }
 
 impl Default for SortConfig {
-    /// Three pallets as in Fig. 10 of the paper, a nest on each: one high, one low and near,
-    /// and one beyond them, whose flights pass between the two. Their floors tilt 15° up to
-    /// the right, so that a part thrown to the left comes down into them.
+    /// Three pallets as in Fig. 10 of the paper, a nest on each: one high for the block, one
+    /// low and near for the H, and one beyond them for the T, whose flights pass between the
+    /// two. Their floors tilt 15° up to the right, so that a part thrown to the left comes down
+    /// into them. The conveyor brings the three kinds mixed.
     fn default() -> Self {
-        let pallet = |id: u32, x: f64, y: f64| PalletConfig {
+        let pallet = |id: u32, x: f64, y: f64, kind: &str| PalletConfig {
             id,
             pose: [x, y, 15f64.to_radians()],
             size: [0.32, 0.02],
@@ -124,7 +127,7 @@ impl Default for SortConfig {
             nests: vec![NestConfig {
                 id,
                 at: 0.0,
-                kind: default_kind(),
+                kind: kind.into(),
                 turn: 0.0,
                 tolerance_phi: default_tolerance(),
             }],
@@ -143,18 +146,32 @@ impl Default for SortConfig {
             flight_samples: 24,
             approach: 10f64.to_radians(),
             swap_time: 2.0,
-            pallets: vec![pallet(1, -0.4, 0.46), pallet(2, -0.48, 0.06), pallet(3, -0.7, 0.16)],
+            mix: vec![default_kind(), "h".into(), "t".into()],
+            pallets: vec![
+                pallet(1, -0.4, 0.46, "block"),
+                pallet(2, -0.48, 0.06, "h"),
+                pallet(3, -0.7, 0.16, "t"),
+            ],
         }
     }
 }
 
 impl SortConfig {
-    /// The layout of pallets and nests, for a cell whose one kind of part is `kind`, its
-    /// centre of mass `d` above its resting edge and `back` from its inner end. A pallet's
-    /// outline is its slab (see [`PalletConfig::slab`]) with each nest's backstop: a wall of
-    /// the nest's thickness (5 mm) and `wall` high, against which the part's inner end is
-    /// seated. The nests' floors, on the top face, are not in it: they are what a part lands on.
-    pub fn layout(&self, kind: PartKind, d: f64, back: f64) -> Layout {
+    /// The layout of pallets and nests for the cell's `kinds` of part, each with its centre of
+    /// mass `d` above its resting edge and `back` from its inner end. A pallet's outline is
+    /// its slab (see [`PalletConfig::slab`]) with each nest's backstop: a wall of the nest's
+    /// thickness (5 mm) and `wall` high, against which the inner end of the nest's kind is
+    /// seated. The nests' floors, on the top face, are not in it: they are what a part lands
+    /// on. A nest of a kind not in `kinds` is placed as for the first kind (and refused by the
+    /// layout's check).
+    pub fn layout(&self, kinds: Vec<(PartKind, f64, f64)>) -> Layout {
+        let size = |kind: &str| {
+            kinds
+                .iter()
+                .find(|(k, ..)| k.name == kind)
+                .or(kinds.first())
+                .map_or((0.0, 0.0), |&(_, d, back)| (d, back))
+        };
         const BACKSTOP: f64 = 0.005;
         let pallets = self
             .pallets
@@ -165,7 +182,7 @@ impl SortConfig {
                 // Counter-clockwise: the slab's underside, then its top from right to left
                 // with a tooth for each nest's backstop.
                 let mut outline = vec![p.at(-l, top - t), p.at(l, top - t), p.at(l, top)];
-                let mut stops: Vec<f64> = p.nests.iter().map(|n| n.at - back).collect();
+                let mut stops: Vec<f64> = p.nests.iter().map(|n| n.at - size(&n.kind).1).collect();
                 stops.sort_by(|a, b| b.total_cmp(a));
                 for u in stops {
                     let u0 = (u - BACKSTOP).max(-l);
@@ -181,7 +198,7 @@ impl SortConfig {
                         .nests
                         .iter()
                         .map(|n| {
-                            let [nx, ny] = p.at(n.at, d);
+                            let [nx, ny] = p.at(n.at, size(&n.kind).0);
                             Nest {
                                 id: n.id,
                                 pallet: p.id,
@@ -195,7 +212,7 @@ impl SortConfig {
             })
             .collect();
         Layout {
-            kinds: vec![kind],
+            kinds: kinds.into_iter().map(|(k, ..)| k).collect(),
             pallets,
         }
     }

@@ -66,6 +66,18 @@ impl Camera {
         }
     }
 
+    /// Films parts carrying `markers` (their own frame, m) from now on: at least two finite
+    /// markers 0.1 mm or more apart, else the camera keeps its markers and says why.
+    pub fn set_markers(&mut self, markers: &[[f64; 2]]) -> Result<(), crate::PlantError> {
+        let params = CameraParams {
+            markers: markers.to_vec(),
+            ..self.params.clone()
+        };
+        crate::validate::check_markers(&params)?;
+        self.params = params;
+        Ok(())
+    }
+
     /// Is a frame due at `time`, s? Advances the schedule when it is. Frames fall on the first
     /// tick at or after each frame time; after a pause the schedule restarts at once.
     pub fn frame_due(&mut self, time: f64) -> bool {

@@ -83,6 +83,7 @@
 
 mod camera;
 mod clearance;
+mod conveyor;
 mod dispatcher;
 mod drive;
 mod error;
@@ -105,6 +106,7 @@ mod solver;
 mod validate;
 
 pub use camera::{Camera, CameraParams, MarkerFrame};
+pub use conveyor::Conveyor;
 pub use drive::{DrivenOutcome, DrivenThrow};
 pub use error::PlantError;
 pub use flight::Separation;

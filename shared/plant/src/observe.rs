@@ -24,6 +24,12 @@ impl Plant {
         self.frame.clone()
     }
 
+    /// The camera films parts carrying `markers` (their own frame, m) from now on: for a cell
+    /// whose kinds of part carry different markers.
+    pub fn set_camera_markers(&mut self, markers: &[[f64; 2]]) -> Result<(), crate::PlantError> {
+        self.camera.set_markers(markers)
+    }
+
     /// The part's true state now, if there is a part.
     pub fn part_state(&self) -> Option<PartState> {
         let (body, _) = self.scene.part?;

@@ -19,7 +19,7 @@ pub struct Plant {
     pub(crate) params: PlantParams,
     pub(crate) scene: Scene,
     motor: Motor,
-    camera: Camera,
+    pub(crate) camera: Camera,
     pub(crate) frame: Option<MarkerFrame>,
     ticks: u64,
     pub(crate) theta: f64,

@@ -72,18 +72,7 @@ impl PlantParams {
         finite("camera.offset_x", c.offset_x)?;
         finite("camera.offset_y", c.offset_y)?;
         within("camera.frame_rate", c.frame_rate, 1.0e-3, 1.0 / v.tick * (1.0 + 1.0e-9))?;
-        for (k, m) in c.markers.iter().enumerate() {
-            finite(&format!("camera.markers[{k}][0]"), m[0])?;
-            finite(&format!("camera.markers[{k}][1]"), m[1])?;
-        }
-        let spread = c
-            .markers
-            .iter()
-            .any(|m| c.markers.iter().any(|n| (m[0] - n[0]).hypot(m[1] - n[1]) > 1.0e-4));
-        if c.markers.len() < 2 || !spread {
-            let why = "needs at least two markers 0.1 mm or more apart, so that orientation is observable";
-            return Err(PlantError::param("camera.markers", c.markers.len() as f64, why));
-        }
+        check_markers(c)?;
 
         for (k, n) in self.nests.iter().enumerate() {
             check_nest(n, &format!("nests[{k}]"))?;
@@ -224,4 +213,21 @@ fn within(field: &str, value: f64, min: f64, max: f64) -> Check {
             format!("must lie within [{min}, {max}]"),
         ))
     }
+}
+
+/// The camera's markers: finite, and at least two 0.1 mm or more apart.
+pub(crate) fn check_markers(c: &crate::CameraParams) -> Result<(), PlantError> {
+    for (k, m) in c.markers.iter().enumerate() {
+        finite(&format!("camera.markers[{k}][0]"), m[0])?;
+        finite(&format!("camera.markers[{k}][1]"), m[1])?;
+    }
+    let spread = c
+        .markers
+        .iter()
+        .any(|m| c.markers.iter().any(|n| (m[0] - n[0]).hypot(m[1] - n[1]) > 1.0e-4));
+    if c.markers.len() < 2 || !spread {
+        let why = "needs at least two markers 0.1 mm or more apart, so that orientation is observable";
+        return Err(PlantError::param("camera.markers", c.markers.len() as f64, why));
+    }
+    Ok(())
 }

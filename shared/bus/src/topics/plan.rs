@@ -26,7 +26,9 @@ pub struct PlanRequest {
     pub goal: [f64; 4],
     /// [`PlanIntent`] code: 0 a throw, 1 a preview; the plan carries it on.
     pub intent: u32,
-    pub _pad: u32,
+    /// The part's kind, an index into the cell's kinds (`[part]`, then `[[kinds]]`); the plan
+    /// carries it on.
+    pub kind: u32,
 }
 
 const _: () = assert!(size_of::<PlanRequest>() == 72);
@@ -214,7 +216,8 @@ pub struct PlanTrajectory {
     pub reach_intervals: u32,
     /// The request's [`PlanIntent`] code: the servo throws only plans of intent 0.
     pub intent: u32,
-    pub _pad: u32,
+    /// The request's kind of part.
+    pub kind: u32,
     /// Knot spacing Δt, s.
     pub dt: f64,
     /// Start angle θ_0, rad.

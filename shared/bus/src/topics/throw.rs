@@ -22,9 +22,12 @@ pub struct ThrowStarted {
     /// Cell time the part is to reach its goal (release + flight time), ns: the time the
     /// camera fit and the ground truth report z at.
     pub goal_ns: u64,
+    /// The part's kind, as its plan says: which markers the camera sees.
+    pub kind: u32,
+    pub _pad: u32,
 }
 
-const _: () = assert!(size_of::<ThrowStarted>() == 56);
+const _: () = assert!(size_of::<ThrowStarted>() == 64);
 topic!(ThrowStarted, "throw/started", Delivery::Lossless);
 
 impl ThrowStarted {

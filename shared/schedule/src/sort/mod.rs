@@ -358,6 +358,11 @@ impl SortRun {
         pallets.chain(placed).collect()
     }
 
+    /// The kind of part `part`, as it arrived.
+    pub fn kind_of(&self, part: u64) -> Option<&str> {
+        self.parts.get(&part).map(|l| l.kind.as_str())
+    }
+
     pub fn stage(&self, part: u64) -> Option<&Stage> {
         self.parts.get(&part).map(|l| &l.stage)
     }
