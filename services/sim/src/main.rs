@@ -58,7 +58,11 @@ fn main() -> ExitCode {
     let (mut nests, mut ids) = (BTreeMap::new(), Vec::new());
     if args.sort {
         match pallets(config, &kinds) {
-            Ok((pallets, index, pallet_ids)) => {
+            Ok(SortPlant {
+                pallets,
+                index,
+                ids: pallet_ids,
+            }) => {
                 params.nests.clear();
                 params.pallets = pallets;
                 nests = index;
@@ -83,7 +87,6 @@ fn main() -> ExitCode {
             .layout()
             .map(|l| {
                 l.nests()
-                    .into_iter()
                     .filter_map(|n| Some((n.id, config.kind_index(&n.kind)? as u32)))
                     .collect()
             })
@@ -105,16 +108,18 @@ fn main() -> ExitCode {
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }
 
-/// The plant's pallets and nests: each pallet's id and nest ids, in the plant's order.
-type PalletIds = Vec<(u32, Vec<u32>)>;
+/// The sort scenario's plant: its pallets, the plant's flat index of each nest id, and each
+/// pallet's id and nest ids in the plant's order.
+struct SortPlant {
+    pallets: Vec<PalletParams>,
+    index: BTreeMap<u32, usize>,
+    ids: Vec<(u32, Vec<u32>)>,
+}
 
 /// The plant's pallets for `[sort]`'s layout, each nest a pocket seating `part` at its goal,
 /// the plant's flat index of each nest id (pallets and nests in the layout's id order), and
 /// each pallet's id and nest ids in that order.
-fn pallets(
-    config: &CellConfig,
-    kinds: &[cell::PartKind],
-) -> Result<(Vec<PalletParams>, BTreeMap<u32, usize>, PalletIds), String> {
+fn pallets(config: &CellConfig, kinds: &[cell::PartKind]) -> Result<SortPlant, String> {
     let mut layout = config.layout().map_err(|e| e.to_string())?;
     layout.pallets.sort_by_key(|p| p.id);
     let (mut pallets, mut index) = (Vec::new(), BTreeMap::new());
@@ -147,7 +152,7 @@ fn pallets(
             nests,
         });
     }
-    Ok((pallets, index, ids))
+    Ok(SortPlant { pallets, index, ids })
 }
 
 /// The plant's kinds of part, by kind index: kind 0 is `[sim]`'s part (which differs from the

@@ -260,11 +260,11 @@ impl SortConfig {
             if p.pose.iter().any(|v| !v.is_finite()) {
                 return bad(field("pose"), "must be three finite numbers".into());
             }
-            if !p.size.iter().all(|v| v.is_finite() && *v > 0.0) || !(p.wall.is_finite() && p.wall >= 0.0) {
+            if !(p.size.iter().all(|v| v.is_finite() && *v > 0.0) && p.wall.is_finite() && p.wall >= 0.0) {
                 return bad(field("size"), "size and wall must be finite and positive".into());
             }
             for (k, n) in p.nests.iter().enumerate() {
-                if !(n.at.abs() < 0.5 * p.size[0]) {
+                if n.at.is_nan() || n.at.abs() >= 0.5 * p.size[0] {
                     return bad(
                         field(&format!("nests[{k}].at")),
                         format!("{} m is off the pallet's {} m top face", n.at, p.size[0]),

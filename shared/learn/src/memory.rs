@@ -249,7 +249,7 @@ impl Transfer {
             slope: [1.0; 4],
             source: Source::Fresh,
         };
-        if !(total > 1e-12) {
+        if total.is_nan() || total <= 1e-12 {
             return fresh;
         }
         for i in 1..4 {

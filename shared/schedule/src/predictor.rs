@@ -32,8 +32,11 @@ pub fn sample_flight(model: &dyn FlightModel, u: &FlightParams, samples: usize) 
 /// loop): the orientations the cell reaches the point with, and for a goal there the release
 /// state of the first braking that reaches it, the one the planner would start from.
 pub struct Curves<'a> {
-    by_y_dot: Vec<(f64, Vec<(&'a dyn FlightModel, LandingCurve<'a>)>)>,
+    by_y_dot: Vec<(f64, Vec<Braked<'a>>)>,
 }
+
+/// A landing curve and the flight model (braking) it was traced under.
+type Braked<'a> = (&'a dyn FlightModel, LandingCurve<'a>);
 
 impl<'a> Curves<'a> {
     /// Traces the curves of (`x`, `y`) at every ẏ of `y_dots` under each of `models`, in the
