@@ -13,9 +13,11 @@ use std::path::PathBuf;
 use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_config::CellConfig;
 use throwcell_learn::{Learned, Memory, SameGoal};
-use throwcell_model::{Cell, FlightModel, Goal, SearchOptions};
+use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
 use throwcell_plan::{Planner, PlannerSettings};
-use throwcell_schedule::{descent_angle, parse_journal, sample_flight, Curves, Event, Fate, Reason, SortRun, Stage};
+use throwcell_schedule::{
+    descent_angle, parse_journal, sample_flight, Curves, Event, Fate, PoseAt, Reason, SortRun, Stage,
+};
 
 use crate::{band, refusal_name, Failure, Out};
 
@@ -26,6 +28,10 @@ struct Aimed {
     virtual_goal: Goal,
     release: Option<[f64; 4]>,
 }
+
+/// A goal's release state (θ_t, θ̇_t, l_t, t_f), and its flight when it comes down steeply
+/// enough into its nest; `None`s when no braking reaches it.
+type Prediction = (Option<[f64; 4]>, Option<Vec<PoseAt>>);
 
 /// One kind of part as the scheduler plans for it: the cell throwing it and its flight model.
 struct Kind {
@@ -48,6 +54,11 @@ pub struct Sorting {
     approach: f64,
     y_dots: Vec<f64>,
     memory: Memory,
+    /// The reachable band at each (kind, nest point x, y bits) planned for.
+    bands: BTreeMap<(usize, u64, u64), Vec<PhiInterval>>,
+    /// Each (kind, goal bits) predicted: its release state, and its flight if it comes down
+    /// steeply enough into its nest.
+    predictions: BTreeMap<(usize, [u64; 4]), Prediction>,
     /// A throw off by more than this is not learned from.
     max_error: Goal,
     aimed: BTreeMap<u64, Aimed>,
@@ -99,6 +110,8 @@ impl Sorting {
             planner: config.planner.clone(),
             y_dots,
             memory: Memory::default(),
+            bands: BTreeMap::new(),
+            predictions: BTreeMap::new(),
             max_error: config.learn.settings(None).map_err(|e| e.to_string())?.max_error,
             aimed: BTreeMap::new(),
         })
@@ -246,31 +259,51 @@ impl Sorting {
         };
         let kind = &self.kinds[k];
         // The landing curves of the nest's point over the candidate ẏ and brakings, traced
-        // once: the orientations reachable there (which of the part's symmetric orientations
-        // to aim at) and each candidate's release state and flight.
+        // once, when a part of this kind first comes to this nest: the orientations reachable
+        // there (which of the part's symmetric orientations to aim at) and each candidate's
+        // release state and flight. They depend on the nest and the kind alone, so later parts
+        // reuse them; only the obstacles they are checked against change.
         let brakings = planner.brakings();
         let models: Vec<&dyn FlightModel> = brakings
             .iter()
             .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
             .collect();
-        let curves = Curves::trace(&models, &kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
-        let band = curves.reach();
+        let (cell, y_dots, search) = (&kind.cell, &self.y_dots, &self.search);
+        let mut curves: Option<Curves> = None;
+        let mut trace = || Curves::trace(&models, cell, [goal.x, goal.y], y_dots, search);
+        let point = (k, goal.x.to_bits(), goal.y.to_bits());
+        let band = match self.bands.get(&point) {
+            Some(band) => band.clone(),
+            None => {
+                let band = curves.get_or_insert_with(&mut trace).reach();
+                self.bands.insert(point, band.clone());
+                band
+            }
+        };
         // The nest's floor tilt, and how much more steeply the part must come down into it.
         let tilt = goal.phi.rem_euclid(TAU / f64::from(kind.symmetry.max(1)));
         let (approach, samples) = (self.approach, self.samples);
-        // The release state of each goal tried, for the one chosen.
-        let mut releases: Vec<(Goal, [f64; 4])> = Vec::new();
+        let predictions = &mut self.predictions;
         let predict = |g: &Goal| {
-            let (m, u) = curves.release(g)?;
-            releases.push((*g, [u.theta, u.theta_dot, u.radius, u.flight_time]));
-            let flight = sample_flight(m, &u, samples);
-            let descent = descent_angle(&flight, g.y_dot)?;
-            (descent >= tilt + approach).then_some(flight)
+            let key = (k, [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits));
+            let (_, flight) = predictions.entry(key).or_insert_with(|| {
+                let Some((m, u)) = curves.get_or_insert_with(&mut trace).release(g) else {
+                    return (None, None);
+                };
+                let flight = sample_flight(m, &u, samples);
+                let steep = descent_angle(&flight, g.y_dot).is_some_and(|d| d >= tilt + approach);
+                (
+                    Some([u.theta, u.theta_dot, u.radius, u.flight_time]),
+                    steep.then_some(flight),
+                )
+            });
+            flight.clone()
         };
         let event = self.run.plan(id, &band, predict);
         match self.decided(event)? {
             Some(Event::Planned { goal, clearance, .. }) => {
-                let release = releases.iter().find(|(g, _)| *g == goal).map(|(_, u)| *u);
+                let key = (k, [goal.x, goal.y, goal.phi, goal.y_dot].map(f64::to_bits));
+                let release = self.predictions.get(&key).and_then(|(u, _)| *u);
                 tracing::info!(
                     event = "planned",
                     part = id,
