@@ -66,8 +66,8 @@ fn smoothness(plans: &[Option<Plan>]) -> Smoothness {
             s.monotone = false;
         }
         for w in v.windows(3) {
-            for k in 0..4 {
-                s.second_difference[k] = s.second_difference[k].max((w[2][k] - 2.0 * w[1][k] + w[0][k]).abs());
+            for (k, d) in s.second_difference.iter_mut().enumerate() {
+                *d = d.max((w[2][k] - 2.0 * w[1][k] + w[0][k]).abs());
             }
         }
         stretch.clear();

@@ -1,11 +1,14 @@
 //! End to end: the sort scenario on the five real processes. The scheduler assigns each part
 //! of the conveyor to a free nest of the shipped cell's pallets, picks its ẏ for a clear
 //! flight and journals every decision; the simulator's pockets catch the parts, and the
-//! launcher judges where each came to rest by the simulator's truth.
+//! launcher judges where each came to rest by the simulator's truth. A layout the cell cannot
+//! sort into is refused before any process starts.
 
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::process::Command;
+use std::path::Path;
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
 
 mod common;
 
@@ -67,4 +70,94 @@ fn a_sort_places_parts_in_their_own_nests_and_loses_none() {
     assert_eq!(ends.len(), 4, "{journal}");
     assert!(ends.values().all(|&n| n == 1), "{journal}");
     assert!(journal.contains("\"no_free_nest\""), "{journal}");
+}
+
+/// Launches `--scenario sort` on the shipped cell with `edit` made to its file, in `dir`;
+/// with how long the launcher took.
+fn sort_with(dir: &Path, edit: impl Fn(&str) -> String) -> (Output, Duration) {
+    let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
+    let edited = edit(&shipped);
+    assert_ne!(edited, shipped, "the edit applies");
+    let config = dir.join("cell.toml");
+    std::fs::write(&config, edited).unwrap();
+    let launcher = common::bin("launch");
+    let started = Instant::now();
+    let out = Command::new(launcher)
+        .args(["--scenario", "sort", "--parts", "3", "--config"])
+        .arg(&config)
+        .arg("--run-dir")
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    (out, started.elapsed())
+}
+
+/// Asserts that the launcher exited 2 before starting anything; its stderr.
+fn refused(dir: &Path, out: &Output, took: Duration) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(!dir.join("run/pids.json").exists(), "no process started: {stderr}");
+    assert!(!dir.join("run/logs/sim.out").exists(), "no process started: {stderr}");
+    assert!(
+        took < Duration::from_secs(30),
+        "refused at once, not after a run ({took:?})"
+    );
+    stderr
+}
+
+#[test]
+fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Nest 1 turned by 75°: the block is wanted at 90° (or, turned over, −90°) on the high pallet.
+    let (out, took) = sort_with(tmp.path(), |c| {
+        c.replacen(
+            "nests = [{ id = 1, at = 0.0, kind = \"block\", turn = 0.0,",
+            "nests = [{ id = 1, at = 0.0, kind = \"block\", turn = 1.3089969389957472,",
+            1,
+        )
+    });
+    let stderr = refused(tmp.path(), &out, took);
+    assert!(
+        stderr.contains("cell.toml: sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("wants φ = 90.0° or -90.0° (symmetry 2)"), "{stderr}");
+    // The band the cell lands a part with there, in degrees, over [sort]'s ẏ.
+    let band = stderr.split("lands a part there with φ ").nth(1).unwrap_or_default();
+    assert!(
+        band.contains("°–") && band.contains("over ẏ = -2.5, -2, -1.5, -1, -0.5 m/s"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_part_outline_that_is_not_a_simple_polygon_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let shape = "shape = { kind = \"rectangle\", width = 0.06, height = 0.03 }";
+    // A bow-tie whose lower triangle outweighs the upper: its area and centre of mass alone pass.
+    let bow = "shape = { kind = \"polygon\", vertices = [[-0.03, 0.0], [0.03, 0.0], [-0.01, 0.03], [0.01, 0.03]] }";
+    let (out, took) = sort_with(tmp.path(), |c| c.replacen(shape, bow, 1));
+    let stderr = refused(tmp.path(), &out, took);
+    assert!(
+        stderr.contains("part.shape: edges 1 and 3 of the part polygon meet: it is not a simple polygon"),
+        "{stderr}"
+    );
+    let two = "shape = { kind = \"polygon\", vertices = [[-0.03, 0.0], [0.03, 0.0]] }";
+    let (out, took) = sort_with(tmp.path(), |c| c.replacen(shape, two, 1));
+    let stderr = refused(tmp.path(), &out, took);
+    assert!(
+        stderr.contains("part.shape: a part polygon needs at least 3 vertices, got 2"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn overlapping_pallets_are_refused_naming_both() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Pallet 3 moved up beside pallet 1, 10 cm along: their slabs overlap.
+    let (out, took) = sort_with(tmp.path(), |c| {
+        c.replacen("pose = [-0.7, 0.16,", "pose = [-0.5, 0.46,", 1)
+    });
+    let stderr = refused(tmp.path(), &out, took);
+    assert!(stderr.contains("cell.toml: sort: pallets 1 and 3 overlap"), "{stderr}");
 }

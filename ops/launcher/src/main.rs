@@ -4,12 +4,15 @@
 //! with `--record` `recording.mcap`), stops everything
 //! cleanly (also on Ctrl-C) and leaves no process or shared memory behind. Exit code 0 only
 //! when the scenario completed (`learn`: converged by the simulator's truth), 3 when the learn
-//! scenario's goal is out of reach; the run directory's path is the last line printed.
+//! scenario's goal is out of reach, 2 for bad input found before any process starts (arguments,
+//! the configuration, a sort nest out of the cell's reach); the run directory's path is the
+//! last line printed.
 
 mod follow;
 mod live;
 mod processes;
 mod progress;
+mod reach;
 mod records;
 mod sorting;
 
@@ -115,6 +118,17 @@ fn main() -> ExitCode {
     if args.scenario != "learn" && (args.strategy.is_some() || args.state.is_some()) {
         eprintln!("throwcell-launch: --strategy and --state belong to --scenario learn");
         return ExitCode::from(2);
+    }
+    // A nest the cell cannot reach with its orientation stops a sort run before anything starts.
+    if follow::sorting(&args) {
+        if let Err(why) = reach::check_nests(&config) {
+            let source = args.config.as_ref().map_or_else(
+                || "the built-in config".to_string(),
+                |p| format!("config {}", p.display()),
+            );
+            eprintln!("throwcell-launch: {source}: {why}");
+            return ExitCode::from(2);
+        }
     }
     // A learning state that cannot be used stops the run before anything starts.
     if let Some(path) = args.state.as_ref().filter(|p| p.exists()) {

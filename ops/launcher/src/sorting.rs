@@ -19,7 +19,7 @@ impl Judge {
     pub fn new(config: &CellConfig) -> Result<Judge, String> {
         let layout: Layout = config.layout().map_err(|e| e.to_string())?;
         Ok(Judge {
-            nests: layout.nests().into_iter().cloned().collect(),
+            nests: layout.nests().cloned().collect(),
             symmetry: config.part.symmetry.max(1),
         })
     }

@@ -2,16 +2,18 @@
 //! `DIR/report/` — for each throw
 //! the arm's θ, θ̇, τ, N, M_A, M_B measured against planned with limits and margins, and the
 //! throw to scale; for several throws to one goal the error norms and the successive
-//! trajectories — as SVG and PNG, with `index.html` showing them and the summary table.
+//! trajectories; for a sort run (recorded or not) its pallets, nests and every thrown part's
+//! swept flight — as SVG and PNG, with `index.html` showing them and the summary table.
 
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use throwcell_reporter::figures::{self, ArmFigure, ErrorsFigure, SceneFigure, SuccessiveFigure};
+use throwcell_reporter::figures::{self, ArmFigure, ErrorsFigure, SceneFigure, SortFigure, SuccessiveFigure};
 use throwcell_reporter::html::{self, FigureRef};
 use throwcell_reporter::run_data::{self, ReportError};
 use throwcell_reporter::series::Limits;
+use throwcell_reporter::sort_view;
 use throwcell_reporter::throw_views::{self, ThrowView};
 use throwcell_rundir as rundir;
 
@@ -82,8 +84,30 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         });
     }
     let records: Vec<_> = data.throws.iter().filter_map(|t| t.record.as_ref()).collect();
+    if data.sort {
+        if !data.recorded {
+            eprintln!(
+                "throwcell-report: {} holds no recording: drawing the sort layout only",
+                dir.display()
+            );
+        }
+        match sort_view::sort_scene(&data.config, records.iter().copied()) {
+            Ok(scene) => {
+                figures::render(&SortFigure { scene: &scene }, &out, "sort-layout", png)?;
+                figs.push(FigureRef {
+                    file: ext("sort-layout"),
+                    caption: format!(
+                        "The sort layout (Fig. 10): pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
+                        sort_view::STEP * 1e3,
+                        scene.model
+                    ),
+                });
+            }
+            Err(why) => eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn"),
+        }
+    }
     let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
-    if records.len() >= 2 && one_goal {
+    if data.recorded && records.len() >= 2 && one_goal {
         let rows = records
             .iter()
             .map(|r| (r.part, r.measured_error, r.true_error))

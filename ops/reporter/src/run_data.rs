@@ -1,6 +1,7 @@
 //! What the report reads from a run directory: its configuration (`cell.toml`, with the
 //! simulated plant of its `[sim]`), its record (`summary.json`, else `outcomes.jsonl`) and its
-//! recording (`recording.mcap`), sorted by throw.
+//! recording (`recording.mcap`), sorted by throw. A sort run (its summary says so, or it has a
+//! `journal.jsonl`) may have no recording: its layout figure needs the record alone.
 
 use crate::series::StateSample;
 use std::collections::BTreeMap;
@@ -68,72 +69,33 @@ pub struct RunData {
     pub plant: Result<PlantParams, PlantError>,
     pub summary: Option<Summary>,
     pub throws: Vec<ThrowData>,
+    /// Whether the run has a recording (else its throws hold only their records).
+    pub recorded: bool,
+    /// Whether it is a sort run.
+    pub sort: bool,
 }
 
 /// Reads run directory `run`.
 pub fn load(run: &Path) -> Result<RunData, ReportError> {
-    let path = recording_path(run);
-    if !path.exists() {
-        return Err(ReportError::NoRecording(run.into()));
-    }
-    let recording = Recording::read(&path)?;
-    if recording.channel(ArmState::NAME).is_none() {
-        return Err(ReportError::Missing {
-            path,
-            topic: ArmState::NAME,
-        });
-    }
     let config_path = run.join("cell.toml");
     let config = match config_path.exists() {
         true => throwcell_process::load_config(Some(&config_path)).map_err(|e| ReportError::Config(e.to_string()))?,
         false => CellConfig::default(),
     };
     let plant = PlantParams::from_sim_table(&config.sim, &config.part.markers, None);
-    let mut throws: BTreeMap<u64, ThrowData> = BTreeMap::new();
-    fn of(throws: &mut BTreeMap<u64, ThrowData>, part: u64) -> &mut ThrowData {
-        throws.entry(part).or_insert_with(|| ThrowData {
-            part,
-            ..ThrowData::default()
-        })
-    }
-    for (_, s) in recording.samples::<ArmState>()? {
-        if s.header.throw_id != 0 {
-            let d = of(&mut throws, s.header.throw_id);
-            let t = s.header.time_ns as f64 * 1e-9;
-            // The simulator sends a state again while it waits: keep one per tick.
-            if d.states.last().is_none_or(|l| l.t < t) {
-                d.states.push(StateSample {
-                    t,
-                    theta: s.theta,
-                    theta_dot: s.theta_dot,
-                    tau: s.tau_applied,
-                });
-            }
-        }
-    }
-    for (_, p) in recording.samples::<PlanTrajectory>()? {
-        of(&mut throws, p.part_id).plan = Some(p);
-    }
-
-    for (_, s) in recording.samples::<ThrowStarted>()? {
-        of(&mut throws, s.part_id).started = Some(s);
-    }
-
-    for (_, l) in recording.samples::<ArmLoad>()? {
-        of(&mut throws, l.part_id).radius = Some(l.radius);
-    }
-
-    for (_, f) in recording.samples::<CameraMarkers>()? {
-        if f.header.throw_id != 0 && f.count >= 2 {
-            of(&mut throws, f.header.throw_id).frames.push(f);
-        }
-    }
-
-    for (_, l) in recording.samples::<CellLanding>()? {
-        of(&mut throws, l.part_id).landing = Some(l);
-    }
-
     let summary = read_summary(run)?;
+    let sort = match &summary {
+        Some(s) => s.scenario == "sort",
+        None => run.join("journal.jsonl").exists(),
+    };
+    let mut throws: BTreeMap<u64, ThrowData> = BTreeMap::new();
+    let path = recording_path(run);
+    let recorded = path.exists();
+    match recorded {
+        true => read_recording(&path, &mut throws)?,
+        false if sort => {}
+        false => return Err(ReportError::NoRecording(run.into())),
+    }
     let records: Vec<ThrowRecord> = match &summary {
         Some(s) => s.throws.clone(),
         None => read_outcomes(run)?,
@@ -148,7 +110,64 @@ pub fn load(run: &Path) -> Result<RunData, ReportError> {
         plant,
         summary,
         throws: throws.into_values().collect(),
+        recorded,
+        sort,
     })
+}
+
+fn of(throws: &mut BTreeMap<u64, ThrowData>, part: u64) -> &mut ThrowData {
+    throws.entry(part).or_insert_with(|| ThrowData {
+        part,
+        ..ThrowData::default()
+    })
+}
+
+/// Sorts the samples of the recording at `path` into `throws`.
+fn read_recording(path: &Path, throws: &mut BTreeMap<u64, ThrowData>) -> Result<(), ReportError> {
+    let recording = Recording::read(path)?;
+    if recording.channel(ArmState::NAME).is_none() {
+        return Err(ReportError::Missing {
+            path: path.to_path_buf(),
+            topic: ArmState::NAME,
+        });
+    }
+    for (_, s) in recording.samples::<ArmState>()? {
+        if s.header.throw_id != 0 {
+            let d = of(throws, s.header.throw_id);
+            let t = s.header.time_ns as f64 * 1e-9;
+            // The simulator sends a state again while it waits: keep one per tick.
+            if d.states.last().is_none_or(|l| l.t < t) {
+                d.states.push(StateSample {
+                    t,
+                    theta: s.theta,
+                    theta_dot: s.theta_dot,
+                    tau: s.tau_applied,
+                });
+            }
+        }
+    }
+    for (_, p) in recording.samples::<PlanTrajectory>()? {
+        of(throws, p.part_id).plan = Some(p);
+    }
+
+    for (_, s) in recording.samples::<ThrowStarted>()? {
+        of(throws, s.part_id).started = Some(s);
+    }
+
+    for (_, l) in recording.samples::<ArmLoad>()? {
+        of(throws, l.part_id).radius = Some(l.radius);
+    }
+
+    for (_, f) in recording.samples::<CameraMarkers>()? {
+        if f.header.throw_id != 0 && f.count >= 2 {
+            of(throws, f.header.throw_id).frames.push(f);
+        }
+    }
+
+    for (_, l) in recording.samples::<CellLanding>()? {
+        of(throws, l.part_id).landing = Some(l);
+    }
+    Ok(())
 }
 
 fn read_summary(run: &Path) -> Result<Option<Summary>, ReportError> {

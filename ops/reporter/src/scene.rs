@@ -90,6 +90,11 @@ pub fn bounds(scene: &Scene, pad: f64, aspect: f64) -> (f64, f64, f64, f64) {
         .chain(scene.flight.iter().flatten())
         .chain(scene.goal.iter())
         .chain(scene.nests.iter().flatten());
+    bounds_of(points, pad, aspect)
+}
+
+/// The bounding box of `points` as [`bounds`] makes it.
+pub fn bounds_of<'a>(points: impl Iterator<Item = &'a [f64; 2]>, pad: f64, aspect: f64) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for p in points.filter(|p| p[0].is_finite() && p[1].is_finite()) {
         x0 = x0.min(p[0]);

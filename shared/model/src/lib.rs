@@ -10,6 +10,7 @@
 //! z = g(u), u = (θ_t, θ̇_t, l_t, t_f) (eq 11).
 //!
 //! Modules, each using only those above it in this list:
+//! - [`polygon`]: whether an outline is a simple polygon (no two edges meet).
 //! - [`shape`]: the part's polygon and the mass properties it implies (m, J, d, l_A, l_B).
 //! - [`cell`]: arm and part parameters of one cell.
 //! - [`grasp`]: N, M_A, M_B (eqs 1–3) and the arm torque τ (eq 20), with analytic partials.
@@ -26,7 +27,7 @@
 //!
 //! Units are SI throughout (m, kg, s, rad, N, N·m). Everything here is pure computation: no
 //! I/O, no clock, no shared state. What each call costs:
-//! - Closed form, microseconds at most, fit for a control loop: [`shape`], [`cell`],
+//! - Closed form, microseconds at most, fit for a control loop: [`polygon`], [`shape`], [`cell`],
 //!   [`grasp`], [`bspline`] and [`IdealFlight`].
 //! - [`ReleaseFlight`] integrates the contact phase with a fixed step (2e-5 s by default) every
 //!   time it is evaluated: [`FlightModel::value`] runs hundreds to thousands of steps and
@@ -46,6 +47,7 @@ pub mod inverse;
 pub mod limits;
 pub mod orientation;
 pub mod parallel;
+pub mod polygon;
 pub mod reach;
 pub mod release;
 pub mod search;

@@ -4,7 +4,8 @@
 //! arm surface). The edge it rests on is its lowest edge (smallest v). From the polygon follow
 //! the quantities of the paper's Fig. 2: the height d of the centre of mass above the arm
 //! surface and the distances l_A (to the outer vertex A, +u) and l_B (to the inner vertex B, −u).
-//! Rectangles, H- and T-shaped parts are all simple polygons.
+//! Rectangles, H- and T-shaped parts are all simple polygons; an outline that crosses itself is
+//! refused.
 
 use serde::{Deserialize, Serialize};
 
@@ -17,6 +18,10 @@ pub enum ShapeError {
     /// A coordinate is NaN or infinite.
     #[error("vertex {0} of the part polygon is not a finite number")]
     NonFinite(usize),
+    /// Two edges cross or touch (or neighbours fold onto each other): the outline is not a
+    /// simple polygon. Edge k runs from vertex k to vertex k + 1.
+    #[error("edges {0} and {1} of the part polygon meet: it is not a simple polygon (it crosses itself)")]
+    SelfIntersecting(usize, usize),
     /// The polygon encloses no area.
     #[error("the part polygon encloses no area")]
     ZeroArea,
@@ -68,6 +73,9 @@ impl PartShape {
         }
         if let Some(i) = v.iter().position(|p| !p[0].is_finite() || !p[1].is_finite()) {
             return Err(ShapeError::NonFinite(i));
+        }
+        if let Some((a, b)) = crate::polygon::first_crossing(&v) {
+            return Err(ShapeError::SelfIntersecting(a, b));
         }
         // Green's theorem: area, first and second moments of a polygon.
         let (mut a2, mut cx6, mut cy6, mut ixx12, mut iyy12) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -182,10 +190,19 @@ mod tests {
 
     #[test]
     fn bad_polygons_are_named() {
+        // A line folds back onto itself: its closing edge runs back over the first.
         let line = PartShape::Polygon {
             vertices: vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]],
         };
-        assert_eq!(line.mass_properties(1.0), Err(ShapeError::ZeroArea));
+        assert_eq!(line.mass_properties(1.0), Err(ShapeError::SelfIntersecting(0, 2)));
+        let speck = PartShape::Polygon {
+            vertices: vec![[0.0, 0.0], [1e-6, 0.0], [0.0, 1e-6]],
+        };
+        assert_eq!(speck.mass_properties(1.0), Err(ShapeError::ZeroArea));
+        let two = PartShape::Polygon {
+            vertices: vec![[0.0, 0.0], [1.0, 0.0]],
+        };
+        assert_eq!(two.mass_properties(1.0), Err(ShapeError::TooFewVertices(2)));
         let nan = PartShape::Polygon {
             vertices: vec![[0.0, 0.0], [f64::NAN, 0.0], [0.0, 1.0]],
         };
@@ -205,5 +222,28 @@ mod tests {
             overhang.mass_properties(1.0),
             Err(ShapeError::ComOutsideEdge { .. })
         ));
+    }
+
+    #[test]
+    fn a_bow_tie_is_refused_though_its_area_and_centre_of_mass_pass() {
+        // A 60 mm base whose sides cross 22.5 mm up, closed by a 20 mm top: the lower
+        // triangle outweighs the upper, so the signed area is positive and the centre of
+        // mass lies over the base.
+        let vertices = vec![[-0.03, 0.0], [0.03, 0.0], [-0.01, 0.03], [0.01, 0.03]];
+        let area2: f64 = (0..4)
+            .map(|i| {
+                let (a, b) = (vertices[i], vertices[(i + 1) % 4]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum();
+        assert!(area2 > 1e-4, "signed area {}", area2 / 2.0);
+        let bow = PartShape::Polygon { vertices };
+        assert_eq!(bow.mass_properties(0.02), Err(ShapeError::SelfIntersecting(1, 3)));
+        assert_eq!(bow.outline_about_com(), Err(ShapeError::SelfIntersecting(1, 3)));
+        let shown = ShapeError::SelfIntersecting(1, 3).to_string();
+        assert!(
+            shown.contains("edges 1 and 3") && shown.contains("not a simple polygon"),
+            "{shown}"
+        );
     }
 }

@@ -1,10 +1,14 @@
-//! Polygons as the clearance checks see them: simple-polygon checks, the split of a polygon
-//! into convex pieces (ear clipping and Hertel–Mehlhorn, both parry's) and their distances.
+//! Polygons as the clearance checks see them: simple-polygon checks (on the model's
+//! [`throwcell_model::polygon`]), the split of a polygon into convex pieces (ear clipping and
+//! Hertel–Mehlhorn, both parry's) and their distances.
 
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query;
 use parry2d_f64::shape::{ConvexPolygon, TriMesh};
 use parry2d_f64::transformation::hertel_mehlhorn;
+use throwcell_model::polygon::{first_crossing, orient};
+
+pub use throwcell_model::polygon::segments_intersect;
 
 /// Why a polygon cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -31,27 +35,6 @@ fn signed_area2(p: &[[f64; 2]]) -> f64 {
         .sum()
 }
 
-fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-}
-
-fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
-    p[0] >= a[0].min(b[0]) && p[0] <= a[0].max(b[0]) && p[1] >= a[1].min(b[1]) && p[1] <= a[1].max(b[1])
-}
-
-/// Do the closed segments ab and cd share a point?
-pub fn segments_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
-        return true;
-    }
-    (d1 == 0.0 && on_segment(c, d, a))
-        || (d2 == 0.0 && on_segment(c, d, b))
-        || (d3 == 0.0 && on_segment(a, b, c))
-        || (d4 == 0.0 && on_segment(a, b, d))
-}
-
 /// Checks that `p` is a simple polygon of finite vertices enclosing an area: no two edges meet
 /// except neighbours at their shared vertex.
 pub fn check_simple(p: &[[f64; 2]]) -> Result<(), PolygonError> {
@@ -62,22 +45,8 @@ pub fn check_simple(p: &[[f64; 2]]) -> Result<(), PolygonError> {
     if let Some(i) = p.iter().position(|v| !(v[0].is_finite() && v[1].is_finite())) {
         return Err(PolygonError::NonFinite(i));
     }
-    for i in 0..n {
-        for j in i + 1..n {
-            let neighbours = j == i + 1 || (i == 0 && j == n - 1);
-            let (a, b, c, d) = (p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]);
-            if neighbours {
-                // Adjacent edges share one vertex; they may not fold back onto each other.
-                let (shared, x, y) = if j == i + 1 { (b, a, d) } else { (a, b, c) };
-                if orient(shared, x, y) == 0.0
-                    && (x[0] - shared[0]) * (y[0] - shared[0]) + (x[1] - shared[1]) * (y[1] - shared[1]) > 0.0
-                {
-                    return Err(PolygonError::SelfIntersecting(i, j));
-                }
-            } else if segments_intersect(a, b, c, d) {
-                return Err(PolygonError::SelfIntersecting(i, j));
-            }
-        }
+    if let Some((i, j)) = first_crossing(p) {
+        return Err(PolygonError::SelfIntersecting(i, j));
     }
     if signed_area2(p).abs() < 1e-18 {
         return Err(PolygonError::ZeroArea);

@@ -1,10 +1,13 @@
 //! The report's figures, drawn with plotters on any backend and written as SVG and PNG: those
-//! of one throw ([`one_throw`]) and those of a run's throws together ([`throws`]).
+//! of one throw ([`one_throw`]), those of a run's throws together ([`throws`]) and a sort run's
+//! layout with its flights ([`sort_layout`]).
 
 mod one_throw;
+mod sort_layout;
 mod throws;
 
 pub use one_throw::{ArmFigure, SceneFigure};
+pub use sort_layout::{fate_colour, SortFigure};
 pub use throws::{ErrorsFigure, SuccessiveFigure};
 
 use plotters::coord::Shift;

@@ -1,0 +1,84 @@
+//! The sort scenario's nests against the cell's reach, checked before anything starts: the
+//! planner must land a part at each nest's goal (the seated part's x, y) with its φ, or with
+//! one the part's symmetry makes the same, at one of `[sort]`'s ẏ — as the scheduler asks of
+//! every throw.
+
+use throwcell_config::CellConfig;
+use throwcell_model::orientation::{describe, merge};
+use throwcell_model::{LandingPoint, PhiInterval};
+use throwcell_plan::Planner;
+use throwcell_rundir::summary::wrap_deg;
+use throwcell_schedule::equivalent_in_band;
+
+/// The orientations the cell lands a part with at (x, y), merged over `y_dots`.
+fn band(planner: &Planner<'_>, x: f64, y: f64, y_dots: &[f64]) -> Vec<PhiInterval> {
+    merge(
+        y_dots
+            .iter()
+            .flat_map(|&y_dot| planner.reach(&LandingPoint { x, y, y_dot }))
+            .collect(),
+    )
+}
+
+/// Checks every nest of `[sort]`; the error names the first one out of reach (its field, its
+/// pallet's and its own id) with the band of φ the cell reaches there.
+pub fn check_nests(config: &CellConfig) -> Result<(), String> {
+    let layout = config.layout().map_err(|e| e.to_string())?;
+    let cell = config.cell().map_err(|e| e.to_string())?;
+    let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
+    let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
+    let y_dots = config.sort.y_dot.values().map_err(|e| format!("sort.y_dot: {e}"))?;
+    // `SortConfig::layout` keeps `[sort]`'s order of pallets and of their nests.
+    for (i, placed) in layout.pallets.iter().enumerate() {
+        for (j, nest) in placed.nests.iter().enumerate() {
+            let order = layout.kind(&nest.kind).map_or(1, |k| k.symmetry.max(1));
+            let [x, y, phi] = nest.pose;
+            let reached = band(&planner, x, y, &y_dots);
+            if equivalent_in_band(phi, order, &reached).is_ok() {
+                continue;
+            }
+            let turn = std::f64::consts::TAU / f64::from(order);
+            let same: Vec<String> = (0..order)
+                .map(|k| format!("{:.1}°", wrap_deg((phi + f64::from(k) * turn).to_degrees())))
+                .collect();
+            // To the millimetre per second, without trailing zeros.
+            let speeds: Vec<String> = y_dots.iter().map(|v| format!("{}", (v * 1e3).round() / 1e3)).collect();
+            return Err(format!(
+                "sort.pallets[{i}].nests[{j}] (pallet {}, nest {}) is out of reach: its part seated at x = {x:.3} m, \
+                 y = {y:.3} m wants φ = {} (symmetry {order}), but the cell lands a part there with φ {} over ẏ = {} m/s",
+                placed.id,
+                nest.id,
+                same.join(" or "),
+                describe(&reached),
+                speeds.join(", "),
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_nests_are_reached_and_one_turned_out_of_its_band_is_named() {
+        let config = CellConfig::default();
+        assert_eq!(check_nests(&config), Ok(()));
+        // The high pallet's nest turned by 75° wants the block at 90° or −90°: the cell lands
+        // it there with φ up to 79°, and none between −109° and −80°.
+        let mut turned = config.clone();
+        turned.sort.pallets[0].nests[0].turn = 75f64.to_radians();
+        let why = check_nests(&turned).unwrap_err();
+        assert!(
+            why.starts_with("sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
+            "{why}"
+        );
+        assert!(why.contains("φ = 90.0° or -90.0° (symmetry 2)"), "{why}");
+        let band = why.split("with φ ").nth(1).unwrap();
+        assert!(band.contains("°–") && band.contains("79°"), "{why}");
+        // Without the symmetry only 90° itself is asked for.
+        turned.part.symmetry = 1;
+        assert!(check_nests(&turned).unwrap_err().contains("φ = 90.0° (symmetry 1)"));
+    }
+}
