@@ -46,10 +46,12 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         path: out.clone(),
         why: e.to_string(),
     })?;
-    let png = !args.no_png && figures::register_png_font();
-    if !args.no_png && !png {
-        eprintln!("throwcell-report: no DejaVuSans.ttf found: writing SVG only");
+    // plotters lays out the text of every figure, SVG or PNG, with a registered font.
+    let font = figures::register_png_font();
+    if !font {
+        eprintln!("throwcell-report: no DejaVuSans.ttf found: the figures' text cannot be laid out");
     }
+    let png = !args.no_png && font;
     let limits = Limits::of(&cell);
     let nests = match &data.plant {
         Ok(plant) => throw_views::nests(plant),

@@ -68,8 +68,8 @@ pub fn render<F: Figure>(fig: &F, dir: &Path, name: &str, png: bool) -> Result<V
     Ok(written)
 }
 
-/// Registers the first of the usual system fonts for PNG text; false when none is found (PNGs
-/// are then left out: SVG text needs no font file).
+/// Registers the first of the usual system fonts, which plotters lays out every figure's text
+/// with (SVG and PNG alike); false when none is found.
 pub fn register_png_font() -> bool {
     const CANDIDATES: [&str; 3] = [
         "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
