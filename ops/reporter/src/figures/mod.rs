@@ -1,10 +1,13 @@
 //! The report's figures, drawn with plotters on any backend and written as SVG and PNG: those
-//! of one throw ([`one_throw`]) and those of a run's throws together ([`throws`]).
+//! of one throw ([`one_throw`]), those of a run's throws together ([`throws`]) and a sort run's
+//! layout with its flights ([`sort_layout`]).
 
 mod one_throw;
+mod sort_layout;
 mod throws;
 
 pub use one_throw::{ArmFigure, SceneFigure};
+pub use sort_layout::{fate_colour, SortFigure};
 pub use throws::{ErrorsFigure, SuccessiveFigure};
 
 use plotters::coord::Shift;
@@ -65,8 +68,8 @@ pub fn render<F: Figure>(fig: &F, dir: &Path, name: &str, png: bool) -> Result<V
     Ok(written)
 }
 
-/// Registers the first of the usual system fonts for PNG text; false when none is found (PNGs
-/// are then left out: SVG text needs no font file).
+/// Registers the first of the usual system fonts, which plotters lays out every figure's text
+/// with (SVG and PNG alike); false when none is found.
 pub fn register_png_font() -> bool {
     const CANDIDATES: [&str; 3] = [
         "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
