@@ -24,14 +24,20 @@ fn band(planner: &Planner<'_>, x: f64, y: f64, y_dots: &[f64]) -> Vec<PhiInterva
 /// pallet's and its own id) with the band of φ the cell reaches there.
 pub fn check_nests(config: &CellConfig) -> Result<(), String> {
     let layout = config.layout().map_err(|e| e.to_string())?;
-    let cell = config.cell().map_err(|e| e.to_string())?;
-    let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
-    let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
+    // The cell and flight model of each kind of part, by kind index.
+    let kinds = config.parts().count();
+    let cells = (0..kinds).map(|k| config.cell_for(k)).collect::<Result<Vec<_>, _>>();
+    let cells = cells.map_err(|e| e.to_string())?;
+    let models = cells.iter().enumerate().map(|(k, c)| config.flight_model_for(k, c));
+    let models = models.collect::<Result<Vec<_>, _>>().map_err(|e| e.to_string())?;
     let y_dots = config.sort.y_dot.values().map_err(|e| format!("sort.y_dot: {e}"))?;
     // `SortConfig::layout` keeps `[sort]`'s order of pallets and of their nests.
     for (i, placed) in layout.pallets.iter().enumerate() {
         for (j, nest) in placed.nests.iter().enumerate() {
             let order = layout.kind(&nest.kind).map_or(1, |k| k.symmetry.max(1));
+            let k = config.kind_index(&nest.kind).unwrap_or(0);
+            let planner = Planner::new(&cells[k], models[k].as_ref(), config.planner.clone());
+            let planner = planner.map_err(|e| e.to_string())?;
             let [x, y, phi] = nest.pose;
             let reached = band(&planner, x, y, &y_dots);
             if equivalent_in_band(phi, order, &reached).is_ok() {
@@ -44,10 +50,11 @@ pub fn check_nests(config: &CellConfig) -> Result<(), String> {
             // To the millimetre per second, without trailing zeros.
             let speeds: Vec<String> = y_dots.iter().map(|v| format!("{}", (v * 1e3).round() / 1e3)).collect();
             return Err(format!(
-                "sort.pallets[{i}].nests[{j}] (pallet {}, nest {}) is out of reach: its part seated at x = {x:.3} m, \
+                "sort.pallets[{i}].nests[{j}] (pallet {}, nest {}) is out of reach: its part ({}) seated at x = {x:.3} m, \
                  y = {y:.3} m wants φ = {} (symmetry {order}), but the cell lands a part there with φ {} over ẏ = {} m/s",
                 placed.id,
                 nest.id,
+                nest.kind,
                 same.join(" or "),
                 describe(&reached),
                 speeds.join(", "),
