@@ -192,6 +192,9 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
     let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
     let swaps = bus.subscriber::<PalletSwapped>(config.bus.wait)?;
+    if let Schedule::Sort(s) = &mut schedule {
+        s.prepare_nests();
+    }
     let mut out = Out {
         requests: bus.publisher::<PlanRequest>()?,
         routes: bus.publisher::<ConveyorRoute>()?,

@@ -16,7 +16,8 @@ use throwcell_learn::{Learned, Memory, SameGoal};
 use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
 use throwcell_plan::{Planner, PlannerSettings};
 use throwcell_schedule::{
-    descent_angle, parse_journal, sample_flight, Curves, Event, Fate, PoseAt, Reason, SortRun, Stage,
+    descent_angle, equivalent_in_band, parse_journal, sample_flight, Curves, Event, Fate, PoseAt, Reason, SortRun,
+    Stage,
 };
 
 use crate::{band, refusal_name, Failure, Out};
@@ -254,50 +255,13 @@ impl Sorting {
         let Some(k) = self.kind_index(id) else {
             return route(out, id, t, Route::Reject);
         };
-        let Some(planner) = self.planner(k) else {
+        let Some(band) = self.prepare(k, &goal) else {
             return route(out, id, t, Route::Reject);
         };
-        let kind = &self.kinds[k];
-        // The landing curves of the nest's point over the candidate ẏ and brakings, traced
-        // once, when a part of this kind first comes to this nest: the orientations reachable
-        // there (which of the part's symmetric orientations to aim at) and each candidate's
-        // release state and flight. They depend on the nest and the kind alone, so later parts
-        // reuse them; only the obstacles they are checked against change.
-        let brakings = planner.brakings();
-        let models: Vec<&dyn FlightModel> = brakings
-            .iter()
-            .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
-            .collect();
-        let (cell, y_dots, search) = (&kind.cell, &self.y_dots, &self.search);
-        let mut curves: Option<Curves> = None;
-        let mut trace = || Curves::trace(&models, cell, [goal.x, goal.y], y_dots, search);
-        let point = (k, goal.x.to_bits(), goal.y.to_bits());
-        let band = match self.bands.get(&point) {
-            Some(band) => band.clone(),
-            None => {
-                let band = curves.get_or_insert_with(&mut trace).reach();
-                self.bands.insert(point, band.clone());
-                band
-            }
-        };
-        // The nest's floor tilt, and how much more steeply the part must come down into it.
-        let tilt = goal.phi.rem_euclid(TAU / f64::from(kind.symmetry.max(1)));
-        let (approach, samples) = (self.approach, self.samples);
-        let predictions = &mut self.predictions;
+        let predictions = &self.predictions;
         let predict = |g: &Goal| {
             let key = (k, [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits));
-            let (_, flight) = predictions.entry(key).or_insert_with(|| {
-                let Some((m, u)) = curves.get_or_insert_with(&mut trace).release(g) else {
-                    return (None, None);
-                };
-                let flight = sample_flight(m, &u, samples);
-                let steep = descent_angle(&flight, g.y_dot).is_some_and(|d| d >= tilt + approach);
-                (
-                    Some([u.theta, u.theta_dot, u.radius, u.flight_time]),
-                    steep.then_some(flight),
-                )
-            });
-            flight.clone()
+            predictions.get(&key).and_then(|(_, flight)| flight.clone())
         };
         let event = self.run.plan(id, &band, predict);
         match self.decided(event)? {
@@ -316,6 +280,63 @@ impl Sorting {
             }
             Some(other) => self.ended_before_throw(id, t, &other, out),
             None => route(out, id, t, Route::Reject),
+        }
+    }
+
+    /// The reachable band at `goal`'s point for kind `k`, and the prediction of every goal
+    /// [`SortRun::plan`] may try there (the symmetric orientation in the band, at each candidate
+    /// ẏ), computed once per kind and nest point: its landing curves over the candidate ẏ and
+    /// brakings are traced then. They depend on the nest and the kind alone, so later parts
+    /// reuse them; only the obstacles they are checked against change.
+    fn prepare(&mut self, k: usize, goal: &Goal) -> Option<Vec<PhiInterval>> {
+        let point = (k, goal.x.to_bits(), goal.y.to_bits());
+        if let Some(band) = self.bands.get(&point) {
+            return Some(band.clone());
+        }
+        let kind = &self.kinds[k];
+        let planner = Planner::new(&kind.cell, kind.model.as_ref(), self.planner.clone())
+            .map_err(|e| tracing::error!(error = %e, "planner settings"))
+            .ok()?;
+        let brakings = planner.brakings();
+        let models: Vec<&dyn FlightModel> = brakings
+            .iter()
+            .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
+            .collect();
+        let curves = Curves::trace(&models, &kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
+        let band = curves.reach();
+        // The nest's floor tilt, and how much more steeply the part must come down into it.
+        let tilt = goal.phi.rem_euclid(TAU / f64::from(kind.symmetry.max(1)));
+        if let Ok(phi) = equivalent_in_band(goal.phi, kind.symmetry, &band) {
+            for &y_dot in &self.y_dots {
+                let g = Goal { phi, y_dot, ..*goal };
+                let key = (k, [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits));
+                let prediction = match curves.release(&g) {
+                    Some((m, u)) => {
+                        let flight = sample_flight(m, &u, self.samples);
+                        let steep = descent_angle(&flight, y_dot).is_some_and(|d| d >= tilt + self.approach);
+                        (
+                            Some([u.theta, u.theta_dot, u.radius, u.flight_time]),
+                            steep.then_some(flight),
+                        )
+                    }
+                    None => (None, None),
+                };
+                self.predictions.insert(key, prediction);
+            }
+        }
+        self.bands.insert(point, band.clone());
+        Some(band)
+    }
+
+    /// Prepares every nest of the layout for its kind (see [`Sorting::prepare`]), so that no
+    /// part waits for a landing curve to be traced. Called once the scheduler's subscriptions
+    /// stand: parts that arrive meanwhile wait in them.
+    pub fn prepare_nests(&mut self) {
+        let nests: Vec<(String, [f64; 3])> = self.run.layout().nests().map(|n| (n.kind.clone(), n.pose)).collect();
+        for (name, [x, y, phi]) in nests {
+            if let Some(k) = self.kinds.iter().position(|kind| kind.name == name) {
+                self.prepare(k, &Goal { x, y, phi, y_dot: 0.0 });
+            }
         }
     }
 

@@ -358,6 +358,11 @@ impl SortRun {
         pallets.chain(placed).collect()
     }
 
+    /// The pallets, nests and kinds of part the run sorts into.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
     /// The kind of part `part`, as it arrived.
     pub fn kind_of(&self, part: u64) -> Option<&str> {
         self.parts.get(&part).map(|l| l.kind.as_str())
