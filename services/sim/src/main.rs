@@ -163,25 +163,12 @@ fn part_kinds(config: &CellConfig, sim_part: &PartParams) -> Vec<cell::PartKind>
         part: sim_part.clone(),
         markers: config.part.markers.clone(),
     };
-    let rest = config.kinds.iter().map(|k| {
-        let outline = k.shape.vertices();
-        let extent = |i: usize| {
-            let (lo, hi) = outline.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(v[i]), hi.max(v[i]))
-            });
-            hi - lo
-        };
-        cell::PartKind {
-            part: PartParams {
-                mass: k.mass,
-                length: extent(0),
-                height: extent(1),
-                outline: outline.clone(),
-                symmetry: k.symmetry,
-                ..sim_part.clone()
-            },
-            markers: k.markers.clone(),
-        }
+    let rest = config.kinds.iter().map(|k| cell::PartKind {
+        part: PartParams {
+            restitution: sim_part.restitution,
+            ..PartParams::polygon(k.mass, k.shape.vertices(), k.symmetry)
+        },
+        markers: k.markers.clone(),
     });
     std::iter::once(first).chain(rest).collect()
 }

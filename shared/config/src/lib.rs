@@ -222,25 +222,9 @@ impl PartConfig {
     /// An H standing on its two posts: 64 mm long, 30 mm high, 12 mm posts joined by a 10 mm
     /// bar at mid height, 30 g, a marker 2 mm inside each post's corners; symmetry 2.
     pub fn h_part() -> PartConfig {
-        let (a, p, b, h) = (0.032, 0.020, 0.005, 0.015);
         PartConfig {
             mass: 0.030,
-            shape: PartShape::Polygon {
-                vertices: vec![
-                    [-a, -h],
-                    [-p, -h],
-                    [-p, -b],
-                    [p, -b],
-                    [p, -h],
-                    [a, -h],
-                    [a, h],
-                    [p, h],
-                    [p, b],
-                    [-p, b],
-                    [-p, h],
-                    [-a, h],
-                ],
-            },
+            shape: PartShape::h_part(),
             markers: vec![[-0.030, -0.013], [0.030, -0.013], [0.030, 0.013], [-0.030, 0.013]],
             name: "h".into(),
             symmetry: 2,
@@ -250,21 +234,9 @@ impl PartConfig {
     /// An upside-down T: a 66 × 10 mm bar with a 14 × 26 mm stem on its middle, 27 g, markers
     /// near the bar's ends and the stem's top; symmetry 1.
     pub fn t_part() -> PartConfig {
-        let (a, s, bar, top) = (0.033, 0.007, 0.010, 0.036);
         PartConfig {
             mass: 0.027,
-            shape: PartShape::Polygon {
-                vertices: vec![
-                    [-a, 0.0],
-                    [a, 0.0],
-                    [a, bar],
-                    [s, bar],
-                    [s, top],
-                    [-s, top],
-                    [-s, bar],
-                    [-a, bar],
-                ],
-            },
+            shape: PartShape::t_part(),
             // (u, v) from the centre of mass, 11.4 mm above the bar's underside.
             markers: vec![[-0.031, -0.0096], [0.031, -0.0096], [0.0, 0.0224]],
             name: "t".into(),

@@ -54,6 +54,45 @@ pub struct MassProperties {
 }
 
 impl PartShape {
+    /// An H standing on its two posts: 64 mm long, 30 mm high, 12 mm posts joined by a 10 mm
+    /// bar at mid height.
+    pub fn h_part() -> PartShape {
+        let (a, p, b, h) = (0.032, 0.020, 0.005, 0.015);
+        PartShape::Polygon {
+            vertices: vec![
+                [-a, -h],
+                [-p, -h],
+                [-p, -b],
+                [p, -b],
+                [p, -h],
+                [a, -h],
+                [a, h],
+                [p, h],
+                [p, b],
+                [-p, b],
+                [-p, h],
+                [-a, h],
+            ],
+        }
+    }
+
+    /// An upside-down T: a 66 × 10 mm bar with a 14 × 26 mm stem on its middle.
+    pub fn t_part() -> PartShape {
+        let (a, s, bar, top) = (0.033, 0.007, 0.010, 0.036);
+        PartShape::Polygon {
+            vertices: vec![
+                [-a, 0.0],
+                [a, 0.0],
+                [a, bar],
+                [s, bar],
+                [s, top],
+                [-s, top],
+                [-s, bar],
+                [-a, bar],
+            ],
+        }
+    }
+
     /// The polygon's vertices, counter-clockwise.
     pub fn vertices(&self) -> Vec<[f64; 2]> {
         match self {

@@ -76,6 +76,26 @@ impl PartParams {
         }
     }
 
+    /// A part of `mass` kg with the polygon `outline` ([u, v], m) and rotational `symmetry`, of
+    /// the default part's material.
+    pub fn polygon(mass: f64, outline: Vec<[f64; 2]>, symmetry: u32) -> PartParams {
+        let extent = |i: usize| {
+            let (lo, hi) = outline.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v[i]), hi.max(v[i]))
+            });
+            hi - lo
+        };
+        let (length, height) = (extent(0), extent(1));
+        PartParams {
+            mass,
+            length,
+            height,
+            outline,
+            symmetry,
+            ..PartParams::default()
+        }
+    }
+
     /// The part's outline about its centre of mass as presented, checked.
     pub(crate) fn body(&self, presentation: Presentation) -> Result<PartBody, PlantError> {
         let outline = match self.outline.is_empty() {
