@@ -197,17 +197,7 @@ impl Sorting {
                 let Some(k) = self.kind_index(id) else {
                     return route(out, id, t, Route::Reject);
                 };
-                let release = self.planner(k).and_then(|p| {
-                    let brakings = p.brakings();
-                    let kind = &self.kinds[k];
-                    let models: Vec<&dyn FlightModel> = brakings
-                        .iter()
-                        .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
-                        .collect();
-                    let curves = Curves::trace(&models, &kind.cell, [goal.x, goal.y], &[goal.y_dot], &self.search);
-                    let (_, u) = curves.release(&goal)?;
-                    Some([u.theta, u.theta_dot, u.radius, u.flight_time])
-                });
+                let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, _)| *u);
                 self.aim(id, t, k, goal, release, out)
             }
             Stage::Thrown { .. }
@@ -239,14 +229,6 @@ impl Sorting {
         self.kinds.iter().position(|k| k.name == name)
     }
 
-    /// The planner's view of the cell throwing kind `k`: its brakings and the reach they give.
-    fn planner(&self, k: usize) -> Option<Planner<'_>> {
-        let kind = &self.kinds[k];
-        Planner::new(&kind.cell, kind.model.as_ref(), self.planner.clone())
-            .map_err(|e| tracing::error!(error = %e, "planner settings"))
-            .ok()
-    }
-
     /// Chooses the goal's orientation and ẏ, then asks for the throw.
     fn plan(&mut self, id: u64, t: u64, out: &mut Out) -> Result<(), Failure> {
         let Some(Stage::Assigned { goal, .. }) = self.run.stage(id).cloned() else {
@@ -259,15 +241,11 @@ impl Sorting {
             return route(out, id, t, Route::Reject);
         };
         let predictions = &self.predictions;
-        let predict = |g: &Goal| {
-            let key = (k, [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits));
-            predictions.get(&key).and_then(|(_, flight)| flight.clone())
-        };
+        let predict = |g: &Goal| predictions.get(&goal_key(k, g)).and_then(|(_, flight)| flight.clone());
         let event = self.run.plan(id, &band, predict);
         match self.decided(event)? {
             Some(Event::Planned { goal, clearance, .. }) => {
-                let key = (k, [goal.x, goal.y, goal.phi, goal.y_dot].map(f64::to_bits));
-                let release = self.predictions.get(&key).and_then(|(u, _)| *u);
+                let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, _)| *u);
                 tracing::info!(
                     event = "planned",
                     part = id,
@@ -309,7 +287,7 @@ impl Sorting {
         if let Ok(phi) = equivalent_in_band(goal.phi, kind.symmetry, &band) {
             for &y_dot in &self.y_dots {
                 let g = Goal { phi, y_dot, ..*goal };
-                let key = (k, [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits));
+                let key = goal_key(k, &g);
                 let prediction = match curves.release(&g) {
                     Some((m, u)) => {
                         let flight = sample_flight(m, &u, self.samples);
@@ -452,6 +430,11 @@ impl Sorting {
         };
         self.memory.remember(&kind, &aimed.goal, learned, &SameGoal::default());
     }
+}
+
+/// The key of kind `k`'s goal `g` among the predictions: its exact coordinates.
+fn goal_key(k: usize, g: &Goal) -> (usize, [u64; 4]) {
+    (k, [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits))
 }
 
 fn describe(reason: &Reason) -> String {
