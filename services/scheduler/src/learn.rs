@@ -47,8 +47,7 @@ impl Learning {
         let start = memory.start(&kind, &goal, &same);
         let entry = memory.find(&kind, &goal, &same);
         let earlier = entry.map_or(0, |e| e.throws);
-        let mut run =
-            LearnRun::new(&kind, goal, settings, trials, &start, earlier).with_release(entry.and_then(|e| e.release));
+        let mut run = LearnRun::new(&kind, goal, settings, trials, &start, earlier);
         // A fresh goal starts from the transfer, applied once the goal's own plan is in.
         let source = match (start.source, memory.transfer(&kind)) {
             (Source::Fresh, Some(t)) => {
@@ -116,9 +115,14 @@ impl Learning {
                         part = id,
                         phi_hat_deg = zhat.phi.to_degrees(),
                         source = self.run.source().name(),
-                        "the goal placed among the learned ones: planning for the transferred virtual goal"
+                        "the transfer looked up at the plan's release state: planning for its virtual goal"
                     );
-                    out.request(id, t, zhat, PlanIntent::Throw)
+                    let intent = if self.run.preview(id) {
+                        PlanIntent::Preview
+                    } else {
+                        PlanIntent::Throw
+                    };
+                    out.request(id, t, zhat, intent)
                 }
                 Some(Planned::Throw) => out.route(id, t, Route::Throw),
                 None => {
@@ -236,6 +240,9 @@ impl Learning {
         let goal = self.run.learner().goal();
         self.memory
             .remember(&self.kind, &goal, self.run.learned(), &SameGoal::default());
+        for sample in self.run.take_samples() {
+            self.memory.record(sample);
+        }
         let dir = path
             .parent()
             .filter(|d| !d.as_os_str().is_empty())

@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_config::CellConfig;
-use throwcell_learn::{Learned, Memory, SameGoal};
+use throwcell_learn::{Learned, Memory, SameGoal, Sample, Start};
 use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
 use throwcell_plan::{Planner, PlannerSettings};
 use throwcell_schedule::{
@@ -27,6 +27,10 @@ struct Aimed {
     kind: usize,
     goal: Goal,
     virtual_goal: Goal,
+    /// The transferred start, while its correction waits to be looked up again at the release
+    /// state of its own plan (asked for as a preview).
+    transferred: Option<Start>,
+    /// The release state of the plan thrown.
     release: Option<[f64; 4]>,
 }
 
@@ -330,15 +334,16 @@ impl Sorting {
         out: &mut Out,
     ) -> Result<(), Failure> {
         let transfer = self.memory.transfer(&self.kinds[k].name);
-        let virtual_goal = match (&transfer, release) {
-            (Some(transfer), Some(u)) => transfer.start(&goal, &u).virtual_goal,
-            _ => goal,
+        let transferred = match (&transfer, release) {
+            (Some(transfer), Some(u)) => Some(transfer.start(&goal, &u)),
+            _ => None,
         };
+        let virtual_goal = transferred.map_or(goal, |s| s.virtual_goal);
         tracing::info!(
             event = "aimed",
             part = id,
             phi_hat_deg = virtual_goal.phi.to_degrees(),
-            learned_goals = transfer.map_or(0, |t| t.goals()),
+            learned_throws = transfer.map_or(0, |t| t.throws()),
             "virtual goal"
         );
         self.aimed.insert(
@@ -347,10 +352,38 @@ impl Sorting {
                 kind: k,
                 goal,
                 virtual_goal,
-                release,
+                transferred,
+                release: None,
             },
         );
-        request(out, id, t, k, virtual_goal, PlanIntent::Throw)
+        let intent = match transferred {
+            Some(_) => PlanIntent::Preview,
+            None => PlanIntent::Throw,
+        };
+        request(out, id, t, k, virtual_goal, intent)
+    }
+
+    /// After the preview of `id`'s transferred virtual goal: the transferred correction looked
+    /// up again at the preview's release state, and the virtual goal to plan the throw for.
+    /// `None` once the plan is the one to throw.
+    fn refine(&mut self, id: u64, release: [f64; 4]) -> Option<(usize, Goal)> {
+        let aimed = self.aimed.get_mut(&id)?;
+        aimed.release = Some(release);
+        let first = aimed.transferred.take()?;
+        let next = self
+            .memory
+            .transfer(&self.kinds[aimed.kind].name)
+            .and_then(|t| t.refine(&aimed.goal, &first, &release));
+        if let Some(next) = next {
+            aimed.virtual_goal = next.virtual_goal;
+            tracing::info!(
+                event = "aimed",
+                part = id,
+                phi_hat_deg = next.virtual_goal.phi.to_degrees(),
+                "virtual goal looked up again at its preview's release"
+            );
+        }
+        Some((aimed.kind, aimed.virtual_goal))
     }
 
     /// An empty pallet replaced `pallet`.
@@ -365,6 +398,9 @@ impl Sorting {
     pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {
+            if let Some((k, virtual_goal)) = self.refine(id, plan.release) {
+                return request(out, id, t, k, virtual_goal, PlanIntent::Throw);
+            }
             let e = self.run.thrown(id);
             self.decided(e)?;
             if let Some(Stage::Thrown { nest, .. }) = self.run.stage(id) {
@@ -426,9 +462,17 @@ impl Sorting {
             slope: [1.0; 4],
             throws: 1,
             converged: true,
-            release: aimed.release,
         };
         self.memory.remember(&kind, &aimed.goal, learned, &SameGoal::default());
+        if let Some(u) = aimed.release {
+            let z = Goal {
+                x: z[0],
+                y: z[1],
+                phi: z[2],
+                y_dot: z[3],
+            };
+            self.memory.record(Sample::new(&kind, u, &aimed.virtual_goal, &z));
+        }
     }
 }
 

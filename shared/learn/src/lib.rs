@@ -34,5 +34,5 @@ mod norms;
 
 pub use band::PhiBand;
 pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
-pub use memory::{Learned, Memory, MemoryError, SameGoal, Source, Start, Transfer, FORMAT};
+pub use memory::{Learned, Memory, MemoryError, SameGoal, Sample, Source, Start, Transfer, FORMAT, MAX_SAMPLES};
 pub use norms::{error, ErrorNorms, Threshold};

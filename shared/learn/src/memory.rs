@@ -1,7 +1,7 @@
 //! What the cell has learned, kept across runs: per part kind and goal, the virtual goal that
-//! met the threshold and the slopes seen there. A goal learned before resumes from its entry; a
-//! goal never thrown to starts from a correction fitted over the goals learned before, in the
-//! coordinates of the release state the planner chooses for each goal ([`Transfer`]).
+//! met the threshold and the slopes seen there, and every throw learned from. A goal learned
+//! before resumes from its entry; a goal never thrown to starts from a correction fitted over
+//! the throws, in the coordinates of the release state the planner chose for each ([`Transfer`]).
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -10,8 +10,11 @@ use throwcell_model::Goal;
 use crate::learner::{from_array, to_array};
 use crate::norms::wrap;
 
-/// The format [`Memory::to_json`] writes.
-pub const FORMAT: u32 = 1;
+/// The format [`Memory::to_json`] writes. Format 1 (entries only, each with its goal's release
+/// state) is still read: its entries resume their goals, and the transfer starts from new throws.
+pub const FORMAT: u32 = 2;
+/// Throws kept per part kind for the transfer; the oldest go first.
+pub const MAX_SAMPLES: usize = 2000;
 
 /// What was learned at one goal for one part kind; goals as [x m, y m, φ rad, ẏ m/s].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -26,22 +29,11 @@ pub struct Learned {
     pub throws: u32,
     /// Whether the last throw met the threshold.
     pub converged: bool,
-    /// The release state u = [θ, θ̇_t, r, t_f] the planner chose for the goal itself (not the
-    /// virtual goal): where the transfer places this goal.
-    #[serde(default)]
-    pub release: Option<[f64; 4]>,
 }
 
 impl Learned {
-    /// What `learner` holds now, for part kind `kind`; `release`: the plan's release state for
-    /// the goal itself, when known.
-    pub fn of(
-        kind: &str,
-        learner: &crate::Learner,
-        throws: u32,
-        converged: bool,
-        release: Option<[f64; 4]>,
-    ) -> Learned {
+    /// What `learner` holds now, for part kind `kind`.
+    pub fn of(kind: &str, learner: &crate::Learner, throws: u32, converged: bool) -> Learned {
         Learned {
             kind: kind.into(),
             goal: to_array(&learner.goal()),
@@ -49,8 +41,36 @@ impl Learned {
             slope: learner.slope(),
             throws,
             converged,
-            release,
         }
+    }
+}
+
+/// One throw learned from: the release state u = [θ, θ̇_t, r, t_f] of its plan, the virtual goal
+/// ẑ it was planned for, and z as the camera measured it at the goal's time. It says: to land
+/// at z, throw at ẑ.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sample {
+    pub kind: String,
+    pub release: [f64; 4],
+    pub virtual_goal: [f64; 4],
+    pub measured: [f64; 4],
+}
+
+impl Sample {
+    /// The throw of `kind` planned with release state `release` for `virtual_goal`, measured at `z`.
+    pub fn new(kind: &str, release: [f64; 4], virtual_goal: &Goal, z: &Goal) -> Sample {
+        Sample {
+            kind: kind.into(),
+            release,
+            virtual_goal: to_array(virtual_goal),
+            measured: to_array(z),
+        }
+    }
+
+    /// ẑ − z, φ wrapped: the correction that would have landed this throw's virtual goal.
+    fn offset(&self) -> [f64; 4] {
+        std::array::from_fn(|i| wrap_if_phi(i, self.virtual_goal[i] - self.measured[i]))
     }
 }
 
@@ -60,6 +80,9 @@ impl Learned {
 pub struct Memory {
     pub format: u32,
     pub entries: Vec<Learned>,
+    /// Every throw learned from, oldest first, at most [`MAX_SAMPLES`] per kind.
+    #[serde(default)]
+    pub samples: Vec<Sample>,
 }
 
 impl Default for Memory {
@@ -67,6 +90,7 @@ impl Default for Memory {
         Memory {
             format: FORMAT,
             entries: Vec::new(),
+            samples: Vec::new(),
         }
     }
 }
@@ -124,8 +148,8 @@ pub enum Source {
     Fresh,
     /// This goal was learned before: its entry.
     Resumed,
-    /// The correction fitted over `goals` goals learned elsewhere.
-    Transferred { goals: usize },
+    /// The correction fitted over `throws` throws learned from elsewhere.
+    Transferred { throws: usize },
 }
 
 impl Source {
@@ -139,20 +163,30 @@ impl Source {
 }
 
 /// The release-state components the transfer fits over, with their scales in its distance:
-/// θ̇_t 0.5 rad/s, r 0.02 m, t_f 0.05 s. The orientation error grows with the spin the
-/// stopper's push leaves (θ̇_t, r) times the flight time; the release angle θ is left out,
-/// which predicted each of five learned goals from the other four better (leave one out,
-/// 0.02° rms in φ against 0.10° with θ at 0.2 rad).
-const FEATURES: [(usize, f64); 3] = [(1, 0.5), (2, 0.02), (3, 0.05)];
-/// The transfer's kernel width in scaled units, and its ridge on the correction's slopes
-/// relative to the total weight (leave one out: a ridge of 0.05 gave 0.23° rms, 1e-2 0.06°).
-const BANDWIDTH: f64 = 2.0;
+/// θ 0.2 rad, θ̇_t 0.5 rad/s, r 0.02 m, t_f 0.05 s; its kernel width in scaled units; and its
+/// ridge on the correction's slopes relative to the total weight. Chosen on the simulated cell
+/// by fitting the throws of five learned goals and predicting the learned correction at 25
+/// seeded random goals over x −0.2–0.1 m, y 0.3–0.5 m, φ −20–60°, ẏ −1–0: 0.43° rms in φ, where
+/// the converged goals alone, placed by their own plans' release states, gave 1.0°.
+const FEATURES: [(usize, f64); 4] = [(0, 0.2), (1, 0.5), (2, 0.02), (3, 0.05)];
+const BANDWIDTH: f64 = 4.0;
 const RIDGE: f64 = 1e-3;
 
 impl Memory {
     /// Reads a state file's text (JSON has no NaN or infinity, so every value read is finite).
     pub fn from_json(text: &str) -> Result<Memory, MemoryError> {
-        let m: Memory = serde_json::from_str(text)?;
+        let mut value: serde_json::Value = serde_json::from_str(text)?;
+        let found = value.get("format").and_then(serde_json::Value::as_u64).unwrap_or(0) as u32;
+        if found == 1 {
+            // Format 1's entries carried their goal's release state; its throws were not kept.
+            if let Some(entries) = value.get_mut("entries").and_then(serde_json::Value::as_array_mut) {
+                for e in entries.iter_mut().filter_map(serde_json::Value::as_object_mut) {
+                    e.remove("release");
+                }
+            }
+            value["format"] = FORMAT.into();
+        }
+        let m: Memory = serde_json::from_value(value)?;
         if m.format != FORMAT {
             return Err(MemoryError::Format { found: m.format });
         }
@@ -188,16 +222,16 @@ impl Memory {
         }
     }
 
-    /// The correction learned for `kind` at the goals that converged, to start a new goal
-    /// from; `None` when there are none.
+    /// The correction learned for `kind` from its throws, to start a new goal from; `None`
+    /// when none was learned from. Its slopes are the mean of the converged goals' (1 without).
     pub fn transfer(&self, kind: &str) -> Option<Transfer> {
-        let learned: Vec<Learned> = self
-            .entries
-            .iter()
-            .filter(|e| e.kind == kind && e.converged && e.release.is_some())
-            .cloned()
-            .collect();
-        (!learned.is_empty()).then_some(Transfer { learned })
+        let samples: Vec<Sample> = self.samples.iter().filter(|s| s.kind == kind).cloned().collect();
+        let converged: Vec<&Learned> = self.entries.iter().filter(|e| e.kind == kind && e.converged).collect();
+        let slope = match converged.len() {
+            0 => [1.0; 4],
+            n => std::array::from_fn(|i| converged.iter().map(|e| e.slope[i]).sum::<f64>() / n as f64),
+        };
+        (!samples.is_empty()).then_some(Transfer { samples, slope })
     }
 
     /// Keeps what was learned of `kind` at `goal`, replacing the goal's earlier entry.
@@ -205,44 +239,53 @@ impl Memory {
         self.entries.retain(|e| !(e.kind == kind && same.holds(&e.goal, goal)));
         self.entries.push(learned);
     }
+
+    /// Keeps a throw learned from; beyond [`MAX_SAMPLES`] of its kind, the oldest is dropped.
+    pub fn record(&mut self, sample: Sample) {
+        let same_kind = self.samples.iter().filter(|s| s.kind == sample.kind).count();
+        if same_kind >= MAX_SAMPLES {
+            if let Some(i) = self.samples.iter().position(|s| s.kind == sample.kind) {
+                self.samples.remove(i);
+            }
+        }
+        self.samples.push(sample);
+    }
 }
 
-/// The corrections ẑ − z_d learned at some goals, to start a goal never thrown to. What the
-/// plant does differently from the model follows the throw (how fast, how far out, how long
-/// the flight), so the corrections are fitted over the release state u the planner chose for
-/// each goal: a locally weighted affine fit in u's θ̇_t, r and t_f (Gaussian weights, a ridge on the slopes so
-/// that a few goals give their weighted mean), and the weighted mean of their slopes.
+/// The corrections ẑ − z learned from throws, to start a goal never thrown to. What the plant
+/// does differently from the model follows the throw (where the arm lets go, how fast, how far
+/// out, how long the flight), so the corrections are fitted over the release state u of each
+/// throw's plan: a locally weighted affine fit in u (Gaussian weights, a ridge on the slopes so
+/// that a few throws give their weighted mean).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Transfer {
-    learned: Vec<Learned>,
+    samples: Vec<Sample>,
+    slope: [f64; 4],
 }
 
 impl Transfer {
-    /// The goals it was learned at.
-    pub fn goals(&self) -> usize {
-        self.learned.len()
+    /// The throws it was learned from.
+    pub fn throws(&self) -> usize {
+        self.samples.len()
     }
 
-    /// Where the learning of `goal` starts, given the release state `release` the planner
-    /// chose for the goal itself.
+    /// Where the learning of `goal` starts, given the release state `release` of a plan that
+    /// lands near it. The correction is looked up at the release of the throw it will make:
+    /// from the goal's own plan first, then from the plan of the virtual goal that gives
+    /// ([`Transfer::refine`]).
     pub fn start(&self, goal: &Goal, release: &[f64; 4]) -> Start {
-        let mut a = SMatrix::<f64, 4, 4>::zeros();
-        let mut b = SMatrix::<f64, 4, 4>::zeros();
-        let (mut total, mut slope) = (0.0, [0.0; 4]);
-        for e in &self.learned {
-            let Some(u) = e.release else { continue };
-            let du = FEATURES.map(|(i, scale)| (u[i] - release[i]) / scale);
+        let mut a = SMatrix::<f64, 5, 5>::zeros();
+        let mut b = SMatrix::<f64, 5, 4>::zeros();
+        let mut total = 0.0;
+        for s in &self.samples {
+            let du = FEATURES.map(|(i, scale)| (s.release[i] - release[i]) / scale);
             let w = (-du.iter().map(|d| d * d).sum::<f64>() / (2.0 * BANDWIDTH * BANDWIDTH)).exp();
-            let row = SVector::<f64, 4>::from([1.0, du[0], du[1], du[2]]);
-            let offset: [f64; 4] = std::array::from_fn(|i| wrap_if_phi(i, e.virtual_goal[i] - e.goal[i]));
+            let row = SVector::<f64, 5>::from([1.0, du[0], du[1], du[2], du[3]]);
             a += w * row * row.transpose();
-            for (k, o) in offset.iter().enumerate() {
+            for (k, o) in s.offset().iter().enumerate() {
                 b.set_column(k, &(b.column(k) + w * *o * row));
             }
             total += w;
-            for (s, es) in slope.iter_mut().zip(e.slope) {
-                *s += w * es;
-            }
         }
         let fresh = Start {
             virtual_goal: *goal,
@@ -252,7 +295,7 @@ impl Transfer {
         if total.is_nan() || total <= 1e-12 {
             return fresh;
         }
-        for i in 1..4 {
+        for i in 1..5 {
             a[(i, i)] += RIDGE * total;
         }
         let Some(coef) = a.lu().solve(&b) else { return fresh };
@@ -261,9 +304,22 @@ impl Transfer {
         virtual_goal.phi = wrap(virtual_goal.phi);
         Start {
             virtual_goal,
-            slope: slope.map(|s| s / total),
-            source: Source::Transferred { goals: self.goals() },
+            slope: self.slope,
+            source: Source::Transferred { throws: self.throws() },
         }
+    }
+
+    /// The start again, looked up at the release state of the plan for the virtual goal the
+    /// first look-up gave (one fixed-point step: the correction is the one of the throw made);
+    /// `None` when it moves the virtual goal by less than 0.1 mm, 0.01° and 0.001 m/s.
+    pub fn refine(&self, goal: &Goal, first: &Start, release: &[f64; 4]) -> Option<Start> {
+        const MOVED: SameGoal = SameGoal {
+            pos: 1e-4,
+            phi: 0.01 * std::f64::consts::PI / 180.0,
+            y_dot: 1e-3,
+        };
+        let next = self.start(goal, release);
+        (!MOVED.holds(&to_array(&first.virtual_goal), &next.virtual_goal)).then_some(next)
     }
 }
 
@@ -299,13 +355,17 @@ mod tests {
             slope: [1.0, 1.0, 0.45, 1.0],
             throws: 3,
             converged: true,
-            release: Some(release_of(&goal)),
         }
     }
 
     /// A release state that varies with the goal, as the planner's does.
     fn release_of(q: &Goal) -> [f64; 4] {
-        [0.1 - q.x, 11.5 + q.y_dot * 0.3, 0.22 + 0.1 * q.y, 0.3 + 0.05 * q.phi]
+        [
+            0.1 - q.x + 0.3 * q.phi,
+            11.5 + q.y_dot * 0.3,
+            0.22 + 0.1 * q.y,
+            0.3 + 0.05 * q.phi,
+        ]
     }
 
     #[test]
@@ -347,6 +407,7 @@ mod tests {
         let m = Memory {
             format: 7,
             entries: vec![],
+            samples: vec![],
         };
         assert!(matches!(
             Memory::from_json(&m.to_json()),
@@ -361,11 +422,20 @@ mod tests {
         assert!(e.to_string().contains("out of range"), "{e}");
     }
 
+    /// The throw at virtual goal `v`, planned with release state `u`, that the plant lands at
+    /// `v − offset(u)`.
+    fn throw(v: &Goal, offset: impl Fn(&[f64; 4]) -> [f64; 4]) -> Sample {
+        let u = release_of(v);
+        let o = offset(&u);
+        let z = to_array(v);
+        Sample::new("block", u, v, &from_array(std::array::from_fn(|i| z[i] - o[i])))
+    }
+
     #[test]
     fn a_goal_never_thrown_to_starts_from_the_corrections_learned_around_it() {
-        // A correction that varies smoothly with the release state, learned at five goals.
-        let offset = |q: &Goal| {
-            let u = release_of(q);
+        // A correction that varies smoothly with the release state, learned from two throws at
+        // each of five goals.
+        let offset = |u: &[f64; 4]| {
             [
                 0.5e-3,
                 -0.3e-3,
@@ -381,26 +451,67 @@ mod tests {
             g(-0.2, 0.5, 30.0, -0.5),
             g(0.1, 0.5, 45.0, -0.8),
         ] {
-            m.remember("block", &q, entry(q, offset), &SameGoal::default());
+            m.record(throw(&q, offset));
+            m.record(throw(&Goal { phi: q.phi + 0.1, ..q }, offset));
+            m.remember("block", &q, entry(q, |_| [0.0; 4]), &SameGoal::default());
         }
         let new = g(0.0, 0.45, 48.0, -0.4);
         assert_eq!(m.start("block", &new, &SameGoal::default()).source, Source::Fresh);
-        let t = m.transfer("block").expect("five converged goals");
+        let t = m.transfer("block").expect("ten throws");
         let s = t.start(&new, &release_of(&new));
-        assert_eq!(s.source, Source::Transferred { goals: 5 });
-        let want = offset(&new);
+        assert_eq!(s.source, Source::Transferred { throws: 10 });
+        // The correction of the throw to be made: at the virtual goal's release state.
+        let want = offset(&release_of(&s.virtual_goal));
         let got = to_array(&s.virtual_goal);
         let phi_err = (got[2] - new.phi - want[2]).to_degrees().abs();
-        assert!(phi_err < 0.3, "transferred φ correction off by {phi_err}°");
+        assert!(phi_err > 0.05, "the goal's own release is not the throw's: {phi_err}°");
+        let r = t
+            .refine(&new, &s, &release_of(&s.virtual_goal))
+            .expect("the virtual goal moves");
+        let want = offset(&release_of(&r.virtual_goal));
+        let got = to_array(&r.virtual_goal);
+        let refined = (got[2] - new.phi - want[2]).to_degrees().abs();
+        assert!(
+            refined < phi_err && refined < 0.1,
+            "refined φ correction off by {refined}° (first {phi_err}°)"
+        );
         assert!((got[0] - new.x - want[0]).abs() < 1e-4);
-        assert!((s.slope[2] - 0.45).abs() < 1e-12);
-        // Goals that did not converge, or whose release state is unknown, are not transferred from.
-        let mut unconverged = m.clone();
-        unconverged.entries.iter_mut().for_each(|e| e.converged = false);
-        assert!(unconverged.transfer("block").is_none());
-        let mut unknown = m.clone();
-        unknown.entries.iter_mut().for_each(|e| e.release = None);
-        assert!(unknown.transfer("block").is_none());
+        assert!((r.slope[2] - 0.45).abs() < 1e-12, "the converged goals' slope");
+        // Other kinds have learned nothing.
         assert!(m.transfer("h").is_none());
+    }
+
+    #[test]
+    fn throws_beyond_the_limit_replace_the_oldest_of_their_kind() {
+        let mut m = Memory::default();
+        let q = g(0.0, 0.4, 50.0, 0.0);
+        let mut h = throw(&q, |_| [0.0; 4]);
+        h.kind = "h".into();
+        m.record(h);
+        for i in 0..MAX_SAMPLES + 3 {
+            m.record(throw(
+                &Goal {
+                    x: i as f64 * 1e-6,
+                    ..q
+                },
+                |_| [0.0; 4],
+            ));
+        }
+        assert_eq!(m.samples.len(), MAX_SAMPLES + 1);
+        assert_eq!(m.samples[0].kind, "h", "another kind's throw is kept");
+        assert_eq!(m.samples[1].virtual_goal[0], 3e-6, "the oldest three went");
+    }
+
+    #[test]
+    fn a_format_1_file_resumes_its_goals() {
+        let text = r#"{"format":1,"entries":[{"kind":"block","goal":[0,0.4,1,0],
+            "virtual_goal":[0,0.4,1.1,0],"slope":[1,1,1,1],"throws":3,"converged":true,
+            "release":[0.3,11.5,0.26,0.38]}]}"#;
+        let m = Memory::from_json(text).unwrap();
+        assert_eq!(m.format, FORMAT);
+        assert!(m.samples.is_empty());
+        let s = m.start("block", &g(0.0, 0.4, 1f64.to_degrees(), 0.0), &SameGoal::default());
+        assert_eq!(s.source, Source::Resumed);
+        assert!(m.transfer("block").is_none(), "no throws kept");
     }
 }

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use throwcell_learn::{
-    LearnSettings, Learned, Learner, Measurement, Outcome, PhiBand, Reach, Source, Start, Transfer, Unbounded,
+    LearnSettings, Learned, Learner, Measurement, Outcome, PhiBand, Reach, Sample, Source, Start, Transfer, Unbounded,
 };
 use throwcell_model::{Goal, PhiInterval};
 
@@ -37,8 +37,9 @@ pub enum Replan {
 pub enum Planned {
     /// Throw it.
     Throw,
-    /// The plan was for the goal itself, to place it for the transfer: plan the part again for
-    /// this virtual goal.
+    /// The plan was for the goal itself, or for the transferred virtual goal it gave, to look
+    /// the transfer's correction up at its release state: plan the part again for this virtual
+    /// goal.
     Again(Goal),
 }
 
@@ -58,16 +59,31 @@ pub enum Progress {
     OutOfReach(Vec<PhiInterval>),
 }
 
+/// Where a transferred start is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Aim {
+    /// The plan asked for is thrown once made.
+    Throw,
+    /// The plan asked for is the goal's own, to look the transfer up at its release state.
+    Probe,
+    /// The plan asked for is the transferred virtual goal's, to look the transfer up again at
+    /// its release state (see [`Transfer::refine`]).
+    Refine(Start),
+}
+
 /// A trial's part.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Trial {
-    /// `probe`: the plan asked for is the goal's own, for the transfer's coordinates.
     Planning {
         requested: Goal,
         plans: u32,
-        probe: bool,
+        aim: Aim,
     },
-    Thrown,
+    /// Thrown at `virtual_goal` with a plan whose release state is `release`.
+    Thrown {
+        virtual_goal: Goal,
+        release: [f64; 4],
+    },
     Done,
 }
 
@@ -80,8 +96,8 @@ pub struct LearnRun {
     /// Where the first trial aimed from; a pending transfer waits for the goal's own plan.
     source: Source,
     transfer: Option<Transfer>,
-    /// The release state of the goal's own plan.
-    release: Option<[f64; 4]>,
+    /// The throws learned from that are not yet taken into the state ([`LearnRun::take_samples`]).
+    samples: Vec<Sample>,
     trials: u32,
     started: u32,
     learned_from: u32,
@@ -108,7 +124,7 @@ impl LearnRun {
             learner: Learner::resume(goal, start.virtual_goal, start.slope, settings),
             source: start.source,
             transfer: None,
-            release: None,
+            samples: Vec::new(),
             trials,
             started: 0,
             learned_from: 0,
@@ -120,7 +136,8 @@ impl LearnRun {
     }
 
     /// A fresh run that starts from `transfer`: its first part is planned for the goal itself
-    /// first, and that plan's release state places the goal among the learned ones.
+    /// first, and that plan's release state places the goal among the throws learned from;
+    /// then for the virtual goal that gives, to look the correction up at that plan's release.
     pub fn with_transfer(mut self, transfer: Transfer) -> Self {
         if self.source == Source::Fresh {
             self.transfer = Some(transfer);
@@ -128,10 +145,9 @@ impl LearnRun {
         self
     }
 
-    /// The release state of the goal's own plan, known from an earlier run.
-    pub fn with_release(mut self, release: Option<[f64; 4]>) -> Self {
-        self.release = release;
-        self
+    /// The throws learned from since the last call, for the state.
+    pub fn take_samples(&mut self) -> Vec<Sample> {
+        std::mem::take(&mut self.samples)
     }
 
     /// Where the first trial aimed from.
@@ -165,11 +181,9 @@ impl LearnRun {
             return None;
         }
         self.started += 1;
-        let probe = self.transfer.is_some();
-        let requested = if probe {
-            self.learner.goal()
-        } else {
-            self.learner.virtual_goal()
+        let (requested, aim) = match self.transfer {
+            Some(_) => (self.learner.goal(), Aim::Probe),
+            None => (self.learner.virtual_goal(), Aim::Throw),
         };
         self.parts.insert(
             part,
@@ -178,53 +192,67 @@ impl LearnRun {
                 Trial::Planning {
                     requested,
                     plans: 1,
-                    probe,
+                    aim,
                 },
             ),
         );
         Some((self.started, requested))
     }
 
-    /// Whether the plan asked for the part is a preview of the goal's own (for the transfer),
-    /// not to be thrown.
+    /// Whether the plan asked for the part is a preview for the transfer, not to be thrown.
     pub fn preview(&self, part: u64) -> bool {
-        matches!(self.parts.get(&part), Some((_, Trial::Planning { probe: true, .. })))
+        matches!(
+            self.parts.get(&part),
+            Some((
+                _,
+                Trial::Planning {
+                    aim: Aim::Probe | Aim::Refine(_),
+                    ..
+                }
+            ))
+        )
     }
 
     /// The part's plan was made, with release state `release` = [θ, θ̇_t, r, t_f]; `None` for
     /// a part that is not planning.
     pub fn planned(&mut self, part: u64, release: [f64; 4]) -> Option<Planned> {
-        let (
-            trial,
-            Trial::Planning {
-                requested,
-                plans,
-                probe,
-            },
-        ) = self.parts.get(&part).copied()?
-        else {
+        let (trial, Trial::Planning { requested, plans, aim }) = self.parts.get(&part).copied()? else {
             return None;
         };
         let goal = self.learner.goal();
-        if requested == goal {
-            self.release = Some(release);
-        }
-        if let (true, Some(transfer)) = (probe, self.transfer.take()) {
-            let start = transfer.start(&goal, &release);
+        // A preview is never thrown: the plan after it is asked for with the intent to throw.
+        let (next, aim) = match (aim, &self.transfer) {
+            (Aim::Throw, _) => {
+                let thrown = Trial::Thrown {
+                    virtual_goal: requested,
+                    release,
+                };
+                self.parts.insert(part, (trial, thrown));
+                return Some(Planned::Throw);
+            }
+            (Aim::Probe, Some(transfer)) => {
+                let start = transfer.start(&goal, &release);
+                (Some(start), Aim::Refine(start))
+            }
+            (Aim::Refine(first), Some(transfer)) => {
+                let next = transfer.refine(&goal, &first, &release);
+                self.transfer = None;
+                (next, Aim::Throw)
+            }
+            (_, None) => (None, Aim::Throw),
+        };
+        if let Some(start) = next {
             self.learner = Learner::resume(goal, start.virtual_goal, start.slope, self.settings);
             self.source = start.source;
-            if start.virtual_goal != goal {
-                let again = Trial::Planning {
-                    requested: start.virtual_goal,
-                    plans: plans + 1,
-                    probe: false,
-                };
-                self.parts.insert(part, (trial, again));
-                return Some(Planned::Again(start.virtual_goal));
-            }
         }
-        self.parts.insert(part, (trial, Trial::Thrown));
-        Some(Planned::Throw)
+        let requested = next.map_or(requested, |s| s.virtual_goal);
+        let again = Trial::Planning {
+            requested,
+            plans: plans + 1,
+            aim,
+        };
+        self.parts.insert(part, (trial, again));
+        Some(Planned::Again(requested))
     }
 
     /// The planner refused the part's virtual goal.
@@ -233,6 +261,8 @@ impl LearnRun {
             return None;
         };
         let goal = self.learner.goal();
+        // A refused probe or transferred goal spends the transfer: the loop's pull-back goes on.
+        self.transfer = None;
         let band = match &why {
             Refused::Orientation(b) => b.clone(),
             Refused::Other => Vec::new(),
@@ -265,7 +295,7 @@ impl LearnRun {
                         Trial::Planning {
                             requested: *g,
                             plans: plans + 1,
-                            probe: false,
+                            aim: Aim::Throw,
                         },
                     ),
                 );
@@ -282,7 +312,7 @@ impl LearnRun {
     /// learner's verdict, or `None` for a part that was not thrown in this run or is not
     /// learned from.
     pub fn measured(&mut self, part: u64, m: Option<&Measurement>) -> Option<Outcome> {
-        let (trial, Trial::Thrown) = self.parts.get(&part).copied()? else {
+        let (trial, Trial::Thrown { virtual_goal, release }) = self.parts.get(&part).copied()? else {
             return None;
         };
         let outcome = m.map(|m| {
@@ -304,6 +334,11 @@ impl LearnRun {
             }
             Some(Outcome::NotLearned { .. }) | None => {}
         }
+        if let (Some(m), Some(Outcome::Converged { .. } | Outcome::Step { .. } | Outcome::Diverged { .. })) =
+            (m, &outcome)
+        {
+            self.samples.push(Sample::new(&self.kind, release, &virtual_goal, &m.z));
+        }
         self.end_trial(part, trial);
         outcome
     }
@@ -323,7 +358,6 @@ impl LearnRun {
             &self.learner,
             self.earlier_throws + self.learned_from,
             converged,
-            self.release,
         )
     }
 }

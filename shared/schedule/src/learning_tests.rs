@@ -1,5 +1,5 @@
 use super::*;
-use throwcell_learn::{Memory, SameGoal, Source};
+use throwcell_learn::{Memory, SameGoal, Sample, Source};
 
 use crate::Planned;
 
@@ -134,21 +134,29 @@ fn a_refused_step_is_halved_then_the_goal_itself_is_tried() {
 
 #[test]
 fn a_new_goal_is_planned_for_itself_first_then_aimed_with_the_transferred_correction() {
-    // What an earlier run learned at a nearby goal: 7° more φ̂ than the goal.
+    // What an earlier run learned at a nearby goal: a throw at 7° more φ̂ landed on it, with a
+    // plan whose release state was RELEASE.
     let mut learned = run(10);
     let (_, zhat) = learned.assign(1).unwrap();
     learned.planned(1, RELEASE);
     learned.measured(1, Some(&throw(&zhat)));
+    assert_eq!(learned.take_samples().len(), 1, "the throw is a sample");
+    assert!(learned.take_samples().is_empty(), "taken once");
     let mut memory = Memory::default();
     let near = Goal {
         phi: GOAL.phi + 0.01,
         ..GOAL
     };
-    let mut entry = learned.learned();
-    entry.converged = true;
-    entry.goal = [near.x, near.y, near.phi, near.y_dot];
-    entry.virtual_goal[2] = near.phi + 7f64.to_radians();
-    memory.remember("block", &near, entry, &SameGoal::default());
+    let seven = 7f64.to_radians();
+    memory.record(Sample::new(
+        "block",
+        RELEASE,
+        &Goal {
+            phi: near.phi + seven,
+            ..near
+        },
+        &near,
+    ));
 
     let start = memory.start("block", &GOAL, &SameGoal::default());
     let mut r = LearnRun::new("block", GOAL, LearnSettings::default(), 10, &start, 0)
@@ -158,13 +166,18 @@ fn a_new_goal_is_planned_for_itself_first_then_aimed_with_the_transferred_correc
     let Some(Planned::Again(zhat)) = r.planned(1, RELEASE) else {
         panic!("planned again")
     };
-    assert!((zhat.phi - GOAL.phi - 7f64.to_radians()).abs() < 1e-9, "{}", zhat.phi);
-    assert_eq!(r.source(), Source::Transferred { goals: 1 });
-    assert!(!r.preview(1), "the transferred plan is thrown");
-    assert_eq!(r.planned(1, [0.3, 11.0, 0.25, 0.26]), Some(Planned::Throw));
-    assert_eq!(
-        r.learned().release,
-        Some(RELEASE),
-        "the goal's own release state is kept"
-    );
+    assert!((zhat.phi - GOAL.phi - seven).abs() < 1e-9, "{}", zhat.phi);
+    assert_eq!(r.source(), Source::Transferred { throws: 1 });
+    assert!(r.preview(1), "looked up again at the transferred plan's release");
+    // One throw gives the same correction everywhere: the virtual goal does not move, and its
+    // plan is asked for again to be thrown (a preview is never thrown).
+    let thrown = [0.3, 11.0, 0.25, 0.26];
+    assert_eq!(r.planned(1, thrown), Some(Planned::Again(zhat)));
+    assert!(!r.preview(1));
+    assert_eq!(r.planned(1, thrown), Some(Planned::Throw));
+    r.measured(1, Some(&throw(&zhat)));
+    let s = r.take_samples();
+    assert_eq!(s.len(), 1);
+    assert_eq!(s[0].release, thrown, "the sample has the thrown plan's release state");
+    assert!((s[0].virtual_goal[2] - zhat.phi).abs() < 1e-12);
 }
