@@ -93,6 +93,13 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
     let saved = read_json(&state);
     assert_eq!(saved["entries"].as_array().unwrap().len(), 1);
     assert_eq!(saved["entries"][0]["converged"], true);
+    let throws = summary["throws"].as_array().unwrap().len();
+    let samples = saved["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), throws, "one sample per throw learned from");
+    for (s, t) in samples.iter().zip(summary["throws"].as_array().unwrap()) {
+        let aimed = s["virtual_goal"][2].as_f64().unwrap().to_degrees();
+        assert!((aimed - t["virtual_goal"][2].as_f64().unwrap()).abs() < 1e-9);
+    }
     let out = learn(&tmp.path().join("again"), GOAL, &["--trials", "3"], Some(&state));
     let again = read_json(&tmp.path().join("again/summary.json"));
     assert_eq!(again["start"], "resumed", "{}", String::from_utf8_lossy(&out.stderr));
@@ -102,6 +109,23 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
     assert!(
         (aimed - phi_hat).abs() < 1e-9,
         "resumed at {aimed}°, learned {phi_hat}°"
+    );
+
+    // A goal 5 cm away, never thrown to, starts from the transfer, and its first throw lands
+    // closer than the uncorrected one did.
+    let near = ["0.05", "0.4", "45", "0"];
+    let out = learn(&tmp.path().join("near"), near, &["--trials", "1"], Some(&state));
+    let near_run = read_json(&tmp.path().join("near/summary.json"));
+    assert_eq!(
+        near_run["start"],
+        "transferred",
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let phi = near_run["throws"][0]["true_error"]["phi_deg"].as_f64().unwrap();
+    assert!(
+        phi < first / 2.0,
+        "the transferred first throw is off by {phi}° (uncorrected {first}°)"
     );
 }
 
