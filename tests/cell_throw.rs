@@ -335,6 +335,24 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     // Each missed deadline is a tick the simulator stepped without the servo's answer.
     let misses = summary["servo"]["deadline_misses"].as_u64().unwrap();
     assert!(misses < ticks, "{misses} of {ticks} ticks missed");
+    // The loop's period statistics and how late the misses were are reported.
+    let p = &summary["servo"]["period_us"];
+    let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("period_us.{k}: {p}"));
+    assert!(f("min") <= f("mean") && f("mean") <= f("max"), "{p}");
+    assert!(
+        f("min") <= f("p99") && f("p99") <= f("p999") && f("p999") <= f("max"),
+        "{p}"
+    );
+    assert!(
+        f("mean") > 500.0 && f("mean") < 2000.0,
+        "a 1 kHz loop: mean period {} µs",
+        f("mean")
+    );
+    let late = summary["servo"]["max_late_us"].as_f64().unwrap();
+    assert!(
+        late >= 0.0 && (misses > 0 || late == 0.0),
+        "max_late_us {late} with {misses} misses"
+    );
     assert_eq!(summary["parts"]["total"], 1);
     assert!(summary["throws"][0]["measured"].is_array(), "{}", summary["throws"][0]);
 }

@@ -7,7 +7,9 @@ use std::path::Path;
 use throwcell_bus::topics::{PlanStatus, ThrowStatus};
 use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
-use throwcell_rundir::summary::{LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord};
+use throwcell_rundir::summary::{
+    LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord,
+};
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
 /// against its nest's, while the plan aimed at the requested virtual goal.
@@ -107,6 +109,38 @@ fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowR
     }
 }
 
+/// The servo loop's figures: its ticks as the servo counted them, the rest from the
+/// simulator's loop clock.
+fn servo_stats(logs: &Path) -> ServoStats {
+    let sim = |field: &str| logged(logs, "sim", "sim_stats", field).first().copied();
+    let period = |field: &str| sim(&format!("period_us_{field}"));
+    let period_us = match (
+        period("min"),
+        period("mean"),
+        period("max"),
+        period("p99"),
+        period("p999"),
+    ) {
+        (Some(min), Some(mean), Some(max), Some(p99), Some(p999)) => Some(PeriodUs {
+            min,
+            mean,
+            max,
+            p99,
+            p999,
+        }),
+        _ => None,
+    };
+    ServoStats {
+        ticks: logged(logs, "servo", "servo_stats", "ticks")
+            .first()
+            .copied()
+            .unwrap_or(0.0) as u64,
+        deadline_misses: sim("deadline_misses").unwrap_or(0.0) as u64,
+        period_us,
+        max_late_us: sim("max_late_us").unwrap_or(0.0),
+    }
+}
+
 pub fn write_summary(
     args: &Args,
     config: &CellConfig,
@@ -128,16 +162,7 @@ pub fn write_summary(
         mode: if args.realtime { "realtime" } else { "lockstep" }.into(),
         completed,
         throws,
-        servo: ServoStats {
-            ticks: logged(logs, "servo", "servo_stats", "ticks")
-                .first()
-                .copied()
-                .unwrap_or(0.0) as u64,
-            deadline_misses: logged(logs, "sim", "sim_stats", "deadline_misses")
-                .first()
-                .copied()
-                .unwrap_or(0.0) as u64,
-        },
+        servo: servo_stats(logs),
         planner_ms: PlannerMs::of(&logged(logs, "planner", "plan", "solve_ms")),
         parts,
         learn,

@@ -155,11 +155,27 @@ impl ThrowRecord {
     }
 }
 
-/// Servo loop figures.
+/// Servo loop figures: its ticks, the ticks that went without the servo's command by their
+/// deadline, the wall time between tick starts and the latest a command came after its
+/// deadline (the simulator's loop clock; in lock-step the period is the compute pace).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ServoStats {
     pub ticks: u64,
     pub deadline_misses: u64,
+    #[serde(default)]
+    pub period_us: Option<PeriodUs>,
+    #[serde(default)]
+    pub max_late_us: f64,
+}
+
+/// A loop's period statistics, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PeriodUs {
+    pub min: f64,
+    pub mean: f64,
+    pub max: f64,
+    pub p99: f64,
+    pub p999: f64,
 }
 
 /// Planner solve times, ms.

@@ -9,6 +9,7 @@ use throwcell_bus::topics::{
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
+use crate::clock::LoopStats;
 use crate::lockstep::{self, Lockstep};
 use throwcell_plant::{MarkerFrame, Plant, PlantParams, Presentation};
 
@@ -197,6 +198,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let mut arm_at_rest = false;
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
+    let mut clock = LoopStats::default();
     loop {
         if bus.stop_requested() {
             break;
@@ -246,6 +248,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         if !held(&mut lockstep, |l| l.before_tick(&bus, ns(now)))? {
             break;
         }
+        clock.started(tick, Instant::now(), next_tick + period);
         let reading = plant.arm();
         let state = ArmState {
             header: Header::new(tick, ns(now), current.as_ref().map_or(0, |c| c.id)),
@@ -261,7 +264,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             landings.update_connections()?;
         }
         let resend = || states.send(&state).map(|_| ());
-        match wait_command(&inputs.commands, tick, o, next_tick + period, &bus, &resend)? {
+        match wait_command(&inputs.commands, tick, o, next_tick + period, &bus, &resend, &mut clock)? {
             Some(c) => {
                 tau = c.tau;
                 arm_at_rest = c.mode() == Some(ArmMode::Hold);
@@ -303,10 +306,17 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             std::thread::sleep(wait);
         }
     }
+    let p = clock.period();
     tracing::info!(
         event = "sim_stats",
         ticks = tick,
         deadline_misses = misses,
+        period_us_min = p.map(|p| p.min),
+        period_us_mean = p.map(|p| p.mean),
+        period_us_max = p.map(|p| p.max),
+        period_us_p99 = p.map(|p| p.p99),
+        period_us_p999 = p.map(|p| p.p999),
+        max_late_us = clock.max_late_us(),
         parts = fed,
         "simulator stopped"
     );
@@ -326,6 +336,7 @@ fn wait_command(
     deadline: Instant,
     bus: &Bus,
     resend: &dyn Fn() -> Result<(), BusError>,
+    clock: &mut LoopStats,
 ) -> Result<Option<ArmCommand>, BusError> {
     let mut warned = Instant::now();
     loop {
@@ -342,7 +353,13 @@ fn wait_command(
                 }
                 return Ok(Some(c));
             }
-            Ok(Some(_)) => continue, // an answer to an earlier tick
+            Ok(Some(c)) => {
+                // An answer to an earlier tick, which went without it.
+                if o.realtime {
+                    clock.answered_late(c.tick, Instant::now());
+                }
+                continue;
+            }
             Ok(None) if o.realtime => return Ok(None),
             Ok(None) => {
                 if bus.stop_requested() {

@@ -6,6 +6,7 @@
 //! reports where each part truly landed on `cell/landing`.
 
 mod cell;
+mod clock;
 mod lockstep;
 
 use clap::Parser;
