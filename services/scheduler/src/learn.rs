@@ -91,17 +91,21 @@ impl Learning {
                     y_dot = zhat.y_dot,
                     "trial at the virtual goal"
                 );
-                let intent = if self.run.preview(id) {
-                    PlanIntent::Preview
-                } else {
-                    PlanIntent::Throw
-                };
-                out.request(id, t, zhat, intent)
+                out.request(id, t, zhat, self.intent(id))
             }
             None => {
                 tracing::info!(part = id, "no trial for this part: recirculated");
                 out.route(id, t, Route::Recirculate)
             }
+        }
+    }
+
+    /// The intent of the plan asked for `id`: a preview for the transfer is never thrown.
+    fn intent(&self, id: u64) -> PlanIntent {
+        if self.run.preview(id) {
+            PlanIntent::Preview
+        } else {
+            PlanIntent::Throw
         }
     }
 
@@ -117,12 +121,7 @@ impl Learning {
                         source = self.run.source().name(),
                         "the transfer looked up at the plan's release state: planning for its virtual goal"
                     );
-                    let intent = if self.run.preview(id) {
-                        PlanIntent::Preview
-                    } else {
-                        PlanIntent::Throw
-                    };
-                    out.request(id, t, zhat, intent)
+                    out.request(id, t, zhat, self.intent(id))
                 }
                 Some(Planned::Throw) => out.route(id, t, Route::Throw),
                 None => {
