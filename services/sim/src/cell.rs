@@ -35,6 +35,9 @@ pub struct Options {
     pub kinds: Vec<PartKind>,
     /// Seed of the conveyor's stream.
     pub seed: u64,
+    /// The conveyor brings the next part as soon as the last one left the arm, so that it is
+    /// planned while the last one flies (the sort scenario); otherwise once the last one landed.
+    pub feed_in_flight: bool,
 }
 
 /// One kind of part as the plant simulates it, with the markers the camera sees on it.
@@ -58,8 +61,16 @@ struct Feeder {
 }
 
 impl Feeder {
-    /// A part thrown at nest `nest` (plant index) is done at `now`.
-    fn thrown(&mut self, nest: usize, now: f64, o: &Options) {
+    /// A part left the arm for nest `nest` (plant index): the nest is taken.
+    fn aimed(&mut self, nest: usize, o: &Options) {
+        if let Some((&id, _)) = o.nests.iter().find(|(_, &i)| i == nest) {
+            self.thrown_at.insert(id);
+        }
+    }
+
+    /// A part thrown at nest `nest` (plant index) is done at `now`: its pallet is replaced once
+    /// every nest of it was thrown at.
+    fn landed(&mut self, nest: usize, now: f64, o: &Options) {
         let Some((&id, _)) = o.nests.iter().find(|(_, &i)| i == nest) else {
             return;
         };
@@ -76,14 +87,14 @@ impl Feeder {
     }
 
     /// Whether the conveyor may bring a part of kind `kind`: a nest of its kind is free, or no
-    /// pallet being replaced has one.
+    /// pallet with one is full (being replaced, or about to be once the part flying to it lands).
     fn may_feed(&self, kind: u32, o: &Options) -> bool {
         let wants = |n: &u32| o.nest_kinds.get(n) == Some(&kind);
         let free = o.nests.keys().any(|n| wants(n) && !self.thrown_at.contains(n));
-        let coming = self
-            .swaps
+        let coming = o
+            .pallets
             .iter()
-            .any(|&(index, ..)| o.pallets.get(index).is_some_and(|(_, nests)| nests.iter().any(wants)));
+            .any(|(_, nests)| nests.iter().any(wants) && nests.iter().all(|n| self.thrown_at.contains(n)));
         free || !coming
     }
 
@@ -194,8 +205,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         "simulator ready"
     );
     let (mut tick, mut misses, mut fed, mut frame_no, mut tau) = (0u64, 0u64, 0u64, 0u64, 0.0);
+    // The part from its arrival until it leaves the arm, and the part in flight.
     let mut current: Option<Current> = None;
-    let mut arm_at_rest = false;
+    let mut flying: Option<Current> = None;
+    let (mut arm_at_rest, mut cut_short) = (false, 0u64);
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
     let mut clock = LoopStats::default();
@@ -204,7 +217,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             break;
         }
         let now = plant.time();
-        if lockstep.is_some() && fed == o.parts && current.is_none() && arm_at_rest {
+        if lockstep.is_some() && fed == o.parts && current.is_none() && flying.is_none() && arm_at_rest {
             // Lock-step: every part is done and the arm rests, so the cell clock stops here.
             tracing::info!(tick, "every part done, the arm at rest: the cell clock stops");
             while !bus.stop_requested() {
@@ -213,8 +226,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             break;
         }
         feeder.swap_due(plant, tick, o, &swapped)?;
-        // The conveyor brings the next part when the last one is done and a nest is free.
-        if current.is_none() && fed < o.parts && feeder.may_feed(next_kind, o) {
+        // The conveyor brings the next part when the last one is done (or, feeding in flight,
+        // has left the arm) and a nest is free.
+        let line_free = current.is_none() && (o.feed_in_flight || flying.is_none());
+        if line_free && fed < o.parts && feeder.may_feed(next_kind, o) {
             if !held(&mut lockstep, |l| l.before_part(&bus))? {
                 break;
             }
@@ -273,6 +288,14 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             None => break, // stop requested while waiting
         }
         while let Some(load) = inputs.loads.try_recv()? {
+            if let Some(f) = flying.take() {
+                // The plant holds one part: the last one's flight ends where it is now.
+                if plant.cut_flight_short().is_some_and(|l| l.is_lost()) {
+                    cut_short += 1;
+                    tracing::warn!(part = f.id, "the next part is loaded: this one's flight ends still moving");
+                }
+                land(plant, &f, &landings, &mut feeder, o)?;
+            }
             load_part(plant, &mut current, &load, o);
         }
         while let Some(s) = inputs.starts.try_recv()? {
@@ -281,22 +304,35 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
         }
         plant.step(tau);
-        if let Some(c) = current.as_mut() {
+        if current.as_ref().is_some_and(|c| c.loaded) && plant.released_at().is_some() {
+            // The part left the arm: its nest is taken, and the line is free for the next.
+            flying = current.take();
+            if let Some(nest) = flying.as_ref().and_then(|f| f.target) {
+                feeder.aimed(nest, o);
+            }
+        }
+        if let Some(c) = flying.as_mut().or(current.as_mut()) {
             frame_no += 1;
             let seen = plant.camera();
             if seen.is_some() && !held(&mut lockstep, |l| l.before_frame(&bus))? {
                 break;
             }
+            let ends = seen.is_none() && c.camera_open;
             if let Some(sent_ns) = frames.frame(seen, plant.time(), c, frame_no)? {
                 if let Some(l) = lockstep.as_mut() {
-                    l.frame_sent(frame_no, c.id, sent_ns);
+                    l.frame_sent(frame_no, c.id, sent_ns, ends);
                 }
             }
+        }
+        if let Some(f) = flying.take() {
+            if plant.landing().is_some() {
+                land(plant, &f, &landings, &mut feeder, o)?;
+            } else {
+                flying = Some(f);
+            }
+        }
+        if let Some(c) = current.as_ref().filter(|c| !c.loaded) {
             if finished(plant, c, &landings)? {
-                if let Some(nest) = c.target.filter(|_| c.loaded) {
-                    feeder.thrown(nest, plant.time(), o);
-                }
-                plant.remove_part();
                 current = None;
             }
         }
@@ -317,6 +353,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         period_us_p99 = p.map(|p| p.p99),
         period_us_p999 = p.map(|p| p.p999),
         max_late_us = clock.max_late_us(),
+        landings_cut_short = cut_short,
         parts = fed,
         "simulator stopped"
     );
@@ -491,6 +528,22 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         "part landed"
     );
     Ok(true)
+}
+
+/// Reports the landing of the part that flew (the plant has it) and takes it out of the cell.
+fn land(
+    plant: &mut Plant,
+    f: &Current,
+    landings: &Publisher<CellLanding>,
+    feeder: &mut Feeder,
+    o: &Options,
+) -> Result<(), BusError> {
+    finished(plant, f, landings)?;
+    if let Some(nest) = f.target {
+        feeder.landed(nest, plant.time(), o);
+    }
+    plant.remove_part();
+    Ok(())
 }
 
 /// Runs a lock-step hold, if the clock is lock-step; false when a stop was requested.

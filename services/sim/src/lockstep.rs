@@ -7,7 +7,8 @@
 //! - before each camera frame, until vision has acknowledged all but [`FRAMES_AHEAD`] of the
 //!   frames sent (`camera/ack`), so none is overwritten unread;
 //! - before the next part arrives, until vision's `throw/outcome` of the last flight the camera
-//!   saw;
+//!   saw end (a part that is still flying when the next arrives is waited for before the one
+//!   after);
 //! - with a recorder, before each tick, until the recorder is at most [`TICKS_AHEAD`] ticks
 //!   behind (`record/ack`), so the recording misses no sample.
 //!
@@ -34,9 +35,9 @@ pub struct Lockstep {
     acks: Subscriber<FrameAck>,
     outcomes: Subscriber<ThrowOutcome>,
     recorder: Option<Recorder>,
-    /// Frames sent and not yet acknowledged by vision.
-    unacked: VecDeque<u64>,
-    /// The part whose flight the camera saw and whose outcome vision has not sent yet.
+    /// Frames sent and not yet acknowledged by vision, with their part.
+    unacked: VecDeque<(u64, u64)>,
+    /// The part whose flight the camera saw end and whose outcome vision has not sent yet.
     outcome_of: Option<u64>,
 }
 
@@ -72,9 +73,12 @@ impl Lockstep {
 
     /// A camera frame of `part` (with markers, or the end of its flight), number `frame`, cell
     /// time `time_ns`, was sent.
-    pub fn frame_sent(&mut self, frame: u64, part: u64, time_ns: u64) {
-        self.unacked.push_back(frame);
-        self.outcome_of = Some(part);
+    /// `ends`: it is the empty frame that ends the flight.
+    pub fn frame_sent(&mut self, frame: u64, part: u64, time_ns: u64, ends: bool) {
+        self.unacked.push_back((frame, part));
+        if ends {
+            self.outcome_of = Some(part);
+        }
         if let Some(tick) = self.recorder.as_mut().and_then(|r| r.ticks.back_mut()) {
             tick.1 = time_ns;
         }
@@ -93,7 +97,8 @@ impl Lockstep {
                 .is_some_and(|o| o.header.throw_id == part))
         })?;
         self.outcome_of = None;
-        self.unacked.clear();
+        // Vision is done with that flight: its frames are no longer waited for.
+        self.unacked.retain(|&(_, p)| p > part);
         Ok(done)
     }
 
@@ -103,13 +108,13 @@ impl Lockstep {
         let (acks, unacked) = (&self.acks, &mut self.unacked);
         hold(bus, &what, || {
             while let Some(a) = acks.try_recv()? {
-                unacked.retain(|&f| f > a.frame);
+                unacked.retain(|&(f, _)| f > a.frame);
             }
             if unacked.len() < FRAMES_AHEAD {
                 return Ok(true);
             }
             if let Some(a) = acks.recv_timeout(Duration::from_millis(10))? {
-                unacked.retain(|&f| f > a.frame);
+                unacked.retain(|&(f, _)| f > a.frame);
             }
             Ok(unacked.len() < FRAMES_AHEAD)
         })

@@ -105,6 +105,7 @@ fn main() -> ExitCode {
         },
         kinds,
         seed: params.seed,
+        feed_in_flight: args.sort,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }

@@ -91,23 +91,45 @@ impl ThrowReference {
     }
 }
 
-/// A minimum-jerk move from `from` to `to` (rad) in `duration` s, at rest at both ends.
+/// A minimum-jerk move from `from` to `to` (rad) in `duration` s: the quintic that starts with
+/// rate `rate` (rad/s) and acceleration `accel` (rad/s²) and ends at rest. From rest, it is the
+/// rest-to-rest minimum-jerk move.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MinJerk {
     pub from: f64,
     pub to: f64,
     pub duration: f64,
+    pub rate: f64,
+    pub accel: f64,
 }
 
 impl MinJerk {
+    /// The move from rest at `from` to rest at `to`.
+    pub fn rest_to_rest(from: f64, to: f64, duration: f64) -> Self {
+        MinJerk {
+            from,
+            to,
+            duration,
+            rate: 0.0,
+            accel: 0.0,
+        }
+    }
+
     /// (θ, θ̇, θ̈) at time s from its start.
     pub fn at(&self, s: f64) -> (f64, f64, f64) {
-        let u = (s / self.duration).clamp(0.0, 1.0);
-        let d = self.to - self.from;
-        let p = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
-        let v = 30.0 * u * u * (1.0 - u) * (1.0 - u) / self.duration;
-        let acc = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (self.duration * self.duration);
-        (self.from + d * p, d * v, d * acc)
+        let t = self.duration;
+        if !(t > 0.0) || s >= t {
+            return (self.to, 0.0, 0.0);
+        }
+        let s = s.max(0.0);
+        let (h, v0, a0) = (self.to - self.from, self.rate, self.accel);
+        let c3 = (20.0 * h - 12.0 * v0 * t - 3.0 * a0 * t * t) / (2.0 * t.powi(3));
+        let c4 = (-30.0 * h + 16.0 * v0 * t + 3.0 * a0 * t * t) / (2.0 * t.powi(4));
+        let c5 = (12.0 * h - 6.0 * v0 * t - a0 * t * t) / (2.0 * t.powi(5));
+        let p = self.from + s * (v0 + s * (0.5 * a0 + s * (c3 + s * (c4 + s * c5))));
+        let v = v0 + s * (a0 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5)));
+        let acc = a0 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5));
+        (p, v, acc)
     }
 }
 
@@ -117,11 +139,7 @@ mod tests {
 
     #[test]
     fn min_jerk_ends_at_rest_on_target() {
-        let m = MinJerk {
-            from: 0.5,
-            to: -0.6,
-            duration: 0.8,
-        };
+        let m = MinJerk::rest_to_rest(0.5, -0.6, 0.8);
         assert_eq!(m.at(0.0), (0.5, 0.0, 0.0));
         let (th, w, a) = m.at(0.8);
         assert!((th + 0.6).abs() < 1e-12 && w.abs() < 1e-12 && a.abs() < 1e-9);
@@ -129,5 +147,27 @@ mod tests {
         let h = 1e-6;
         let fd = (m.at(0.3 + h).0 - m.at(0.3 - h).0) / (2.0 * h);
         assert!((fd - m.at(0.3).1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_move_begun_in_motion_starts_with_its_rate_and_acceleration_and_ends_at_rest() {
+        let m = MinJerk {
+            from: 0.2,
+            to: -0.9,
+            duration: 0.8,
+            rate: -2.5,
+            accel: 40.0,
+        };
+        let (th, w, a) = m.at(0.0);
+        assert!((th - 0.2).abs() < 1e-12 && (w + 2.5).abs() < 1e-12 && (a - 40.0).abs() < 1e-9);
+        let (th, w, a) = m.at(0.8 - 1e-9);
+        assert!((th + 0.9).abs() < 1e-9 && w.abs() < 1e-6 && a.abs() < 1e-4, "{th} {w} {a}");
+        let h = 1e-6;
+        for s in [0.1, 0.4, 0.7] {
+            let fd = (m.at(s + h).0 - m.at(s - h).0) / (2.0 * h);
+            assert!((fd - m.at(s).1).abs() < 1e-6);
+            let fa = (m.at(s + h).1 - m.at(s - h).1) / (2.0 * h);
+            assert!((fa - m.at(s).2).abs() < 1e-4);
+        }
     }
 }

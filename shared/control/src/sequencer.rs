@@ -2,7 +2,8 @@
 //!
 //! Plans queue up. For each: move the arm to the plan's start θ_0 (minimum jerk), ask for the
 //! part once the arm rests there, let it settle, start the throw, and follow it through release,
-//! braking and the return home. A move that ends short of the start (a safe stop interrupted
+//! braking and the return: home, or straight to the next plan's start once one is queued
+//! (turning a return home under way towards it). A move that ends short of the start (a safe stop interrupted
 //! it, or something in the cell holds the arm) is tried again up to
 //! [`SequencerSettings::start_retries`] times; then the throw is abandoned.
 //!
@@ -70,7 +71,7 @@ pub enum Event {
         release: f64,
         goal: f64,
     },
-    /// Thrown, braked and back home.
+    /// Thrown, braked and returned (home, or to the next plan's start).
     Done { part: u64 },
     /// A safe stop ended the throw before it was done.
     Aborted { part: u64 },
@@ -94,6 +95,8 @@ enum Stage {
     Throwing {
         part: u64,
         done_before: u64,
+        /// The return goes to the next plan's start.
+        onward: bool,
     },
 }
 
@@ -230,13 +233,26 @@ impl Sequencer {
                             release,
                             goal,
                         });
-                        Stage::Throwing { part, done_before }
+                        Stage::Throwing {
+                            part,
+                            done_before,
+                            onward: false,
+                        }
                     }
                 }
             }
-            Stage::Throwing { part, done_before } => {
+            Stage::Throwing {
+                part,
+                done_before,
+                onward,
+            } => {
+                let onward = onward || self.return_onward(now);
                 if !self.servo.is_idle() {
-                    Stage::Throwing { part, done_before }
+                    Stage::Throwing {
+                        part,
+                        done_before,
+                        onward,
+                    }
                 } else if self.servo.throws_done() > done_before {
                     events.push(Event::Done { part });
                     Stage::Idle
@@ -248,14 +264,18 @@ impl Sequencer {
         }
     }
 
+    /// Sends the return of the throw under way to the next plan's start, once a plan that
+    /// passes its checks is queued; whether it did.
+    fn return_onward(&mut self, now: f64) -> bool {
+        let Some(plan) = self.queue.front().filter(|p| check(p, &self.cell).is_ok()) else {
+            return false;
+        };
+        self.servo.return_to(now, plan.reference.at(0.0).0).is_ok()
+    }
+
     /// Checks a plan and starts the move to its start.
     fn begin(&mut self, plan: ThrowPlan, now: f64, theta: f64, events: &mut Vec<Event>) -> Stage {
-        let checked = if plan.flight_time.is_finite() && plan.flight_time >= 0.0 {
-            plan.reference.check(&self.cell)
-        } else {
-            Err(format!("flight time {} is not a duration", plan.flight_time))
-        };
-        if let Err(why) = checked {
+        if let Err(why) = check(&plan, &self.cell) {
             events.push(Event::Refused { part: plan.part, why });
             return Stage::Idle;
         }
@@ -276,6 +296,15 @@ impl Sequencer {
             theta0,
             retries: 0,
         }
+    }
+}
+
+/// A plan's checks: its flight time is a duration and its reference keeps the arm's limits.
+fn check(plan: &ThrowPlan, cell: &Cell) -> Result<(), String> {
+    if plan.flight_time.is_finite() && plan.flight_time >= 0.0 {
+        plan.reference.check(cell)
+    } else {
+        Err(format!("flight time {} is not a duration", plan.flight_time))
     }
 }
 

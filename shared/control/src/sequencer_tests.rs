@@ -252,3 +252,42 @@ fn an_input_watch_expires_after_silence_once_per_period() {
     w.fed(1.013);
     assert!(!w.expired(1.015));
 }
+
+/// Cell time of the first event of kind `kind` for `part`.
+fn time_of(events: &[(f64, Event)], kind: &str, part: u64) -> Option<f64> {
+    events.iter().find_map(|(t, e)| {
+        let p = match e {
+            Event::Started { part, .. } | Event::Done { part } | Event::MovingToStart { part, .. } => *part,
+            _ => return None,
+        };
+        (kinds(&[(*t, e.clone())])[0] == kind && p == part).then_some(*t)
+    })
+}
+
+#[test]
+fn the_return_goes_straight_to_the_next_plans_start_once_it_is_queued() {
+    // Plan 2 queued during throw 1 (0.1 s in), or during its return home (0.6 s in).
+    for (offered_after, within) in [(0.1, 1.2), (0.6, 1.6)] {
+        let mut seq = sequencer();
+        let mut arm = Arm::new(-0.6);
+        seq.offer(plan(1));
+        let (mut events, _) = run(&mut seq, &mut arm, 1.0);
+        let started = time_of(&events, "started", 1).expect("throw 1 started");
+        let wait = started + offered_after - arm.t;
+        let (more, _) = run(&mut seq, &mut arm, wait);
+        events.extend(more);
+        seq.offer(plan(2));
+        let (more, modes) = run(&mut seq, &mut arm, 3.0);
+        events.extend(more);
+        let next = time_of(&events, "started", 2).expect("throw 2 started");
+        // Home and back would take two 0.8 s moves after the 0.3 s throw and braking: 1.9 s.
+        assert!(
+            next - started < within,
+            "throw 2 began {:.3} s after throw 1 (plan offered after {offered_after} s)",
+            next - started
+        );
+        assert!(time_of(&events, "done", 2).is_some(), "{:?}", kinds(&events));
+        assert!(!modes.contains(&Mode::SafeStop));
+        assert!(arm.theta > arm.cell.arm.theta_min && arm.theta < arm.cell.arm.theta_max);
+    }
+}

@@ -94,6 +94,8 @@ pub struct Servo {
     settings: ServoSettings,
     phase: Phase,
     throws_done: u64,
+    /// Where the return after the throw under way goes, when not home.
+    return_target: Option<f64>,
 }
 
 impl Servo {
@@ -104,6 +106,7 @@ impl Servo {
             cell,
             settings,
             throws_done: 0,
+            return_target: None,
         }
     }
 
@@ -128,25 +131,55 @@ impl Servo {
         matches!(self.phase, Phase::Holding { .. })
     }
 
-    /// Moves to `theta` and holds it (e.g. the next plan's θ_0 before it starts).
+    /// Moves to `theta` and holds it (e.g. the next plan's θ_0 before it starts): from rest,
+    /// or, during a return, on from where the return's reference is. An arm that holds
+    /// `theta` already, or is within 1 mrad of it, holds it at once.
     pub fn move_to(&mut self, now: f64, current: f64, theta: f64) -> Result<(), ServoError> {
-        if !self.is_idle() {
-            return Err(ServoError::Busy);
+        self.check_angle(theta)?;
+        let path = match &self.phase {
+            Phase::Holding { target } if *target == theta || (current - theta).abs() < 1e-3 => {
+                self.phase = Phase::Holding { target: theta };
+                return Ok(());
+            }
+            Phase::Holding { .. } => MinJerk::rest_to_rest(current, theta, self.settings.return_time),
+            Phase::Returning { start, path } => {
+                let (from, rate, accel) = path.at(now - start);
+                MinJerk {
+                    from,
+                    to: theta,
+                    duration: self.settings.return_time,
+                    rate,
+                    accel,
+                }
+            }
+            Phase::Throwing { .. } | Phase::SafeStop => return Err(ServoError::Busy),
+        };
+        self.phase = Phase::Returning { start: now, path };
+        Ok(())
+    }
+
+    /// Where the return after the throw under way goes: `theta` (the next plan's θ_0) instead
+    /// of home. During a return, the return turns towards it ([`Servo::move_to`]).
+    pub fn return_to(&mut self, now: f64, theta: f64) -> Result<(), ServoError> {
+        self.check_angle(theta)?;
+        match &self.phase {
+            Phase::Throwing { .. } => {
+                self.return_target = Some(theta);
+                Ok(())
+            }
+            Phase::Returning { path, .. } if path.to == theta => Ok(()),
+            Phase::Returning { .. } => self.move_to(now, f64::NAN, theta),
+            Phase::Holding { .. } | Phase::SafeStop => Err(ServoError::Busy),
         }
+    }
+
+    fn check_angle(&self, theta: f64) -> Result<(), ServoError> {
         let a = &self.cell.arm;
         if !(theta.is_finite() && a.theta_min < theta && theta < a.theta_max) {
             return Err(ServoError::PlanRejected(format!(
                 "angle {theta} outside the arm's range"
             )));
         }
-        self.phase = Phase::Returning {
-            start: now,
-            path: MinJerk {
-                from: current,
-                to: theta,
-                duration: self.settings.return_time,
-            },
-        };
         Ok(())
     }
 
@@ -168,6 +201,7 @@ impl Servo {
     pub fn update(&mut self, now: f64, theta: f64, theta_dot: f64) -> Command {
         if !(now.is_finite() && theta.is_finite() && theta_dot.is_finite()) {
             self.phase = Phase::SafeStop;
+            self.return_target = None;
             return Command {
                 tau: 0.0,
                 mode: Mode::SafeStop,
@@ -205,11 +239,8 @@ impl Servo {
                 let tau = ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot);
                 let mode = if on_arm { Mode::Tracking } else { Mode::Braking };
                 if t >= reference.release_time() + reference.braking_time() + 0.05 {
-                    let path = MinJerk {
-                        from: theta,
-                        to: s.home,
-                        duration: s.return_time,
-                    };
+                    let to = self.return_target.take().unwrap_or(s.home);
+                    let path = MinJerk::rest_to_rest(theta, to, s.return_time);
                     self.phase = Phase::Returning { start: now, path };
                     self.throws_done += 1;
                 }
@@ -240,6 +271,7 @@ impl Servo {
     /// The inputs went stale: brake to rest from the last known speed.
     pub fn stale(&mut self, theta: f64, theta_dot: f64) -> Command {
         self.phase = Phase::SafeStop;
+        self.return_target = None;
         let w = if theta_dot.is_finite() { theta_dot } else { 0.0 };
         let a = -w.signum() * self.settings.stop_deceleration;
         let tau = grasp::arm_torque(&self.cell, theta, w, a);

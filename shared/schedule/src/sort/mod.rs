@@ -11,8 +11,9 @@
 //!
 //! A nest is reserved from a part's assignment to its end. A miss, a rejection or a
 //! recirculation frees it; a placement fills it, and the part becomes an obstacle
-//! ([`SortRun::obstacles`]) at the nest's pose; a throw never seen blocks it (the part may be
-//! there) without making an obstacle. Both last until the pallet is swapped.
+//! ([`SortRun::obstacles`]) at the nest's pose, as it is from its throw until the camera's
+//! verdict; a throw never seen blocks it (the part may be there) without making an obstacle.
+//! Both last until the pallet is swapped.
 
 use crate::clearance::{ClearanceOptions, Obstacle, Owner, PoseAt};
 use crate::journal::{Event, JournalError, Reason};
@@ -345,13 +346,18 @@ impl SortRun {
         self.nests.pallet_full(&self.layout, pallet)
     }
 
-    /// What a flight must clear: every pallet's body and every part seated in a nest.
+    /// What a flight must clear: every pallet's body, every part seated in a nest, and every
+    /// part thrown and not yet seen, at its nest (it lands there before a later flight).
     pub fn obstacles(&self) -> Vec<Obstacle> {
         let pallets = self.layout.pallets.iter().map(|p| Obstacle {
             polygon: p.outline.clone(),
             owner: Owner::Pallet(p.id),
         });
-        let placed = self.nests.filled().filter_map(|(nest, part)| {
+        let thrown = self.parts.iter().filter_map(|(&part, l)| match l.stage {
+            Stage::Thrown { nest, .. } => Some((nest, part)),
+            _ => None,
+        });
+        let placed = self.nests.filled().chain(thrown).filter_map(|(nest, part)| {
             let n = self.layout.nest(nest)?;
             Some(Obstacle::placed(part, &self.outlines[&n.kind], n.pose))
         });
