@@ -136,6 +136,7 @@ fn servo_stats(logs: &Path) -> ServoStats {
             .copied()
             .unwrap_or(0.0) as u64,
         deadline_misses: sim("deadline_misses").unwrap_or(0.0) as u64,
+        overruns: sim("overruns").unwrap_or(0.0) as u64,
         period_us,
         max_late_us: sim("max_late_us").unwrap_or(0.0),
     }

@@ -155,13 +155,17 @@ impl ThrowRecord {
     }
 }
 
-/// Servo loop figures: its ticks, the ticks that went without the servo's command by their
-/// deadline, the wall time between tick starts and the latest a command came after its
-/// deadline (the simulator's loop clock; in lock-step the period is the compute pace).
+/// Servo loop figures: its ticks; the ticks that went without the servo's command a period
+/// after their state was sent (`deadline_misses`); the ticks that began over a period behind
+/// their slot because the simulator's step ran long (`overruns`: the plant's physics, not the
+/// servo); the wall time between tick starts; and the latest a command came after its deadline
+/// (the simulator's loop clock; in lock-step the period is the compute pace).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ServoStats {
     pub ticks: u64,
     pub deadline_misses: u64,
+    #[serde(default)]
+    pub overruns: u64,
     #[serde(default)]
     pub period_us: Option<PeriodUs>,
     #[serde(default)]

@@ -58,6 +58,10 @@ struct Out {
     kinds: std::collections::BTreeMap<u64, u32>,
 }
 
+/// The servo loop's FIFO priority in real time: the simulator's loop clock, standing in for
+/// the drive, runs at the same.
+const LOOP_PRIORITY: u8 = 80;
+
 fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtime: bool) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "servo")?;
     let states = bus.subscriber::<ArmState>(config.bus.wait)?;
@@ -74,6 +78,9 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         status.send(&s)?;
     }
     tracing::info!(cell = cell_name, realtime, "servo ready");
+    if realtime {
+        throwcell_process::realtime_thread("servo", LOOP_PRIORITY);
+    }
     let wall = Instant::now();
     let wall_s = || wall.elapsed().as_secs_f64();
     let mut watch = InputWatch::new(STALE_AFTER_S);

@@ -204,6 +204,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         parts = o.parts,
         "simulator ready"
     );
+    if o.realtime {
+        // The cell's clock, as a drive's would, runs ahead of planning and fitting.
+        throwcell_process::realtime_thread("sim", 80);
+    }
     let (mut tick, mut misses, mut fed, mut frame_no, mut tau) = (0u64, 0u64, 0u64, 0u64, 0.0);
     // The part from its arrival until it leaves the arm, and the part in flight.
     let mut current: Option<Current> = None;
@@ -211,7 +215,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let (mut arm_at_rest, mut cut_short) = (false, 0u64);
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
-    let mut clock = LoopStats::default();
+    let mut clock = LoopStats::new(period);
     loop {
         if bus.stop_requested() {
             break;
@@ -263,7 +267,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         if !held(&mut lockstep, |l| l.before_tick(&bus, ns(now)))? {
             break;
         }
-        clock.started(tick, Instant::now(), next_tick + period);
+        clock.started(Instant::now(), o.realtime.then_some(next_tick));
         let reading = plant.arm();
         let state = ArmState {
             header: Header::new(tick, ns(now), current.as_ref().map_or(0, |c| c.id)),
@@ -279,7 +283,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             landings.update_connections()?;
         }
         let resend = || states.send(&state).map(|_| ());
-        match wait_command(&inputs.commands, tick, o, next_tick + period, &bus, &resend, &mut clock)? {
+        // The servo has a period from the state it answers, however late the tick began.
+        let deadline = Instant::now() + period;
+        clock.due(tick, deadline);
+        match wait_command(&inputs.commands, tick, o, deadline, &bus, &resend, &mut clock)? {
             Some(c) => {
                 tau = c.tau;
                 arm_at_rest = c.mode() == Some(ArmMode::Hold);
@@ -347,6 +354,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         event = "sim_stats",
         ticks = tick,
         deadline_misses = misses,
+        overruns = clock.overruns(),
         period_us_min = p.map(|p| p.min),
         period_us_mean = p.map(|p| p.mean),
         period_us_max = p.map(|p| p.max),

@@ -1,7 +1,9 @@
-//! How well the cell's 1 kHz loop kept its period: the wall time between tick starts, and how
-//! late the servo's commands came for the ticks that went without one (a deadline miss). The
-//! simulator runs the loop, as a drive's clock would; in lock-step the period is the compute
-//! pace, and nothing is late (each tick waits for its command).
+//! How well the cell's 1 kHz loop kept its period: the wall time between tick starts, the ticks
+//! that started over a period behind their slot because the simulator's own step ran long (an
+//! overrun: the plant's physics, not the servo), and how late the servo's commands came for the
+//! ticks that went without one (a deadline miss: no command a period after the tick's state was
+//! sent). The simulator runs the loop, as a drive's clock would; in lock-step the period is the
+//! compute pace, and nothing overruns or is late (each tick waits for its command).
 
 use hdrhistogram::Histogram;
 use std::collections::VecDeque;
@@ -21,36 +23,51 @@ pub struct Period {
 }
 
 pub struct LoopStats {
+    period: Duration,
     /// Periods, µs (1 µs to 60 s, 3 significant digits).
     periods: Histogram<u64>,
     last_start: Option<Instant>,
+    overruns: u64,
     deadlines: VecDeque<(u64, Instant)>,
     max_late: Duration,
 }
 
-impl Default for LoopStats {
-    fn default() -> Self {
+impl LoopStats {
+    /// A loop of period `period`.
+    pub fn new(period: Duration) -> Self {
         LoopStats {
+            period,
             // Bounds 1..6e7 with 3 digits are valid, so creation cannot fail.
             periods: Histogram::new_with_bounds(1, 60_000_000, 3).expect("valid histogram bounds"),
             last_start: None,
+            overruns: 0,
             deadlines: VecDeque::with_capacity(KEPT),
             max_late: Duration::ZERO,
         }
     }
-}
 
-impl LoopStats {
-    /// Tick `tick` started at `now`; its command is due by `deadline`.
-    pub fn started(&mut self, tick: u64, now: Instant, deadline: Instant) {
+    /// A tick started at `now`, in its slot starting at `slot` (real time; `None` in lock-step).
+    pub fn started(&mut self, now: Instant, slot: Option<Instant>) {
         if let Some(last) = self.last_start.replace(now) {
             let us = now.saturating_duration_since(last).as_micros().max(1);
             self.periods.saturating_record(u64::try_from(us).unwrap_or(u64::MAX));
         }
+        if slot.is_some_and(|s| now > s + self.period) {
+            self.overruns += 1;
+        }
+    }
+
+    /// Tick `tick`'s command is due by `deadline`.
+    pub fn due(&mut self, tick: u64, deadline: Instant) {
         if self.deadlines.len() == KEPT {
             self.deadlines.pop_front();
         }
         self.deadlines.push_back((tick, deadline));
+    }
+
+    /// Ticks that started more than a period behind their slot.
+    pub fn overruns(&self) -> u64 {
+        self.overruns
     }
 
     /// The command for the earlier tick `tick` came at `now`, after its tick went without it.
@@ -86,17 +103,16 @@ mod tests {
     fn periods_and_lateness_are_measured_from_the_times_given() {
         let t0 = Instant::now();
         let ms = |n: u64| t0 + Duration::from_micros(n * 1000);
-        let mut s = LoopStats::default();
+        let mut s = LoopStats::new(Duration::from_millis(1));
         assert!(s.period().is_none());
-        // Ticks at 0, 1, 2 ms and one 3.5 ms late (at 6.5 ms instead of 3 ms).
+        // Ticks at 0, 1, 2 ms and one 3.5 ms behind its slot (at 6.5 ms instead of 3 ms).
         for (tick, at) in [(1, ms(0)), (2, ms(1)), (3, ms(2))] {
-            s.started(tick, at, at + Duration::from_millis(1));
+            s.started(at, Some(at));
+            s.due(tick, at + Duration::from_millis(1));
         }
-        s.started(
-            4,
-            ms(6) + Duration::from_micros(500),
-            ms(7) + Duration::from_micros(500),
-        );
+        s.started(ms(6) + Duration::from_micros(500), Some(ms(3)));
+        s.due(4, ms(7) + Duration::from_micros(500));
+        assert_eq!(s.overruns(), 1);
         let p = s.period().unwrap();
         assert!((p.min - 1000.0).abs() <= 1.0, "{p:?}");
         assert!((p.max - 4500.0).abs() <= 5.0, "{p:?}");
