@@ -580,10 +580,15 @@ fn route(
     landings: &Publisher<CellLanding>,
     o: &Options,
 ) -> Result<(), BusError> {
-    let Some(c) = current.as_mut().filter(|c| c.id == r.part_id && !c.loaded) else {
+    // In real time the servo may have loaded the part already: its route still names its nest.
+    let Some(c) = current.as_mut().filter(|c| c.id == r.part_id) else {
         tracing::warn!(part = r.part_id, "conveyor/route for a part that is not waiting");
         return Ok(());
     };
+    if c.loaded && r.route() != Some(Route::Throw) {
+        tracing::warn!(part = c.id, code = r.route, "conveyor/route off the line for a part already on the arm: ignored");
+        return Ok(());
+    }
     match r.route() {
         Some(Route::Throw) => {
             c.target = r.nest().and_then(|id| o.nests.get(&id).copied());
