@@ -269,6 +269,23 @@ fn bad_configuration_is_refused_before_anything_starts() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(!dir.join("run/pids.json").exists());
+
+    // The simulator's section is checked by the launcher too, naming the field.
+    let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
+    let bad_sim = shipped.replacen("x = -0.14", "x = nan", 1);
+    assert_ne!(bad_sim, shipped, "the shipped [[sim.nests]] x");
+    std::fs::write(&config, bad_sim).unwrap();
+    let out = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "50", "0", "--config"])
+        .arg(&config)
+        .arg("--run-dir")
+        .arg(dir.join("run-sim"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("[sim]") && stderr.contains("nests[0].x"), "{stderr}");
+    assert!(!dir.join("run-sim/pids.json").exists(), "no process started");
 }
 
 #[test]

@@ -74,6 +74,14 @@ pub struct Args {
     run_dir: Option<PathBuf>,
 }
 
+/// The configuration a run uses, as a message names it.
+fn config_source(args: &Args) -> String {
+    args.config.as_ref().map_or_else(
+        || "the built-in config".to_string(),
+        |p| format!("config {}", p.display()),
+    )
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let config = match throwcell_process::load_config(args.config.as_deref()) {
@@ -83,6 +91,11 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // The simulator's own section is checked too, whole, before any process starts.
+    if let Err(e) = throwcell_plant::PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(args.seed)) {
+        eprintln!("throwcell-launch: {}: [sim] {e}", config_source(&args));
+        return ExitCode::from(2);
+    }
     let run_dir = args.run_dir.clone().unwrap_or_else(|| {
         // e.g. runs/2026-12-14T12-30-15Z-throw-4242 (UTC, sortable, no colons).
         let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
@@ -122,11 +135,7 @@ fn main() -> ExitCode {
     // A nest the cell cannot reach with its orientation stops a sort run before anything starts.
     if follow::sorting(&args) {
         if let Err(why) = reach::check_nests(&config) {
-            let source = args.config.as_ref().map_or_else(
-                || "the built-in config".to_string(),
-                |p| format!("config {}", p.display()),
-            );
-            eprintln!("throwcell-launch: {source}: {why}");
+            eprintln!("throwcell-launch: {}: {why}", config_source(&args));
             return ExitCode::from(2);
         }
     }

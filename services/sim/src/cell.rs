@@ -299,7 +299,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 // The plant holds one part: the last one's flight ends where it is now.
                 if plant.cut_flight_short().is_some_and(|l| l.is_lost()) {
                     cut_short += 1;
-                    tracing::warn!(part = f.id, "the next part is loaded: this one's flight ends still moving");
+                    tracing::warn!(
+                        part = f.id,
+                        "the next part is loaded: this one's flight ends still moving"
+                    );
                 }
                 land(plant, &f, &landings, &mut feeder, o)?;
             }
@@ -586,7 +589,11 @@ fn route(
         return Ok(());
     };
     if c.loaded && r.route() != Some(Route::Throw) {
-        tracing::warn!(part = c.id, code = r.route, "conveyor/route off the line for a part already on the arm: ignored");
+        tracing::warn!(
+            part = c.id,
+            code = r.route,
+            "conveyor/route off the line for a part already on the arm: ignored"
+        );
         return Ok(());
     }
     match r.route() {

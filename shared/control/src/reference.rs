@@ -161,7 +161,10 @@ mod tests {
         let (th, w, a) = m.at(0.0);
         assert!((th - 0.2).abs() < 1e-12 && (w + 2.5).abs() < 1e-12 && (a - 40.0).abs() < 1e-9);
         let (th, w, a) = m.at(0.8 - 1e-9);
-        assert!((th + 0.9).abs() < 1e-9 && w.abs() < 1e-6 && a.abs() < 1e-4, "{th} {w} {a}");
+        assert!(
+            (th + 0.9).abs() < 1e-9 && w.abs() < 1e-6 && a.abs() < 1e-4,
+            "{th} {w} {a}"
+        );
         let h = 1e-6;
         for s in [0.1, 0.4, 0.7] {
             let fd = (m.at(s + h).0 - m.at(s - h).0) / (2.0 * h);
