@@ -54,6 +54,21 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
         }
     }
     assert!(summary["min_clearance_mm"].as_f64().unwrap() > 0.0, "{summary}");
+    // The cycle is broken down, and its parts add up to the period.
+    let c = &summary["cycle_s"];
+    let f = |k: &str| c[k].as_f64().unwrap_or_else(|| panic!("cycle_s.{k}: {c}"));
+    assert!(
+        f("throw") > 0.1 && f("braking") > 0.0 && f("to_next_start") > 0.0,
+        "{c}"
+    );
+    assert!(
+        (f("throw") + f("braking") + f("to_next_start") - f("period")).abs() < 1e-9,
+        "{c}"
+    );
+    assert!(
+        f("waiting_for_part") >= 0.0 && f("waiting_for_part") <= f("to_next_start"),
+        "{c}"
+    );
     assert_eq!(summary["nests"].as_array().unwrap().len(), 3);
 
     // The journal: one JSON line per event, exactly one end per part; the conveyor brought

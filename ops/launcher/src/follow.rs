@@ -9,7 +9,8 @@ use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    CellLanding, CellStatus, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, ThrowOutcome,
+    CellLanding, CellStatus, ConveyorPart, PlanRequest, PlanStatus, PlanTrajectory, ProcessState, ThrowOutcome,
+    ThrowStarted,
 };
 use throwcell_bus::{Bus, Subscriber};
 use throwcell_config::CellConfig;
@@ -25,6 +26,9 @@ pub struct Part {
     pub plan: Option<PlanTrajectory>,
     pub outcome: Option<ThrowOutcome>,
     pub landing: Option<CellLanding>,
+    /// Its arrival on the conveyor, cell time ns.
+    pub arrived_ns: Option<u64>,
+    pub started: Option<ThrowStarted>,
     written: bool,
 }
 
@@ -48,6 +52,8 @@ struct Ports {
     plans: Subscriber<PlanTrajectory>,
     outcomes: Subscriber<ThrowOutcome>,
     landings: Subscriber<CellLanding>,
+    arrivals: Subscriber<ConveyorPart>,
+    starts: Subscriber<ThrowStarted>,
 }
 
 /// How a run ended.
@@ -71,6 +77,8 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         plans: bus.subscriber(w).map_err(|e| e.to_string())?,
         outcomes: bus.subscriber(w).map_err(|e| e.to_string())?,
         landings: bus.subscriber(w).map_err(|e| e.to_string())?,
+        arrivals: bus.subscriber(w).map_err(|e| e.to_string())?,
+        starts: bus.subscriber(w).map_err(|e| e.to_string())?,
     };
     let logs = run_dir.join("logs");
     write_cell_files(&cell, config, run_dir)?;
@@ -430,6 +438,12 @@ fn drain(
     }
     while let Some(l) = ports.landings.try_recv()? {
         parts.entry(l.part_id).or_default().landing = Some(l);
+    }
+    while let Some(a) = ports.arrivals.try_recv()? {
+        parts.entry(a.part_id).or_default().arrived_ns = Some(a.header.time_ns);
+    }
+    while let Some(t) = ports.starts.try_recv()? {
+        parts.entry(t.part_id).or_default().started = Some(t);
     }
     while let Some(s) = ports.status.try_recv()? {
         if s.state() == Some(ProcessState::Done) && s.process_name() == Some("scheduler") {

@@ -8,7 +8,7 @@ use throwcell_bus::topics::{PlanStatus, ThrowStatus};
 use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
 use throwcell_rundir::summary::{
-    LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord,
+    LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, Timing,
 };
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
@@ -42,6 +42,22 @@ pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
     r.samples = p.outcome.map_or(0, |o| o.samples);
     r.frames_received = p.outcome.map_or(0, |o| o.frames_received);
     r.frames_published = p.landing.map_or(0, |l| l.frames_published);
+    r.timing = p.arrived_ns.map(|arrived| {
+        let s = |ns: u64| ns as f64 * 1e-9;
+        let released = p.started.map(|t| s(t.release_ns));
+        // The servo brakes from θ̇_t at the plan's deceleration.
+        let braking = planned
+            .map(|u| u.theta_dot.abs())
+            .zip(p.plan.map(|pl| pl.braking_deceleration));
+        Timing {
+            arrived_s: s(arrived),
+            started_s: p.started.map(|t| s(t.start_ns)),
+            released_s: released,
+            braked_s: released
+                .zip(braking.filter(|(_, d)| *d > 0.0))
+                .map(|(r, (w, d))| r + w / d),
+        }
+    });
     r
 }
 

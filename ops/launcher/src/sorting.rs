@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 use std::path::Path;
 use throwcell_bus::topics::CellLanding;
 use throwcell_config::CellConfig;
-use throwcell_rundir::summary::{Fate, NestSummary, SortSummary, ThrowRecord};
+use throwcell_rundir::summary::{Cycle, Fate, NestSummary, SortSummary, ThrowRecord};
 use throwcell_schedule::{parse_journal, Event, Layout, Nest};
 
 pub struct Judge {
@@ -86,6 +86,7 @@ impl Judge {
             first_throw_success_rate: (!thrown.is_empty()).then(|| placed as f64 / thrown.len() as f64),
             min_clearance_mm: records.iter().filter_map(|r| r.min_clearance_mm).min_by(f64::total_cmp),
             throughput_parts_per_hour: (end_s > 0.0).then(|| placed as f64 / end_s * 3600.0),
+            cycle_s: Cycle::of(&records.iter().filter_map(|r| r.timing).collect::<Vec<_>>()),
             nests,
         }
     }

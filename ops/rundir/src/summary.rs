@@ -114,6 +114,72 @@ pub struct ThrowRecord {
     /// than its own nest, by the truth, mm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_clearance_mm: Option<f64>,
+    /// When, in cell time, the part arrived and was thrown.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<Timing>,
+}
+
+/// A part's times on the cell clock, s: its arrival on the conveyor, the start of its throw,
+/// its release, and the end of the arm's braking after it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    pub arrived_s: f64,
+    pub started_s: Option<f64>,
+    pub released_s: Option<f64>,
+    pub braked_s: Option<f64>,
+}
+
+/// The sort cycle broken down, means over consecutive throws, s, so that its parts add up:
+/// from one throw's start to the next's (`period` = `throw` + `braking` + `to_next_start`, and
+/// `period_median`); the throw to release (`throw`); the braking after it (`braking`); from
+/// the end of braking to the next throw's start (`to_next_start`: the return to its start, the
+/// part settling on the arm, and any wait), of which the wait for the next part to arrive
+/// (`waiting_for_part`, 0 when it was there; it waits for a full pallet's swap, say). Planning
+/// takes no cell time in lock-step; in real time it is inside `to_next_start`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Cycle {
+    pub throws: usize,
+    pub period: f64,
+    pub period_median: f64,
+    pub throw: f64,
+    pub braking: f64,
+    pub to_next_start: f64,
+    pub waiting_for_part: f64,
+}
+
+impl Cycle {
+    /// The breakdown over `timings` (in any order); `None` with fewer than two throws.
+    pub fn of(timings: &[Timing]) -> Option<Cycle> {
+        let mut thrown: Vec<(f64, f64, f64, f64)> = timings
+            .iter()
+            .filter_map(|t| Some((t.arrived_s, t.started_s?, t.released_s?, t.braked_s?)))
+            .collect();
+        thrown.sort_by(|a, b| a.1.total_cmp(&b.1));
+        if thrown.len() < 2 {
+            return None;
+        }
+        // Throw n and the start of throw n + 1.
+        let pairs: Vec<_> = thrown.windows(2).map(|w| (w[0], w[1])).collect();
+        let mean = |f: &dyn Fn(&((f64, f64, f64, f64), (f64, f64, f64, f64))) -> f64| {
+            pairs.iter().map(f).sum::<f64>() / pairs.len() as f64
+        };
+        let mut periods: Vec<f64> = pairs.iter().map(|(a, b)| b.1 - a.1).collect();
+        periods.sort_by(f64::total_cmp);
+        let n = periods.len();
+        Some(Cycle {
+            throws: thrown.len(),
+            period: mean(&|(a, b)| b.1 - a.1),
+            period_median: if n % 2 == 1 {
+                periods[n / 2]
+            } else {
+                0.5 * (periods[n / 2 - 1] + periods[n / 2])
+            },
+            throw: mean(&|(a, _)| a.2 - a.1),
+            braking: mean(&|(a, _)| a.3 - a.2),
+            to_next_start: mean(&|(a, b)| b.1 - a.3),
+            waiting_for_part: mean(&|(a, b)| (b.0 - a.3).max(0.0)),
+        })
+    }
 }
 
 fn thrown_by_default() -> bool {
@@ -151,6 +217,7 @@ impl ThrowRecord {
             seat_error_deg: None,
             misplaced: false,
             min_clearance_mm: None,
+            timing: None,
         }
     }
 }
@@ -306,6 +373,9 @@ pub struct SortSummary {
     pub min_clearance_mm: Option<f64>,
     /// Parts placed per hour of simulated time.
     pub throughput_parts_per_hour: Option<f64>,
+    /// The cycle broken down ([`Cycle`]).
+    #[serde(default)]
+    pub cycle_s: Option<Cycle>,
     pub nests: Vec<NestSummary>,
 }
 
@@ -356,6 +426,24 @@ impl ThresholdSummary {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_cycle_adds_up_and_names_the_wait_for_a_part() {
+        let t = |arrived_s: f64, started_s: f64| Timing {
+            arrived_s,
+            started_s: Some(started_s),
+            released_s: Some(started_s + 0.2),
+            braked_s: Some(started_s + 0.25),
+        };
+        // Throws 1.2 s apart, and a part that arrived 1 s after the braking before it.
+        let c = Cycle::of(&[t(0.0, 0.5), t(0.3, 1.7), t(2.95, 3.5), t(3.1, 4.7)]).unwrap();
+        assert_eq!(c.throws, 4);
+        assert!((c.period - 4.2 / 3.0).abs() < 1e-12);
+        assert!((c.period_median - 1.2).abs() < 1e-12);
+        assert!((c.throw + c.braking + c.to_next_start - c.period).abs() < 1e-12);
+        assert!((c.waiting_for_part - 1.0 / 3.0).abs() < 1e-12, "{c:?}");
+        assert!(Cycle::of(&[t(0.0, 0.5)]).is_none());
+    }
+
     use super::*;
 
     #[test]
