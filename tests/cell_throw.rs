@@ -373,3 +373,83 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     assert_eq!(summary["parts"]["total"], 1);
     assert!(summary["throws"][0]["measured"].is_array(), "{}", summary["throws"][0]);
 }
+
+/// The names in /dev/shm of cell `cell`'s files.
+fn shm_files(cell: &str) -> Vec<String> {
+    let prefix = format!("tc_{cell}_");
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&prefix))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_run_killed_whole_leaves_files_that_the_next_start_removes_and_no_live_cells() {
+    let _alone = common::alone();
+    let tmp = scratch();
+    let dir = tmp.path().join("killed");
+    let mut child = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "50", "0", "--throws", "500"])
+        .arg("--config")
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let cell = format!("throwcell-{}", child.id());
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::read_to_string(dir.join("outcomes.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .count()
+        < 1
+    {
+        assert!(std::time::Instant::now() < deadline, "the run never got going");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // SIGKILL the launcher and every process of the cell: no shutdown at all.
+    let mut victims = pids(&dir);
+    victims.push(child.id() as i32);
+    for pid in &victims {
+        let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+    }
+    let _ = child.wait();
+    for pid in &victims {
+        let gone = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while alive(*pid) && std::time::Instant::now() < gone {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
+    let left = shm_files(&cell);
+    assert!(!left.is_empty(), "a killed cell leaves its shared memory");
+    // A file of a cell whose launcher lives (this test's pid) is not touched.
+    let live = format!("/dev/shm/tc_throwcell-{}_live-cell-file", std::process::id());
+    std::fs::write(&live, b"").unwrap();
+
+    let next = tmp.path().join("next");
+    let out = Command::new(launcher())
+        .args(["--goal", "0", "0.4", "50", "0", "--throws", "1"])
+        .arg("--config")
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&next)
+        .output()
+        .unwrap();
+    let kept = Path::new(&live).exists();
+    let _ = std::fs::remove_file(&live);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(shm_files(&cell).is_empty(), "left: {:?}", shm_files(&cell));
+    assert!(kept, "a live cell's file was removed");
+    let log = std::fs::read_to_string(next.join("logs/launch.jsonl")).unwrap();
+    assert!(
+        log.lines()
+            .any(|l| l.contains("removed a dead cell's leftovers") && l.contains(&cell)),
+        "the removal is logged"
+    );
+}

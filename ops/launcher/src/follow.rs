@@ -65,8 +65,30 @@ pub enum Ended {
     OutOfReach(String),
 }
 
+/// Removes what the cells of launchers that died left on the host (each cell is named after its
+/// launcher's pid), and logs each; a cell whose launcher or any node lives is not touched.
+fn remove_dead_cells() {
+    let alive = |pid: u32| {
+        let pid = nix::unistd::Pid::from_raw(i32::try_from(pid).unwrap_or(i32::MAX));
+        // Signal 0 only asks whether the process exists (EPERM: it does, someone else's).
+        !matches!(nix::sys::signal::kill(pid, None), Err(nix::errno::Errno::ESRCH))
+    };
+    match throwcell_bus::dead_cells(alive) {
+        Ok(cells) => {
+            for cell in cells {
+                match throwcell_bus::remove_cell_files(&cell) {
+                    Ok(files) => tracing::info!(cell, files, "removed a dead cell's leftovers"),
+                    Err(e) => tracing::warn!(cell, error = %e, "could not remove a dead cell's leftovers"),
+                }
+            }
+        }
+        Err(e) => tracing::warn!(error = %e, "could not look for dead cells' leftovers"),
+    }
+}
+
 /// Runs the scenario.
 pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, String> {
+    remove_dead_cells();
     let base: String = config.bus.cell.chars().take(14).collect();
     let cell = format!("{base}-{}", std::process::id());
     let bus = Bus::open(&cell, "launch").map_err(|e| e.to_string())?;
