@@ -453,3 +453,48 @@ fn a_run_killed_whole_leaves_files_that_the_next_start_removes_and_no_live_cells
         "the removal is logged"
     );
 }
+
+#[test]
+fn two_cells_run_at_once_on_one_host_and_neither_sees_the_others_samples() {
+    let _alone = common::alone();
+    let tmp = scratch();
+    let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
+    let spawn = |name: &str| {
+        let config = tmp.path().join(format!("{name}.toml"));
+        let text = shipped.replacen("cell = \"throwcell\"", &format!("cell = \"{name}\""), 1);
+        assert_ne!(text, shipped);
+        std::fs::write(&config, text).unwrap();
+        Command::new(launcher())
+            .args([
+                "--goal", "0", "0.4", "50", "0", "--throws", "3", "--seed", "3", "--config",
+            ])
+            .arg(&config)
+            .arg("--run-dir")
+            .arg(tmp.path().join(name))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn("cella"), spawn("cellb"));
+    for (name, child) in [("cella", a), ("cellb", b)] {
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let bus = std::fs::read_to_string(tmp.path().join(name).join("cell")).unwrap();
+        assert!(bus.trim().starts_with(&format!("{name}-")), "{name}'s bus is {bus}");
+    }
+    // Lock-step outcomes depend on every sample a cell's processes read: each cell's are the
+    // ones the same run gives alone.
+    let alone = tmp.path().join("alone");
+    three_throws(&alone);
+    let reference = std::fs::read_to_string(alone.join("outcomes.jsonl")).unwrap();
+    for name in ["cella", "cellb"] {
+        let outcomes = std::fs::read_to_string(tmp.path().join(name).join("outcomes.jsonl")).unwrap();
+        assert_eq!(outcomes, reference, "{name}'s outcomes differ from the run alone");
+    }
+}
