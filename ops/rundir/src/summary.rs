@@ -150,7 +150,9 @@ pub struct Cycle {
 impl Cycle {
     /// The breakdown over `timings` (in any order); `None` with fewer than two throws.
     pub fn of(timings: &[Timing]) -> Option<Cycle> {
-        let mut thrown: Vec<(f64, f64, f64, f64)> = timings
+        // (arrived, started, released, braked) of each throw, in the order thrown.
+        type Throw = (f64, f64, f64, f64);
+        let mut thrown: Vec<Throw> = timings
             .iter()
             .filter_map(|t| Some((t.arrived_s, t.started_s?, t.released_s?, t.braked_s?)))
             .collect();
@@ -158,11 +160,9 @@ impl Cycle {
         if thrown.len() < 2 {
             return None;
         }
-        // Throw n and the start of throw n + 1.
-        let pairs: Vec<_> = thrown.windows(2).map(|w| (w[0], w[1])).collect();
-        let mean = |f: &dyn Fn(&((f64, f64, f64, f64), (f64, f64, f64, f64))) -> f64| {
-            pairs.iter().map(f).sum::<f64>() / pairs.len() as f64
-        };
+        // Throw n and throw n + 1.
+        let pairs: Vec<(Throw, Throw)> = thrown.windows(2).map(|w| (w[0], w[1])).collect();
+        let mean = |f: &dyn Fn(&(Throw, Throw)) -> f64| pairs.iter().map(f).sum::<f64>() / pairs.len() as f64;
         let mut periods: Vec<f64> = pairs.iter().map(|(a, b)| b.1 - a.1).collect();
         periods.sort_by(f64::total_cmp);
         let n = periods.len();

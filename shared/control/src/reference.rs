@@ -118,7 +118,7 @@ impl MinJerk {
     /// (θ, θ̇, θ̈) at time s from its start.
     pub fn at(&self, s: f64) -> (f64, f64, f64) {
         let t = self.duration;
-        if !(t > 0.0) || s >= t {
+        if t.is_nan() || t <= 0.0 || s >= t {
             return (self.to, 0.0, 0.0);
         }
         let s = s.max(0.0);

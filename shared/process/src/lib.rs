@@ -102,6 +102,34 @@ pub fn finite_f64(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Runs the calling thread under the real-time FIFO scheduler at `priority` (1–99), as a
+/// drive's control loop runs, so that planning and fitting on the same cores cannot delay
+/// its ticks. Where the system refuses (no privilege, no real-time scheduler), it says so and
+/// the thread goes on at its normal priority. Whether the thread is real-time now.
+pub fn realtime_thread(process: &str, priority: u8) -> bool {
+    use thread_priority::unix::{
+        set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadSchedulePolicy,
+    };
+    use thread_priority::{ThreadPriority, ThreadPriorityValue};
+    let set = ThreadPriorityValue::try_from(priority)
+        .map_err(|e| e.to_string())
+        .and_then(|p| {
+            let policy = ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo);
+            set_thread_priority_and_policy(thread_native_id(), ThreadPriority::Crossplatform(p), policy)
+                .map_err(|e| format!("{e:?}"))
+        });
+    match set {
+        Ok(()) => {
+            tracing::info!(process, priority, "control loop on the real-time FIFO scheduler");
+            true
+        }
+        Err(e) => {
+            tracing::warn!(process, priority, error = %e, "no real-time scheduling: the loop runs at normal priority");
+            false
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,33 +158,5 @@ mod tests {
         let e = load_config(Some(&bad)).unwrap_err();
         assert!(matches!(e, LoadError::Invalid { .. }), "{e}");
         assert!(e.to_string().contains("inertai"), "{e}");
-    }
-}
-
-/// Runs the calling thread under the real-time FIFO scheduler at `priority` (1–99), as a
-/// drive's control loop runs, so that planning and fitting on the same cores cannot delay
-/// its ticks. Where the system refuses (no privilege, no real-time scheduler), it says so and
-/// the thread goes on at its normal priority. Whether the thread is real-time now.
-pub fn realtime_thread(process: &str, priority: u8) -> bool {
-    use thread_priority::unix::{
-        set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadSchedulePolicy,
-    };
-    use thread_priority::{ThreadPriority, ThreadPriorityValue};
-    let set = ThreadPriorityValue::try_from(priority)
-        .map_err(|e| e.to_string())
-        .and_then(|p| {
-            let policy = ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo);
-            set_thread_priority_and_policy(thread_native_id(), ThreadPriority::Crossplatform(p), policy)
-                .map_err(|e| format!("{e:?}"))
-        });
-    match set {
-        Ok(()) => {
-            tracing::info!(process, priority, "control loop on the real-time FIFO scheduler");
-            true
-        }
-        Err(e) => {
-            tracing::warn!(process, priority, error = %e, "no real-time scheduling: the loop runs at normal priority");
-            false
-        }
     }
 }
