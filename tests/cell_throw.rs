@@ -205,20 +205,25 @@ fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
     );
 }
 
-#[test]
-fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
-    let tmp = scratch();
-    let dir = tmp.path().join("run");
-    let mut child = Command::new(launcher())
+/// A run of 500 throws into `dir`, longer than any test waits for.
+fn long_run(dir: &Path) -> std::process::Child {
+    Command::new(launcher())
         .args(["--goal", "0", "0.4", "50", "0", "--throws", "500"])
         .arg("--config")
         .arg(root().join("ops/cell.toml"))
         .arg("--run-dir")
-        .arg(&dir)
+        .arg(dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
+    let tmp = scratch();
+    let dir = tmp.path().join("run");
+    let mut child = long_run(&dir);
     // Wait until the run is under way, then kill the servo.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     let servo = loop {
@@ -392,16 +397,7 @@ fn a_run_killed_whole_leaves_files_that_the_next_start_removes_and_no_live_cells
     let _alone = common::alone();
     let tmp = scratch();
     let dir = tmp.path().join("killed");
-    let mut child = Command::new(launcher())
-        .args(["--goal", "0", "0.4", "50", "0", "--throws", "500"])
-        .arg("--config")
-        .arg(root().join("ops/cell.toml"))
-        .arg("--run-dir")
-        .arg(&dir)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = long_run(&dir);
     let cell = format!("throwcell-{}", child.id());
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     while std::fs::read_to_string(dir.join("outcomes.jsonl"))
