@@ -26,56 +26,6 @@ impl PartParams {
         PartParams::default()
     }
 
-    /// An H standing on its two posts: 64 mm long, 30 mm high, 12 mm posts joined by a 10 mm
-    /// bar at mid height, 30 g; symmetry 2.
-    pub fn h_part() -> PartParams {
-        let (a, p, b, h) = (0.032, 0.020, 0.005, 0.015);
-        PartParams {
-            mass: 0.030,
-            length: 2.0 * a,
-            height: 2.0 * h,
-            outline: vec![
-                [-a, -h],
-                [-p, -h],
-                [-p, -b],
-                [p, -b],
-                [p, -h],
-                [a, -h],
-                [a, h],
-                [p, h],
-                [p, b],
-                [-p, b],
-                [-p, h],
-                [-a, h],
-            ],
-            symmetry: 2,
-            ..PartParams::default()
-        }
-    }
-
-    /// An upside-down T: a 66 × 10 mm bar on the plate with a 14 × 26 mm stem on its middle,
-    /// 27 g; symmetry 1.
-    pub fn t_part() -> PartParams {
-        let (a, s, bar, top) = (0.033, 0.007, 0.010, 0.036);
-        PartParams {
-            mass: 0.027,
-            length: 2.0 * a,
-            height: top,
-            outline: vec![
-                [-a, 0.0],
-                [a, 0.0],
-                [a, bar],
-                [s, bar],
-                [s, top],
-                [-s, top],
-                [-s, bar],
-                [-a, bar],
-            ],
-            symmetry: 1,
-            ..PartParams::default()
-        }
-    }
-
     /// A part of `mass` kg with the polygon `outline` ([u, v], m) and rotational `symmetry`, of
     /// the default part's material.
     pub fn polygon(mass: f64, outline: Vec<[f64; 2]>, symmetry: u32) -> PartParams {

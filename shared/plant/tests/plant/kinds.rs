@@ -9,8 +9,8 @@ use throwcell_plant::{PartParams, Plant, PlantParams, Presentation};
 fn kinds() -> [(&'static str, PartParams); 3] {
     [
         ("block", PartParams::block()),
-        ("H", PartParams::h_part()),
-        ("T", PartParams::t_part()),
+        ("H", crate::h_part()),
+        ("T", crate::t_part()),
     ]
 }
 

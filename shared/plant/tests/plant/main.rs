@@ -11,3 +11,16 @@ mod pocket;
 mod rest;
 mod roughness;
 mod throw;
+
+use throwcell_model::PartShape;
+use throwcell_plant::PartParams;
+
+/// The shipped cell's H ([`PartShape::h_part`]): 30 g, symmetry 2.
+pub fn h_part() -> PartParams {
+    PartParams::polygon(0.030, PartShape::h_part().vertices(), 2)
+}
+
+/// The shipped cell's upside-down T ([`PartShape::t_part`]): 27 g, symmetry 1.
+pub fn t_part() -> PartParams {
+    PartParams::polygon(0.027, PartShape::t_part().vertices(), 1)
+}

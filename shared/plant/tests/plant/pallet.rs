@@ -82,7 +82,7 @@ fn a_placed_part_stays_and_a_later_part_hits_it() {
 
 #[test]
 fn swapping_a_pallet_empties_its_nests() {
-    let part = PartParams::h_part();
+    let part = crate::h_part();
     let (params, goals) = cell(&part, &[-0.1, -0.3]);
     assert_eq!(params.pallet_nests(1), 2..3);
     let mut plant = Plant::new(&params).unwrap();
@@ -139,7 +139,7 @@ fn validation_names_bad_outlines_and_pallet_fields() {
         other => panic!("expected an invalid field, got {other:?}"),
     };
     let mut p = PlantParams {
-        part: PartParams::h_part(),
+        part: crate::h_part(),
         ..PlantParams::default()
     };
     p.validate().unwrap();
@@ -148,13 +148,13 @@ fn validation_names_bad_outlines_and_pallet_fields() {
     assert!(f == "part.outline" && why.contains("intersects"), "{f}: {why}");
     p.part.outline.truncate(2);
     assert_eq!(field(&p).0, "part.outline");
-    p.part = PartParams::t_part();
+    p.part = crate::t_part();
     p.part.outline[3][1] = f64::NAN;
     assert_eq!(field(&p).0, "part.outline[3]");
-    p.part = PartParams::t_part();
+    p.part = crate::t_part();
     p.part.symmetry = 0;
     assert_eq!(field(&p).0, "part.symmetry");
-    p.part = PartParams::t_part();
+    p.part = crate::t_part();
     p.part.length = 0.05;
     assert_eq!(field(&p).0, "part.length");
 
@@ -192,10 +192,5 @@ fn validation_names_bad_outlines_and_pallet_fields() {
         Presentation::Upright
     )
     .is_ok());
-    assert!(NestParams::seated(
-        [0.0, 0.4, 200f64.to_radians()],
-        &PartParams::t_part(),
-        Presentation::Upright
-    )
-    .is_err());
+    assert!(NestParams::seated([0.0, 0.4, 200f64.to_radians()], &crate::t_part(), Presentation::Upright).is_err());
 }

@@ -135,8 +135,8 @@ fn y_dot(tilt: f64, alpha: f64, x_dot: f64) -> f64 {
 fn kinds() -> [(&'static str, PartParams); 3] {
     [
         ("block", PartParams::block()),
-        ("H", PartParams::h_part()),
-        ("T", PartParams::t_part()),
+        ("H", crate::h_part()),
+        ("T", crate::t_part()),
     ]
 }
 
