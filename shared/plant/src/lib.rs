@@ -18,8 +18,9 @@
 //!   the outer stopper; the inner stopper leaves a clearance. By default the 60 × 30 mm block;
 //!   [`PartParams::outline`] makes it any simple polygon ([`PartParams::polygon`]), presented
 //!   as described or mirrored ([`Presentation`]), a non-convex one a compound of the convex
-//!   pieces of an exact partition. Stoppers are sharp-edged square bars. Contacts have Coulomb friction, no restitution by default, and
-//!   are stiff: the part sinks about 2 µm into the plate at rest.
+//!   pieces of an exact partition. Stoppers are sharp-edged square bars. Contacts have
+//!   Coulomb friction, no restitution by default, and are stiff: the part sinks about 2 µm
+//!   into the plate at rest.
 //! - **Release**: the part leaves the arm when neither the plate nor a stopper pushes on it any
 //!   more ([`Plant::released_at`], [`Plant::separation`]). On hard braking the plate lets go
 //!   within a physics step, but the part slides up the outer stopper for about 9 ms, which
