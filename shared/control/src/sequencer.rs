@@ -95,8 +95,9 @@ enum Stage {
     Throwing {
         part: u64,
         done_before: u64,
-        /// The return goes to the next plan's start.
-        onward: bool,
+        /// The next plan was looked at for the return (once: its checks cost too much for every
+        /// tick).
+        next_seen: bool,
     },
 }
 
@@ -236,7 +237,7 @@ impl Sequencer {
                         Stage::Throwing {
                             part,
                             done_before,
-                            onward: false,
+                            next_seen: false,
                         }
                     }
                 }
@@ -244,14 +245,14 @@ impl Sequencer {
             Stage::Throwing {
                 part,
                 done_before,
-                onward,
+                next_seen,
             } => {
-                let onward = onward || self.return_onward(now);
+                let next_seen = next_seen || self.return_onward(now);
                 if !self.servo.is_idle() {
                     Stage::Throwing {
                         part,
                         done_before,
-                        onward,
+                        next_seen,
                     }
                 } else if self.servo.throws_done() > done_before {
                     events.push(Event::Done { part });
@@ -264,13 +265,18 @@ impl Sequencer {
         }
     }
 
-    /// Sends the return of the throw under way to the next plan's start, once a plan that
-    /// passes its checks is queued; whether it did.
+    /// Sends the return of the throw under way to the next plan's start if that plan passes its
+    /// checks (else the return goes home, and [`Sequencer::begin`] refuses the plan); whether a
+    /// plan was queued to look at.
     fn return_onward(&mut self, now: f64) -> bool {
-        let Some(plan) = self.queue.front().filter(|p| check(p, &self.cell).is_ok()) else {
+        let Some(plan) = self.queue.front() else {
             return false;
         };
-        self.servo.return_to(now, plan.reference.at(0.0).0).is_ok()
+        if check(plan, &self.cell).is_ok() {
+            // A servo that already holds, or stopped safely, refuses: `begin` then moves it.
+            let _ = self.servo.return_to(now, plan.reference.at(0.0).0);
+        }
+        true
     }
 
     /// Checks a plan and starts the move to its start.
