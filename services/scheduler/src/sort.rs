@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_config::CellConfig;
-use throwcell_learn::{Learned, Memory, SameGoal, Sample, Start};
+use throwcell_learn::{Learned, Memory, SameGoal, Sample, Start, Transfer};
 use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
 use throwcell_plan::{Planner, PlannerSettings};
 use throwcell_schedule::{
@@ -27,9 +27,9 @@ struct Aimed {
     kind: usize,
     goal: Goal,
     virtual_goal: Goal,
-    /// The transferred start, while its correction waits to be looked up again at the release
-    /// state of its own plan (asked for as a preview).
-    transferred: Option<Start>,
+    /// The transfer and the start it gave, while the correction waits to be looked up again at
+    /// the release state of the start's own plan (asked for as a preview).
+    transferred: Option<(Transfer, Start)>,
     /// The release state of the plan thrown.
     release: Option<[f64; 4]>,
 }
@@ -334,16 +334,24 @@ impl Sorting {
         out: &mut Out,
     ) -> Result<(), Failure> {
         let transfer = self.memory.transfer(&self.kinds[k].name);
-        let transferred = match (&transfer, release) {
-            (Some(transfer), Some(u)) => Some(transfer.start(&goal, &u)),
+        let learned_throws = transfer.as_ref().map_or(0, |t| t.throws());
+        let transferred = match (transfer, release) {
+            (Some(transfer), Some(u)) => {
+                let start = transfer.start(&goal, &u);
+                Some((transfer, start))
+            }
             _ => None,
         };
-        let virtual_goal = transferred.map_or(goal, |s| s.virtual_goal);
+        let virtual_goal = transferred.as_ref().map_or(goal, |(_, s)| s.virtual_goal);
+        let intent = match transferred {
+            Some(_) => PlanIntent::Preview,
+            None => PlanIntent::Throw,
+        };
         tracing::info!(
             event = "aimed",
             part = id,
             phi_hat_deg = virtual_goal.phi.to_degrees(),
-            learned_throws = transfer.map_or(0, |t| t.throws()),
+            learned_throws,
             "virtual goal"
         );
         self.aimed.insert(
@@ -356,10 +364,6 @@ impl Sorting {
                 release: None,
             },
         );
-        let intent = match transferred {
-            Some(_) => PlanIntent::Preview,
-            None => PlanIntent::Throw,
-        };
         request(out, id, t, k, virtual_goal, intent)
     }
 
@@ -369,12 +373,8 @@ impl Sorting {
     fn refine(&mut self, id: u64, release: [f64; 4]) -> Option<(usize, Goal)> {
         let aimed = self.aimed.get_mut(&id)?;
         aimed.release = Some(release);
-        let first = aimed.transferred.take()?;
-        let next = self
-            .memory
-            .transfer(&self.kinds[aimed.kind].name)
-            .and_then(|t| t.refine(&aimed.goal, &first, &release));
-        if let Some(next) = next {
+        let (transfer, first) = aimed.transferred.take()?;
+        if let Some(next) = transfer.refine(&aimed.goal, &first, &release) {
             aimed.virtual_goal = next.virtual_goal;
             tracing::info!(
                 event = "aimed",
