@@ -59,7 +59,7 @@ pub enum Progress {
     OutOfReach(Vec<PhiInterval>),
 }
 
-/// Where a transferred start is.
+/// What a trial's plan is asked for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Aim {
     /// The plan asked for is thrown once made.
