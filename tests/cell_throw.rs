@@ -319,7 +319,7 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
     let summary = read_json(&dir.join("run/summary.json"));
     assert_eq!(summary["parts"]["recirculated"], 1, "{}", summary["parts"]);
     assert_eq!(summary["throws"][0]["thrown"], false);
-    // Three moves of 0.8 s and the part's 5 s of patience, in cell time: well under 10 s.
+    // Three moves between throws and the part's 5 s of patience, in cell time: well under 10 s.
     let ticks = summary["servo"]["ticks"].as_u64().unwrap();
     assert!(
         ticks < 10_000,

@@ -212,6 +212,8 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     // The part from its arrival until it leaves the arm, and the part in flight.
     let mut current: Option<Current> = None;
     let mut flying: Option<Current> = None;
+    // A part still in the air, or settling, when the next was loaded, in a plant of its own.
+    let mut settling: Option<(Current, Plant)> = None;
     let (mut arm_at_rest, mut cut_short) = (false, 0u64);
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
@@ -221,7 +223,13 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             break;
         }
         let now = plant.time();
-        if lockstep.is_some() && fed == o.parts && current.is_none() && flying.is_none() && arm_at_rest {
+        if lockstep.is_some()
+            && fed == o.parts
+            && current.is_none()
+            && flying.is_none()
+            && settling.is_none()
+            && arm_at_rest
+        {
             // Lock-step: every part is done and the arm rests, so the cell clock stops here.
             tracing::info!(tick, "every part done, the arm at rest: the cell clock stops");
             while !bus.stop_requested() {
@@ -296,15 +304,23 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         }
         while let Some(load) = inputs.loads.try_recv()? {
             if let Some(f) = flying.take() {
-                // The plant holds one part: the last one's flight ends where it is now.
-                if plant.cut_flight_short().is_some_and(|l| l.is_lost()) {
-                    cut_short += 1;
-                    tracing::warn!(
-                        part = f.id,
-                        "the next part is loaded: this one's flight ends still moving"
-                    );
+                // The last part flies on in a plant of its own while this one is loaded.
+                match plant.take_flight() {
+                    Some(own) => {
+                        if let Some((old, mut old_plant)) = settling.replace((f, own)) {
+                            // Two parts already in the air: the older one ends where it is.
+                            if old_plant.cut_flight_short().is_some_and(|l| l.is_lost()) {
+                                cut_short += 1;
+                                tracing::warn!(
+                                    part = old.id,
+                                    "a third part is loaded: this one's flight ends still moving"
+                                );
+                            }
+                            land(&mut old_plant, &old, &landings, &mut feeder, o)?;
+                        }
+                    }
+                    None => land(plant, &f, &landings, &mut feeder, o)?,
                 }
-                land(plant, &f, &landings, &mut feeder, o)?;
             }
             load_part(plant, &mut current, &load, o);
         }
@@ -314,6 +330,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
         }
         plant.step(tau);
+        if let Some((_, own)) = settling.as_mut() {
+            own.step(0.0);
+        }
         if current.as_ref().is_some_and(|c| c.loaded) && plant.released_at().is_some() {
             // The part left the arm: its nest is taken, and the line is free for the next.
             flying = current.take();
@@ -321,18 +340,32 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 feeder.aimed(nest, o);
             }
         }
-        if let Some(c) = flying.as_mut().or(current.as_mut()) {
+        let filming = settling.as_mut().map(|(c, own)| (c, &*own)).into_iter();
+        let filming = filming.chain(flying.as_mut().or(current.as_mut()).map(|c| (c, &*plant)));
+        let mut stopped = false;
+        for (c, seen_by) in filming {
             frame_no += 1;
-            let seen = plant.camera();
+            let seen = seen_by.camera();
             if seen.is_some() && !held(&mut lockstep, |l| l.before_frame(&bus))? {
+                stopped = true;
                 break;
             }
             let ends = seen.is_none() && c.camera_open;
-            if let Some(sent_ns) = frames.frame(seen, plant.time(), c, frame_no)? {
+            if let Some(sent_ns) = frames.frame(seen, seen_by.time(), c, frame_no)? {
                 if let Some(l) = lockstep.as_mut() {
                     l.frame_sent(frame_no, c.id, sent_ns, ends);
                 }
             }
+        }
+        if stopped {
+            break;
+        }
+        if let Some((f, own)) = settling.take_if(|(_, own)| own.landing().is_some()) {
+            finished(&own, &f, &landings)?;
+            if let Some(nest) = f.target {
+                feeder.landed(nest, plant.time(), o);
+            }
+            plant.absorb(&own);
         }
         if let Some(f) = flying.take() {
             if plant.landing().is_some() {

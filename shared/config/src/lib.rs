@@ -380,6 +380,28 @@ impl CellConfig {
                 why: format!("{tick} s is not a control period in [1e-5, 0.1] s"),
             });
         }
+        let arm = &cell.arm;
+        for (field, v, max, unit) in [
+            (
+                "servo.move_speed",
+                self.servo.move_speed,
+                arm.theta_dot_max,
+                "rad/s, θ̇_max",
+            ),
+            (
+                "servo.move_accel",
+                self.servo.move_accel,
+                arm.tau_max / arm.inertia,
+                "rad/s², τ_max / J_R",
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(ConfigError::Invalid {
+                    field: field.into(),
+                    why: format!("{v} is not in (0, {max:.4}] {unit}"),
+                });
+            }
+        }
         // Builds the flight model, which checks `[release]` against the part.
         self.flight_model(&cell)?;
         self.planner.check(&cell).map_err(|e| match e {

@@ -103,6 +103,11 @@ pub struct MinJerk {
     pub accel: f64,
 }
 
+/// The shortest move [`MinJerk::within`] makes, s: a move of a few mrad still takes this long.
+const MIN_MOVE: f64 = 0.05;
+/// The longest, s.
+const MAX_MOVE: f64 = 5.0;
+
 impl MinJerk {
     /// The move from rest at `from` to rest at `to`.
     pub fn rest_to_rest(from: f64, to: f64, duration: f64) -> Self {
@@ -113,6 +118,40 @@ impl MinJerk {
             rate: 0.0,
             accel: 0.0,
         }
+    }
+
+    /// The quickest such move from `from` (with `rate` and `accel`) to rest at `to` whose speed
+    /// and acceleration stay within `speed` (rad/s) and `accel_max` (rad/s²), or within the
+    /// initial rate and acceleration where those are larger. From rest the duration is the
+    /// larger of √(10|h| / (√3 a)) and 15|h| / (8 v), the minimum-jerk move's peaks; in motion
+    /// it is found by lengthening that in 2 % steps (at most 5 s).
+    pub fn within(from: f64, to: f64, rate: f64, accel: f64, speed: f64, accel_max: f64) -> Self {
+        let h = (to - from).abs();
+        let rest = (10.0 * h / (3f64.sqrt() * accel_max))
+            .sqrt()
+            .max(15.0 * h / (8.0 * speed));
+        let mut m = MinJerk {
+            from,
+            to,
+            duration: rest.max(MIN_MOVE),
+            rate,
+            accel,
+        };
+        if rate == 0.0 && accel == 0.0 {
+            return m;
+        }
+        let (v_max, a_max) = (speed.max(rate.abs()), accel_max.max(accel.abs()));
+        while m.duration < MAX_MOVE {
+            let within = (0..=50).all(|k| {
+                let (_, v, a) = m.at(m.duration * k as f64 / 50.0);
+                v.abs() <= v_max * 1.0001 && a.abs() <= a_max * 1.0001
+            });
+            if within {
+                break;
+            }
+            m.duration *= 1.02;
+        }
+        m
     }
 
     /// (θ, θ̇, θ̈) at time s from its start.
@@ -147,6 +186,29 @@ mod tests {
         let h = 1e-6;
         let fd = (m.at(0.3 + h).0 - m.at(0.3 - h).0) / (2.0 * h);
         assert!((fd - m.at(0.3).1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_move_within_limits_reaches_them_and_goes_no_further() {
+        // From rest: 1.2 rad with 80 rad/s² and 8 rad/s is acceleration-bound.
+        let m = MinJerk::within(0.6, -0.6, 0.0, 0.0, 8.0, 80.0);
+        let peaks = |m: &MinJerk| {
+            (0..=1000).fold((0f64, 0f64), |(v, a), k| {
+                let (_, w, acc) = m.at(m.duration * k as f64 / 1000.0);
+                (v.max(w.abs()), a.max(acc.abs()))
+            })
+        };
+        let (v, a) = peaks(&m);
+        assert!((a - 80.0).abs() < 0.5 && v < 8.0, "{v} {a} in {} s", m.duration);
+        // A long move is speed-bound.
+        let (v, a) = peaks(&MinJerk::within(-1.4, 1.4, 0.0, 0.0, 4.0, 80.0));
+        assert!((v - 4.0).abs() < 0.01 && a < 80.0, "{v} {a}");
+        // In motion, towards the other side: longer than from rest, still within the limits.
+        let turned = MinJerk::within(0.0, -1.0, 3.0, -20.0, 8.0, 80.0);
+        let (v, a) = peaks(&turned);
+        assert!(v <= 8.001 && a <= 80.01, "{v} {a}");
+        assert!(turned.duration > MinJerk::within(0.0, -1.0, 0.0, 0.0, 8.0, 80.0).duration);
+        assert_eq!(MinJerk::within(0.3, 0.3, 0.0, 0.0, 8.0, 80.0).duration, MIN_MOVE);
     }
 
     #[test]

@@ -182,7 +182,10 @@ fn a_start_out_of_reach_is_retried_then_abandoned() {
 fn stale_input_stops_the_throw_safely_and_aborts_it() {
     let (mut seq, mut arm) = (sequencer(), Arm::new(-0.57));
     seq.offer(plan(5));
-    let (events, _) = run(&mut seq, &mut arm, 0.9);
+    let mut events = Vec::new();
+    while !kinds(&events).contains(&"started") && arm.t < 2.0 {
+        events.extend(run(&mut seq, &mut arm, 0.01).0);
+    }
     assert_eq!(kinds(&events), ["moving", "load", "started"]);
     // 0.1 s into the throw, the inputs go stale at the measured speed.
     let started = events[2].0;
@@ -280,7 +283,7 @@ fn the_return_goes_straight_to_the_next_plans_start_once_it_is_queued() {
         let (more, modes) = run(&mut seq, &mut arm, 3.0);
         events.extend(more);
         let next = time_of(&events, "started", 2).expect("throw 2 started");
-        // Home and back would take two 0.8 s moves after the 0.3 s throw and braking: 1.9 s.
+        // Home and back would take two moves and the 0.3 s throw and braking.
         assert!(
             next - started < within,
             "throw 2 began {:.3} s after throw 1 (plan offered after {offered_after} s)",

@@ -29,8 +29,10 @@ pub struct ServoSettings {
     pub kd: f64,
     /// Home angle the arm returns to and holds, rad (−0.6).
     pub home: f64,
-    /// Duration of the return move, s (0.8).
-    pub return_time: f64,
+    /// Peak speed of a move between throws (home, or to a plan's start), rad/s (8).
+    pub move_speed: f64,
+    /// Peak acceleration of such a move, rad/s² (80): with the arm's J_R of 0.06 kg·m², 4.8 N·m.
+    pub move_accel: f64,
     /// Deceleration of a safe stop, rad/s² (100).
     pub stop_deceleration: f64,
     /// Distance kept from the angle limits by the guard, rad (0.05).
@@ -45,7 +47,8 @@ impl Default for ServoSettings {
             kp: 600.0,
             kd: 12.0,
             home: -0.6,
-            return_time: 0.8,
+            move_speed: 8.0,
+            move_accel: 80.0,
             stop_deceleration: 100.0,
             angle_margin: 0.05,
             tick: 1.0e-3,
@@ -141,16 +144,10 @@ impl Servo {
                 self.phase = Phase::Holding { target: theta };
                 return Ok(());
             }
-            Phase::Holding { .. } => MinJerk::rest_to_rest(current, theta, self.settings.return_time),
+            Phase::Holding { .. } => self.path(current, theta, 0.0, 0.0),
             Phase::Returning { start, path } => {
                 let (from, rate, accel) = path.at(now - start);
-                MinJerk {
-                    from,
-                    to: theta,
-                    duration: self.settings.return_time,
-                    rate,
-                    accel,
-                }
+                self.path(from, theta, rate, accel)
             }
             Phase::Throwing { .. } | Phase::SafeStop => return Err(ServoError::Busy),
         };
@@ -171,6 +168,12 @@ impl Servo {
             Phase::Returning { .. } => self.move_to(now, f64::NAN, theta),
             Phase::Holding { .. } | Phase::SafeStop => Err(ServoError::Busy),
         }
+    }
+
+    /// The move between throws from `from`, moving at `rate` with `accel`, to rest at `to`.
+    fn path(&self, from: f64, to: f64, rate: f64, accel: f64) -> MinJerk {
+        let s = &self.settings;
+        MinJerk::within(from, to, rate, accel, s.move_speed, s.move_accel)
     }
 
     fn check_angle(&self, theta: f64) -> Result<(), ServoError> {
@@ -240,7 +243,7 @@ impl Servo {
                 let mode = if on_arm { Mode::Tracking } else { Mode::Braking };
                 if t >= reference.release_time() + reference.braking_time() + 0.05 {
                     let to = self.return_target.take().unwrap_or(s.home);
-                    let path = MinJerk::rest_to_rest(theta, to, s.return_time);
+                    let path = MinJerk::within(theta, to, 0.0, 0.0, s.move_speed, s.move_accel);
                     self.phase = Phase::Returning { start: now, path };
                     self.throws_done += 1;
                 }

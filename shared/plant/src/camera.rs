@@ -1,6 +1,6 @@
 //! The camera: noisy, miscalibrated positions of markers on the part while it flies.
 
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +63,16 @@ impl Camera {
             rng: ChaCha8Rng::seed_from_u64(seed),
             spare: None,
             next_frame: f64::NEG_INFINITY,
+        }
+    }
+
+    /// A second camera of the same kind, on the same frame clock, with noise of its own: its
+    /// seed is drawn from this one's noise.
+    pub fn fork(&mut self) -> Camera {
+        Camera {
+            rng: ChaCha8Rng::seed_from_u64(self.rng.next_u64()),
+            spare: None,
+            ..self.clone()
         }
     }
 

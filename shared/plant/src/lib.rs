@@ -88,6 +88,7 @@ mod dispatcher;
 mod drive;
 mod error;
 mod flight;
+mod handover;
 mod kinds;
 mod landing;
 mod motor;

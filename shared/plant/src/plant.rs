@@ -1,4 +1,5 @@
-//! The plant: one arm, at most one part in play, the nests and pallets with the parts placed
+//! The plant: one arm, at most one part in play (a second one in flight goes on in a plant of
+//! its own, see `handover`), the nests and pallets with the parts placed
 //! in them, the floor and the camera, advanced one control tick at a time.
 
 use crate::camera::{Camera, MarkerFrame};
@@ -18,10 +19,10 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 pub struct Plant {
     pub(crate) params: PlantParams,
     pub(crate) scene: Scene,
-    motor: Motor,
+    pub(crate) motor: Motor,
     pub(crate) camera: Camera,
     pub(crate) frame: Option<MarkerFrame>,
-    ticks: u64,
+    pub(crate) ticks: u64,
     pub(crate) theta: f64,
     pub(crate) phi: f64,
     pub(crate) events: Option<FlightEvents>,

@@ -199,29 +199,33 @@ impl Scene {
             let h = world.insert_collider(surface(body, params.floor_friction), None);
             roles.push((h, Role::Pallet(k)));
         }
-        let mut placed_bodies = Vec::new();
-        for p in placed {
-            let rb = world.insert_body(RigidBodyBuilder::fixed().pose(p.pose));
-            let c = ColliderBuilder::new(p.shape.clone())
-                .friction(0.0)
-                .friction_combine_rule(CoefficientCombineRule::Max)
-                .restitution(0.0);
-            let h = world.insert_collider(c, Some(rb));
-            roles.push((h, Role::Placed(p.nest)));
-            placed_bodies.push((p.nest, rb));
-        }
-        let floor = ColliderBuilder::cuboid(100.0, 0.05).translation(v(0.0, params.floor_y - 0.05));
-        let h = world.insert_collider(surface(floor, params.floor_friction), None);
-        roles.push((h, Role::Floor));
-
-        Scene {
+        let mut scene = Scene {
             world,
             arm,
             part: scene_part,
             part_outline,
-            placed: placed_bodies,
+            placed: Vec::new(),
             roles,
+        };
+        for p in placed {
+            scene.insert_placed(p);
         }
+        let floor = ColliderBuilder::cuboid(100.0, 0.05).translation(v(0.0, params.floor_y - 0.05));
+        let h = scene.world.insert_collider(surface(floor, params.floor_friction), None);
+        scene.roles.push((h, Role::Floor));
+        scene
+    }
+
+    /// Adds the placed part `p` as a fixed body.
+    pub(crate) fn insert_placed(&mut self, p: &PlacedPart) {
+        let rb = self.world.insert_body(RigidBodyBuilder::fixed().pose(p.pose));
+        let c = ColliderBuilder::new(p.shape.clone())
+            .friction(0.0)
+            .friction_combine_rule(CoefficientCombineRule::Max)
+            .restitution(0.0);
+        let h = self.world.insert_collider(c, Some(rb));
+        self.roles.push((h, Role::Placed(p.nest)));
+        self.placed.push((p.nest, rb));
     }
 
     fn insert_nest(world: &mut PhysicsWorld, nest: &NestParams) -> Vec<ColliderHandle> {
