@@ -1,7 +1,7 @@
 //! What a run records: one [`ThrowRecord`] per throw (`outcomes.jsonl`) and the [`Summary`]
 //! of the run (`summary.json`).
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 use throwcell_model::FlightParams;
 
 /// Errors of a state z = (x, y, φ, ẏ) against a reference.
@@ -39,7 +39,8 @@ pub fn z_deg(z: &[f64; 4]) -> [f64; 4] {
 /// `planned_release` as the run files write it: u of eq (11) as an object
 /// `{theta, theta_dot, radius, flight_time}` (or null).
 mod planned_release {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use super::*;
+    use serde::Serializer;
     use throwcell_model::FlightParams;
 
     #[derive(Serialize, Deserialize)]
@@ -63,11 +64,17 @@ mod planned_release {
     }
 }
 
+/// Reads [x, y, φ°, ẏ] with null for NaN, as serde_json writes a NaN.
+fn null_as_nan<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 4], D::Error> {
+    Ok(<[Option<f64>; 4]>::deserialize(d)?.map(|v| v.unwrap_or(f64::NAN)))
+}
+
 /// One throw, as `outcomes.jsonl` holds it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ThrowRecord {
     pub part: u64,
-    /// [x, y, φ°, ẏ]
+    /// [x, y, φ°, ẏ]; NaN (written as null) for a part that got no goal.
+    #[serde(deserialize_with = "null_as_nan")]
     pub goal: [f64; 4],
     /// The learn scenario's trial (1-based) and the virtual goal ẑ it was planned for
     /// [x, y, φ°, ẏ]; absent in other scenarios, where the plan aims at `goal`.

@@ -174,6 +174,11 @@ impl Out {
         self.send_route(part, time_ns, Route::Throw, nest)
     }
 
+    /// The part is rejected, giving up `nest`, which no throw reaches.
+    fn reject_giving_up(&mut self, part: u64, time_ns: u64, nest: u32) -> Result<(), BusError> {
+        self.send_route(part, time_ns, Route::Reject, nest)
+    }
+
     fn send_route(&mut self, part: u64, time_ns: u64, route: Route, nest: u32) -> Result<(), BusError> {
         self.route_seq += 1;
         self.routes.send(&ConveyorRoute {

@@ -163,7 +163,8 @@ impl Sorting {
             .map_or(format!("#{}", part.kind), |k| k.name.clone());
         let e = self.run.arrive(id, &kind, 0.0);
         self.decided(e)?;
-        let e = self.run.assign(id);
+        let usable = self.usable_nest(id);
+        let e = self.run.assign_among(id, usable.as_slice());
         let Some(event) = self.decided(e)? else {
             return route(out, id, t, Route::Reject);
         };
@@ -218,13 +219,35 @@ impl Sorting {
         match event {
             Event::Rejected { reason, .. } => {
                 tracing::warn!(event = "rejected", part = id, reason = %describe(reason), "part rejected");
-                route(out, id, t, Route::Reject)
+                self.reject(out, id, t)
             }
             _ => {
                 tracing::info!(event = "recirculated", part = id, "part recirculated");
                 route(out, id, t, Route::Recirculate)
             }
         }
+    }
+
+    /// The first free nest for part `id` that a flight can reach now (see [`SortRun::choose`]).
+    fn usable_nest(&mut self, id: u64) -> Option<u32> {
+        let k = self.kind_index(id)?;
+        let nests: Vec<(u32, Goal)> = self
+            .run
+            .free_nests(id)
+            .into_iter()
+            .filter_map(|n| Some((n.id, self.run.goal_at(id, n)?)))
+            .collect();
+        for (nest, goal) in nests {
+            let Some(band) = self.prepare(k, &goal) else {
+                continue;
+            };
+            let predictions = &self.predictions;
+            let predict = |g: &Goal| predictions.get(&goal_key(k, g)).and_then(|(_, flight)| flight.clone());
+            if matches!(self.run.choose(id, &goal, &band, predict), Ok(Ok(_))) {
+                return Some(nest);
+            }
+        }
+        None
     }
 
     /// The index of part `id`'s kind, if the cell knows it.
@@ -413,7 +436,15 @@ impl Sorting {
         self.aimed.remove(&id);
         let event = self.run.reject(id, Reason::OutOfReach { band });
         self.decided(event)?;
-        route(out, id, t, Route::Reject)
+        self.reject(out, id, t)
+    }
+
+    /// Routes a rejected part off the line, naming the nest it gave up, if it blocked one.
+    fn reject(&self, out: &mut Out, id: u64, t: u64) -> Result<(), Failure> {
+        match self.run.nest_blocked_by(id) {
+            Some(nest) => Ok(out.reject_giving_up(id, t, nest)?),
+            None => route(out, id, t, Route::Reject),
+        }
     }
 
     pub fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {

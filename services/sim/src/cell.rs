@@ -54,8 +54,10 @@ pub struct PartKind {
 /// replacement, and that wait counts in the cycle.
 #[derive(Default)]
 struct Feeder {
-    /// Nest ids thrown at since their pallet was last replaced.
+    /// Nest ids thrown at (or given up by the scheduler) since their pallet was last replaced.
     thrown_at: std::collections::BTreeSet<u32>,
+    /// Nest ids a part left the arm for and has not landed in yet.
+    flying_to: std::collections::BTreeSet<u32>,
     /// Full pallets (plant index, id) and the cell time their replacement is done, s.
     swaps: Vec<(usize, u32, f64)>,
 }
@@ -65,7 +67,15 @@ impl Feeder {
     fn aimed(&mut self, nest: usize, o: &Options) {
         if let Some((&id, _)) = o.nests.iter().find(|(_, &i)| i == nest) {
             self.thrown_at.insert(id);
+            self.flying_to.insert(id);
         }
+    }
+
+    /// The scheduler gave nest `id` up (no throw reaches it) at `now`: its pallet is full
+    /// without it, and is replaced now if no part is on its way to it.
+    fn given_up(&mut self, id: u32, now: f64, o: &Options) {
+        self.thrown_at.insert(id);
+        self.replace_if_full(id, now, o);
     }
 
     /// A part thrown at nest `nest` (plant index) is done at `now`: its pallet is replaced once
@@ -75,12 +85,19 @@ impl Feeder {
             return;
         };
         self.thrown_at.insert(id);
-        let full = o
-            .pallets
-            .iter()
-            .enumerate()
-            .find(|(_, (_, nests))| nests.contains(&id) && nests.iter().all(|n| self.thrown_at.contains(n)));
-        if let Some((index, (pallet, _))) = full {
+        self.flying_to.remove(&id);
+        self.replace_if_full(id, now, o);
+    }
+
+    /// Starts replacing the pallet of nest `id` if every nest of it was thrown at or given up
+    /// and no part is on its way to one.
+    fn replace_if_full(&mut self, id: u32, now: f64, o: &Options) {
+        let full = o.pallets.iter().enumerate().find(|(_, (_, nests))| {
+            nests.contains(&id)
+                && nests.iter().all(|n| self.thrown_at.contains(n))
+                && !nests.iter().any(|n| self.flying_to.contains(n))
+        });
+        if let Some((index, (pallet, _))) = full.filter(|(i, _)| !self.swaps.iter().any(|s| s.0 == *i)) {
             tracing::info!(pallet, swap_s = o.swap_time, "pallet full: replacing it");
             self.swaps.push((index, *pallet, now + o.swap_time));
         }
@@ -264,12 +281,12 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 frames: 0,
                 target: None,
             });
-            if lockstep.is_some() && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings, o)? {
+            if lockstep.is_some() && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings, &mut feeder, o)? {
                 break;
             }
         }
         while let Some(r) = inputs.routes.try_recv()? {
-            route(&r, plant, &mut current, &landings, o)?;
+            route(&r, plant, &mut current, &landings, &mut feeder, o)?;
         }
         tick += 1;
         if !held(&mut lockstep, |l| l.before_tick(&bus, ns(now)))? {
@@ -614,6 +631,7 @@ fn route(
     plant: &mut Plant,
     current: &mut Option<Current>,
     landings: &Publisher<CellLanding>,
+    feeder: &mut Feeder,
     o: &Options,
 ) -> Result<(), BusError> {
     // In real time the servo may have loaded the part already: its route still names its nest.
@@ -642,6 +660,10 @@ fn route(
         }
         Some(way @ (Route::Recirculate | Route::Reject)) => {
             tracing::info!(part = c.id, route = ?way, "part leaves the line unthrown");
+            if let Some(id) = r.nest().filter(|id| o.nests.contains_key(id)) {
+                tracing::info!(part = c.id, nest = id, "the scheduler gave the nest up");
+                feeder.given_up(id, plant.time(), o);
+            }
             off_the_line(c.id, plant.time(), landings)?;
             *current = None;
         }
@@ -651,6 +673,7 @@ fn route(
 }
 
 /// Lock-step: holds the clock until the scheduler routes part `part`, and carries the route out.
+#[allow(clippy::too_many_arguments)]
 fn hold_for_route(
     bus: &Bus,
     routes: &Subscriber<ConveyorRoute>,
@@ -658,6 +681,7 @@ fn hold_for_route(
     plant: &mut Plant,
     current: &mut Option<Current>,
     landings: &Publisher<CellLanding>,
+    feeder: &mut Feeder,
     o: &Options,
 ) -> Result<bool, BusError> {
     let what = || format!("the scheduler's conveyor/route of part {part}");
@@ -665,7 +689,7 @@ fn hold_for_route(
         let Some(r) = routes.recv_timeout(Duration::from_millis(10))? else {
             return Ok(false);
         };
-        route(&r, plant, current, landings, o)?;
+        route(&r, plant, current, landings, feeder, o)?;
         Ok(r.part_id == part)
     })
 }

@@ -142,8 +142,12 @@ fn pallets(config: &CellConfig, kinds: &[cell::PartKind]) -> Result<SortPlant, S
                 .kind_index(&n.kind)
                 .and_then(|k| kinds.get(k))
                 .map_or(&kinds[0].part, |k| &k.part);
-            let nest = NestParams::seated(n.pose, part, Presentation::Upright)
+            let mut nest = NestParams::seated(n.pose, part, Presentation::Upright)
                 .map_err(|e| format!("sort: pallet {}, nest {}: {e}", p.id, n.id))?;
+            // The backstop is as high as the pallet's `wall`, which the scheduler keeps clear.
+            if let Some(c) = config.sort.pallets.iter().find(|c| c.id == p.id) {
+                nest.backstop_height = c.wall;
+            }
             index.insert(n.id, index.len());
             nests.push(nest);
         }

@@ -297,8 +297,10 @@ impl CellConfig {
     /// The sort scenario's layout: `[sort]`'s pallets holding the cell's kinds of part, checked.
     pub fn layout(&self) -> Result<throwcell_schedule::Layout, ConfigError> {
         let mut kinds = Vec::new();
+        let mut lengths = Vec::new();
         for (k, p) in self.parts().enumerate() {
             let part = self.cell_for(k)?.part;
+            lengths.push((p.name.clone(), part.l_a + part.l_b, part.l_b));
             let kind = throwcell_schedule::PartKind {
                 name: p.name.clone(),
                 shape: p.shape.clone(),
@@ -307,11 +309,35 @@ impl CellConfig {
             };
             kinds.push((kind, part.d, part.l_b));
         }
+        // A pocket's floor, twice its part's length from the backstop, lies on the top face.
+        for (i, p) in self.sort.pallets.iter().enumerate() {
+            for (k, n) in p.nests.iter().enumerate() {
+                let Some((_, length, back)) = lengths.iter().find(|(name, ..)| *name == n.kind) else {
+                    continue;
+                };
+                let end = n.at - back + 2.0 * length;
+                if end > 0.5 * p.size[0] + 1e-9 {
+                    return Err(ConfigError::Invalid {
+                        field: format!("sort.pallets[{i}].nests[{k}].at"),
+                        why: format!(
+                            "nest {}'s floor (twice the {:?}'s length from its backstop) runs to {end:.3} m, past the pallet's end at {:.3} m",
+                            n.id,
+                            n.kind,
+                            0.5 * p.size[0]
+                        ),
+                    });
+                }
+            }
+        }
         let layout = self.sort.layout(kinds);
-        layout.validate().map_err(|e| ConfigError::Invalid {
-            field: "sort".into(),
-            why: e.to_string(),
-        })?;
+        let reach = self.cell()?.arm.reach;
+        layout
+            .validate()
+            .and_then(|()| layout.check_sweep(reach, self.sort.margin))
+            .map_err(|e| ConfigError::Invalid {
+                field: "sort".into(),
+                why: e.to_string(),
+            })?;
         Ok(layout)
     }
 
@@ -602,7 +628,7 @@ mod tests {
     #[test]
     fn the_sort_layout_is_checked_and_named() {
         let layout = CellConfig::default().layout().unwrap();
-        assert_eq!(layout.nests().count(), 3);
+        assert_eq!(layout.nests().count(), 6);
         // Nest 1 is seated on pallet 1's face: d = 15 mm above it, at its tilt.
         let n = layout.nest(1).unwrap();
         assert!((n.pose[2] - 15f64.to_radians()).abs() < 1e-12);
@@ -617,6 +643,18 @@ mod tests {
             matches!(&e, ConfigError::Invalid { field, .. } if field == "sort.pallets[0].nests[0].at"),
             "{e}"
         );
+        // A floor (2 × 60 mm from the backstop, 30 mm behind the seat) that runs off the face.
+        let floor =
+            "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.16, 0.02]\nnests = [{ id = 1, at = 0.0 }]\n";
+        let e = CellConfig::from_toml_str(floor).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Invalid { field, why } if field == "sort.pallets[0].nests[0].at" && why.contains("runs to 0.090 m")),
+            "{e}"
+        );
+        // A pallet in the arm's sweep.
+        let near = "[[sort.pallets]]\nid = 7\npose = [-0.25, 0.1, 0.0]\nsize = [0.3, 0.02]\nnests = [{ id = 1, at = -0.1 }]\n";
+        let e = CellConfig::from_toml_str(near).unwrap_err();
+        assert!(e.to_string().contains("pallet 7 comes within"), "{e}");
         let kind = "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = [{ id = 1, at = 0.0, kind = \"gear\" }]\n";
         let e = CellConfig::from_toml_str(kind).unwrap_err();
         assert!(e.to_string().contains("gear"), "{e}");

@@ -102,7 +102,7 @@ impl PalletConfig {
 }
 
 fn default_wall() -> f64 {
-    0.045
+    0.025
 }
 
 fn default_kind() -> String {
@@ -114,23 +114,26 @@ fn default_tolerance() -> f64 {
 }
 
 impl Default for SortConfig {
-    /// Three pallets as in Fig. 10 of the paper, a nest on each: one high for the block, one
-    /// low and near for the H, and one beyond them for the T, whose flights pass between the
-    /// two. Their floors tilt 15° up to the right, so that a part thrown to the left comes down
-    /// into them. The conveyor brings the three kinds mixed.
+    /// Three pallets as in Fig. 10 of the paper, two nests of one kind on each: one high for
+    /// the block, one low and near for the H, and one beyond them for the T, whose flights pass
+    /// between the two. Their floors tilt 15° up to the right, so that a part thrown to the
+    /// left comes down into them. The conveyor brings the three kinds mixed.
     fn default() -> Self {
-        let pallet = |id: u32, x: f64, y: f64, kind: &str| PalletConfig {
+        let pallet = |id: u32, [x, y]: [f64; 2], kind: &str, near: f64| PalletConfig {
             id,
             pose: [x, y, 15f64.to_radians()],
-            size: [0.32, 0.02],
+            size: [0.30, 0.02],
             wall: default_wall(),
-            nests: vec![NestConfig {
-                id,
-                at: 0.0,
-                kind: kind.into(),
-                turn: 0.0,
-                tolerance_phi: default_tolerance(),
-            }],
+            nests: [(2 * id - 1, -0.1), (2 * id, near)]
+                .into_iter()
+                .map(|(id, at)| NestConfig {
+                    id,
+                    at,
+                    kind: kind.into(),
+                    turn: 0.0,
+                    tolerance_phi: default_tolerance(),
+                })
+                .collect(),
         };
         SortConfig {
             y_dot: YDotCandidates::Range {
@@ -148,9 +151,9 @@ impl Default for SortConfig {
             swap_time: 2.0,
             mix: vec![default_kind(), "h".into(), "t".into()],
             pallets: vec![
-                pallet(1, -0.4, 0.46, "block"),
-                pallet(2, -0.48, 0.06, "h"),
-                pallet(3, -0.7, 0.16, "t"),
+                pallet(1, [-0.38, 0.43], "block", 0.05),
+                pallet(2, [-0.48, 0.06], "h", 0.04),
+                pallet(3, [-0.7, 0.16], "t", 0.05),
             ],
         }
     }

@@ -73,6 +73,8 @@ pub enum LayoutError {
     DuplicatePallet(u32),
     #[error("pallets {a} and {b} overlap")]
     PalletsOverlap { a: u32, b: u32 },
+    #[error("pallet {pallet} comes within {distance:.3} m of the arm's joint, inside the arm's sweep ({sweep:.3} m: the plate's reach, the tallest part on it and the margin)")]
+    InArmSweep { pallet: u32, distance: f64, sweep: f64 },
     #[error("nest {nest} of pallet {pallet}: its pose or tolerance is not a finite number (tolerance ≥ 0)")]
     NestNumber { pallet: u32, nest: u32 },
     #[error("nest {nest} is listed under pallet {listed_under} but names pallet {names}")]
@@ -81,6 +83,27 @@ pub enum LayoutError {
     DuplicateNest(u32),
     #[error("nest {nest} of pallet {pallet} wants kind {kind:?}, which is not defined")]
     UnknownKind { pallet: u32, nest: u32, kind: String },
+}
+
+/// The least distance from the origin to the polygon `outline`, m (0 if it holds the origin).
+fn distance_from_origin(outline: &[[f64; 2]]) -> f64 {
+    let mut least = f64::INFINITY;
+    let mut inside = false;
+    for (k, &a) in outline.iter().enumerate() {
+        let b = outline[(k + 1) % outline.len()];
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+        let t = if len2 > 0.0 { (-(a[0] * ab[0] + a[1] * ab[1]) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        least = least.min((a[0] + t * ab[0]).hypot(a[1] + t * ab[1]));
+        if (a[1] > 0.0) != (b[1] > 0.0) && 0.0 < a[0] - a[1] / (b[1] - a[1]) * ab[0] {
+            inside = !inside;
+        }
+    }
+    if inside {
+        0.0
+    } else {
+        least
+    }
 }
 
 impl Layout {
@@ -148,6 +171,31 @@ impl Layout {
                 if geometry::intersect(pa, &at, pb, &at) {
                     return Err(LayoutError::PalletsOverlap { a: *a, b: *b });
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that no pallet comes within `margin`, m, of the disc the arm sweeps about its
+    /// joint: radius √(reach² + h²), with `reach` the plate's half length, m, and h the tallest
+    /// kind's height. A pallet there would stop the arm.
+    pub fn check_sweep(&self, reach: f64, margin: f64) -> Result<(), LayoutError> {
+        let height = |k: &PartKind| {
+            k.outline().map_or(0.0, |o| {
+                let (lo, hi) = o.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
+                hi - lo
+            })
+        };
+        let tallest = self.kinds.iter().map(height).fold(0.0, f64::max);
+        let sweep = reach.hypot(tallest) + margin;
+        for p in &self.pallets {
+            let distance = distance_from_origin(&p.outline);
+            if distance < sweep {
+                return Err(LayoutError::InArmSweep {
+                    pallet: p.id,
+                    distance,
+                    sweep,
+                });
             }
         }
         Ok(())
@@ -257,6 +305,21 @@ pub(crate) mod tests {
         l.pallets[0].outline = vec![[0.4, 0.0], [0.5, 0.0], [0.5, 0.1], [1.0, 0.1], [1.0, 0.2], [0.4, 0.2]];
         l.pallets[1].outline = rect(0.55, 0.0, 0.9, 0.05);
         assert_eq!(l.validate(), Ok(()));
+    }
+
+    #[test]
+    fn a_pallet_in_the_arms_sweep_is_named() {
+        let mut l = two_pallets();
+        // Pallet 1 begins 0.4 m out.
+        assert_eq!(l.check_sweep(0.31, 0.005), Ok(()));
+        let Err(LayoutError::InArmSweep { pallet: 1, distance, sweep }) = l.check_sweep(0.4, 0.005) else {
+            panic!("{:?}", l.check_sweep(0.4, 0.005));
+        };
+        assert!((distance - 0.4).abs() < 1e-12 && sweep > 0.4, "{distance} {sweep}");
+        // One around the joint is at distance 0.
+        l.pallets[0].outline = rect(-0.1, -0.1, 0.1, 0.1);
+        let e = l.check_sweep(0.31, 0.0);
+        assert!(matches!(e, Err(LayoutError::InArmSweep { pallet: 1, distance, .. }) if distance == 0.0), "{e:?}");
     }
 
     #[test]

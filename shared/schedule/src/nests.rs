@@ -51,11 +51,11 @@ impl Occupancy {
         self.nests.get(&nest).copied()
     }
 
-    /// The free nest for `kind` on the lowest pallet id, then the lowest nest id.
-    pub fn free_nest<'l>(&self, layout: &'l Layout, kind: &str) -> Option<&'l Nest> {
+    /// The free nests for `kind`, lowest pallet id, then nest id, first.
+    pub fn free_nests<'a>(&'a self, layout: &'a Layout, kind: &'a str) -> impl Iterator<Item = &'a Nest> + 'a {
         layout
             .nests()
-            .find(|n| n.kind == kind && self.state(n.id) == Some(NestState::Free))
+            .filter(move |n| n.kind == kind && self.state(n.id) == Some(NestState::Free))
     }
 
     /// Reserves a free nest for `part`.
@@ -122,6 +122,11 @@ impl Occupancy {
     }
 
     /// (nest, part) of every filled nest, by nest id.
+    /// The nest that part `part` blocks, if any.
+    pub fn blocked_by(&self, part: u64) -> Option<u32> {
+        self.nests.iter().find(|(_, s)| **s == NestState::Blocked(part)).map(|(&n, _)| n)
+    }
+
     pub fn filled(&self) -> impl Iterator<Item = (u32, u64)> + '_ {
         self.nests.iter().filter_map(|(&n, s)| match s {
             NestState::Filled(p) => Some((n, *p)),
@@ -164,14 +169,14 @@ mod tests {
         let mut o = Occupancy::new(&l);
         let order: Vec<u32> = (0..3)
             .map(|part| {
-                let n = o.free_nest(&l, "block").unwrap().id;
+                let n = o.free_nests(&l, "block").next().unwrap().id;
                 o.reserve(n, part).unwrap();
                 n
             })
             .collect();
         assert_eq!(order, vec![7, 9, 5]);
-        assert!(o.free_nest(&l, "block").is_none());
-        assert!(o.free_nest(&l, "t").is_none());
+        assert!(o.free_nests(&l, "block").next().is_none());
+        assert!(o.free_nests(&l, "t").next().is_none());
         assert_eq!(
             o.reserve(7, 9),
             Err(NestError::Taken {
@@ -181,7 +186,7 @@ mod tests {
         );
         // A miss frees its nest; a fill or a throw never seen does not.
         o.release(9, 1).unwrap();
-        assert_eq!(o.free_nest(&l, "block").unwrap().id, 9);
+        assert_eq!(o.free_nests(&l, "block").next().unwrap().id, 9);
         assert!(matches!(o.fill(5, 1), Err(NestError::NotReserved { .. })));
         o.fill(7, 0).unwrap();
         o.block(5, 2).unwrap();

@@ -47,7 +47,9 @@ pub struct ConveyorRoute {
     pub part_id: u64,
     /// A [`Route`] code.
     pub route: u32,
-    /// The nest a thrown part is aimed at (sort scenario), [`NO_NEST`] for none.
+    /// The nest a thrown part is aimed at (sort scenario); for a rejected part, the nest it was
+    /// given that no throw reaches, which is not used again until its pallet is replaced (so
+    /// the pallet counts as full without it); [`NO_NEST`] for none.
     pub nest: u32,
 }
 

@@ -194,6 +194,14 @@ impl SortRun {
 
     /// The free nest of its kind (lowest pallet id, then nest id), or its rejection.
     pub fn assign(&mut self, part: u64) -> Result<Event, SortError> {
+        self.assign_among(part, &[])
+    }
+
+    /// [`SortRun::assign`], preferring the first of the free nests `usable` (nest ids; see
+    /// [`SortRun::choose`]): a nest that no flight can reach now is left for a later part
+    /// while another of the kind can take this one. With none of them free, the first free
+    /// nest, as [`SortRun::assign`].
+    pub fn assign_among(&mut self, part: u64, usable: &[u32]) -> Result<Event, SortError> {
         let life = self.life_of(part, "assigned")?;
         if life.stage != Stage::Arrived {
             return Err(self.not_at(part, "arrived"));
@@ -205,7 +213,11 @@ impl SortRun {
                     kind: life.kind.clone(),
                 },
             }
-        } else if let Some(n) = self.nests.free_nest(&self.layout, &life.kind) {
+        } else if let Some(n) = {
+            let mut free = self.nests.free_nests(&self.layout, &life.kind).peekable();
+            let first = free.peek().copied();
+            free.find(|n| usable.contains(&n.id)).or(first)
+        } {
             let goal = Goal {
                 x: n.pose[0],
                 y: n.pose[1],
@@ -237,16 +249,50 @@ impl SortRun {
         let Stage::Assigned { goal, .. } = life.stage else {
             return Err(self.not_at(part, "assigned"));
         };
+        let event = match self.choose(part, &goal, band, predict)? {
+            Ok((goal, clearance)) => Event::Planned { part, goal, clearance },
+            Err(reason) => Event::Rejected { part, reason },
+        };
+        self.record(event)
+    }
+
+    /// The free nests that want part `part`'s kind, lowest pallet id, then nest id, first.
+    pub fn free_nests(&self, part: u64) -> Vec<&crate::layout::Nest> {
+        let Some(life) = self.parts.get(&part) else {
+            return Vec::new();
+        };
+        self.nests.free_nests(&self.layout, &life.kind).collect()
+    }
+
+    /// The goal at nest `nest` for part `part` (arrived or assigned), as [`SortRun::assign`]
+    /// gives it: the nest's pose turned by the part's presentation, ẏ 0.
+    pub fn goal_at(&self, part: u64, nest: &crate::layout::Nest) -> Option<Goal> {
+        let life = self.parts.get(&part)?;
+        Some(Goal {
+            x: nest.pose[0],
+            y: nest.pose[1],
+            phi: nest.pose[2] - life.presentation,
+            y_dot: 0.0,
+        })
+    }
+
+    /// What [`SortRun::plan`] would decide for part `part` thrown to `goal` (its nest's, with
+    /// `band` and `predict` there), recording nothing: the goal and its clearance, or why not.
+    pub fn choose(
+        &self,
+        part: u64,
+        goal: &Goal,
+        band: &[PhiInterval],
+        predict: impl FnMut(&Goal) -> Option<Vec<PoseAt>>,
+    ) -> Result<Result<(Goal, Option<f64>), Reason>, SortError> {
+        let life = self.life_of(part, "planned")?;
         let kind = self
             .layout
             .kind(&life.kind)
-            .expect("an assigned part's kind is in the layout");
+            .ok_or_else(|| self.not_at(part, "assigned"))?;
         let Ok(phi) = equivalent_in_band(goal.phi, kind.symmetry, band) else {
             let band = band.iter().map(|i| [i.min, i.max]).collect();
-            return self.record(Event::Rejected {
-                part,
-                reason: Reason::OutOfReach { band },
-            });
+            return Ok(Err(Reason::OutOfReach { band }));
         };
         // The outline in the arm's frame, whose angle the flight's φ is.
         let (s, c) = life.presentation.sin_cos();
@@ -262,29 +308,17 @@ impl SortRun {
             margin: self.settings.margin,
             preference: self.settings.preference,
         };
-        let event = match choose_y_dot(&Goal { phi, ..goal }, &self.settings.y_dot, predict, &scene) {
-            Ok(choice) => Event::Planned {
-                part,
-                goal: choice.goal,
-                clearance: choice
-                    .clearance
-                    .distance
-                    .is_finite()
-                    .then_some(choice.clearance.distance),
-            },
-            Err(YDotError::Unreachable { tried }) => Event::Rejected {
-                part,
-                reason: Reason::Unreachable { tried },
-            },
+        Ok(match choose_y_dot(&Goal { phi, ..*goal }, &self.settings.y_dot, predict, &scene) {
+            Ok(choice) => {
+                let clearance = choice.clearance.distance;
+                Ok((choice.goal, clearance.is_finite().then_some(clearance)))
+            }
+            Err(YDotError::Unreachable { tried }) => Err(Reason::Unreachable { tried }),
             Err(YDotError::TooClose {
                 best, y_dot, obstacle, ..
-            }) => Event::Rejected {
-                part,
-                reason: Reason::NoClearPath { best, y_dot, obstacle },
-            },
+            }) => Err(Reason::NoClearPath { best, y_dot, obstacle }),
             Err(e) => return Err(SortError::YDot(e)),
-        };
-        self.record(event)
+        })
     }
 
     /// The planner refused the part's throw: it is taken off the line for `reason`.
@@ -362,6 +396,11 @@ impl SortRun {
             Some(Obstacle::placed(part, &self.outlines[&n.kind], n.pose))
         });
         pallets.chain(placed).collect()
+    }
+
+    /// The nest part `part` left blocked: thrown and never seen, or given up as out of reach.
+    pub fn nest_blocked_by(&self, part: u64) -> Option<u32> {
+        self.nests.blocked_by(part)
     }
 
     /// The pallets, nests and kinds of part the run sorts into.
