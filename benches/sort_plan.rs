@@ -9,14 +9,16 @@
 //! - choice: the reachable band, the symmetric equivalent of the nest's φ in it, and
 //!   `choose_y_dot` with the scene `SortRun::plan` builds and the scheduler's predictor (the
 //!   release state from the curves, `sample_flight`, the descent check);
-//! - plan: the planner process's `Planner::plan` of the chosen goal (no learning yet: the
-//!   virtual goal is the goal). The plan searches the goal's release states again, braking by
-//!   braking until one reaches it; its first search (`Planner::release_states`, at the
-//!   configured braking) is also timed apart.
+//! - preview: the plan the scheduler asks for first, of the virtual goal that the transfer's
+//!   first look-up gives, whose release state its second look-up takes (no learning yet: the
+//!   virtual goal is the goal, so this is the same plan);
+//! - plan: the planner process's `Planner::plan` of the chosen goal, the throw. The plan
+//!   searches the goal's release states again, braking by braking until one reaches it; its
+//!   first search (`Planner::release_states`, at the configured braking) is also timed apart.
 //!
 //! The total per part is their sum in one repetition; the total with the curves cached is
-//! choice + plan (a nest's curves do not change while the planner settings do not, so a
-//! scheduler could trace them once per nest). The trace is also timed on one thread and with
+//! choice + preview + plan, what the scheduler spends on a part (it traces every nest's
+//! curves once at its start, `Sorting::prepare_nests`). The trace is also timed on one thread and with
 //! 20 speed seeds instead of 40, each reported with whether its band and decision (φ and ẏ)
 //! are those of the default trace. Every timing runs in the same run, interleaved (the order
 //! of the traces turns from one repetition to the next), and is reported by its median over
@@ -230,6 +232,7 @@ fn main() {
         setup: Vec<f64>,
         traces: Vec<Vec<f64>>,
         choice: Vec<f64>,
+        preview: Vec<f64>,
         plan: Vec<f64>,
         release_states: Vec<f64>,
         total: Vec<f64>,
@@ -241,6 +244,7 @@ fn main() {
             setup: Vec::new(),
             traces: vec![Vec::new(); traces.len()],
             choice: Vec::new(),
+            preview: Vec::new(),
             plan: Vec::new(),
             release_states: Vec::new(),
             total: Vec::new(),
@@ -306,8 +310,11 @@ fn main() {
             let choice = elapsed_ms(start);
             t.choice.push(choice);
 
-            let plan = match decision.choice {
+            let (preview, plan) = match decision.choice {
                 Some(c) => {
+                    let start = Instant::now();
+                    let _ = planner.plan(&c.goal);
+                    let preview = elapsed_ms(start);
                     let start = Instant::now();
                     let result = planner.plan(&c.goal);
                     let ms = elapsed_ms(start);
@@ -323,13 +330,14 @@ fn main() {
                     let start = Instant::now();
                     let _ = planner.release_states(&c.goal);
                     t.release_states.push(elapsed_ms(start));
-                    ms
+                    (preview, ms)
                 }
-                None => 0.0,
+                None => (0.0, 0.0),
             };
+            t.preview.push(preview);
             t.plan.push(plan);
-            t.total.push(setup + t.traces[0][rep] + choice + plan);
-            t.cached.push(choice + plan);
+            t.total.push(setup + t.traces[0][rep] + choice + preview + plan);
+            t.cached.push(choice + preview + plan);
         }
     }
     // The decisions in the order of `traces`.
@@ -401,6 +409,13 @@ fn main() {
             },
             None => "no goal chosen".into(),
         };
+        let preview_row = row(
+            nest.id,
+            "preview plan (transfer's second look-up)",
+            &t.preview,
+            None,
+            "",
+        );
         let plan_row = row(nest.id, "plan of the chosen goal", &t.plan, None, &plan_note);
         let release_row = row(
             nest.id,
@@ -424,7 +439,7 @@ fn main() {
         );
         let cached_row = row(
             nest.id,
-            "total, curves cached (choice + plan)",
+            "total, curves cached (choice + 2 plans)",
             &t.cached,
             Some((cached / total, "total")),
             &format!("target ≤ {TARGET_MS} ms: {}", verdict(cached)),
@@ -432,7 +447,7 @@ fn main() {
         nest_rows.push(json!({
             "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
             "curves": curve_counts[k], "decision": decision_json(d0), "plan": plans[k],
-            "setup": setup_row, "traces": trace_json, "choice": choice_row, "plan_timing": plan_row, "plan_release_states": release_row,
+            "setup": setup_row, "traces": trace_json, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_release_states": release_row,
             "sort_run_same_decision": sort_run_goals[k].is_some() && sort_run_goals[k] == d0.choice.map(|c| c.goal),
             "total": total_row, "cached": cached_row,
             "total_p50_ms": total, "cached_p50_ms": cached,

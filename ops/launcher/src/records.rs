@@ -92,6 +92,21 @@ fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<se
         .collect()
 }
 
+/// The sort scenario's planning time of each part, ms: the scheduler's decision (its nest and
+/// the ẏ search) and every plan the planner made for it (the preview and the throw).
+fn decision_ms(logs: &Path) -> Vec<f64> {
+    let mut per_part = std::collections::BTreeMap::<u64, f64>::new();
+    for (process, event, field) in [("scheduler", "decided", "decide_ms"), ("planner", "plan", "solve_ms")] {
+        let parts = logged_values(logs, process, event, "part");
+        for (part, ms) in parts.iter().zip(logged_values(logs, process, event, field)) {
+            if let (Some(part), Some(ms)) = (part.as_u64(), ms.as_f64()) {
+                *per_part.entry(part).or_default() += ms;
+            }
+        }
+    }
+    per_part.into_values().collect()
+}
+
 /// [`logged_values`] that are numbers.
 fn logged(logs: &Path, process: &str, event: &str, field: &str) -> Vec<f64> {
     logged_values(logs, process, event, field)
@@ -180,7 +195,10 @@ pub fn write_summary(
         completed,
         throws,
         servo: servo_stats(logs),
-        planner_ms: PlannerMs::of(&logged(logs, "planner", "plan", "solve_ms")),
+        planner_ms: PlannerMs::of(&match sort.is_some() {
+            true => decision_ms(logs),
+            false => logged(logs, "planner", "plan", "solve_ms"),
+        }),
         parts,
         learn,
         sort,

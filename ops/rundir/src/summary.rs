@@ -361,6 +361,8 @@ pub struct Summary {
     pub completed: bool,
     pub throws: Vec<ThrowRecord>,
     pub servo: ServoStats,
+    /// Planning time: each plan's solve; in the sort scenario each part's, its nest and ẏ
+    /// search in the scheduler and every plan made for it (preview and throw).
     pub planner_ms: PlannerMs,
     pub parts: Parts,
     /// The learn scenario's result.

@@ -151,6 +151,16 @@ impl Sorting {
     }
 
     pub fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
+        // Timed for the summary's `planner_ms` only: nothing is decided by it.
+        let started = std::time::Instant::now();
+        let result = self.decide(part, out);
+        let decide_ms = started.elapsed().as_secs_f64() * 1e3;
+        tracing::info!(event = "decided", part = part.part_id, decide_ms, "part decided");
+        result
+    }
+
+    /// The nest, the goal and the plan request (or the route) of an arriving part.
+    fn decide(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (part.part_id, part.header.time_ns);
         if let Some(stage) = self.run.stage(id).cloned() {
             // Seen before: a resumed run whose journal already holds this part.

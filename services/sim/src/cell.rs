@@ -152,6 +152,9 @@ impl Feeder {
 /// Ticks between offers of recent samples to late subscribers.
 const CONNECT_EVERY: u64 = 64;
 
+/// How long after it left the arm a part flies on in a plant of its own, s: clear of the arm.
+const HANDOVER: f64 = 0.02;
+
 /// A part that has not been thrown for this long (cell time) is taken off the line, s.
 const UNTHROWN: f64 = 5.0;
 
@@ -229,9 +232,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     // The part from its arrival until it leaves the arm, and the part in flight.
     let mut current: Option<Current> = None;
     let mut flying: Option<Current> = None;
-    // A part still in the air, or settling, when the next was loaded, in a plant of its own.
-    let mut settling: Option<(Current, Plant)> = None;
-    let (mut arm_at_rest, mut cut_short) = (false, 0u64);
+    // Parts that left the arm, each flying on in a plant of its own until it comes to rest.
+    let mut settling: Vec<(Current, Plant)> = Vec::new();
+    let mut arm_at_rest = false;
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
     let mut clock = LoopStats::new(period);
@@ -244,7 +247,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             && fed == o.parts
             && current.is_none()
             && flying.is_none()
-            && settling.is_none()
+            && settling.is_empty()
             && arm_at_rest
         {
             // Lock-step: every part is done and the arm rests, so the cell clock stops here.
@@ -281,7 +284,18 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 frames: 0,
                 target: None,
             });
-            if lockstep.is_some() && !hold_for_route(&bus, &inputs.routes, fed, plant, &mut current, &landings, &mut feeder, o)? {
+            if lockstep.is_some()
+                && !hold_for_route(
+                    &bus,
+                    &inputs.routes,
+                    fed,
+                    plant,
+                    &mut current,
+                    &landings,
+                    &mut feeder,
+                    o,
+                )?
+            {
                 break;
             }
         }
@@ -321,21 +335,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         }
         while let Some(load) = inputs.loads.try_recv()? {
             if let Some(f) = flying.take() {
-                // The last part flies on in a plant of its own while this one is loaded.
+                // Loaded within `HANDOVER` of the last release: that part goes on on its own.
                 match plant.take_flight() {
-                    Some(own) => {
-                        if let Some((old, mut old_plant)) = settling.replace((f, own)) {
-                            // Two parts already in the air: the older one ends where it is.
-                            if old_plant.cut_flight_short().is_some_and(|l| l.is_lost()) {
-                                cut_short += 1;
-                                tracing::warn!(
-                                    part = old.id,
-                                    "a third part is loaded: this one's flight ends still moving"
-                                );
-                            }
-                            land(&mut old_plant, &old, &landings, &mut feeder, o)?;
-                        }
-                    }
+                    Some(own) => settling.push((f, own)),
                     None => land(plant, &f, &landings, &mut feeder, o)?,
                 }
             }
@@ -347,7 +349,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
         }
         plant.step(tau);
-        if let Some((_, own)) = settling.as_mut() {
+        for (_, own) in &mut settling {
             own.step(0.0);
         }
         if current.as_ref().is_some_and(|c| c.loaded) && plant.released_at().is_some() {
@@ -357,7 +359,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 feeder.aimed(nest, o);
             }
         }
-        let filming = settling.as_mut().map(|(c, own)| (c, &*own)).into_iter();
+        let filming = settling.iter_mut().map(|(c, own)| (c, &*own));
         let filming = filming.chain(flying.as_mut().or(current.as_mut()).map(|c| (c, &*plant)));
         let mut stopped = false;
         for (c, seen_by) in filming {
@@ -377,12 +379,23 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         if stopped {
             break;
         }
-        if let Some((f, own)) = settling.take_if(|(_, own)| own.landing().is_some()) {
+        while let Some(k) = settling.iter().position(|(_, own)| own.landing().is_some()) {
+            let (f, own) = settling.remove(k);
             finished(&own, &f, &landings)?;
             if let Some(nest) = f.target {
                 feeder.landed(nest, plant.time(), o);
             }
             plant.absorb(&own);
+        }
+        // A part `HANDOVER` after it left the arm flies on in a plant of its own, so that the
+        // next part may be loaded whenever it comes (at a tick that does not change the flight).
+        let handed_over = plant.released_at().is_some_and(|t| plant.time() - t >= HANDOVER - 1e-9);
+        if flying.is_some() && handed_over {
+            if let Some(own) = plant.take_flight() {
+                if let Some(f) = flying.take() {
+                    settling.push((f, own));
+                }
+            }
         }
         if let Some(f) = flying.take() {
             if plant.landing().is_some() {
@@ -414,7 +427,6 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         period_us_p99 = p.map(|p| p.p99),
         period_us_p999 = p.map(|p| p.p999),
         max_late_us = clock.max_late_us(),
-        landings_cut_short = cut_short,
         parts = fed,
         "simulator stopped"
     );

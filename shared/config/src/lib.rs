@@ -652,7 +652,8 @@ mod tests {
             "{e}"
         );
         // A pallet in the arm's sweep.
-        let near = "[[sort.pallets]]\nid = 7\npose = [-0.25, 0.1, 0.0]\nsize = [0.3, 0.02]\nnests = [{ id = 1, at = -0.1 }]\n";
+        let near =
+            "[[sort.pallets]]\nid = 7\npose = [-0.25, 0.1, 0.0]\nsize = [0.3, 0.02]\nnests = [{ id = 1, at = -0.1 }]\n";
         let e = CellConfig::from_toml_str(near).unwrap_err();
         assert!(e.to_string().contains("pallet 7 comes within"), "{e}");
         let kind = "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = [{ id = 1, at = 0.0, kind = \"gear\" }]\n";

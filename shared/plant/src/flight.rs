@@ -148,16 +148,6 @@ impl FlightEvents {
         }
     }
 
-    /// Ends the flight now, in `state`, if it has not ended: the part was taken out still
-    /// moving. Its landing.
-    pub(crate) fn cut_short(&mut self, state: &PartState) -> Landing {
-        let landing = self
-            .landing
-            .unwrap_or_else(|| self.lost(LostReason::StillMoving, state, state.time));
-        self.landing = Some(landing);
-        landing
-    }
-
     /// A landing lost for `reason` at `time`, s, in `state`.
     fn lost(&self, reason: LostReason, state: &PartState, time: f64) -> Landing {
         Landing {

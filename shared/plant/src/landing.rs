@@ -21,8 +21,6 @@ pub enum LostReason {
     RestedOutside,
     /// It had not come to rest 10 s after leaving the arm.
     Timeout,
-    /// It was taken out of the cell before it came to rest ([`crate::Plant::cut_flight_short`]).
-    StillMoving,
 }
 
 /// The end of a throw.

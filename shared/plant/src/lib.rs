@@ -36,6 +36,11 @@
 //!   as a fixed obstacle for later flights until [`Plant::swap_pallet`]. The flight's least
 //!   clearance to the obstacles other than its target nest is watched from release until the
 //!   part enters the target's mouth ([`Plant::clearance`]).
+//! - **Two parts at once**: [`Plant::load_part_as`] rebuilds the physics for the part on the
+//!   arm; a part still in the air or settling then goes on in a plant of its own
+//!   ([`Plant::take_flight`]), the same cell with the arm at rest, stepped beside this one, and
+//!   once at rest in a pallet's nest it is placed here too ([`Plant::absorb`]). The two parts
+//!   do not touch each other meanwhile.
 //! - **Camera**: once per frame while the part flies (after release, before it touches
 //!   anything) it reports the positions of markers on the part with Gaussian noise and a
 //!   calibration offset ([`Plant::camera`]). The true state is always available

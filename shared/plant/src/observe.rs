@@ -82,14 +82,6 @@ impl Plant {
         self.events.as_ref()?.landing
     }
 
-    /// Ends the flight of a part that left the arm and has not come to rest: it is lost,
-    /// still moving, where it is now. Its landing; `None` before the part left the arm.
-    pub fn cut_flight_short(&mut self) -> Option<Landing> {
-        let state = self.part_state()?;
-        let events = self.events.as_mut().filter(|e| e.released_at.is_some())?;
-        Some(events.cut_short(&state))
-    }
-
     /// The part's true state at `time`, s, interpolated between ticks, from loading until it
     /// landed; φ is unwrapped. `None` outside that span.
     pub fn true_state_at_time(&self, time: f64) -> Option<PartState> {

@@ -93,7 +93,11 @@ fn distance_from_origin(outline: &[[f64; 2]]) -> f64 {
         let b = outline[(k + 1) % outline.len()];
         let ab = [b[0] - a[0], b[1] - a[1]];
         let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let t = if len2 > 0.0 { (-(a[0] * ab[0] + a[1] * ab[1]) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if len2 > 0.0 {
+            (-(a[0] * ab[0] + a[1] * ab[1]) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         least = least.min((a[0] + t * ab[0]).hypot(a[1] + t * ab[1]));
         if (a[1] > 0.0) != (b[1] > 0.0) && 0.0 < a[0] - a[1] / (b[1] - a[1]) * ab[0] {
             inside = !inside;
@@ -182,7 +186,9 @@ impl Layout {
     pub fn check_sweep(&self, reach: f64, margin: f64) -> Result<(), LayoutError> {
         let height = |k: &PartKind| {
             k.outline().map_or(0.0, |o| {
-                let (lo, hi) = o.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
+                let (lo, hi) = o.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p[1]), hi.max(p[1]))
+                });
                 hi - lo
             })
         };
@@ -312,14 +318,22 @@ pub(crate) mod tests {
         let mut l = two_pallets();
         // Pallet 1 begins 0.4 m out.
         assert_eq!(l.check_sweep(0.31, 0.005), Ok(()));
-        let Err(LayoutError::InArmSweep { pallet: 1, distance, sweep }) = l.check_sweep(0.4, 0.005) else {
+        let Err(LayoutError::InArmSweep {
+            pallet: 1,
+            distance,
+            sweep,
+        }) = l.check_sweep(0.4, 0.005)
+        else {
             panic!("{:?}", l.check_sweep(0.4, 0.005));
         };
         assert!((distance - 0.4).abs() < 1e-12 && sweep > 0.4, "{distance} {sweep}");
         // One around the joint is at distance 0.
         l.pallets[0].outline = rect(-0.1, -0.1, 0.1, 0.1);
         let e = l.check_sweep(0.31, 0.0);
-        assert!(matches!(e, Err(LayoutError::InArmSweep { pallet: 1, distance, .. }) if distance == 0.0), "{e:?}");
+        assert!(
+            matches!(e, Err(LayoutError::InArmSweep { pallet: 1, distance, .. }) if distance == 0.0),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -124,7 +124,10 @@ impl Occupancy {
     /// (nest, part) of every filled nest, by nest id.
     /// The nest that part `part` blocks, if any.
     pub fn blocked_by(&self, part: u64) -> Option<u32> {
-        self.nests.iter().find(|(_, s)| **s == NestState::Blocked(part)).map(|(&n, _)| n)
+        self.nests
+            .iter()
+            .find(|(_, s)| **s == NestState::Blocked(part))
+            .map(|(&n, _)| n)
     }
 
     pub fn filled(&self) -> impl Iterator<Item = (u32, u64)> + '_ {

@@ -308,17 +308,19 @@ impl SortRun {
             margin: self.settings.margin,
             preference: self.settings.preference,
         };
-        Ok(match choose_y_dot(&Goal { phi, ..*goal }, &self.settings.y_dot, predict, &scene) {
-            Ok(choice) => {
-                let clearance = choice.clearance.distance;
-                Ok((choice.goal, clearance.is_finite().then_some(clearance)))
-            }
-            Err(YDotError::Unreachable { tried }) => Err(Reason::Unreachable { tried }),
-            Err(YDotError::TooClose {
-                best, y_dot, obstacle, ..
-            }) => Err(Reason::NoClearPath { best, y_dot, obstacle }),
-            Err(e) => return Err(SortError::YDot(e)),
-        })
+        Ok(
+            match choose_y_dot(&Goal { phi, ..*goal }, &self.settings.y_dot, predict, &scene) {
+                Ok(choice) => {
+                    let clearance = choice.clearance.distance;
+                    Ok((choice.goal, clearance.is_finite().then_some(clearance)))
+                }
+                Err(YDotError::Unreachable { tried }) => Err(Reason::Unreachable { tried }),
+                Err(YDotError::TooClose {
+                    best, y_dot, obstacle, ..
+                }) => Err(Reason::NoClearPath { best, y_dot, obstacle }),
+                Err(e) => return Err(SortError::YDot(e)),
+            },
+        )
     }
 
     /// The planner refused the part's throw: it is taken off the line for `reason`.
