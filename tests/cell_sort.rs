@@ -43,7 +43,7 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
         .sum();
     assert_eq!(fates, PARTS, "each part is counted once: {parts}");
     assert_eq!(parts["misplaced"], 0, "no part rests in a nest that is not its own");
-    // Three pallets of one nest each: full pallets are swapped, so every part finds a nest.
+    // Three pallets of two nests each: full pallets are swapped, so every part finds a nest.
     assert!(parts["placed"].as_u64().unwrap() >= PARTS - 1, "{parts}");
 
     // Every part placed by the truth rests in the nest it was assigned to, within 5°.
@@ -69,12 +69,13 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
         f("waiting_for_part") >= 0.0 && f("waiting_for_part") <= f("to_next_start"),
         "{c}"
     );
-    assert_eq!(summary["nests"].as_array().unwrap().len(), 3);
+    assert_eq!(summary["nests"].as_array().unwrap().len(), 6);
 
     // The journal: one JSON line per event, exactly one end per part; the conveyor brought
     // more than one kind, each assigned to a nest of its kind, and full pallets were swapped.
     let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap();
-    let nest_kind: BTreeMap<u64, &str> = BTreeMap::from([(1, "block"), (2, "h"), (3, "t")]);
+    let nest_kind: BTreeMap<u64, &str> =
+        BTreeMap::from([(1, "block"), (2, "block"), (3, "h"), (4, "h"), (5, "t"), (6, "t")]);
     let mut kinds: BTreeMap<u64, String> = BTreeMap::new();
     let mut ends: BTreeMap<u64, u32> = BTreeMap::new();
     for line in journal.lines() {
@@ -134,11 +135,11 @@ fn refused(dir: &Path, out: &Output, took: Duration) -> String {
 #[test]
 fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
     let tmp = tempfile::tempdir().unwrap();
-    // Nest 1 turned by 75°: the block is wanted at 90° (or, turned over, −90°) on the high pallet.
+    // Nest 1 turned by 120°: the block is wanted at 135° (or, turned over, −45°) on the high pallet.
     let (out, took) = sort_with(tmp.path(), |c| {
         c.replacen(
-            "nests = [{ id = 1, at = 0.0, kind = \"block\", turn = 0.0,",
-            "nests = [{ id = 1, at = 0.0, kind = \"block\", turn = 1.3089969389957472,",
+            "{ id = 1, at = -0.1, kind = \"block\", turn = 0.0,",
+            "{ id = 1, at = -0.1, kind = \"block\", turn = 2.0943951023931953,",
             1,
         )
     });
@@ -147,7 +148,7 @@ fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
         stderr.contains("cell.toml: sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
         "{stderr}"
     );
-    assert!(stderr.contains("wants φ = 90.0° or -90.0° (symmetry 2)"), "{stderr}");
+    assert!(stderr.contains("wants φ = 135.0° or -45.0° (symmetry 2)"), "{stderr}");
     // The band the cell lands a part with there, in degrees, over [sort]'s ẏ.
     let band = stderr.split("lands a part there with φ ").nth(1).unwrap_or_default();
     assert!(
@@ -182,7 +183,7 @@ fn overlapping_pallets_are_refused_naming_both() {
     let tmp = tempfile::tempdir().unwrap();
     // Pallet 3 moved up beside pallet 1, 10 cm along: their slabs overlap.
     let (out, took) = sort_with(tmp.path(), |c| {
-        c.replacen("pose = [-0.7, 0.16,", "pose = [-0.5, 0.46,", 1)
+        c.replacen("pose = [-0.7, 0.16,", "pose = [-0.48, 0.43,", 1)
     });
     let stderr = refused(tmp.path(), &out, took);
     assert!(stderr.contains("cell.toml: sort: pallets 1 and 3 overlap"), "{stderr}");

@@ -347,9 +347,9 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let summary = read_json(&dir.join("summary.json"));
     assert_eq!(summary["mode"], "realtime");
     let ticks = summary["servo"]["ticks"].as_u64().unwrap();
-    // A throw, its braking and the return home take over a second of cell time; on a 1 kHz
-    // wall clock that is over a second of real time too.
-    assert!(ticks > 1000, "{ticks} ticks");
+    // The moves, a throw and its braking take over half a second of cell time; on a 1 kHz
+    // wall clock that is over half a second of real time too.
+    assert!(ticks > 500, "{ticks} ticks");
     assert!(
         started.elapsed().as_secs_f64() > ticks as f64 * 1e-3 * 0.9,
         "ran faster than the wall clock"

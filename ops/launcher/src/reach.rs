@@ -41,6 +41,21 @@ pub fn check_nests(config: &CellConfig) -> Result<(), String> {
             let [x, y, phi] = nest.pose;
             let reached = band(&planner, x, y, &y_dots);
             if equivalent_in_band(phi, order, &reached).is_ok() {
+                // The simulator's pocket must seat the part at that tilt too.
+                let turn = std::f64::consts::TAU / f64::from(order);
+                let tilt = phi - turn * ((phi + 0.5 * turn) / turn).floor();
+                let (lo, hi) = throwcell_plant::POCKET_TILT;
+                if !(lo..=hi).contains(&tilt) {
+                    return Err(format!(
+                        "sort.pallets[{i}].nests[{j}] (pallet {}, nest {}): no pocket of the simulator seats a part \
+                         tilted {:.1}° (its φ modulo its symmetry {order}): the floor must tilt within [{:.0}°, {:.0}°]",
+                        placed.id,
+                        nest.id,
+                        tilt.to_degrees(),
+                        lo.to_degrees(),
+                        hi.to_degrees()
+                    ));
+                }
                 continue;
             }
             let turn = std::f64::consts::TAU / f64::from(order);
@@ -72,20 +87,28 @@ mod tests {
     fn the_shipped_nests_are_reached_and_one_turned_out_of_its_band_is_named() {
         let config = CellConfig::default();
         assert_eq!(check_nests(&config), Ok(()));
-        // The high pallet's nest turned by 75° wants the block at 90° or −90°: the cell lands
-        // it there with φ up to 79°, and none between −109° and −80°.
+        // The high pallet's far nest turned by 120° wants the block at 135° or −45°: the cell
+        // lands it there with φ up to −49° and from −43°, and none between 96° and 201°.
         let mut turned = config.clone();
-        turned.sort.pallets[0].nests[0].turn = 75f64.to_radians();
+        turned.sort.pallets[0].nests[0].turn = 120f64.to_radians();
         let why = check_nests(&turned).unwrap_err();
         assert!(
             why.starts_with("sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
             "{why}"
         );
-        assert!(why.contains("φ = 90.0° or -90.0° (symmetry 2)"), "{why}");
+        assert!(why.contains("φ = 135.0° or -45.0° (symmetry 2)"), "{why}");
         let band = why.split("with φ ").nth(1).unwrap();
-        assert!(band.contains("°–") && band.contains("79°"), "{why}");
-        // Without the symmetry only 90° itself is asked for.
+        assert!(band.contains("-92°–-49° and -43°–95°"), "{why}");
+        // Without the symmetry only 135° itself is asked for.
         turned.part.symmetry = 1;
-        assert!(check_nests(&turned).unwrap_err().contains("φ = 90.0° (symmetry 1)"));
+        assert!(check_nests(&turned).unwrap_err().contains("φ = 135.0° (symmetry 1)"));
+        // Turned by 75° it is reached (at 90°, or −90°), but no pocket seats a part that steep.
+        let mut steep = config.clone();
+        steep.sort.pallets[0].nests[0].turn = 75f64.to_radians();
+        let why = check_nests(&steep).unwrap_err();
+        assert!(
+            why.contains("(pallet 1, nest 1): no pocket of the simulator seats a part tilted -90.0°"),
+            "{why}"
+        );
     }
 }

@@ -260,7 +260,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         feeder.swap_due(plant, tick, o, &swapped)?;
         // The conveyor brings the next part when the last one is done (or, feeding in flight,
         // has left the arm) and a nest is free.
-        let line_free = current.is_none() && (o.feed_in_flight || flying.is_none());
+        let line_free = current.is_none() && (o.feed_in_flight || (flying.is_none() && settling.is_empty()));
         if line_free && fed < o.parts && feeder.may_feed(next_kind, o) {
             if !held(&mut lockstep, |l| l.before_part(&bus))? {
                 break;

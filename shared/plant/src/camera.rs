@@ -67,7 +67,7 @@ impl Camera {
     }
 
     /// A second camera of the same kind, on the same frame clock, with noise of its own: its
-    /// seed is drawn from this one's noise.
+    /// seed is drawn from this one's noise (a flight handed over keeps the first).
     pub fn fork(&mut self) -> Camera {
         Camera {
             rng: ChaCha8Rng::seed_from_u64(self.rng.next_u64()),

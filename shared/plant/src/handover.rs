@@ -3,7 +3,7 @@
 //!
 //! [`Plant::load_part_as`] rebuilds the physics for the part on the arm, so a part still in
 //! the air would be taken out of the cell. [`Plant::take_flight`] first moves it, with its
-//! pose, velocity, events, trajectory and the camera's view of it, into a second plant: the
+//! pose, velocity, events, trajectory and the camera filming it, into a second plant: the
 //! same cell with the pallets and the parts placed so far, and the arm at rest where it was.
 //! That plant is stepped with the arm's torque at 0 until the part comes to rest, and
 //! [`Plant::absorb`] then puts the part placed in its nest into this one as a fixed obstacle.
@@ -36,11 +36,13 @@ impl Plant {
             spin: state.velocity.phi_dot,
         };
         let scene = Scene::build(&self.params, theta0, Some((&body, placement)), &self.placed);
+        // The camera goes on filming this flight; the cell's films the next with noise of its own.
+        let forked = self.camera.fork();
         let flight = Plant {
             params: self.params.clone(),
             scene,
             motor: self.motor,
-            camera: self.camera.fork(),
+            camera: std::mem::replace(&mut self.camera, forked),
             frame: None,
             ticks: self.ticks,
             theta: theta0,

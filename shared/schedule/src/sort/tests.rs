@@ -434,3 +434,45 @@ fn a_part_seen_off_in_its_nests_mouth_blocks_the_nest_and_one_seen_far_frees_it(
     assert!(matches!(e, Event::Missed { .. }), "{e:?}");
     assert_eq!(run.nest_state(nest), Some(NestState::Free));
 }
+
+#[test]
+fn the_first_free_nest_a_flight_reaches_is_assigned_and_a_given_up_nest_is_named() {
+    let mut run = SortRun::new(layout(), settings()).unwrap();
+    let wide = PhiInterval::from_pairs(&[WIDE]);
+    run.arrive(1, "block", 0.0).unwrap();
+    // Block nests 11, 12 (pallet 1) and 31 (pallet 3) are free, in that order.
+    let free: Vec<u32> = run.free_nests(1).iter().map(|n| n.id).collect();
+    assert_eq!(free, [11, 12, 31]);
+    // A flight reaches nest 31 only: what `choose` says, recording nothing.
+    let reaches_31 = |g: &Goal| (g.x > 1.0).then(|| ballistic(1.5, 0.0, 0.4, 20)(g)).flatten();
+    let usable: Vec<u32> = run
+        .free_nests(1)
+        .iter()
+        .filter(|n| {
+            let goal = run.goal_at(1, n).unwrap();
+            matches!(run.choose(1, &goal, &wide, reaches_31), Ok(Ok(_)))
+        })
+        .map(|n| n.id)
+        .collect();
+    assert_eq!(usable, [31]);
+    assert_eq!(run.nest_state(11), Some(NestState::Free), "choose records nothing");
+    let e = run.assign_among(1, &usable).unwrap();
+    assert!(matches!(e, Event::Assigned { nest: 31, .. }), "{e:?}");
+    // None usable: the first free nest, whose plan then fails and gives it up.
+    run.arrive(2, "block", 0.0).unwrap();
+    let e = run.assign_among(2, &[]).unwrap();
+    assert!(matches!(e, Event::Assigned { nest: 11, .. }), "{e:?}");
+    let e = run.plan(2, &wide, |_: &Goal| None).unwrap();
+    assert!(
+        matches!(
+            e,
+            Event::Rejected {
+                reason: Reason::Unreachable { .. },
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(run.nest_blocked_by(2), Some(11));
+    assert_eq!(run.nest_blocked_by(1), None);
+}
