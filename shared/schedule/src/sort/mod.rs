@@ -132,6 +132,17 @@ pub struct SortRun {
     parts: BTreeMap<u64, Life>,
 }
 
+/// The goal at `nest` of a part presented turned by `presentation`, rad: the nest's pose, φ
+/// turned back by the presentation, ẏ 0 until it is chosen.
+fn nest_goal(nest: &crate::layout::Nest, presentation: f64) -> Goal {
+    Goal {
+        x: nest.pose[0],
+        y: nest.pose[1],
+        phi: nest.pose[2] - presentation,
+        y_dot: 0.0,
+    }
+}
+
 impl SortRun {
     /// A run with every nest free; the layout is validated.
     pub fn new(layout: Layout, settings: SortSettings) -> Result<Self, LayoutError> {
@@ -218,12 +229,7 @@ impl SortRun {
             let first = free.peek().copied();
             free.find(|n| usable.contains(&n.id)).or(first)
         } {
-            let goal = Goal {
-                x: n.pose[0],
-                y: n.pose[1],
-                phi: n.pose[2] - life.presentation,
-                y_dot: 0.0,
-            };
+            let goal = nest_goal(n, life.presentation);
             Event::Assigned { part, nest: n.id, goal }
         } else {
             Event::Rejected {
@@ -267,13 +273,7 @@ impl SortRun {
     /// The goal at nest `nest` for part `part` (arrived or assigned), as [`SortRun::assign`]
     /// gives it: the nest's pose turned by the part's presentation, ẏ 0.
     pub fn goal_at(&self, part: u64, nest: &crate::layout::Nest) -> Option<Goal> {
-        let life = self.parts.get(&part)?;
-        Some(Goal {
-            x: nest.pose[0],
-            y: nest.pose[1],
-            phi: nest.pose[2] - life.presentation,
-            y_dot: 0.0,
-        })
+        Some(nest_goal(nest, self.parts.get(&part)?.presentation))
     }
 
     /// What [`SortRun::plan`] would decide for part `part` thrown to `goal` (its nest's, with
