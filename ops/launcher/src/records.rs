@@ -170,6 +170,7 @@ fn servo_stats(logs: &Path) -> ServoStats {
         overruns: sim("overruns").unwrap_or(0.0) as u64,
         period_us,
         max_late_us: sim("max_late_us").unwrap_or(0.0),
+        watchdog_stops: sim("watchdog_stops").unwrap_or(0.0) as u64,
     }
 }
 

@@ -244,6 +244,9 @@ pub struct ServoStats {
     pub period_us: Option<PeriodUs>,
     #[serde(default)]
     pub max_late_us: f64,
+    /// Times the simulated drive's watchdog stopped the arm: no command for its time.
+    #[serde(default)]
+    pub watchdog_stops: u64,
 }
 
 /// A loop's period statistics, µs.

@@ -326,14 +326,18 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         // The servo has a period from the state it answers, however late the tick began.
         let deadline = Instant::now() + period;
         clock.due(tick, deadline);
-        match wait_command(&inputs.commands, tick, o, deadline, &bus, &resend, &mut clock)? {
+        let commanded = match wait_command(&inputs.commands, tick, o, deadline, &bus, &resend, &mut clock)? {
             Some(c) => {
                 tau = c.tau;
                 arm_at_rest = c.mode() == Some(ArmMode::Hold);
+                true
             }
-            None if o.realtime => misses += 1,
+            None if o.realtime => {
+                misses += 1;
+                false
+            }
             None => break, // stop requested while waiting
-        }
+        };
         while let Some(load) = inputs.loads.try_recv()? {
             if let Some(f) = flying.take() {
                 // Loaded within `HANDOVER` of the last release: that part goes on on its own.
@@ -349,7 +353,16 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 c.goal_time = Some(s.goal_ns as f64 * 1e-9);
             }
         }
-        plant.step(tau);
+        if commanded {
+            plant.step(tau);
+        } else {
+            // The drive holds the last command; without any for its watchdog's time it stops.
+            let stops = plant.watchdog_stops();
+            plant.step_uncommanded();
+            if plant.watchdog_stops() > stops {
+                tracing::warn!(tick, "no arm/command: the drive's watchdog brakes the arm to rest");
+            }
+        }
         for (_, own) in &mut settling {
             own.step(0.0);
         }
@@ -428,6 +441,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         period_us_p99 = p.map(|p| p.p99),
         period_us_p999 = p.map(|p| p.p999),
         max_late_us = clock.max_late_us(),
+        watchdog_stops = plant.watchdog_stops(),
         parts = fed,
         "simulator stopped"
     );

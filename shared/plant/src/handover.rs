@@ -54,6 +54,8 @@ impl Plant {
             nests: self.nests.clone(),
             kind: Some((body, symmetry)),
             placed: self.placed.clone(),
+            held: (0.0, None),
+            watchdog_stops: 0,
         };
         self.remove_part();
         Some(flight)

@@ -18,6 +18,11 @@ impl Plant {
         self.invalid_commands
     }
 
+    /// Times the drive's watchdog stopped the arm ([`Plant::step_uncommanded`]).
+    pub fn watchdog_stops(&self) -> u64 {
+        self.watchdog_stops
+    }
+
     /// The camera frame of the last tick: the part's markers, noisy and offset, taken while
     /// the part flies (after it left the arm and before it touches anything).
     pub fn camera(&self) -> Option<MarkerFrame> {

@@ -66,6 +66,12 @@ pub struct ArmParams {
     pub viscous_friction: f64,
     /// Friction coefficient of the plate's top surface against the part.
     pub plate_friction: f64,
+    /// The drive's watchdog, s: a drive that gets no command for this long brakes the arm to
+    /// rest at `watchdog_deceleration` and then applies no torque until commands come again
+    /// (a safe stop 1; 0: no watchdog). Until then it holds the last command, as drives do.
+    pub watchdog: f64,
+    /// Deceleration of the watchdog's stop, rad/s², within `tau_max`.
+    pub watchdog_deceleration: f64,
 }
 
 /// The part: a uniform planar body lying on its lowest edge on the arm, a `length` × `height`
@@ -149,7 +155,8 @@ impl Default for ArmParams {
     /// A 0.62 × 0.15 × 0.005 m aluminium plate (1.2555 kg, 0.04023 kg·m² about the joint) and
     /// 0.0215 kg·m² of reflected motor inertia: J = 0.06173 kg·m², 2.9 % above the nominal 0.06.
     /// The motor gives 2 % less torque than commanded and the joint has 0.002 N·m·s/rad of
-    /// viscous friction, neither of which the nominal model knows.
+    /// viscous friction, neither of which the nominal model knows. The drive's watchdog stops
+    /// the arm at 100 rad/s² after 20 ms without a command.
     fn default() -> Self {
         ArmParams {
             length: 0.62,
@@ -161,6 +168,8 @@ impl Default for ArmParams {
             tau_max: 18.0,
             viscous_friction: 0.002,
             plate_friction: 0.4,
+            watchdog: 0.02,
+            watchdog_deceleration: 100.0,
         }
     }
 }

@@ -35,6 +35,10 @@ pub struct Plant {
     pub(crate) kind: Option<(PartBody, u32)>,
     /// The parts resting in pallet nests.
     pub(crate) placed: Vec<PlacedPart>,
+    /// The drive's last command, N·m, and since when it has had none, s.
+    pub(crate) held: (f64, Option<f64>),
+    /// Times the drive's watchdog stopped the arm.
+    pub(crate) watchdog_stops: u64,
 }
 
 impl std::fmt::Debug for Plant {
@@ -90,6 +94,8 @@ impl Plant {
             nests,
             kind: None,
             placed: Vec::new(),
+            held: (0.0, None),
+            watchdog_stops: 0,
         })
     }
 
@@ -256,6 +262,33 @@ impl Plant {
     /// infinite command is treated as 0 and flagged in the reading; the command saturates at
     /// the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
+        self.held = (tau_command, None);
+        self.advance(tau_command)
+    }
+
+    /// Advances one control tick in which the drive got no command: it holds its last one
+    /// until [`ArmParams::watchdog`](crate::ArmParams) has passed without any, then brakes the
+    /// arm to rest at `watchdog_deceleration` (within the torque limit) and applies no torque
+    /// once it rests ([`Plant::watchdog_stops`] counts the stops).
+    pub fn step_uncommanded(&mut self) -> ArmReading {
+        let a = &self.params.arm;
+        let now = self.time();
+        let since = *self.held.1.get_or_insert(now);
+        if a.watchdog <= 0.0 || now + self.params.solver.tick - since < a.watchdog - 1e-12 {
+            return self.advance(self.held.0);
+        }
+        if now - since < a.watchdog - 1e-12 {
+            self.watchdog_stops += 1;
+        }
+        let w = self.last.theta_dot;
+        let tick = self.params.solver.tick;
+        // Brakes at the deceleration, or less in the last tick so as to end at rest.
+        let decel = a.watchdog_deceleration.min(w.abs() / tick);
+        let tau = -w.signum() * decel * a.inertia() + a.viscous_friction * w;
+        self.advance(tau.clamp(-a.tau_max, a.tau_max))
+    }
+
+    fn advance(&mut self, tau_command: f64) -> ArmReading {
         let out = self.motor.apply(tau_command);
         self.invalid_commands += u64::from(out.invalid);
         let start = self.time();
@@ -345,8 +378,51 @@ impl Plant {
 
 #[cfg(test)]
 mod tests {
-    use super::unwrap;
+    use super::{unwrap, Plant};
+    use crate::PlantParams;
     use std::f64::consts::TAU;
+
+    #[test]
+    fn without_commands_the_drive_holds_the_last_then_its_watchdog_stops_the_arm() {
+        let params = PlantParams::default();
+        let mut plant = Plant::new(&params).unwrap();
+        plant.reset(-0.5).unwrap();
+        for _ in 0..100 {
+            plant.step(6.0);
+        }
+        let w0 = plant.arm().theta_dot;
+        assert!(w0 > 5.0, "spun up to {w0} rad/s");
+        // 19 ticks without a command: the last one holds, and the arm speeds up.
+        for _ in 0..19 {
+            plant.step_uncommanded();
+        }
+        assert!(plant.arm().theta_dot > w0 && plant.watchdog_stops() == 0);
+        // Then the watchdog brakes it to rest at 100 rad/s², and no torque is applied.
+        let w = plant.arm().theta_dot;
+        let mut ticks = 0;
+        while plant.arm().theta_dot.abs() > 1e-6 && ticks < 1000 {
+            let r = plant.step_uncommanded();
+            assert!(r.tau_applied.abs() <= params.arm.tau_max && r.theta < 1.5);
+            ticks += 1;
+        }
+        assert_eq!(plant.watchdog_stops(), 1);
+        let expected = w / params.arm.watchdog_deceleration / params.solver.tick;
+        assert!(
+            (ticks as f64 - expected).abs() < 0.05 * expected,
+            "{ticks} ticks, {expected:.0} expected"
+        );
+        for _ in 0..100 {
+            plant.step_uncommanded();
+        }
+        assert!(plant.arm().theta_dot.abs() < 1e-3 && plant.arm().tau_applied.abs() < 1e-3);
+        // A command again: the drive follows it, and a later silence is a second stop.
+        plant.step(1.0);
+        assert!(plant.arm().tau_applied > 0.9);
+        for _ in 0..30 {
+            plant.step_uncommanded();
+        }
+        assert_eq!(plant.watchdog_stops(), 2);
+    }
 
     #[test]
     fn unwrap_keeps_angles_continuous() {

@@ -21,6 +21,8 @@ impl PlantParams {
         positive("arm.tau_max", a.tau_max)?;
         non_negative("arm.viscous_friction", a.viscous_friction)?;
         non_negative("arm.plate_friction", a.plate_friction)?;
+        within("arm.watchdog", a.watchdog, 0.0, 10.0)?;
+        positive("arm.watchdog_deceleration", a.watchdog_deceleration)?;
 
         let p = &self.part;
         check_part(p, self, "part")?;
