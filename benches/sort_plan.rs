@@ -12,9 +12,12 @@
 //! - preview: the plan the scheduler asks for first, of the virtual goal that the transfer's
 //!   first look-up gives, whose release state its second look-up takes (no learning yet: the
 //!   virtual goal is the goal, so this is the same plan);
-//! - plan: the planner process's `Planner::plan` of the chosen goal, the throw. The plan
-//!   searches the goal's release states again, braking by braking until one reaches it; its
-//!   first search (`Planner::release_states`, at the configured braking) is also timed apart.
+//! - plan: the planner process's plan of the chosen goal, the throw. The plan searches the
+//!   goal's release states again, braking by braking until one reaches it, starting, as the
+//!   scheduler asks, with the braking its curves predict reaches the goal
+//!   (`Planner::plan_trying_first`); beside it the same plan with the brakings in the
+//!   planner's own order (`Planner::plan`), and its first search (`Planner::release_states`,
+//!   at the configured braking), each timed apart.
 //!
 //! The total per part is their sum in one repetition; the total with the curves cached is
 //! choice + preview + plan, what the scheduler spends on a part (it traces every nest's
@@ -234,6 +237,7 @@ fn main() {
         choice: Vec<f64>,
         preview: Vec<f64>,
         plan: Vec<f64>,
+        own_order: Vec<f64>,
         release_states: Vec<f64>,
         total: Vec<f64>,
         cached: Vec<f64>,
@@ -246,6 +250,7 @@ fn main() {
             choice: Vec::new(),
             preview: Vec::new(),
             plan: Vec::new(),
+            own_order: Vec::new(),
             release_states: Vec::new(),
             total: Vec::new(),
             cached: Vec::new(),
@@ -255,6 +260,8 @@ fn main() {
     let mut decisions: Vec<Vec<(usize, Decision)>> = nests.iter().map(|_| Vec::new()).collect();
     let mut curve_counts = vec![0; nests.len()];
     let mut plans: Vec<Option<Value>> = vec![None; nests.len()];
+    // Whether the plan with the predicted braking first was, every time, the planner's own.
+    let mut same_plan = vec![true; nests.len()];
     // The same decisions through `SortRun::plan`, which builds its scene itself: a part is
     // assigned to each nest (a nest only reserved is no obstacle), then each is planned.
     let mut run = SortRun::new(layout.clone(), settings.clone()).expect("the shipped layout");
@@ -312,12 +319,25 @@ fn main() {
 
             let (preview, plan) = match decision.choice {
                 Some(c) => {
+                    // As the scheduler asks: the braking that reaches the goal by its curves first.
+                    let braking = curves
+                        .release(&c.goal)
+                        .and_then(|(m, _)| models.iter().position(|&b| std::ptr::addr_eq(b, m)))
+                        .map(|i| brakings[i].0);
                     let start = Instant::now();
-                    let _ = planner.plan(&c.goal);
+                    let _ = planner.plan_trying_first(&c.goal, braking);
                     let preview = elapsed_ms(start);
                     let start = Instant::now();
-                    let result = planner.plan(&c.goal);
+                    let result = planner.plan_trying_first(&c.goal, braking);
                     let ms = elapsed_ms(start);
+                    let start = Instant::now();
+                    let own = planner.plan(&c.goal);
+                    t.own_order.push(elapsed_ms(start));
+                    let same = match (&result, &own) {
+                        (Ok(a), Ok(b)) => a.control_points == b.control_points,
+                        _ => false,
+                    };
+                    same_plan[k] &= same;
                     plans[k] = Some(match result {
                         Ok(p) => json!({
                             "goal": [p.goal.x, p.goal.y, p.goal.phi.to_degrees(), p.goal.y_dot],
@@ -417,6 +437,13 @@ fn main() {
             "",
         );
         let plan_row = row(nest.id, "plan of the chosen goal", &t.plan, None, &plan_note);
+        let own_row = row(
+            nest.id,
+            "  the same, brakings in the planner's own order",
+            &t.own_order,
+            Some((p50(&t.own_order) / p50(&t.plan), "plan")),
+            if same_plan[k] { "the same plan" } else { "ANOTHER PLAN" },
+        );
         let release_row = row(
             nest.id,
             "  its first release-state search",
@@ -447,7 +474,7 @@ fn main() {
         nest_rows.push(json!({
             "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
             "curves": curve_counts[k], "decision": decision_json(d0), "plan": plans[k],
-            "setup": setup_row, "traces": trace_json, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_release_states": release_row,
+            "setup": setup_row, "traces": trace_json, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": same_plan[k], "plan_release_states": release_row,
             "sort_run_same_decision": sort_run_goals[k].is_some() && sort_run_goals[k] == d0.choice.map(|c| c.goal),
             "total": total_row, "cached": cached_row,
             "total_p50_ms": total, "cached_p50_ms": cached,

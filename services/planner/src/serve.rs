@@ -83,7 +83,8 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
         } else if let Some(planner) = planner {
             let [x, y, phi, y_dot] = request.goal;
             let started = Instant::now();
-            let result = planner.plan(&Goal { x, y, phi, y_dot });
+            let first = (request.braking > 0.0).then_some(request.braking);
+            let result = planner.plan_trying_first(&Goal { x, y, phi, y_dot }, first);
             let solve_ms = started.elapsed().as_secs_f64() * 1e3;
             match result {
                 Ok(plan) => {

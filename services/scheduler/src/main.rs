@@ -142,7 +142,7 @@ pub struct Out {
 impl Out {
     /// Asks for a plan for a part of the cell's first kind.
     fn request(&mut self, part: u64, time_ns: u64, goal: Goal, intent: PlanIntent) -> Result<(), BusError> {
-        self.request_kind(part, time_ns, 0, goal, intent)
+        self.request_kind(part, time_ns, 0, goal, intent, None)
     }
 
     /// Asks for a plan for a part of kind `kind`.
@@ -153,6 +153,7 @@ impl Out {
         kind: u32,
         goal: Goal,
         intent: PlanIntent,
+        braking: Option<f64>,
     ) -> Result<(), BusError> {
         self.request_seq += 1;
         self.requests.send(&PlanRequest {
@@ -161,6 +162,7 @@ impl Out {
             goal: [goal.x, goal.y, goal.phi, goal.y_dot],
             intent: intent.code(),
             kind,
+            braking: braking.unwrap_or(0.0),
         })?;
         Ok(())
     }

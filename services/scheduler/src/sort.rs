@@ -32,11 +32,13 @@ struct Aimed {
     transferred: Option<(Transfer, Start)>,
     /// The release state of the plan thrown.
     release: Option<[f64; 4]>,
+    /// The braking to plan with first, rad/s²: the goal's by the prediction, then the preview's.
+    braking: Option<f64>,
 }
 
-/// A goal's release state (θ_t, θ̇_t, l_t, t_f), and its flight when it comes down steeply
-/// enough into its nest; `None`s when no braking reaches it.
-type Prediction = (Option<[f64; 4]>, Option<Vec<PoseAt>>);
+/// A goal's release state (θ_t, θ̇_t, l_t, t_f), its flight when it comes down steeply enough
+/// into its nest, and the braking that reaches it, rad/s²; `None`s when none does.
+type Prediction = (Option<[f64; 4]>, Option<Vec<PoseAt>>, Option<f64>);
 
 /// One kind of part as the scheduler plans for it: the cell throwing it and its flight model.
 struct Kind {
@@ -212,7 +214,7 @@ impl Sorting {
                 let Some(k) = self.kind_index(id) else {
                     return route(out, id, t, Route::Reject);
                 };
-                let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, _)| *u);
+                let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, ..)| *u);
                 self.aim(id, t, k, goal, release, out)
             }
             Stage::Thrown { .. }
@@ -252,7 +254,11 @@ impl Sorting {
                 continue;
             };
             let predictions = &self.predictions;
-            let predict = |g: &Goal| predictions.get(&goal_key(k, g)).and_then(|(_, flight)| flight.clone());
+            let predict = |g: &Goal| {
+                predictions
+                    .get(&goal_key(k, g))
+                    .and_then(|(_, flight, _)| flight.clone())
+            };
             if matches!(self.run.choose(id, &goal, &band, predict), Ok(Ok(_))) {
                 return Some(nest);
             }
@@ -278,11 +284,15 @@ impl Sorting {
             return route(out, id, t, Route::Reject);
         };
         let predictions = &self.predictions;
-        let predict = |g: &Goal| predictions.get(&goal_key(k, g)).and_then(|(_, flight)| flight.clone());
+        let predict = |g: &Goal| {
+            predictions
+                .get(&goal_key(k, g))
+                .and_then(|(_, flight, _)| flight.clone())
+        };
         let event = self.run.plan(id, &band, predict);
         match self.decided(event)? {
             Some(Event::Planned { goal, clearance, .. }) => {
-                let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, _)| *u);
+                let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, ..)| *u);
                 tracing::info!(
                     event = "planned",
                     part = id,
@@ -329,12 +339,17 @@ impl Sorting {
                     Some((m, u)) => {
                         let flight = sample_flight(m, &u, self.samples);
                         let steep = descent_angle(&flight, y_dot).is_some_and(|d| d >= tilt + self.approach);
+                        let braking = models
+                            .iter()
+                            .position(|&b| std::ptr::addr_eq(b, m))
+                            .map(|i| brakings[i].0);
                         (
                             Some([u.theta, u.theta_dot, u.radius, u.flight_time]),
                             steep.then_some(flight),
+                            braking,
                         )
                     }
-                    None => (None, None),
+                    None => (None, None, None),
                 };
                 self.predictions.insert(key, prediction);
             }
@@ -387,6 +402,7 @@ impl Sorting {
             learned_throws,
             "virtual goal"
         );
+        let braking = self.predictions.get(&goal_key(k, &goal)).and_then(|(.., b)| *b);
         self.aimed.insert(
             id,
             Aimed {
@@ -395,17 +411,19 @@ impl Sorting {
                 virtual_goal,
                 transferred,
                 release: None,
+                braking,
             },
         );
-        request(out, id, t, k, virtual_goal, intent)
+        request(out, id, t, k, virtual_goal, intent, braking)
     }
 
     /// After the preview of `id`'s transferred virtual goal: the transferred correction looked
     /// up again at the preview's release state, and the virtual goal to plan the throw for.
     /// `None` once the plan is the one to throw.
-    fn refine(&mut self, id: u64, release: [f64; 4]) -> Option<(usize, Goal)> {
+    fn refine(&mut self, id: u64, release: [f64; 4], braking: f64) -> Option<(usize, Goal, Option<f64>)> {
         let aimed = self.aimed.get_mut(&id)?;
         aimed.release = Some(release);
+        aimed.braking = Some(braking);
         let (transfer, first) = aimed.transferred.take()?;
         if let Some(next) = transfer.refine(&aimed.goal, &first, &release) {
             aimed.virtual_goal = next.virtual_goal;
@@ -416,7 +434,7 @@ impl Sorting {
                 "virtual goal looked up again at its preview's release"
             );
         }
-        Some((aimed.kind, aimed.virtual_goal))
+        Some((aimed.kind, aimed.virtual_goal, aimed.braking))
     }
 
     /// An empty pallet replaced `pallet`.
@@ -431,8 +449,8 @@ impl Sorting {
     pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {
-            if let Some((k, virtual_goal)) = self.refine(id, plan.release) {
-                return request(out, id, t, k, virtual_goal, PlanIntent::Throw);
+            if let Some((k, virtual_goal, braking)) = self.refine(id, plan.release, plan.braking_deceleration) {
+                return request(out, id, t, k, virtual_goal, PlanIntent::Throw, braking);
             }
             let e = self.run.thrown(id);
             self.decided(e)?;
@@ -539,6 +557,14 @@ fn route(out: &mut Out, id: u64, t: u64, r: Route) -> Result<(), Failure> {
     Ok(out.route(id, t, r)?)
 }
 
-fn request(out: &mut Out, id: u64, t: u64, kind: usize, goal: Goal, intent: PlanIntent) -> Result<(), Failure> {
-    Ok(out.request_kind(id, t, kind as u32, goal, intent)?)
+fn request(
+    out: &mut Out,
+    id: u64,
+    t: u64,
+    kind: usize,
+    goal: Goal,
+    intent: PlanIntent,
+    braking: Option<f64>,
+) -> Result<(), Failure> {
+    Ok(out.request_kind(id, t, kind as u32, goal, intent, braking)?)
 }

@@ -201,8 +201,20 @@ impl<'a> Planner<'a> {
     /// Plans a throw to `goal`: at the first braking whose release reaches it, on the release
     /// states whose outcome turns with the command if there are any.
     pub fn plan(&self, goal: &Goal) -> Result<Plan, PlanError> {
+        self.plan_trying_first(goal, None)
+    }
+
+    /// [`Planner::plan`], trying the braking `first` (rad/s², if it is one of
+    /// [`Planner::brakings`]) before the others, in their order: a caller that knows which
+    /// braking reaches the goal spares the searches of those that do not.
+    pub fn plan_trying_first(&self, goal: &Goal, first: Option<f64>) -> Result<Plan, PlanError> {
+        let mut brakings = self.brakings();
+        if let Some(k) = first.and_then(|b| brakings.iter().position(|(d, _)| (d - b).abs() < 1e-9)) {
+            let hinted = brakings.remove(k);
+            brakings.insert(0, hinted);
+        }
         let mut bands = Vec::new();
-        for (deceleration, owned) in self.brakings() {
+        for (deceleration, owned) in brakings {
             let model = owned.as_deref().unwrap_or(self.model);
             match release_states(model, self.cell, goal, &self.search_options()) {
                 Ok(branches) => {

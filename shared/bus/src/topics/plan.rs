@@ -29,14 +29,18 @@ pub struct PlanRequest {
     /// The part's kind, an index into the cell's kinds (`[part]`, then `[[kinds]]`); the plan
     /// carries it on.
     pub kind: u32,
+    /// The braking deceleration to try first, rad/s², if it is one of the planner's (the one
+    /// that reaches the goal by the scheduler's prediction); 0: the planner's own order.
+    pub braking: f64,
 }
 
-const _: () = assert!(size_of::<PlanRequest>() == 72);
+const _: () = assert!(size_of::<PlanRequest>() == 80);
 topic!(PlanRequest, "plan/request", Delivery::Lossless);
 
 impl PlanRequest {
     fn check(&self) -> Result<(), SampleError> {
         check_finite("plan/request", "goal", &self.goal)?;
+        check_finite("plan/request", "braking", &[self.braking])?;
         check_at_most("plan/request", "intent", self.intent, 1, "0..=1")
     }
 }
