@@ -90,6 +90,14 @@ fn non_finite_values_are_named() {
         request.validate(),
         Err(SampleError::NotFinite { field: "goal", .. })
     ));
+    let request = PlanRequest {
+        braking: f64::NAN,
+        ..Default::default()
+    };
+    assert!(matches!(
+        request.validate(),
+        Err(SampleError::NotFinite { field: "braking", .. })
+    ));
     let mut plan = planned();
     plan.control[12] = f64::NEG_INFINITY;
     assert!(matches!(
