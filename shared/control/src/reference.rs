@@ -109,17 +109,6 @@ const MIN_MOVE: f64 = 0.05;
 const MAX_MOVE: f64 = 5.0;
 
 impl MinJerk {
-    /// The move from rest at `from` to rest at `to`.
-    pub fn rest_to_rest(from: f64, to: f64, duration: f64) -> Self {
-        MinJerk {
-            from,
-            to,
-            duration,
-            rate: 0.0,
-            accel: 0.0,
-        }
-    }
-
     /// The quickest such move from `from` (with `rate` and `accel`) to rest at `to` whose speed
     /// and acceleration stay within `speed` (rad/s) and `accel_max` (rad/s²), or within the
     /// initial rate and acceleration where those are larger. From rest the duration is the
@@ -178,7 +167,13 @@ mod tests {
 
     #[test]
     fn min_jerk_ends_at_rest_on_target() {
-        let m = MinJerk::rest_to_rest(0.5, -0.6, 0.8);
+        let m = MinJerk {
+            from: 0.5,
+            to: -0.6,
+            duration: 0.8,
+            rate: 0.0,
+            accel: 0.0,
+        };
         assert_eq!(m.at(0.0), (0.5, 0.0, 0.0));
         let (th, w, a) = m.at(0.8);
         assert!((th + 0.6).abs() < 1e-12 && w.abs() < 1e-12 && a.abs() < 1e-9);
