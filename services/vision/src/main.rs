@@ -54,7 +54,7 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
         };
         // A throw's start is sent before any frame of its flight: read after the frame, it is
         // never missed.
-        read_starts(&starts, &mut segmenter, &mut kinds, &mut closed)?;
+        read_starts(&starts, &mut segmenter, &mut kinds)?;
         match frame {
             Some(f) => {
                 let time = f.header.time_ns as f64 * 1e-9;
@@ -92,17 +92,16 @@ fn read_starts(
     starts: &Subscriber<ThrowStarted>,
     segmenter: &mut Segmenter,
     kinds: &mut std::collections::BTreeMap<u64, usize>,
-    closed: &mut Vec<ClosedFlight>,
 ) -> Result<(), BusError> {
     while let Some(s) = starts.try_recv()? {
         match s.validate() {
             Ok(()) => {
-                // Only the newest throws' kinds are needed: one part flies at a time.
+                // Only the newest throws' kinds are needed: at most a few parts fly at once.
                 while kinds.len() > 16 {
                     kinds.pop_first();
                 }
                 kinds.insert(s.part_id, s.kind as usize);
-                segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9, closed)
+                segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9)
             }
             Err(e) => tracing::warn!(part = s.part_id, error = %e, "bad throw/started sample"),
         }

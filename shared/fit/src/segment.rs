@@ -6,11 +6,12 @@
 //! A flight is over when
 //! - the camera sends its end frame for the throw (a frame without markers: the part left the
 //!   view), or
-//! - the camera sees another throw's part (one part flies at a time), or
-//! - another throw starts.
+//! - the camera sees another throw's part (the camera films one flight at a time).
 //!
-//! The last two close a flight whose end frame was lost, which only happens where frames may be
-//! dropped (real time).
+//! The second closes a flight whose end frame was lost, which only happens where frames may be
+//! dropped (real time). Another throw's start closes nothing: the next throw starts while the
+//! last part still flies, and a start arrives on its own topic, so where it falls among the
+//! frames is a matter of timing, which must not decide which frames a flight has.
 
 use std::collections::BTreeMap;
 
@@ -23,8 +24,6 @@ pub enum FlightEnd {
     EndFrame,
     /// A frame of another throw's part arrived.
     OtherFlight,
-    /// Another throw started.
-    OtherThrow,
 }
 
 /// A flight that is over, ready to be measured.
@@ -62,10 +61,8 @@ impl Segmenter {
         Segmenter::default()
     }
 
-    /// Throw `part` started; its goal is reached at cell time `goal_time` (s). Flights of other
-    /// throws still open are over and pushed to `closed`.
-    pub fn started(&mut self, part: u64, goal_time: f64, closed: &mut Vec<ClosedFlight>) {
-        self.close_others(part, FlightEnd::OtherThrow, closed);
+    /// Throw `part` started; its goal is reached at cell time `goal_time` (s).
+    pub fn started(&mut self, part: u64, goal_time: f64) {
         if goal_time.is_finite() {
             self.goal_times.insert(part, goal_time);
         }
@@ -153,7 +150,7 @@ mod tests {
     #[test]
     fn the_end_frame_closes_a_flight_with_its_goal_time() {
         let (mut s, mut out) = (Segmenter::new(), Vec::new());
-        s.started(7, 0.25, &mut out);
+        s.started(7, 0.25);
         feed(&mut s, 7, 0, 120, &mut out);
         assert!(out.is_empty(), "no flight is over before its end frame");
         assert_eq!(s.open_flights().collect::<Vec<_>>(), [7]);
@@ -179,14 +176,20 @@ mod tests {
     }
 
     #[test]
-    fn a_lost_end_frame_is_made_good_by_the_next_flight_or_throw() {
+    fn a_lost_end_frame_is_made_good_by_the_next_flight_and_a_start_closes_nothing() {
         let (mut s, mut out) = (Segmenter::new(), Vec::new());
-        s.started(1, 0.2, &mut out);
+        s.started(1, 0.2);
         feed(&mut s, 1, 0, 50, &mut out);
-        s.started(2, 1.2, &mut out);
-        assert_eq!(out.len(), 1);
-        assert_eq!((out[0].part, out[0].end), (1, FlightEnd::OtherThrow));
+        // The next throw starts while part 1 still flies: its flight goes on.
+        s.started(2, 1.2);
+        assert!(out.is_empty());
+        feed(&mut s, 1, 50, 10, &mut out);
         feed(&mut s, 2, 1000, 30, &mut out);
+        assert_eq!(out.len(), 1);
+        assert_eq!(
+            (out[0].part, out[0].end, out[0].frames_received),
+            (1, FlightEnd::OtherFlight, 60)
+        );
         feed(&mut s, 3, 2000, 5, &mut out);
         assert_eq!(out.len(), 2);
         assert_eq!(
@@ -211,7 +214,7 @@ mod tests {
         let run = || {
             let (mut s, mut out) = (Segmenter::new(), Vec::new());
             for part in 1..=3u64 {
-                s.started(part, part as f64 + 0.3, &mut out);
+                s.started(part, part as f64 + 0.3);
                 feed(&mut s, part, part as usize * 1000, 200, &mut out);
                 s.frame(part, part as f64 + 0.2, &LAYOUT, None, &mut out);
             }
