@@ -42,8 +42,7 @@ pub fn check_nests(config: &CellConfig) -> Result<(), String> {
             let reached = band(&planner, x, y, &y_dots);
             if equivalent_in_band(phi, order, &reached).is_ok() {
                 // The simulator's pocket must seat the part at that tilt too.
-                let turn = std::f64::consts::TAU / f64::from(order);
-                let tilt = phi - turn * ((phi + 0.5 * turn) / turn).floor();
+                let tilt = throwcell_plant::wrap_symmetric(phi, order);
                 let (lo, hi) = throwcell_plant::POCKET_TILT;
                 if !(lo..=hi).contains(&tilt) {
                     return Err(format!(

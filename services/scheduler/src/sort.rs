@@ -32,8 +32,6 @@ struct Aimed {
     transferred: Option<(Transfer, Start)>,
     /// The release state of the plan thrown.
     release: Option<[f64; 4]>,
-    /// The braking to plan with first, rad/s²: the goal's by the prediction, then the preview's.
-    braking: Option<f64>,
 }
 
 /// A goal's release state (θ_t, θ̇_t, l_t, t_f), its flight when it comes down steeply enough
@@ -176,7 +174,7 @@ impl Sorting {
         let e = self.run.arrive(id, &kind, 0.0);
         self.decided(e)?;
         let usable = self.usable_nest(id);
-        let e = self.run.assign_among(id, usable.as_slice());
+        let e = self.run.assign_among(id, usable.as_ref().map(|(n, _)| *n).as_slice());
         let Some(event) = self.decided(e)? else {
             return route(out, id, t, Route::Reject);
         };
@@ -191,7 +189,8 @@ impl Sorting {
                     phi_deg = goal.phi.to_degrees(),
                     "part assigned to a nest"
                 );
-                self.plan(id, t, out)
+                let chosen = usable.filter(|(n, _)| *n == nest).map(|(_, c)| c);
+                self.plan(id, t, chosen, out)
             }
             other => self.ended_before_throw(id, t, &other, out),
         }
@@ -203,12 +202,12 @@ impl Sorting {
             Stage::Arrived => {
                 let e = self.run.assign(id);
                 match self.decided(e)? {
-                    Some(Event::Assigned { .. }) => self.plan(id, t, out),
+                    Some(Event::Assigned { .. }) => self.plan(id, t, None, out),
                     Some(other) => self.ended_before_throw(id, t, &other, out),
                     None => route(out, id, t, Route::Reject),
                 }
             }
-            Stage::Assigned { .. } => self.plan(id, t, out),
+            Stage::Assigned { .. } => self.plan(id, t, None, out),
             Stage::Planned { goal, .. } => {
                 let goal = *goal;
                 let Some(k) = self.kind_index(id) else {
@@ -240,8 +239,9 @@ impl Sorting {
         }
     }
 
-    /// The first free nest for part `id` that a flight can reach now (see [`SortRun::choose`]).
-    fn usable_nest(&mut self, id: u64) -> Option<u32> {
+    /// The first free nest for part `id` that a flight can reach now, with the goal and
+    /// clearance [`SortRun::choose`] gives there.
+    fn usable_nest(&mut self, id: u64) -> Option<(u32, (Goal, Option<f64>))> {
         let k = self.kind_index(id)?;
         let nests: Vec<(u32, Goal)> = self
             .run
@@ -259,8 +259,8 @@ impl Sorting {
                     .get(&goal_key(k, g))
                     .and_then(|(_, flight, _)| flight.clone())
             };
-            if matches!(self.run.choose(id, &goal, &band, predict), Ok(Ok(_))) {
-                return Some(nest);
+            if let Ok(Ok(choice)) = self.run.choose(id, &goal, &band, predict) {
+                return Some((nest, choice));
             }
         }
         None
@@ -272,8 +272,9 @@ impl Sorting {
         self.kinds.iter().position(|k| k.name == name)
     }
 
-    /// Chooses the goal's orientation and ẏ, then asks for the throw.
-    fn plan(&mut self, id: u64, t: u64, out: &mut Out) -> Result<(), Failure> {
+    /// Chooses the goal's orientation and ẏ (unless `chosen` already holds them, from
+    /// [`Sorting::usable_nest`]), then asks for the throw.
+    fn plan(&mut self, id: u64, t: u64, chosen: Option<(Goal, Option<f64>)>, out: &mut Out) -> Result<(), Failure> {
         let Some(Stage::Assigned { goal, .. }) = self.run.stage(id).cloned() else {
             return route(out, id, t, Route::Reject);
         };
@@ -289,7 +290,10 @@ impl Sorting {
                 .get(&goal_key(k, g))
                 .and_then(|(_, flight, _)| flight.clone())
         };
-        let event = self.run.plan(id, &band, predict);
+        let event = match chosen {
+            Some(choice) => self.run.planned(id, Ok(choice)),
+            None => self.run.plan(id, &band, predict),
+        };
         match self.decided(event)? {
             Some(Event::Planned { goal, clearance, .. }) => {
                 let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, ..)| *u);
@@ -411,7 +415,6 @@ impl Sorting {
                 virtual_goal,
                 transferred,
                 release: None,
-                braking,
             },
         );
         request(out, id, t, k, virtual_goal, intent, braking)
@@ -420,10 +423,9 @@ impl Sorting {
     /// After the preview of `id`'s transferred virtual goal: the transferred correction looked
     /// up again at the preview's release state, and the virtual goal to plan the throw for.
     /// `None` once the plan is the one to throw.
-    fn refine(&mut self, id: u64, release: [f64; 4], braking: f64) -> Option<(usize, Goal, Option<f64>)> {
+    fn refine(&mut self, id: u64, release: [f64; 4]) -> Option<(usize, Goal)> {
         let aimed = self.aimed.get_mut(&id)?;
         aimed.release = Some(release);
-        aimed.braking = Some(braking);
         let (transfer, first) = aimed.transferred.take()?;
         if let Some(next) = transfer.refine(&aimed.goal, &first, &release) {
             aimed.virtual_goal = next.virtual_goal;
@@ -434,7 +436,7 @@ impl Sorting {
                 "virtual goal looked up again at its preview's release"
             );
         }
-        Some((aimed.kind, aimed.virtual_goal, aimed.braking))
+        Some((aimed.kind, aimed.virtual_goal))
     }
 
     /// An empty pallet replaced `pallet`.
@@ -449,7 +451,9 @@ impl Sorting {
     pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {
-            if let Some((k, virtual_goal, braking)) = self.refine(id, plan.release, plan.braking_deceleration) {
+            if let Some((k, virtual_goal)) = self.refine(id, plan.release) {
+                // The throw's virtual goal is near the preview's: its braking is tried first.
+                let braking = Some(plan.braking_deceleration);
                 return request(out, id, t, k, virtual_goal, PlanIntent::Throw, braking);
             }
             let e = self.run.thrown(id);

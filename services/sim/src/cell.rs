@@ -79,13 +79,12 @@ impl Feeder {
         self.replace_if_full(id, now, o);
     }
 
-    /// A part thrown at nest `nest` (plant index) is done at `now`: its pallet is replaced once
+    /// The part aimed at nest `nest` (plant index) is done at `now`: its pallet is replaced once
     /// every nest of it was thrown at.
     fn landed(&mut self, nest: usize, now: f64, o: &Options) {
         let Some((&id, _)) = o.nests.iter().find(|(_, &i)| i == nest) else {
             return;
         };
-        self.thrown_at.insert(id);
         self.flying_to.remove(&id);
         self.replace_if_full(id, now, o);
     }
@@ -395,10 +394,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         }
         while let Some(k) = settling.iter().position(|(_, own)| own.landing().is_some()) {
             let (f, own) = settling.remove(k);
-            finished(&own, &f, &landings)?;
-            if let Some(nest) = f.target {
-                feeder.landed(nest, plant.time(), o);
-            }
+            report_landing(&own, &f, &landings, &mut feeder, o)?;
             plant.absorb(&own);
         }
         // A part `HANDOVER` after it left the arm flies on in a plant of its own, so that the
@@ -618,9 +614,10 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
     Ok(true)
 }
 
-/// Reports the landing of the part that flew (the plant has it) and takes it out of the cell.
-fn land(
-    plant: &mut Plant,
+/// Reports the landing of the part that flew in `plant` (the cell's, or the flight's own),
+/// and tells the feeder.
+fn report_landing(
+    plant: &Plant,
     f: &Current,
     landings: &Publisher<CellLanding>,
     feeder: &mut Feeder,
@@ -630,6 +627,18 @@ fn land(
     if let Some(nest) = f.target {
         feeder.landed(nest, plant.time(), o);
     }
+    Ok(())
+}
+
+/// Reports the landing of the part that flew in the cell's plant and takes it out of the cell.
+fn land(
+    plant: &mut Plant,
+    f: &Current,
+    landings: &Publisher<CellLanding>,
+    feeder: &mut Feeder,
+    o: &Options,
+) -> Result<(), BusError> {
+    report_landing(plant, f, landings, feeder, o)?;
     plant.remove_part();
     Ok(())
 }

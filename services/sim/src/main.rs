@@ -135,6 +135,7 @@ fn pallets(config: &CellConfig, kinds: &[cell::PartKind]) -> Result<SortPlant, S
         })
         .collect();
     for p in &mut layout.pallets {
+        let configured = config.sort.pallets.iter().find(|c| c.id == p.id);
         p.nests.sort_by_key(|n| n.id);
         let mut nests = Vec::new();
         for n in &p.nests {
@@ -145,14 +146,14 @@ fn pallets(config: &CellConfig, kinds: &[cell::PartKind]) -> Result<SortPlant, S
             let mut nest = NestParams::seated(n.pose, part, Presentation::Upright)
                 .map_err(|e| format!("sort: pallet {}, nest {}: {e}", p.id, n.id))?;
             // The backstop is as high as the pallet's `wall`, which the scheduler keeps clear.
-            if let Some(c) = config.sort.pallets.iter().find(|c| c.id == p.id) {
+            if let Some(c) = configured {
                 nest.backstop_height = c.wall;
             }
             index.insert(n.id, index.len());
             nests.push(nest);
         }
         // The plant's pallet is the slab; its nests' backstops are the pockets' own.
-        let slab = config.sort.pallets.iter().find(|c| c.id == p.id).map(|c| c.slab());
+        let slab = configured.map(|c| c.slab());
         pallets.push(PalletParams {
             outline: slab.unwrap_or_default(),
             nests,

@@ -1,5 +1,6 @@
-//! Two parts in the cell at once: the part flying, or settling in its nest, when the next one
-//! is loaded onto the arm goes on in a plant of its own.
+//! Two parts in the cell at once: a part in the air, or settling in its nest, goes on in a
+//! plant of its own while the next one is on the arm (the simulator hands each flight over
+//! 20 ms after release).
 //!
 //! [`Plant::load_part_as`] rebuilds the physics for the part on the arm, so a part still in
 //! the air would be taken out of the cell. [`Plant::take_flight`] first moves it, with its
@@ -38,25 +39,16 @@ impl Plant {
         let scene = Scene::build(&self.params, theta0, Some((&body, placement)), &self.placed);
         // The camera goes on filming this flight; the cell's films the next with noise of its own.
         let forked = self.camera.fork();
-        let flight = Plant {
-            params: self.params.clone(),
-            scene,
-            motor: self.motor,
-            camera: std::mem::replace(&mut self.camera, forked),
-            frame: None,
-            ticks: self.ticks,
-            theta: theta0,
-            phi: self.phi,
-            events: Some(events),
-            trajectory: self.trajectory.clone(),
-            last: self.last,
-            invalid_commands: 0,
-            nests: self.nests.clone(),
-            kind: Some((body, symmetry)),
-            placed: self.placed.clone(),
-            held: (0.0, None),
-            watchdog_stops: 0,
-        };
+        let camera = std::mem::replace(&mut self.camera, forked);
+        let mut flight = Plant::assemble(self.params.clone(), scene, camera);
+        flight.ticks = self.ticks;
+        flight.theta = theta0;
+        flight.phi = self.phi;
+        flight.events = Some(events);
+        flight.trajectory = self.trajectory.clone();
+        flight.last = self.last;
+        flight.kind = Some((body, symmetry));
+        flight.placed = self.placed.clone();
         self.remove_part();
         Some(flight)
     }

@@ -37,8 +37,8 @@
 //!   clearance to the obstacles other than its target nest is watched from release until the
 //!   part enters the target's mouth ([`Plant::clearance`]).
 //! - **Two parts at once**: [`Plant::load_part_as`] rebuilds the physics for the part on the
-//!   arm; a part still in the air or settling then goes on in a plant of its own
-//!   ([`Plant::take_flight`]), the same cell with the arm at rest, stepped beside this one, and
+//!   arm, so a part still in the air or settling goes on in a plant of its own
+//!   ([`Plant::take_flight`]): the same cell with the arm at rest, stepped beside this one, and
 //!   once at rest in a pallet's nest it is placed here too ([`Plant::absorb`]). The two parts
 //!   do not touch each other meanwhile.
 //! - **Camera**: once per frame while the part flies (after release, before it touches
@@ -117,7 +117,7 @@ pub use drive::{DrivenOutcome, DrivenThrow};
 pub use error::PlantError;
 pub use flight::Separation;
 pub use landing::{Landing, LandingSite, LostReason};
-pub use nest::{NestParams, NestStyle, POCKET_TILT};
+pub use nest::{wrap_symmetric, NestParams, NestStyle, POCKET_TILT};
 pub use outline::Presentation;
 pub use pallet::PalletParams;
 pub use params::{ArmParams, PartParams, PlantParams, StopperParams};

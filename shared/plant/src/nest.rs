@@ -123,8 +123,9 @@ pub(crate) struct NestBox {
     pub half: [f64; 2],
 }
 
-/// `angle` wrapped into [−π/n, π/n), rad, for an n-fold symmetric part.
-pub(crate) fn wrap_symmetric(angle: f64, symmetry: u32) -> f64 {
+/// `angle` wrapped into [−π/n, π/n), rad, for an n-fold symmetric part: the tilt a pocket
+/// seats it at is this of its goal's φ.
+pub fn wrap_symmetric(angle: f64, symmetry: u32) -> f64 {
     let period = TAU / f64::from(symmetry.max(1));
     angle - period * ((angle + 0.5 * period) / period).floor()
 }

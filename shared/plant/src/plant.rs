@@ -1,6 +1,6 @@
-//! The plant: one arm, at most one part in play (a second one in flight goes on in a plant of
-//! its own, see `handover`), the nests and pallets with the parts placed
-//! in them, the floor and the camera, advanced one control tick at a time.
+//! The plant: one arm, at most one part in play (a part in the air may go on in a plant of its
+//! own, see `handover`), the nests and pallets with the parts placed in them, the floor and
+//! the camera, advanced one control tick at a time.
 
 use crate::camera::{Camera, MarkerFrame};
 use crate::error::PlantError;
@@ -19,7 +19,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 pub struct Plant {
     pub(crate) params: PlantParams,
     pub(crate) scene: Scene,
-    pub(crate) motor: Motor,
+    motor: Motor,
     pub(crate) camera: Camera,
     pub(crate) frame: Option<MarkerFrame>,
     pub(crate) ticks: u64,
@@ -63,15 +63,20 @@ impl Plant {
     /// A cell with the arm at rest at θ = 0 and no part. Fails if a parameter is invalid.
     pub fn new(params: &PlantParams) -> Result<Plant, PlantError> {
         params.validate()?;
-        let params = params.clone();
-        let scene = Scene::build(&params, 0.0, None, &[]);
-        let nests = params.all_nests();
+        let scene = Scene::build(params, 0.0, None, &[]);
+        let camera = Camera::new(&params.camera, params.seed);
+        Ok(Plant::assemble(params.clone(), scene, camera))
+    }
+
+    /// The plant of (checked) `params` holding `scene`, filmed by `camera`, at time 0 with the
+    /// arm at rest at θ = 0, before any part, placement or command.
+    pub(crate) fn assemble(params: PlantParams, scene: Scene, camera: Camera) -> Plant {
         let motor = Motor {
             tau_max: params.arm.tau_max,
             torque_constant_error: params.arm.torque_constant_error,
         };
-        let camera = Camera::new(&params.camera, params.seed);
-        Ok(Plant {
+        Plant {
+            nests: params.all_nests(),
             params,
             scene,
             motor,
@@ -91,12 +96,11 @@ impl Plant {
                 invalid_command: false,
             },
             invalid_commands: 0,
-            nests,
             kind: None,
             placed: Vec::new(),
             held: (0.0, None),
             watchdog_stops: 0,
-        })
+        }
     }
 
     /// The parameters the plant was built with.

@@ -3,7 +3,7 @@
 //! Hertel–Mehlhorn, both parry's) and their distances.
 
 use parry2d_f64::math::{Pose, Vector};
-use parry2d_f64::query;
+use parry2d_f64::query::{self, PointQuery};
 use parry2d_f64::shape::{ConvexPolygon, TriMesh};
 use parry2d_f64::transformation::hertel_mehlhorn;
 use throwcell_model::polygon::{first_crossing, orient};
@@ -129,6 +129,15 @@ pub fn distance(a: &Pieces, pa: &Pose, b: &Pieces, pb: &Pose) -> f64 {
         }
     }
     best
+}
+
+/// The least distance from `point` to the polygon (in its own frame); 0 inside it.
+pub fn distance_to_point(a: &Pieces, point: [f64; 2]) -> f64 {
+    let p = Vector::new(point[0], point[1]);
+    a.pieces
+        .iter()
+        .map(|c| c.distance_to_point(&Pose::IDENTITY, p, true))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Do two polygons at their poses share any point?

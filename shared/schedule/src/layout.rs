@@ -85,31 +85,6 @@ pub enum LayoutError {
     UnknownKind { pallet: u32, nest: u32, kind: String },
 }
 
-/// The least distance from the origin to the polygon `outline`, m (0 if it holds the origin).
-fn distance_from_origin(outline: &[[f64; 2]]) -> f64 {
-    let mut least = f64::INFINITY;
-    let mut inside = false;
-    for (k, &a) in outline.iter().enumerate() {
-        let b = outline[(k + 1) % outline.len()];
-        let ab = [b[0] - a[0], b[1] - a[1]];
-        let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let t = if len2 > 0.0 {
-            (-(a[0] * ab[0] + a[1] * ab[1]) / len2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        least = least.min((a[0] + t * ab[0]).hypot(a[1] + t * ab[1]));
-        if (a[1] > 0.0) != (b[1] > 0.0) && 0.0 < a[0] - a[1] / (b[1] - a[1]) * ab[0] {
-            inside = !inside;
-        }
-    }
-    if inside {
-        0.0
-    } else {
-        least
-    }
-}
-
 impl Layout {
     /// Checks every kind, pallet and nest; the error names the first bad one.
     pub fn validate(&self) -> Result<(), LayoutError> {
@@ -195,7 +170,8 @@ impl Layout {
         let tallest = self.kinds.iter().map(height).fold(0.0, f64::max);
         let sweep = reach.hypot(tallest) + margin;
         for p in &self.pallets {
-            let distance = distance_from_origin(&p.outline);
+            let body = Pieces::new(&p.outline).map_err(|source| LayoutError::PalletPolygon { pallet: p.id, source })?;
+            let distance = geometry::distance_to_point(&body, [0.0, 0.0]);
             if distance < sweep {
                 return Err(LayoutError::InArmSweep {
                     pallet: p.id,

@@ -255,7 +255,17 @@ impl SortRun {
         let Stage::Assigned { goal, .. } = life.stage else {
             return Err(self.not_at(part, "assigned"));
         };
-        let event = match self.choose(part, &goal, band, predict)? {
+        let choice = self.choose(part, &goal, band, predict)?;
+        self.planned(part, choice)
+    }
+
+    /// Records for the assigned part `part` what [`SortRun::choose`] decided for its nest's
+    /// goal: the goal with its clearance, or its rejection.
+    pub fn planned(&mut self, part: u64, choice: Result<(Goal, Option<f64>), Reason>) -> Result<Event, SortError> {
+        if !matches!(self.life_of(part, "planned")?.stage, Stage::Assigned { .. }) {
+            return Err(self.not_at(part, "assigned"));
+        }
+        let event = match choice {
             Ok((goal, clearance)) => Event::Planned { part, goal, clearance },
             Err(reason) => Event::Rejected { part, reason },
         };
