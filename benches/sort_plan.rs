@@ -6,12 +6,13 @@
 //! obstacles) goes through, in this order:
 //! - setup: the scheduler's `Planner::new` and its brakings, whose flight models the curves use;
 //! - trace: `Curves::trace` of the nest's point over every candidate ẏ and braking;
+//! - predictions: the flight at each candidate ẏ (the release state from the curves,
+//!   `sample_flight`, the descent check), computed once with the curves as the scheduler does;
 //! - choice: the reachable band, the symmetric equivalent of the nest's φ in it, and
-//!   `choose_y_dot` with the scene `SortRun::plan` builds and the scheduler's predictor (the
-//!   release state from the curves, `sample_flight`, the descent check);
-//! - preview: the plan the scheduler asks for first, of the virtual goal that the transfer's
-//!   first look-up gives, whose release state its second look-up takes (no learning yet: the
-//!   virtual goal is the goal, so this is the same plan);
+//!   `choose_y_dot` with the scene `SortRun::plan` builds and those predicted flights;
+//! - look-up: the release state the curves give the orientation of the virtual goal that the
+//!   transfer's first look-up gives, where its second look-up is made (no learning yet: the
+//!   virtual goal is the goal);
 //! - plan: the planner process's plan of the chosen goal, the throw. The plan searches the
 //!   goal's release states again, braking by braking until one reaches it, starting, as the
 //!   scheduler asks, with the braking its curves predict reaches the goal
@@ -19,8 +20,8 @@
 //!   planner's own order (`Planner::plan`), and its first search (`Planner::release_states`,
 //!   at the configured braking), each timed apart.
 //!
-//! The total per part is their sum in one repetition; the total with the curves cached is
-//! choice + preview + plan, what the scheduler spends on a part (it traces every nest's
+//! Each nest is planned for its own kind of part. The total per part is their sum in one
+//! repetition; the total with the curves cached is choice + look-up + plan, what the scheduler spends on a part (it traces every nest's
 //! curves once at its start, `Sorting::prepare_nests`). The trace is also timed on one thread and with
 //! 20 speed seeds instead of 40, each reported with whether its band and decision (φ and ẏ)
 //! are those of the default trace. Every timing runs in the same run, interleaved (the order
@@ -63,30 +64,59 @@ struct Decision {
     error: Option<String>,
 }
 
-/// The scheduler's predictor for a part thrown to `nest`: the flight of the release state the
-/// curves give a goal, refused unless it comes down at least `[sort] approach` more steeply
-/// than the nest's floor.
-fn predictor<'c>(
-    curves: &'c Curves<'c>,
-    nest: &Nest,
-    config: &CellConfig,
-) -> impl FnMut(&Goal) -> Option<Vec<PoseAt>> + 'c {
-    let tilt = nest.pose[2].rem_euclid(TAU / f64::from(config.part.symmetry.max(1)));
+/// The flights the scheduler predicts for a part thrown to `nest`, computed once with the
+/// nest's curves as `Sorting::prepare` does: at the nest's φ turned into the band by the
+/// part's symmetry, at each candidate ẏ, the flight of the release state the curves give,
+/// `None` unless it comes down at least `[sort] approach` more steeply than the nest's floor.
+fn predict_flights(curves: &Curves, nest: &Nest, config: &CellConfig, y_dots: &[f64]) -> Predictions {
+    let symmetry = config
+        .kind_index(&nest.kind)
+        .and_then(|k| config.part_kind(k))
+        .map_or(1, |p| p.symmetry);
+    let tilt = nest.pose[2].rem_euclid(TAU / f64::from(symmetry.max(1)));
     let (approach, samples) = (config.sort.approach, config.sort.flight_samples);
-    // The scheduler keeps the release state of each goal tried, for the one chosen.
-    let mut releases: Vec<(Goal, [f64; 4])> = Vec::new();
-    move |g: &Goal| {
-        let (m, u) = curves.release(g)?;
-        releases.push((*g, [u.theta, u.theta_dot, u.radius, u.flight_time]));
-        let flight = sample_flight(m, &u, samples);
-        let descent = descent_angle(&flight, g.y_dot)?;
-        (descent >= tilt + approach).then_some(flight)
+    let mut out = Predictions::new();
+    let Ok(phi) = equivalent_in_band(nest.pose[2], symmetry, &curves.reach()) else {
+        return out;
+    };
+    for &y_dot in y_dots {
+        let g = Goal {
+            x: nest.pose[0],
+            y: nest.pose[1],
+            phi,
+            y_dot,
+        };
+        let flight = curves.release(&g).and_then(|(m, u)| {
+            let flight = sample_flight(m, &u, samples);
+            let descent = descent_angle(&flight, g.y_dot)?;
+            (descent >= tilt + approach).then_some(flight)
+        });
+        out.insert(key(&g), flight);
     }
+    out
+}
+
+/// Predicted flights by goal.
+type Predictions = BTreeMap<[u64; 4], Option<Vec<PoseAt>>>;
+
+fn key(g: &Goal) -> [u64; 4] {
+    [g.x, g.y, g.phi, g.y_dot].map(f64::to_bits)
+}
+
+/// The scheduler's predictor: the flight predicted for a goal, if any.
+fn predictor(predictions: &Predictions) -> impl FnMut(&Goal) -> Option<Vec<PoseAt>> + '_ {
+    |g: &Goal| predictions.get(&key(g)).cloned().flatten()
 }
 
 /// The scheduler's decision for the part assigned to `nest` (presented unturned) from
 /// `curves`: the band, φ in it, and ẏ by [`choose_y_dot`].
-fn decide(curves: &Curves, nest: &Nest, layout: &Layout, config: &CellConfig, settings: &SortSettings) -> Decision {
+fn decide(
+    curves: &Curves,
+    predictions: &Predictions,
+    nest: &Nest,
+    layout: &Layout,
+    settings: &SortSettings,
+) -> Decision {
     let goal = Goal {
         x: nest.pose[0],
         y: nest.pose[1],
@@ -123,12 +153,7 @@ fn decide(curves: &Curves, nest: &Nest, layout: &Layout, config: &CellConfig, se
         margin: settings.margin,
         preference: settings.preference,
     };
-    match choose_y_dot(
-        &Goal { phi, ..goal },
-        &settings.y_dot,
-        predictor(curves, nest, config),
-        &scene,
-    ) {
+    match choose_y_dot(&Goal { phi, ..goal }, &settings.y_dot, predictor(predictions), &scene) {
         Ok(choice) => Decision {
             band,
             phi: Some(phi),
@@ -197,12 +222,23 @@ fn row(nest: u32, item: &str, times: &[f64], ratio: Option<(f64, &str)>, note: &
 fn main() {
     let config = CellConfig::default();
     let layout = config.layout().expect("the shipped layout is valid");
-    let cell: Cell = config.cell().expect("the shipped cell is valid");
-    let model: Box<dyn FlightModel> = config.flight_model(&cell).expect("the shipped flight model");
+    // Each kind of part's cell and flight model, by kind index.
+    let cells: Vec<Cell> = (0..config.parts().count())
+        .map(|k| config.cell_for(k).expect("the shipped kinds are valid"))
+        .collect();
+    let models: Vec<Box<dyn FlightModel>> = cells
+        .iter()
+        .enumerate()
+        .map(|(k, c)| config.flight_model_for(k, c).expect("the shipped flight models"))
+        .collect();
     let settings = config.sort.settings();
     let y_dots = settings.y_dot.values().expect("the shipped ẏ candidates");
-    // The planner process's planner, built once as it is at its start.
-    let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).expect("the shipped planner settings");
+    // The planner process's planners, one per kind, built once as at its start.
+    let planners: Vec<Planner> = cells
+        .iter()
+        .zip(&models)
+        .map(|(c, m)| Planner::new(c, m.as_ref(), config.planner.clone()).expect("the shipped planner settings"))
+        .collect();
     let default = SearchOptions::default();
     let traces = [
         Trace {
@@ -234,6 +270,7 @@ fn main() {
     struct Times {
         setup: Vec<f64>,
         traces: Vec<Vec<f64>>,
+        predictions: Vec<f64>,
         choice: Vec<f64>,
         preview: Vec<f64>,
         plan: Vec<f64>,
@@ -247,6 +284,7 @@ fn main() {
         .map(|_| Times {
             setup: Vec::new(),
             traces: vec![Vec::new(); traces.len()],
+            predictions: Vec::new(),
             choice: Vec::new(),
             preview: Vec::new(),
             plan: Vec::new(),
@@ -267,7 +305,8 @@ fn main() {
     let mut run = SortRun::new(layout.clone(), settings.clone()).expect("the shipped layout");
     let mut part_of = BTreeMap::new();
     for part in 1..=nests.len() as u64 {
-        run.arrive(part, &config.part.name, 0.0).expect("a part arrives");
+        run.arrive(part, &nests[part as usize - 1].kind, 0.0)
+            .expect("a part arrives");
         if let Ok(Event::Assigned { nest, .. }) = run.assign(part) {
             part_of.insert(nest, part);
         }
@@ -277,15 +316,14 @@ fn main() {
     for rep in 0..REPETITIONS {
         for (k, nest) in nests.iter().enumerate() {
             let t = &mut times[k];
+            let kind = config.kind_index(&nest.kind).expect("a nest's kind is configured");
+            let (cell, model, planner) = (&cells[kind], models[kind].as_ref(), &planners[kind]);
             // The scheduler's side: its planner's brakings and the flight model of each.
             let start = Instant::now();
             let scheduler_planner =
-                Planner::new(&cell, model.as_ref(), config.planner.clone()).expect("the shipped planner settings");
+                Planner::new(cell, model, config.planner.clone()).expect("the shipped planner settings");
             let brakings = scheduler_planner.brakings();
-            let models: Vec<&dyn FlightModel> = brakings
-                .iter()
-                .map(|(_, m)| m.as_deref().unwrap_or(model.as_ref()))
-                .collect();
+            let models: Vec<&dyn FlightModel> = brakings.iter().map(|(_, m)| m.as_deref().unwrap_or(model)).collect();
             let setup = elapsed_ms(start);
             t.setup.push(setup);
             curve_counts[k] = models.len() * y_dots.len();
@@ -293,19 +331,23 @@ fn main() {
             let mut default_curves = None;
             for j in (0..traces.len()).map(|i| (i + rep) % traces.len()) {
                 let start = Instant::now();
-                let curves = Curves::trace(&models, &cell, [nest.pose[0], nest.pose[1]], &y_dots, &traces[j].search);
+                let curves = Curves::trace(&models, cell, [nest.pose[0], nest.pose[1]], &y_dots, &traces[j].search);
                 t.traces[j].push(elapsed_ms(start));
                 if rep == 0 {
-                    decisions[k].push((j, decide(&curves, nest, &layout, &config, &settings)));
+                    let predictions = predict_flights(&curves, nest, &config, &y_dots);
+                    decisions[k].push((j, decide(&curves, &predictions, nest, &layout, &settings)));
                 }
                 if j == 0 {
                     default_curves = Some(curves);
                 }
             }
             let curves = default_curves.expect("the default trace ran");
+            let start = Instant::now();
+            let predictions = predict_flights(&curves, nest, &config, &y_dots);
+            t.predictions.push(elapsed_ms(start));
             if rep == 0 {
                 sort_run_goals[k] = part_of.get(&nest.id).and_then(|&part| {
-                    match run.plan(part, &curves.reach(), predictor(&curves, nest, &config)) {
+                    match run.plan(part, &curves.reach(), predictor(&predictions)) {
                         Ok(Event::Planned { goal, .. }) => Some(goal),
                         _ => None,
                     }
@@ -313,7 +355,7 @@ fn main() {
             }
 
             let start = Instant::now();
-            let decision = decide(&curves, nest, &layout, &config, &settings);
+            let decision = decide(&curves, &predictions, nest, &layout, &settings);
             let choice = elapsed_ms(start);
             t.choice.push(choice);
 
@@ -324,8 +366,10 @@ fn main() {
                         .release(&c.goal)
                         .and_then(|(m, _)| models.iter().position(|&b| std::ptr::addr_eq(b, m)))
                         .map(|i| brakings[i].0);
+                    // The transfer's second look-up takes the release state the curves give the
+                    // virtual goal's orientation (no learning here: the goal's own).
                     let start = Instant::now();
-                    let _ = planner.plan_trying_first(&c.goal, braking);
+                    let _ = curves.release(&c.goal);
                     let preview = elapsed_ms(start);
                     let start = Instant::now();
                     let result = planner.plan_trying_first(&c.goal, braking);
@@ -356,7 +400,8 @@ fn main() {
             };
             t.preview.push(preview);
             t.plan.push(plan);
-            t.total.push(setup + t.traces[0][rep] + choice + preview + plan);
+            t.total
+                .push(setup + t.traces[0][rep] + t.predictions[rep] + choice + preview + plan);
             t.cached.push(choice + preview + plan);
         }
     }
@@ -420,6 +465,7 @@ fn main() {
                 "same_band": same_band, "same_decision": same_choice,
             }));
         }
+        let predictions_row = row(nest.id, "predicted flights at each ẏ", &t.predictions, None, "");
         let choice_row = row(nest.id, "band + ẏ choice", &t.choice, None, "");
         let plan_note = match plans[k].as_ref() {
             Some(p) => match (p.get("error").and_then(Value::as_str), p["braking"].as_f64()) {
@@ -429,13 +475,7 @@ fn main() {
             },
             None => "no goal chosen".into(),
         };
-        let preview_row = row(
-            nest.id,
-            "preview plan (transfer's second look-up)",
-            &t.preview,
-            None,
-            "",
-        );
+        let preview_row = row(nest.id, "release state for the second look-up", &t.preview, None, "");
         let plan_row = row(nest.id, "plan of the chosen goal", &t.plan, None, &plan_note);
         let own_row = row(
             nest.id,
@@ -466,7 +506,7 @@ fn main() {
         );
         let cached_row = row(
             nest.id,
-            "total, curves cached (choice + 2 plans)",
+            "total, curves cached (choice + look-up + plan)",
             &t.cached,
             Some((cached / total, "total")),
             &format!("target ≤ {TARGET_MS} ms: {}", verdict(cached)),
@@ -474,7 +514,7 @@ fn main() {
         nest_rows.push(json!({
             "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
             "curves": curve_counts[k], "decision": decision_json(d0), "plan": plans[k],
-            "setup": setup_row, "traces": trace_json, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": same_plan[k], "plan_release_states": release_row,
+            "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": same_plan[k], "plan_release_states": release_row,
             "sort_run_same_decision": sort_run_goals[k].is_some() && sort_run_goals[k] == d0.choice.map(|c| c.goal),
             "total": total_row, "cached": cached_row,
             "total_p50_ms": total, "cached_p50_ms": cached,

@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_config::CellConfig;
-use throwcell_learn::{Learned, Memory, SameGoal, Sample, Start, Transfer};
+use throwcell_learn::{Learned, Memory, SameGoal, Sample};
 use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
 use throwcell_plan::{Planner, PlannerSettings};
 use throwcell_schedule::{
@@ -27,9 +27,6 @@ struct Aimed {
     kind: usize,
     goal: Goal,
     virtual_goal: Goal,
-    /// The transfer and the start it gave, while the correction waits to be looked up again at
-    /// the release state of the start's own plan (asked for as a preview).
-    transferred: Option<(Transfer, Start)>,
     /// The release state of the plan thrown.
     release: Option<[f64; 4]>,
 }
@@ -38,12 +35,47 @@ struct Aimed {
 /// into its nest, and the braking that reaches it, rad/s²; `None`s when none does.
 type Prediction = (Option<[f64; 4]>, Option<Vec<PoseAt>>, Option<f64>);
 
-/// One kind of part as the scheduler plans for it: the cell throwing it and its flight model.
+/// One kind of part as the scheduler plans for it: the cell throwing it and the flight model
+/// of each braking the planner may use, in the order it tries them. Built once at the start
+/// and kept for the process's life, as the landing curves traced with them are.
 struct Kind {
     name: String,
-    cell: Cell,
-    model: Box<dyn FlightModel>,
+    cell: &'static Cell,
+    brakings: Vec<(f64, &'static dyn FlightModel)>,
     symmetry: u32,
+}
+
+impl Kind {
+    /// The braking (rad/s²) whose flight model `model` is.
+    fn braking_of(&self, model: &dyn FlightModel) -> Option<f64> {
+        self.brakings
+            .iter()
+            .find(|(_, m)| std::ptr::addr_eq(*m, model))
+            .map(|(b, _)| *b)
+    }
+
+    fn new(
+        name: String,
+        cell: Cell,
+        model: Box<dyn FlightModel>,
+        symmetry: u32,
+        planner: &PlannerSettings,
+    ) -> Result<Kind, String> {
+        let cell: &'static Cell = Box::leak(Box::new(cell));
+        let model: &'static dyn FlightModel = Box::leak(model);
+        let planner = Planner::new(cell, model, planner.clone()).map_err(|e| format!("planner settings: {e}"))?;
+        let brakings = planner
+            .brakings()
+            .into_iter()
+            .map(|(b, m)| (b, m.map_or(model, |m| &*Box::leak(m))))
+            .collect();
+        Ok(Kind {
+            name,
+            cell,
+            brakings,
+            symmetry,
+        })
+    }
 }
 
 pub struct Sorting {
@@ -55,12 +87,11 @@ pub struct Sorting {
     kinds: Vec<Kind>,
     search: SearchOptions,
     samples: usize,
-    planner: PlannerSettings,
     approach: f64,
     y_dots: Vec<f64>,
     memory: Memory,
-    /// The reachable band at each (kind, nest point x, y bits) planned for.
-    bands: BTreeMap<(usize, u64, u64), Vec<PhiInterval>>,
+    /// The landing curves at each (kind, nest point x, y bits) planned for, and their band.
+    curves: BTreeMap<(usize, u64, u64), (Curves<'static>, Vec<PhiInterval>)>,
     /// Each (kind, goal bits) predicted: its release state, and its flight if it comes down
     /// steeply enough into its nest.
     predictions: BTreeMap<(usize, [u64; 4]), Prediction>,
@@ -96,12 +127,7 @@ impl Sorting {
         for (k, p) in config.parts().enumerate() {
             let cell = config.cell_for(k).map_err(|e| e.to_string())?;
             let model = config.flight_model_for(k, &cell).map_err(|e| e.to_string())?;
-            kinds.push(Kind {
-                name: p.name.clone(),
-                cell,
-                model,
-                symmetry: p.symmetry,
-            });
+            kinds.push(Kind::new(p.name.clone(), cell, model, p.symmetry, &config.planner)?);
         }
         Ok(Sorting {
             run,
@@ -112,10 +138,9 @@ impl Sorting {
             search: SearchOptions::default(),
             samples: config.sort.flight_samples,
             approach: config.sort.approach,
-            planner: config.planner.clone(),
             y_dots,
             memory: Memory::default(),
-            bands: BTreeMap::new(),
+            curves: BTreeMap::new(),
             predictions: BTreeMap::new(),
             max_error: config.learn.settings(None).map_err(|e| e.to_string())?.max_error,
             aimed: BTreeMap::new(),
@@ -319,19 +344,12 @@ impl Sorting {
     /// reuse them; only the obstacles they are checked against change.
     fn prepare(&mut self, k: usize, goal: &Goal) -> Option<Vec<PhiInterval>> {
         let point = (k, goal.x.to_bits(), goal.y.to_bits());
-        if let Some(band) = self.bands.get(&point) {
+        if let Some((_, band)) = self.curves.get(&point) {
             return Some(band.clone());
         }
         let kind = &self.kinds[k];
-        let planner = Planner::new(&kind.cell, kind.model.as_ref(), self.planner.clone())
-            .map_err(|e| tracing::error!(error = %e, "planner settings"))
-            .ok()?;
-        let brakings = planner.brakings();
-        let models: Vec<&dyn FlightModel> = brakings
-            .iter()
-            .map(|(_, m)| m.as_deref().unwrap_or(kind.model.as_ref()))
-            .collect();
-        let curves = Curves::trace(&models, &kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
+        let models: Vec<&'static dyn FlightModel> = kind.brakings.iter().map(|&(_, m)| m).collect();
+        let curves = Curves::trace(&models, kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
         let band = curves.reach();
         // The nest's floor tilt, and how much more steeply the part must come down into it.
         let tilt = goal.phi.rem_euclid(TAU / f64::from(kind.symmetry.max(1)));
@@ -343,14 +361,10 @@ impl Sorting {
                     Some((m, u)) => {
                         let flight = sample_flight(m, &u, self.samples);
                         let steep = descent_angle(&flight, y_dot).is_some_and(|d| d >= tilt + self.approach);
-                        let braking = models
-                            .iter()
-                            .position(|&b| std::ptr::addr_eq(b, m))
-                            .map(|i| brakings[i].0);
                         (
                             Some([u.theta, u.theta_dot, u.radius, u.flight_time]),
                             steep.then_some(flight),
-                            braking,
+                            kind.braking_of(m),
                         )
                     }
                     None => (None, None, None),
@@ -358,7 +372,7 @@ impl Sorting {
                 self.predictions.insert(key, prediction);
             }
         }
-        self.bands.insert(point, band.clone());
+        self.curves.insert(point, (curves, band.clone()));
         Some(band)
     }
 
@@ -375,7 +389,10 @@ impl Sorting {
     }
 
     /// Asks the planner for the throw to `goal` (whose release state is `release`), aimed at
-    /// the virtual goal that what was learned at other goals gives.
+    /// the virtual goal that what was learned at other goals gives. The correction is looked
+    /// up at the goal's release state, then again at the release state that the nest's landing
+    /// curves give for the orientation the first look-up aims at: the throw's own but for the
+    /// few mm and cm/s the virtual goal also moves, so no plan is made to find it.
     fn aim(
         &mut self,
         id: u64,
@@ -387,17 +404,25 @@ impl Sorting {
     ) -> Result<(), Failure> {
         let transfer = self.memory.transfer(&self.kinds[k].name);
         let learned_throws = transfer.as_ref().map_or(0, |t| t.throws());
-        let transferred = match (transfer, release) {
+        let mut braking = self.predictions.get(&goal_key(k, &goal)).and_then(|(.., b)| *b);
+        let virtual_goal = match (transfer, release) {
             (Some(transfer), Some(u)) => {
-                let start = transfer.start(&goal, &u);
-                Some((transfer, start))
+                let first = transfer.start(&goal, &u);
+                match self.curve_release(
+                    k,
+                    &Goal {
+                        phi: first.virtual_goal.phi,
+                        ..goal
+                    },
+                ) {
+                    Some((b, u)) => {
+                        braking = b.or(braking);
+                        transfer.refine(&goal, &first, &u).unwrap_or(first).virtual_goal
+                    }
+                    None => first.virtual_goal,
+                }
             }
-            _ => None,
-        };
-        let virtual_goal = transferred.as_ref().map_or(goal, |(_, s)| s.virtual_goal);
-        let intent = match transferred {
-            Some(_) => PlanIntent::Preview,
-            None => PlanIntent::Throw,
+            _ => goal,
         };
         tracing::info!(
             event = "aimed",
@@ -406,37 +431,27 @@ impl Sorting {
             learned_throws,
             "virtual goal"
         );
-        let braking = self.predictions.get(&goal_key(k, &goal)).and_then(|(.., b)| *b);
         self.aimed.insert(
             id,
             Aimed {
                 kind: k,
                 goal,
                 virtual_goal,
-                transferred,
                 release: None,
             },
         );
-        request(out, id, t, k, virtual_goal, intent, braking)
+        request(out, id, t, k, virtual_goal, PlanIntent::Throw, braking)
     }
 
-    /// After the preview of `id`'s transferred virtual goal: the transferred correction looked
-    /// up again at the preview's release state, and the virtual goal to plan the throw for.
-    /// `None` once the plan is the one to throw.
-    fn refine(&mut self, id: u64, release: [f64; 4]) -> Option<(usize, Goal)> {
-        let aimed = self.aimed.get_mut(&id)?;
-        aimed.release = Some(release);
-        let (transfer, first) = aimed.transferred.take()?;
-        if let Some(next) = transfer.refine(&aimed.goal, &first, &release) {
-            aimed.virtual_goal = next.virtual_goal;
-            tracing::info!(
-                event = "aimed",
-                part = id,
-                phi_hat_deg = next.virtual_goal.phi.to_degrees(),
-                "virtual goal looked up again at its preview's release"
-            );
-        }
-        Some((aimed.kind, aimed.virtual_goal))
+    /// The braking and release state with which kind `k` lands on `goal` by the landing curves
+    /// of its point, if they were traced and reach it.
+    fn curve_release(&self, k: usize, goal: &Goal) -> Option<(Option<f64>, [f64; 4])> {
+        let (curves, _) = self.curves.get(&(k, goal.x.to_bits(), goal.y.to_bits()))?;
+        let (m, u) = curves.release(goal)?;
+        Some((
+            self.kinds[k].braking_of(m),
+            [u.theta, u.theta_dot, u.radius, u.flight_time],
+        ))
     }
 
     /// An empty pallet replaced `pallet`.
@@ -451,10 +466,8 @@ impl Sorting {
     pub fn plan_reply(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
         if plan.status() == Some(PlanStatus::Planned) {
-            if let Some((k, virtual_goal)) = self.refine(id, plan.release) {
-                // The throw's virtual goal is near the preview's: its braking is tried first.
-                let braking = Some(plan.braking_deceleration);
-                return request(out, id, t, k, virtual_goal, PlanIntent::Throw, braking);
+            if let Some(aimed) = self.aimed.get_mut(&id) {
+                aimed.release = Some(plan.release);
             }
             let e = self.run.thrown(id);
             self.decided(e)?;
