@@ -26,8 +26,9 @@ pub struct Part {
     pub plan: Option<PlanTrajectory>,
     pub outcome: Option<ThrowOutcome>,
     pub landing: Option<CellLanding>,
-    /// Its arrival on the conveyor, cell time ns.
+    /// Its arrival at the pick position, and when it came onto the conveyor, cell time ns.
     pub arrived_ns: Option<u64>,
+    pub on_conveyor_ns: Option<u64>,
     pub started: Option<ThrowStarted>,
     written: bool,
 }
@@ -107,11 +108,11 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
     let mut procs = Processes { list: Vec::new() };
     let mut view = Live::new(match args.scenario.as_str() {
         "learn" => args.trials,
-        "sort" => args.parts,
+        "sort" | "assemble" => args.parts,
         _ => args.throws,
     });
     let judge = match sorting(args) {
-        true => Some(crate::sorting::Judge::new(config)?),
+        true => Some(crate::sorting::Judge::new(config, assembling(args))?),
         false => None,
     };
     let result = drive(args, &cell, &ports, &mut procs, run_dir, &mut view, judge.as_ref());
@@ -149,9 +150,22 @@ pub fn learning(args: &Args) -> bool {
     args.scenario == "learn"
 }
 
-/// Whether the run is the sort scenario.
+/// Whether the run puts parts into a layout's nests: the sort scenario or the assemble one.
 pub fn sorting(args: &Args) -> bool {
-    args.scenario == "sort"
+    args.scenario == "sort" || assembling(args)
+}
+
+/// Whether the run is the assemble scenario.
+pub fn assembling(args: &Args) -> bool {
+    args.scenario == "assemble"
+}
+
+/// The flag that gives the scheduler and the simulator the run's layout.
+fn layout_flag(args: &Args) -> String {
+    match assembling(args) {
+        true => "--assemble".into(),
+        false => "--sort".into(),
+    }
 }
 
 /// The sort scenario's journal in the run directory.
@@ -244,7 +258,7 @@ fn drive(
     } else if sorting(args) {
         let journal = journal_path(&std::path::absolute(run_dir).unwrap_or_else(|_| run_dir.to_path_buf()));
         vec![
-            "--sort".into(),
+            layout_flag(args),
             "--parts".into(),
             args.parts.to_string(),
             "--journal".into(),
@@ -265,7 +279,7 @@ fn drive(
         false => vec![],
     };
     let pallets: Vec<String> = match sorting(args) {
-        true => vec!["--sort".into()],
+        true => vec![layout_flag(args)],
         false => vec![],
     };
     let sim = [
@@ -408,7 +422,7 @@ pub fn part_count(args: &Args) -> u64 {
     match (args.scenario.as_str(), args.realtime) {
         ("learn", true) => 3 * args.trials,
         ("learn", false) => args.trials,
-        ("sort", _) => args.parts,
+        ("sort" | "assemble", _) => args.parts,
         _ => args.throws,
     }
 }
@@ -462,7 +476,9 @@ fn drain(
         parts.entry(l.part_id).or_default().landing = Some(l);
     }
     while let Some(a) = ports.arrivals.try_recv()? {
-        parts.entry(a.part_id).or_default().arrived_ns = Some(a.header.time_ns);
+        let p = parts.entry(a.part_id).or_default();
+        p.arrived_ns = Some(a.header.time_ns);
+        p.on_conveyor_ns = Some(a.on_conveyor_ns);
     }
     while let Some(t) = ports.starts.try_recv()? {
         parts.entry(t.part_id).or_default().started = Some(t);

@@ -30,15 +30,17 @@ use throwcell_rundir::args;
 pub struct Args {
     /// The scenario: `throw` repeats one planned throw; `learn` throws at a virtual goal that
     /// learns from each throw's measured error until it meets the threshold; `sort` throws the
-    /// conveyor's parts into the nests of the config's `[sort]` pallets.
-    #[arg(long, value_parser = ["throw", "learn", "sort"], default_value = "throw")]
+    /// conveyor's parts into the nests of the config's `[sort]` pallets; `assemble` throws
+    /// them onto the stack of `[assemble]` (Fig. 11: an H onto a fixed T, then a T into the H),
+    /// a step missed again with the next part of its kind.
+    #[arg(long, value_parser = ["throw", "learn", "sort", "assemble"], default_value = "throw")]
     scenario: String,
     /// Goal of the throws of `throw` and `learn`: x (m), y (m), φ (degrees), ẏ (m/s), each
     /// within ±1000.
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
           value_parser = args::goal_value)]
     goal: Vec<f64>,
-    /// Parts the conveyor brings in `sort`.
+    /// Parts the conveyor brings in `sort` and `assemble`.
     #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     parts: u64,
     /// Number of throws of `throw` (their spread is the cell's repeatability).
@@ -117,24 +119,28 @@ fn main() -> ExitCode {
         eprintln!("throwcell-launch: {e}");
         return ExitCode::from(2);
     }
-    if args.scenario != "sort" && args.goal.len() != 4 {
+    let layout_scenario = follow::sorting(&args);
+    if !layout_scenario && args.goal.len() != 4 {
         eprintln!(
             "throwcell-launch: --scenario {} needs --goal X Y PHI_DEG YDOT",
             args.scenario
         );
         return ExitCode::from(2);
     }
-    if args.scenario == "sort" && !args.goal.is_empty() {
-        eprintln!("throwcell-launch: --scenario sort takes its goals from the nests of [sort]: no --goal");
+    if layout_scenario && !args.goal.is_empty() {
+        eprintln!(
+            "throwcell-launch: --scenario {0} takes its goals from [{0}]: no --goal",
+            args.scenario
+        );
         return ExitCode::from(2);
     }
     if args.scenario != "learn" && (args.strategy.is_some() || args.state.is_some()) {
         eprintln!("throwcell-launch: --strategy and --state belong to --scenario learn");
         return ExitCode::from(2);
     }
-    // A nest the cell cannot reach with its orientation stops a sort run before anything starts.
-    if follow::sorting(&args) {
-        if let Err(why) = reach::check_nests(&config) {
+    // A nest the cell cannot reach with its orientation stops a run before anything starts.
+    if layout_scenario {
+        if let Err(why) = reach::check_nests(&config, follow::assembling(&args)) {
             eprintln!("throwcell-launch: {}: {why}", config_source(&args));
             return ExitCode::from(2);
         }

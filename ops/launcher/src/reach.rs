@@ -20,10 +20,15 @@ fn band(planner: &Planner<'_>, x: f64, y: f64, y_dots: &[f64]) -> Vec<PhiInterva
     )
 }
 
-/// Checks every nest of `[sort]`; the error names the first one out of reach (its field, its
-/// pallet's and its own id) with the band of φ the cell reaches there.
-pub fn check_nests(config: &CellConfig) -> Result<(), String> {
-    let layout = config.layout().map_err(|e| e.to_string())?;
+/// Checks every nest of `[sort]` (or with `assemble`, every step's place on `[assemble]`'s
+/// stack); the error names the first one out of reach (its field, its pallet's and its own id)
+/// with the band of φ the cell reaches there.
+pub fn check_nests(config: &CellConfig, assemble: bool) -> Result<(), String> {
+    let layout = match assemble {
+        true => config.assembly(),
+        false => config.layout(),
+    }
+    .map_err(|e| e.to_string())?;
     // The cell and flight model of each kind of part, by kind index.
     let kinds = config.parts().count();
     let cells = (0..kinds).map(|k| config.cell_for(k)).collect::<Result<Vec<_>, _>>();
@@ -34,6 +39,10 @@ pub fn check_nests(config: &CellConfig) -> Result<(), String> {
     // `SortConfig::layout` keeps `[sort]`'s order of pallets and of their nests.
     for (i, placed) in layout.pallets.iter().enumerate() {
         for (j, nest) in placed.nests.iter().enumerate() {
+            let field = match assemble {
+                true => format!("assemble.steps[{j}]"),
+                false => format!("sort.pallets[{i}].nests[{j}]"),
+            };
             let order = layout.kind(&nest.kind).map_or(1, |k| k.symmetry.max(1));
             let k = config.kind_index(&nest.kind).unwrap_or(0);
             let planner = Planner::new(&cells[k], models[k].as_ref(), config.planner.clone());
@@ -41,12 +50,15 @@ pub fn check_nests(config: &CellConfig) -> Result<(), String> {
             let [x, y, phi] = nest.pose;
             let reached = band(&planner, x, y, &y_dots);
             if equivalent_in_band(phi, order, &reached).is_ok() {
+                if assemble {
+                    continue;
+                }
                 // The simulator's pocket must seat the part at that tilt too.
                 let tilt = throwcell_plant::wrap_symmetric(phi, order);
                 let (lo, hi) = throwcell_plant::POCKET_TILT;
                 if !(lo..=hi).contains(&tilt) {
                     return Err(format!(
-                        "sort.pallets[{i}].nests[{j}] (pallet {}, nest {}): no pocket of the simulator seats a part \
+                        "{field} (pallet {}, nest {}): no pocket of the simulator seats a part \
                          tilted {:.1}° (its φ modulo its symmetry {order}): the floor must tilt within [{:.0}°, {:.0}°]",
                         placed.id,
                         nest.id,
@@ -64,7 +76,7 @@ pub fn check_nests(config: &CellConfig) -> Result<(), String> {
             // To the millimetre per second, without trailing zeros.
             let speeds: Vec<String> = y_dots.iter().map(|v| format!("{}", (v * 1e3).round() / 1e3)).collect();
             return Err(format!(
-                "sort.pallets[{i}].nests[{j}] (pallet {}, nest {}) is out of reach: its part ({}) seated at x = {x:.3} m, \
+                "{field} (pallet {}, nest {}) is out of reach: its part ({}) seated at x = {x:.3} m, \
                  y = {y:.3} m wants φ = {} (symmetry {order}), but the cell lands a part there with φ {} over ẏ = {} m/s",
                 placed.id,
                 nest.id,
@@ -85,12 +97,13 @@ mod tests {
     #[test]
     fn the_shipped_nests_are_reached_and_one_turned_out_of_its_band_is_named() {
         let config = CellConfig::default();
-        assert_eq!(check_nests(&config), Ok(()));
+        assert_eq!(check_nests(&config, false), Ok(()));
+        assert_eq!(check_nests(&config, true), Ok(()));
         // The high pallet's far nest turned by 120° wants the block at 135° or −45°: the cell
         // lands it there with φ up to −49° and from −43°, and none between 96° and 201°.
         let mut turned = config.clone();
         turned.sort.pallets[0].nests[0].turn = 120f64.to_radians();
-        let why = check_nests(&turned).unwrap_err();
+        let why = check_nests(&turned, false).unwrap_err();
         assert!(
             why.starts_with("sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
             "{why}"
@@ -100,11 +113,13 @@ mod tests {
         assert!(band.contains("-92°–-49° and -43°–95°"), "{why}");
         // Without the symmetry only 135° itself is asked for.
         turned.part.symmetry = 1;
-        assert!(check_nests(&turned).unwrap_err().contains("φ = 135.0° (symmetry 1)"));
+        assert!(check_nests(&turned, false)
+            .unwrap_err()
+            .contains("φ = 135.0° (symmetry 1)"));
         // Turned by 75° it is reached (at 90°, or −90°), but no pocket seats a part that steep.
         let mut steep = config.clone();
         steep.sort.pallets[0].nests[0].turn = 75f64.to_radians();
-        let why = check_nests(&steep).unwrap_err();
+        let why = check_nests(&steep, false).unwrap_err();
         assert!(
             why.contains("(pallet 1, nest 1): no pocket of the simulator seats a part tilted -90.0°"),
             "{why}"

@@ -50,6 +50,7 @@ pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
             .map(|u| u.theta_dot.abs())
             .zip(p.plan.map(|pl| pl.braking_deceleration));
         Timing {
+            on_conveyor_s: p.on_conveyor_ns.map(s),
             arrived_s: s(arrived),
             started_s: p.started.map(|t| s(t.start_ns)),
             released_s: released,
@@ -185,7 +186,7 @@ pub fn write_summary(
 ) -> Result<Summary, String> {
     let parts = Parts::of(&throws, crate::follow::part_count(args));
     let sort = match crate::follow::sorting(args) {
-        true => Some(crate::sorting::Judge::new(config)?.summary(&throws, end_s)),
+        true => Some(crate::sorting::Judge::new(config, crate::follow::assembling(args))?.summary(&throws, end_s)),
         false => None,
     };
     let learn = crate::follow::learning(args).then(|| learn_summary(args, config, logs, &throws));

@@ -6,31 +6,41 @@ use std::f64::consts::TAU;
 use std::path::Path;
 use throwcell_bus::topics::CellLanding;
 use throwcell_config::CellConfig;
-use throwcell_rundir::summary::{Cycle, Fate, NestSummary, SortSummary, ThrowRecord};
+use throwcell_rundir::summary::{ConveyorWait, Cycle, Fate, NestSummary, SortSummary, ThrowRecord};
 use throwcell_schedule::{parse_journal, Event, Layout, Nest};
 
 pub struct Judge {
-    /// The nests in the simulator's numbering (`Layout::nests` order).
-    nests: Vec<Nest>,
-    symmetry: u32,
+    /// The nests in the simulator's numbering (`Layout::nests` order), each with the rotational
+    /// symmetry of the kind it holds.
+    nests: Vec<(Nest, u32)>,
+    /// The nests are the steps of an assembly.
+    assembly: bool,
 }
 
 impl Judge {
-    pub fn new(config: &CellConfig) -> Result<Judge, String> {
-        let layout: Layout = config.layout().map_err(|e| e.to_string())?;
+    /// The judge of the sort scenario (`assemble` false) or of the assemble scenario.
+    pub fn new(config: &CellConfig, assemble: bool) -> Result<Judge, String> {
+        let layout: Layout = match assemble {
+            true => config.assembly(),
+            false => config.layout(),
+        }
+        .map_err(|e| e.to_string())?;
+        let symmetry = |n: &Nest| layout.kind(&n.kind).map_or(1, |k| k.symmetry.max(1));
         Ok(Judge {
-            nests: layout.nests().cloned().collect(),
-            symmetry: config.part.symmetry.max(1),
+            nests: layout.nests().map(|n| (n.clone(), symmetry(n))).collect(),
+            assembly: assemble,
         })
     }
+}
 
-    /// φ's distance from `wanted`, modulo the part's symmetry, rad.
-    fn seat_error(&self, phi: f64, wanted: f64) -> f64 {
-        let period = TAU / f64::from(self.symmetry);
-        let d = (phi - wanted).rem_euclid(period);
-        d.min(period - d)
-    }
+/// φ's distance from `wanted`, modulo a part's rotational `symmetry`, rad.
+fn seat_error(phi: f64, wanted: f64, symmetry: u32) -> f64 {
+    let period = TAU / f64::from(symmetry.max(1));
+    let d = (phi - wanted).rem_euclid(period);
+    d.min(period - d)
+}
 
+impl Judge {
     /// Fills in the record's sort fields: its assigned nest from `journal`, where it rests by
     /// the truth and whether that is its own nest in the wanted orientation.
     pub fn judge(&self, record: &mut ThrowRecord, landing: Option<&CellLanding>, journal: &[Event]) {
@@ -47,12 +57,13 @@ impl Judge {
         if !l.is_caught() {
             return;
         }
-        let Some(nest) = self.nests.get(l.nest as usize) else {
+        let Some((nest, symmetry)) = self.nests.get(l.nest as usize) else {
             record.misplaced = true;
             return;
         };
         record.nest = Some(nest.id);
-        let error = self.seat_error(phi, nest.pose[2]);
+        record.seat_offset_mm = Some((x - nest.pose[0]).hypot(y - nest.pose[1]) * 1e3);
+        let error = seat_error(phi, nest.pose[2], *symmetry);
         record.seat_error_deg = Some(error.to_degrees());
         record.misplaced = record.assigned_nest != Some(nest.id) || error > nest.tolerance_phi;
     }
@@ -67,7 +78,7 @@ impl Judge {
         let nests = self
             .nests
             .iter()
-            .map(|n| {
+            .map(|(n, _)| {
                 let held = records
                     .iter()
                     .filter(|r| r.caught && r.nest == Some(n.id))
@@ -81,13 +92,18 @@ impl Judge {
                     held,
                 }
             })
-            .collect();
+            .collect::<Vec<NestSummary>>();
+        // A part rests in the last step's place, by the truth, only on a whole stack below it.
+        let timings: Vec<_> = records.iter().filter_map(|r| r.timing).collect();
+        let assemblies_completed = self.assembly.then(|| nests.last().map_or(0, |n| n.held.len()));
         SortSummary {
             first_throw_success_rate: (!thrown.is_empty()).then(|| placed as f64 / thrown.len() as f64),
             min_clearance_mm: records.iter().filter_map(|r| r.min_clearance_mm).min_by(f64::total_cmp),
             throughput_parts_per_hour: (end_s > 0.0).then(|| placed as f64 / end_s * 3600.0),
-            cycle_s: Cycle::of(&records.iter().filter_map(|r| r.timing).collect::<Vec<_>>()),
+            cycle_s: Cycle::of(&timings),
+            conveyor: ConveyorWait::of(&timings),
             nests,
+            assemblies_completed,
         }
     }
 }
@@ -115,14 +131,19 @@ mod tests {
 
     #[test]
     fn the_seat_error_wraps_with_the_symmetry() {
-        let j = Judge {
-            nests: vec![],
-            symmetry: 2,
-        };
         let deg = f64::to_radians;
-        assert!((j.seat_error(deg(182.0), deg(0.0)) - deg(2.0)).abs() < 1e-12);
-        assert!((j.seat_error(deg(-3.0), deg(0.0)) - deg(3.0)).abs() < 1e-12);
-        let t = Judge { symmetry: 1, ..j };
-        assert!((t.seat_error(deg(182.0), deg(0.0)) - deg(178.0)).abs() < 1e-12);
+        assert!((seat_error(deg(182.0), deg(0.0), 2) - deg(2.0)).abs() < 1e-12);
+        assert!((seat_error(deg(-3.0), deg(0.0), 2) - deg(3.0)).abs() < 1e-12);
+        assert!((seat_error(deg(182.0), deg(0.0), 1) - deg(178.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn each_nest_is_judged_with_its_own_kinds_symmetry() {
+        // The T (symmetry 1) turned over is far from its nest; the block (2) is not.
+        let judge = Judge::new(&CellConfig::default(), false).unwrap();
+        let of = |kind: &str| judge.nests.iter().find(|(n, _)| n.kind == kind).unwrap().1;
+        assert_eq!((of("block"), of("h"), of("t")), (2, 2, 1));
+        let assembly = Judge::new(&CellConfig::default(), true).unwrap();
+        assert_eq!(assembly.nests.len(), 2);
     }
 }

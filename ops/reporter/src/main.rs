@@ -93,13 +93,17 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
                 dir.display()
             );
         }
-        match sort_view::sort_scene(&data.config, records.iter().copied()) {
+        match sort_view::sort_scene(&data.config, data.assemble, records.iter().copied()) {
             Ok(scene) => {
                 figures::render(&SortFigure { scene: &scene }, &out, "sort-layout", png)?;
                 figs.push(FigureRef {
                     file: ext("sort-layout"),
                     caption: format!(
-                        "The sort layout (Fig. 10): pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
+                        "{}: pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
+                        match data.assemble {
+                            true => "The assembly (Fig. 11): the base as pallet 1, each step's place on the stack as a nest",
+                            false => "The sort layout (Fig. 10)",
+                        },
                         sort_view::STEP * 1e3,
                         scene.model
                     ),

@@ -71,8 +71,10 @@ pub struct RunData {
     pub throws: Vec<ThrowData>,
     /// Whether the run has a recording (else its throws hold only their records).
     pub recorded: bool,
-    /// Whether it is a sort run.
+    /// Whether it is a sort run (or an assemble run, which is drawn as one).
     pub sort: bool,
+    /// Whether it is an assemble run.
+    pub assemble: bool,
 }
 
 /// Reads run directory `run`.
@@ -85,9 +87,10 @@ pub fn load(run: &Path) -> Result<RunData, ReportError> {
     let plant = PlantParams::from_sim_table(&config.sim, &config.part.markers, None);
     let summary = read_summary(run)?;
     let sort = match &summary {
-        Some(s) => s.scenario == "sort",
+        Some(s) => s.scenario == "sort" || s.scenario == "assemble",
         None => run.join("journal.jsonl").exists(),
     };
+    let assemble = summary.as_ref().is_some_and(|s| s.scenario == "assemble");
     let mut throws: BTreeMap<u64, ThrowData> = BTreeMap::new();
     let path = recording_path(run);
     let recorded = path.exists();
@@ -112,6 +115,7 @@ pub fn load(run: &Path) -> Result<RunData, ReportError> {
         throws: throws.into_values().collect(),
         recorded,
         sort,
+        assemble,
     })
 }
 

@@ -1,5 +1,5 @@
-//! A sort run drawn as the paper's Fig. 10: the pallets of the run's `[sort]` with their nests,
-//! and every thrown part's flight as a swept polygon — its outline every [`STEP`] from release
+//! A sort run drawn as the paper's Fig. 10: the pallets of the run's `[sort]` with their nests
+//! (or an assemble run's base and stack, Fig. 11), and every thrown part's flight as a swept polygon — its outline every [`STEP`] from release
 //! to its goal — with where it came to rest, by the part's fate. The flights are predicted:
 //! the run files keep each throw's planned release state u, not the simulator's trajectory, so
 //! each is g(u) of the run's flight model (eq 11) at the times along it.
@@ -69,22 +69,50 @@ impl SortScene {
     }
 }
 
-/// The sort scene of a run with configuration `config` and records `records`: the flights of
-/// the parts thrown (placed, misplaced, dropped) from their planned release states.
+/// One kind of part as drawn: its outline about its centre of mass and the flight model at
+/// each of the planner's brakings.
+struct Drawn {
+    outline: Vec<[f64; 2]>,
+    models: Vec<Box<dyn FlightModel>>,
+}
+
+impl Drawn {
+    fn of(config: &CellConfig, kind: usize) -> Result<Drawn, String> {
+        let p = config.part_kind(kind).ok_or_else(|| format!("no kind {kind}"))?;
+        let outline = p.shape.outline_about_com().map_err(|e| e.to_string())?;
+        let cell = config.cell_for(kind).map_err(|e| e.to_string())?;
+        let model = config.flight_model_for(kind, &cell).map_err(|e| e.to_string())?;
+        let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
+        let braked: Vec<Box<dyn FlightModel>> = planner.brakings().into_iter().filter_map(|(_, m)| m).collect();
+        Ok(Drawn {
+            outline,
+            models: std::iter::once(model).chain(braked).collect(),
+        })
+    }
+}
+
+/// The scene of a sort run (`assemble` false; `[sort]`'s pallets) or an assemble run
+/// (`[assemble]`'s base and stack) with configuration `config` and records `records`: the
+/// flights of the parts thrown (placed, misplaced, dropped) from their planned release states,
+/// each part drawn as the kind its nest holds.
 pub fn sort_scene<'r>(
     config: &CellConfig,
+    assemble: bool,
     records: impl IntoIterator<Item = &'r ThrowRecord>,
 ) -> Result<SortScene, String> {
-    let layout = config.layout().map_err(|e| e.to_string())?;
-    let outline = config.part.shape.outline_about_com().map_err(|e| e.to_string())?;
-    let cell = config.cell().map_err(|e| e.to_string())?;
-    let model = config.flight_model(&cell).map_err(|e| e.to_string())?;
-    let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
-    let brakings = planner.brakings();
-    let models: Vec<&dyn FlightModel> = brakings
-        .iter()
-        .map(|(_, m)| m.as_deref().unwrap_or(model.as_ref()))
-        .collect();
+    let layout = match assemble {
+        true => config.assembly(),
+        false => config.layout(),
+    }
+    .map_err(|e| e.to_string())?;
+    let kinds = (0..config.parts().count())
+        .map(|k| Drawn::of(config, k))
+        .collect::<Result<Vec<_>, _>>()?;
+    let drawn_for = |nest: u32| {
+        let kind = layout.nest(nest).and_then(|n| config.kind_index(&n.kind)).unwrap_or(0);
+        &kinds[kind]
+    };
+    let reach = config.cell().map_err(|e| e.to_string())?.arm.reach;
     let at = |p: [f64; 3]| Pose {
         x: p[0],
         y: p[1],
@@ -95,7 +123,7 @@ pub fn sort_scene<'r>(
         .map(|n| NestMark {
             id: n.id,
             pose: n.pose,
-            seated: scene::placed(&outline, &at(n.pose)),
+            seated: scene::placed(&drawn_for(n.id).outline, &at(n.pose)),
         })
         .collect();
     let flights = records
@@ -103,20 +131,22 @@ pub fn sort_scene<'r>(
         .filter(|r| matches!(r.fate(), Fate::Placed | Fate::Misplaced | Fate::Dropped))
         .filter_map(|r| {
             let u = r.planned_release?;
+            let kind = drawn_for(r.assigned_nest.or(r.nest)?);
+            let models: Vec<&dyn FlightModel> = kind.models.iter().map(|m| m.as_ref()).collect();
             let model = flown_by(&models, &u, [r.goal[0], r.goal[1]])?;
             let samples = (u.flight_time / STEP).ceil().max(1.0) as usize;
             let swept = sample_flight(model, &u, samples)
                 .iter()
-                .map(|p| scene::placed(&outline, &at([p.x, p.y, p.phi])))
+                .map(|p| scene::placed(&kind.outline, &at([p.x, p.y, p.phi])))
                 .collect();
             Some(SortFlight {
                 part: r.part,
                 fate: r.fate(),
-                arm: scene::arm_at(u.theta, cell.arm.reach),
+                arm: scene::arm_at(u.theta, reach),
                 swept,
                 rest: r
                     .rest
-                    .map(|[x, y, phi]| scene::placed(&outline, &at([x, y, phi.to_radians()]))),
+                    .map(|[x, y, phi]| scene::placed(&kind.outline, &at([x, y, phi.to_radians()]))),
             })
         })
         .collect();
@@ -124,7 +154,7 @@ pub fn sort_scene<'r>(
         pallets: layout.pallets.iter().map(|p| (p.id, p.outline.clone())).collect(),
         nests,
         flights,
-        model: model.name(),
+        model: kinds[0].models[0].name(),
     })
 }
 
@@ -191,7 +221,7 @@ pub(crate) mod tests {
         let placed = thrown_to(&config, 1, 1, true);
         let dropped = thrown_to(&config, 2, 2, false);
         let rejected = ThrowRecord::new(3, [0.0; 4], None, None, None);
-        let s = sort_scene(&config, &[placed.clone(), dropped, rejected]).unwrap();
+        let s = sort_scene(&config, false, &[placed.clone(), dropped, rejected]).unwrap();
         assert_eq!(s.pallets.len(), 3);
         assert_eq!(s.nests.iter().map(|n| n.id).collect::<Vec<_>>(), [1, 2, 3, 4, 5, 6]);
         assert_eq!(s.flights.len(), 2, "the rejected part has no flight");

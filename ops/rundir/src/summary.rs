@@ -114,6 +114,9 @@ pub struct ThrowRecord {
     pub rest: Option<[f64; 3]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seat_error_deg: Option<f64>,
+    /// At rest in a nest: how far its centre of mass is from the nest's goal by the truth, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat_offset_mm: Option<f64>,
     /// Caught by a nest, but not its own or not in the wanted orientation.
     #[serde(default)]
     pub misplaced: bool,
@@ -126,14 +129,54 @@ pub struct ThrowRecord {
     pub timing: Option<Timing>,
 }
 
-/// A part's times on the cell clock, s: its arrival on the conveyor, the start of its throw,
-/// its release, and the end of the arm's braking after it.
+/// A part's times on the cell clock, s: when it came onto the conveyor, its arrival at the
+/// pick position, the start of its throw, its release, and the end of the arm's braking after
+/// it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_conveyor_s: Option<f64>,
     pub arrived_s: f64,
     pub started_s: Option<f64>,
     pub released_s: Option<f64>,
     pub braked_s: Option<f64>,
+}
+
+/// The conveyor as the arm kept up with it: how long parts waited on it for the arm (from
+/// coming on to reaching the pick position), and the most that waited at once.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ConveyorWait {
+    pub parts: usize,
+    pub wait_mean_s: f64,
+    pub wait_max_s: f64,
+    /// The most parts on the conveyor at once, the one at the pick position included.
+    pub most_waiting: usize,
+}
+
+impl ConveyorWait {
+    /// Over the parts of `timings` that say when they came on; `None` if none does.
+    pub fn of(timings: &[Timing]) -> Option<ConveyorWait> {
+        let parts: Vec<(f64, f64)> = timings
+            .iter()
+            .filter_map(|t| Some((t.on_conveyor_s?, t.arrived_s)))
+            .collect();
+        if parts.is_empty() {
+            return None;
+        }
+        let waits: Vec<f64> = parts.iter().map(|(on, at)| (at - on).max(0.0)).collect();
+        // At each part's pick, the parts that had come on and were not picked before it.
+        let most_waiting = parts
+            .iter()
+            .map(|&(_, at)| parts.iter().filter(|&&(on, picked)| on <= at && picked >= at).count())
+            .max()
+            .unwrap_or(0);
+        Some(ConveyorWait {
+            parts: parts.len(),
+            wait_mean_s: waits.iter().sum::<f64>() / waits.len() as f64,
+            wait_max_s: waits.iter().copied().fold(0.0, f64::max),
+            most_waiting,
+        })
+    }
 }
 
 /// The sort cycle broken down, means over consecutive throws, s, so that its parts add up:
@@ -222,6 +265,7 @@ impl ThrowRecord {
             assigned_nest: None,
             rest: None,
             seat_error_deg: None,
+            seat_offset_mm: None,
             misplaced: false,
             min_clearance_mm: None,
             timing: None,
@@ -388,7 +432,14 @@ pub struct SortSummary {
     /// The cycle broken down ([`Cycle`]).
     #[serde(default)]
     pub cycle_s: Option<Cycle>,
+    /// How long parts waited on the conveyor for the arm ([`ConveyorWait`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conveyor: Option<ConveyorWait>,
     pub nests: Vec<NestSummary>,
+    /// The assemble scenario: the stacks completed by the truth, each step's part at rest in
+    /// its place (the last step's place held a part).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assemblies_completed: Option<usize>,
 }
 
 /// One nest and what came to rest in it.
@@ -441,6 +492,7 @@ mod tests {
     #[test]
     fn the_cycle_adds_up_and_names_the_wait_for_a_part() {
         let t = |arrived_s: f64, started_s: f64| Timing {
+            on_conveyor_s: None,
             arrived_s,
             started_s: Some(started_s),
             released_s: Some(started_s + 0.2),

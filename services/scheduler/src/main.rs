@@ -6,7 +6,9 @@
 //! Three schedules: a fixed list of throws to one goal (`--throws N`); the sort of `--parts N`
 //! parts into the nests of `[sort]`'s pallets (`--sort --journal FILE`), each goal's orientation
 //! turned by the part's symmetry into reach and its ẏ chosen for the largest clearance of the
-//! flight, aimed with what the throws before taught; or the learning loop of
+//! flight, aimed with what the throws before taught; the same onto `[assemble]`'s stack
+//! (`--assemble --journal FILE`), each step's ẏ chosen for the steepest final approach and a
+//! missed step thrown again with the next part of its kind; or the learning loop of
 //! section V-B (`--learn`): each part is a trial aimed at the virtual goal that the camera's
 //! outcome of the trial before moved, until a measured throw meets the threshold or
 //! `--trials` run out. With `--state FILE` it starts from what earlier runs learned and writes
@@ -41,19 +43,25 @@ struct Args {
     common: CommonArgs,
     /// The goal of every throw: x (m), y (m), φ (degrees), ẏ (m/s).
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
-          value_parser = finite_f64, required_unless_present = "sort")]
+          value_parser = finite_f64, required_unless_present_any = ["sort", "assemble"])]
     goal: Vec<f64>,
     /// Number of throws (without `--learn` or `--sort`).
-    #[arg(long, default_value_t = 1, conflicts_with_all = ["learn", "sort"])]
+    #[arg(long, default_value_t = 1, conflicts_with_all = ["learn", "sort", "assemble"])]
     throws: usize,
     /// Sort the conveyor's parts into the nests of `[sort]`'s pallets.
-    #[arg(long, conflicts_with_all = ["learn", "goal"], requires = "journal")]
+    #[arg(long, conflicts_with_all = ["learn", "goal", "assemble"], requires = "journal")]
     sort: bool,
-    /// Parts the conveyor brings (with `--sort`).
-    #[arg(long, default_value_t = 1, requires = "sort")]
+    /// Assemble: throw the conveyor's parts onto `[assemble]`'s stack, each step once the one
+    /// below it is in place, aiming for the steepest final approach; a step missed is thrown
+    /// again with the next part of its kind.
+    #[arg(long, conflicts_with_all = ["learn", "goal"], requires = "journal")]
+    assemble: bool,
+    /// Parts the conveyor brings (with `--sort` or `--assemble`).
+    #[arg(long, default_value_t = 1)]
     parts: u64,
-    /// The sort's journal: one JSON line per event, resumed from when it exists.
-    #[arg(long, requires = "sort")]
+    /// The journal of `--sort` or `--assemble`: one JSON line per event, resumed from when it
+    /// exists.
+    #[arg(long)]
     journal: Option<PathBuf>,
     /// Learn the goal: throw at a virtual goal that follows the measured error.
     #[arg(long)]
@@ -89,9 +97,13 @@ fn main() -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let schedule = if args.sort {
+    let schedule = if args.sort || args.assemble {
         let journal = args.journal.clone().unwrap_or_default();
-        match sort::Sorting::start(&s.config, args.parts, journal) {
+        let layout = match args.assemble {
+            true => sort::LayoutChoice::Assemble,
+            false => sort::LayoutChoice::Sort,
+        };
+        match sort::Sorting::start(&s.config, layout, args.parts, journal) {
             Ok(sorting) => Schedule::Sort(Box::new(sorting)),
             Err(message) => {
                 tracing::error!(%message, "cannot start sorting");

@@ -6,7 +6,6 @@
 //! and goes on from there.
 
 use std::collections::BTreeMap;
-use std::f64::consts::TAU;
 use std::fs::File;
 use std::io::Write;
 use std::path::PathBuf;
@@ -100,12 +99,24 @@ pub struct Sorting {
     aimed: BTreeMap<u64, Aimed>,
 }
 
+/// Which layout the parts go into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LayoutChoice {
+    /// `[sort]`'s pallets, the largest clearance preferred.
+    Sort,
+    /// `[assemble]`'s stack, the steepest final approach preferred.
+    Assemble,
+}
+
 impl Sorting {
-    /// The sort of `parts` parts into the config's layout, journalled at `journal` (resumed
+    /// The sort of `parts` parts into the config's `layout`, journalled at `journal` (resumed
     /// from it when it exists).
-    pub fn start(config: &CellConfig, parts: u64, journal: PathBuf) -> Result<Sorting, String> {
-        let layout = config.layout().map_err(|e| e.to_string())?;
-        let settings = config.sort.settings();
+    pub fn start(config: &CellConfig, layout: LayoutChoice, parts: u64, journal: PathBuf) -> Result<Sorting, String> {
+        let (layout, settings) = match layout {
+            LayoutChoice::Sort => (config.layout(), config.sort.settings()),
+            LayoutChoice::Assemble => (config.assembly(), config.assembly_settings()),
+        };
+        let layout = layout.map_err(|e| e.to_string())?;
         let y_dots = settings.y_dot.values().map_err(|e| e.to_string())?;
         let run = match std::fs::read_to_string(&journal) {
             Ok(text) => {
@@ -351,8 +362,13 @@ impl Sorting {
         let models: Vec<&'static dyn FlightModel> = kind.brakings.iter().map(|&(_, m)| m).collect();
         let curves = Curves::trace(&models, kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
         let band = curves.reach();
-        // The nest's floor tilt, and how much more steeply the part must come down into it.
-        let tilt = goal.phi.rem_euclid(TAU / f64::from(kind.symmetry.max(1)));
+        // The nest's floor tilt, and how much more steeply the part must come down onto it.
+        let tilt = self
+            .run
+            .layout()
+            .nests()
+            .find(|n| n.pose[0] == goal.x && n.pose[1] == goal.y)
+            .map_or(0.0, |n| n.floor_tilt);
         if let Ok(phi) = equivalent_in_band(goal.phi, kind.symmetry, &band) {
             for &y_dot in &self.y_dots {
                 let g = Goal { phi, y_dot, ..*goal };

@@ -31,6 +31,10 @@ pub struct Options {
     pub swap_time: f64,
     /// The kinds the conveyor brings (indices into `kinds`), each part's drawn at random.
     pub mix: Vec<u32>,
+    /// The conveyor brings `mix` in its order, over and over, instead.
+    pub in_order: bool,
+    /// When parts come onto the conveyor.
+    pub arrivals: throwcell_config::Arrivals,
     /// The plant's kinds of part, by kind index.
     pub kinds: Vec<PartKind>,
     /// Seed of the conveyor's stream.
@@ -201,7 +205,16 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let landings = bus.publisher::<CellLanding>()?;
     let swapped = bus.publisher::<PalletSwapped>()?;
     let mut feeder = Feeder::default();
-    let mut conveyor = throwcell_plant::Conveyor::new(o.mix.clone(), o.seed);
+    let conveyor = match o.in_order {
+        true => throwcell_plant::Conveyor::in_order(o.mix.clone()),
+        false => throwcell_plant::Conveyor::new(o.mix.clone(), o.seed),
+    };
+    // The stream of arrival times has a seed of its own, so that it leaves the kinds' alone.
+    let mut conveyor = match o.arrivals {
+        throwcell_config::Arrivals::OnDemand => conveyor,
+        throwcell_config::Arrivals::Every(t) => conveyor.every(t),
+        throwcell_config::Arrivals::Poisson(t) => conveyor.poisson(t, o.seed.wrapping_add(1)),
+    };
     // The kind of the next part on the conveyor.
     let mut next_kind = conveyor.next_kind();
     let status = bus.publisher::<CellStatus>()?;
@@ -261,19 +274,22 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         // The conveyor brings the next part when the last one is done (or, feeding in flight,
         // has left the arm) and a nest is free.
         let line_free = current.is_none() && (o.feed_in_flight || (flying.is_none() && settling.is_empty()));
-        if line_free && fed < o.parts && feeder.may_feed(next_kind, o) {
+        if line_free && fed < o.parts && feeder.may_feed(next_kind, o) && conveyor.has_part(now) {
             if !held(&mut lockstep, |l| l.before_part(&bus))? {
                 break;
             }
             fed += 1;
             let kind = std::mem::replace(&mut next_kind, conveyor.next_kind());
+            let on_conveyor = conveyor.take(now).unwrap_or(now);
             parts.send(&ConveyorPart {
                 header: Header::new(fed, ns(now), fed),
                 part_id: fed,
                 kind,
-                _pad: 0,
+                presentation: 0,
+                on_conveyor_ns: ns(on_conveyor),
             })?;
-            tracing::info!(part = fed, kind, "part arrived");
+            let waiting = conveyor.waiting(now);
+            tracing::info!(part = fed, kind, on_conveyor, waiting, "part arrived");
             current = Some(Current {
                 id: fed,
                 kind,

@@ -15,6 +15,7 @@ use std::process::ExitCode;
 use throwcell_config::CellConfig;
 use throwcell_plant::{NestParams, PalletParams, PartParams, PlantParams, Presentation};
 use throwcell_process::CommonArgs;
+use throwcell_schedule::Layout;
 
 #[derive(Parser)]
 #[command(name = "throwcell-sim", version, about = "The simulated throwing cell")]
@@ -36,8 +37,12 @@ struct Args {
     recorder: bool,
     /// The sort scenario's cell: `[sort]`'s pallets, each nest a pocket that seats the part at
     /// its goal, in place of `[sim]`'s nests.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "assemble")]
     sort: bool,
+    /// The assemble scenario's cell: `[assemble]`'s base fixed on its stand, each step a site
+    /// on the stack; the conveyor brings the steps' kinds in their order, over and over.
+    #[arg(long)]
+    assemble: bool,
 }
 
 fn main() -> ExitCode {
@@ -57,8 +62,19 @@ fn main() -> ExitCode {
     };
     let kinds = part_kinds(config, &params.part);
     let (mut nests, mut ids) = (BTreeMap::new(), Vec::new());
-    if args.sort {
-        match pallets(config, &kinds) {
+    let layout = match (args.sort, args.assemble) {
+        (true, _) => Some(config.layout()),
+        (_, true) => Some(config.assembly()),
+        _ => None,
+    };
+    if let Some(layout) = layout {
+        let plant = layout
+            .map_err(|e| e.to_string())
+            .and_then(|layout| match args.assemble {
+                true => Ok(sites(config, layout)),
+                false => pallets(config, layout, &kinds),
+            });
+        match plant {
             Ok(SortPlant {
                 pallets,
                 index,
@@ -70,7 +86,7 @@ fn main() -> ExitCode {
                 ids = pallet_ids;
             }
             Err(message) => {
-                tracing::error!(%message, "bad [sort] layout");
+                tracing::error!(%message, "bad layout");
                 eprintln!("throwcell-sim: {message}");
                 return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
             }
@@ -84,24 +100,38 @@ fn main() -> ExitCode {
         recorder: args.recorder,
         nests,
         pallets: ids,
-        nest_kinds: config
-            .layout()
-            .map(|l| {
-                l.nests()
-                    .filter_map(|n| Some((n.id, config.kind_index(&n.kind)? as u32)))
-                    .collect()
-            })
-            .unwrap_or_default(),
+        nest_kinds: match args.assemble {
+            true => config.assembly(),
+            false => config.layout(),
+        }
+        .map(|l| {
+            l.nests()
+                .filter_map(|n| Some((n.id, config.kind_index(&n.kind)? as u32)))
+                .collect()
+        })
+        .unwrap_or_default(),
         swap_time: config.sort.swap_time,
-        mix: match args.sort {
-            true => config
+        mix: match (args.sort, args.assemble) {
+            (true, _) => config
                 .sort
                 .mix
                 .iter()
                 .filter_map(|n| config.kind_index(n))
                 .map(|k| k as u32)
                 .collect(),
-            false => vec![0],
+            (_, true) => config
+                .assemble
+                .steps
+                .iter()
+                .filter_map(|s| config.kind_index(&s.kind))
+                .map(|k| k as u32)
+                .collect(),
+            _ => vec![0],
+        },
+        in_order: args.assemble,
+        arrivals: match args.sort {
+            true => config.sort.arrivals,
+            false => throwcell_config::Arrivals::OnDemand,
         },
         kinds,
         seed: params.seed,
@@ -121,19 +151,10 @@ struct SortPlant {
 /// The plant's pallets for `[sort]`'s layout, each nest a pocket seating `part` at its goal,
 /// the plant's flat index of each nest id (pallets and nests in the layout's id order), and
 /// each pallet's id and nest ids in that order.
-fn pallets(config: &CellConfig, kinds: &[cell::PartKind]) -> Result<SortPlant, String> {
-    let mut layout = config.layout().map_err(|e| e.to_string())?;
+fn pallets(config: &CellConfig, mut layout: Layout, kinds: &[cell::PartKind]) -> Result<SortPlant, String> {
     layout.pallets.sort_by_key(|p| p.id);
     let (mut pallets, mut index) = (Vec::new(), BTreeMap::new());
-    let ids = layout
-        .pallets
-        .iter()
-        .map(|p| {
-            let mut nests: Vec<u32> = p.nests.iter().map(|n| n.id).collect();
-            nests.sort();
-            (p.id, nests)
-        })
-        .collect();
+    let ids = pallet_ids(&layout);
     for p in &mut layout.pallets {
         let configured = config.sort.pallets.iter().find(|c| c.id == p.id);
         p.nests.sort_by_key(|n| n.id);
@@ -160,6 +181,48 @@ fn pallets(config: &CellConfig, kinds: &[cell::PartKind]) -> Result<SortPlant, S
         });
     }
     Ok(SortPlant { pallets, index, ids })
+}
+
+/// Each pallet's id and its nests' ids, in id order.
+fn pallet_ids(layout: &Layout) -> Vec<(u32, Vec<u32>)> {
+    layout
+        .pallets
+        .iter()
+        .map(|p| {
+            let mut nests: Vec<u32> = p.nests.iter().map(|n| n.id).collect();
+            nests.sort();
+            (p.id, nests)
+        })
+        .collect()
+}
+
+/// The assemble scenario's plant: the base, fixed, as the pallet's body, and each step's place
+/// a site on it that holds a part at rest within `[assemble] capture` of its goal, its mouth
+/// `[sort] mouth` wide as the scheduler's clearance check.
+fn sites(config: &CellConfig, mut layout: Layout) -> SortPlant {
+    layout.pallets.sort_by_key(|p| p.id);
+    let ids = pallet_ids(&layout);
+    let mut index = BTreeMap::new();
+    let pallets = layout
+        .pallets
+        .iter_mut()
+        .map(|p| {
+            p.nests.sort_by_key(|n| n.id);
+            let nests = p
+                .nests
+                .iter()
+                .map(|n| {
+                    index.insert(n.id, index.len());
+                    NestParams::site(n.pose, config.assemble.capture, config.sort.mouth)
+                })
+                .collect();
+            PalletParams {
+                outline: p.outline.clone(),
+                nests,
+            }
+        })
+        .collect();
+    SortPlant { pallets, index, ids }
 }
 
 /// The plant's kinds of part, by kind index: kind 0 is `[sim]`'s part (which differs from the

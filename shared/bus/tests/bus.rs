@@ -163,7 +163,7 @@ fn a_lossless_topic_keeps_every_sample_of_a_burst() {
                 header: Header::new(i, 0, 0),
                 part_id: 1000 + i,
                 kind: (i % 3) as u32,
-                _pad: 0,
+                ..ConveyorPart::default()
             };
             publisher.send(&part).unwrap();
         }
@@ -297,8 +297,7 @@ fn a_stalled_onlooker_never_holds_a_lossless_publisher_but_a_stalled_subscriber_
     let part = |i: u64| ConveyorPart {
         header: Header::new(i, 0, i),
         part_id: i,
-        kind: 0,
-        _pad: 0,
+        ..ConveyorPart::default()
     };
     let buffer = ConveyorPart::DELIVERY.buffer() as u64;
     for i in 0..3 * buffer {

@@ -6,11 +6,13 @@
 //! Parsing takes a string; reading the file is the caller's business (`throwcell-process`
 //! reads it for the services). No I/O here.
 
+mod assemble;
 mod planner;
 mod sort;
 
+pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
 pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
-pub use sort::{NestConfig, PalletConfig, SortConfig};
+pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
 
 use serde::{Deserialize, Serialize};
 pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};
@@ -58,6 +60,8 @@ pub struct CellConfig {
     pub learn: LearnConfig,
     /// `[sort]`: the pallets and nests of the sort scenario, see [`SortConfig`].
     pub sort: SortConfig,
+    /// `[assemble]`: the assemble scenario's base and steps, see [`AssembleConfig`].
+    pub assemble: AssembleConfig,
     /// `[sim]`: the simulated plant's parameters, read by the simulator (its own schema, which
     /// differs from the nominal cell above on purpose).
     pub sim: toml::Table,
@@ -198,6 +202,7 @@ impl Default for CellConfig {
             vision: FitSettings::default(),
             learn: LearnConfig::default(),
             sort: SortConfig::default(),
+            assemble: AssembleConfig::default(),
             sim: toml::Table::new(),
         }
     }
@@ -231,14 +236,14 @@ impl PartConfig {
         }
     }
 
-    /// An upside-down T: a 66 × 10 mm bar with a 14 × 26 mm stem on its middle, 27 g, markers
+    /// An upside-down T: a 66 × 10 mm bar with a 36 × 9 mm stem on its middle, 26 g, markers
     /// near the bar's ends and the stem's top; symmetry 1.
     pub fn t_part() -> PartConfig {
         PartConfig {
-            mass: 0.027,
+            mass: 0.026,
             shape: PartShape::t_part(),
-            // (u, v) from the centre of mass, 11.4 mm above the bar's underside.
-            markers: vec![[-0.031, -0.0096], [0.031, -0.0096], [0.0, 0.0224]],
+            // (u, v) from the centre of mass, 8.1 mm above the bar's underside.
+            markers: vec![[-0.031, -0.0063], [0.031, -0.0063], [0.0, 0.0089]],
             name: "t".into(),
             symmetry: 1,
         }
@@ -294,21 +299,30 @@ impl CellConfig {
         Ok(cell)
     }
 
+    /// The cell's kinds of part as layouts know them, each with its d, l_A and l_B, m.
+    fn layout_kinds(&self) -> Result<Vec<(throwcell_schedule::PartKind, throwcell_model::Part)>, ConfigError> {
+        self.parts()
+            .enumerate()
+            .map(|(k, p)| {
+                let kind = throwcell_schedule::PartKind {
+                    name: p.name.clone(),
+                    shape: p.shape.clone(),
+                    mass: p.mass,
+                    symmetry: p.symmetry,
+                };
+                Ok((kind, self.cell_for(k)?.part))
+            })
+            .collect()
+    }
+
     /// The sort scenario's layout: `[sort]`'s pallets holding the cell's kinds of part, checked.
     pub fn layout(&self) -> Result<throwcell_schedule::Layout, ConfigError> {
-        let mut kinds = Vec::new();
-        let mut lengths = Vec::new();
-        for (k, p) in self.parts().enumerate() {
-            let part = self.cell_for(k)?.part;
-            lengths.push((p.name.clone(), part.l_a + part.l_b, part.l_b));
-            let kind = throwcell_schedule::PartKind {
-                name: p.name.clone(),
-                shape: p.shape.clone(),
-                mass: p.mass,
-                symmetry: p.symmetry,
-            };
-            kinds.push((kind, part.d, part.l_b));
-        }
+        let all = self.layout_kinds()?;
+        let lengths: Vec<(String, f64, f64)> = all
+            .iter()
+            .map(|(k, part)| (k.name.clone(), part.l_a + part.l_b, part.l_b))
+            .collect();
+        let kinds = all.into_iter().map(|(k, part)| (k, part.d, part.l_b)).collect();
         // A pocket's floor, twice its part's length from the backstop, lies on the top face.
         for (i, p) in self.sort.pallets.iter().enumerate() {
             for (k, n) in p.nests.iter().enumerate() {
@@ -330,12 +344,40 @@ impl CellConfig {
             }
         }
         let layout = self.sort.layout(kinds);
+        self.checked(layout, "sort")
+    }
+
+    /// The assemble scenario's layout: `[assemble]`'s base as pallet 1, each step's place on
+    /// the stack as a nest on it, checked.
+    pub fn assembly(&self) -> Result<throwcell_schedule::Layout, ConfigError> {
+        let kinds = self.layout_kinds()?.into_iter().map(|(k, _)| k).collect();
+        let layout = self.assemble.layout(kinds)?;
+        self.checked(layout, "assemble")
+    }
+
+    /// The assemble scenario's settings: `[sort]`'s, with the steepest final approach
+    /// preferred and a part counted in its place within `[assemble] capture`.
+    pub fn assembly_settings(&self) -> throwcell_schedule::SortSettings {
+        throwcell_schedule::SortSettings {
+            preference: throwcell_schedule::Preference::MostVertical,
+            position_tolerance: self.assemble.capture,
+            ..self.sort.settings()
+        }
+    }
+
+    /// `layout` once it passes its own check and keeps clear of the arm's sweep by `[sort]
+    /// margin`; else the reason, under `field`.
+    fn checked(
+        &self,
+        layout: throwcell_schedule::Layout,
+        field: &str,
+    ) -> Result<throwcell_schedule::Layout, ConfigError> {
         let reach = self.cell()?.arm.reach;
         layout
             .validate()
             .and_then(|()| layout.check_sweep(reach, self.sort.margin))
             .map_err(|e| ConfigError::Invalid {
-                field: "sort".into(),
+                field: field.into(),
                 why: e.to_string(),
             })?;
         Ok(layout)
@@ -399,6 +441,7 @@ impl CellConfig {
         self.learn.check()?;
         self.sort.check()?;
         self.layout()?;
+        self.assembly()?;
         let tick = self.servo.tick;
         if !(tick.is_finite() && (1.0e-5..=0.1).contains(&tick)) {
             return Err(ConfigError::Invalid {

@@ -37,8 +37,25 @@ pub struct SortConfig {
     /// The kinds of part the conveyor brings (`[part]` and `[[kinds]]` names): each part's is
     /// drawn at random among them with the simulator's seed.
     pub mix: Vec<String>,
+    /// When parts come onto the conveyor; those that come faster than the arm throws wait on
+    /// it in order.
+    pub arrivals: Arrivals,
     /// The pallets, in the order their nests are numbered.
     pub pallets: Vec<PalletConfig>,
+}
+
+/// When parts come onto the conveyor.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arrivals {
+    /// The next part as soon as the arm is free for it (`"on_demand"`).
+    #[default]
+    OnDemand,
+    /// One part every so many seconds (`{ every = 0.9 }`).
+    Every(f64),
+    /// A Poisson stream: the times between parts drawn from an exponential distribution with
+    /// this mean, s, with the simulator's seed (`{ poisson = 0.9 }`).
+    Poisson(f64),
 }
 
 /// `[[sort.pallets]]`.
@@ -150,6 +167,7 @@ impl Default for SortConfig {
             approach: 10f64.to_radians(),
             swap_time: 2.0,
             mix: vec![default_kind(), "h".into(), "t".into()],
+            arrivals: Arrivals::OnDemand,
             pallets: vec![
                 pallet(1, [-0.38, 0.43], "block", 0.05),
                 pallet(2, [-0.48, 0.06], "h", 0.04),
@@ -208,6 +226,8 @@ impl SortConfig {
                                 pose: [nx, ny, tilt + n.turn],
                                 kind: n.kind.clone(),
                                 tolerance_phi: n.tolerance_phi,
+                                floor_tilt: tilt,
+                                after: None,
                             }
                         })
                         .collect(),
@@ -247,6 +267,14 @@ impl SortConfig {
         ] {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return bad(format!("sort.{name}"), format!("{v} is outside [{lo}, {hi}]"));
+            }
+        }
+        if let Arrivals::Every(t) | Arrivals::Poisson(t) = self.arrivals {
+            if !(t.is_finite() && (1e-3..=3600.0).contains(&t)) {
+                return bad(
+                    "sort.arrivals".into(),
+                    format!("{t} s between parts is outside [0.001, 3600] s"),
+                );
             }
         }
         if !(2..=1000).contains(&self.flight_samples) {

@@ -76,9 +76,11 @@ impl PartShape {
         }
     }
 
-    /// An upside-down T: a 66 × 10 mm bar with a 14 × 26 mm stem on its middle.
+    /// An upside-down T: a 66 × 10 mm bar with a 36 × 9 mm stem on its middle, which fits
+    /// either slot of the H ([`PartShape::h_part`], 40 × 10 mm) with 2 mm on each side and
+    /// 1 mm at its end.
     pub fn t_part() -> PartShape {
-        let (a, s, bar, top) = (0.033, 0.007, 0.010, 0.036);
+        let (a, s, bar, top) = (0.033, 0.018, 0.010, 0.019);
         PartShape::Polygon {
             vertices: vec![
                 [-a, 0.0],

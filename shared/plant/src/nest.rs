@@ -43,10 +43,10 @@ pub enum NestStyle {
     ///
     /// | α | tilt 12°, ẋ −2 m/s | 15°, ẋ −2 | 30°, ẋ −1.5 | 45°, ẋ −1 |
     /// |---|---|---|---|---|
-    /// | 3° | 105 / 66 / 73 | 103 / 69 / 76 | 107 / 84 / 90 | 108 / 107 / 94 |
-    /// | 6° | 108 / 79 / 97 | 108 / 80 / 96 | 108 / 93 / 108 | 108 / 108 / 107 |
-    /// | 10° | 108 / 107 / 105 | 108 / 106 / 106 | 108 / 106 / 108 | 108 / 108 / 108 |
-    /// | 20° | 108 / 108 / 108 | 108 / 108 / 108 | 108 / 108 / 108 | 103 / 108 / 102 |
+    /// | 3° | 105 / 66 / 77 | 103 / 69 / 80 | 107 / 84 / 91 | 108 / 107 / 96 |
+    /// | 6° | 108 / 79 / 99 | 108 / 80 / 98 | 108 / 93 / 107 | 108 / 108 / 108 |
+    /// | 10° | 108 / 107 / 106 | 108 / 106 / 107 | 108 / 106 / 108 | 108 / 108 / 108 |
+    /// | 20° | 108 / 108 / 108 | 108 / 108 / 108 | 108 / 108 / 108 | 103 / 108 / 106 |
     ///
     /// (seated of 108 for the block / H / T).
     ///
@@ -56,6 +56,24 @@ pub enum NestStyle {
     /// the floor) seats 84 / 52 / 36 of 108, and ẏ ≥ 0 comes at the floor from below, which
     /// no tilt that seats a part (φ > 0) can catch.
     Pocket,
+    /// A place on a stack of parts (the assemble scenario): no body of its own, the parts
+    /// below hold the part. A part at rest with its centre of mass within `capture` of the
+    /// goal is in it; the clearance check ends within `mouth_radius`.
+    ///
+    /// The shipped H and T are designed for it: the T's 36 × 9 mm stem fits the H's 40 × 10 mm
+    /// slots with 2 mm on each side and 1 mm at its end, so the H, its posts on the T's bar,
+    /// is held within 2 mm, and the T turned over, its bar on the H's posts, likewise. Measured
+    /// (`tests/plant/stack.rs`, launches 40 ms before the goal at ẋ −0.9 m/s, ẏ −2.5 m/s and a
+    /// spin of 12 rad/s, each ×0.9 / 1 / 1.1; seated of 15 over y ±2 mm and φ −3°…3°):
+    ///
+    /// | x off the goal | −3 mm | −2 | −1 | 0 | +1 | +2 | +3 mm |
+    /// |---|---|---|---|---|---|---|---|
+    /// | H onto the T | 15 15 15 | 15 15 15 | 15 15 15 | 15 15 15 | 15 14 15 | 8 7 7 | 1 1 0 |
+    /// | T onto the H | 15 15 15 | 15 15 15 | 15 15 15 | 15 15 15 | 15 15 15 | 15 15 15 | 15 15 15 |
+    ///
+    /// The H lands moving to −x: arriving past the goal, its trailing post lands on the stem's
+    /// top. It seats from 3 mm short of the goal to 1 mm past it, and the T within ±3 mm.
+    Site,
 }
 
 /// One nest. Its frame has its first axis along the floor; `angle` turns it counter-clockwise
@@ -89,9 +107,11 @@ pub struct NestParams {
     pub backstop_height: f64,
     /// Pocket: height of the lip at the floor's open end, m (0: none).
     pub lip_height: f64,
-    /// Pocket: a part whose centre of mass is within this distance of the goal is in the
-    /// nest's mouth, m.
+    /// Pocket or site: a part whose centre of mass is within this distance of the goal is in
+    /// the nest's mouth, m.
     pub mouth_radius: f64,
+    /// Site: a part at rest with its centre of mass within this distance of the goal is in it, m.
+    pub capture: f64,
 }
 
 impl Default for NestParams {
@@ -112,6 +132,7 @@ impl Default for NestParams {
             backstop_height: 0.0,
             lip_height: 0.0,
             mouth_radius: 0.0,
+            capture: 0.0,
         }
     }
 }
@@ -166,10 +187,28 @@ impl NestParams {
         Ok(nest)
     }
 
+    /// A site on a stack seating a part at `goal` = (x, y, φ), m, m, rad: one at rest within
+    /// `capture` of it is in the site, and one within `mouth`, m, in its mouth.
+    pub fn site(goal: [f64; 3], capture: f64, mouth: f64) -> NestParams {
+        NestParams {
+            x: goal[0],
+            y: goal[1],
+            angle: goal[2],
+            style: NestStyle::Site,
+            goal: Some(goal),
+            mouth_radius: mouth,
+            capture,
+            ..NestParams::default()
+        }
+    }
+
     /// The nest's boxes in its frame: a box's floor and two walls, or a pocket's floor,
-    /// backstop and lip.
+    /// backstop and lip; a site has none.
     pub(crate) fn boxes(&self) -> Vec<NestBox> {
         let t = self.thickness;
+        if self.style == NestStyle::Site {
+            return Vec::new();
+        }
         if self.style == NestStyle::Pocket {
             let mut boxes = vec![
                 NestBox {
@@ -224,6 +263,7 @@ impl NestParams {
             NestStyle::Pocket => {
                 (0.0..=self.floor_length).contains(&u) && v >= 0.0 && v <= self.backstop_height + reach
             }
+            NestStyle::Site => u.hypot(v) <= self.capture,
         }
     }
 
@@ -231,7 +271,7 @@ impl NestParams {
     /// `mouth_radius` of a pocket's goal, or inside a box ([`NestParams::contains`])?
     pub fn in_mouth(&self, x: f64, y: f64, reach: f64) -> bool {
         match (self.style, self.goal) {
-            (NestStyle::Pocket, Some(g)) => (x - g[0]).hypot(y - g[1]) <= self.mouth_radius,
+            (NestStyle::Pocket | NestStyle::Site, Some(g)) => (x - g[0]).hypot(y - g[1]) <= self.mouth_radius,
             _ => self.contains(x, y, reach),
         }
     }

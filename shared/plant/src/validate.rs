@@ -151,6 +151,17 @@ fn check_nest(n: &NestParams, prefix: &str) -> Check {
         }
     }
     match n.style {
+        NestStyle::Site => {
+            if n.goal.is_none() {
+                return Err(PlantError::param(
+                    format!("{prefix}.goal"),
+                    f64::NAN,
+                    "a site needs a goal",
+                ));
+            }
+            positive(&format!("{prefix}.mouth_radius"), n.mouth_radius)?;
+            positive(&format!("{prefix}.capture"), n.capture)?;
+        }
         NestStyle::Box => {
             positive(&format!("{prefix}.inner_width"), n.inner_width)?;
             positive(&format!("{prefix}.wall_height"), n.wall_height)?;

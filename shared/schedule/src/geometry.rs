@@ -151,6 +151,39 @@ pub fn intersect(a: &Pieces, pa: &Pose, b: &Pieces, pb: &Pose) -> bool {
     })
 }
 
+/// The y of segment a–b above `x`, if it spans `x` and is not vertical.
+fn y_above(a: [f64; 2], b: [f64; 2], x: f64) -> Option<f64> {
+    let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+    (hi - lo > 1e-12 && (lo..=hi).contains(&x)).then(|| a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]))
+}
+
+/// Where a part comes to rest lowered straight down onto `fixed` (polygons, cell frame): the
+/// y of its centre of mass, at `x`, when its outline `moving` (about its centre of mass, as
+/// turned) first touches one; `None` if nothing lies below it. Each of its vertices stops on
+/// the highest edge of `fixed` in its column, and each vertex of `fixed` on the part's lowest
+/// edge above it, so the part rests on top of whatever stands in its way.
+pub fn rest_height(moving: &[[f64; 2]], x: f64, fixed: &[Vec<[f64; 2]>]) -> Option<f64> {
+    let part: Vec<[f64; 2]> = moving.iter().map(|p| [p[0] + x, p[1]]).collect();
+    let edges = |p: &[[f64; 2]]| (0..p.len()).map(|i| (p[i], p[(i + 1) % p.len()])).collect::<Vec<_>>();
+    let mut best: Option<f64> = None;
+    let mut keep = |y: f64| best = Some(best.map_or(y, |b: f64| b.max(y)));
+    let part_edges = edges(&part);
+    for body in fixed {
+        for (a, b) in edges(body) {
+            part.iter()
+                .filter_map(|p| Some(y_above(a, b, p[0])? - p[1]))
+                .for_each(&mut keep);
+        }
+        for q in body {
+            part_edges
+                .iter()
+                .filter_map(|&(a, b)| Some(q[1] - y_above(a, b, q[0])?))
+                .for_each(&mut keep);
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -158,6 +191,42 @@ mod tests {
     /// The T standing on its bar, of the layout's tests.
     fn t_part() -> Vec<[f64; 2]> {
         crate::layout::tests::t_part().shape.vertices()
+    }
+
+    #[test]
+    fn a_part_lowered_onto_a_stack_rests_on_its_highest_point_below() {
+        // An H (40 × 10 mm slots) lowered onto a T whose 36 × 9 mm stem stands on a 10 mm bar:
+        // its posts stop on the bar, 1 mm before its slot's ceiling would meet the stem.
+        let t = vec![
+            [-0.033, 0.0],
+            [0.033, 0.0],
+            [0.033, 0.01],
+            [0.018, 0.01],
+            [0.018, 0.019],
+            [-0.018, 0.019],
+            [-0.018, 0.01],
+            [-0.033, 0.01],
+        ];
+        let h = vec![
+            [-0.032, -0.015],
+            [-0.02, -0.015],
+            [-0.02, -0.005],
+            [0.02, -0.005],
+            [0.02, -0.015],
+            [0.032, -0.015],
+            [0.032, 0.015],
+            [0.02, 0.015],
+            [0.02, 0.005],
+            [-0.02, 0.005],
+            [-0.02, 0.015],
+            [-0.032, 0.015],
+        ];
+        let y = rest_height(&h, 0.0, std::slice::from_ref(&t)).unwrap();
+        assert!((y - 0.025).abs() < 1e-12, "{y}");
+        // Beside the T, over nothing, it does not rest; half over it, on the bar's corner.
+        assert_eq!(rest_height(&h, 0.2, std::slice::from_ref(&t)), None);
+        let y = rest_height(&h, 0.06, &[t]).unwrap();
+        assert!((y - 0.025).abs() < 1e-12, "{y}");
     }
 
     #[test]

@@ -36,6 +36,14 @@ pub struct Nest {
     pub kind: String,
     /// How far (rad) a seated part's φ may be from the nest's, modulo its symmetry.
     pub tolerance_phi: f64,
+    /// The tilt of the floor the part comes down onto, rad: a flight must come down at least
+    /// `[sort] approach` more steeply than this.
+    #[serde(default)]
+    pub floor_tilt: f64,
+    /// A nest that must hold its part (as the camera saw it) before this one is free: the
+    /// part below in an assembly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub after: Option<u32>,
 }
 
 /// A pallet: its body and its nests.
@@ -81,6 +89,8 @@ pub enum LayoutError {
     NestPallet { nest: u32, listed_under: u32, names: u32 },
     #[error("two nests have id {0}")]
     DuplicateNest(u32),
+    #[error("nest {nest} comes after nest {after}, which is not a nest listed before it")]
+    NestAfter { nest: u32, after: u32 },
     #[error("nest {nest} of pallet {pallet} wants kind {kind:?}, which is not defined")]
     UnknownKind { pallet: u32, nest: u32, kind: String },
 }
@@ -140,6 +150,13 @@ impl Layout {
                         nest: n.id,
                         kind: n.kind.clone(),
                     });
+                }
+                // A nest after another comes after one listed before it, so none waits for itself.
+                if let Some(after) = n
+                    .after
+                    .filter(|a| !self.nests().take_while(|o| o.id != n.id).any(|o| o.id == *a))
+                {
+                    return Err(LayoutError::NestAfter { nest: n.id, after });
                 }
             }
             bodies.push((p.id, body));
@@ -252,6 +269,8 @@ pub(crate) mod tests {
             pose,
             kind: kind.into(),
             tolerance_phi: 0.1,
+            floor_tilt: pose[2],
+            after: None,
         }
     }
 

@@ -27,7 +27,7 @@ mod symmetry;
 mod y_dot;
 
 pub use clearance::{clearance, Clearance, ClearanceError, ClearanceOptions, Obstacle, Owner, PoseAt};
-pub use geometry::{check_simple, segments_intersect, PolygonError};
+pub use geometry::{check_simple, rest_height, segments_intersect, PolygonError};
 pub use journal::{parse_journal, Event, JournalError, Reason};
 pub use layout::{Layout, LayoutError, Nest, Pallet, PartKind};
 pub use learning::{LearnRun, Planned, Progress, Refused, Replan};

@@ -51,11 +51,31 @@ impl Occupancy {
         self.nests.get(&nest).copied()
     }
 
-    /// The free nests for `kind`, lowest pallet id, then nest id, first.
+    /// The free nests for `kind`, lowest pallet id, then nest id, first: a nest that comes
+    /// after another is free once that one holds its part.
     pub fn free_nests<'a>(&'a self, layout: &'a Layout, kind: &'a str) -> impl Iterator<Item = &'a Nest> + 'a {
-        layout
-            .nests()
-            .filter(move |n| n.kind == kind && self.state(n.id) == Some(NestState::Free))
+        layout.nests().filter(move |n| {
+            n.kind == kind
+                && self.state(n.id) == Some(NestState::Free)
+                && n.after
+                    .is_none_or(|a| matches!(self.state(a), Some(NestState::Filled(_))))
+        })
+    }
+
+    /// A free nest for `kind` that comes after a blocked one (which may hold its part but was
+    /// never seen to): it cannot be used before its pallet is swapped.
+    pub fn stuck<'a>(&self, layout: &'a Layout, kind: &str) -> Option<&'a Nest> {
+        layout.nests().find(|n| {
+            n.kind == kind
+                && self.state(n.id) == Some(NestState::Free)
+                && n.after
+                    .is_some_and(|a| matches!(self.state(a), Some(NestState::Blocked(_))))
+        })
+    }
+
+    /// `part` gives the free nest `nest` up: blocked by it until its pallet is swapped.
+    pub fn give_up(&mut self, nest: u32, part: u64) -> Result<(), NestError> {
+        self.change(nest, part, None, NestState::Blocked(part))
     }
 
     /// Reserves a free nest for `part`.

@@ -177,7 +177,7 @@ mod tests {
     fn the_sort_figure_is_written_with_every_nest_and_fate() {
         let config = CellConfig::default();
         let records = [thrown_to(&config, 1, 1, true), thrown_to(&config, 2, 3, false)];
-        let scene = sort_scene(&config, &records).unwrap();
+        let scene = sort_scene(&config, false, &records).unwrap();
         let dir = tempfile::tempdir().unwrap();
         // plotters lays text out with a registered font, in SVG too.
         assert!(super::super::register_png_font(), "a DejaVuSans.ttf to draw text with");

@@ -5,7 +5,8 @@ use iceoryx2::prelude::*;
 use super::{topic, Header};
 use crate::{Delivery, SampleError};
 
-/// A part ready to be thrown. Topic `conveyor/part`, never dropped.
+/// A part ready to be thrown: it reached the pick position at the header's time. Topic
+/// `conveyor/part`, never dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
 #[repr(C)]
 #[type_name("throwcell::ConveyorPart")]
@@ -15,15 +16,19 @@ pub struct ConveyorPart {
     pub part_id: u64,
     /// The part's kind, an index into the cell's part list.
     pub kind: u32,
-    pub _pad: u32,
+    /// How it lies: an index into its kind's presentations (0: as its outline is given).
+    pub presentation: u32,
+    /// When it came onto the conveyor, cell time, ns (at most the header's time: it waited
+    /// on the conveyor between the two).
+    pub on_conveyor_ns: u64,
 }
 
-const _: () = assert!(size_of::<ConveyorPart>() == 40);
+const _: () = assert!(size_of::<ConveyorPart>() == 48);
 topic!(ConveyorPart, "conveyor/part", Delivery::Lossless);
 
 impl ConveyorPart {
-    /// Every value of every field is acceptable on the wire; whether `kind` names a configured
-    /// part is the receiver's question.
+    /// Every value of every field is acceptable on the wire; whether `kind` and
+    /// `presentation` name a configured part is the receiver's question.
     fn check(&self) -> Result<(), SampleError> {
         Ok(())
     }

@@ -10,6 +10,7 @@ mod params;
 mod pocket;
 mod rest;
 mod roughness;
+mod stack;
 mod throw;
 
 use throwcell_model::PartShape;
@@ -20,7 +21,7 @@ pub fn h_part() -> PartParams {
     PartParams::polygon(0.030, PartShape::h_part().vertices(), 2)
 }
 
-/// The shipped cell's upside-down T ([`PartShape::t_part`]): 27 g, symmetry 1.
+/// The shipped cell's upside-down T ([`PartShape::t_part`]): 26 g, symmetry 1.
 pub fn t_part() -> PartParams {
-    PartParams::polygon(0.027, PartShape::t_part().vertices(), 1)
+    PartParams::polygon(0.026, PartShape::t_part().vertices(), 1)
 }

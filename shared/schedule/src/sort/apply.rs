@@ -134,6 +134,12 @@ impl SortRun {
                         true => self.nests.block(n, part).map_err(nest_err)?,
                         false => self.nests.release(n, part).map_err(nest_err)?,
                     }
+                } else if let Reason::NoFreeNest { kind } = reason {
+                    // A nest of its kind waits for one that may hold its part but was never
+                    // seen to: the part gives it up, so that its pallet is swapped.
+                    if let Some(n) = self.nests.stuck(&self.layout, kind).map(|n| n.id) {
+                        self.nests.give_up(n, part).map_err(nest_err)?;
+                    }
                 }
                 Stage::Ended(Fate::Rejected(reason.clone()))
             }
