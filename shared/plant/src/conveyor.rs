@@ -23,37 +23,32 @@ struct Arrivals {
     /// The time between two parts, s: fixed, or the mean of an exponential distribution.
     interval: f64,
     poisson: Option<ChaCha8Rng>,
-    /// The time the last part came on, s.
-    last: f64,
+    /// When the next part comes on, s.
+    next: f64,
     /// When each part waiting on the conveyor came on, s, oldest first.
     waiting: VecDeque<f64>,
 }
 
 impl Arrivals {
+    /// The first part comes on at the start.
     fn new(interval: f64, poisson: Option<u64>) -> Arrivals {
         Arrivals {
             interval,
             poisson: poisson.map(ChaCha8Rng::seed_from_u64),
-            // The first part is there at the start.
-            last: 0.0,
-            waiting: VecDeque::from([0.0]),
+            next: 0.0,
+            waiting: VecDeque::new(),
         }
     }
 
     /// Every part that came on by `now`, s, waits on the conveyor.
     fn run_to(&mut self, now: f64) {
-        loop {
-            let gap = match &mut self.poisson {
+        while self.next <= now {
+            self.waiting.push_back(self.next);
+            self.next += match &mut self.poisson {
                 // Inverse transform of a uniform draw in (0, 1].
                 Some(rng) => -self.interval * (1.0 - rng.random::<f64>()).ln(),
                 None => self.interval,
             };
-            let at = self.last + gap;
-            if at > now {
-                break;
-            }
-            self.last = at;
-            self.waiting.push_back(at);
         }
     }
 }
@@ -167,15 +162,19 @@ mod tests {
         assert_eq!(slow.take(0.0), Some(0.0));
         assert_eq!(slow.take(1.0), None);
         assert_eq!(slow.take(2.5), Some(2.0));
-        // The Poisson stream: the same for a seed, its mean gap near the mean.
-        let times = |seed| {
+        // The Poisson stream: the same for a seed however often it is looked at, its mean gap
+        // near the mean.
+        let times = |seed, looks: u32| {
             let mut p = Conveyor::new(vec![0], 1).poisson(0.8, seed);
+            for k in 0..looks {
+                p.has_part(800.0 * f64::from(k) / f64::from(looks));
+            }
             p.waiting(800.0);
             (0..).map_while(|_| p.take(800.0)).collect::<Vec<_>>()
         };
-        let a = times(3);
-        assert_eq!(a, times(3));
-        assert_ne!(a, times(4));
+        let a = times(3, 1);
+        assert_eq!(a, times(3, 100_000));
+        assert_ne!(a, times(4, 1));
         let mean = a.last().unwrap() / (a.len() - 1) as f64;
         assert!((mean - 0.8).abs() < 0.08, "{mean} over {} parts", a.len());
     }
