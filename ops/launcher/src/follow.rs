@@ -29,6 +29,8 @@ pub struct Part {
     /// Its arrival at the pick position, and when it came onto the conveyor, cell time ns.
     pub arrived_ns: Option<u64>,
     pub on_conveyor_ns: Option<u64>,
+    /// How it lay on the arm (its kind's presentation index).
+    pub presentation: u32,
     pub started: Option<ThrowStarted>,
     written: bool,
 }
@@ -479,6 +481,7 @@ fn drain(
         let p = parts.entry(a.part_id).or_default();
         p.arrived_ns = Some(a.header.time_ns);
         p.on_conveyor_ns = Some(a.on_conveyor_ns);
+        p.presentation = a.presentation;
     }
     while let Some(t) = ports.starts.try_recv()? {
         parts.entry(t.part_id).or_default().started = Some(t);

@@ -40,6 +40,7 @@ pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
         r.nest = l.is_caught().then_some(l.nest);
     }
     r.samples = p.outcome.map_or(0, |o| o.samples);
+    r.presentation = p.presentation;
     r.frames_received = p.outcome.map_or(0, |o| o.frames_received);
     r.frames_published = p.landing.map_or(0, |l| l.frames_published);
     r.timing = p.arrived_ns.map(|arrived| {

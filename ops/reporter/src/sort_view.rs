@@ -69,24 +69,30 @@ impl SortScene {
     }
 }
 
-/// One kind of part as drawn: its outline about its centre of mass and the flight model at
-/// each of the planner's brakings.
+/// One kind of part lying one way as drawn: its outline about its centre of mass as it lay on
+/// the arm (the frame of its flight's φ) and the flight model at each of the planner's
+/// brakings.
 struct Drawn {
     outline: Vec<[f64; 2]>,
     models: Vec<Box<dyn FlightModel>>,
+    /// The angle from the arm's u axis to the kind's, rad: a part at rest is drawn as its kind.
+    turn: f64,
 }
 
 impl Drawn {
-    fn of(config: &CellConfig, kind: usize) -> Result<Drawn, String> {
-        let p = config.part_kind(kind).ok_or_else(|| format!("no kind {kind}"))?;
+    fn of(config: &CellConfig, kind: usize, presentation: usize) -> Result<Drawn, String> {
+        let (p, turn) = config.presented(kind, presentation).map_err(|e| e.to_string())?;
         let outline = p.shape.outline_about_com().map_err(|e| e.to_string())?;
-        let cell = config.cell_for(kind).map_err(|e| e.to_string())?;
-        let model = config.flight_model_for(kind, &cell).map_err(|e| e.to_string())?;
+        let cell = config.cell_presented(kind, presentation).map_err(|e| e.to_string())?;
+        let model = config
+            .flight_model_presented(kind, presentation, &cell)
+            .map_err(|e| e.to_string())?;
         let planner = Planner::new(&cell, model.as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
         let braked: Vec<Box<dyn FlightModel>> = planner.brakings().into_iter().filter_map(|(_, m)| m).collect();
         Ok(Drawn {
             outline,
             models: std::iter::once(model).chain(braked).collect(),
+            turn,
         })
     }
 }
@@ -105,12 +111,21 @@ pub fn sort_scene<'r>(
         false => config.layout(),
     }
     .map_err(|e| e.to_string())?;
+    // By kind, then presentation.
     let kinds = (0..config.parts().count())
-        .map(|k| Drawn::of(config, k))
+        .map(|k| {
+            (0..config.presentations(k))
+                .map(|p| Drawn::of(config, k, p))
+                .collect::<Result<Vec<_>, _>>()
+        })
         .collect::<Result<Vec<_>, _>>()?;
-    let drawn_for = |nest: u32| {
-        let kind = layout.nest(nest).and_then(|n| config.kind_index(&n.kind)).unwrap_or(0);
-        &kinds[kind]
+    // A part of no nest is drawn as the first kind.
+    let drawn_for = |nest: Option<u32>, presentation: u32| {
+        let kind = nest
+            .and_then(|n| layout.nest(n))
+            .and_then(|n| config.kind_index(&n.kind))
+            .unwrap_or(0);
+        kinds[kind].get(presentation as usize).unwrap_or(&kinds[kind][0])
     };
     let reach = config.cell().map_err(|e| e.to_string())?.arm.reach;
     let at = |p: [f64; 3]| Pose {
@@ -123,7 +138,10 @@ pub fn sort_scene<'r>(
         .map(|n| NestMark {
             id: n.id,
             pose: n.pose,
-            seated: scene::placed(&drawn_for(n.id).outline, &at(n.pose)),
+            seated: {
+                let kind = drawn_for(Some(n.id), 0);
+                scene::placed(&kind.outline, &at([n.pose[0], n.pose[1], n.pose[2] - kind.turn]))
+            },
         })
         .collect();
     let flights = records
@@ -131,7 +149,7 @@ pub fn sort_scene<'r>(
         .filter(|r| matches!(r.fate(), Fate::Placed | Fate::Misplaced | Fate::Dropped))
         .filter_map(|r| {
             let u = r.planned_release?;
-            let kind = drawn_for(r.assigned_nest.or(r.nest)?);
+            let kind = drawn_for(r.assigned_nest.or(r.nest), r.presentation);
             let models: Vec<&dyn FlightModel> = kind.models.iter().map(|m| m.as_ref()).collect();
             let model = flown_by(&models, &u, [r.goal[0], r.goal[1]])?;
             let samples = (u.flight_time / STEP).ceil().max(1.0) as usize;
@@ -144,9 +162,10 @@ pub fn sort_scene<'r>(
                 fate: r.fate(),
                 arm: scene::arm_at(u.theta, reach),
                 swept,
+                // The rest pose is the kind's frame's: turned back into the arm's it lay in.
                 rest: r
                     .rest
-                    .map(|[x, y, phi]| scene::placed(&kind.outline, &at([x, y, phi.to_radians()]))),
+                    .map(|[x, y, phi]| scene::placed(&kind.outline, &at([x, y, phi.to_radians() - kind.turn]))),
             })
         })
         .collect();
@@ -154,7 +173,7 @@ pub fn sort_scene<'r>(
         pallets: layout.pallets.iter().map(|p| (p.id, p.outline.clone())).collect(),
         nests,
         flights,
-        model: kinds[0].models[0].name(),
+        model: kinds[0][0].models[0].name(),
     })
 }
 

@@ -108,6 +108,9 @@ pub struct ThrowRecord {
     /// The sort scenario's nest the part was assigned to, by the scheduler's journal.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub assigned_nest: Option<u32>,
+    /// How the part lay on the arm: an index into its kind's presentations.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub presentation: u32,
     /// Where the part came to rest by the truth [x, y, φ°], and how far its φ is there from
     /// its nest's, modulo the part's symmetry, °.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -232,6 +235,10 @@ impl Cycle {
     }
 }
 
+fn is_zero(v: &u32) -> bool {
+    *v == 0
+}
+
 fn thrown_by_default() -> bool {
     true
 }
@@ -263,6 +270,7 @@ impl ThrowRecord {
             frames_published: 0,
             frames_received: 0,
             assigned_nest: None,
+            presentation: 0,
             rest: None,
             seat_error_deg: None,
             seat_offset_mm: None,

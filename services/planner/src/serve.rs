@@ -23,15 +23,20 @@ pub fn run(args: ServeArgs) -> ExitCode {
 }
 
 fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
-    // One planner per kind of part, by the requests' kind index.
-    let cells = (0..config.parts().count())
-        .map(|k| config.cell_for(k))
+    // One planner per kind of part and way it lies on the arm, by the requests' kind and
+    // presentation indices.
+    let lying: Vec<(u32, u32)> = (0..config.parts().count())
+        .flat_map(|k| (0..config.presentations(k)).map(move |p| (k as u32, p as u32)))
+        .collect();
+    let cells = lying
+        .iter()
+        .map(|&(k, p)| config.cell_presented(k as usize, p as usize))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let models = cells
+    let models = lying
         .iter()
-        .enumerate()
-        .map(|(k, cell)| config.flight_model_for(k, cell))
+        .zip(&cells)
+        .map(|(&(k, p), cell)| config.flight_model_presented(k as usize, p as usize, cell))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let planners = cells
@@ -66,9 +71,13 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
             part_id: request.part_id,
             intent: request.intent,
             kind: request.kind,
+            presentation: request.presentation,
             ..Default::default()
         };
-        let planner = planners.get(request.kind as usize);
+        let planner = lying
+            .iter()
+            .position(|&l| l == (request.kind, request.presentation))
+            .map(|i| &planners[i]);
         if let Err(e) = request.validate() {
             tracing::warn!(part = request.part_id, error = %e, "rejected a plan request");
             out.refuse(PlanRefusal::InvalidRequest, &[]);
@@ -76,8 +85,8 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
             tracing::warn!(
                 part = request.part_id,
                 kind = request.kind,
-                kinds = planners.len(),
-                "a plan request for a kind of part the cell does not have"
+                presentation = request.presentation,
+                "a plan request for a kind of part (or a way it lies) the cell does not have"
             );
             out.refuse(PlanRefusal::InvalidRequest, &[]);
         } else if let Some(planner) = planner {

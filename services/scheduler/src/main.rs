@@ -154,15 +154,15 @@ pub struct Out {
 impl Out {
     /// Asks for a plan for a part of the cell's first kind.
     fn request(&mut self, part: u64, time_ns: u64, goal: Goal, intent: PlanIntent) -> Result<(), BusError> {
-        self.request_kind(part, time_ns, 0, goal, intent, None)
+        self.request_kind(part, time_ns, (0, 0), goal, intent, None)
     }
 
-    /// Asks for a plan for a part of kind `kind`.
+    /// Asks for a plan for a part of kind and presentation `(kind, presentation)`.
     fn request_kind(
         &mut self,
         part: u64,
         time_ns: u64,
-        kind: u32,
+        (kind, presentation): (u32, u32),
         goal: Goal,
         intent: PlanIntent,
         braking: Option<f64>,
@@ -174,6 +174,8 @@ impl Out {
             goal: [goal.x, goal.y, goal.phi, goal.y_dot],
             intent: intent.code(),
             kind,
+            presentation,
+            _pad: 0,
             braking: braking.unwrap_or(0.0),
         })?;
         Ok(())

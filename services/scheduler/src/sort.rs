@@ -13,7 +13,7 @@ use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanStatus, PlanTrajectory
 use throwcell_config::CellConfig;
 use throwcell_learn::{Learned, Memory, SameGoal, Sample};
 use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
-use throwcell_plan::{Planner, PlannerSettings};
+use throwcell_plan::Planner;
 use throwcell_schedule::{
     descent_angle, equivalent_in_band, parse_journal, sample_flight, Curves, Event, Fate, PoseAt, Reason, SortRun,
     Stage,
@@ -34,14 +34,25 @@ struct Aimed {
 /// into its nest, and the braking that reaches it, rad/s²; `None`s when none does.
 type Prediction = (Option<[f64; 4]>, Option<Vec<PoseAt>>, Option<f64>);
 
-/// One kind of part as the scheduler plans for it: the cell throwing it and the flight model
-/// of each braking the planner may use, in the order it tries them. Built once at the start
-/// and kept for the process's life, as the landing curves traced with them are.
+/// One kind of part lying one way on the arm (a presentation), as the scheduler plans for it:
+/// the cell throwing it and the flight model of each braking the planner may use, in the
+/// order it tries them. Built once at the start and kept for the process's life, as the
+/// landing curves traced with them are.
 struct Kind {
     name: String,
+    /// Its kind and presentation indices, and the presentation's turn, rad.
+    kind: u32,
+    presentation: u32,
+    turn: f64,
     cell: &'static Cell,
     brakings: Vec<(f64, &'static dyn FlightModel)>,
     symmetry: u32,
+    /// Its outline about its centre of mass as it lies.
+    outline: Vec<[f64; 2]>,
+    /// The first presentation of its kind lying the same shape (turned round onto a face its
+    /// symmetry makes the same, or turned over if it is mirror-symmetric): the throws are the
+    /// same, so it learns with it.
+    learns_with: u32,
 }
 
 impl Kind {
@@ -53,13 +64,14 @@ impl Kind {
             .map(|(b, _)| *b)
     }
 
-    fn new(
-        name: String,
-        cell: Cell,
-        model: Box<dyn FlightModel>,
-        symmetry: u32,
-        planner: &PlannerSettings,
-    ) -> Result<Kind, String> {
+    /// Kind `kind` of `config` lying as its presentation `presentation` says.
+    fn new(config: &CellConfig, kind: usize, presentation: usize) -> Result<Kind, String> {
+        let (lying, turn) = config.presented(kind, presentation).map_err(|e| e.to_string())?;
+        let cell = config.cell_presented(kind, presentation).map_err(|e| e.to_string())?;
+        let model = config
+            .flight_model_presented(kind, presentation, &cell)
+            .map_err(|e| e.to_string())?;
+        let planner = &config.planner;
         let cell: &'static Cell = Box::leak(Box::new(cell));
         let model: &'static dyn FlightModel = Box::leak(model);
         let planner = Planner::new(cell, model, planner.clone()).map_err(|e| format!("planner settings: {e}"))?;
@@ -69,11 +81,31 @@ impl Kind {
             .map(|(b, m)| (b, m.map_or(model, |m| &*Box::leak(m))))
             .collect();
         Ok(Kind {
-            name,
+            name: lying.name,
+            kind: kind as u32,
+            presentation: presentation as u32,
+            turn,
             cell,
             brakings,
-            symmetry,
+            symmetry: lying.symmetry,
+            outline: lying.shape.outline_about_com().map_err(|e| e.to_string())?,
+            learns_with: presentation as u32,
         })
+    }
+
+    /// Is its outline `other`'s, as a set of vertices?
+    fn same_shape(&self, other: &Kind) -> bool {
+        let near = |p: &[f64; 2], q: &[f64; 2]| (p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9;
+        self.outline.len() == other.outline.len()
+            && self.outline.iter().all(|p| other.outline.iter().any(|q| near(p, q)))
+    }
+
+    /// What it learns under: a kind lying another way flies otherwise.
+    fn learned_as(&self) -> String {
+        match self.learns_with {
+            0 => self.name.clone(),
+            p => format!("{}@{p}", self.name),
+        }
     }
 }
 
@@ -97,6 +129,8 @@ pub struct Sorting {
     /// A throw off by more than this is not learned from.
     max_error: Goal,
     aimed: BTreeMap<u64, Aimed>,
+    /// Each part's index into `kinds`: its kind lying as it came.
+    lying: BTreeMap<u64, usize>,
 }
 
 /// Which layout the parts go into.
@@ -135,10 +169,17 @@ impl Sorting {
             .open(&journal)
             .map_err(|e| format!("cannot open {}: {e}", journal.display()))?;
         let mut kinds = Vec::new();
-        for (k, p) in config.parts().enumerate() {
-            let cell = config.cell_for(k).map_err(|e| e.to_string())?;
-            let model = config.flight_model_for(k, &cell).map_err(|e| e.to_string())?;
-            kinds.push(Kind::new(p.name.clone(), cell, model, p.symmetry, &config.planner)?);
+        for k in 0..config.parts().count() {
+            for presentation in 0..config.presentations(k) {
+                let mut lying = Kind::new(config, k, presentation)?;
+                if let Some(first) = kinds
+                    .iter()
+                    .find(|o: &&Kind| o.kind == lying.kind && o.same_shape(&lying))
+                {
+                    lying.learns_with = first.presentation;
+                }
+                kinds.push(lying);
+            }
         }
         Ok(Sorting {
             run,
@@ -155,6 +196,7 @@ impl Sorting {
             predictions: BTreeMap::new(),
             max_error: config.learn.settings(None).map_err(|e| e.to_string())?.max_error,
             aimed: BTreeMap::new(),
+            lying: BTreeMap::new(),
         })
     }
 
@@ -200,14 +242,20 @@ impl Sorting {
         let (id, t) = (part.part_id, part.header.time_ns);
         if let Some(stage) = self.run.stage(id).cloned() {
             // Seen before: a resumed run whose journal already holds this part.
+            if let Some(h) = self.lying_of(part) {
+                self.lying.insert(id, h);
+            }
             return self.resume(id, t, &stage, out);
         }
-        // A kind the cell does not know arrives by its number: no nest wants it.
-        let kind = self
-            .kinds
-            .get(part.kind as usize)
-            .map_or(format!("#{}", part.kind), |k| k.name.clone());
-        let e = self.run.arrive(id, &kind, 0.0);
+        // A kind (or presentation) the cell does not know arrives by its number: no nest wants it.
+        let (kind, turn) = match self.lying_of(part) {
+            Some(h) => {
+                self.lying.insert(id, h);
+                (self.kinds[h].name.clone(), self.kinds[h].turn)
+            }
+            None => (format!("#{}/{}", part.kind, part.presentation), 0.0),
+        };
+        let e = self.run.arrive(id, &kind, turn);
         self.decided(e)?;
         let usable = self.usable_nest(id);
         let e = self.run.assign_among(id, usable.as_ref().map(|(n, _)| *n).as_slice());
@@ -302,10 +350,16 @@ impl Sorting {
         None
     }
 
-    /// The index of part `id`'s kind, if the cell knows it.
+    /// The index into `kinds` of part `id` (its kind lying as it came), if the cell knows it.
     fn kind_index(&self, id: u64) -> Option<usize> {
-        let name = self.run.kind_of(id)?;
-        self.kinds.iter().position(|k| k.name == name)
+        self.lying.get(&id).copied()
+    }
+
+    /// The index into `kinds` of `part`'s kind lying as it does, if the cell knows it.
+    fn lying_of(&self, part: &ConveyorPart) -> Option<usize> {
+        self.kinds
+            .iter()
+            .position(|k| k.kind == part.kind && k.presentation == part.presentation)
     }
 
     /// Chooses the goal's orientation and ẏ (unless `chosen` already holds them, from
@@ -398,8 +452,21 @@ impl Sorting {
     pub fn prepare_nests(&mut self) {
         let nests: Vec<(String, [f64; 3])> = self.run.layout().nests().map(|n| (n.kind.clone(), n.pose)).collect();
         for (name, [x, y, phi]) in nests {
-            if let Some(k) = self.kinds.iter().position(|kind| kind.name == name) {
-                self.prepare(k, &Goal { x, y, phi, y_dot: 0.0 });
+            // Every way its kind may lie: the goal's φ turned back by the presentation.
+            let lying: Vec<(usize, f64)> = (self.kinds.iter().enumerate())
+                .filter(|(_, kind)| kind.name == name)
+                .map(|(k, kind)| (k, kind.turn))
+                .collect();
+            for (k, turn) in lying {
+                self.prepare(
+                    k,
+                    &Goal {
+                        x,
+                        y,
+                        phi: phi - turn,
+                        y_dot: 0.0,
+                    },
+                );
             }
         }
     }
@@ -418,7 +485,7 @@ impl Sorting {
         release: Option<[f64; 4]>,
         out: &mut Out,
     ) -> Result<(), Failure> {
-        let transfer = self.memory.transfer(&self.kinds[k].name);
+        let transfer = self.memory.transfer(&self.kinds[k].learned_as());
         let learned_throws = transfer.as_ref().map_or(0, |t| t.throws());
         let mut braking = self.predictions.get(&goal_key(k, &goal)).and_then(|(.., b)| *b);
         let virtual_goal = match (transfer, release) {
@@ -456,7 +523,8 @@ impl Sorting {
                 release: None,
             },
         );
-        request(out, id, t, k, virtual_goal, PlanIntent::Throw, braking)
+        let lying = (self.kinds[k].kind, self.kinds[k].presentation);
+        request(out, id, t, lying, virtual_goal, PlanIntent::Throw, braking)
     }
 
     /// The braking and release state with which kind `k` lands on `goal` by the landing curves
@@ -536,7 +604,9 @@ impl Sorting {
             aimed.virtual_goal.phi,
             aimed.virtual_goal.y_dot,
         ];
-        let e: [f64; 4] = std::array::from_fn(|i| d[i] - z[i]);
+        // φ's error within ±π: a part turned over is aimed at φ = π, and seen at −π + ε.
+        let wrap = |a: f64| a - std::f64::consts::TAU * ((a + std::f64::consts::PI) / std::f64::consts::TAU).floor();
+        let e: [f64; 4] = std::array::from_fn(|i| if i == 2 { wrap(d[i] - z[i]) } else { d[i] - z[i] });
         // A throw that landed far off is a failure, not a correction (`[learn]`'s bound).
         let max = &self.max_error;
         if e[0].hypot(e[1]) > max.x || e[2].abs() > max.phi || e[3].abs() > max.y_dot {
@@ -546,7 +616,7 @@ impl Sorting {
             );
             return;
         }
-        let kind = self.kinds[aimed.kind].name.clone();
+        let kind = self.kinds[aimed.kind].learned_as();
         let learned = Learned {
             kind: kind.clone(),
             goal: d,
@@ -590,14 +660,15 @@ fn route(out: &mut Out, id: u64, t: u64, r: Route) -> Result<(), Failure> {
     Ok(out.route(id, t, r)?)
 }
 
+/// Asks for the plan of part `id`, of kind and presentation `lying`.
 fn request(
     out: &mut Out,
     id: u64,
     t: u64,
-    kind: usize,
+    lying: (u32, u32),
     goal: Goal,
     intent: PlanIntent,
     braking: Option<f64>,
 ) -> Result<(), Failure> {
-    Ok(out.request_kind(id, t, kind as u32, goal, intent, braking)?)
+    Ok(out.request_kind(id, t, lying, goal, intent, braking)?)
 }

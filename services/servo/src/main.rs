@@ -54,8 +54,8 @@ struct Out {
     started: Publisher<ThrowStarted>,
     /// Samples sent on `arm/load` and on `throw/started`.
     sent: (u64, u64),
-    /// The kind of part of each plan taken, until its throw starts.
-    kinds: std::collections::BTreeMap<u64, u32>,
+    /// The kind of part and its presentation of each plan taken, until its throw starts.
+    kinds: std::collections::BTreeMap<u64, (u32, u32)>,
 }
 
 /// The servo loop's FIFO priority in real time: the simulator's loop clock, standing in for
@@ -121,7 +121,7 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         // makes the tick a plan is taken on independent of how fast it came.
         while let Some(plan) = plans.try_recv()? {
             if let Some(p) = throw_plan(&plan) {
-                out.kinds.insert(p.part, plan.kind);
+                out.kinds.insert(p.part, (plan.kind, plan.presentation));
                 sequencer.offer(p);
             }
         }
@@ -182,14 +182,15 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
                 goal,
             } => {
                 out.sent.1 += 1;
+                let (kind, presentation) = out.kinds.remove(&part).unwrap_or((0, 0));
                 out.started.send(&ThrowStarted {
                     header: Header::new(out.sent.1, ns(start), part),
                     part_id: part,
                     start_ns: ns(start),
                     release_ns: ns(release),
                     goal_ns: ns(goal),
-                    kind: out.kinds.remove(&part).unwrap_or(0),
-                    _pad: 0,
+                    kind,
+                    presentation,
                 })?;
                 tracing::info!(part, "throw started");
             }

@@ -35,8 +35,12 @@ pub struct Options {
     pub in_order: bool,
     /// When parts come onto the conveyor.
     pub arrivals: throwcell_config::Arrivals,
-    /// The plant's kinds of part, by kind index.
-    pub kinds: Vec<PartKind>,
+    /// Parts come lying each way their kind's presentations say, drawn at random; otherwise
+    /// as their outline is given.
+    pub presentations: bool,
+    /// The plant's kinds of part, by kind index, each lying each way it may come (by
+    /// presentation index, at least one).
+    pub kinds: Vec<Vec<PartKind>>,
     /// Seed of the conveyor's stream.
     pub seed: u64,
     /// The conveyor brings the next part as soon as the last one left the arm, so that it is
@@ -49,6 +53,8 @@ pub struct Options {
 pub struct PartKind {
     pub part: throwcell_plant::PartParams,
     pub markers: Vec<[f64; 2]>,
+    /// The angle from the arm's u axis to the kind's as it lies so, rad.
+    pub turn: f64,
 }
 
 /// The pallet feeder: once every nest of a pallet has had its part thrown at it (or was given
@@ -166,6 +172,10 @@ const UNTHROWN: f64 = 5.0;
 struct Current {
     id: u64,
     kind: u32,
+    /// How it lies: an index into its kind's presentations, and the angle from the arm's u
+    /// axis to the kind's then, rad.
+    presentation: u32,
+    turn: f64,
     fed_at: f64,
     loaded: bool,
     goal_time: Option<f64>,
@@ -280,19 +290,33 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
             fed += 1;
             let kind = std::mem::replace(&mut next_kind, conveyor.next_kind());
+            // Outside the sort and the assembly, whose scheduler reads how a part lies, every
+            // part lies as its outline is given.
+            let ways = match o.presentations {
+                true => o.kinds.get(kind as usize).map_or(1, Vec::len),
+                false => 1,
+            };
+            let presentation = conveyor.next_presentation(ways);
             let on_conveyor = conveyor.take(now).unwrap_or(now);
             parts.send(&ConveyorPart {
                 header: Header::new(fed, ns(now), fed),
                 part_id: fed,
                 kind,
-                presentation: 0,
+                presentation,
                 on_conveyor_ns: ns(on_conveyor),
             })?;
             let waiting = conveyor.waiting(now);
-            tracing::info!(part = fed, kind, on_conveyor, waiting, "part arrived");
+            tracing::info!(part = fed, kind, presentation, on_conveyor, waiting, "part arrived");
+            let turn = o
+                .kinds
+                .get(kind as usize)
+                .and_then(|k| k.get(presentation as usize))
+                .map_or(0.0, |k| k.turn);
             current = Some(Current {
                 id: fed,
                 kind,
+                presentation,
+                turn,
                 fed_at: now,
                 loaded: false,
                 goal_time: None,
@@ -520,11 +544,16 @@ fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad, o
         return;
     };
     let theta = plant.arm().theta;
-    let Some(kind) = o.kinds.get(c.kind as usize) else {
+    let Some(kind) = o
+        .kinds
+        .get(c.kind as usize)
+        .and_then(|k| k.get(c.presentation as usize))
+    else {
         tracing::warn!(
             part = c.id,
             kind = c.kind,
-            "cannot load a part of a kind the plant does not have"
+            presentation = c.presentation,
+            "cannot load a part of a kind (or lying a way) the plant does not have"
         );
         return;
     };
@@ -613,7 +642,8 @@ fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Re
         thrown: 1,
         truth_known: u32::from(truth.is_some()),
         z_true: truth.unwrap_or([0.0; 4]),
-        rest_pose: [landing.pose.x, landing.pose.y, landing.pose.phi],
+        // The kind's own frame, as its nests want it: the body's turned by the presentation.
+        rest_pose: [landing.pose.x, landing.pose.y, landing.pose.phi + c.turn],
         frames_published: c.frames,
         clearance_known: u32::from(landing.clearance.is_some()),
         min_clearance: landing.clearance.unwrap_or(0.0),

@@ -60,7 +60,14 @@ fn main() -> ExitCode {
             return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
     };
-    let kinds = part_kinds(config, &params.part);
+    let kinds = match part_kinds(config, &params.part) {
+        Ok(k) => k,
+        Err(message) => {
+            tracing::error!(%message, "bad part presentations");
+            eprintln!("throwcell-sim: {message}");
+            return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
+        }
+    };
     let (mut nests, mut ids) = (BTreeMap::new(), Vec::new());
     let layout = match (args.sort, args.assemble) {
         (true, _) => Some(config.layout()),
@@ -129,6 +136,7 @@ fn main() -> ExitCode {
             _ => vec![0],
         },
         in_order: args.assemble,
+        presentations: args.sort || args.assemble,
         arrivals: match args.sort {
             true => config.sort.arrivals,
             false => throwcell_config::Arrivals::OnDemand,
@@ -151,7 +159,7 @@ struct SortPlant {
 /// The plant's pallets for `[sort]`'s layout, each nest a pocket seating `part` at its goal,
 /// the plant's flat index of each nest id (pallets and nests in the layout's id order), and
 /// each pallet's id and nest ids in that order.
-fn pallets(config: &CellConfig, mut layout: Layout, kinds: &[cell::PartKind]) -> Result<SortPlant, String> {
+fn pallets(config: &CellConfig, mut layout: Layout, kinds: &[Vec<cell::PartKind>]) -> Result<SortPlant, String> {
     layout.pallets.sort_by_key(|p| p.id);
     let (mut pallets, mut index) = (Vec::new(), BTreeMap::new());
     let ids = pallet_ids(&layout);
@@ -163,7 +171,7 @@ fn pallets(config: &CellConfig, mut layout: Layout, kinds: &[cell::PartKind]) ->
             let part = config
                 .kind_index(&n.kind)
                 .and_then(|k| kinds.get(k))
-                .map_or(&kinds[0].part, |k| &k.part);
+                .map_or(&kinds[0][0].part, |k| &k[0].part);
             let mut nest = NestParams::seated(n.pose, part, Presentation::Upright)
                 .map_err(|e| format!("sort: pallet {}, nest {}: {e}", p.id, n.id))?;
             // The backstop is as high as the pallet's `wall`, which the scheduler keeps clear.
@@ -227,18 +235,64 @@ fn sites(config: &CellConfig, mut layout: Layout) -> SortPlant {
 
 /// The plant's kinds of part, by kind index: kind 0 is `[sim]`'s part (which differs from the
 /// nominal `[part]` on purpose), each further kind the nominal `[[kinds]]` polygon and mass with
-/// `[sim]`'s part's material; each with its camera markers.
-fn part_kinds(config: &CellConfig, sim_part: &PartParams) -> Vec<cell::PartKind> {
-    let first = cell::PartKind {
-        part: sim_part.clone(),
-        markers: config.part.markers.clone(),
+/// `[sim]`'s part's material; each with its camera markers, and each lying every way its
+/// presentations say (its outline and markers mirrored and turned as the cell's config turns
+/// the nominal part's).
+fn part_kinds(config: &CellConfig, sim_part: &PartParams) -> Result<Vec<Vec<cell::PartKind>>, String> {
+    let as_given = |k: usize| match k {
+        0 => sim_part.clone(),
+        _ => {
+            let c = &config.kinds[k - 1];
+            PartParams {
+                restitution: sim_part.restitution,
+                ..PartParams::polygon(c.mass, c.shape.vertices(), c.symmetry)
+            }
+        }
     };
-    let rest = config.kinds.iter().map(|k| cell::PartKind {
-        part: PartParams {
-            restitution: sim_part.restitution,
-            ..PartParams::polygon(k.mass, k.shape.vertices(), k.symmetry)
-        },
-        markers: k.markers.clone(),
-    });
-    std::iter::once(first).chain(rest).collect()
+    (0..config.parts().count())
+        .map(|k| {
+            let part = as_given(k);
+            (0..config.presentations(k))
+                .map(|p| {
+                    let (lying, turn) = config.presented(k, p).map_err(|e| e.to_string())?;
+                    let mirrored = config
+                        .part_kind(k)
+                        .and_then(|c| c.presentations.get(p))
+                        .is_some_and(|how| how.mirrored);
+                    Ok(cell::PartKind {
+                        part: lying_as(&part, mirrored, turn),
+                        markers: lying.markers,
+                        turn,
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// `part` mirrored (u → −u) if `mirrored`, then turned by `turn`, rad; itself if neither.
+fn lying_as(part: &PartParams, mirrored: bool, turn: f64) -> PartParams {
+    if !mirrored && turn == 0.0 {
+        return part.clone();
+    }
+    let vertices = match part.outline.is_empty() {
+        true => {
+            let (u, v) = (0.5 * part.length, 0.5 * part.height);
+            vec![[-u, -v], [u, -v], [u, v], [-u, v]]
+        }
+        false => part.outline.clone(),
+    };
+    let (s, c) = turn.sin_cos();
+    let vertices = vertices
+        .iter()
+        .map(|q| [if mirrored { -q[0] } else { q[0] }, q[1]])
+        .map(|[u, v]| [c * u - s * v, s * u + c * v])
+        .collect();
+    let lying = PartParams::polygon(part.mass, vertices, part.symmetry);
+    PartParams {
+        length: lying.length,
+        height: lying.height,
+        outline: lying.outline,
+        ..part.clone()
+    }
 }

@@ -40,9 +40,17 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
         status.send(&s)?;
     }
     tracing::info!(cell = cell_name, markers = config.part.markers.len(), "vision ready");
-    // Each kind's markers; a flight's kind is its throw's (kind 0 until its start is read).
-    let layouts: Vec<&[[f64; 2]]> = config.parts().map(|p| &p.markers[..]).collect();
-    let mut kinds: std::collections::BTreeMap<u64, usize> = Default::default();
+    // Each kind's markers lying each way on the arm (turned with it), by (kind, presentation);
+    // a flight's are its throw's (kind 0 as given until its start is read).
+    let mut layouts: std::collections::BTreeMap<(u32, u32), Vec<[f64; 2]>> = Default::default();
+    for k in 0..config.parts().count() {
+        for p in 0..config.presentations(k) {
+            if let Ok((lying, _)) = config.presented(k, p) {
+                layouts.insert((k as u32, p as u32), lying.markers);
+            }
+        }
+    }
+    let mut kinds: std::collections::BTreeMap<u64, (u32, u32)> = Default::default();
     let mut segmenter = Segmenter::new();
     let mut closed = Vec::new();
     let (mut seq, mut acked) = (0, 0);
@@ -65,8 +73,8 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
                         Some(&[[f64::NAN; 2]][..])
                     }
                 };
-                let kind = kinds.get(&f.header.throw_id).copied().unwrap_or(0);
-                let layout = layouts.get(kind).copied().unwrap_or(layouts[0]);
+                let lying = kinds.get(&f.header.throw_id).copied().unwrap_or((0, 0));
+                let layout = layouts.get(&lying).map_or(&config.part.markers[..], |m| &m[..]);
                 segmenter.frame(f.header.throw_id, time, layout, seen, &mut closed);
                 acked += 1;
                 acks.send(&FrameAck {
@@ -91,7 +99,7 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
 fn read_starts(
     starts: &Subscriber<ThrowStarted>,
     segmenter: &mut Segmenter,
-    kinds: &mut std::collections::BTreeMap<u64, usize>,
+    kinds: &mut std::collections::BTreeMap<u64, (u32, u32)>,
 ) -> Result<(), BusError> {
     while let Some(s) = starts.try_recv()? {
         match s.validate() {
@@ -100,7 +108,7 @@ fn read_starts(
                 while kinds.len() > 16 {
                     kinds.pop_first();
                 }
-                kinds.insert(s.part_id, s.kind as usize);
+                kinds.insert(s.part_id, (s.kind, s.presentation));
                 segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9)
             }
             Err(e) => tracing::warn!(part = s.part_id, error = %e, "bad throw/started sample"),

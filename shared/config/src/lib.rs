@@ -8,10 +8,12 @@
 
 mod assemble;
 mod planner;
+mod presentation;
 mod sort;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
 pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
+pub use presentation::PresentationConfig;
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
 
 use serde::{Deserialize, Serialize};
@@ -166,6 +168,11 @@ pub struct PartConfig {
     /// Rotational symmetry order: the part looks the same turned by 2π/`symmetry` (2 for the
     /// block).
     pub symmetry: u32,
+    /// How its parts come lying on the conveyor, each drawn at random with the simulator's
+    /// seed: which edge rests on the plate, and whether turned over. Empty: as the outline is
+    /// given, on its lowest edge.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub presentations: Vec<PresentationConfig>,
 }
 
 /// `[flight]`: how the planner predicts the flight from release to the goal.
@@ -219,6 +226,17 @@ impl Default for PartConfig {
             markers: vec![[-0.029, -0.014], [0.029, -0.014], [0.029, 0.014], [-0.029, 0.014]],
             name: "block".into(),
             symmetry: 2,
+            // On either long face: as given, or turned round onto its top.
+            presentations: vec![
+                PresentationConfig {
+                    edge: 0,
+                    mirrored: false,
+                },
+                PresentationConfig {
+                    edge: 2,
+                    mirrored: false,
+                },
+            ],
         }
     }
 }
@@ -233,6 +251,17 @@ impl PartConfig {
             markers: vec![[-0.030, -0.013], [0.030, -0.013], [0.030, 0.013], [-0.030, 0.013]],
             name: "h".into(),
             symmetry: 2,
+            // On its posts' feet, or turned round onto their tops (edge 6, the right post's).
+            presentations: vec![
+                PresentationConfig {
+                    edge: 0,
+                    mirrored: false,
+                },
+                PresentationConfig {
+                    edge: 6,
+                    mirrored: false,
+                },
+            ],
         }
     }
 
@@ -246,6 +275,17 @@ impl PartConfig {
             markers: vec![[-0.031, -0.0063], [0.031, -0.0063], [0.0, 0.0089]],
             name: "t".into(),
             symmetry: 1,
+            // On its bar, either face up.
+            presentations: vec![
+                PresentationConfig {
+                    edge: 0,
+                    mirrored: false,
+                },
+                PresentationConfig {
+                    edge: 0,
+                    mirrored: true,
+                },
+            ],
         }
     }
 }
@@ -286,9 +326,60 @@ impl CellConfig {
         self.parts().position(|p| p.name == name)
     }
 
-    /// The cell throwing kind `kind` (0 when there is no such kind).
+    /// How many ways kind `kind` comes lying on the conveyor (at least one).
+    pub fn presentations(&self, kind: usize) -> usize {
+        self.part_kind(kind).map_or(1, |p| p.presentations.len().max(1))
+    }
+
+    /// Kind `kind` lying as its presentation `presentation` says: its outline and markers
+    /// turned (mirrored if it lies turned over) so that the edge it lies on is at the bottom,
+    /// and that turn, rad (the angle from the arm's u axis to the kind's). Presentation 0 of a
+    /// kind with none configured is the kind as given, unturned.
+    pub fn presented(&self, kind: usize, presentation: usize) -> Result<(PartConfig, f64), ConfigError> {
+        let p = self.part_kind(kind).ok_or_else(|| ConfigError::Invalid {
+            field: "kind".into(),
+            why: format!("there is no kind {kind}"),
+        })?;
+        if p.presentations.is_empty() && presentation == 0 {
+            return Ok((p.clone(), 0.0));
+        }
+        let field = format!("{}.presentations[{presentation}]", kind_field(kind));
+        let Some(how) = p.presentations.get(presentation) else {
+            return Err(ConfigError::Invalid {
+                field,
+                why: format!("kind {:?} has {} presentations", p.name, self.presentations(kind)),
+            });
+        };
+        let turn = presentation::turn(&p.shape, how, &field)?;
+        let mirror = |v: &[[f64; 2]]| -> Vec<[f64; 2]> {
+            v.iter()
+                .map(|q| [if how.mirrored { -q[0] } else { q[0] }, q[1]])
+                .collect()
+        };
+        let lying = PartConfig {
+            shape: PartShape::Polygon {
+                vertices: presentation::turned(&mirror(&p.shape.vertices()), turn),
+            },
+            markers: presentation::turned(&mirror(&p.markers), turn),
+            presentations: Vec::new(),
+            ..p.clone()
+        };
+        Ok((lying, turn))
+    }
+
+    /// The cell throwing kind `kind` (0 when there is no such kind), as its outline is given.
     pub fn cell_for(&self, kind: usize) -> Result<Cell, ConfigError> {
         let p = self.part_kind(kind).unwrap_or(&self.part);
+        self.cell_throwing(kind, p)
+    }
+
+    /// The cell throwing kind `kind` lying as `presentation` says.
+    pub fn cell_presented(&self, kind: usize, presentation: usize) -> Result<Cell, ConfigError> {
+        self.cell_throwing(kind, &self.presented(kind, presentation)?.0)
+    }
+
+    /// The cell throwing `p`, kind `kind` (which names its fields in errors).
+    fn cell_throwing(&self, kind: usize, p: &PartConfig) -> Result<Cell, ConfigError> {
         let part = Part::from_shape(p.mass, &p.shape).map_err(|e| kind_error(kind, e))?;
         let cell = Cell {
             arm: self.arm.clone(),
@@ -391,6 +482,26 @@ impl CellConfig {
     /// The configured flight model for `cell`, throwing kind `kind`.
     pub fn flight_model_for(&self, kind: usize, cell: &Cell) -> Result<Box<dyn FlightModel>, ConfigError> {
         let shape = &self.part_kind(kind).unwrap_or(&self.part).shape;
+        self.flight_model_of(kind, shape, cell)
+    }
+
+    /// The configured flight model for `cell` ([`CellConfig::cell_presented`]), throwing
+    /// kind `kind` lying as `presentation` says.
+    pub fn flight_model_presented(
+        &self,
+        kind: usize,
+        presentation: usize,
+        cell: &Cell,
+    ) -> Result<Box<dyn FlightModel>, ConfigError> {
+        self.flight_model_of(kind, &self.presented(kind, presentation)?.0.shape, cell)
+    }
+
+    fn flight_model_of(
+        &self,
+        kind: usize,
+        shape: &PartShape,
+        cell: &Cell,
+    ) -> Result<Box<dyn FlightModel>, ConfigError> {
         Ok(match self.flight.model {
             FlightModelKind::Ideal => Box::new(IdealFlight::new(cell)),
             FlightModelKind::Release => Box::new(
@@ -420,6 +531,9 @@ impl CellConfig {
         for (kind, p) in self.parts().enumerate() {
             self.cell_for(kind)?;
             check_part(kind, p)?;
+            for presentation in 0..self.presentations(kind) {
+                self.cell_presented(kind, presentation)?;
+            }
             if let Some(first) = self.parts().position(|q| q.name == p.name).filter(|&i| i < kind) {
                 return Err(ConfigError::Invalid {
                     field: format!("{}.name", kind_field(kind)),

@@ -15,6 +15,8 @@ pub struct Conveyor {
     rng: Option<ChaCha8Rng>,
     next: usize,
     arrivals: Option<Arrivals>,
+    /// Draws how each part lies, from a seed of its own.
+    lying: ChaCha8Rng,
 }
 
 /// When parts come onto the conveyor, and the parts on it that the arm has not taken.
@@ -62,6 +64,7 @@ impl Conveyor {
             rng: Some(ChaCha8Rng::seed_from_u64(seed)),
             next: 0,
             arrivals: None,
+            lying: ChaCha8Rng::seed_from_u64(seed.wrapping_add(2)),
         }
     }
 
@@ -113,6 +116,15 @@ impl Conveyor {
         Conveyor {
             rng: None,
             ..Conveyor::new(kinds, 0)
+        }
+    }
+
+    /// How the next part lies, among `ways` presentations of its kind, each equally often in
+    /// the long run (0 without drawing when there is one).
+    pub fn next_presentation(&mut self, ways: usize) -> u32 {
+        match ways {
+            0 | 1 => 0,
+            n => self.lying.random_range(0..n) as u32,
         }
     }
 

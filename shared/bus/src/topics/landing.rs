@@ -24,9 +24,10 @@ pub struct CellLanding {
     /// 1 when `z_true` holds the part's state at the goal time, 0 when that time was unknown
     /// or came after the landing.
     pub truth_known: u32,
-    /// The true z = (x m, y m, φ rad, ẏ m/s) at the goal time.
+    /// The true z = (x m, y m, φ rad, ẏ m/s) at the goal time, φ as the part lay on the arm
+    /// (the goal's frame).
     pub z_true: [f64; 4],
-    /// The part's rest pose (x m, y m, φ rad).
+    /// The part's rest pose (x m, y m, φ rad), φ of its kind's own frame (as nests want it).
     pub rest_pose: [f64; 3],
     /// Camera frames that saw the part (`camera/markers` with markers) during its flight.
     pub frames_published: u32,

@@ -29,12 +29,16 @@ pub struct PlanRequest {
     /// The part's kind, an index into the cell's kinds (`[part]`, then `[[kinds]]`); the plan
     /// carries it on.
     pub kind: u32,
+    /// How the part lies on the arm, an index into its kind's presentations; the plan carries
+    /// it on.
+    pub presentation: u32,
+    pub _pad: u32,
     /// The braking deceleration to try first, rad/s², if it is one of the planner's (the one
     /// that reaches the goal by the scheduler's prediction); 0: the planner's own order.
     pub braking: f64,
 }
 
-const _: () = assert!(size_of::<PlanRequest>() == 80);
+const _: () = assert!(size_of::<PlanRequest>() == 88);
 topic!(PlanRequest, "plan/request", Delivery::Lossless);
 
 impl PlanRequest {
@@ -220,8 +224,10 @@ pub struct PlanTrajectory {
     pub reach_intervals: u32,
     /// The request's [`PlanIntent`] code: the servo throws only plans of intent 0.
     pub intent: u32,
-    /// The request's kind of part.
+    /// The request's kind of part and its presentation.
     pub kind: u32,
+    pub presentation: u32,
+    pub _pad: u32,
     /// Knot spacing Δt, s.
     pub dt: f64,
     /// Start angle θ_0, rad.
@@ -239,7 +245,7 @@ pub struct PlanTrajectory {
     pub reach: [[f64; 2]; MAX_REACH_INTERVALS],
 }
 
-const _: () = assert!(size_of::<PlanTrajectory>() == 504);
+const _: () = assert!(size_of::<PlanTrajectory>() == 512);
 topic!(PlanTrajectory, "plan/trajectory", Delivery::Lossless);
 
 impl PlanTrajectory {

@@ -22,9 +22,10 @@ pub struct ThrowStarted {
     /// Cell time the part is to reach its goal (release + flight time), ns: the time the
     /// camera fit and the ground truth report z at.
     pub goal_ns: u64,
-    /// The part's kind, as its plan says: which markers the camera sees.
+    /// The part's kind and how it lies on the arm, as its plan says: which markers the camera
+    /// sees, where.
     pub kind: u32,
-    pub _pad: u32,
+    pub presentation: u32,
 }
 
 const _: () = assert!(size_of::<ThrowStarted>() == 64);

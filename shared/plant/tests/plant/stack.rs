@@ -4,7 +4,7 @@
 //! 2 mm of clearance on each side of the stem and 1 mm at its end; a part is in its place at
 //! rest within 3 mm of its goal (`[assemble] capture`).
 
-use crate::pocket::{launch, land, Arrival};
+use crate::pocket::{land, launch, Arrival};
 use throwcell_model::PartShape;
 use throwcell_plant::{LandingSite, NestParams, PalletParams, PartParams, Plant, PlantParams};
 
@@ -15,7 +15,9 @@ const BASE: [f64; 2] = [-0.45, 0.15];
 fn t_at(x: f64, y: f64, phi: f64) -> Vec<[f64; 2]> {
     let v = PartShape::t_part().outline_about_com().unwrap();
     let (s, c) = phi.sin_cos();
-    v.iter().map(|p| [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]]).collect()
+    v.iter()
+        .map(|p| [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]])
+        .collect()
 }
 
 /// The T's centre of mass above its bar's underside, m.
