@@ -53,6 +53,9 @@ struct Kind {
     /// symmetry makes the same, or turned over if it is mirror-symmetric): the throws are the
     /// same, so it learns with it.
     learns_with: u32,
+    /// The index into the scheduler's kinds of that presentation: its landing curves are this
+    /// one's.
+    traced_as: usize,
 }
 
 impl Kind {
@@ -90,6 +93,7 @@ impl Kind {
             symmetry: lying.symmetry,
             outline: lying.shape.outline_about_com().map_err(|e| e.to_string())?,
             learns_with: presentation as u32,
+            traced_as: 0,
         })
     }
 
@@ -121,8 +125,10 @@ pub struct Sorting {
     approach: f64,
     y_dots: Vec<f64>,
     memory: Memory,
-    /// The landing curves at each (kind, nest point x, y bits) planned for, and their band.
+    /// The landing curves at each (kind traced, nest point x, y bits) planned for, and their
+    /// band; and each (kind, x, y bits) whose goals' flights are predicted.
     curves: BTreeMap<(usize, u64, u64), (Curves<'static>, Vec<PhiInterval>)>,
+    prepared: std::collections::BTreeSet<(usize, u64, u64)>,
     /// Each (kind, goal bits) predicted: its release state, and its flight if it comes down
     /// steeply enough into its nest.
     predictions: BTreeMap<(usize, [u64; 4]), Prediction>,
@@ -193,6 +199,7 @@ impl Sorting {
             y_dots,
             memory: Memory::default(),
             curves: BTreeMap::new(),
+            prepared: Default::default(),
             predictions: BTreeMap::new(),
             max_error: config.learn.settings(None).map_err(|e| e.to_string())?.max_error,
             aimed: BTreeMap::new(),
@@ -408,14 +415,20 @@ impl Sorting {
     /// brakings are traced then. They depend on the nest and the kind alone, so later parts
     /// reuse them; only the obstacles they are checked against change.
     fn prepare(&mut self, k: usize, goal: &Goal) -> Option<Vec<PhiInterval>> {
-        let point = (k, goal.x.to_bits(), goal.y.to_bits());
-        if let Some((_, band)) = self.curves.get(&point) {
+        // A presentation of the same shape as an earlier one has its curves.
+        let traced_as = self.kinds[k].traced_as;
+        let point = (traced_as, goal.x.to_bits(), goal.y.to_bits());
+        if !self.curves.contains_key(&point) {
+            let traced = &self.kinds[traced_as];
+            let models: Vec<&'static dyn FlightModel> = traced.brakings.iter().map(|&(_, m)| m).collect();
+            let curves = Curves::trace(&models, traced.cell, [goal.x, goal.y], &self.y_dots, &self.search);
+            let band = curves.reach();
+            self.curves.insert(point, (curves, band));
+        }
+        let (curves, band) = &self.curves[&point];
+        if !self.prepared.insert((k, goal.x.to_bits(), goal.y.to_bits())) {
             return Some(band.clone());
         }
-        let kind = &self.kinds[k];
-        let models: Vec<&'static dyn FlightModel> = kind.brakings.iter().map(|&(_, m)| m).collect();
-        let curves = Curves::trace(&models, kind.cell, [goal.x, goal.y], &self.y_dots, &self.search);
-        let band = curves.reach();
         // The nest's floor tilt, and how much more steeply the part must come down onto it.
         let tilt = self
             .run
@@ -423,10 +436,10 @@ impl Sorting {
             .nests()
             .find(|n| n.pose[0] == goal.x && n.pose[1] == goal.y)
             .map_or(0.0, |n| n.floor_tilt);
-        if let Ok(phi) = equivalent_in_band(goal.phi, kind.symmetry, &band) {
+        let traced = &self.kinds[traced_as];
+        if let Ok(phi) = equivalent_in_band(goal.phi, self.kinds[k].symmetry, band) {
             for &y_dot in &self.y_dots {
                 let g = Goal { phi, y_dot, ..*goal };
-                let key = goal_key(k, &g);
                 let prediction = match curves.release(&g) {
                     Some((m, u)) => {
                         let flight = sample_flight(m, &u, self.samples);
@@ -434,40 +447,30 @@ impl Sorting {
                         (
                             Some([u.theta, u.theta_dot, u.radius, u.flight_time]),
                             steep.then_some(flight),
-                            kind.braking_of(m),
+                            traced.braking_of(m),
                         )
                     }
                     None => (None, None, None),
                 };
-                self.predictions.insert(key, prediction);
+                self.predictions.insert(goal_key(k, &g), prediction);
             }
         }
-        self.curves.insert(point, (curves, band.clone()));
-        Some(band)
+        Some(band.clone())
     }
 
     /// Prepares every nest of the layout for its kind (see [`Sorting::prepare`]), so that no
     /// part waits for a landing curve to be traced. Called once the scheduler's subscriptions
     /// stand: parts that arrive meanwhile wait in them.
     pub fn prepare_nests(&mut self) {
-        let nests: Vec<(String, [f64; 3])> = self.run.layout().nests().map(|n| (n.kind.clone(), n.pose)).collect();
-        for (name, [x, y, phi]) in nests {
-            // Every way its kind may lie: the goal's φ turned back by the presentation.
-            let lying: Vec<(usize, f64)> = (self.kinds.iter().enumerate())
-                .filter(|(_, kind)| kind.name == name)
-                .map(|(k, kind)| (k, kind.turn))
-                .collect();
-            for (k, turn) in lying {
-                self.prepare(
-                    k,
-                    &Goal {
-                        x,
-                        y,
-                        phi: phi - turn,
-                        y_dot: 0.0,
-                    },
-                );
-            }
+        // Every way its kind may lie: the goal's φ turned back by the presentation.
+        let goals: Vec<(usize, Goal)> = (self.run.layout().nests())
+            .flat_map(|n| {
+                let kinds = self.kinds.iter().enumerate().filter(|(_, k)| k.name == n.kind);
+                kinds.map(|(k, kind)| (k, self.run.goal_lying(n, kind.turn)))
+            })
+            .collect();
+        for (k, goal) in goals {
+            self.prepare(k, &goal);
         }
     }
 
@@ -562,10 +565,34 @@ impl Sorting {
         }
         let band = band(plan).iter().map(|i| [i.min, i.max]).collect();
         tracing::warn!(part = id, reason = refusal_name(plan), "the planner refused the throw");
-        self.aimed.remove(&id);
+        if let Some(aimed) = self.aimed.remove(&id) {
+            self.forget(aimed.kind, &aimed.goal);
+        }
         let event = self.run.reject(id, Reason::OutOfReach { band });
         self.decided(event)?;
         self.reject(out, id, t)
+    }
+
+    /// The planner refused to throw kind `k` to `goal`, which the landing curves reach (at the
+    /// edge of their band, where the planner's own search finds no release state): no later
+    /// part of its shape is aimed there with that ẏ.
+    fn forget(&mut self, k: usize, goal: &Goal) {
+        let traced = self.kinds[k].traced_as;
+        let same: Vec<usize> = (0..self.kinds.len())
+            .filter(|&o| self.kinds[o].traced_as == traced)
+            .collect();
+        for o in same {
+            if let Some(p) = self.predictions.get_mut(&goal_key(o, goal)) {
+                *p = (None, None, None);
+            }
+        }
+        tracing::warn!(
+            x = goal.x,
+            y = goal.y,
+            phi_deg = goal.phi.to_degrees(),
+            y_dot = goal.y_dot,
+            "no more throws there with this ẏ: the planner does not reach it"
+        );
     }
 
     /// Routes a rejected part off the line, naming the nest it gave up, if it blocked one.

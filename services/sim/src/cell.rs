@@ -165,7 +165,8 @@ const CONNECT_EVERY: u64 = 64;
 /// How long after it left the arm a part flies on in a plant of its own, s: clear of the arm.
 const HANDOVER: f64 = 0.02;
 
-/// A part that has not been thrown for this long (cell time) is taken off the line, s.
+/// A part routed to be thrown that has not been loaded for this long (cell time) is taken off
+/// the line, s. Before its route it waits: the scheduler decides every part.
 const UNTHROWN: f64 = 5.0;
 
 /// The part on its way.
@@ -176,7 +177,8 @@ struct Current {
     /// axis to the kind's then, rad.
     presentation: u32,
     turn: f64,
-    fed_at: f64,
+    /// When the scheduler routed it to be thrown, s.
+    routed_at: Option<f64>,
     loaded: bool,
     goal_time: Option<f64>,
     camera_open: bool,
@@ -317,7 +319,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 kind,
                 presentation,
                 turn,
-                fed_at: now,
+                routed_at: None,
                 loaded: false,
                 goal_time: None,
                 camera_open: false,
@@ -623,7 +625,7 @@ impl Camera {
 fn finished(plant: &Plant, c: &Current, landings: &Publisher<CellLanding>) -> Result<bool, BusError> {
     let now = plant.time();
     if !c.loaded {
-        if now - c.fed_at > UNTHROWN {
+        if c.routed_at.is_some_and(|routed| now - routed > UNTHROWN) {
             tracing::warn!(part = c.id, "part never loaded: taken off the line");
             off_the_line(c.id, now, landings)?;
             return Ok(true);
@@ -731,6 +733,7 @@ fn route(
     }
     match r.route() {
         Some(Route::Throw) => {
+            c.routed_at = Some(plant.time());
             c.target = r.nest().and_then(|id| o.nests.get(&id).copied());
             if let (Some(id), None) = (r.nest(), c.target) {
                 tracing::warn!(

@@ -283,12 +283,21 @@ fn lying_as(part: &PartParams, mirrored: bool, turn: f64) -> PartParams {
         false => part.outline.clone(),
     };
     let (s, c) = turn.sin_cos();
-    let vertices = vertices
+    let turned: Vec<[f64; 2]> = vertices
         .iter()
         .map(|q| [if mirrored { -q[0] } else { q[0] }, q[1]])
         .map(|[u, v]| [c * u - s * v, s * u + c * v])
         .collect();
-    let lying = PartParams::polygon(part.mass, vertices, part.symmetry);
+    // Lying on a face its symmetry makes the same, it is the part as given.
+    let same = turned.iter().all(|q| {
+        vertices
+            .iter()
+            .any(|g| (q[0] - g[0]).abs() < 1e-9 && (q[1] - g[1]).abs() < 1e-9)
+    });
+    if same {
+        return part.clone();
+    }
+    let lying = PartParams::polygon(part.mass, turned, part.symmetry);
     PartParams {
         length: lying.length,
         height: lying.height,

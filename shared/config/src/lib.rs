@@ -356,9 +356,20 @@ impl CellConfig {
                 .map(|q| [if how.mirrored { -q[0] } else { q[0] }, q[1]])
                 .collect()
         };
+        // Lying as a face its symmetry (or its mirror symmetry) makes the same, it is the kind
+        // as given: the same outline, vertex for vertex, so that it is modelled the same.
+        let vertices = presentation::turned(&mirror(&p.shape.vertices()), turn);
+        let given = p.shape.vertices();
+        let same = vertices.len() == given.len()
+            && vertices.iter().all(|q| {
+                given
+                    .iter()
+                    .any(|g| (q[0] - g[0]).abs() < 1e-9 && (q[1] - g[1]).abs() < 1e-9)
+            });
         let lying = PartConfig {
-            shape: PartShape::Polygon {
-                vertices: presentation::turned(&mirror(&p.shape.vertices()), turn),
+            shape: match same {
+                true => p.shape.clone(),
+                false => PartShape::Polygon { vertices },
             },
             markers: presentation::turned(&mirror(&p.markers), turn),
             presentations: Vec::new(),

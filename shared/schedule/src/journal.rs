@@ -50,7 +50,7 @@ pub enum Event {
         presentation: f64,
     },
     /// It goes to `nest`; `goal` is the nest's x, y and the φ of the arm's u axis that seats it
-    /// (the nest's φ − presentation), ẏ 0 until planned.
+    /// (the nest's φ − presentation, modulo the kind's symmetry), ẏ 0 until planned.
     Assigned {
         part: u64,
         nest: u32,

@@ -132,13 +132,19 @@ pub struct SortRun {
     parts: BTreeMap<u64, Life>,
 }
 
-/// The goal at `nest` of a part presented turned by `presentation`, rad: the nest's pose, φ
-/// turned back by the presentation, ẏ 0 until it is chosen.
-fn nest_goal(nest: &crate::layout::Nest, presentation: f64) -> Goal {
+/// The goal at `nest` of a part presented turned by `presentation`, rad, of a kind with
+/// rotational `symmetry`: the nest's pose, φ turned back by the presentation, ẏ 0 until it is
+/// chosen. A turn by a multiple of the symmetry's period leaves φ as it is, exactly.
+fn nest_goal(nest: &crate::layout::Nest, presentation: f64, symmetry: u32) -> Goal {
+    let period = TAU / f64::from(symmetry.max(1));
+    let mut turn = presentation - period * (presentation / period).round();
+    if turn.abs() < 1e-12 {
+        turn = 0.0;
+    }
     Goal {
         x: nest.pose[0],
         y: nest.pose[1],
-        phi: nest.pose[2] - presentation,
+        phi: nest.pose[2] - turn,
         y_dot: 0.0,
     }
 }
@@ -229,7 +235,7 @@ impl SortRun {
             let first = free.peek().copied();
             free.find(|n| usable.contains(&n.id)).or(first)
         } {
-            let goal = nest_goal(n, life.presentation);
+            let goal = nest_goal(n, life.presentation, self.symmetry_of(&life.kind));
             Event::Assigned { part, nest: n.id, goal }
         } else {
             Event::Rejected {
@@ -283,7 +289,13 @@ impl SortRun {
     /// The goal at nest `nest` for part `part` (arrived or assigned), as [`SortRun::assign`]
     /// gives it: the nest's pose turned by the part's presentation, ẏ 0.
     pub fn goal_at(&self, part: u64, nest: &crate::layout::Nest) -> Option<Goal> {
-        Some(nest_goal(nest, self.parts.get(&part)?.presentation))
+        Some(self.goal_lying(nest, self.parts.get(&part)?.presentation))
+    }
+
+    /// The goal at nest `nest` for a part of its kind presented turned by `presentation`, rad,
+    /// as [`SortRun::goal_at`] gives it.
+    pub fn goal_lying(&self, nest: &crate::layout::Nest, presentation: f64) -> Goal {
+        nest_goal(nest, presentation, self.symmetry_of(&nest.kind))
     }
 
     /// What [`SortRun::plan`] would decide for part `part` thrown to `goal` (its nest's, with
@@ -413,6 +425,11 @@ impl SortRun {
     /// The nest part `part` left blocked: thrown and never seen, or given up as out of reach.
     pub fn nest_blocked_by(&self, part: u64) -> Option<u32> {
         self.nests.blocked_by(part)
+    }
+
+    /// The rotational symmetry of kind `kind` (1 for a kind the layout does not have).
+    fn symmetry_of(&self, kind: &str) -> u32 {
+        self.layout.kind(kind).map_or(1, |k| k.symmetry)
     }
 
     /// The pallets, nests and kinds of part the run sorts into.
