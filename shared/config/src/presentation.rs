@@ -115,7 +115,7 @@ mod tests {
         let got = [deg(0), deg(1), deg(2), deg(3)];
         for (g, want) in got.iter().zip([0.0, -90.0, 180.0, 90.0]) {
             let d = (g - want).rem_euclid(360.0);
-            assert!(d < 1e-9 || d > 360.0 - 1e-9, "{got:?}");
+            assert!(!(1e-9..=360.0 - 1e-9).contains(&d), "{got:?}");
         }
         // The block, the H and the T are mirror-symmetric: turned over they lie on an edge.
         assert!(turn(&block, &p(0, true), "x").is_ok());

@@ -75,7 +75,14 @@ fn arrival(scale: f64, dx: f64, dy: f64, dphi: f64) -> Arrival {
 
 /// The base, the goals, and the H at rest on the base as the simulator fixes it once it is in
 /// its place.
-fn stack() -> (Vec<[f64; 2]>, [f64; 3], [f64; 3], Vec<[f64; 2]>) {
+struct Stack {
+    base: Vec<[f64; 2]>,
+    h_goal: [f64; 3],
+    t_goal: [f64; 3],
+    h_outline: Vec<[f64; 2]>,
+}
+
+fn stack() -> Stack {
     let (h_goal, t_goal) = goals();
     let base = t_at(BASE[0], BASE[1] + t_com(), 0.0);
     let h_outline = PartShape::h_part()
@@ -84,12 +91,22 @@ fn stack() -> (Vec<[f64; 2]>, [f64; 3], [f64; 3], Vec<[f64; 2]>) {
         .iter()
         .map(|p| [h_goal[0] + p[0], h_goal[1] + p[1]])
         .collect();
-    (base, h_goal, t_goal, h_outline)
+    Stack {
+        base,
+        h_goal,
+        t_goal,
+        h_outline,
+    }
 }
 
 #[test]
 fn the_h_seats_over_the_fixed_ts_stem_and_the_t_in_the_h() {
-    let (base, h_goal, t_goal, h_outline) = stack();
+    let Stack {
+        base,
+        h_goal,
+        t_goal,
+        h_outline,
+    } = stack();
     let mut h_missed = Vec::new();
     let mut t_missed = Vec::new();
     for scale in [0.9, 1.1] {
@@ -124,7 +141,12 @@ fn the_h_seats_over_the_fixed_ts_stem_and_the_t_in_the_h() {
 #[test]
 #[ignore]
 fn stack_table() {
-    let (base, h_goal, t_goal, h_outline) = stack();
+    let Stack {
+        base,
+        h_goal,
+        t_goal,
+        h_outline,
+    } = stack();
     for (name, part, goal, below) in [
         ("H", crate::h_part(), h_goal, vec![base.clone()]),
         ("T", crate::t_part(), t_goal, vec![h_outline.clone(), base.clone()]),
