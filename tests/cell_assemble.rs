@@ -5,32 +5,15 @@
 //! The launcher judges by the simulator's truth where each part came to rest.
 
 use serde_json::Value;
-use std::process::Command;
 
 mod common;
-
-use common::root;
 
 #[test]
 fn the_h_rests_on_the_fixed_ts_stem_and_the_t_in_the_h() {
     const PARTS: u64 = 6;
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("assemble");
-    let out = Command::new(common::bin("launch"))
-        .args(["--scenario", "assemble", "--parts", &PARTS.to_string(), "--config"])
-        .arg(root().join("ops/cell.toml"))
-        .arg("--run-dir")
-        .arg(&run)
-        .output()
-        .unwrap();
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{summary}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(summary["scenario"], "assemble");
+    let summary = common::launch_parts("assemble", PARTS, &run);
     let parts = &summary["parts"];
     assert_eq!(parts["total"], PARTS);
     assert_eq!(parts["lost"], 0, "every part has a fate: {parts}");

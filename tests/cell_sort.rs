@@ -19,21 +19,7 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
     const PARTS: u64 = 7;
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("sort");
-    let out = Command::new(common::bin("launch"))
-        .args(["--scenario", "sort", "--parts", &PARTS.to_string(), "--config"])
-        .arg(root().join("ops/cell.toml"))
-        .arg("--run-dir")
-        .arg(&run)
-        .output()
-        .unwrap();
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{summary}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(summary["scenario"], "sort");
+    let summary = common::launch_parts("sort", PARTS, &run);
     let parts = &summary["parts"];
     assert_eq!(parts["total"], PARTS);
     assert_eq!(parts["lost"], 0, "every part has a fate");

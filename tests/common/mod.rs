@@ -35,3 +35,26 @@ pub fn alone() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
+
+/// Launches `--scenario scenario --parts parts` on the shipped cell into `run`, checks that it
+/// completed (exit 0) and returns its `summary.json`.
+#[allow(dead_code)] // not every test binary launches a scenario of parts
+pub fn launch_parts(scenario: &str, parts: u64, run: &std::path::Path) -> serde_json::Value {
+    let out = Command::new(bin("launch"))
+        .args(["--scenario", scenario, "--parts", &parts.to_string(), "--config"])
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(run)
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(run.join("summary.json")).unwrap_or_default();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{summary}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(summary["scenario"], scenario);
+    summary
+}
