@@ -52,6 +52,7 @@ impl Bus {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<ipc::Service>()
             .map_err(BusError::Node)?;
+        restrict_to_owner(cell)?;
         Ok(Bus {
             node,
             cell: cell.to_owned(),
@@ -180,4 +181,27 @@ mod tests {
         let config = config_for("north").unwrap();
         assert_eq!(config.global.prefix.as_bytes(), b"tc_north_");
     }
+}
+
+/// Takes group and other access away from every file of cell `cell`. iceoryx2 makes the node
+/// counter in shared memory (`…global_mgmt`) readable and writable by every user; a cell's
+/// processes all run as its owner, who keeps it. A file gone meanwhile is no error.
+fn restrict_to_owner(cell: &str) -> Result<(), BusError> {
+    use std::os::unix::fs::PermissionsExt;
+    for file in crate::cell_files(cell)? {
+        let Ok(meta) = std::fs::metadata(&file) else { continue };
+        let mode = meta.permissions().mode();
+        if mode & 0o077 != 0 {
+            match std::fs::set_permissions(&file, std::fs::Permissions::from_mode(mode & 0o700)) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(BusError::Permissions {
+                        path: file.display().to_string(),
+                        source: e,
+                    })
+                }
+                _ => {}
+            }
+        }
+    }
+    Ok(())
 }

@@ -23,10 +23,19 @@ const SHARED_MEMORY_DIR: &str = "/dev/shm";
 /// many it removed. Call it only when no process of the cell runs any more: files of running
 /// processes would be removed too.
 pub fn remove_cell_files(cell: &str) -> Result<usize, BusError> {
+    Ok(cell_files(cell)?.iter().filter(|p| fs::remove_file(p).is_ok()).count())
+}
+
+/// Every file of cell `cell` in shared memory and iceoryx2's directory.
+pub fn cell_files(cell: &str) -> Result<Vec<std::path::PathBuf>, BusError> {
     let config = config_for(cell)?;
     let prefix = String::from_utf8_lossy(config.global.prefix.as_bytes()).into_owned();
     let root = String::from_utf8_lossy(config.global.root_path().as_bytes()).into_owned();
-    Ok(remove_prefixed(Path::new(SHARED_MEMORY_DIR), &prefix, 0) + remove_prefixed(Path::new(&root), &prefix, 0))
+    let mut files = Vec::new();
+    for dir in [Path::new(SHARED_MEMORY_DIR), Path::new(&root)] {
+        prefixed(dir, &prefix, 0, &mut files);
+    }
+    Ok(files)
 }
 
 /// The cells named `<name>-<pid>` that have files in shared memory or iceoryx2's directory,
@@ -86,23 +95,22 @@ fn cell_of(file: &str) -> Option<(String, u32)> {
 
 /// Removes the files below `dir` (up to 3 levels deep) whose names start with `prefix`.
 /// Entries that vanish or cannot be removed meanwhile are skipped.
-fn remove_prefixed(dir: &Path, prefix: &str, depth: usize) -> usize {
+/// The files under `dir` (3 levels deep at most) whose names start with `prefix`, into `out`.
+fn prefixed(dir: &Path, prefix: &str, depth: usize, out: &mut Vec<std::path::PathBuf>) {
     let Ok(entries) = fs::read_dir(dir) else {
-        return 0;
+        return;
     };
-    let mut removed = 0;
     for entry in entries.flatten() {
         let Ok(kind) = entry.file_type() else { continue };
         let path = entry.path();
         if kind.is_dir() && !kind.is_symlink() {
             if depth < 3 {
-                removed += remove_prefixed(&path, prefix, depth + 1);
+                prefixed(&path, prefix, depth + 1, out);
             }
-        } else if entry.file_name().to_string_lossy().starts_with(prefix) && fs::remove_file(&path).is_ok() {
-            removed += 1;
+        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
+            out.push(path);
         }
     }
-    removed
 }
 
 #[cfg(test)]

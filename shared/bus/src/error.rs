@@ -17,6 +17,12 @@ pub enum BusError {
     #[error("cell name {name:?} is not usable as bus prefix: {why}")]
     InvalidPrefix { name: String, why: &'static str },
     /// The node name is empty, too long or has characters iceoryx2 refuses.
+    #[error("cannot make {path} owner-only: {source}")]
+    Permissions {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("node name {0:?} is not valid")]
     InvalidNodeName(String),
     /// A topic name that iceoryx2 refuses as a service name.

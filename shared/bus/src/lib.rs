@@ -87,7 +87,7 @@ mod topic;
 pub mod topics;
 
 pub use bus::{Bus, DELIVERY_TIMEOUT, MAX_NODES, MAX_SUBSCRIBERS};
-pub use cleanup::{dead_cells, remove_cell_files};
+pub use cleanup::{cell_files, dead_cells, remove_cell_files};
 pub use error::BusError;
 pub use inspect::{PortOwner, TopicPeers};
 pub use publisher::Publisher;

@@ -320,3 +320,27 @@ fn a_stalled_onlooker_never_holds_a_lossless_publisher_but_a_stalled_subscriber_
         Err(BusError::Undelivered { topic: "conveyor/part" })
     ));
 }
+
+/// Every file a cell makes in shared memory and iceoryx2's directory is its owner's alone.
+#[test]
+fn a_cells_files_are_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let cell = TestCell::new("modes");
+    let bus = Bus::open(&cell, "modes").unwrap();
+    let publisher = bus.publisher::<ConveyorPart>().unwrap();
+    let subscriber = bus.subscriber::<ConveyorPart>(WaitStrategy::Spin).unwrap();
+    let events = bus.publisher::<ArmState>().unwrap();
+    publisher.send(&ConveyorPart::default()).unwrap();
+    events.send(&state(1)).unwrap();
+    assert!(subscriber.try_recv().unwrap().is_some());
+    let files = throwcell_bus::cell_files(&cell).unwrap();
+    assert!(files.len() >= 4, "{files:?}");
+    let open: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let mode = std::fs::metadata(f).ok()?.permissions().mode() & 0o777;
+            (mode & 0o077 != 0).then(|| format!("{} {mode:o}", f.display()))
+        })
+        .collect();
+    assert!(open.is_empty(), "readable or writable by others: {open:#?}");
+}
