@@ -93,7 +93,8 @@ impl Kind {
             symmetry: lying.symmetry,
             outline: lying.shape.outline_about_com().map_err(|e| e.to_string())?,
             learns_with: presentation as u32,
-            traced_as: 0,
+            // Set by the scheduler once it knows the kinds before it.
+            traced_as: usize::MAX,
         })
     }
 
@@ -178,11 +179,12 @@ impl Sorting {
         for k in 0..config.parts().count() {
             for presentation in 0..config.presentations(k) {
                 let mut lying = Kind::new(config, k, presentation)?;
-                if let Some(first) = kinds
-                    .iter()
-                    .find(|o: &&Kind| o.kind == lying.kind && o.same_shape(&lying))
+                lying.traced_as = kinds.len();
+                if let Some((i, first)) = (kinds.iter().enumerate())
+                    .find(|(_, o): &(usize, &Kind)| o.kind == lying.kind && o.same_shape(&lying))
                 {
                     lying.learns_with = first.presentation;
+                    lying.traced_as = i;
                 }
                 kinds.push(lying);
             }
@@ -565,34 +567,10 @@ impl Sorting {
         }
         let band = band(plan).iter().map(|i| [i.min, i.max]).collect();
         tracing::warn!(part = id, reason = refusal_name(plan), "the planner refused the throw");
-        if let Some(aimed) = self.aimed.remove(&id) {
-            self.forget(aimed.kind, &aimed.goal);
-        }
+        self.aimed.remove(&id);
         let event = self.run.reject(id, Reason::OutOfReach { band });
         self.decided(event)?;
         self.reject(out, id, t)
-    }
-
-    /// The planner refused to throw kind `k` to `goal`, which the landing curves reach (at the
-    /// edge of their band, where the planner's own search finds no release state): no later
-    /// part of its shape is aimed there with that ẏ.
-    fn forget(&mut self, k: usize, goal: &Goal) {
-        let traced = self.kinds[k].traced_as;
-        let same: Vec<usize> = (0..self.kinds.len())
-            .filter(|&o| self.kinds[o].traced_as == traced)
-            .collect();
-        for o in same {
-            if let Some(p) = self.predictions.get_mut(&goal_key(o, goal)) {
-                *p = (None, None, None);
-            }
-        }
-        tracing::warn!(
-            x = goal.x,
-            y = goal.y,
-            phi_deg = goal.phi.to_degrees(),
-            y_dot = goal.y_dot,
-            "no more throws there with this ẏ: the planner does not reach it"
-        );
     }
 
     /// Routes a rejected part off the line, naming the nest it gave up, if it blocked one.

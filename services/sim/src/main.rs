@@ -270,11 +270,9 @@ fn part_kinds(config: &CellConfig, sim_part: &PartParams) -> Result<Vec<Vec<cell
         .collect()
 }
 
-/// `part` mirrored (u → −u) if `mirrored`, then turned by `turn`, rad; itself if neither.
+/// `part` mirrored (u → −u) if `mirrored`, then turned by `turn`, rad; itself when that is
+/// its outline as given ([`throwcell_config::lying_outline`]).
 fn lying_as(part: &PartParams, mirrored: bool, turn: f64) -> PartParams {
-    if !mirrored && turn == 0.0 {
-        return part.clone();
-    }
     let vertices = match part.outline.is_empty() {
         true => {
             let (u, v) = (0.5 * part.length, 0.5 * part.height);
@@ -282,21 +280,9 @@ fn lying_as(part: &PartParams, mirrored: bool, turn: f64) -> PartParams {
         }
         false => part.outline.clone(),
     };
-    let (s, c) = turn.sin_cos();
-    let turned: Vec<[f64; 2]> = vertices
-        .iter()
-        .map(|q| [if mirrored { -q[0] } else { q[0] }, q[1]])
-        .map(|[u, v]| [c * u - s * v, s * u + c * v])
-        .collect();
-    // Lying on a face its symmetry makes the same, it is the part as given.
-    let same = turned.iter().all(|q| {
-        vertices
-            .iter()
-            .any(|g| (q[0] - g[0]).abs() < 1e-9 && (q[1] - g[1]).abs() < 1e-9)
-    });
-    if same {
+    let Some(turned) = throwcell_config::lying_outline(&vertices, mirrored, turn) else {
         return part.clone();
-    }
+    };
     let lying = PartParams::polygon(part.mass, turned, part.symmetry);
     PartParams {
         length: lying.length,

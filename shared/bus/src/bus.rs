@@ -161,28 +161,6 @@ pub(crate) fn config_for(cell: &str) -> Result<Config, BusError> {
     Ok(config)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cell_names_are_checked() {
-        assert!(config_for("cell-A1").is_ok());
-        for bad in ["", "a/b", "a b", "a_b", "ä", &"x".repeat(25)] {
-            assert!(
-                matches!(config_for(bad), Err(BusError::InvalidPrefix { .. })),
-                "{bad:?}"
-            );
-        }
-    }
-
-    #[test]
-    fn prefix_carries_the_cell_name() {
-        let config = config_for("north").unwrap();
-        assert_eq!(config.global.prefix.as_bytes(), b"tc_north_");
-    }
-}
-
 /// Takes group and other access away from every file of cell `cell`. iceoryx2 makes the node
 /// counter in shared memory (`…global_mgmt`) readable and writable by every user; a cell's
 /// processes all run as its owner, who keeps it. A file gone meanwhile is no error.
@@ -204,4 +182,26 @@ fn restrict_to_owner(cell: &str) -> Result<(), BusError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cell_names_are_checked() {
+        assert!(config_for("cell-A1").is_ok());
+        for bad in ["", "a/b", "a b", "a_b", "ä", &"x".repeat(25)] {
+            assert!(
+                matches!(config_for(bad), Err(BusError::InvalidPrefix { .. })),
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn prefix_carries_the_cell_name() {
+        let config = config_for("north").unwrap();
+        assert_eq!(config.global.prefix.as_bytes(), b"tc_north_");
+    }
 }

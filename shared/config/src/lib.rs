@@ -13,7 +13,7 @@ mod sort;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
 pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
-pub use presentation::PresentationConfig;
+pub use presentation::{lying, lying_outline, PresentationConfig};
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
 
 use serde::{Deserialize, Serialize};
@@ -351,27 +351,13 @@ impl CellConfig {
             });
         };
         let turn = presentation::turn(&p.shape, how, &field)?;
-        let mirror = |v: &[[f64; 2]]| -> Vec<[f64; 2]> {
-            v.iter()
-                .map(|q| [if how.mirrored { -q[0] } else { q[0] }, q[1]])
-                .collect()
+        let shape = match presentation::lying_outline(&p.shape.vertices(), how.mirrored, turn) {
+            Some(vertices) => PartShape::Polygon { vertices },
+            None => p.shape.clone(),
         };
-        // Lying as a face its symmetry (or its mirror symmetry) makes the same, it is the kind
-        // as given: the same outline, vertex for vertex, so that it is modelled the same.
-        let vertices = presentation::turned(&mirror(&p.shape.vertices()), turn);
-        let given = p.shape.vertices();
-        let same = vertices.len() == given.len()
-            && vertices.iter().all(|q| {
-                given
-                    .iter()
-                    .any(|g| (q[0] - g[0]).abs() < 1e-9 && (q[1] - g[1]).abs() < 1e-9)
-            });
         let lying = PartConfig {
-            shape: match same {
-                true => p.shape.clone(),
-                false => PartShape::Polygon { vertices },
-            },
-            markers: presentation::turned(&mirror(&p.markers), turn),
+            shape,
+            markers: presentation::lying(&p.markers, how.mirrored, turn),
             presentations: Vec::new(),
             ..p.clone()
         };

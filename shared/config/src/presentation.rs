@@ -32,9 +32,26 @@ fn area2(v: &[[f64; 2]]) -> f64 {
 }
 
 /// `v` turned by `phi` about the origin.
-pub(crate) fn turned(v: &[[f64; 2]], phi: f64) -> Vec<[f64; 2]> {
+fn turned(v: &[[f64; 2]], phi: f64) -> Vec<[f64; 2]> {
     let (s, c) = phi.sin_cos();
     v.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]]).collect()
+}
+
+/// Points `v` (an outline's vertices or markers) of a part lying mirrored (u → −u) if
+/// `mirrored`, then turned by `turn`, rad.
+pub fn lying(v: &[[f64; 2]], mirrored: bool, turn: f64) -> Vec<[f64; 2]> {
+    let m: Vec<[f64; 2]> = v.iter().map(|q| [if mirrored { -q[0] } else { q[0] }, q[1]]).collect();
+    turned(&m, turn)
+}
+
+/// An outline's vertices `v` lying so ([`lying`]), or `None` when that is the outline as
+/// given, vertex for vertex (a face its symmetry, or its mirror symmetry, makes the same): it
+/// is then modelled and simulated exactly as given.
+pub fn lying_outline(v: &[[f64; 2]], mirrored: bool, turn: f64) -> Option<Vec<[f64; 2]>> {
+    let out = lying(v, mirrored, turn);
+    let near = |q: &[f64; 2], g: &[f64; 2]| (q[0] - g[0]).abs() < 1e-9 && (q[1] - g[1]).abs() < 1e-9;
+    let same = out.len() == v.len() && out.iter().all(|q| v.iter().any(|g| near(q, g)));
+    (!same).then_some(out)
 }
 
 /// Does the outline about its centre of mass map onto itself mirrored (u → −u)?
