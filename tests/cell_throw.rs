@@ -205,12 +205,12 @@ fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
     );
 }
 
-/// A run of 500 throws into `dir`, longer than any test waits for.
-fn long_run(dir: &Path) -> std::process::Child {
+/// A run of 500 throws into `dir`, longer than any test waits for, on the cell `config`.
+fn long_run(dir: &Path, config: &Path) -> std::process::Child {
     Command::new(launcher())
         .args(["--goal", "0", "0.4", "50", "0", "--throws", "500"])
         .arg("--config")
-        .arg(root().join("ops/cell.toml"))
+        .arg(config)
         .arg("--run-dir")
         .arg(dir)
         .stdout(std::process::Stdio::null())
@@ -219,18 +219,14 @@ fn long_run(dir: &Path) -> std::process::Child {
         .unwrap()
 }
 
-#[test]
-fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
-    let tmp = scratch();
-    let dir = tmp.path().join("run");
-    let mut child = long_run(&dir);
-    // Wait until the run is under way, then kill the servo.
+/// Waits until the run in `dir` threw once, and returns its processes' pids (`pids.json`);
+/// stops the launcher and fails if it never gets going.
+fn under_way(dir: &Path, child: &mut std::process::Child) -> Value {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    let servo = loop {
+    loop {
         let text = std::fs::read_to_string(dir.join("outcomes.jsonl")).unwrap_or_default();
         if text.lines().count() >= 1 {
-            let v: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
-            break v["servo"].as_i64().unwrap() as i32;
+            return serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
         }
         if std::time::Instant::now() > deadline {
             // Stop the launcher (it stops its processes) before failing.
@@ -239,7 +235,19 @@ fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
             panic!("the run never got going");
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
-    };
+    }
+}
+
+#[test]
+fn a_crashed_peer_not_to_be_restarted_ends_the_run_with_an_error_and_nothing_left_running() {
+    let tmp = scratch();
+    let dir = tmp.path().join("run");
+    let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
+    assert!(shipped.contains("restart = true"));
+    let config = tmp.path().join("cell.toml");
+    std::fs::write(&config, shipped.replacen("restart = true", "restart = false", 1)).unwrap();
+    let mut child = long_run(&dir, &config);
+    let servo = under_way(&dir, &mut child)["servo"].as_i64().unwrap() as i32;
     assert!(Command::new("kill")
         .args(["-9", &servo.to_string()])
         .status()
@@ -249,8 +257,28 @@ fn a_crashed_peer_ends_the_run_with_an_error_and_nothing_left_running() {
     assert_eq!(status.code(), Some(1), "the launcher reports the failed run");
     let summary = read_json(&dir.join("summary.json"));
     assert_eq!(summary["completed"], false);
+    assert_eq!(summary["faults"][0]["process"], "servo", "{}", summary["faults"]);
+    assert_eq!(summary["faults"][0]["recovered_ms"], Value::Null);
     for pid in pids(&dir) {
         assert!(!alive(pid), "process {pid} still runs");
+    }
+}
+
+#[test]
+fn a_killed_launcher_takes_its_processes_down_with_it() {
+    let tmp = scratch();
+    let dir = tmp.path().join("run");
+    let mut child = long_run(&dir, &root().join("ops/cell.toml"));
+    under_way(&dir, &mut child);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // Each was started to be asked to stop (SIGTERM) when the launcher dies.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while pids(&dir).into_iter().any(alive) && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    for pid in pids(&dir) {
+        assert!(!alive(pid), "process {pid} still runs after its launcher was killed");
     }
 }
 
@@ -397,7 +425,7 @@ fn a_run_killed_whole_leaves_files_that_the_next_start_removes_and_no_live_cells
     let _alone = common::alone();
     let tmp = scratch();
     let dir = tmp.path().join("killed");
-    let mut child = long_run(&dir);
+    let mut child = long_run(&dir, &root().join("ops/cell.toml"));
     let cell = format!("throwcell-{}", child.id());
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     while std::fs::read_to_string(dir.join("outcomes.jsonl"))

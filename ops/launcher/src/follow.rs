@@ -3,6 +3,7 @@
 use crate::live::Live;
 use crate::processes::Processes;
 use crate::records::{log_result, record, write_summary};
+use crate::supervise::{Supervisor, Verdict};
 use crate::Args;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -117,7 +118,16 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         true => Some(crate::sorting::Judge::new(config, assembling(args))?),
         false => None,
     };
-    let result = drive(args, &cell, &ports, &mut procs, run_dir, &mut view, judge.as_ref());
+    let result = drive(
+        args,
+        config,
+        &cell,
+        &ports,
+        &mut procs,
+        run_dir,
+        &mut view,
+        judge.as_ref(),
+    );
     // The recorder stops last, so that it sees everything the others sent.
     let mut unclean = procs.stop_where(Duration::from_secs(5), |name| name != RECORDER);
     unclean.extend(procs.stop(Duration::from_secs(5)));
@@ -132,8 +142,22 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         Err(e) => tracing::warn!(error = %e, "could not check for leftover shared memory"),
     }
     view.finish();
-    let (records, end, end_s) = result?;
-    let summary = write_summary(args, config, run_dir, &logs, records, end == End::Completed, end_s)?;
+    let Followed {
+        records,
+        end,
+        end_s,
+        faults,
+    } = result?;
+    let summary = write_summary(
+        args,
+        config,
+        run_dir,
+        &logs,
+        records,
+        end == End::Completed,
+        end_s,
+        faults,
+    )?;
     if view.tty() {
         println!("{}", crate::progress::summary_table(&summary));
     }
@@ -195,16 +219,27 @@ fn write_cell_files(cell: &str, config: &CellConfig, run_dir: &Path) -> Result<(
     std::fs::write(run_dir.join("cell.toml"), text).map_err(|e| format!("cannot write cell.toml: {e}"))
 }
 
-/// Starts the processes and follows the scenario to its end: the records and whether it completed.
+/// What following a run gave.
+struct Followed {
+    records: Vec<ThrowRecord>,
+    end: End,
+    /// The last landing's cell time, s.
+    end_s: f64,
+    faults: Vec<throwcell_rundir::summary::Fault>,
+}
+
+/// Starts the processes and follows the scenario to its end, restarting the processes that die.
+#[allow(clippy::too_many_arguments)]
 fn drive(
     args: &Args,
+    config: &CellConfig,
     cell: &str,
     ports: &Ports,
     procs: &mut Processes,
     run_dir: &Path,
     view: &mut Live,
     judge: Option<&crate::sorting::Judge>,
-) -> Result<(Vec<ThrowRecord>, End, f64), String> {
+) -> Result<Followed, String> {
     let logs = run_dir.join("logs");
     let common = |name: &str| {
         let mut a = vec![
@@ -309,10 +344,11 @@ fn drive(
     let mut ready = BTreeSet::new();
     let started = Instant::now();
     while ready.len() < expected.len() {
-        if let Some((name, status)) = procs.exited() {
+        if let Some((p, status)) = procs.take_exited() {
             return Err(format!(
-                "{name} exited while starting ({status}); see {}",
-                logs.join(format!("{name}.out")).display()
+                "{} exited while starting ({status}); see {}",
+                p.name,
+                logs.join(format!("{}.out", p.name)).display()
             ));
         }
         if throwcell_bus::stop_requested() {
@@ -333,6 +369,12 @@ fn drive(
         }
     }
     tracing::info!(ms = started.elapsed().as_millis() as u64, "every process ready");
+    let chaos = match args.chaos.as_deref() {
+        Some(_) => crate::supervise::kill_each_once(args.seed),
+        None => Default::default(),
+    };
+    let mut supervisor = Supervisor::new(config.supervise.clone(), cell, chaos);
+    let mut now_ready = Vec::new();
 
     let mut parts: BTreeMap<u64, Part> = BTreeMap::new();
     let mut scheduler_done = false;
@@ -344,10 +386,13 @@ fn drive(
     let sort = sorting(args);
     let mut trials = 0;
     let mut end = End::Incomplete;
-    loop {
-        if let Some((name, status)) = procs.exited() {
-            tracing::error!(process = name, %status, "a process exited during the run");
-            break;
+    'follow: loop {
+        supervisor.chaos(procs);
+        while let Some((p, status)) = procs.take_exited() {
+            if let Verdict::Stop(why) = supervisor.died(p, status) {
+                tracing::error!(%why, "the cell stops");
+                break 'follow;
+            }
         }
         if throwcell_bus::stop_requested() {
             tracing::warn!("stopped by the operator");
@@ -357,7 +402,7 @@ fn drive(
             tracing::error!("the scenario did not complete in time");
             break;
         }
-        match drain(ports, &mut parts, &mut scheduler_done) {
+        match drain(ports, &mut parts, &mut scheduler_done, &mut now_ready) {
             Ok(()) => {}
             Err(throwcell_bus::BusError::StopRequested) => {
                 tracing::warn!("stopped by the operator");
@@ -365,6 +410,18 @@ fn drive(
             }
             Err(e) => return Err(e.to_string()),
         }
+        for name in now_ready.drain(..) {
+            supervisor.ready(&name);
+        }
+        // A throw started and not measured is lost to a vision that died: everything the dead
+        // vision sent is in by now.
+        let lost = || {
+            (parts.iter())
+                .filter(|(_, p)| p.started.is_some() && p.outcome.is_none())
+                .map(|(id, _)| *id)
+                .collect()
+        };
+        supervisor.restart_due(procs, &logs, lost)?;
         // A learn run's parts that were no trial pass unthrown: they have no record.
         for (id, p) in parts
             .iter_mut()
@@ -415,7 +472,15 @@ fn drive(
         .values()
         .filter_map(|p| p.landing.map(|l| l.header.time_ns as f64 * 1e-9))
         .fold(0.0, f64::max);
-    Ok((records, end, end_s))
+    if supervisor.kills_left() > 0 {
+        tracing::warn!(left = supervisor.kills_left(), "chaos: the run ended before every kill");
+    }
+    Ok(Followed {
+        records,
+        end,
+        end_s,
+        faults: supervisor.faults(),
+    })
 }
 
 /// The parts the simulator brings: in a learn run a part that comes while a trial is still
@@ -457,10 +522,12 @@ fn out_of_reach(p: &Part, z_d: &[f64; 4]) -> Option<String> {
     })
 }
 
+/// Reads what came; `ready` gets the processes that announced themselves ready.
 fn drain(
     ports: &Ports,
     parts: &mut BTreeMap<u64, Part>,
     scheduler_done: &mut bool,
+    ready: &mut Vec<String>,
 ) -> Result<(), throwcell_bus::BusError> {
     if let Some(o) = ports.outcomes.recv_timeout(Duration::from_millis(10))? {
         parts.entry(o.header.throw_id).or_default().outcome = Some(o);
@@ -489,6 +556,9 @@ fn drain(
     while let Some(s) = ports.status.try_recv()? {
         if s.state() == Some(ProcessState::Done) && s.process_name() == Some("scheduler") {
             *scheduler_done = true;
+        }
+        if s.state() == Some(ProcessState::Ready) {
+            ready.extend(s.process_name().map(str::to_owned));
         }
     }
     Ok(())

@@ -15,6 +15,7 @@ mod progress;
 mod reach;
 mod records;
 mod sorting;
+mod supervise;
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -61,9 +62,14 @@ pub struct Args {
     /// Step the simulator on a 1 kHz wall clock instead of lock-step.
     #[arg(long)]
     realtime: bool,
-    /// Seed of the simulator's noise.
+    /// Seed of the simulator's noise (and of `--chaos`'s kills).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Faults to inject: `kill-each-once` SIGKILLs each control process (servo, vision,
+    /// planner, scheduler) once, at seeded wall times during the run; `[supervise]` restarts
+    /// them. `summary.json`'s `faults` lists each.
+    #[arg(long, value_parser = ["kill-each-once"])]
+    chaos: Option<String>,
     /// Cell configuration (TOML); without it, the built-in paper cell.
     #[arg(long)]
     config: Option<PathBuf>,

@@ -1,7 +1,9 @@
-//! Starting and stopping the cell's processes.
+//! Starting and stopping the cell's processes. Each is started so that it is asked to stop
+//! (SIGTERM) when the launcher dies, however it dies.
 
 use nix::sys::signal::{kill, Signal};
 use nix::unistd::Pid;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -10,6 +12,8 @@ use std::time::{Duration, Instant};
 pub struct Process {
     pub name: &'static str,
     pub child: Child,
+    /// What it was started with, to start it again.
+    pub args: Vec<String>,
 }
 
 /// The cell's processes, stopped (SIGTERM, then SIGKILL after a grace period) when dropped.
@@ -26,7 +30,7 @@ pub fn bin_dir() -> Result<PathBuf, String> {
 }
 
 impl Processes {
-    /// Starts `name` (`throwcell-<name>`) with `args`, its output in `logs/<name>.out`.
+    /// Starts `name` (`throwcell-<name>`) with `args`, its output appended to `logs/<name>.out`.
     pub fn spawn(&mut self, name: &'static str, args: &[String], logs: &Path) -> Result<(), String> {
         let exe = bin_dir()?.join(format!("throwcell-{name}"));
         if !exe.exists() {
@@ -35,24 +39,48 @@ impl Processes {
                 exe.display()
             ));
         }
-        let out = std::fs::File::create(logs.join(format!("{name}.out"))).map_err(|e| e.to_string())?;
-        let child = Command::new(&exe)
+        let out = std::fs::File::options()
+            .create(true)
+            .append(true)
+            .open(logs.join(format!("{name}.out")))
+            .map_err(|e| e.to_string())?;
+        let mut command = Command::new(&exe);
+        command
             .args(args)
             .stdin(Stdio::null())
             .stdout(out.try_clone().map_err(|e| e.to_string())?)
-            .stderr(out)
+            .stderr(out);
+        // SAFETY: between fork and exec the child only makes the prctl system call, which is
+        // async-signal-safe, and allocates nothing.
+        unsafe {
+            command.pre_exec(|| nix::sys::prctl::set_pdeathsig(Signal::SIGTERM).map_err(std::io::Error::from));
+        }
+        let child = command
             .spawn()
             .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
         tracing::info!(process = name, pid = child.id(), "started");
-        self.list.push(Process { name, child });
+        self.list.push(Process {
+            name,
+            child,
+            args: args.to_vec(),
+        });
         Ok(())
     }
 
-    /// The first process that has exited, with its status.
-    pub fn exited(&mut self) -> Option<(&'static str, std::process::ExitStatus)> {
-        self.list
+    /// The first process that has exited, with its status; it is no longer in the list.
+    pub fn take_exited(&mut self) -> Option<(Process, std::process::ExitStatus)> {
+        let i = self
+            .list
             .iter_mut()
-            .find_map(|p| p.child.try_wait().ok().flatten().map(|s| (p.name, s)))
+            .position(|p| p.child.try_wait().ok().flatten().is_some())?;
+        let mut p = self.list.remove(i);
+        let status = p.child.wait().ok()?;
+        Some((p, status))
+    }
+
+    /// The process id of `name`, while it runs.
+    pub fn pid(&self, name: &str) -> Option<u32> {
+        self.list.iter().find(|p| p.name == name).map(|p| p.child.id())
     }
 
     /// Asks every process to stop (SIGTERM) and waits up to `grace` for each; kills the rest.

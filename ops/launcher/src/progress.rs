@@ -171,6 +171,8 @@ mod tests {
             },
             learn: None,
             sort: None,
+            faults: Vec::new(),
+            bad_samples: Default::default(),
         };
         let text = summary_table(&s);
         assert!(text.contains("nest 0") && text.contains("rejected"), "{text}");

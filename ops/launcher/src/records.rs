@@ -3,12 +3,14 @@
 
 use crate::follow::Part;
 use crate::Args;
+use std::collections::BTreeMap;
 use std::path::Path;
 use throwcell_bus::topics::{PlanStatus, ThrowStatus};
+use throwcell_bus::BadCount;
 use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
 use throwcell_rundir::summary::{
-    LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, Timing,
+    Fault, LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, Timing,
 };
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
@@ -92,6 +94,34 @@ fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<se
         .filter(|v| v["fields"]["event"] == event)
         .map(|v| v["fields"][field].clone())
         .collect()
+}
+
+/// The samples each process refused, by process and topic: the sum of the `bad_samples` lines
+/// each of its runs logged as it stopped.
+fn bad_samples(logs: &Path) -> BTreeMap<String, BTreeMap<String, BadCount>> {
+    let mut table: BTreeMap<String, BTreeMap<String, BadCount>> = BTreeMap::new();
+    for process in ["launch", "sim", "servo", "vision", "planner", "scheduler", "record"] {
+        let Ok(text) = std::fs::read_to_string(logs.join(format!("{process}.jsonl"))) else {
+            continue;
+        };
+        let lines = text
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok());
+        for v in lines.filter(|v| v["fields"]["event"] == "bad_samples") {
+            let f = &v["fields"];
+            let Some(topic) = f["topic"].as_str() else { continue };
+            let n = |k: &str| f[k].as_u64().unwrap_or(0);
+            let count = table
+                .entry(process.to_owned())
+                .or_default()
+                .entry(topic.to_owned())
+                .or_default();
+            count.invalid += n("invalid");
+            count.stale += n("stale");
+            count.repeated += n("repeated");
+        }
+    }
+    table
 }
 
 /// The sort scenario's planning time of each part, ms: the scheduler's decision (its nest and
@@ -184,6 +214,7 @@ pub fn write_summary(
     throws: Vec<ThrowRecord>,
     completed: bool,
     end_s: f64,
+    faults: Vec<Fault>,
 ) -> Result<Summary, String> {
     let parts = Parts::of(&throws, crate::follow::part_count(args));
     let sort = match crate::follow::sorting(args) {
@@ -205,6 +236,8 @@ pub fn write_summary(
         parts,
         learn,
         sort,
+        faults,
+        bad_samples: bad_samples(logs),
     };
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(run_dir.join("summary.json"), text).map_err(|e| format!("cannot write summary.json: {e}"))?;

@@ -2,6 +2,7 @@
 //! of the run (`summary.json`).
 
 use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::BTreeMap;
 use throwcell_model::FlightParams;
 
 /// Errors of a state z = (x, y, φ, ẏ) against a reference.
@@ -426,6 +427,28 @@ pub struct Summary {
     /// The sort scenario's result.
     #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
     pub sort: Option<SortSummary>,
+    /// Every process that died during the run, in order.
+    #[serde(default)]
+    pub faults: Vec<Fault>,
+    /// The samples each process refused, by process and topic (as each logged when it
+    /// stopped; a killed process logs none).
+    #[serde(default)]
+    pub bad_samples: BTreeMap<String, BTreeMap<String, throwcell_bus::BadCount>>,
+}
+
+/// A process that died during the run, and how the cell recovered from it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fault {
+    pub process: String,
+    /// `"chaos"` for a kill of `--chaos`, else how it ended (`"signal: 9 (SIGKILL)"`, …).
+    pub cause: String,
+    /// When it was killed (chaos) or seen dead, ms of wall time since the run started.
+    pub at_ms: f64,
+    /// From the kill to the launcher seeing the process dead, ms; 0 when it was not killed.
+    pub detected_ms: f64,
+    /// From the kill (or its death seen) to the restarted process announcing itself ready,
+    /// ms; `None`: not serving again (not restarted, or the run ended first).
+    pub recovered_ms: Option<f64>,
 }
 
 /// The sort scenario's result in `summary.json`, by the simulator's truth.

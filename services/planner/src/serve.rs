@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{CellStatus, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
-use throwcell_bus::{Bus, BusError, Publisher, Topic};
+use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
 use throwcell_model::{Goal, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
@@ -17,12 +17,14 @@ pub struct ServeArgs {
 
 pub fn run(args: ServeArgs) -> ExitCode {
     match args.common.start("planner") {
-        Ok(s) => throwcell_process::finish("planner", serve(&s.config, &s.cell)),
+        Ok(s) => throwcell_process::finish("planner", serve(&s.config, &s.cell, s.restarted)),
         Err(code) => code,
     }
 }
 
-fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
+/// Serves requests until a stop is requested. A restarted planner serves none sent before it
+/// joined: the scheduler sends again what it still waits for when it hears the planner is ready.
+fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), String> {
     // One planner per kind of part and way it lies on the arm, by the requests' kind and
     // presentation indices.
     let lying: Vec<(u32, u32)> = (0..config.parts().count())
@@ -52,11 +54,17 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let plans = bus.publisher::<PlanTrajectory>().map_err(|e| e.to_string())?;
     let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
+    if restarted {
+        let passed = requests
+            .pass_over(throwcell_process::HISTORY_WITHIN)
+            .map_err(|e| e.to_string())?;
+        tracing::info!(passed, "requests sent before the restart passed over");
+    }
     announce(&status, ProcessState::Ready);
     tracing::info!(cell = cell_name, flight_model = model.name(), "planner ready");
-    let mut seq = 0;
     loop {
-        let request = match requests.recv_timeout(Duration::from_millis(200)) {
+        // Idle, it hands late subscribers the latest plans every 20 ms.
+        let request = match requests.recv_timeout(Duration::from_millis(20)) {
             Ok(Some(r)) => r,
             Ok(None) => {
                 plans.update_connections().map_err(|e| e.to_string())?;
@@ -65,9 +73,8 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e.to_string()),
         };
-        seq += 1;
         let mut out = PlanTrajectory {
-            header: Header::new(seq, request.header.time_ns, request.part_id),
+            header: Header::new(0, request.header.time_ns, request.part_id),
             part_id: request.part_id,
             intent: request.intent,
             kind: request.kind,
@@ -78,10 +85,7 @@ fn serve(config: &CellConfig, cell_name: &str) -> Result<(), String> {
             .iter()
             .position(|&l| l == (request.kind, request.presentation))
             .map(|i| &planners[i]);
-        if let Err(e) = request.validate() {
-            tracing::warn!(part = request.part_id, error = %e, "rejected a plan request");
-            out.refuse(PlanRefusal::InvalidRequest, &[]);
-        } else if planner.is_none() {
+        if planner.is_none() {
             tracing::warn!(
                 part = request.part_id,
                 kind = request.kind,
@@ -173,6 +177,7 @@ fn announce(status: &Publisher<CellStatus>, state: ProcessState) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use throwcell_bus::Topic;
     use throwcell_model::PhiInterval;
 
     #[test]

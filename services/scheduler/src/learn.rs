@@ -36,11 +36,8 @@ impl Learning {
     ) -> Result<Learning, String> {
         let settings = config.learn.settings(strategy).map_err(|e| e.to_string())?;
         let memory = match &state {
-            Some(path) if path.exists() => {
-                let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                Memory::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?
-            }
-            _ => Memory::default(),
+            Some(path) => crate::state::read(path)?,
+            None => Memory::default(),
         };
         let kind = kind_name(0);
         let same = SameGoal::default();
@@ -242,19 +239,6 @@ impl Learning {
         for sample in self.run.take_samples() {
             self.memory.record(sample);
         }
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(std::path::Path::new("."));
-        let written = tempfile::NamedTempFile::new_in(dir)
-            .and_then(|mut f| {
-                std::io::Write::write_all(&mut f, self.memory.to_json().as_bytes())?;
-                f.as_file().sync_all()?;
-                Ok(f)
-            })
-            .and_then(|f| f.persist(path).map_err(|e| e.error));
-        if let Err(e) = written {
-            tracing::error!(path = %path.display(), error = %e, "cannot write the learning state");
-        }
+        crate::state::write(path, &self.memory);
     }
 }

@@ -18,17 +18,25 @@
 //! Before it decides on a part it reads every outcome already sent: in lock-step the simulator
 //! sends the next part only after the last flight's outcome, so each decision sees the same
 //! outcomes in every run.
+//!
+//! It takes a plan only in answer to a request of its own. When a planner announces itself
+//! ready again (it was restarted), the requests it has not answered are sent again; when a
+//! servo does, so are the requests of the parts planned for a throw that has not started. A
+//! scheduler restarted on its journal goes on from it (`--sort`, `--assemble`), with what the
+//! throws taught read back from `--state`.
 
 mod learn;
 mod sort;
+mod state;
 
 use clap::Parser;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellStatus, ConveyorPart, ConveyorRoute, Header, PalletSwapped, PlanIntent, PlanRefusal, PlanRequest, PlanStatus,
-    PlanTrajectory, ProcessState, Route, ThrowOutcome, NO_NEST,
+    CellLanding, CellStatus, ConveyorPart, ConveyorRoute, Header, PalletSwapped, PlanIntent, PlanRefusal, PlanRequest,
+    PlanStatus, PlanTrajectory, ProcessState, Route, ThrowOutcome, ThrowStarted, NO_NEST,
 };
 use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
@@ -72,8 +80,10 @@ struct Args {
     /// The learning strategy, `paper` or `secant` (default: the config's `[learn] strategy`).
     #[arg(long, requires = "learn")]
     strategy: Option<String>,
-    /// The learning state to start from and to update (JSON; created when missing).
-    #[arg(long, requires = "learn")]
+    /// The learning state to start from and to update after every throw (JSON; created when
+    /// missing): with `--learn` the goal's, with `--sort` or `--assemble` what every throw
+    /// taught.
+    #[arg(long)]
     state: Option<PathBuf>,
 }
 
@@ -103,7 +113,7 @@ fn main() -> ExitCode {
             true => sort::LayoutChoice::Assemble,
             false => sort::LayoutChoice::Sort,
         };
-        match sort::Sorting::start(&s.config, layout, args.parts, journal) {
+        match sort::Sorting::start(&s.config, layout, args.parts, journal, args.state.clone()) {
             Ok(sorting) => Schedule::Sort(Box::new(sorting)),
             Err(message) => {
                 tracing::error!(%message, "cannot start sorting");
@@ -123,7 +133,7 @@ fn main() -> ExitCode {
     } else {
         Schedule::List(ThrowList::repeat(goal, args.throws))
     };
-    throwcell_process::finish("scheduler", run(&s.config, &s.cell, schedule))
+    throwcell_process::finish("scheduler", run(&s.config, &s.cell, schedule, s.restarted))
 }
 
 /// What decides the parts' goals.
@@ -143,12 +153,16 @@ pub enum Failure {
     Journal(String),
 }
 
-/// The ports a schedule answers on.
+/// The ports a schedule answers on, and the requests still to be answered.
 pub struct Out {
     requests: Publisher<PlanRequest>,
     routes: Publisher<ConveyorRoute>,
-    request_seq: u64,
-    route_seq: u64,
+    /// Requests sent and not answered yet, by part and intent.
+    pending: BTreeMap<(u64, u32), PlanRequest>,
+    /// The requests of parts planned for a throw that has not started, by part.
+    unstarted: BTreeMap<u64, PlanRequest>,
+    /// Parts asked for again for a restarted servo: their answer goes to the servo alone.
+    replanned: BTreeSet<u64>,
 }
 
 impl Out {
@@ -167,9 +181,8 @@ impl Out {
         intent: PlanIntent,
         braking: Option<f64>,
     ) -> Result<(), BusError> {
-        self.request_seq += 1;
-        self.requests.send(&PlanRequest {
-            header: Header::new(self.request_seq, time_ns, part),
+        let request = PlanRequest {
+            header: Header::new(0, time_ns, part),
             part_id: part,
             goal: [goal.x, goal.y, goal.phi, goal.y_dot],
             intent: intent.code(),
@@ -177,7 +190,49 @@ impl Out {
             presentation,
             _pad: 0,
             braking: braking.unwrap_or(0.0),
-        })?;
+        };
+        self.requests.send(&request)?;
+        self.pending.insert((part, request.intent), request);
+        Ok(())
+    }
+
+    /// Whether `plan` answers a request of this scheduler that is waiting, and for the
+    /// schedule to act on: an answer for a restarted servo only moves its part to `unstarted`.
+    fn answered(&mut self, plan: &PlanTrajectory) -> bool {
+        let Some(request) = self.pending.remove(&(plan.part_id, plan.intent)) else {
+            tracing::info!(part = plan.part_id, "a plan answers no request waiting: passed over");
+            return false;
+        };
+        let thrown = plan.status() == Some(PlanStatus::Planned) && plan.intent() == Some(PlanIntent::Throw);
+        if thrown {
+            self.unstarted.insert(plan.part_id, request);
+        }
+        !self.replanned.remove(&plan.part_id)
+    }
+
+    /// A process announced itself ready: a restarted planner gets the requests it lost, a
+    /// restarted servo the plans of the throws it lost.
+    fn peer_ready(&mut self, process: &str) -> Result<(), BusError> {
+        let again: Vec<PlanRequest> = match process {
+            "planner" => self.pending.values().copied().collect(),
+            "servo" => {
+                let lost: Vec<PlanRequest> = std::mem::take(&mut self.unstarted).into_values().collect();
+                for r in &lost {
+                    self.replanned.insert(r.part_id);
+                    self.pending.insert((r.part_id, r.intent), *r);
+                }
+                lost
+            }
+            _ => return Ok(()),
+        };
+        for r in &again {
+            tracing::warn!(
+                part = r.part_id,
+                process,
+                "plan requested again for a restarted process"
+            );
+            self.requests.send(r)?;
+        }
         Ok(())
     }
 
@@ -196,9 +251,8 @@ impl Out {
     }
 
     fn send_route(&mut self, part: u64, time_ns: u64, route: Route, nest: u32) -> Result<(), BusError> {
-        self.route_seq += 1;
         self.routes.send(&ConveyorRoute {
-            header: Header::new(self.route_seq, time_ns, part),
+            header: Header::new(0, time_ns, part),
             part_id: part,
             route: route.code(),
             nest,
@@ -207,22 +261,28 @@ impl Out {
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(), Failure> {
+fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule, restarted: bool) -> Result<(), Failure> {
     let bus = Bus::open(cell_name, "scheduler")?;
     let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
     let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
     let swaps = bus.subscriber::<PalletSwapped>(config.bus.wait)?;
-    if let Schedule::Sort(s) = &mut schedule {
+    let starts = bus.subscriber::<ThrowStarted>(config.bus.wait)?;
+    let landings = bus.subscriber::<CellLanding>(config.bus.wait)?;
+    let peers = bus.subscriber::<CellStatus>(config.bus.wait)?;
+    if let Some(s) = schedule.as_sort().filter(|_| !restarted) {
         s.prepare_nests();
     }
     let mut out = Out {
         requests: bus.publisher::<PlanRequest>()?,
         routes: bus.publisher::<ConveyorRoute>()?,
-        request_seq: 0,
-        route_seq: 0,
+        pending: BTreeMap::new(),
+        unstarted: BTreeMap::new(),
+        replanned: BTreeSet::new(),
     };
     let status = bus.publisher::<CellStatus>()?;
+    // What the peers announced before this scheduler was ready is no news.
+    while peers.try_recv()?.is_some() {}
     announce(&status, ProcessState::Ready)?;
     tracing::info!(cell = cell_name, "scheduler ready");
     let mut announced_done = false;
@@ -241,12 +301,34 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule) -> Result<(
             Ok(None) => {
                 out.requests.update_connections()?;
                 out.routes.update_connections()?;
+                if let Some(s) = schedule.as_sort() {
+                    s.prepare_one();
+                }
             }
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e.into()),
         }
         while let Some(plan) = plans.try_recv()? {
-            schedule.plan(&plan, &mut out)?;
+            if out.answered(&plan) {
+                schedule.plan(&plan, &mut out)?;
+            }
+        }
+        while let Some(started) = starts.try_recv()? {
+            out.unstarted.remove(&started.part_id);
+        }
+        while let Some(landing) = landings.try_recv()? {
+            if !landing.was_thrown() {
+                out.unstarted.remove(&landing.part_id);
+                if let Some(s) = schedule.as_sort() {
+                    s.off_the_line(landing.part_id)?;
+                }
+            }
+        }
+        // After the plans: a plan that came before a restarted servo was ready is asked again.
+        while let Some(s) = peers.try_recv()? {
+            if s.state() == Some(ProcessState::Ready) {
+                out.peer_ready(s.process_name().unwrap_or_default())?;
+            }
         }
         while let Some(o) = outcomes.try_recv()? {
             schedule.outcome(&o)?;
@@ -269,6 +351,13 @@ fn announce(status: &Publisher<CellStatus>, state: ProcessState) -> Result<(), B
 }
 
 impl Schedule {
+    fn as_sort(&mut self) -> Option<&mut sort::Sorting> {
+        match self {
+            Schedule::Sort(s) => Some(s),
+            _ => None,
+        }
+    }
+
     fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (part.part_id, part.header.time_ns);
         match self {
@@ -332,7 +421,7 @@ impl Schedule {
 
     fn pallet_swapped(&mut self, swap: &PalletSwapped) -> Result<(), Failure> {
         match self {
-            Schedule::Sort(s) => s.pallet_swapped(swap.pallet_id),
+            Schedule::Sort(s) => s.pallet_swapped(swap.pallet_id, swap.header.time_ns),
             _ => Ok(()),
         }
     }

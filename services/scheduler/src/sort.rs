@@ -126,6 +126,8 @@ pub struct Sorting {
     approach: f64,
     y_dots: Vec<f64>,
     memory: Memory,
+    /// Where `memory` is kept after every throw it learned from.
+    state: Option<PathBuf>,
     /// The landing curves at each (kind traced, nest point x, y bits) planned for, and their
     /// band; and each (kind, x, y bits) whose goals' flights are predicted.
     curves: BTreeMap<(usize, u64, u64), (Curves<'static>, Vec<PhiInterval>)>,
@@ -151,8 +153,14 @@ pub enum LayoutChoice {
 
 impl Sorting {
     /// The sort of `parts` parts into the config's `layout`, journalled at `journal` (resumed
-    /// from it when it exists).
-    pub fn start(config: &CellConfig, layout: LayoutChoice, parts: u64, journal: PathBuf) -> Result<Sorting, String> {
+    /// from it when it exists), what the throws teach kept at `state` (read back when it exists).
+    pub fn start(
+        config: &CellConfig,
+        layout: LayoutChoice,
+        parts: u64,
+        journal: PathBuf,
+        state: Option<PathBuf>,
+    ) -> Result<Sorting, String> {
         let (layout, settings) = match layout {
             LayoutChoice::Sort => (config.layout(), config.sort.settings()),
             LayoutChoice::Assemble => (config.assembly(), config.assembly_settings()),
@@ -199,7 +207,11 @@ impl Sorting {
             samples: config.sort.flight_samples,
             approach: config.sort.approach,
             y_dots,
-            memory: Memory::default(),
+            memory: match &state {
+                Some(path) => crate::state::read(path)?,
+                None => Memory::default(),
+            },
+            state,
             curves: BTreeMap::new(),
             prepared: Default::default(),
             predictions: BTreeMap::new(),
@@ -309,10 +321,12 @@ impl Sorting {
                 let release = self.predictions.get(&goal_key(k, &goal)).and_then(|(u, ..)| *u);
                 self.aim(id, t, k, goal, release, out)
             }
-            Stage::Thrown { .. }
-            | Stage::Ended(Fate::Placed { .. } | Fate::Missed { .. } | Fate::Unmeasured { .. }) => {
-                tracing::warn!(part = id, "a part already thrown arrived again: recirculated");
-                route(out, id, t, Route::Recirculate)
+            // Its route may not have been sent: the conveyor passes over a route for a part
+            // it no longer holds.
+            Stage::Thrown { nest, .. } => Ok(out.throw_to(id, t, *nest)?),
+            Stage::Ended(Fate::Placed { .. } | Fate::Missed { .. } | Fate::Unmeasured { .. }) => {
+                tracing::info!(part = id, "a part thrown before arrived again: passed over");
+                Ok(())
             }
             Stage::Ended(Fate::Rejected(_)) => route(out, id, t, Route::Reject),
             Stage::Ended(Fate::Recirculated) => route(out, id, t, Route::Recirculate),
@@ -464,15 +478,26 @@ impl Sorting {
     /// part waits for a landing curve to be traced. Called once the scheduler's subscriptions
     /// stand: parts that arrive meanwhile wait in them.
     pub fn prepare_nests(&mut self) {
+        while self.prepare_one() {}
+    }
+
+    /// Prepares the next nest not prepared yet for one of its kinds; false when all are. A
+    /// restarted scheduler serves at once and prepares the nests between parts: a part that
+    /// comes first waits only for its own nest's curves.
+    pub fn prepare_one(&mut self) -> bool {
         // Every way its kind may lie: the goal's φ turned back by the presentation.
-        let goals: Vec<(usize, Goal)> = (self.run.layout().nests())
+        let next = (self.run.layout().nests())
             .flat_map(|n| {
                 let kinds = self.kinds.iter().enumerate().filter(|(_, k)| k.name == n.kind);
                 kinds.map(|(k, kind)| (k, self.run.goal_lying(n, kind.turn)))
             })
-            .collect();
-        for (k, goal) in goals {
-            self.prepare(k, &goal);
+            .find(|(k, g)| !self.prepared.contains(&(*k, g.x.to_bits(), g.y.to_bits())));
+        match next {
+            Some((k, goal)) => {
+                self.prepare(k, &goal);
+                true
+            }
+            None => false,
         }
     }
 
@@ -543,9 +568,34 @@ impl Sorting {
         ))
     }
 
-    /// An empty pallet replaced `pallet`.
-    pub fn pallet_swapped(&mut self, pallet: u32) -> Result<(), Failure> {
-        let e = self.run.pallet_swapped(pallet);
+    /// The conveyor took part `id` off the line unthrown (the arm never took it): a part still
+    /// on its way is recirculated, its nest free again.
+    pub fn off_the_line(&mut self, id: u64) -> Result<(), Failure> {
+        if matches!(self.run.stage(id), None | Some(Stage::Ended(_))) {
+            return Ok(());
+        }
+        self.aimed.remove(&id);
+        let e = self.run.recirculate(id);
+        if self.decided(e)?.is_some() {
+            tracing::warn!(
+                event = "recirculated",
+                part = id,
+                "the conveyor took the part off the line unthrown"
+            );
+        }
+        Ok(())
+    }
+
+    /// An empty pallet replaced `pallet` at cell time `at_ns`.
+    pub fn pallet_swapped(&mut self, pallet: u32, at_ns: u64) -> Result<(), Failure> {
+        let e = match self.run.pallet_swapped(pallet, at_ns) {
+            Ok(None) => {
+                tracing::info!(pallet, at_ns, "a pallet swap heard before: passed over");
+                return Ok(());
+            }
+            Ok(Some(e)) => Ok(e),
+            Err(e) => Err(e),
+        };
         if self.decided(e)?.is_some() {
             tracing::info!(event = "pallet_swapped", pallet, "its nests are free again");
         }
@@ -583,6 +633,11 @@ impl Sorting {
 
     pub fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {
         let id = o.header.throw_id;
+        if let Some(Stage::Ended(_)) = self.run.stage(id) {
+            // A restarted scheduler hears the latest outcomes once more.
+            tracing::info!(part = id, "an outcome heard before: passed over");
+            return Ok(());
+        }
         let z = o.fitted_z();
         let event = self.run.observed(id, z.map(|z| [z[0], z[1], z[2]]));
         match self.decided(event)? {
@@ -639,6 +694,9 @@ impl Sorting {
                 y_dot: z[3],
             };
             self.memory.record(Sample::new(&kind, u, &aimed.virtual_goal, &z));
+        }
+        if let Some(path) = &self.state {
+            crate::state::write(path, &self.memory);
         }
     }
 }

@@ -7,6 +7,10 @@
 //! In lock-step `arm/state` is the cell's clock: nothing moves until it comes, so it is never
 //! stale. In real time the servo brakes to a safe stop when it has seen no `arm/state` for
 //! [`STALE_AFTER_S`] of wall time during a throw or move.
+//!
+//! A restarted servo takes the arm over as it finds it: moving, or away from home, it first
+//! brakes it to rest (a safe stop). It takes no plan sent before it joined: the scheduler asks
+//! again for the throws that had not started. A part's plan is taken once.
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -15,7 +19,7 @@ use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory, ProcessState,
     ThrowStarted,
 };
-use throwcell_bus::{Bus, BusError, Publisher, Topic};
+use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
 use throwcell_control::{Command, Event, InputWatch, Mode, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
 use throwcell_process::CommonArgs;
@@ -36,15 +40,15 @@ const STALE_AFTER_S: f64 = 0.005;
 fn main() -> ExitCode {
     let args = Args::parse();
     match args.common.start("servo") {
-        Ok(s) => throwcell_process::finish("servo", run(&s.config, &s.cell, args.realtime)),
+        Ok(s) => throwcell_process::finish("servo", run(&s.config, &s.cell, args.realtime, s.restarted)),
         Err(code) => code,
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str, realtime: bool) -> Result<(), String> {
+fn run(config: &CellConfig, cell_name: &str, realtime: bool, restarted: bool) -> Result<(), String> {
     let cell = config.cell().map_err(|e| e.to_string())?;
     let sequencer = Sequencer::new(cell, config.servo, SequencerSettings::default());
-    serve(config, sequencer, cell_name, realtime).map_err(|e| e.to_string())
+    serve(config, sequencer, cell_name, realtime, restarted).map_err(|e| e.to_string())
 }
 
 /// The servo's publishers.
@@ -52,8 +56,6 @@ struct Out {
     commands: Publisher<ArmCommand>,
     loads: Publisher<ArmLoad>,
     started: Publisher<ThrowStarted>,
-    /// Samples sent on `arm/load` and on `throw/started`.
-    sent: (u64, u64),
     /// The kind of part and its presentation of each plan taken, until its throw starts.
     kinds: std::collections::BTreeMap<u64, (u32, u32)>,
 }
@@ -62,7 +64,13 @@ struct Out {
 /// the drive, runs at the same.
 const LOOP_PRIORITY: u8 = 80;
 
-fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtime: bool) -> Result<(), BusError> {
+fn serve(
+    config: &CellConfig,
+    mut sequencer: Sequencer,
+    cell_name: &str,
+    realtime: bool,
+    restarted: bool,
+) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "servo")?;
     let states = bus.subscriber::<ArmState>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
@@ -70,10 +78,13 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         commands: bus.publisher()?,
         loads: bus.publisher()?,
         started: bus.publisher()?,
-        sent: (0, 0),
         kinds: Default::default(),
     };
     let status = bus.publisher::<CellStatus>()?;
+    if restarted {
+        let passed = plans.pass_over(throwcell_process::HISTORY_WITHIN)?;
+        tracing::info!(passed, "plans sent before the restart passed over");
+    }
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Ready) {
         status.send(&s)?;
     }
@@ -87,6 +98,9 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
     let (mut ticks, mut stale_events) = (0u64, 0u64);
     let mut last: Option<(ArmState, ArmCommand)> = None;
     let mut events = Vec::new();
+    // The parts whose plan was taken: a plan sent again for one is passed over.
+    let mut taken = std::collections::BTreeSet::new();
+    let home = config.servo.home;
     loop {
         let state = match states.recv_timeout(Duration::from_millis(1)) {
             Ok(Some(s)) => s,
@@ -98,7 +112,7 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
                         stale_events += 1;
                         tracing::warn!(silent_ms, "arm/state is stale: safe stop");
                         let c = sequencer.stale(s.theta, s.theta_dot, &mut events);
-                        send_command(&out, &s, sequencer.part(), ticks, c)?;
+                        send_command(&out, &s, sequencer.part(), c)?;
                         publish(&mut out, &mut events, s.header.time_ns)?;
                     }
                 }
@@ -108,10 +122,6 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
             Err(e) => return Err(e),
         };
         watch.fed(wall_s());
-        if let Err(e) = state.validate() {
-            tracing::warn!(error = %e, "bad arm/state sample");
-            continue;
-        }
         if let Some((_, answer)) = last.filter(|(s, _)| s.tick == state.tick) {
             // The same tick again (the simulator repeats a state nobody answered): the same answer.
             out.commands.send(&answer)?;
@@ -120,20 +130,30 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
         // Plans sent before this tick's state are all here now: reading them after the state
         // makes the tick a plan is taken on independent of how fast it came.
         while let Some(plan) = plans.try_recv()? {
-            if let Some(p) = throw_plan(&plan) {
+            if let Some(p) = throw_plan(&plan).filter(|p| taken.insert(p.part)) {
                 out.kinds.insert(p.part, (plan.kind, plan.presentation));
                 sequencer.offer(p);
             }
         }
         let now = state.header.time_ns as f64 * 1e-9;
-        let c = sequencer.update(now, state.theta, state.theta_dot, &mut events);
+        let c = match last.is_none() && !at_rest_at(&state, home) {
+            true => {
+                tracing::warn!(
+                    theta = state.theta,
+                    theta_dot = state.theta_dot,
+                    "the arm is not at rest at home: braking it to rest first"
+                );
+                sequencer.stale(state.theta, state.theta_dot, &mut events)
+            }
+            false => sequencer.update(now, state.theta, state.theta_dot, &mut events),
+        };
         publish(&mut out, &mut events, state.header.time_ns)?;
         ticks += 1;
         if ticks % 64 == 0 {
             out.loads.update_connections()?;
             out.started.update_connections()?;
         }
-        let answer = send_command(&out, &state, sequencer.part(), ticks, c)?;
+        let answer = send_command(&out, &state, sequencer.part(), c)?;
         last = Some((state, answer));
     }
     tracing::info!(
@@ -149,9 +169,14 @@ fn serve(config: &CellConfig, mut sequencer: Sequencer, cell_name: &str, realtim
     Ok(())
 }
 
-fn send_command(out: &Out, state: &ArmState, part: u64, ticks: u64, c: Command) -> Result<ArmCommand, BusError> {
+/// Whether the arm is at rest at `home`, as a servo finds it when it starts.
+fn at_rest_at(state: &ArmState, home: f64) -> bool {
+    state.theta_dot.abs() < 1e-3 && (state.theta - home).abs() < 1e-3
+}
+
+fn send_command(out: &Out, state: &ArmState, part: u64, c: Command) -> Result<ArmCommand, BusError> {
     let answer = ArmCommand {
-        header: Header::new(ticks, state.header.time_ns, part),
+        header: Header::new(0, state.header.time_ns, part),
         tick: state.tick,
         tau: c.tau,
         mode: arm_mode(c.mode).code(),
@@ -168,9 +193,8 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
     for e in events.drain(..) {
         match e {
             Event::Load { part, radius } => {
-                out.sent.0 += 1;
                 out.loads.send(&ArmLoad {
-                    header: Header::new(out.sent.0, time_ns, part),
+                    header: Header::new(0, time_ns, part),
                     part_id: part,
                     radius,
                 })?;
@@ -181,10 +205,9 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
                 release,
                 goal,
             } => {
-                out.sent.1 += 1;
                 let (kind, presentation) = out.kinds.remove(&part).unwrap_or((0, 0));
                 out.started.send(&ThrowStarted {
-                    header: Header::new(out.sent.1, ns(start), part),
+                    header: Header::new(0, ns(start), part),
                     part_id: part,
                     start_ns: ns(start),
                     release_ns: ns(release),
@@ -217,10 +240,6 @@ fn throw_plan(plan: &PlanTrajectory) -> Option<ThrowPlan> {
     }
     if plan.status() != Some(PlanStatus::Planned) {
         tracing::info!(part = plan.part_id, status = plan.status, "no trajectory for this part");
-        return None;
-    }
-    if let Err(e) = plan.validate() {
-        tracing::warn!(part = plan.part_id, error = %e, "rejected a plan");
         return None;
     }
     let Some(control) = plan.control_points() else {

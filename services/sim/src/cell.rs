@@ -7,7 +7,7 @@ use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmMode, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute,
     Header, PalletSwapped, ProcessState, Route, ThrowStarted, MAX_MARKERS,
 };
-use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic, WaitStrategy};
+use throwcell_bus::{Bus, BusError, Publisher, Subscriber, WaitStrategy};
 
 use crate::clock::LoopStats;
 use crate::lockstep::{self, Lockstep};
@@ -211,7 +211,6 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let states = bus.publisher::<ArmState>()?;
     let mut frames = Camera {
         frames: bus.publisher()?,
-        sent: 0,
     };
     let parts = bus.publisher::<ConveyorPart>()?;
     let landings = bus.publisher::<CellLanding>()?;
@@ -329,6 +328,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             if lockstep.is_some()
                 && !hold_for_route(
                     &bus,
+                    &parts,
                     &inputs.routes,
                     fed,
                     plant,
@@ -362,6 +362,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             // Peers that started after a rare sample get it now (lossless topics keep history).
             parts.update_connections()?;
             landings.update_connections()?;
+            swapped.update_connections()?;
         }
         let resend = || states.send(&state).map(|_| ());
         // The servo has a period from the state it answers, however late the tick began.
@@ -509,13 +510,7 @@ fn wait_command(
             Duration::from_millis(100)
         };
         match commands.recv_timeout(timeout) {
-            Ok(Some(c)) if c.tick == tick => {
-                if let Err(e) = c.validate() {
-                    tracing::warn!(tick, error = %e, "bad arm/command: torque 0");
-                    return Ok(Some(ArmCommand { tau: 0.0, ..c }));
-                }
-                return Ok(Some(c));
-            }
+            Ok(Some(c)) if c.tick == tick => return Ok(Some(c)),
             Ok(Some(c)) => {
                 // An answer to an earlier tick, which went without it.
                 if o.realtime {
@@ -571,10 +566,9 @@ fn load_part(plant: &mut Plant, current: &mut Option<Current>, load: &ArmLoad, o
     }
 }
 
-/// The camera's output: `camera/markers`, numbered per sample.
+/// The camera's output: `camera/markers`.
 struct Camera {
     frames: Publisher<CameraMarkers>,
-    sent: u64,
 }
 
 impl Camera {
@@ -613,9 +607,7 @@ impl Camera {
         self.send(out)
     }
 
-    fn send(&mut self, mut out: CameraMarkers) -> Result<Option<u64>, BusError> {
-        self.sent += 1;
-        out.header.seq = self.sent;
+    fn send(&mut self, out: CameraMarkers) -> Result<Option<u64>, BusError> {
         self.frames.send(&out)?;
         Ok(Some(out.header.time_ns))
     }
@@ -758,9 +750,11 @@ fn route(
 }
 
 /// Lock-step: holds the clock until the scheduler routes part `part`, and carries the route out.
+/// A scheduler restarted meanwhile is handed the part (and the ones before it) every 10 ms.
 #[allow(clippy::too_many_arguments)]
 fn hold_for_route(
     bus: &Bus,
+    parts: &Publisher<ConveyorPart>,
     routes: &Subscriber<ConveyorRoute>,
     part: u64,
     plant: &mut Plant,
@@ -772,6 +766,7 @@ fn hold_for_route(
     let what = || format!("the scheduler's conveyor/route of part {part}");
     lockstep::hold(bus, &what, || {
         let Some(r) = routes.recv_timeout(Duration::from_millis(10))? else {
+            parts.update_connections()?;
             return Ok(false);
         };
         route(&r, plant, current, landings, feeder, o)?;

@@ -12,12 +12,15 @@
 //! - with a recorder, before each tick, until the recorder is at most [`TICKS_AHEAD`] ticks
 //!   behind (`record/ack`), so the recording misses no sample.
 //!
+//! A vision restarted after it died acknowledges only the frames it reads: the frames sent to
+//! the one that died are waited for no longer once the new one announces itself ready.
+//!
 //! In real time none of this waits: the clock is the wall's, and a slow process misses samples
 //! of the newest-wins topics (arm state, camera frames) as a real cell's would.
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
-use throwcell_bus::topics::{ArmState, CameraMarkers, FrameAck, RecordAck, ThrowOutcome};
+use throwcell_bus::topics::{ArmState, CameraMarkers, CellStatus, FrameAck, ProcessState, RecordAck, ThrowOutcome};
 use throwcell_bus::{Bus, BusError, Subscriber, Topic, WaitStrategy};
 
 /// Camera frames the simulator sends before vision has acknowledged them; fewer than the buffer
@@ -33,6 +36,8 @@ const _: () = assert!(TICKS_AHEAD + 2 < ArmState::DELIVERY.buffer());
 /// The readers the simulator waits for, and how far they have read.
 pub struct Lockstep {
     acks: Subscriber<FrameAck>,
+    /// The processes' announcements: a vision ready again.
+    peers: Subscriber<CellStatus>,
     outcomes: Subscriber<ThrowOutcome>,
     recorder: Option<Recorder>,
     /// Frames sent and not yet acknowledged by vision, with their part.
@@ -57,6 +62,7 @@ impl Lockstep {
     pub fn new(bus: &Bus, wait: WaitStrategy, recorder: bool) -> Result<Lockstep, BusError> {
         Ok(Lockstep {
             acks: bus.subscriber(wait)?,
+            peers: bus.subscriber(wait)?,
             outcomes: bus.subscriber(wait)?,
             recorder: match recorder {
                 true => Some(Recorder {
@@ -105,8 +111,13 @@ impl Lockstep {
     /// Before a camera frame: until vision is fewer than [`FRAMES_AHEAD`] frames behind.
     pub fn before_frame(&mut self, bus: &Bus) -> Result<bool, BusError> {
         let what = || "vision's camera/ack".to_string();
-        let (acks, unacked) = (&self.acks, &mut self.unacked);
+        let (acks, peers, unacked) = (&self.acks, &self.peers, &mut self.unacked);
         hold(bus, &what, || {
+            while let Some(s) = peers.try_recv()? {
+                if s.state() == Some(ProcessState::Ready) && s.process_name() == Some("vision") {
+                    unacked.clear();
+                }
+            }
             while let Some(a) = acks.try_recv()? {
                 unacked.retain(|&(f, _)| f > a.frame);
             }

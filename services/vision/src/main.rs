@@ -3,6 +3,9 @@
 //! Which frames make a flight, and when it is over, is decided by [`Segmenter`] on the cell's
 //! events and clock alone. After each frame it reads, vision says so on `camera/ack`, so that
 //! the simulator in lock-step never sends faster than vision reads.
+//!
+//! A restarted vision is told the throws whose flight it lost (`--lost`): it reports each as
+//! [`ThrowStatus::Lost`], and passes over their frames.
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -10,7 +13,7 @@ use std::time::Duration;
 use throwcell_bus::topics::{
     CameraMarkers, CellStatus, FrameAck, Header, ProcessState, ThrowOutcome, ThrowStarted, ThrowStatus,
 };
-use throwcell_bus::{Bus, BusError, Publisher, Subscriber, Topic};
+use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
 use throwcell_config::CellConfig;
 use throwcell_fit::{ClosedFlight, FitError, Segmenter};
 use throwcell_process::CommonArgs;
@@ -20,16 +23,20 @@ use throwcell_process::CommonArgs;
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
+    /// Throws (their part ids) whose flight an earlier vision was measuring when it died.
+    #[arg(long, value_delimiter = ',')]
+    lost: Vec<u64>,
 }
 
 fn main() -> ExitCode {
-    match Args::parse().common.start("vision") {
-        Ok(s) => throwcell_process::finish("vision", run(&s.config, &s.cell)),
+    let args = Args::parse();
+    match args.common.start("vision") {
+        Ok(s) => throwcell_process::finish("vision", run(&s.config, &s.cell, &args.lost)),
         Err(code) => code,
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
+fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "vision")?;
     let frames = bus.subscriber::<CameraMarkers>(config.bus.wait)?;
     let starts = bus.subscriber::<ThrowStarted>(config.bus.wait)?;
@@ -40,6 +47,14 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
         status.send(&s)?;
     }
     tracing::info!(cell = cell_name, markers = config.part.markers.len(), "vision ready");
+    for &part in lost {
+        tracing::warn!(event = "outcome", part, "flight lost to a restart: not measured");
+        outcomes.send(&ThrowOutcome {
+            header: Header::new(0, 0, part),
+            status: ThrowStatus::Lost.code(),
+            ..Default::default()
+        })?;
+    }
     // Each kind's markers lying each way on the arm (turned with it), by (kind, presentation);
     // a flight's are its throw's (kind 0 as given until its start is read).
     let mut layouts: std::collections::BTreeMap<(u32, u32), Vec<[f64; 2]>> = Default::default();
@@ -53,7 +68,7 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
     let mut kinds: std::collections::BTreeMap<u64, (u32, u32)> = Default::default();
     let mut segmenter = Segmenter::new();
     let mut closed = Vec::new();
-    let (mut seq, mut acked) = (0, 0);
+
     loop {
         let frame = match frames.recv_timeout(Duration::from_millis(20)) {
             Ok(f) => f,
@@ -66,27 +81,21 @@ fn run(config: &CellConfig, cell_name: &str) -> Result<(), BusError> {
         match frame {
             Some(f) => {
                 let time = f.header.time_ns as f64 * 1e-9;
-                let seen = match f.validate() {
-                    Ok(()) => f.valid_markers(),
-                    Err(e) => {
-                        tracing::warn!(frame = f.frame, error = %e, "bad camera/markers sample: no pose");
-                        Some(&[[f64::NAN; 2]][..])
-                    }
-                };
+                let seen = f.valid_markers();
                 let lying = kinds.get(&f.header.throw_id).copied().unwrap_or((0, 0));
                 let layout = layouts.get(&lying).map_or(&config.part.markers[..], |m| &m[..]);
-                segmenter.frame(f.header.throw_id, time, layout, seen, &mut closed);
-                acked += 1;
+                if !lost.contains(&f.header.throw_id) {
+                    segmenter.frame(f.header.throw_id, time, layout, seen, &mut closed);
+                }
                 acks.send(&FrameAck {
-                    header: Header::new(acked, f.header.time_ns, f.header.throw_id),
+                    header: Header::new(0, f.header.time_ns, f.header.throw_id),
                     frame: f.frame,
                 })?;
             }
             None => outcomes.update_connections()?,
         }
         for flight in closed.drain(..) {
-            seq += 1;
-            publish(&outcomes, seq, &flight, config)?;
+            publish(&outcomes, &flight, config)?;
         }
     }
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "vision", ProcessState::Stopping) {
@@ -102,34 +111,24 @@ fn read_starts(
     kinds: &mut std::collections::BTreeMap<u64, (u32, u32)>,
 ) -> Result<(), BusError> {
     while let Some(s) = starts.try_recv()? {
-        match s.validate() {
-            Ok(()) => {
-                // Only the newest throws' kinds are needed: at most a few parts fly at once.
-                while kinds.len() > 16 {
-                    kinds.pop_first();
-                }
-                kinds.insert(s.part_id, (s.kind, s.presentation));
-                segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9)
-            }
-            Err(e) => tracing::warn!(part = s.part_id, error = %e, "bad throw/started sample"),
+        // Only the newest throws' kinds are needed: at most a few parts fly at once.
+        while kinds.len() > 16 {
+            kinds.pop_first();
         }
+        kinds.insert(s.part_id, (s.kind, s.presentation));
+        segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9)
     }
     Ok(())
 }
 
-fn publish(
-    outcomes: &Publisher<ThrowOutcome>,
-    seq: u64,
-    closed: &ClosedFlight,
-    config: &CellConfig,
-) -> Result<(), BusError> {
+fn publish(outcomes: &Publisher<ThrowOutcome>, closed: &ClosedFlight, config: &CellConfig) -> Result<(), BusError> {
     let part = closed.part;
     let goal_time = closed.goal_time.unwrap_or_else(|| {
         tracing::warn!(part, "no throw/started for this flight: measuring at its last frame");
         closed.last_time
     });
     let mut out = ThrowOutcome {
-        header: Header::new(seq, (goal_time * 1e9) as u64, part),
+        header: Header::new(0, (goal_time * 1e9) as u64, part),
         samples: closed.flight.len() as u32,
         frames_received: closed.frames_received,
         ..Default::default()

@@ -6,8 +6,9 @@ use core::time::Duration;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+use crate::subscriber::Screen;
 use crate::subscriber::HELD_SAMPLES;
-use crate::{check_cell_name, stop, BusError, Publisher, Subscriber, Topic, WaitStrategy};
+use crate::{check_cell_name, stop, BadSamples, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
 /// Subscribers a topic admits at once: the cell's own plus at least 4 tools listening in.
 pub const MAX_SUBSCRIBERS: usize = 12;
@@ -30,6 +31,7 @@ const NOTIFIER_CREATED: usize = 1;
 pub struct Bus {
     pub(crate) node: Node<ipc::Service>,
     cell: String,
+    bad: BadSamples,
 }
 
 impl Bus {
@@ -56,6 +58,7 @@ impl Bus {
         Ok(Bus {
             node,
             cell: cell.to_owned(),
+            bad: BadSamples::default(),
         })
     }
 
@@ -82,25 +85,33 @@ impl Bus {
 
     /// A subscriber on topic `T` that waits with `strategy`. It receives the topic's recent
     /// samples sent before it connected (lossless topics: up to 16, others: the newest), once a
-    /// publisher sends again or calls [`Publisher::update_connections`].
+    /// publisher sends again or calls [`Publisher::update_connections`]. It hands on only
+    /// samples that pass their topic's check and come in their publisher's order; the others
+    /// are counted in [`bad_samples`](Self::bad_samples) and logged.
     pub fn subscriber<T: Topic>(&self, strategy: WaitStrategy) -> Result<Subscriber<T>, BusError> {
         let event = match strategy.blocks() {
             true => Some(self.wake_event::<T>()?),
             false => None,
         };
-        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, false)
+        let screen = Screen::new(self.bad.clone(), self.node_name());
+        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, Some(screen))
+    }
+
+    /// The samples this node's subscribers refused so far, by topic.
+    pub fn bad_samples(&self) -> &BadSamples {
+        &self.bad
     }
 
     /// A subscriber on topic `T` that the cell never waits for, for operator tools: where a
     /// cell's subscriber on a lossless topic makes a publisher wait while its buffer is full,
-    /// an onlooker whose buffer is full misses the sample. Otherwise it is a
-    /// [`subscriber`](Bus::subscriber).
+    /// an onlooker whose buffer is full misses the sample. It hands on every sample as it came,
+    /// bad ones too, for the tool to show. Otherwise it is a [`subscriber`](Bus::subscriber).
     pub fn onlooker<T: Topic>(&self, strategy: WaitStrategy) -> Result<Subscriber<T>, BusError> {
         let event = match strategy.blocks() {
             true => Some(self.wake_event::<T>()?),
             false => None,
         };
-        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, true)
+        Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, None)
     }
 
     /// Opens (or creates) the publish-subscribe service of `T` with its delivery settings.
@@ -134,6 +145,23 @@ impl Bus {
             .notifier_created_event(EventId::new(NOTIFIER_CREATED))
             .open_or_create()
             .map_err(|source| BusError::OpenEvent { topic: T::NAME, source })
+    }
+}
+
+impl Drop for Bus {
+    /// Logs what this node's subscribers refused, a line per topic (`event = "bad_samples"`).
+    fn drop(&mut self) {
+        for (topic, n) in self.bad.counts() {
+            tracing::warn!(
+                event = "bad_samples",
+                reader = self.node_name(),
+                topic,
+                invalid = n.invalid,
+                stale = n.stale,
+                repeated = n.repeated,
+                "samples refused"
+            );
+        }
     }
 }
 

@@ -55,6 +55,27 @@ pub fn dead_cells(alive: impl Fn(u32) -> bool) -> Result<Vec<String>, BusError> 
         .collect())
 }
 
+/// Removes what the nodes of `cell` whose process died left in the cell's services: their
+/// ports (so that no publisher of a lossless topic waits for a dead reader), their samples and
+/// their node records, as iceoryx2's dead-node cleanup does. Live nodes are not touched. The
+/// nodes cleaned.
+pub fn remove_dead_nodes(cell: &str) -> Result<usize, BusError> {
+    use iceoryx2::prelude::{ipc, CallbackProgression, Node, NodeState};
+    let config = config_for(cell)?;
+    let mut dead = Vec::new();
+    let listed = Node::<ipc::Service>::list(&config, |node| {
+        if let NodeState::Dead(view) = node {
+            dead.push(view);
+        }
+        CallbackProgression::Continue
+    });
+    listed.map_err(BusError::ListNodes)?;
+    Ok(dead
+        .into_iter()
+        .filter(|view| view.clone().try_remove_stale_resources().is_ok())
+        .count())
+}
+
 /// Whether iceoryx2 sees a node of `cell` whose process lives, or one it cannot judge.
 fn has_live_node(cell: &str) -> bool {
     use iceoryx2::prelude::{ipc, CallbackProgression, Node, NodeState};

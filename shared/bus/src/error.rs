@@ -16,13 +16,14 @@ pub enum BusError {
     /// The cell name cannot serve as the bus prefix.
     #[error("cell name {name:?} is not usable as bus prefix: {why}")]
     InvalidPrefix { name: String, why: &'static str },
-    /// The node name is empty, too long or has characters iceoryx2 refuses.
+    /// A file of the cell could not be made owner-only.
     #[error("cannot make {path} owner-only: {source}")]
     Permissions {
         path: String,
         #[source]
         source: std::io::Error,
     },
+    /// The node name is empty, too long or has characters iceoryx2 refuses.
     #[error("node name {0:?} is not valid")]
     InvalidNodeName(String),
     /// A topic name that iceoryx2 refuses as a service name.
@@ -31,6 +32,9 @@ pub enum BusError {
     /// The process could not join the bus.
     #[error("cannot create the bus node: {0}")]
     Node(#[source] NodeCreationFailure),
+    /// The cell's nodes could not be listed.
+    #[error("cannot list the cell's nodes: {0}")]
+    ListNodes(#[source] iceoryx2::node::NodeListFailure),
     /// The topic's service exists with other settings (another layout or delivery) or could not
     /// be created.
     #[error("{topic}: cannot open the topic: {source}")]

@@ -1,6 +1,6 @@
 //! The sending end of a topic.
 
-use core::cell::RefCell;
+use core::cell::{Cell, RefCell};
 use iceoryx2::port::backpressure_strategy::BackpressureStrategy;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher as Port;
@@ -37,6 +37,8 @@ pub struct Publisher<T: Topic> {
     next: RefCell<Option<SampleMut<ipc::Service, T, ()>>>,
     /// Lossless topics: the onlookers among the subscribers.
     onlookers: Option<Onlookers>,
+    /// Samples sent: the last sequence number given.
+    sent: Cell<u64>,
 }
 
 impl<T: Topic> Publisher<T> {
@@ -73,6 +75,7 @@ impl<T: Topic> Publisher<T> {
             notifier,
             next: RefCell::new(None),
             onlookers,
+            sent: Cell::new(0),
         };
         publisher.update_connections()?;
         publisher.loan_next();
@@ -85,11 +88,21 @@ impl<T: Topic> Publisher<T> {
     }
 
     /// Sends a copy of `sample` to every subscriber, then wakes the blocking ones. Returns the
-    /// number of subscribers that received it.
+    /// number of subscribers that received it. The copy's `header.seq` is this publisher's
+    /// count of samples sent, from 1: its readers refuse a number they had from it before.
     ///
     /// [`BusError::Undelivered`]: on a lossless topic, a subscriber whose buffer stayed full for
     /// [`DELIVERY_TIMEOUT`] misses this sample; all others have it and were woken.
     pub fn send(&self, sample: &T) -> Result<usize, BusError> {
+        let mut numbered = *sample;
+        self.sent.set(self.sent.get() + 1);
+        numbered.header_mut().seq = self.sent.get();
+        self.send_as_is(&numbered)
+    }
+
+    /// [`send`](Self::send) with the sequence number `sample` carries, for tools that replay
+    /// or test what readers do with numbers out of order.
+    pub fn send_as_is(&self, sample: &T) -> Result<usize, BusError> {
         self.find_onlookers();
         let loaned = self.next.borrow_mut().take();
         let sent = match loaned {

@@ -10,7 +10,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use crate::{stop, BusError, Topic, WaitStrategy};
+use crate::screen::Order;
+use crate::{stop, BadSamples, BusError, Topic, WaitStrategy};
 
 /// Longest single sleep on the wake-up event: a stop request raised on another thread (which
 /// does not interrupt this one's sleep) is noticed within this time.
@@ -44,6 +45,26 @@ pub struct Subscriber<T: Topic> {
     held: RefCell<Vec<Sample<ipc::Service, T, ()>>>,
     listener: Option<Listener<ipc::Service>>,
     strategy: WaitStrategy,
+    /// A cell's subscriber refuses bad samples; an onlooker's has none.
+    screen: Option<RefCell<Screen>>,
+}
+
+/// A cell subscriber's check of what it receives (see [`crate::screen`]).
+#[derive(Debug)]
+pub(crate) struct Screen {
+    bad: BadSamples,
+    reader: String,
+    order: Order,
+}
+
+impl Screen {
+    pub(crate) fn new(bad: BadSamples, reader: &str) -> Screen {
+        Screen {
+            bad,
+            reader: reader.to_owned(),
+            order: Order::default(),
+        }
+    }
 }
 
 impl<T: Topic> Subscriber<T> {
@@ -51,10 +72,10 @@ impl<T: Topic> Subscriber<T> {
         topic: publish_subscribe::PortFactory<ipc::Service, T, ()>,
         wake: Option<&event::PortFactory<ipc::Service>>,
         strategy: WaitStrategy,
-        onlooker: bool,
+        screen: Option<Screen>,
     ) -> Result<Self, BusError> {
         let builder = topic.subscriber_builder();
-        let builder = match onlooker {
+        let builder = match screen.is_none() {
             true => {
                 let name = PortName::new(ONLOOKER).map_err(|_| BusError::InvalidTopic(ONLOOKER.to_owned()))?;
                 builder.name(&name)
@@ -78,6 +99,7 @@ impl<T: Topic> Subscriber<T> {
             held: RefCell::new(Vec::with_capacity(HELD_SAMPLES)),
             listener,
             strategy,
+            screen: screen.map(RefCell::new),
         })
     }
 
@@ -97,21 +119,46 @@ impl<T: Topic> Subscriber<T> {
         self.topic.dynamic_config().number_of_publishers()
     }
 
-    /// The oldest sample not yet received, without waiting.
+    /// The oldest sample not yet received, without waiting; samples refused on the way (see
+    /// [`Bus::subscriber`](crate::Bus::subscriber)) are counted and passed over.
     pub fn try_recv(&self) -> Result<Option<T>, BusError> {
         let mut held = self.held.borrow_mut();
-        if held.len() >= HELD_SAMPLES {
-            held.clear();
-        }
-        match self.port.receive() {
-            Ok(Some(sample)) => {
-                let copy = *sample.payload();
-                held.push(sample);
-                Ok(Some(copy))
+        loop {
+            if held.len() >= HELD_SAMPLES {
+                held.clear();
             }
-            Ok(None) => Ok(None),
-            Err(source) => Err(BusError::Receive { topic: T::NAME, source }),
+            let sample = match self.port.receive() {
+                Ok(Some(sample)) => sample,
+                Ok(None) => return Ok(None),
+                Err(source) => return Err(BusError::Receive { topic: T::NAME, source }),
+            };
+            let copy = *sample.payload();
+            let origin = sample.origin().value();
+            held.push(sample);
+            let Some(screen) = &self.screen else {
+                return Ok(Some(copy));
+            };
+            let mut screen = screen.borrow_mut();
+            match screen.order.admit(origin, &copy) {
+                Ok(()) => return Ok(Some(copy)),
+                Err(why) => screen.bad.refused(T::NAME, &screen.reader, &why),
+            }
         }
+    }
+
+    /// Receives and drops every sample that comes within `within`: what a restarted process's
+    /// subscriber is handed of the samples sent before it joined (each publisher hands them
+    /// over at its next send or [`update_connections`](crate::Publisher::update_connections)).
+    /// The samples dropped.
+    pub fn pass_over(&self, within: Duration) -> Result<usize, BusError> {
+        let end = Instant::now() + within;
+        let mut dropped = 0;
+        while let Some(left) = end.checked_duration_since(Instant::now()).filter(|d| !d.is_zero()) {
+            if self.recv_timeout(left.min(Duration::from_millis(5)))?.is_some() {
+                dropped += 1;
+            }
+        }
+        Ok(dropped)
     }
 
     /// The newest sample not yet received, skipping older ones, without waiting.

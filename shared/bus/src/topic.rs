@@ -58,6 +58,9 @@ pub trait Topic: Copy + Debug + Default + ZeroCopySend + Send + 'static {
     /// The sample's common header.
     fn header(&self) -> &Header;
 
+    /// The header, to number a sample as it is sent.
+    fn header_mut(&mut self) -> &mut Header;
+
     /// Checks that every number is finite and every code in range, naming the first field that
     /// is not. Receivers call it before acting on a sample from another process.
     fn validate(&self) -> Result<(), SampleError>;

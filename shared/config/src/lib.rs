@@ -10,11 +10,13 @@ mod assemble;
 mod planner;
 mod presentation;
 mod sort;
+mod supervise;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
 pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
 pub use presentation::{lying, lying_outline, PresentationConfig};
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
+pub use supervise::SuperviseConfig;
 
 use serde::{Deserialize, Serialize};
 pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};
@@ -64,6 +66,8 @@ pub struct CellConfig {
     pub sort: SortConfig,
     /// `[assemble]`: the assemble scenario's base and steps, see [`AssembleConfig`].
     pub assemble: AssembleConfig,
+    /// `[supervise]`: the launcher's restart policy, see [`SuperviseConfig`].
+    pub supervise: SuperviseConfig,
     /// `[sim]`: the simulated plant's parameters, read by the simulator (its own schema, which
     /// differs from the nominal cell above on purpose).
     pub sim: toml::Table,
@@ -210,6 +214,7 @@ impl Default for CellConfig {
             learn: LearnConfig::default(),
             sort: SortConfig::default(),
             assemble: AssembleConfig::default(),
+            supervise: SuperviseConfig::default(),
             sim: toml::Table::new(),
         }
     }
@@ -551,6 +556,7 @@ impl CellConfig {
         })?;
         self.learn.check()?;
         self.sort.check()?;
+        self.supervise.check()?;
         self.layout()?;
         self.assembly()?;
         let tick = self.servo.tick;

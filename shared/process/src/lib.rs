@@ -12,6 +12,11 @@ use throwcell_config::{check_cell_name, CellConfig, ConfigError};
 /// Exit code of a process given bad input (arguments, configuration).
 pub const EXIT_BAD_INPUT: u8 = 2;
 
+/// A restarted process's subscribers are handed what was sent before it joined within this:
+/// the planner and the scheduler hand late subscribers their latest samples every 20 ms or
+/// less while idle, and at every send.
+pub const HISTORY_WITHIN: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// The arguments every process of the cell takes.
 #[derive(clap::Args, Debug, Clone)]
 pub struct CommonArgs {
@@ -21,15 +26,20 @@ pub struct CommonArgs {
     /// Cell configuration (TOML); without it, the built-in paper cell.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Write JSON-lines logs here.
+    /// Write JSON-lines logs here (appended to).
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// The process was restarted after it died: what its peers sent before it joined is
+    /// passed over, and they hear it is ready again.
+    #[arg(long)]
+    pub restarted: bool,
 }
 
 /// A started process: its configuration and the name of its cell's bus.
 pub struct Started {
     pub config: CellConfig,
     pub cell: String,
+    pub restarted: bool,
 }
 
 impl CommonArgs {
@@ -51,7 +61,14 @@ impl CommonArgs {
             tracing::error!(cell, error = %e, "bad --cell");
             return Err(ExitCode::from(EXIT_BAD_INPUT));
         }
-        Ok(Started { config, cell })
+        if self.restarted {
+            tracing::warn!(process, "restarted");
+        }
+        Ok(Started {
+            config,
+            cell,
+            restarted: self.restarted,
+        })
     }
 }
 

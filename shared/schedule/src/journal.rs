@@ -93,9 +93,11 @@ pub enum Event {
     Recirculated {
         part: u64,
     },
-    /// An empty pallet replaced `pallet`.
+    /// An empty pallet replaced `pallet`, at cell time `at_ns` (0: not known).
     PalletSwapped {
         pallet: u32,
+        #[serde(default)]
+        at_ns: u64,
     },
 }
 
@@ -258,7 +260,7 @@ mod tests {
                 nest: 21,
                 pose: None,
             },
-            Event::PalletSwapped { pallet: 2 },
+            Event::PalletSwapped { pallet: 2, at_ns: 7 },
         ];
         let text: String = events.iter().map(|e| e.to_line() + "\n").collect();
         assert_eq!(text.lines().count(), events.len());

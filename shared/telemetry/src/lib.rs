@@ -62,7 +62,12 @@ pub fn init_with(process: &'static str, log_file: Option<&Path>, to_stderr: Stde
         .with_filter(stderr_filter);
     let json = match log_file {
         Some(path) => {
-            let file = File::create(path).map_err(TelemetryError::File)?;
+            // Appended to: a restarted process goes on with its log.
+            let file = File::options()
+                .create(true)
+                .append(true)
+                .open(path)
+                .map_err(TelemetryError::File)?;
             Some(
                 fmt::layer()
                     .json()

@@ -39,7 +39,8 @@ use iceoryx2::prelude::*;
 #[repr(C)]
 #[type_name("throwcell::Header")]
 pub struct Header {
-    /// Sequence number, counted by the publisher per topic (starts at 0 or 1, +1 per sample).
+    /// Sequence number: the publisher's count of its samples (1, 2, …), set as it sends.
+    /// A restarted process's publisher starts again from 1 (see [`crate::Publisher::send`]).
     pub seq: u64,
     /// Cell clock when the sample was made, ns.
     pub time_ns: u64,
@@ -73,6 +74,10 @@ macro_rules! topic {
 
             fn header(&self) -> &$crate::topics::Header {
                 &self.header
+            }
+
+            fn header_mut(&mut self) -> &mut $crate::topics::Header {
+                &mut self.header
             }
 
             fn validate(&self) -> Result<(), $crate::SampleError> {

@@ -16,6 +16,8 @@ pub enum ThrowStatus {
     TooFewSamples = 1,
     /// The fit did not converge.
     FitFailed = 2,
+    /// The camera fit was restarted during the flight: its frames are lost.
+    Lost = 3,
 }
 
 impl ThrowStatus {
@@ -25,6 +27,7 @@ impl ThrowStatus {
             0 => Some(ThrowStatus::Fitted),
             1 => Some(ThrowStatus::TooFewSamples),
             2 => Some(ThrowStatus::FitFailed),
+            3 => Some(ThrowStatus::Lost),
             _ => None,
         }
     }
@@ -72,7 +75,7 @@ impl ThrowOutcome {
 
     /// A failed measurement may leave `z` and the residuals unset (NaN); a fitted one may not.
     fn check(&self) -> Result<(), SampleError> {
-        check_at_most("throw/outcome", "status", self.status, 2, "0..=2")?;
+        check_at_most("throw/outcome", "status", self.status, 3, "0..=3")?;
         if self.status == ThrowStatus::Fitted.code() {
             check_finite("throw/outcome", "z", &self.z)?;
             check_finite("throw/outcome", "residual_pos", &[self.residual_pos])?;

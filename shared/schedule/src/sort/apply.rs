@@ -23,10 +23,11 @@ impl SortRun {
     /// Records `event`; false if it was ignored as a repeat of its part's last event.
     pub fn apply(&mut self, event: &Event) -> Result<bool, JournalError> {
         let part = match (event, event.part()) {
-            (Event::PalletSwapped { pallet }, _) => {
+            (Event::PalletSwapped { pallet, at_ns }, _) => {
                 self.nests
                     .pallet_swapped(&self.layout, *pallet)
                     .map_err(JournalError::Pallet)?;
+                self.swapped_at.insert(*pallet, *at_ns);
                 return Ok(true);
             }
             (_, Some(p)) => p,
@@ -143,7 +144,12 @@ impl SortRun {
                 }
                 Stage::Ended(Fate::Rejected(reason.clone()))
             }
-            (Event::Recirculated { .. }, s @ (Stage::Arrived | Stage::Assigned { .. } | Stage::Planned { .. })) => {
+            // Also after its route to be thrown: the conveyor takes off the line a part the arm
+            // never took.
+            (
+                Event::Recirculated { .. },
+                s @ (Stage::Arrived | Stage::Assigned { .. } | Stage::Planned { .. } | Stage::Thrown { .. }),
+            ) => {
                 if let Some(n) = s.nest() {
                     self.nests.release(n, part).map_err(nest_err)?;
                 }

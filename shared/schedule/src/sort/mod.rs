@@ -130,6 +130,8 @@ pub struct SortRun {
     outlines: BTreeMap<String, Vec<[f64; 2]>>,
     nests: Occupancy,
     parts: BTreeMap<u64, Life>,
+    /// The cell time of each pallet's last swap, ns.
+    swapped_at: BTreeMap<u32, u64>,
 }
 
 /// The goal at `nest` of a part presented turned by `presentation`, rad, of a kind with
@@ -173,6 +175,7 @@ impl SortRun {
             outlines,
             nests,
             parts: BTreeMap::new(),
+            swapped_at: BTreeMap::new(),
         })
     }
 
@@ -394,9 +397,14 @@ impl SortRun {
         self.record(Event::Recirculated { part })
     }
 
-    /// An empty pallet replaced `pallet`: its nests are free, its parts no obstacles.
-    pub fn pallet_swapped(&mut self, pallet: u32) -> Result<Event, SortError> {
-        self.record(Event::PalletSwapped { pallet })
+    /// An empty pallet replaced `pallet` at cell time `at_ns`: its nests are free, its parts
+    /// no obstacles. `None` for a swap told again (a restarted scheduler hears the latest
+    /// swaps once more): one at or before the pallet's last.
+    pub fn pallet_swapped(&mut self, pallet: u32, at_ns: u64) -> Result<Option<Event>, SortError> {
+        if self.swapped_at.get(&pallet).is_some_and(|&last| at_ns <= last) {
+            return Ok(None);
+        }
+        self.record(Event::PalletSwapped { pallet, at_ns }).map(Some)
     }
 
     /// Every nest of `pallet` holds a part (or may: thrown and never seen).

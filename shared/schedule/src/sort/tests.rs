@@ -137,7 +137,7 @@ fn act(run: &mut SortRun, step: &Step) -> Event {
         Step::Throw(p) => run.thrown(p),
         Step::See(p, pose) => run.observed(p, pose),
         Step::Recirculate(p) => run.recirculate(p),
-        Step::Swap(pallet) => run.pallet_swapped(pallet),
+        Step::Swap(pallet) => run.pallet_swapped(pallet, 1).map(|e| e.expect("a new swap")),
     }
     .unwrap_or_else(|e| panic!("{step:?}: {e}"))
 }
@@ -234,7 +234,7 @@ fn a_crash_at_any_event_boundary_replays_and_continues_to_the_same_run() {
         }
         match e {
             Event::Placed { part, nest, .. } => assert_eq!(held.insert(*nest, *part), None, "nest {nest}"),
-            Event::PalletSwapped { pallet } => l.pallet(*pallet).unwrap().nests.iter().for_each(|n| {
+            Event::PalletSwapped { pallet, .. } => l.pallet(*pallet).unwrap().nests.iter().for_each(|n| {
                 held.remove(&n.id);
             }),
             _ => {}
@@ -294,7 +294,7 @@ fn out_of_order_and_second_ends_are_named_and_repeats_ignored() {
     ));
     // A pallet cannot be swapped under a part on its way.
     assert!(matches!(
-        run.apply(&Event::PalletSwapped { pallet: 1 }),
+        run.apply(&Event::PalletSwapped { pallet: 1, at_ns: 0 }),
         Err(JournalError::Pallet(NestError::PalletBusy { part: 1, .. }))
     ));
     run.plan(1, &PhiInterval::from_pairs(&[WIDE]), ballistic(1.5, 0.0, 0.4, 20))
@@ -475,4 +475,21 @@ fn the_first_free_nest_a_flight_reaches_is_assigned_and_a_given_up_nest_is_named
     );
     assert_eq!(run.nest_blocked_by(2), Some(11));
     assert_eq!(run.nest_blocked_by(1), None);
+}
+
+#[test]
+fn a_swap_told_again_is_not_a_second_swap() {
+    let (mut run, events) = full_run();
+    let swaps = |es: &[Event]| es.iter().filter(|e| matches!(e, Event::PalletSwapped { .. })).count();
+    assert_eq!(swaps(&events), 2);
+    // The script swapped pallets 3 and 2 at cell time 1 ns: heard again, nothing changes.
+    assert_eq!(run.pallet_swapped(3, 1), Ok(None));
+    assert_eq!(run.pallet_swapped(2, 0), Ok(None));
+    // A replayed run knows the swaps too, and a later one is a swap.
+    let mut replayed = SortRun::replay(layout(), settings(), &events).unwrap();
+    assert_eq!(replayed.pallet_swapped(3, 1), Ok(None));
+    assert!(matches!(
+        replayed.pallet_swapped(3, 2),
+        Ok(Some(Event::PalletSwapped { pallet: 3, at_ns: 2 }))
+    ));
 }

@@ -1,0 +1,239 @@
+//! Supervision: a process of the cell that dies is restarted by `[supervise]`'s policy while
+//! the cell goes on, and `--chaos` kills each control process once to show it.
+//!
+//! What a restart needs is told to the new process: `--restarted` (it passes over what its
+//! peers sent before it joined), and for vision the throws whose flight it lost (`--lost`).
+//! The dead node's ports are removed from the bus at once, so that no lossless publisher waits
+//! for a reader that is gone.
+
+use crate::processes::{Process, Processes};
+use nix::sys::signal::{kill, Signal};
+use nix::unistd::Pid;
+use rand::{RngExt, SeedableRng};
+use std::collections::{BTreeMap, VecDeque};
+use std::path::Path;
+use std::time::{Duration, Instant};
+use throwcell_config::SuperviseConfig;
+use throwcell_rundir::summary::Fault;
+
+/// The processes `--chaos kill-each-once` kills: every control process. The simulator stands
+/// in for the physical world, which does not crash.
+pub const CONTROL: [&str; 4] = ["servo", "vision", "planner", "scheduler"];
+
+/// First kill, s after every process was ready (and up to 1 s more), and the least and most
+/// time between kills: a 30-part lock-step sort runs about 13 s.
+const CHAOS_FIRST_S: f64 = 1.0;
+const CHAOS_GAP_S: (f64, f64) = (1.5, 2.5);
+
+/// A salt that keeps the chaos stream apart from the simulator's, which has the same seed.
+const CHAOS_STREAM: u64 = 0xC4A0_5EED;
+
+/// The kills of `--chaos kill-each-once`: each control process once, in a seeded order at seeded
+/// wall times, each well after the one before recovered.
+pub fn kill_each_once(seed: u64) -> VecDeque<(Duration, &'static str)> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ CHAOS_STREAM);
+    let mut order = CONTROL.to_vec();
+    for i in (1..order.len()).rev() {
+        order.swap(i, rng.random_range(0..=i));
+    }
+    let mut at = CHAOS_FIRST_S + rng.random_range(0.0..1.0);
+    let mut kills = VecDeque::new();
+    for name in order {
+        kills.push_back((Duration::from_secs_f64(at), name));
+        at += rng.random_range(CHAOS_GAP_S.0..CHAOS_GAP_S.1);
+    }
+    kills
+}
+
+/// A fault under way.
+struct Open {
+    fault: Fault,
+    /// The kill (chaos) or the death seen.
+    since: Instant,
+}
+
+/// What the supervisor decided for a process that died.
+pub enum Verdict {
+    /// It is started again after the policy's delay.
+    Restarting,
+    /// The cell stops: why.
+    Stop(String),
+}
+
+/// Restarts the cell's processes by its policy, and kills them for `--chaos`.
+pub struct Supervisor {
+    policy: SuperviseConfig,
+    started: Instant,
+    cell: String,
+    chaos: VecDeque<(Duration, &'static str)>,
+    /// Processes killed by chaos and not seen dead yet, with when.
+    killed: BTreeMap<&'static str, Instant>,
+    /// Processes to start again, when, with their arguments.
+    due: Vec<(Instant, Process)>,
+    /// Restarted processes not ready yet, with their fault's index.
+    unready: BTreeMap<&'static str, usize>,
+    /// Each process's restarts, s since the start.
+    restarts: BTreeMap<&'static str, Vec<f64>>,
+    faults: Vec<Open>,
+}
+
+impl Supervisor {
+    /// Supervises the processes of `cell` from now on, with `chaos`'s kills.
+    pub fn new(policy: SuperviseConfig, cell: &str, chaos: VecDeque<(Duration, &'static str)>) -> Supervisor {
+        Supervisor {
+            policy,
+            started: Instant::now(),
+            cell: cell.to_owned(),
+            chaos,
+            killed: BTreeMap::new(),
+            due: Vec::new(),
+            unready: BTreeMap::new(),
+            restarts: BTreeMap::new(),
+            faults: Vec::new(),
+        }
+    }
+
+    fn ms_since_start(&self, t: Instant) -> f64 {
+        t.duration_since(self.started).as_secs_f64() * 1e3
+    }
+
+    /// Kills the process whose chaos time has come.
+    pub fn chaos(&mut self, procs: &Processes) {
+        let Some(&(at, name)) = self.chaos.front() else { return };
+        if self.started.elapsed() < at {
+            return;
+        }
+        // A process restarting or not ready yet is killed once it serves again.
+        if self.unready.contains_key(name) || self.due.iter().any(|(_, p)| p.name == name) {
+            return;
+        }
+        self.chaos.pop_front();
+        let Some(pid) = procs.pid(name) else { return };
+        let now = Instant::now();
+        match kill(Pid::from_raw(pid as i32), Signal::SIGKILL) {
+            Ok(()) => {
+                tracing::warn!(process = name, pid, "chaos: killed");
+                self.killed.insert(name, now);
+            }
+            Err(e) => tracing::warn!(process = name, error = %e, "chaos: could not kill"),
+        }
+    }
+
+    /// Chaos kills still to come.
+    pub fn kills_left(&self) -> usize {
+        self.chaos.len()
+    }
+
+    /// `p` died with `status`: the fault is recorded, its node's ports are removed from the
+    /// bus, and it is restarted if the policy allows.
+    pub fn died(&mut self, p: Process, status: std::process::ExitStatus) -> Verdict {
+        let now = Instant::now();
+        let killed = self.killed.remove(p.name);
+        let since = killed.unwrap_or(now);
+        let fault = Fault {
+            process: p.name.to_string(),
+            cause: match killed {
+                Some(_) => "chaos".into(),
+                None => status.to_string(),
+            },
+            at_ms: self.ms_since_start(since),
+            detected_ms: now.duration_since(since).as_secs_f64() * 1e3,
+            recovered_ms: None,
+        };
+        tracing::warn!(process = p.name, %status, detected_ms = fault.detected_ms, "a process died");
+        self.faults.push(Open { fault, since });
+        match throwcell_bus::remove_dead_nodes(&self.cell) {
+            Ok(n) => tracing::info!(nodes = n, "removed the dead nodes' ports from the bus"),
+            Err(e) => tracing::warn!(error = %e, "could not remove the dead nodes' ports"),
+        }
+        if p.name == "sim" {
+            return Verdict::Stop("the simulator (the cell's world) ended".into());
+        }
+        let t = now.duration_since(self.started).as_secs_f64();
+        let restarts = self.restarts.entry(p.name).or_default();
+        if !self.policy.may_restart(restarts, t) {
+            return Verdict::Stop(match self.policy.restart {
+                true => format!(
+                    "{} died {} times within {} s",
+                    p.name,
+                    self.policy.max_restarts + 1,
+                    self.policy.window
+                ),
+                false => format!("{} died ([supervise] restart = false)", p.name),
+            });
+        }
+        restarts.push(t);
+        self.due
+            .push((now + Duration::from_secs_f64(self.policy.restart_delay), p));
+        Verdict::Restarting
+    }
+
+    /// Starts again the processes whose delay is over; `lost` gives the throws whose flight a
+    /// dead vision was measuring.
+    pub fn restart_due(
+        &mut self,
+        procs: &mut Processes,
+        logs: &Path,
+        lost: impl Fn() -> Vec<u64>,
+    ) -> Result<(), String> {
+        let now = Instant::now();
+        let (ready, waiting): (Vec<_>, Vec<_>) =
+            std::mem::take(&mut self.due).into_iter().partition(|(t, _)| *t <= now);
+        self.due = waiting;
+        for (_, p) in ready {
+            let mut args: Vec<String> = p.args.iter().filter(|a| *a != "--restarted").cloned().collect();
+            if let Some(i) = args.iter().position(|a| a == "--lost") {
+                args.drain(i..i + 2);
+            }
+            args.push("--restarted".into());
+            let lost = match p.name {
+                "vision" => lost(),
+                _ => Vec::new(),
+            };
+            if !lost.is_empty() {
+                let list: Vec<String> = lost.iter().map(u64::to_string).collect();
+                args.extend(["--lost".into(), list.join(",")]);
+            }
+            procs.spawn(p.name, &args, logs)?;
+            tracing::warn!(process = p.name, lost = ?lost, "restarted");
+            if let Some(i) = self.faults.iter().rposition(|f| f.fault.process == p.name) {
+                self.unready.insert(p.name, i);
+            }
+        }
+        Ok(())
+    }
+
+    /// `name` announced itself ready: a restarted process serves again.
+    pub fn ready(&mut self, name: &str) {
+        let Some(i) = self.unready.remove(name) else { return };
+        let f = &mut self.faults[i];
+        let ms = f.since.elapsed().as_secs_f64() * 1e3;
+        f.fault.recovered_ms = Some(ms);
+        tracing::warn!(process = name, recovered_ms = ms, "serving again");
+    }
+
+    /// Every fault, in order.
+    pub fn faults(&self) -> Vec<Fault> {
+        self.faults.iter().map(|f| f.fault.clone()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chaos_kills_each_control_process_once_by_its_seed() {
+        let kills = kill_each_once(7);
+        let mut names: Vec<&str> = kills.iter().map(|(_, n)| *n).collect();
+        names.sort();
+        let mut all = CONTROL.to_vec();
+        all.sort();
+        assert_eq!(names, all);
+        let times: Vec<f64> = kills.iter().map(|(t, _)| t.as_secs_f64()).collect();
+        assert!(times[0] >= CHAOS_FIRST_S);
+        assert!(times.windows(2).all(|w| w[1] - w[0] >= CHAOS_GAP_S.0));
+        assert_eq!(kill_each_once(7), kills);
+        assert_ne!(kill_each_once(8), kills);
+    }
+}

@@ -1,0 +1,203 @@
+//! End to end: faults on the real processes. `--chaos kill-each-once` SIGKILLs each control
+//! process once during a sort, and the cell finishes it with every part accounted for once;
+//! samples that are not valid, or come out of their publisher's order, are counted by every
+//! reader and never acted on.
+
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+use throwcell_bus::topics::{CellStatus, Header, PlanIntent, PlanRequest, ProcessState};
+use throwcell_bus::Bus;
+
+mod common;
+
+use common::root;
+
+/// The journal's events.
+fn journal(run: &Path) -> Vec<Value> {
+    std::fs::read_to_string(run.join("journal.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn a_sort_survives_each_control_process_killed_once_and_loses_no_part() {
+    const PARTS: u64 = 30;
+    let _alone = common::alone();
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("chaos");
+    let out = Command::new(common::bin("launch"))
+        .args(["--scenario", "sort", "--parts", &PARTS.to_string()])
+        .args(["--chaos", "kill-each-once", "--seed", "3", "--config"])
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&run)
+        .output()
+        .unwrap();
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        summary["faults"]
+    );
+
+    // Each control process was killed once, seen dead and served again.
+    let faults = summary["faults"].as_array().unwrap();
+    let killed: BTreeSet<&str> = faults.iter().map(|f| f["process"].as_str().unwrap()).collect();
+    assert_eq!(
+        killed,
+        BTreeSet::from(["planner", "scheduler", "servo", "vision"]),
+        "{faults:?}"
+    );
+    assert_eq!(faults.len(), 4, "{faults:?}");
+    for f in faults {
+        assert_eq!(f["cause"], "chaos", "{f}");
+        assert!(f["detected_ms"].as_f64().unwrap() >= 0.0, "{f}");
+        assert!(f["recovered_ms"].as_f64().is_some(), "not serving again: {f}");
+        eprintln!(
+            "{}: detected in {:.0} ms, serving again in {:.0} ms",
+            f["process"],
+            f["detected_ms"].as_f64().unwrap(),
+            f["recovered_ms"].as_f64().unwrap()
+        );
+    }
+
+    // By the truth: no part lost, each counted once.
+    let parts = &summary["parts"];
+    assert_eq!(parts["total"], PARTS);
+    assert_eq!(parts["lost"], 0, "{parts}");
+    let fates: u64 = ["placed", "misplaced", "dropped", "rejected", "recirculated"]
+        .iter()
+        .map(|f| parts[f].as_u64().unwrap())
+        .sum();
+    assert_eq!(fates, PARTS, "each part has exactly one fate: {parts}");
+    let records: Vec<u64> = summary["throws"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["part"].as_u64().unwrap())
+        .collect();
+    assert_eq!(
+        records.iter().collect::<BTreeSet<_>>().len(),
+        PARTS as usize,
+        "{records:?}"
+    );
+    assert_eq!(records.len(), PARTS as usize, "a part recorded twice: {records:?}");
+
+    // By the journal the restarted schedulers went on from: one end per part, and no nest
+    // given two parts between the swaps of its pallet.
+    let events = journal(&run);
+    let ends = ["placed", "missed", "rejected", "unmeasured", "recirculated"];
+    let mut ended: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut held: BTreeMap<u64, u64> = BTreeMap::new();
+    for e in &events {
+        let name = e["event"].as_str().unwrap();
+        if ends.contains(&name) {
+            *ended.entry(e["part"].as_u64().unwrap()).or_default() += 1;
+        }
+        if name == "placed" {
+            let nest = e["nest"].as_u64().unwrap();
+            let part = e["part"].as_u64().unwrap();
+            assert_eq!(
+                held.insert(nest, part),
+                None,
+                "nest {nest} given part {part} while it held one"
+            );
+        }
+        if name == "pallet_swapped" {
+            let pallet = e["pallet"].as_u64().unwrap();
+            for n in summary["nests"].as_array().unwrap() {
+                if n["pallet"].as_u64() == Some(pallet) {
+                    held.remove(&n["id"].as_u64().unwrap());
+                }
+            }
+        }
+    }
+    assert_eq!(ended.len(), PARTS as usize, "{ended:?}");
+    assert!(ended.values().all(|&n| n == 1), "{ended:?}");
+}
+
+/// Waits until the launcher in `run` says every process is ready; the cell's bus name.
+fn ready(run: &Path, child: &mut std::process::Child) -> String {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let log = std::fs::read_to_string(run.join("logs/launch.jsonl")).unwrap_or_default();
+        if log.contains("every process ready") {
+            return std::fs::read_to_string(run.join("cell")).unwrap().trim().to_string();
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the cell never got ready");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn bad_samples_are_counted_by_each_reader_and_never_acted_on() {
+    const PARTS: u64 = 4;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("bad");
+    let mut child = Command::new(common::bin("launch"))
+        .args(["--scenario", "sort", "--parts", &PARTS.to_string(), "--config"])
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&run)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let cell = ready(&run, &mut child);
+    let bus = Bus::open(&cell, "inject").unwrap();
+    let status = bus.publisher::<CellStatus>().unwrap();
+    let requests = bus.publisher::<PlanRequest>().unwrap();
+    // The readers attach to the new publishers on their next receive.
+    std::thread::sleep(Duration::from_millis(300));
+    let announce = |seq: u64, state: u32| {
+        let mut s = CellStatus::new(Header::new(seq, 0, 0), "inject", ProcessState::Ready).unwrap();
+        s.state = state;
+        status.send_as_is(&s).unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let ready_code = ProcessState::Ready.code();
+    announce(10, ready_code); // taken: a process that says it is ready
+    announce(10, ready_code); // repeated
+    announce(9, ready_code); // stale
+    announce(11, 99); // no such state
+                      // A request whose goal is not a number: no planner may plan it, no launcher record it.
+    requests
+        .send(&PlanRequest {
+            header: Header::new(0, 0, 999),
+            part_id: 999,
+            goal: [f64::NAN, 0.4, 0.0, 0.0],
+            intent: PlanIntent::Throw.code(),
+            ..Default::default()
+        })
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(100));
+    drop((status, requests, bus));
+    assert!(child.wait().unwrap().success(), "the run goes on as if nothing came");
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let bad = &summary["bad_samples"];
+    let count = |process: &str, topic: &str| bad[process][topic].clone();
+    let once = |invalid: u64, stale: u64, repeated: u64| serde_json::json!({"invalid": invalid, "stale": stale, "repeated": repeated});
+    // Each reader of cell/status that reads it all the time counted each bad one once: the
+    // launcher and the scheduler.
+    for process in ["launch", "scheduler"] {
+        assert_eq!(count(process, "cell/status"), once(1, 1, 1), "{process}: {bad}");
+    }
+    for process in ["launch", "planner"] {
+        assert_eq!(count(process, "plan/request"), once(1, 0, 0), "{process}: {bad}");
+    }
+    // Nothing was acted on: no part 999, every part of the run has its fate.
+    let throws = summary["throws"].as_array().unwrap();
+    assert!(throws.iter().all(|t| t["part"] != 999), "{throws:?}");
+    assert_eq!(summary["parts"]["lost"], 0);
+    assert_eq!(summary["parts"]["total"], PARTS);
+}
