@@ -201,3 +201,97 @@ fn bad_samples_are_counted_by_each_reader_and_never_acted_on() {
     assert_eq!(summary["parts"]["lost"], 0);
     assert_eq!(summary["parts"]["total"], PARTS);
 }
+
+/// A plan for part `part` (no such part: the arm throws nothing) along `control` at knot
+/// spacing `dt`.
+fn plan(part: u64, control: &[f64], dt: f64) -> throwcell_bus::topics::PlanTrajectory {
+    let mut p = throwcell_bus::topics::PlanTrajectory {
+        header: Header::new(0, 0, part),
+        part_id: part,
+        intent: PlanIntent::Throw.code(),
+        dt,
+        theta0: control[1],
+        release: [control[control.len() - 2], 0.0, 0.25, 0.3],
+        braking_deceleration: 100.0,
+        ..Default::default()
+    };
+    assert!(p.set_control_points(control));
+    p
+}
+
+#[test]
+fn the_servo_keeps_the_arm_inside_its_limits_whatever_plans_it_is_sent() {
+    let config =
+        throwcell_config::CellConfig::from_toml_str(&std::fs::read_to_string(root().join("ops/cell.toml")).unwrap())
+            .unwrap();
+    let cell = config.cell().unwrap();
+    let arm = cell.arm.clone();
+    // Beyond the angle, beyond the speed, and one inside both whose swings need more torque
+    // than the drive has: the servo refuses the first two and limits the third's torque.
+    let beyond_angle = plan(997, &[2.0; 8], 0.05);
+    let beyond_speed = plan(998, &[-0.6, -0.6, 1.4, -1.4, 1.4, -1.4, 1.4, 1.4], 0.02);
+    let hard = plan(999, &[-0.6, -0.6, -0.6, -0.3, -0.6, -0.3, -0.6, -0.6, -0.6], 0.03);
+    let reference = |p: &throwcell_bus::topics::PlanTrajectory| throwcell_control::ThrowReference {
+        control: p.control_points().unwrap().to_vec(),
+        dt: p.dt,
+        braking_deceleration: p.braking_deceleration,
+        radius: p.release[2],
+    };
+    assert!(reference(&beyond_angle).check(&cell).is_err());
+    assert!(reference(&beyond_speed).check(&cell).is_err());
+    reference(&hard)
+        .check(&cell)
+        .expect("inside the angle and speed limits");
+
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("limits");
+    let mut child = Command::new(common::bin("launch"))
+        .args(["--goal", "0", "0.4", "50", "0", "--throws", "20", "--config"])
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(&run)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let bus_name = ready(&run, &mut child);
+    let bus = Bus::open(&bus_name, "inject").unwrap();
+    let states = bus
+        .onlooker::<throwcell_bus::topics::ArmState>(throwcell_bus::WaitStrategy::Block)
+        .unwrap();
+    let plans = bus.publisher::<throwcell_bus::topics::PlanTrajectory>().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    for p in [&beyond_angle, &beyond_speed, &hard] {
+        plans.send(p).unwrap();
+    }
+    // Every state the arm is in until the run ends.
+    let (mut seen, mut worst) = (0, [0.0f64; 3]);
+    while child.try_wait().unwrap().is_none() {
+        while let Some(s) = states.recv_timeout(Duration::from_millis(20)).unwrap() {
+            seen += 1;
+            worst[0] = worst[0].max(s.theta.abs());
+            worst[1] = worst[1].max(s.theta_dot.abs());
+            worst[2] = worst[2].max(s.tau_applied.abs());
+        }
+    }
+    drop((plans, states, bus));
+    eprintln!(
+        "{seen} arm states: |θ| ≤ {:.3} rad, |θ̇| ≤ {:.3} rad/s, |τ| ≤ {:.2} N·m",
+        worst[0], worst[1], worst[2]
+    );
+    assert!(seen > 1000, "{seen}");
+    assert!(worst[0] <= arm.theta_max.max(-arm.theta_min), "{worst:?}");
+    assert!(worst[1] <= arm.theta_dot_max, "{worst:?}");
+    assert!(worst[2] <= arm.tau_max + 1e-9, "{worst:?}");
+    let servo = std::fs::read_to_string(run.join("logs/servo.jsonl")).unwrap();
+    let refused = |part: &str| servo.lines().any(|l| l.contains("plan rejected") && l.contains(part));
+    assert!(
+        refused("\"part\":997") && refused("\"part\":998"),
+        "the plans beyond the limits are refused"
+    );
+    assert!(!refused("\"part\":999"));
+    assert!(
+        servo.contains("\"message\":\"throw started\",\"part\":999"),
+        "the third is thrown, its torque limited"
+    );
+}

@@ -141,7 +141,15 @@ fn another_cell_sees_nothing() {
     let same_cell = bus_a.subscriber::<ArmState>(WaitStrategy::Block).unwrap();
     let other_cell = bus_b.subscriber::<ArmState>(WaitStrategy::Block).unwrap();
     assert_eq!(publisher.send(&state(3)).unwrap(), 1);
-    assert_eq!(same_cell.recv_timeout(Duration::from_secs(1)).unwrap(), Some(state(3)));
+    // The publisher numbers its samples: this is its first.
+    let first = ArmState {
+        header: Header {
+            seq: 1,
+            ..state(3).header
+        },
+        ..state(3)
+    };
+    assert_eq!(same_cell.recv_timeout(Duration::from_secs(1)).unwrap(), Some(first));
     assert_eq!(other_cell.recv_timeout(Duration::from_millis(50)).unwrap(), None);
 }
 
@@ -183,7 +191,7 @@ fn a_lossless_topic_keeps_every_sample_of_a_burst() {
         }
         let part = parts.recv_timeout(Duration::from_secs(5)).unwrap();
         let part = part.unwrap_or_else(|| panic!("part {next} missing"));
-        assert_eq!((part.header.seq, part.part_id), (next, 1000 + next));
+        assert_eq!((part.header.seq, part.part_id), (next + 1, 1000 + next));
         next += 1;
     }
     sender.join().unwrap();
@@ -204,7 +212,7 @@ fn a_latest_wins_topic_drops_the_oldest_samples() {
         got.push(s.header.seq);
     }
     assert!(got.len() < 100 && !got.is_empty(), "{got:?}");
-    assert_eq!(got.last(), Some(&99));
+    assert_eq!(got.last(), Some(&100), "numbered from 1");
     assert!(got.windows(2).all(|w| w[0] < w[1]), "{got:?}");
 }
 
@@ -234,22 +242,53 @@ fn a_latest_wins_late_subscriber_gets_the_newest_sample() {
     }
     let states = bus.subscriber::<ArmState>(WaitStrategy::Block).unwrap();
     publisher.update_connections().unwrap();
-    assert_eq!(states.recv_timeout(Duration::from_secs(1)).unwrap(), Some(state(2)));
+    let newest = states.recv_timeout(Duration::from_secs(1)).unwrap();
+    assert_eq!(newest.map(|s| (s.tick, s.header.seq)), Some((2, 3)));
     assert_eq!(states.try_recv().unwrap(), None);
 }
 
 #[test]
-fn a_nan_sample_arrives_and_is_rejected_by_validation() {
+fn a_nan_sample_is_refused_and_counted_while_an_onlooker_sees_it() {
     let cell_nan = TestCell::new("nan");
     let bus = Bus::open(&cell_nan, "both").unwrap();
     let publisher = bus.publisher::<ArmState>().unwrap();
     let states = bus.subscriber::<ArmState>(WaitStrategy::Spin).unwrap();
+    let tool = bus.onlooker::<ArmState>(WaitStrategy::Spin).unwrap();
     let mut bad = state(1);
     bad.theta_dot = f64::NAN;
     publisher.send(&bad).unwrap();
-    let got = states.recv_timeout(Duration::from_secs(1)).unwrap().unwrap();
-    let err = got.validate().unwrap_err();
+    publisher.send(&state(2)).unwrap();
+    let got = states.recv_timeout(Duration::from_secs(1)).unwrap();
+    assert_eq!(got.map(|s| s.tick), Some(2), "the NaN sample is passed over");
+    assert_eq!(bus.bad_samples().counts()["arm/state"].invalid, 1);
+    let seen = tool.recv_timeout(Duration::from_secs(1)).unwrap().unwrap();
+    let err = seen.validate().unwrap_err();
     assert!(err.to_string().contains("theta_dot"), "{err}");
+}
+
+#[test]
+fn repeated_and_stale_numbers_are_refused_and_a_new_publisher_starts_afresh() {
+    let cell = TestCell::new("order");
+    let bus = Bus::open(&cell, "both").unwrap();
+    let states = bus.subscriber::<ArmState>(WaitStrategy::Spin).unwrap();
+    let ticks = |states: &throwcell_bus::Subscriber<ArmState>| {
+        std::iter::from_fn(|| states.recv_timeout(Duration::from_millis(50)).unwrap())
+            .map(|s| s.tick)
+            .collect::<Vec<_>>()
+    };
+    {
+        let publisher = bus.publisher::<ArmState>().unwrap();
+        for seq in [5, 5, 4, 6] {
+            publisher.send_as_is(&state(seq)).unwrap();
+        }
+        assert_eq!(ticks(&states), vec![5, 6]);
+    }
+    let counts = bus.bad_samples().counts()["arm/state"];
+    assert_eq!((counts.repeated, counts.stale, counts.invalid), (1, 1, 0));
+    // A publisher made again (a restarted process's) numbers from 1, and is heard.
+    let again = bus.publisher::<ArmState>().unwrap();
+    again.send(&state(1)).unwrap();
+    assert_eq!(ticks(&states), vec![1]);
 }
 
 #[test]
