@@ -194,6 +194,9 @@ fn layout_flag(args: &Args) -> String {
     }
 }
 
+/// What a sort or assembly learned, in the run directory: a restarted scheduler reads it back.
+const LEARNED_FILE: &str = "learned.json";
+
 /// The sort scenario's journal in the run directory.
 pub fn journal_path(run_dir: &Path) -> std::path::PathBuf {
     run_dir.join("journal.jsonl")
@@ -293,13 +296,15 @@ fn drive(
         }
         a
     } else if sorting(args) {
-        let journal = journal_path(&std::path::absolute(run_dir).unwrap_or_else(|_| run_dir.to_path_buf()));
+        let dir = std::path::absolute(run_dir).unwrap_or_else(|_| run_dir.to_path_buf());
         vec![
             layout_flag(args),
             "--parts".into(),
             args.parts.to_string(),
             "--journal".into(),
-            journal.display().to_string(),
+            journal_path(&dir).display().to_string(),
+            "--state".into(),
+            dir.join(LEARNED_FILE).display().to_string(),
         ]
     } else {
         vec!["--throws".into(), args.throws.to_string()]
