@@ -71,6 +71,8 @@ struct Feeder {
     flying_to: std::collections::BTreeSet<u32>,
     /// Full pallets (plant index, id) and the cell time their replacement is done, s.
     swaps: Vec<(usize, u32, f64)>,
+    /// Parts that left the arm before their route named a nest.
+    unrouted: std::collections::BTreeSet<u64>,
 }
 
 impl Feeder {
@@ -342,7 +344,10 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
         }
         while let Some(r) = inputs.routes.try_recv()? {
-            route(&r, plant, &mut current, &landings, &mut feeder, o)?;
+            if let Some(late) = route(&r, plant, &mut current, &landings, &mut feeder, o)? {
+                let in_air = flying.iter_mut().chain(settling.iter_mut().map(|(c, _)| c));
+                late_route(&late, in_air, &mut feeder, plant.time(), o);
+            }
         }
         tick += 1;
         if !held(&mut lockstep, |l| l.before_tick(&bus, ns(now)))? {
@@ -411,8 +416,13 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         if current.as_ref().is_some_and(|c| c.loaded) && plant.released_at().is_some() {
             // The part left the arm: its nest is taken, and the line is free for the next.
             flying = current.take();
-            if let Some(nest) = flying.as_ref().and_then(|f| f.target) {
-                feeder.aimed(nest, o);
+            match flying.as_ref().map(|f| (f.id, f.target)) {
+                Some((_, Some(nest))) => feeder.aimed(nest, o),
+                Some((id, None)) if !o.nests.is_empty() => {
+                    feeder.unrouted.insert(id);
+                }
+                Some(_) => {}
+                None => {}
             }
         }
         let filming = settling.iter_mut().map(|(c, own)| (c, &*own));
@@ -701,7 +711,40 @@ fn off_the_line(part: u64, now: f64, landings: &Publisher<CellLanding>) -> Resul
     Ok(())
 }
 
-/// Carries out the scheduler's route for a part: a part not to be thrown leaves the line.
+/// A route to be thrown that came after its part left the arm (in real time the servo throws
+/// once the plan is in, and the route may come later): the nest it names was thrown at, and
+/// a part still in the air is aimed at it. Any other route for a part not waiting is passed
+/// over.
+fn late_route<'a>(
+    r: &ConveyorRoute,
+    mut in_air: impl Iterator<Item = &'a mut Current>,
+    feeder: &mut Feeder,
+    now: f64,
+    o: &Options,
+) {
+    let nest = r.nest().filter(|_| r.route() == Some(Route::Throw));
+    let known = nest.and_then(|id| Some((id, *o.nests.get(&id)?)));
+    let Some((id, index)) = known.filter(|_| feeder.unrouted.remove(&r.part_id)) else {
+        tracing::warn!(part = r.part_id, "conveyor/route for a part that is not waiting");
+        return;
+    };
+    match in_air.find(|c| c.id == r.part_id) {
+        Some(c) if c.target.is_none() => {
+            c.target = Some(index);
+            feeder.aimed(index, o);
+        }
+        Some(_) => {}
+        None => feeder.given_up(id, now, o),
+    }
+    tracing::info!(
+        part = r.part_id,
+        nest = id,
+        "conveyor/route after the part left the arm"
+    );
+}
+
+/// Carries out the scheduler's route for a part: a part not to be thrown leaves the line. A
+/// route for a part that is not waiting is handed back.
 fn route(
     r: &ConveyorRoute,
     plant: &mut Plant,
@@ -709,11 +752,10 @@ fn route(
     landings: &Publisher<CellLanding>,
     feeder: &mut Feeder,
     o: &Options,
-) -> Result<(), BusError> {
+) -> Result<Option<ConveyorRoute>, BusError> {
     // In real time the servo may have loaded the part already: its route still names its nest.
     let Some(c) = current.as_mut().filter(|c| c.id == r.part_id) else {
-        tracing::warn!(part = r.part_id, "conveyor/route for a part that is not waiting");
-        return Ok(());
+        return Ok(Some(*r));
     };
     if c.loaded && r.route() != Some(Route::Throw) {
         tracing::warn!(
@@ -721,7 +763,7 @@ fn route(
             code = r.route,
             "conveyor/route off the line for a part already on the arm: ignored"
         );
-        return Ok(());
+        return Ok(None);
     }
     match r.route() {
         Some(Route::Throw) => {
@@ -746,7 +788,7 @@ fn route(
         }
         None => tracing::warn!(part = r.part_id, code = r.route, "unknown conveyor/route code: ignored"),
     }
-    Ok(())
+    Ok(None)
 }
 
 /// Lock-step: holds the clock until the scheduler routes part `part`, and carries the route out.
@@ -769,7 +811,9 @@ fn hold_for_route(
             parts.update_connections()?;
             return Ok(false);
         };
-        route(&r, plant, current, landings, feeder, o)?;
+        if route(&r, plant, current, landings, feeder, o)?.is_some() {
+            tracing::warn!(part = r.part_id, "conveyor/route for a part that is not waiting");
+        }
         Ok(r.part_id == part)
     })
 }

@@ -58,7 +58,8 @@ trait RawPublisher {
 impl<T: RawSample> RawPublisher for Publisher<T> {
     fn send_bytes(&self, bytes: &[u8]) -> Result<(), BusError> {
         match T::from_bytes(bytes) {
-            Some(sample) => self.send(&sample).map(|_| ()),
+            // As recorded, its sequence number too.
+            Some(sample) => self.send_as_is(&sample).map(|_| ()),
             None => Ok(()),
         }
     }
