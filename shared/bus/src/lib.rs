@@ -53,6 +53,13 @@
 //! [`Subscriber::publishers`]). Every topic admits [`MAX_SUBSCRIBERS`] subscribers (room for
 //! tools listening in) and 4 publishers (`cell/status`: 16).
 //!
+//! Every publisher numbers its samples (`header.seq`, from 1). A cell's subscriber
+//! ([`Bus::subscriber`]) hands on only samples that pass their topic's check and come in their
+//! publisher's order; it counts the others by topic in the node's [`BadSamples`] (logged, and
+//! logged again as a whole when the [`Bus`] is dropped). A restarted process's publishers are
+//! new ports, whose numbers start again. [`Publisher::send_as_is`] keeps a sample's number, for
+//! replay and tests; an onlooker sees every sample as it came.
+//!
 //! [`registry`] lists every topic by name for tools told a topic at run time
 //! ([`registry::visit_topic`] runs generic code with the topic's sample type): a new topic is a
 //! type in [`topics`] and one line there.
