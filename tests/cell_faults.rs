@@ -123,6 +123,23 @@ fn a_sort_survives_each_control_process_killed_once_and_loses_no_part() {
     assert!(ended.values().all(|&n| n == 1), "{ended:?}");
 }
 
+/// Starts a launch of `args` on the shipped cell into `run` and waits until every process is
+/// ready: the launcher, and the cell's bus name.
+fn launch_and_wait(args: &[&str], run: &Path) -> (std::process::Child, String) {
+    let mut child = Command::new(common::bin("launch"))
+        .args(args)
+        .arg("--config")
+        .arg(root().join("ops/cell.toml"))
+        .arg("--run-dir")
+        .arg(run)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let cell = ready(run, &mut child);
+    (child, cell)
+}
+
 /// Waits until the launcher in `run` says every process is ready; the cell's bus name.
 fn ready(run: &Path, child: &mut std::process::Child) -> String {
     let deadline = Instant::now() + Duration::from_secs(60);
@@ -144,16 +161,7 @@ fn bad_samples_are_counted_by_each_reader_and_never_acted_on() {
     const PARTS: u64 = 4;
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("bad");
-    let mut child = Command::new(common::bin("launch"))
-        .args(["--scenario", "sort", "--parts", &PARTS.to_string(), "--config"])
-        .arg(root().join("ops/cell.toml"))
-        .arg("--run-dir")
-        .arg(&run)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let cell = ready(&run, &mut child);
+    let (mut child, cell) = launch_and_wait(&["--scenario", "sort", "--parts", &PARTS.to_string()], &run);
     let bus = Bus::open(&cell, "inject").unwrap();
     let status = bus.publisher::<CellStatus>().unwrap();
     let requests = bus.publisher::<PlanRequest>().unwrap();
@@ -245,16 +253,7 @@ fn the_servo_keeps_the_arm_inside_its_limits_whatever_plans_it_is_sent() {
 
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("limits");
-    let mut child = Command::new(common::bin("launch"))
-        .args(["--goal", "0", "0.4", "50", "0", "--throws", "20", "--config"])
-        .arg(root().join("ops/cell.toml"))
-        .arg("--run-dir")
-        .arg(&run)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let bus_name = ready(&run, &mut child);
+    let (mut child, bus_name) = launch_and_wait(&["--goal", "0", "0.4", "50", "0", "--throws", "20"], &run);
     let bus = Bus::open(&bus_name, "inject").unwrap();
     let states = bus
         .onlooker::<throwcell_bus::topics::ArmState>(throwcell_bus::WaitStrategy::Block)

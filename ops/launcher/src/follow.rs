@@ -142,22 +142,10 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         Err(e) => tracing::warn!(error = %e, "could not check for leftover shared memory"),
     }
     view.finish();
-    let Followed {
-        records,
-        end,
-        end_s,
-        faults,
-    } = result?;
-    let summary = write_summary(
-        args,
-        config,
-        run_dir,
-        &logs,
-        records,
-        end == End::Completed,
-        end_s,
-        faults,
-    )?;
+    let mut followed = result?;
+    let completed = followed.end == End::Completed;
+    let end = std::mem::replace(&mut followed.end, End::Incomplete);
+    let summary = write_summary(args, config, run_dir, &logs, followed, completed)?;
     if view.tty() {
         println!("{}", crate::progress::summary_table(&summary));
     }
@@ -223,12 +211,12 @@ fn write_cell_files(cell: &str, config: &CellConfig, run_dir: &Path) -> Result<(
 }
 
 /// What following a run gave.
-struct Followed {
-    records: Vec<ThrowRecord>,
+pub struct Followed {
+    pub records: Vec<ThrowRecord>,
     end: End,
     /// The last landing's cell time, s.
-    end_s: f64,
-    faults: Vec<throwcell_rundir::summary::Fault>,
+    pub end_s: f64,
+    pub faults: Vec<throwcell_rundir::summary::Fault>,
 }
 
 /// Starts the processes and follows the scenario to its end, restarting the processes that die.

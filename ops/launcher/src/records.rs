@@ -10,7 +10,7 @@ use throwcell_bus::BadCount;
 use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
 use throwcell_rundir::summary::{
-    Fault, LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, Timing,
+    LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, Timing,
 };
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
@@ -211,11 +211,10 @@ pub fn write_summary(
     config: &CellConfig,
     run_dir: &Path,
     logs: &Path,
-    throws: Vec<ThrowRecord>,
+    followed: crate::follow::Followed,
     completed: bool,
-    end_s: f64,
-    faults: Vec<Fault>,
 ) -> Result<Summary, String> {
+    let (throws, end_s, faults) = (followed.records, followed.end_s, followed.faults);
     let parts = Parts::of(&throws, crate::follow::part_count(args));
     let sort = match crate::follow::sorting(args) {
         true => Some(crate::sorting::Judge::new(config, crate::follow::assembling(args))?.summary(&throws, end_s)),
