@@ -294,3 +294,69 @@ fn the_servo_keeps_the_arm_inside_its_limits_whatever_plans_it_is_sent() {
         "the third is thrown, its torque limited"
     );
 }
+
+#[test]
+fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
+    const PARTS: u64 = 16;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("resumed");
+    let (mut child, _) = launch_and_wait(&["--scenario", "sort", "--parts", &PARTS.to_string()], &run);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let records = || {
+        std::fs::read_to_string(run.join("outcomes.jsonl"))
+            .unwrap_or_default()
+            .lines()
+            .count()
+    };
+    while records() < 6 {
+        assert!(Instant::now() < deadline, "the sort never got going");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = records();
+    assert!(before < PARTS as usize, "{before}");
+    // Its processes stop with it.
+    let pids: BTreeMap<String, i32> =
+        serde_json::from_str(&std::fs::read_to_string(run.join("pids.json")).unwrap()).unwrap();
+    let alive = |pid: &i32| Path::new(&format!("/proc/{pid}")).exists();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while pids.values().any(alive) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!pids.values().any(alive), "{pids:?}");
+
+    let out = Command::new(common::bin("launch"))
+        .arg("--resume")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let parts = &summary["parts"];
+    assert_eq!(parts["total"], PARTS);
+    assert_eq!(parts["lost"], 0, "{parts}");
+    let ids: Vec<u64> = (summary["throws"].as_array().unwrap().iter())
+        .map(|t| t["part"].as_u64().unwrap())
+        .collect();
+    assert_eq!(ids.iter().collect::<BTreeSet<_>>().len(), PARTS as usize, "{ids:?}");
+    assert_eq!(ids.len(), PARTS as usize, "{ids:?}");
+    assert!(parts["placed"].as_u64().unwrap() >= PARTS - 2, "{parts}");
+    // The journal goes on where it stopped: one end per part.
+    let mut ends: BTreeMap<u64, usize> = BTreeMap::new();
+    for e in journal(&run) {
+        if ["placed", "missed", "rejected", "unmeasured", "recirculated"].contains(&e["event"].as_str().unwrap()) {
+            *ends.entry(e["part"].as_u64().unwrap()).or_default() += 1;
+        }
+    }
+    assert_eq!(ends.len(), PARTS as usize, "{ends:?}");
+    assert!(ends.values().all(|&n| n == 1), "{ends:?}");
+    // Resuming needs a sort run with a journal.
+    let out = Command::new(common::bin("launch"))
+        .arg("--resume")
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("launch.json"));
+}

@@ -284,7 +284,7 @@ fn drive(
         }
         a
     } else if sorting(args) {
-        let dir = std::path::absolute(run_dir).unwrap_or_else(|_| run_dir.to_path_buf());
+        let dir = absolute(run_dir);
         vec![
             layout_flag(args),
             "--parts".into(),
@@ -323,6 +323,13 @@ fn drive(
             "--parts".into(),
             part_count(args).to_string(),
         ],
+        match args.resume.is_some() {
+            true => vec![
+                "--resume-from".into(),
+                journal_path(&absolute(run_dir)).display().to_string(),
+            ],
+            false => vec![],
+        },
     ]
     .concat();
     procs.spawn("sim", &sim, &logs)?;
@@ -370,9 +377,23 @@ fn drive(
     let mut now_ready = Vec::new();
 
     let mut parts: BTreeMap<u64, Part> = BTreeMap::new();
+    // A resumed run goes on with the records of the parts that came to an end before.
+    let mut records = match args.resume {
+        Some(_) => earlier_records(run_dir)?,
+        None => Vec::new(),
+    };
+    for r in &records {
+        parts.entry(r.part).or_default().written = true;
+    }
     let mut scheduler_done = false;
-    let mut records = Vec::new();
-    let mut outcomes_file = std::fs::File::create(run_dir.join("outcomes.jsonl")).map_err(|e| e.to_string())?;
+    let mut outcomes_file = std::fs::File::options()
+        .create(true)
+        .append(true)
+        .open(run_dir.join("outcomes.jsonl"))
+        .map_err(|e| e.to_string())?;
+    if args.resume.is_none() {
+        outcomes_file.set_len(0).map_err(|e| e.to_string())?;
+    }
     let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(args));
     let z_d = goal_rad(args);
     let learn = learning(args);
@@ -474,6 +495,21 @@ fn drive(
         end_s,
         faults: supervisor.faults(),
     })
+}
+
+/// The records `outcomes.jsonl` of `run_dir` holds.
+fn earlier_records(run_dir: &Path) -> Result<Vec<ThrowRecord>, String> {
+    let path = run_dir.join("outcomes.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| serde_json::from_str(l).map_err(|e| format!("{} line {}: {e}", path.display(), i + 1)))
+        .collect()
+}
+
+/// `path` made absolute, as the processes take it.
+fn absolute(path: &Path) -> std::path::PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
 /// The parts the simulator brings: in a learn run a part that comes while a trial is still

@@ -80,6 +80,43 @@ pub struct Args {
     /// Where to write the run (default: runs/<time>-<scenario> under $THROWCELL_RUNS or ./runs).
     #[arg(long)]
     run_dir: Option<PathBuf>,
+    /// Go on with the sort in RUN_DIR after its launcher was killed: with the run's own
+    /// arguments and configuration (`launch.json`, `cell.toml`), from its journal and what it
+    /// learned, each part already ended kept as it was.
+    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = [
+        "scenario", "goal", "parts", "throws", "trials", "strategy", "state", "realtime", "seed",
+        "chaos", "config", "record", "run_dir",
+    ])]
+    resume: Option<PathBuf>,
+}
+
+/// The file of a run directory that keeps the launcher's arguments, for `--resume`.
+const LAUNCH_FILE: &str = "launch.json";
+
+/// The arguments of the run in `dir` resumed: its own, its directory and configuration.
+fn resumed(dir: &std::path::Path) -> Result<Args, String> {
+    let path = dir.join(LAUNCH_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("--resume: cannot read {}: {e}", path.display()))?;
+    let argv: Vec<String> = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| serde_json::from_value(v["argv"].clone()).ok())
+        .ok_or_else(|| format!("--resume: {} holds no argv", path.display()))?;
+    let mut args = Args::try_parse_from(&argv).map_err(|e| format!("--resume: {}: {e}", path.display()))?;
+    if args.scenario != "sort" {
+        return Err(format!(
+            "--resume: {} is a {} run: only a sort resumes",
+            dir.display(),
+            args.scenario
+        ));
+    }
+    if !follow::journal_path(dir).exists() {
+        return Err(format!("--resume: {} has no journal", dir.display()));
+    }
+    args.run_dir = Some(dir.to_path_buf());
+    args.config = Some(dir.join("cell.toml"));
+    args.chaos = None;
+    args.resume = Some(dir.to_path_buf());
+    Ok(args)
 }
 
 /// The configuration a run uses, as a message names it.
@@ -91,7 +128,16 @@ fn config_source(args: &Args) -> String {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
+    let mut args = Args::parse();
+    if let Some(dir) = args.resume.clone() {
+        args = match resumed(&dir) {
+            Ok(a) => a,
+            Err(message) => {
+                eprintln!("throwcell-launch: {message}");
+                return ExitCode::from(2);
+            }
+        };
+    }
     let config = match throwcell_process::load_config(args.config.as_deref()) {
         Ok(c) => c,
         Err(message) => {
@@ -114,6 +160,17 @@ fn main() -> ExitCode {
     if let Err(e) = std::fs::create_dir_all(run_dir.join("logs")) {
         eprintln!("throwcell-launch: cannot create {}: {e}", run_dir.display());
         return ExitCode::from(2);
+    }
+    if args.resume.is_none() {
+        let argv: Vec<String> = std::env::args().collect();
+        let text = serde_json::json!({ "argv": argv }).to_string();
+        if let Err(e) = std::fs::write(run_dir.join(LAUNCH_FILE), text) {
+            eprintln!(
+                "throwcell-launch: cannot write {}: {e}",
+                run_dir.join(LAUNCH_FILE).display()
+            );
+            return ExitCode::from(2);
+        }
     }
     // On a terminal the live view tells what the log's info lines would: only warnings go to stderr.
     let to_stderr = if std::io::IsTerminal::is_terminal(&std::io::stdout()) {

@@ -46,6 +46,8 @@ pub struct Options {
     /// The conveyor brings the next part as soon as the last one left the arm, so that it is
     /// planned while the last one flies (the sort scenario); otherwise once the last one landed.
     pub feed_in_flight: bool,
+    /// A sort that goes on from its journal.
+    pub resumed: Option<crate::resume::Resumed>,
 }
 
 /// One kind of part as the plant simulates it, with the markers the camera sees on it.
@@ -255,6 +257,37 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         throwcell_process::realtime_thread("sim", 80);
     }
     let (mut tick, mut misses, mut fed, mut frame_no, mut tau) = (0u64, 0u64, 0u64, 0u64, 0.0);
+    // How many ways a part of `kind` may lie on the conveyor.
+    let ways_of = |kind: u32| match o.presentations {
+        true => o.kinds.get(kind as usize).map_or(1, Vec::len),
+        false => 1,
+    };
+    if let Some(r) = &o.resumed {
+        // The conveyor goes on with the part after the last one brought, as it would have.
+        for _ in 0..r.arrived {
+            let kind = std::mem::replace(&mut next_kind, conveyor.next_kind());
+            conveyor.next_presentation(ways_of(kind));
+            conveyor.take(0.0);
+        }
+        fed = r.arrived;
+        feeder.thrown_at = r.taken.clone();
+        // A pallet that was full when the cell stopped is replaced now.
+        for &nest in &r.taken {
+            feeder.replace_if_full(nest, 0.0, o);
+        }
+        for &part in &r.under_way {
+            tracing::warn!(
+                part,
+                "resumed: the part under way when the cell stopped is taken off the line"
+            );
+            off_the_line(part, 0.0, &landings)?;
+        }
+        tracing::info!(
+            parts = r.arrived,
+            nests_taken = r.taken.len(),
+            "resumed from the journal"
+        );
+    }
     // The part from its arrival until it leaves the arm, and the part in flight.
     let mut current: Option<Current> = None;
     let mut flying: Option<Current> = None;
@@ -295,11 +328,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             let kind = std::mem::replace(&mut next_kind, conveyor.next_kind());
             // Outside the sort and the assembly, whose scheduler reads how a part lies, every
             // part lies as its outline is given.
-            let ways = match o.presentations {
-                true => o.kinds.get(kind as usize).map_or(1, Vec::len),
-                false => 1,
-            };
-            let presentation = conveyor.next_presentation(ways);
+            let presentation = conveyor.next_presentation(ways_of(kind));
             let on_conveyor = conveyor.take(now).unwrap_or(now);
             parts.send(&ConveyorPart {
                 header: Header::new(fed, ns(now), fed),

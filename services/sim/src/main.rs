@@ -8,6 +8,7 @@
 mod cell;
 mod clock;
 mod lockstep;
+mod resume;
 
 use clap::Parser;
 use std::collections::BTreeMap;
@@ -43,6 +44,9 @@ struct Args {
     /// on the stack; the conveyor brings the steps' kinds in their order, over and over.
     #[arg(long)]
     assemble: bool,
+    /// Go on with the sort journalled in FILE after the whole cell stopped (see `resume`).
+    #[arg(long, requires = "sort", value_name = "FILE")]
+    resume_from: Option<std::path::PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -59,6 +63,19 @@ fn main() -> ExitCode {
             tracing::error!(%message, "bad [sim] configuration");
             return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
         }
+    };
+    let resumed = match args
+        .resume_from
+        .as_deref()
+        .map(|path| resume::from_journal(config, path))
+    {
+        Some(Ok(r)) => Some(r),
+        Some(Err(message)) => {
+            tracing::error!(%message, "cannot resume");
+            eprintln!("throwcell-sim: {message}");
+            return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
+        }
+        None => None,
     };
     let kinds = match part_kinds(config, &params.part) {
         Ok(k) => k,
@@ -144,6 +161,7 @@ fn main() -> ExitCode {
         kinds,
         seed: params.seed,
         feed_in_flight: args.sort,
+        resumed,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }

@@ -27,7 +27,7 @@ impl SortRun {
                 self.nests
                     .pallet_swapped(&self.layout, *pallet)
                     .map_err(JournalError::Pallet)?;
-                self.swapped_at.insert(*pallet, *at_ns);
+                self.swapped_at.insert((*pallet, *at_ns));
                 return Ok(true);
             }
             (_, Some(p)) => p,

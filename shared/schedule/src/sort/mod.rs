@@ -130,8 +130,8 @@ pub struct SortRun {
     outlines: BTreeMap<String, Vec<[f64; 2]>>,
     nests: Occupancy,
     parts: BTreeMap<u64, Life>,
-    /// The cell time of each pallet's last swap, ns.
-    swapped_at: BTreeMap<u32, u64>,
+    /// Each swap journalled: the pallet and its cell time, ns.
+    swapped_at: std::collections::BTreeSet<(u32, u64)>,
 }
 
 /// The goal at `nest` of a part presented turned by `presentation`, rad, of a kind with
@@ -175,7 +175,7 @@ impl SortRun {
             outlines,
             nests,
             parts: BTreeMap::new(),
-            swapped_at: BTreeMap::new(),
+            swapped_at: Default::default(),
         })
     }
 
@@ -399,9 +399,10 @@ impl SortRun {
 
     /// An empty pallet replaced `pallet` at cell time `at_ns`: its nests are free, its parts
     /// no obstacles. `None` for a swap told again (a restarted scheduler hears the latest
-    /// swaps once more): one at or before the pallet's last.
+    /// swaps once more): one journalled at that very time. (A cell resumed after it stopped
+    /// has a clock that starts again.)
     pub fn pallet_swapped(&mut self, pallet: u32, at_ns: u64) -> Result<Option<Event>, SortError> {
-        if self.swapped_at.get(&pallet).is_some_and(|&last| at_ns <= last) {
+        if self.swapped_at.contains(&(pallet, at_ns)) {
             return Ok(None);
         }
         self.record(Event::PalletSwapped { pallet, at_ns }).map(Some)

@@ -484,12 +484,13 @@ fn a_swap_told_again_is_not_a_second_swap() {
     assert_eq!(swaps(&events), 2);
     // The script swapped pallets 3 and 2 at cell time 1 ns: heard again, nothing changes.
     assert_eq!(run.pallet_swapped(3, 1), Ok(None));
-    assert_eq!(run.pallet_swapped(2, 0), Ok(None));
-    // A replayed run knows the swaps too, and a later one is a swap.
+    assert_eq!(run.pallet_swapped(2, 1), Ok(None));
+    // A replayed run knows the swaps too; one at another time (later, or on the clock of a
+    // cell resumed after it stopped) is a swap.
     let mut replayed = SortRun::replay(layout(), settings(), &events).unwrap();
     assert_eq!(replayed.pallet_swapped(3, 1), Ok(None));
     assert!(matches!(
-        replayed.pallet_swapped(3, 2),
-        Ok(Some(Event::PalletSwapped { pallet: 3, at_ns: 2 }))
+        replayed.pallet_swapped(3, 0),
+        Ok(Some(Event::PalletSwapped { pallet: 3, at_ns: 0 }))
     ));
 }

@@ -1,0 +1,76 @@
+//! A sort resumed from its journal after the whole cell stopped: where the world stood. The
+//! parts already brought are not brought again, the nests thrown at since their pallet was
+//! last replaced stay taken, and the parts that were under way when the cell stopped are taken
+//! off the line (their throw, if it had begun, is not followed).
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use throwcell_config::CellConfig;
+use throwcell_schedule::{parse_journal, NestState, SortRun, Stage};
+
+/// What the journal says of the world.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Resumed {
+    /// The parts brought so far (ids 1..=arrived).
+    pub arrived: u64,
+    /// Those without an end.
+    pub under_way: Vec<u64>,
+    /// Nests that hold a part, or may: thrown at (or given up) since their pallet was replaced.
+    pub taken: BTreeSet<u32>,
+}
+
+/// Where the sort journalled at `path` stood.
+pub fn from_journal(config: &CellConfig, path: &Path) -> Result<Resumed, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let events = parse_journal(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let layout = config.layout().map_err(|e| e.to_string())?;
+    let run =
+        SortRun::replay(layout, config.sort.settings(), &events).map_err(|e| format!("{}: {e}", path.display()))?;
+    let arrived = events.iter().filter_map(|e| e.part()).max().unwrap_or(0);
+    let under_way = (1..=arrived)
+        .filter(|&p| run.stage(p).is_some_and(|s| !matches!(s, Stage::Ended(_))))
+        .collect();
+    let taken = (run.layout().nests())
+        .filter(|n| matches!(run.nest_state(n.id), Some(NestState::Filled(_) | NestState::Blocked(_))))
+        .map(|n| n.id)
+        .collect();
+    Ok(Resumed {
+        arrived,
+        under_way,
+        taken,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_journal_gives_the_parts_brought_those_under_way_and_the_nests_taken() {
+        let config = CellConfig::default();
+        let nests: Vec<u32> = config.layout().unwrap().nests().map(|n| n.id).collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let goal = r#"{"x":0.0,"y":0.4,"phi":0.0,"y_dot":0.0}"#;
+        let kind = &config.layout().unwrap().nests().next().unwrap().kind.clone();
+        let lines = [
+            format!(r#"{{"event":"arrived","part":1,"kind":"{kind}","presentation":0.0}}"#),
+            format!(r#"{{"event":"assigned","part":1,"nest":{},"goal":{goal}}}"#, nests[0]),
+            format!(r#"{{"event":"planned","part":1,"goal":{goal},"clearance":null}}"#),
+            r#"{"event":"thrown","part":1}"#.to_string(),
+            format!(
+                r#"{{"event":"placed","part":1,"nest":{},"pose":[0.0,0.4,0.0]}}"#,
+                nests[0]
+            ),
+            format!(r#"{{"event":"arrived","part":2,"kind":"{kind}","presentation":0.0}}"#),
+        ];
+        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let r = from_journal(&config, &path).unwrap();
+        assert_eq!(r.arrived, 2);
+        assert_eq!(r.under_way, vec![2]);
+        assert_eq!(r.taken, BTreeSet::from([nests[0]]));
+        assert!(from_journal(&config, &dir.path().join("none"))
+            .unwrap_err()
+            .contains("cannot read"));
+    }
+}
