@@ -1,8 +1,10 @@
 //! `throwcell-launch`: runs a scenario on the cell's processes. It starts every process on a
 //! bus of its own, waits until each is ready, follows the run on the bus, writes the run
-//! directory (`summary.json`, `outcomes.jsonl`, `logs/`, `pids.json`, `cell`, `cell.toml`,
+//! directory (`summary.json`, `outcomes.jsonl`, `logs/`, `pids.json`, `cell`, `cell.toml`, `launch.json`,
 //! with `--record` `recording.mcap`), stops everything
-//! cleanly (also on Ctrl-C) and leaves no process or shared memory behind. Exit code 0 only
+//! cleanly (also on Ctrl-C) and leaves no process or shared memory behind. A process that dies
+//! meanwhile is restarted by `[supervise]` (see `supervise`); `--resume` goes on with a sort
+//! whose launcher was killed. Exit code 0 only
 //! when the scenario completed (`learn`: converged by the simulator's truth), 3 when the learn
 //! scenario's goal is out of reach, 2 for bad input found before any process starts (arguments,
 //! the configuration, a sort nest out of the cell's reach); the run directory's path is the
