@@ -15,6 +15,28 @@ mod common;
 
 use common::root;
 
+/// Checks that the journal of `run` ends each of `parts` parts once.
+fn assert_one_end_each(run: &Path, parts: u64) {
+    let ends = ["placed", "missed", "rejected", "unmeasured", "recirculated"];
+    let mut ended: BTreeMap<u64, usize> = BTreeMap::new();
+    for e in journal(run) {
+        if ends.contains(&e["event"].as_str().unwrap()) {
+            *ended.entry(e["part"].as_u64().unwrap()).or_default() += 1;
+        }
+    }
+    assert_eq!(ended.len(), parts as usize, "{ended:?}");
+    assert!(ended.values().all(|&n| n == 1), "{ended:?}");
+}
+
+/// Checks that `summary.json` has one record for each of `parts` parts.
+fn assert_one_record_each(summary: &Value, parts: u64) {
+    let ids: Vec<u64> = (summary["throws"].as_array().unwrap().iter())
+        .map(|t| t["part"].as_u64().unwrap())
+        .collect();
+    assert_eq!(ids.iter().collect::<BTreeSet<_>>().len(), parts as usize, "{ids:?}");
+    assert_eq!(ids.len(), parts as usize, "a part recorded twice: {ids:?}");
+}
+
 /// The journal's events.
 fn journal(run: &Path) -> Vec<Value> {
     std::fs::read_to_string(run.join("journal.jsonl"))
@@ -69,38 +91,15 @@ fn a_sort_survives_each_control_process_killed_once_and_loses_no_part() {
     }
 
     // By the truth: no part lost, each counted once.
-    let parts = &summary["parts"];
-    assert_eq!(parts["total"], PARTS);
-    assert_eq!(parts["lost"], 0, "{parts}");
-    let fates: u64 = ["placed", "misplaced", "dropped", "rejected", "recirculated"]
-        .iter()
-        .map(|f| parts[f].as_u64().unwrap())
-        .sum();
-    assert_eq!(fates, PARTS, "each part has exactly one fate: {parts}");
-    let records: Vec<u64> = summary["throws"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t["part"].as_u64().unwrap())
-        .collect();
-    assert_eq!(
-        records.iter().collect::<BTreeSet<_>>().len(),
-        PARTS as usize,
-        "{records:?}"
-    );
-    assert_eq!(records.len(), PARTS as usize, "a part recorded twice: {records:?}");
+    common::assert_one_fate_each(&summary, PARTS);
+    assert_one_record_each(&summary, PARTS);
 
     // By the journal the restarted schedulers went on from: one end per part, and no nest
     // given two parts between the swaps of its pallet.
-    let events = journal(&run);
-    let ends = ["placed", "missed", "rejected", "unmeasured", "recirculated"];
-    let mut ended: BTreeMap<u64, usize> = BTreeMap::new();
+    assert_one_end_each(&run, PARTS);
     let mut held: BTreeMap<u64, u64> = BTreeMap::new();
-    for e in &events {
+    for e in &journal(&run) {
         let name = e["event"].as_str().unwrap();
-        if ends.contains(&name) {
-            *ended.entry(e["part"].as_u64().unwrap()).or_default() += 1;
-        }
         if name == "placed" {
             let nest = e["nest"].as_u64().unwrap();
             let part = e["part"].as_u64().unwrap();
@@ -119,8 +118,6 @@ fn a_sort_survives_each_control_process_killed_once_and_loses_no_part() {
             }
         }
     }
-    assert_eq!(ended.len(), PARTS as usize, "{ended:?}");
-    assert!(ended.values().all(|&n| n == 1), "{ended:?}");
 }
 
 /// Starts a launch of `args` on the shipped cell into `run` and waits until every process is
@@ -158,6 +155,8 @@ fn ready(run: &Path, child: &mut std::process::Child) -> String {
 
 #[test]
 fn bad_samples_are_counted_by_each_reader_and_never_acted_on() {
+    // One cell at a time: on 2 cores, cells side by side slow each other down several times.
+    let _alone = common::alone();
     const PARTS: u64 = 4;
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("bad");
@@ -229,6 +228,8 @@ fn plan(part: u64, control: &[f64], dt: f64) -> throwcell_bus::topics::PlanTraje
 
 #[test]
 fn the_servo_keeps_the_arm_inside_its_limits_whatever_plans_it_is_sent() {
+    // One cell at a time: on 2 cores, cells side by side slow each other down several times.
+    let _alone = common::alone();
     let config =
         throwcell_config::CellConfig::from_toml_str(&std::fs::read_to_string(root().join("ops/cell.toml")).unwrap())
             .unwrap();
@@ -297,6 +298,8 @@ fn the_servo_keeps_the_arm_inside_its_limits_whatever_plans_it_is_sent() {
 
 #[test]
 fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
+    // One cell at a time: on 2 cores, cells side by side slow each other down several times.
+    let _alone = common::alone();
     const PARTS: u64 = 16;
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("resumed");
@@ -317,14 +320,11 @@ fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
     let before = records();
     assert!(before < PARTS as usize, "{before}");
     // Its processes stop with it.
-    let pids: BTreeMap<String, i32> =
-        serde_json::from_str(&std::fs::read_to_string(run.join("pids.json")).unwrap()).unwrap();
-    let alive = |pid: &i32| Path::new(&format!("/proc/{pid}")).exists();
     let deadline = Instant::now() + Duration::from_secs(10);
-    while pids.values().any(alive) && Instant::now() < deadline {
+    while common::pids(&run).into_iter().any(common::alive) && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(20));
     }
-    assert!(!pids.values().any(alive), "{pids:?}");
+    assert!(!common::pids(&run).into_iter().any(common::alive));
 
     let out = Command::new(common::bin("launch"))
         .arg("--resume")
@@ -333,24 +333,15 @@ fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
-    let parts = &summary["parts"];
-    assert_eq!(parts["total"], PARTS);
-    assert_eq!(parts["lost"], 0, "{parts}");
-    let ids: Vec<u64> = (summary["throws"].as_array().unwrap().iter())
-        .map(|t| t["part"].as_u64().unwrap())
-        .collect();
-    assert_eq!(ids.iter().collect::<BTreeSet<_>>().len(), PARTS as usize, "{ids:?}");
-    assert_eq!(ids.len(), PARTS as usize, "{ids:?}");
-    assert!(parts["placed"].as_u64().unwrap() >= PARTS - 2, "{parts}");
+    common::assert_one_fate_each(&summary, PARTS);
+    assert_one_record_each(&summary, PARTS);
+    assert!(
+        summary["parts"]["placed"].as_u64().unwrap() >= PARTS - 2,
+        "{}",
+        summary["parts"]
+    );
     // The journal goes on where it stopped: one end per part.
-    let mut ends: BTreeMap<u64, usize> = BTreeMap::new();
-    for e in journal(&run) {
-        if ["placed", "missed", "rejected", "unmeasured", "recirculated"].contains(&e["event"].as_str().unwrap()) {
-            *ends.entry(e["part"].as_u64().unwrap()).or_default() += 1;
-        }
-    }
-    assert_eq!(ends.len(), PARTS as usize, "{ends:?}");
-    assert!(ends.values().all(|&n| n == 1), "{ends:?}");
+    assert_one_end_each(&run, PARTS);
     // Resuming needs a sort run with a journal.
     let out = Command::new(common::bin("launch"))
         .arg("--resume")

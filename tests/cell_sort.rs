@@ -20,14 +20,8 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("sort");
     let summary = common::launch_parts("sort", PARTS, &run);
+    common::assert_one_fate_each(&summary, PARTS);
     let parts = &summary["parts"];
-    assert_eq!(parts["total"], PARTS);
-    assert_eq!(parts["lost"], 0, "every part has a fate");
-    let fates: u64 = ["placed", "misplaced", "dropped", "rejected", "recirculated"]
-        .iter()
-        .map(|f| parts[f].as_u64().unwrap())
-        .sum();
-    assert_eq!(fates, PARTS, "each part is counted once: {parts}");
     assert_eq!(parts["misplaced"], 0, "no part rests in a nest that is not its own");
     // Three pallets of two nests each: full pallets are swapped, so every part finds a nest.
     assert!(parts["placed"].as_u64().unwrap() >= PARTS - 1, "{parts}");

@@ -12,6 +12,8 @@ use std::sync::Arc;
 
 mod common;
 
+use common::{alive, pids};
+
 use common::root;
 
 fn launcher() -> PathBuf {
@@ -52,20 +54,6 @@ impl Drop for CpuHog {
             let _ = spin.join();
         }
     }
-}
-
-fn pids(dir: &Path) -> Vec<i32> {
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
-    v.as_object()
-        .unwrap()
-        .values()
-        .map(|p| p.as_i64().unwrap() as i32)
-        .collect()
-}
-
-fn alive(pid: i32) -> bool {
-    Path::new(&format!("/proc/{pid}")).exists()
-        && std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
 }
 
 /// Runs the throw scenario (seed 3, three throws) in lock-step into `dir`; stdout and the

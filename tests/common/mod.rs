@@ -58,3 +58,35 @@ pub fn launch_parts(scenario: &str, parts: u64, run: &std::path::Path) -> serde_
     assert_eq!(summary["scenario"], scenario);
     summary
 }
+
+/// The pids of a run's processes (`pids.json` of its directory).
+#[allow(dead_code)] // not every test binary looks at a run's processes
+pub fn pids(dir: &std::path::Path) -> Vec<i32> {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
+    v.as_object()
+        .unwrap()
+        .values()
+        .map(|p| p.as_i64().unwrap() as i32)
+        .collect()
+}
+
+/// Whether process `pid` runs (a zombie does not).
+#[allow(dead_code)]
+pub fn alive(pid: i32) -> bool {
+    std::path::Path::new(&format!("/proc/{pid}")).exists()
+        && std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
+}
+
+/// Checks that `summary.json` accounts for each of `parts` parts once: none lost, the fates
+/// adding up to the parts.
+#[allow(dead_code)]
+pub fn assert_one_fate_each(summary: &serde_json::Value, parts: u64) {
+    let counts = &summary["parts"];
+    assert_eq!(counts["total"], parts);
+    assert_eq!(counts["lost"], 0, "every part has a fate: {counts}");
+    let fates: u64 = ["placed", "misplaced", "dropped", "rejected", "recirculated"]
+        .iter()
+        .map(|f| counts[f].as_u64().unwrap())
+        .sum();
+    assert_eq!(fates, parts, "each part is counted once: {counts}");
+}

@@ -142,10 +142,8 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         Err(e) => tracing::warn!(error = %e, "could not check for leftover shared memory"),
     }
     view.finish();
-    let mut followed = result?;
-    let completed = followed.end == End::Completed;
-    let end = std::mem::replace(&mut followed.end, End::Incomplete);
-    let summary = write_summary(args, config, run_dir, &logs, followed, completed)?;
+    let (followed, end) = result?;
+    let summary = write_summary(args, config, run_dir, &logs, followed, end == End::Completed)?;
     if view.tty() {
         println!("{}", crate::progress::summary_table(&summary));
     }
@@ -213,7 +211,6 @@ fn write_cell_files(cell: &str, config: &CellConfig, run_dir: &Path) -> Result<(
 /// What following a run gave.
 pub struct Followed {
     pub records: Vec<ThrowRecord>,
-    end: End,
     /// The last landing's cell time, s.
     pub end_s: f64,
     pub faults: Vec<throwcell_rundir::summary::Fault>,
@@ -230,7 +227,7 @@ fn drive(
     run_dir: &Path,
     view: &mut Live,
     judge: Option<&crate::sorting::Judge>,
-) -> Result<Followed, String> {
+) -> Result<(Followed, End), String> {
     let logs = run_dir.join("logs");
     let common = |name: &str| {
         let mut a = vec![
@@ -379,7 +376,7 @@ fn drive(
     let mut parts: BTreeMap<u64, Part> = BTreeMap::new();
     // A resumed run goes on with the records of the parts that came to an end before.
     let mut records = match args.resume {
-        Some(_) => earlier_records(run_dir)?,
+        Some(_) => throwcell_rundir::summary::read_outcomes(run_dir).map_err(|e| e.to_string())?,
         None => Vec::new(),
     };
     for r in &records {
@@ -489,22 +486,12 @@ fn drive(
     if supervisor.kills_left() > 0 {
         tracing::warn!(left = supervisor.kills_left(), "chaos: the run ended before every kill");
     }
-    Ok(Followed {
+    let followed = Followed {
         records,
-        end,
         end_s,
         faults: supervisor.faults(),
-    })
-}
-
-/// The records `outcomes.jsonl` of `run_dir` holds.
-fn earlier_records(run_dir: &Path) -> Result<Vec<ThrowRecord>, String> {
-    let path = run_dir.join("outcomes.jsonl");
-    let text = std::fs::read_to_string(&path).unwrap_or_default();
-    text.lines()
-        .enumerate()
-        .map(|(i, l)| serde_json::from_str(l).map_err(|e| format!("{} line {}: {e}", path.display(), i + 1)))
-        .collect()
+    };
+    Ok((followed, end))
 }
 
 /// `path` made absolute, as the processes take it.

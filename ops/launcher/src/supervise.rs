@@ -183,7 +183,7 @@ impl Supervisor {
         for (_, p) in ready {
             let mut args: Vec<String> = p.args.iter().filter(|a| *a != "--restarted").cloned().collect();
             if let Some(i) = args.iter().position(|a| a == "--lost") {
-                args.drain(i..i + 2);
+                args.drain(i..(i + 2).min(args.len()));
             }
             args.push("--restarted".into());
             let lost = match p.name {

@@ -186,15 +186,8 @@ fn read_summary(run: &Path) -> Result<Option<Summary>, ReportError> {
 }
 
 fn read_outcomes(run: &Path) -> Result<Vec<ThrowRecord>, ReportError> {
-    let path = run.join("outcomes.jsonl");
-    let text = std::fs::read_to_string(&path).unwrap_or_default();
-    text.lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            serde_json::from_str(l).map_err(|e| ReportError::Record {
-                path: path.clone(),
-                why: e.to_string(),
-            })
-        })
-        .collect()
+    throwcell_rundir::summary::read_outcomes(run).map_err(|e| ReportError::Record {
+        why: format!("line {}: {}", e.line, e.why),
+        path: e.path,
+    })
 }

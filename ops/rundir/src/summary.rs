@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use throwcell_model::FlightParams;
 
 /// Errors of a state z = (x, y, φ, ẏ) against a reference.
@@ -68,6 +69,32 @@ mod planned_release {
 /// Reads [x, y, φ°, ẏ] with null for NaN, as serde_json writes a NaN.
 fn null_as_nan<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 4], D::Error> {
     Ok(<[Option<f64>; 4]>::deserialize(d)?.map(|v| v.unwrap_or(f64::NAN)))
+}
+
+/// A line of `outcomes.jsonl` that is not a [`ThrowRecord`].
+#[derive(Debug, thiserror::Error)]
+#[error("{} line {line}: {why}", path.display())]
+pub struct BadRecord {
+    pub path: PathBuf,
+    pub line: usize,
+    pub why: String,
+}
+
+/// The records of the run in `run_dir` (`outcomes.jsonl`; none without the file), blank lines
+/// passed over.
+pub fn read_outcomes(run_dir: &Path) -> Result<Vec<ThrowRecord>, BadRecord> {
+    let path = run_dir.join("outcomes.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    (text.lines().enumerate())
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| BadRecord {
+                path: path.clone(),
+                line: i + 1,
+                why: e.to_string(),
+            })
+        })
+        .collect()
 }
 
 /// One throw, as `outcomes.jsonl` holds it.

@@ -6,16 +6,14 @@
 //!
 //! ```no_run
 //! use std::time::Duration;
-//! use throwcell_bus::{topics::{ArmCommand, ArmState, Header}, Bus, Topic, WaitStrategy};
+//! use throwcell_bus::{topics::{ArmCommand, ArmState, Header}, Bus, WaitStrategy};
 //!
 //! let bus = Bus::open("cell-a", "servo")?;
 //! let states = bus.subscriber::<ArmState>(WaitStrategy::default())?;
 //! let commands = bus.publisher::<ArmCommand>()?;
+//! // Only valid samples, in their publisher's order, come out of a cell's subscriber.
 //! while let Some(state) = states.recv_timeout(Duration::from_secs(1))? {
-//!     if state.validate().is_err() {
-//!         continue;
-//!     }
-//!     let command = ArmCommand { header: Header::new(state.tick, state.header.time_ns, 0), tick: state.tick, ..Default::default() };
+//!     let command = ArmCommand { header: Header::new(0, state.header.time_ns, 0), tick: state.tick, ..Default::default() };
 //!     commands.send(&command)?;
 //! }
 //! # Ok::<(), throwcell_bus::BusError>(())

@@ -62,7 +62,7 @@ pub trait Topic: Copy + Debug + Default + ZeroCopySend + Send + 'static {
     fn header_mut(&mut self) -> &mut Header;
 
     /// Checks that every number is finite and every code in range, naming the first field that
-    /// is not. Receivers call it before acting on a sample from another process.
+    /// is not. A cell's subscriber calls it on every sample it receives, and hands on none that fails.
     fn validate(&self) -> Result<(), SampleError>;
 }
 

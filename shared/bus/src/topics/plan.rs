@@ -134,7 +134,8 @@ pub enum PlanRefusal {
     /// The landing point is reachable, but not with the goal's orientation: the sample's
     /// reachable band ([`PlanTrajectory::reach`]) lists the orientations that are.
     OrientationOutOfReach = 9,
-    /// The request sample failed its check ([`Topic::validate`](crate::Topic::validate)).
+    /// The request names a kind of part, or a way it lies, that the cell does not have. (A
+    /// request that fails its check never reaches the planner: its subscriber refuses it.)
     InvalidRequest = 10,
     /// The planner failed internally (its solver could not be set up, or its own settings are
     /// unusable).
