@@ -10,7 +10,7 @@ use throwcell_bus::BadCount;
 use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
 use throwcell_rundir::summary::{
-    LearnSummary, Parts, PeriodUs, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, Timing,
+    LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, TimesUs, Timing,
 };
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
@@ -172,27 +172,24 @@ fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowR
     }
 }
 
-/// The servo loop's figures: its ticks as the servo counted them, the rest from the
-/// simulator's loop clock.
+/// The servo loop's figures: its ticks and safe stops as the servo counted them, the rest from
+/// the simulator's loop clock.
 fn servo_stats(logs: &Path) -> ServoStats {
     let sim = |field: &str| logged(logs, "sim", "sim_stats", field).first().copied();
-    let period = |field: &str| sim(&format!("period_us_{field}"));
-    let period_us = match (
-        period("min"),
-        period("mean"),
-        period("max"),
-        period("p99"),
-        period("p999"),
-    ) {
-        (Some(min), Some(mean), Some(max), Some(p99), Some(p999)) => Some(PeriodUs {
-            min,
-            mean,
-            max,
-            p99,
-            p999,
-        }),
-        _ => None,
+    let times = |name: &str| {
+        let f = |field: &str| sim(&format!("{name}_us_{field}"));
+        match (f("min"), f("mean"), f("max"), f("p99"), f("p999")) {
+            (Some(min), Some(mean), Some(max), Some(p99), Some(p999)) => Some(TimesUs {
+                min,
+                mean,
+                max,
+                p99,
+                p999,
+            }),
+            _ => None,
+        }
     };
+    let servo = |field: &str| logged(logs, "servo", "servo_stats", field);
     ServoStats {
         ticks: logged(logs, "servo", "servo_stats", "ticks")
             .first()
@@ -200,8 +197,10 @@ fn servo_stats(logs: &Path) -> ServoStats {
             .unwrap_or(0.0) as u64,
         deadline_misses: sim("deadline_misses").unwrap_or(0.0) as u64,
         overruns: sim("overruns").unwrap_or(0.0) as u64,
-        period_us,
+        period_us: times("period"),
         max_late_us: sim("max_late_us").unwrap_or(0.0),
+        work_us: times("work"),
+        stale_stops: servo("stale_events").iter().sum::<f64>() as u64,
         watchdog_stops: sim("watchdog_stops").unwrap_or(0.0) as u64,
     }
 }

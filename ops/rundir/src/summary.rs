@@ -312,8 +312,11 @@ impl ThrowRecord {
 /// Servo loop figures: its ticks; the ticks that went without the servo's command a period
 /// after their state was sent (`deadline_misses`); the ticks that began over a period behind
 /// their slot because the simulator's step ran long (`overruns`: the plant's physics, not the
-/// servo); the wall time between tick starts; and the latest a command came after its deadline
-/// (the simulator's loop clock; in lock-step the period is the compute pace).
+/// servo); the wall time between tick starts; the latest a command came after the deadline of
+/// a tick that went without it; in real time, the wall time of the simulator's own work per
+/// tick once its command was in (`work_us`: the plant's physics, the camera and the conveyor);
+/// and the servo's safe stops on stale `arm/state` (the simulator's loop clock; in lock-step
+/// the period is the compute pace).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ServoStats {
     pub ticks: u64,
@@ -321,17 +324,22 @@ pub struct ServoStats {
     #[serde(default)]
     pub overruns: u64,
     #[serde(default)]
-    pub period_us: Option<PeriodUs>,
+    pub period_us: Option<TimesUs>,
     #[serde(default)]
     pub max_late_us: f64,
+    #[serde(default)]
+    pub work_us: Option<TimesUs>,
+    /// Times the servo braked to a safe stop because `arm/state` was stale (real time).
+    #[serde(default)]
+    pub stale_stops: u64,
     /// Times the simulated drive's watchdog stopped the arm: no command for its time.
     #[serde(default)]
     pub watchdog_stops: u64,
 }
 
-/// A loop's period statistics, µs.
+/// Statistics of a loop's times (its period, its work per tick), µs.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct PeriodUs {
+pub struct TimesUs {
     pub min: f64,
     pub mean: f64,
     pub max: f64,

@@ -297,6 +297,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     let period = Duration::from_millis(1);
     let mut next_tick = Instant::now();
     let mut clock = LoopStats::new(period);
+    // In real time the clock starts with the servo's first answer, as a drive's cyclic exchange
+    // starts once its controller is up: until then the first state is sent again and waited on.
+    let mut answered = false;
     loop {
         if bus.stop_requested() {
             break;
@@ -402,18 +405,27 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         // The servo has a period from the state it answers, however late the tick began.
         let deadline = Instant::now() + period;
         clock.due(tick, deadline);
-        let commanded = match wait_command(&inputs.commands, tick, o, deadline, &bus, &resend, &mut clock)? {
+        let patient = !o.realtime || !answered;
+        let commanded = match wait_command(&inputs.commands, tick, patient, deadline, &bus, &resend, &mut clock)? {
             Some(c) => {
                 tau = c.tau;
                 arm_at_rest = c.mode() == Some(ArmMode::Hold);
+                if o.realtime && !answered {
+                    answered = true;
+                    next_tick = Instant::now();
+                    clock.restart(next_tick);
+                }
                 true
             }
-            None if o.realtime => {
+            // A tick cut short by the stop is not a miss.
+            None if o.realtime && !bus.stop_requested() => {
                 misses += 1;
+                clock.missed(tick);
                 false
             }
             None => break, // stop requested while waiting
         };
+        let work = Instant::now();
         while let Some(load) = inputs.loads.try_recv()? {
             if let Some(f) = flying.take() {
                 // Loaded within `HANDOVER` of the last release: that part goes on on its own.
@@ -502,12 +514,13 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
             }
         }
         if o.realtime {
+            clock.worked(work.elapsed());
             next_tick += period;
             let wait = next_tick.saturating_duration_since(Instant::now());
             std::thread::sleep(wait);
         }
     }
-    let p = clock.period();
+    let (p, w) = (clock.period(), clock.work());
     tracing::info!(
         event = "sim_stats",
         ticks = tick,
@@ -519,6 +532,11 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         period_us_p99 = p.map(|p| p.p99),
         period_us_p999 = p.map(|p| p.p999),
         max_late_us = clock.max_late_us(),
+        work_us_min = w.map(|w| w.min),
+        work_us_mean = w.map(|w| w.mean),
+        work_us_p99 = w.map(|w| w.p99),
+        work_us_p999 = w.map(|w| w.p999),
+        work_us_max = w.map(|w| w.max),
         watchdog_stops = plant.watchdog_stops(),
         parts = fed,
         "simulator stopped"
@@ -529,13 +547,13 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
     Ok(())
 }
 
-/// The servo's command for `tick`: waited for in lock-step, until `deadline` in real time. In
-/// lock-step the state is sent again every 100 ms, so that a servo that connected after it
-/// was sent still gets it.
+/// The servo's command for `tick`: waited for if `patient` (lock-step, and the first tick in
+/// real time), else until `deadline`. A patient wait sends the state again every 100 ms, so
+/// that a servo that connected after it was sent still gets it.
 fn wait_command(
     commands: &throwcell_bus::Subscriber<ArmCommand>,
     tick: u64,
-    o: &Options,
+    patient: bool,
     deadline: Instant,
     bus: &Bus,
     resend: &dyn Fn() -> Result<(), BusError>,
@@ -543,21 +561,18 @@ fn wait_command(
 ) -> Result<Option<ArmCommand>, BusError> {
     let mut warned = Instant::now();
     loop {
-        let timeout = if o.realtime {
-            deadline.saturating_duration_since(Instant::now())
-        } else {
-            Duration::from_millis(100)
+        let timeout = match patient {
+            true => Duration::from_millis(100),
+            false => deadline.saturating_duration_since(Instant::now()),
         };
         match commands.recv_timeout(timeout) {
             Ok(Some(c)) if c.tick == tick => return Ok(Some(c)),
             Ok(Some(c)) => {
-                // An answer to an earlier tick, which went without it.
-                if o.realtime {
-                    clock.answered_late(c.tick, Instant::now());
-                }
+                // An answer to an earlier tick: late if that tick went without one.
+                clock.answered_late(c.tick, Instant::now());
                 continue;
             }
-            Ok(None) if o.realtime => return Ok(None),
+            Ok(None) if !patient => return Ok(None),
             Ok(None) => {
                 if bus.stop_requested() {
                     return Ok(None);

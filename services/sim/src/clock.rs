@@ -1,9 +1,12 @@
-//! How well the cell's 1 kHz loop kept its period: the wall time between tick starts, the ticks
-//! that started over a period behind their slot because the simulator's own step ran long (an
-//! overrun: the plant's physics, not the servo), and how late the servo's commands came for the
-//! ticks that went without one (a deadline miss: no command a period after the tick's state was
-//! sent). The simulator runs the loop, as a drive's clock would; in lock-step the period is the
-//! compute pace, and nothing overruns or is late (each tick waits for its command).
+//! How well the cell's 1 kHz loop kept its period: the wall time between tick starts, the wall
+//! time the simulator's own work of a tick took once its command was in (the plant's physics,
+//! the camera, the conveyor), the ticks that started over a period behind their slot because
+//! that work ran long (an overrun: the plant's physics, not the servo), and how late the servo's
+//! commands came for the ticks that went without one (a deadline miss: no command a period
+//! after the tick's state was sent). A second answer to a tick that had its command in time (the
+//! servo's safe stop after a long tick) is not late. The simulator runs the loop, as a drive's
+//! clock would; in lock-step the period is the compute pace, and nothing overruns or is late
+//! (each tick waits for its command).
 
 use hdrhistogram::Histogram;
 use std::collections::VecDeque;
@@ -12,9 +15,9 @@ use std::time::{Duration, Instant};
 /// Ticks whose deadline is kept, to time a command that comes after it.
 const KEPT: usize = 1024;
 
-/// Period statistics, µs.
+/// Statistics of a loop's times, µs.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Period {
+pub struct Times {
     pub min: f64,
     pub mean: f64,
     pub max: f64,
@@ -26,10 +29,33 @@ pub struct LoopStats {
     period: Duration,
     /// Periods, µs (1 µs to 60 s, 3 significant digits).
     periods: Histogram<u64>,
+    /// The simulator's own work of each tick, µs.
+    work: Histogram<u64>,
     last_start: Option<Instant>,
     overruns: u64,
-    deadlines: VecDeque<(u64, Instant)>,
+    /// The kept ticks' deadlines, and whether each went without its command.
+    deadlines: VecDeque<(u64, Instant, bool)>,
     max_late: Duration,
+}
+
+/// A histogram of µs from 1 µs to 60 s, 3 significant digits.
+fn micros() -> Histogram<u64> {
+    // Bounds 1..6e7 with 3 digits are valid, so creation cannot fail.
+    Histogram::new_with_bounds(1, 60_000_000, 3).expect("valid histogram bounds")
+}
+
+fn record(h: &mut Histogram<u64>, d: Duration) {
+    h.saturating_record(u64::try_from(d.as_micros().max(1)).unwrap_or(u64::MAX));
+}
+
+fn times(h: &Histogram<u64>) -> Option<Times> {
+    (!h.is_empty()).then(|| Times {
+        min: h.min() as f64,
+        mean: h.mean(),
+        max: h.max() as f64,
+        p99: h.value_at_quantile(0.99) as f64,
+        p999: h.value_at_quantile(0.999) as f64,
+    })
 }
 
 impl LoopStats {
@@ -37,8 +63,8 @@ impl LoopStats {
     pub fn new(period: Duration) -> Self {
         LoopStats {
             period,
-            // Bounds 1..6e7 with 3 digits are valid, so creation cannot fail.
-            periods: Histogram::new_with_bounds(1, 60_000_000, 3).expect("valid histogram bounds"),
+            periods: micros(),
+            work: micros(),
             last_start: None,
             overruns: 0,
             deadlines: VecDeque::with_capacity(KEPT),
@@ -49,8 +75,7 @@ impl LoopStats {
     /// A tick started at `now`, in its slot starting at `slot` (real time; `None` in lock-step).
     pub fn started(&mut self, now: Instant, slot: Option<Instant>) {
         if let Some(last) = self.last_start.replace(now) {
-            let us = now.saturating_duration_since(last).as_micros().max(1);
-            self.periods.saturating_record(u64::try_from(us).unwrap_or(u64::MAX));
+            record(&mut self.periods, now.saturating_duration_since(last));
         }
         if slot.is_some_and(|s| now > s + self.period) {
             self.overruns += 1;
@@ -62,7 +87,25 @@ impl LoopStats {
         if self.deadlines.len() == KEPT {
             self.deadlines.pop_front();
         }
-        self.deadlines.push_back((tick, deadline));
+        self.deadlines.push_back((tick, deadline, false));
+    }
+
+    /// Tick `tick` went without its command.
+    pub fn missed(&mut self, tick: u64) {
+        if let Some(d) = self.deadlines.iter_mut().find(|(t, _, _)| *t == tick) {
+            d.2 = true;
+        }
+    }
+
+    /// The simulator's own work of a tick took `took`.
+    pub fn worked(&mut self, took: Duration) {
+        record(&mut self.work, took);
+    }
+
+    /// The loop starts again at `now` after a wait that was not a period (the servo's first
+    /// answer): the wait is not counted as one.
+    pub fn restart(&mut self, now: Instant) {
+        self.last_start = Some(now);
     }
 
     /// Ticks that started more than a period behind their slot.
@@ -70,23 +113,21 @@ impl LoopStats {
         self.overruns
     }
 
-    /// The command for the earlier tick `tick` came at `now`, after its tick went without it.
+    /// A command for the earlier tick `tick` came at `now`: late if its tick went without one.
     pub fn answered_late(&mut self, tick: u64, now: Instant) {
-        if let Some((_, deadline)) = self.deadlines.iter().find(|(t, _)| *t == tick) {
+        if let Some((_, deadline, _)) = self.deadlines.iter().find(|(t, _, missed)| *t == tick && *missed) {
             self.max_late = self.max_late.max(now.saturating_duration_since(*deadline));
         }
     }
 
     /// The periods so far; `None` before two ticks.
-    pub fn period(&self) -> Option<Period> {
-        let h = &self.periods;
-        (!h.is_empty()).then(|| Period {
-            min: h.min() as f64,
-            mean: h.mean(),
-            max: h.max() as f64,
-            p99: h.value_at_quantile(0.99) as f64,
-            p999: h.value_at_quantile(0.999) as f64,
-        })
+    pub fn period(&self) -> Option<Times> {
+        times(&self.periods)
+    }
+
+    /// The simulator's own work per tick so far; `None` before a tick.
+    pub fn work(&self) -> Option<Times> {
+        times(&self.work)
     }
 
     /// The latest a command came after its tick's deadline, µs (0: none came late).
@@ -109,6 +150,7 @@ mod tests {
         for (tick, at) in [(1, ms(0)), (2, ms(1)), (3, ms(2))] {
             s.started(at, Some(at));
             s.due(tick, at + Duration::from_millis(1));
+            s.worked(Duration::from_micros(300 * tick));
         }
         s.started(ms(6) + Duration::from_micros(500), Some(ms(3)));
         s.due(4, ms(7) + Duration::from_micros(500));
@@ -118,11 +160,21 @@ mod tests {
         assert!((p.max - 4500.0).abs() <= 5.0, "{p:?}");
         assert!((p.mean - 6500.0 / 3.0).abs() < 5.0, "{p:?}");
         assert!((p.p999 - 4500.0).abs() <= 5.0, "{p:?}");
-        // Tick 3's command came at 4.2 ms: 1.2 ms after its deadline at 3 ms.
+        // Tick 2 had its command; a second answer to it at 4 ms is not late.
+        s.answered_late(2, ms(4));
+        assert_eq!(s.max_late_us(), 0.0);
+        // Tick 3 went without; its command came at 4.2 ms: 1.2 ms after its deadline at 3 ms.
+        s.missed(3);
         s.answered_late(3, ms(4) + Duration::from_micros(200));
         assert!((s.max_late_us() - 1200.0).abs() < 1.0, "{}", s.max_late_us());
         // A tick no longer kept is not timed.
         s.answered_late(99, ms(50));
         assert!((s.max_late_us() - 1200.0).abs() < 1.0);
+        let w = s.work().unwrap();
+        assert!((w.min - 300.0).abs() <= 1.0 && (w.max - 900.0).abs() <= 1.0, "{w:?}");
+        // A restart is not a period: the next tick's period is from it.
+        s.restart(ms(100));
+        s.started(ms(101), Some(ms(101)));
+        assert!((s.period().unwrap().max - 4500.0).abs() <= 5.0);
     }
 }
