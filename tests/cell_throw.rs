@@ -386,6 +386,11 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
         "a 1 kHz loop: mean period {} µs",
         f("mean")
     );
+    // So are the simulator's own work per tick and the servo's safe stops.
+    let w = &summary["servo"]["work_us"];
+    let g = |k: &str| w[k].as_f64().unwrap_or_else(|| panic!("work_us.{k}: {w}"));
+    assert!(g("min") > 0.0 && g("min") <= g("p99") && g("p99") <= g("max"), "{w}");
+    assert!(summary["servo"]["stale_stops"].is_u64(), "{}", summary["servo"]);
     let late = summary["servo"]["max_late_us"].as_f64().unwrap();
     assert!(
         late >= 0.0 && (misses > 0 || late == 0.0),
