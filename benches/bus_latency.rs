@@ -74,6 +74,7 @@ fn answer(s: &ArmState) -> ArmCommand {
         tau: -0.5 * s.theta_dot,
         mode: ArmMode::Tracking.code(),
         _pad: 0,
+        sent_mono_ns: 0,
     }
 }
 

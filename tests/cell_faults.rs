@@ -342,6 +342,21 @@ fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
     );
     // The journal goes on where it stopped: one end per part.
     assert_one_end_each(&run, PARTS);
+    // A part the journal recirculated (the one under way when the cell stopped) is
+    // recirculated in the summary too, though the resumed launcher never saw its plan.
+    let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap();
+    let recirculated: Vec<u64> = journal
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|e| e["event"] == "recirculated")
+        .filter_map(|e| e["part"].as_u64())
+        .collect();
+    assert_eq!(
+        summary["parts"]["recirculated"].as_u64().unwrap(),
+        recirculated.len() as u64,
+        "{}",
+        summary["parts"]
+    );
     // Resuming needs a sort run with a journal.
     let out = Command::new(common::bin("launch"))
         .arg("--resume")

@@ -33,6 +33,8 @@ pub struct Part {
     /// How it lay on the arm (its kind's presentation index).
     pub presentation: u32,
     pub started: Option<ThrowStarted>,
+    /// Under way when the whole cell stopped (a resumed run): taken off the line.
+    pub under_way_at_stop: bool,
     written: bool,
 }
 
@@ -186,6 +188,17 @@ const LEARNED_FILE: &str = "learned.json";
 /// The sort scenario's journal in the run directory.
 pub fn journal_path(run_dir: &Path) -> std::path::PathBuf {
     run_dir.join("journal.jsonl")
+}
+
+/// The parts the sort journalled at `journal` had under way when it stopped: the resumed
+/// simulator takes them off the line.
+fn under_way_at_stop(config: &CellConfig, journal: &Path) -> Result<Vec<u64>, String> {
+    let text = std::fs::read_to_string(journal).map_err(|e| format!("cannot read {}: {e}", journal.display()))?;
+    let events = throwcell_schedule::parse_journal(&text).map_err(|e| format!("{}: {e}", journal.display()))?;
+    let layout = config.layout().map_err(|e| e.to_string())?;
+    let run = throwcell_schedule::SortRun::replay(layout, config.sort.settings(), &events)
+        .map_err(|e| format!("{}: {e}", journal.display()))?;
+    Ok(run.under_way())
 }
 
 /// How the scenario's follow ended.
@@ -381,6 +394,11 @@ fn drive(
     };
     for r in &records {
         parts.entry(r.part).or_default().written = true;
+    }
+    if args.resume.is_some() {
+        for p in under_way_at_stop(config, &journal_path(run_dir))? {
+            parts.entry(p).or_default().under_way_at_stop = true;
+        }
     }
     let mut scheduler_done = false;
     let mut outcomes_file = std::fs::File::options()

@@ -37,6 +37,7 @@ pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
         r.virtual_goal = Some(throwcell_rundir::summary::z_deg(&requested));
     }
     r.thrown = !p.unthrown();
+    r.under_way_at_stop = p.under_way_at_stop;
     if let Some(l) = p.landing {
         r.caught = l.is_caught();
         r.nest = l.is_caught().then_some(l.nest);

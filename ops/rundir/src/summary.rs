@@ -125,6 +125,10 @@ pub struct ThrowRecord {
     /// False when the part was taken off the line because the arm never took it.
     #[serde(default = "thrown_by_default")]
     pub thrown: bool,
+    /// Under way when the whole cell stopped: the resumed run took it off the line, as its
+    /// journal says (recirculated, whether or not this run saw its plan).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub under_way_at_stop: bool,
     /// Camera frames used by the fit (outliers and frames without a pose left out).
     pub samples: u32,
     /// Camera frames that saw the part in flight, by the simulator's count.
@@ -294,6 +298,7 @@ impl ThrowRecord {
             nest: None,
             caught: false,
             thrown: true,
+            under_way_at_stop: false,
             samples: 0,
             frames_published: 0,
             frames_received: 0,
@@ -385,7 +390,11 @@ pub enum Fate {
 
 impl ThrowRecord {
     pub fn fate(&self) -> Fate {
-        match (self.planned_release.is_some(), self.thrown, self.caught) {
+        match (
+            self.planned_release.is_some() || self.under_way_at_stop,
+            self.thrown,
+            self.caught,
+        ) {
             (false, _, _) => Fate::Rejected,
             (true, false, _) => Fate::Recirculated,
             (true, true, true) if self.misplaced => Fate::Misplaced,

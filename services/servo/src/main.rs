@@ -58,6 +58,8 @@ struct Out {
     started: Publisher<ThrowStarted>,
     /// The kind of part and its presentation of each plan taken, until its throw starts.
     kinds: std::collections::BTreeMap<u64, (u32, u32)>,
+    /// Commands carry the time they were sent (real time only).
+    realtime: bool,
 }
 
 /// The servo loop's FIFO priority in real time: the simulator's loop clock, standing in for
@@ -79,6 +81,7 @@ fn serve(
         loads: bus.publisher()?,
         started: bus.publisher()?,
         kinds: Default::default(),
+        realtime,
     };
     let status = bus.publisher::<CellStatus>()?;
     if restarted {
@@ -181,6 +184,10 @@ fn send_command(out: &Out, state: &ArmState, part: u64, c: Command) -> Result<Ar
         tau: c.tau,
         mode: arm_mode(c.mode).code(),
         _pad: 0,
+        sent_mono_ns: match out.realtime {
+            true => throwcell_process::monotonic_ns(),
+            false => 0,
+        },
     };
     out.commands.send(&answer)?;
     Ok(answer)

@@ -404,7 +404,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         let resend = || states.send(&state).map(|_| ());
         // The servo has a period from the state it answers, however late the tick began.
         let deadline = Instant::now() + period;
-        clock.due(tick, deadline);
+        clock.due(tick, throwcell_process::monotonic_ns() + period.as_nanos() as u64);
         let patient = !o.realtime || !answered;
         let commanded = match wait_command(&inputs.commands, tick, patient, deadline, &bus, &resend, &mut clock)? {
             Some(c) => {
@@ -568,8 +568,13 @@ fn wait_command(
         match commands.recv_timeout(timeout) {
             Ok(Some(c)) if c.tick == tick => return Ok(Some(c)),
             Ok(Some(c)) => {
-                // An answer to an earlier tick: late if that tick went without one.
-                clock.answered_late(c.tick, Instant::now());
+                // An answer to an earlier tick: late if that tick went without one, by when the
+                // servo sent it (or, unstamped, by now).
+                let sent = match c.sent_mono_ns {
+                    0 => throwcell_process::monotonic_ns(),
+                    t => t,
+                };
+                clock.answered_late(c.tick, sent);
                 continue;
             }
             Ok(None) if !patient => return Ok(None),

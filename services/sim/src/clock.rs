@@ -33,9 +33,10 @@ pub struct LoopStats {
     work: Histogram<u64>,
     last_start: Option<Instant>,
     overruns: u64,
-    /// The kept ticks' deadlines, and whether each went without its command.
-    deadlines: VecDeque<(u64, Instant, bool)>,
-    max_late: Duration,
+    /// The kept ticks' deadlines on the host's monotonic clock, ns, and whether each went
+    /// without its command.
+    deadlines: VecDeque<(u64, u64, bool)>,
+    max_late_ns: u64,
 }
 
 /// A histogram of µs from 1 µs to 60 s, 3 significant digits.
@@ -68,7 +69,7 @@ impl LoopStats {
             last_start: None,
             overruns: 0,
             deadlines: VecDeque::with_capacity(KEPT),
-            max_late: Duration::ZERO,
+            max_late_ns: 0,
         }
     }
 
@@ -82,12 +83,12 @@ impl LoopStats {
         }
     }
 
-    /// Tick `tick`'s command is due by `deadline`.
-    pub fn due(&mut self, tick: u64, deadline: Instant) {
+    /// Tick `tick`'s command is due by `deadline_ns` (the host's monotonic clock).
+    pub fn due(&mut self, tick: u64, deadline_ns: u64) {
         if self.deadlines.len() == KEPT {
             self.deadlines.pop_front();
         }
-        self.deadlines.push_back((tick, deadline, false));
+        self.deadlines.push_back((tick, deadline_ns, false));
     }
 
     /// Tick `tick` went without its command.
@@ -113,10 +114,11 @@ impl LoopStats {
         self.overruns
     }
 
-    /// A command for the earlier tick `tick` came at `now`: late if its tick went without one.
-    pub fn answered_late(&mut self, tick: u64, now: Instant) {
+    /// A command for the earlier tick `tick` was sent at `sent_ns` (the host's monotonic
+    /// clock): late if its tick went without one.
+    pub fn answered_late(&mut self, tick: u64, sent_ns: u64) {
         if let Some((_, deadline, _)) = self.deadlines.iter().find(|(t, _, missed)| *t == tick && *missed) {
-            self.max_late = self.max_late.max(now.saturating_duration_since(*deadline));
+            self.max_late_ns = self.max_late_ns.max(sent_ns.saturating_sub(*deadline));
         }
     }
 
@@ -132,7 +134,7 @@ impl LoopStats {
 
     /// The latest a command came after its tick's deadline, µs (0: none came late).
     pub fn max_late_us(&self) -> f64 {
-        self.max_late.as_secs_f64() * 1e6
+        self.max_late_ns as f64 * 1e-3
     }
 }
 
@@ -144,16 +146,18 @@ mod tests {
     fn periods_and_lateness_are_measured_from_the_times_given() {
         let t0 = Instant::now();
         let ms = |n: u64| t0 + Duration::from_micros(n * 1000);
+        // The host's monotonic clock, ns.
+        let ns = |at: Instant| at.duration_since(t0).as_nanos() as u64;
         let mut s = LoopStats::new(Duration::from_millis(1));
         assert!(s.period().is_none());
         // Ticks at 0, 1, 2 ms and one 3.5 ms behind its slot (at 6.5 ms instead of 3 ms).
         for (tick, at) in [(1, ms(0)), (2, ms(1)), (3, ms(2))] {
             s.started(at, Some(at));
-            s.due(tick, at + Duration::from_millis(1));
+            s.due(tick, ns(at + Duration::from_millis(1)));
             s.worked(Duration::from_micros(300 * tick));
         }
         s.started(ms(6) + Duration::from_micros(500), Some(ms(3)));
-        s.due(4, ms(7) + Duration::from_micros(500));
+        s.due(4, ns(ms(7) + Duration::from_micros(500)));
         assert_eq!(s.overruns(), 1);
         let p = s.period().unwrap();
         assert!((p.min - 1000.0).abs() <= 1.0, "{p:?}");
@@ -161,14 +165,14 @@ mod tests {
         assert!((p.mean - 6500.0 / 3.0).abs() < 5.0, "{p:?}");
         assert!((p.p999 - 4500.0).abs() <= 5.0, "{p:?}");
         // Tick 2 had its command; a second answer to it at 4 ms is not late.
-        s.answered_late(2, ms(4));
+        s.answered_late(2, ns(ms(4)));
         assert_eq!(s.max_late_us(), 0.0);
-        // Tick 3 went without; its command came at 4.2 ms: 1.2 ms after its deadline at 3 ms.
+        // Tick 3 went without; its command was sent at 4.2 ms: 1.2 ms after its deadline at 3 ms.
         s.missed(3);
-        s.answered_late(3, ms(4) + Duration::from_micros(200));
+        s.answered_late(3, ns(ms(4) + Duration::from_micros(200)));
         assert!((s.max_late_us() - 1200.0).abs() < 1.0, "{}", s.max_late_us());
         // A tick no longer kept is not timed.
-        s.answered_late(99, ms(50));
+        s.answered_late(99, ns(ms(50)));
         assert!((s.max_late_us() - 1200.0).abs() < 1.0);
         let w = s.work().unwrap();
         assert!((w.min - 300.0).abs() <= 1.0 && (w.max - 900.0).abs() <= 1.0, "{w:?}");

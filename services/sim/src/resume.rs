@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 use throwcell_config::CellConfig;
-use throwcell_schedule::{parse_journal, NestState, SortRun, Stage};
+use throwcell_schedule::{parse_journal, NestState, SortRun};
 
 /// What the journal says of the world.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -27,9 +27,7 @@ pub fn from_journal(config: &CellConfig, path: &Path) -> Result<Resumed, String>
     let run =
         SortRun::replay(layout, config.sort.settings(), &events).map_err(|e| format!("{}: {e}", path.display()))?;
     let arrived = events.iter().filter_map(|e| e.part()).max().unwrap_or(0);
-    let under_way = (1..=arrived)
-        .filter(|&p| run.stage(p).is_some_and(|s| !matches!(s, Stage::Ended(_))))
-        .collect();
+    let under_way = run.under_way();
     let taken = (run.layout().nests())
         .filter(|n| matches!(run.nest_state(n.id), Some(NestState::Filled(_) | NestState::Blocked(_))))
         .map(|n| n.id)

@@ -119,6 +119,21 @@ pub fn finite_f64(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The host's monotonic clock (`CLOCK_MONOTONIC`), ns: one clock for every process on the
+/// host, so that one process can time what another sent. For statistics only, never a
+/// decision's input; 0 if the clock cannot be read.
+pub fn monotonic_ns() -> u64 {
+    nix::time::clock_gettime(nix::time::ClockId::CLOCK_MONOTONIC)
+        .ok()
+        .and_then(|t| {
+            u64::try_from(t.tv_sec())
+                .ok()?
+                .checked_mul(1_000_000_000)?
+                .checked_add(u64::try_from(t.tv_nsec()).ok()?)
+        })
+        .unwrap_or(0)
+}
+
 /// Runs the calling thread under the real-time FIFO scheduler at `priority` (1–99), as a
 /// drive's control loop runs, so that planning and fitting on the same cores cannot delay
 /// its ticks. Where the system refuses (no privilege, no real-time scheduler), it says so and

@@ -82,9 +82,13 @@ pub struct ArmCommand {
     /// [`ArmMode`] code: 0 hold, 1 tracking, 2 braking, 3 returning, 4 safe stop.
     pub mode: u32,
     pub _pad: u32,
+    /// In real time, the host's monotonic clock when the servo sent the command, ns (0 in
+    /// lock-step, whose samples do not depend on the wall clock): the loop's statistics time a
+    /// late answer by it, never a decision.
+    pub sent_mono_ns: u64,
 }
 
-const _: () = assert!(size_of::<ArmCommand>() == 48);
+const _: () = assert!(size_of::<ArmCommand>() == 56);
 topic!(ArmCommand, "arm/command", Delivery::LatestWins);
 
 impl ArmCommand {

@@ -459,6 +459,15 @@ impl SortRun {
         self.nests.state(nest)
     }
 
+    /// The parts that arrived and have not ended, by id.
+    pub fn under_way(&self) -> Vec<u64> {
+        self.parts
+            .iter()
+            .filter(|(_, l)| !matches!(l.stage, Stage::Ended(_)))
+            .map(|(&p, _)| p)
+            .collect()
+    }
+
     /// Every ended part's fate, by part id.
     pub fn fates(&self) -> BTreeMap<u64, Fate> {
         self.parts
