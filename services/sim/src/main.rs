@@ -1,7 +1,7 @@
 //! `throwcell-sim`: stands where the arm, the camera and the conveyor would. Each tick it
 //! publishes `arm/state`, takes the servo's `arm/command` for that tick (lock-step: it waits
 //! for it; real-time: until the tick's deadline, else the previous command holds and a miss is
-//! counted) and steps the plant. It places parts on the arm when `arm/load` asks, publishes
+//! counted, the clock starting with the servo's first answer) and steps the plant. It places parts on the arm when `arm/load` asks, publishes
 //! the camera's `camera/markers` while a part flies, announces parts on `conveyor/part`, and
 //! reports where each part truly landed on `cell/landing`.
 
