@@ -10,14 +10,15 @@
 //!
 //! A restarted servo takes the arm over as it finds it: moving, or away from home, it first
 //! brakes it to rest (a safe stop). It takes no plan sent before it joined: the scheduler asks
-//! again for the throws that had not started. A part's plan is taken once.
+//! again for the throws that had not started. A part's plan is taken once, and none of a part
+//! the conveyor took off the line unthrown (`cell/landing`): the arm does not throw nothing.
 
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmMode, ArmState, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory, ProcessState,
-    ThrowStarted,
+    ArmCommand, ArmLoad, ArmMode, ArmState, CellLanding, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory,
+    ProcessState, ThrowStarted,
 };
 use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
@@ -76,6 +77,7 @@ fn serve(
     let bus = Bus::open(cell_name, "servo")?;
     let states = bus.subscriber::<ArmState>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
+    let landings = bus.subscriber::<CellLanding>(config.bus.wait)?;
     let mut out = Out {
         commands: bus.publisher()?,
         loads: bus.publisher()?,
@@ -103,6 +105,8 @@ fn serve(
     let mut events = Vec::new();
     // The parts whose plan was taken: a plan sent again for one is passed over.
     let mut taken = std::collections::BTreeSet::new();
+    // The parts the conveyor took off the line unthrown: no plan of theirs is thrown.
+    let mut gone = std::collections::BTreeSet::new();
     let home = config.servo.home;
     loop {
         let state = match states.recv_timeout(Duration::from_millis(1)) {
@@ -132,8 +136,13 @@ fn serve(
         }
         // Plans sent before this tick's state are all here now: reading them after the state
         // makes the tick a plan is taken on independent of how fast it came.
+        while let Some(l) = landings.try_recv()? {
+            if !l.was_thrown() && gone.insert(l.part_id) {
+                sequencer.withdraw(l.part_id, &mut events);
+            }
+        }
         while let Some(plan) = plans.try_recv()? {
-            if let Some(p) = throw_plan(&plan).filter(|p| taken.insert(p.part)) {
+            if let Some(p) = throw_plan(&plan).filter(|p| !gone.contains(&p.part) && taken.insert(p.part)) {
                 out.kinds.insert(p.part, (plan.kind, plan.presentation));
                 sequencer.offer(p);
             }
@@ -234,6 +243,10 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
             }
             Event::Done { part } => tracing::info!(part, "throw done, arm home"),
             Event::Aborted { part } => tracing::warn!(part, "throw aborted by a safe stop"),
+            Event::Withdrawn { part } => {
+                out.kinds.remove(&part);
+                tracing::warn!(part, "the part was taken off the line: its plan is dropped");
+            }
             Event::SafeStop => {}
         }
     }

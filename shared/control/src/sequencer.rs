@@ -75,6 +75,8 @@ pub enum Event {
     Done { part: u64 },
     /// A safe stop ended the throw before it was done.
     Aborted { part: u64 },
+    /// The part's plan was withdrawn before its throw started: the part is gone.
+    Withdrawn { part: u64 },
     /// Inputs went stale: the arm brakes to rest.
     SafeStop,
 }
@@ -125,6 +127,27 @@ impl Sequencer {
     /// Queues a plan; it is checked when its turn comes.
     pub fn offer(&mut self, plan: ThrowPlan) {
         self.queue.push_back(plan);
+    }
+
+    /// The part `part` is gone (taken off the line): its plan is dropped if it is queued, or
+    /// given up if the arm is moving to its start or waiting for it to be loaded. A throw that
+    /// started goes on. Whether a plan was dropped.
+    pub fn withdraw(&mut self, part: u64, events: &mut Vec<Event>) -> bool {
+        let queued = self.queue.len();
+        self.queue.retain(|p| p.part != part);
+        let under_way = matches!(
+            &self.stage,
+            Stage::ToStart { plan, .. } | Stage::Loading { plan, .. } if plan.part == part
+        );
+        if under_way {
+            // A move to the start goes on to its end; the next plan starts from there.
+            self.stage = Stage::Idle;
+        }
+        let dropped = under_way || self.queue.len() < queued;
+        if dropped {
+            events.push(Event::Withdrawn { part });
+        }
+        dropped
     }
 
     /// The control law underneath.

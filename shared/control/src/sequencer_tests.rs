@@ -67,6 +67,18 @@ fn run(seq: &mut Sequencer, arm: &mut Arm, seconds: f64) -> (Vec<(f64, Event)>, 
     (events, modes)
 }
 
+/// Runs ticks until an event `wanted` comes (at most 10 s), keeping the events in `events`.
+fn until(seq: &mut Sequencer, arm: &mut Arm, events: &mut Vec<Event>, wanted: impl Fn(&Event) -> bool) {
+    for _ in 0..10_000 {
+        let c = seq.update(arm.t, arm.theta, arm.theta_dot, events);
+        arm.step(c.tau);
+        if events.iter().any(&wanted) {
+            return;
+        }
+    }
+    panic!("never came: {events:?}");
+}
+
 fn sequencer() -> Sequencer {
     Sequencer::new(Cell::paper(), ServoSettings::default(), SequencerSettings::default())
 }
@@ -83,6 +95,7 @@ fn kinds(events: &[(f64, Event)]) -> Vec<&'static str> {
             Event::Started { .. } => "started",
             Event::Done { .. } => "done",
             Event::Aborted { .. } => "aborted",
+            Event::Withdrawn { .. } => "withdrawn",
             Event::SafeStop => "safe stop",
         })
         .collect()
@@ -223,6 +236,42 @@ fn a_plan_outside_the_limits_is_refused_without_a_move() {
     assert_eq!(kinds(&events), ["refused", "refused"]);
     assert!(modes.iter().all(|m| *m == Mode::Holding));
     assert!(seq.is_idle());
+}
+
+#[test]
+fn a_part_gone_before_its_throw_started_is_not_thrown() {
+    // Queued behind another: dropped from the queue.
+    let (mut seq, mut arm) = (sequencer(), Arm::new(-0.6));
+    seq.offer(plan(1));
+    seq.offer(plan(2));
+    let mut events = Vec::new();
+    assert!(seq.withdraw(2, &mut events));
+    assert!(!seq.withdraw(7, &mut events), "no plan for part 7");
+    let (thrown, _) = run(&mut seq, &mut arm, 7.0);
+    assert_eq!(kinds(&thrown), ["moving", "load", "started", "done"]);
+    // Waiting at its start for the load: given up, and the arm holds there.
+    let (mut seq, mut arm) = (sequencer(), Arm::new(-0.6));
+    seq.offer(plan(3));
+    let mut events = Vec::new();
+    until(&mut seq, &mut arm, &mut events, |e| matches!(e, Event::Load { .. }));
+    events.clear();
+    assert!(seq.withdraw(3, &mut events));
+    assert_eq!(
+        kinds(&events.drain(..).map(|e| (0.0, e)).collect::<Vec<_>>()),
+        ["withdrawn"]
+    );
+    let (after, _) = run(&mut seq, &mut arm, 1.0);
+    assert!(kinds(&after).is_empty(), "{:?}", kinds(&after));
+    assert_eq!(seq.servo().throws_done(), 0);
+    assert!(seq.is_idle());
+    // A throw under way goes on.
+    let (mut seq, mut arm) = (sequencer(), Arm::new(-0.6));
+    seq.offer(plan(4));
+    let mut events = Vec::new();
+    until(&mut seq, &mut arm, &mut events, |e| matches!(e, Event::Started { .. }));
+    assert!(!seq.withdraw(4, &mut events));
+    run(&mut seq, &mut arm, 3.0);
+    assert_eq!(seq.servo().throws_done(), 1);
 }
 
 #[test]
