@@ -366,3 +366,65 @@ fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("launch.json"));
 }
+
+#[test]
+fn a_recorder_killed_mid_run_is_restarted_and_its_recording_keeps_what_it_wrote() {
+    // One cell at a time: on 2 cores, cells side by side slow each other down several times.
+    let _alone = common::alone();
+    const PARTS: u64 = 8;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("recorded");
+    let (mut child, _) = launch_and_wait(&["--scenario", "sort", "--parts", &PARTS.to_string(), "--record"], &run);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::fs::read_to_string(run.join("outcomes.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .count()
+        < 3
+    {
+        assert!(Instant::now() < deadline, "the sort never got going");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let pids: Value = serde_json::from_str(&std::fs::read_to_string(run.join("pids.json")).unwrap()).unwrap();
+    let recorder = pids["record"].as_i64().unwrap() as i32;
+    assert!(Command::new("kill")
+        .args(["-KILL", &recorder.to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "the run goes on without it and ends");
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    common::assert_one_fate_each(&summary, PARTS);
+    let faults = summary["faults"].as_array().unwrap();
+    assert!(
+        faults
+            .iter()
+            .any(|f| f["process"] == "record" && f["recovered_ms"].is_number()),
+        "{faults:?}"
+    );
+    // One finished file with the samples from before the kill and after it: those the killed
+    // recorder had not yet written (at most half a second of them) are the only ones missing.
+    let rec = throwcell_rundir::recording::Recording::read(&run.join("recording.mcap")).unwrap();
+    assert!(!rec.cut_short && rec.recorder.is_some());
+    let states = rec.samples::<throwcell_bus::topics::ArmState>().unwrap();
+    let ticks: Vec<u64> = states.iter().map(|(_, s)| s.tick).collect();
+    let servo_ticks = summary["servo"]["ticks"].as_u64().unwrap();
+    assert!(
+        ticks.first().is_some_and(|&t| t <= 2),
+        "from the start: {:?}",
+        ticks.first()
+    );
+    assert!(
+        ticks.last().is_some_and(|&t| t + 10 >= servo_ticks),
+        "to the end: {:?} of {servo_ticks}",
+        ticks.last()
+    );
+    let distinct: BTreeSet<u64> = ticks.iter().copied().collect();
+    eprintln!("recorded {} of {servo_ticks} ticks", distinct.len());
+    assert!(
+        distinct.len() as u64 * 10 >= servo_ticks * 8,
+        "{} of {servo_ticks} ticks recorded",
+        distinct.len()
+    );
+}

@@ -12,8 +12,8 @@
 //! - with a recorder, before each tick, until the recorder is at most [`TICKS_AHEAD`] ticks
 //!   behind (`record/ack`), so the recording misses no sample.
 //!
-//! A vision restarted after it died acknowledges only the frames it reads: the frames sent to
-//! the one that died are waited for no longer once the new one announces itself ready.
+//! A vision or a recorder restarted after it died acknowledges only what it reads: what was
+//! sent to the one that died is waited for no longer once the new one announces itself ready.
 //!
 //! In real time none of this waits: the clock is the wall's, and a slow process misses samples
 //! of the newest-wins topics (arm state, camera frames) as a real cell's would.
@@ -36,7 +36,7 @@ const _: () = assert!(TICKS_AHEAD + 2 < ArmState::DELIVERY.buffer());
 /// The readers the simulator waits for, and how far they have read.
 pub struct Lockstep {
     acks: Subscriber<FrameAck>,
-    /// The processes' announcements: a vision ready again.
+    /// The processes' announcements: a vision or a recorder ready again.
     peers: Subscriber<CellStatus>,
     outcomes: Subscriber<ThrowOutcome>,
     recorder: Option<Recorder>,
@@ -111,13 +111,9 @@ impl Lockstep {
     /// Before a camera frame: until vision is fewer than [`FRAMES_AHEAD`] frames behind.
     pub fn before_frame(&mut self, bus: &Bus) -> Result<bool, BusError> {
         let what = || "vision's camera/ack".to_string();
-        let (acks, peers, unacked) = (&self.acks, &self.peers, &mut self.unacked);
+        let (acks, peers, unacked, recorder) = (&self.acks, &self.peers, &mut self.unacked, &mut self.recorder);
         hold(bus, &what, || {
-            while let Some(s) = peers.try_recv()? {
-                if s.state() == Some(ProcessState::Ready) && s.process_name() == Some("vision") {
-                    unacked.clear();
-                }
-            }
+            heard(peers, unacked, recorder)?;
             while let Some(a) = acks.try_recv()? {
                 unacked.retain(|&(f, _)| f > a.frame);
             }
@@ -134,6 +130,9 @@ impl Lockstep {
     /// Before the tick at cell time `now_ns`, with a recorder: until it has read everything
     /// the fast topics carried up to [`TICKS_AHEAD`] ticks before.
     pub fn before_tick(&mut self, bus: &Bus, now_ns: u64) -> Result<bool, BusError> {
+        if heard(&self.peers, &mut self.unacked, &mut self.recorder)? {
+            return Ok(true);
+        }
         let Some(r) = &mut self.recorder else {
             return Ok(true);
         };
@@ -145,12 +144,18 @@ impl Lockstep {
         let Some((tick_ns, frame_ns)) = r.ticks.pop_front() else {
             return Ok(true);
         };
-        let (acks, read) = (&r.acks, &mut r.read);
         let caught_up = |a: &RecordAck| {
             a.state_ns >= tick_ns && a.command_ns >= tick_ns && a.markers_ns >= frame_ns && a.frame_ack_ns >= frame_ns
         };
         let what = || format!("the recorder's record/ack of cell time {tick_ns} ns");
+        let (peers, unacked, recorder) = (&self.peers, &mut self.unacked, &mut self.recorder);
         hold(bus, &what, || {
+            if heard(peers, unacked, recorder)? {
+                return Ok(true);
+            }
+            let Some(Recorder { acks, read, .. }) = recorder.as_mut() else {
+                return Ok(true);
+            };
             while let Some(a) = acks.try_recv()? {
                 *read = newest(read, &a);
             }
@@ -163,6 +168,31 @@ impl Lockstep {
             Ok(caught_up(read))
         })
     }
+}
+
+/// Takes the processes' announcements: a vision ready again is sent no frame before it, a
+/// recorder no sample. Whether a recorder announced itself (its predecessor's progress is then
+/// forgotten, and the tick held for it goes on).
+fn heard(
+    peers: &Subscriber<CellStatus>,
+    unacked: &mut VecDeque<(u64, u64)>,
+    recorder: &mut Option<Recorder>,
+) -> Result<bool, BusError> {
+    let mut recorder_ready = false;
+    while let Some(s) = peers.try_recv()? {
+        match (s.state(), s.process_name()) {
+            (Some(ProcessState::Ready), Some("vision")) => unacked.clear(),
+            (Some(ProcessState::Ready), Some("record")) => {
+                if let Some(r) = recorder.as_mut() {
+                    r.ticks.clear();
+                    r.read = RecordAck::default();
+                    recorder_ready = true;
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(recorder_ready)
 }
 
 /// The later of two progress reports, topic by topic (the recorder's threads report apart).

@@ -9,6 +9,10 @@
 //! `camera/ack`) it reports on `record/ack` how far it has read them, so that a lock-step
 //! simulator started with `--recorder` never gets far enough ahead for a sample to be lost.
 //! Its own `record/ack` it does not record.
+//!
+//! Started again after it died (`--restarted`), it keeps what the file holds, up to the last
+//! whole chunk its predecessor wrote, and records on after it; the samples the one that died
+//! had not yet written are lost.
 
 use clap::Parser;
 use std::collections::BTreeMap;
@@ -22,7 +26,7 @@ use throwcell_bus::topics::{
     ArmCommand, ArmState, CameraMarkers, CellStatus, FrameAck, Header, ProcessState, RecordAck,
 };
 use throwcell_bus::{Bus, BusError, Publisher, RawSample, Topic, WaitStrategy};
-use throwcell_rundir::recording::{ChannelId, RecordingWriter, TopicLayout};
+use throwcell_rundir::recording::{ChannelId, Recording, RecordingWriter, TopicLayout};
 
 #[derive(Parser)]
 #[command(
@@ -42,6 +46,9 @@ struct Args {
     /// Record only these topics (repeatable; default: all).
     #[arg(long = "topic", value_parser = topic_name)]
     topics: Vec<String>,
+    /// Started again after the recorder died: keep what `--out` holds and record on after it.
+    #[arg(long)]
+    restarted: bool,
 }
 
 /// A sample taken off the bus by a topic's thread.
@@ -182,6 +189,10 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
         true => TOPIC_NAMES.iter().copied().filter(|&t| t != RecordAck::NAME).collect(),
         false => args.topics.iter().map(String::as_str).collect(),
     };
+    let earlier = match args.restarted && args.out.exists() {
+        true => earlier_recording(&args.out)?,
+        false => None,
+    };
     let mut writer = RecordingWriter::create(&args.out).map_err(|e| e.to_string())?;
     let clock = Clock {
         origin: Instant::now(),
@@ -192,9 +203,11 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
     let (events, received) = mpsc::channel();
     let progress = Arc::new(Progress::default());
     let mut threads = Vec::new();
+    let mut channels = BTreeMap::new();
     for topic in &topics {
         let layout = visit_topic(topic, Layout).map_err(|e| e.to_string())?;
         let channel = writer.add_topic(&layout).map_err(|e| e.to_string())?;
+        channels.insert(topic.to_string(), channel);
         let listener = Listener {
             cell: cell.into(),
             channel,
@@ -205,6 +218,15 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
         threads.push(visit_topic(topic, listener).map_err(|e| e.to_string())?);
     }
     drop(events);
+    // The samples come to this thread only, and only below: what was recorded before goes first.
+    if let Some(r) = earlier {
+        let (kept, passed) = carry_over(&mut writer, &r, &channels).map_err(|e| e.to_string())?;
+        tracing::info!(
+            kept,
+            passed_over = passed,
+            "the samples recorded before the restart are kept"
+        );
+    }
     // Kept open to the end: a subscriber that attaches late still gets the newest status.
     let bus = Bus::open(cell, "record").map_err(|e| e.to_string())?;
     let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
@@ -261,6 +283,43 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
     writer.finish(entries).map_err(|e| e.to_string())?;
     tracing::info!(samples, out = %args.out.display(), "recording written");
     failure.map_or(Ok(()), Err)
+}
+
+/// What the recorder that died wrote to `path`, up to its last whole chunk. An unreadable file
+/// is moved aside (to `<path>.unreadable`) rather than overwritten.
+fn earlier_recording(path: &std::path::Path) -> Result<Option<Recording>, String> {
+    match Recording::read(path) {
+        Ok(r) => Ok(Some(r)),
+        Err(e) => {
+            let aside = path.with_extension("mcap.unreadable");
+            std::fs::rename(path, &aside).map_err(|r| format!("cannot move {} aside: {r}", path.display()))?;
+            tracing::warn!(error = %e, aside = %aside.display(), "the earlier recording cannot be read: moved aside");
+            Ok(None)
+        }
+    }
+}
+
+/// Writes the samples of `earlier` to the channels of their topics; those of a topic not
+/// recorded now, or of another size, are passed over. How many were kept and passed over.
+fn carry_over(
+    writer: &mut RecordingWriter,
+    earlier: &Recording,
+    channels: &BTreeMap<String, ChannelId>,
+) -> Result<(u64, u64), throwcell_rundir::recording::RecordingError> {
+    let (mut kept, mut passed) = (0, 0);
+    for m in &earlier.messages {
+        let channel = earlier.channels.get(m.channel).and_then(|c| channels.get(&c.topic));
+        let Some(&channel) = channel else {
+            passed += 1;
+            continue;
+        };
+        match writer.write(channel, m.log_time_ns, m.publish_time_ns, &m.data) {
+            Ok(()) => kept += 1,
+            Err(throwcell_rundir::recording::RecordingError::SampleSize { .. }) => passed += 1,
+            Err(e) => return Err(e),
+        }
+    }
+    Ok((kept, passed))
 }
 
 /// Says on `cell/status` that the recorder is ready.
