@@ -134,8 +134,8 @@ fn serve(
             out.commands.send(&answer)?;
             continue;
         }
-        // Plans sent before this tick's state are all here now: reading them after the state
-        // makes the tick a plan is taken on independent of how fast it came.
+        // Landings and plans sent before this tick's state are all here now: reading them after
+        // the state makes the tick a plan is taken (or dropped) on independent of how fast it came.
         while let Some(l) = landings.try_recv()? {
             if !l.was_thrown() && gone.insert(l.part_id) {
                 sequencer.withdraw(l.part_id, &mut events);
