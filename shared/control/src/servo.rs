@@ -88,7 +88,10 @@ enum Phase {
         start: f64,
         path: MinJerk,
     },
-    SafeStop,
+    /// Braking to rest at `deceleration`, rad/s².
+    SafeStop {
+        deceleration: f64,
+    },
 }
 
 /// The control law of the arm.
@@ -120,7 +123,7 @@ impl Servo {
             Phase::Throwing { released: false, .. } => Mode::Tracking,
             Phase::Throwing { released: true, .. } => Mode::Braking,
             Phase::Returning { .. } => Mode::Returning,
-            Phase::SafeStop => Mode::SafeStop,
+            Phase::SafeStop { .. } => Mode::SafeStop,
         }
     }
 
@@ -149,7 +152,7 @@ impl Servo {
                 let (from, rate, accel) = path.at(now - start);
                 self.path(from, theta, rate, accel)
             }
-            Phase::Throwing { .. } | Phase::SafeStop => return Err(ServoError::Busy),
+            Phase::Throwing { .. } | Phase::SafeStop { .. } => return Err(ServoError::Busy),
         };
         self.phase = Phase::Returning { start: now, path };
         Ok(())
@@ -166,7 +169,7 @@ impl Servo {
             }
             Phase::Returning { path, .. } if path.to == theta => Ok(()),
             Phase::Returning { .. } => self.move_to(now, f64::NAN, theta),
-            Phase::Holding { .. } | Phase::SafeStop => Err(ServoError::Busy),
+            Phase::Holding { .. } | Phase::SafeStop { .. } => Err(ServoError::Busy),
         }
     }
 
@@ -203,7 +206,9 @@ impl Servo {
     /// The torque for measured (θ, θ̇) at time `now`.
     pub fn update(&mut self, now: f64, theta: f64, theta_dot: f64) -> Command {
         if !(now.is_finite() && theta.is_finite() && theta_dot.is_finite()) {
-            self.phase = Phase::SafeStop;
+            self.phase = Phase::SafeStop {
+                deceleration: self.settings.stop_deceleration,
+            };
             self.return_target = None;
             return Command {
                 tau: 0.0,
@@ -257,11 +262,11 @@ impl Servo {
                 }
                 (ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot), Mode::Returning)
             }
-            Phase::SafeStop => {
+            Phase::SafeStop { deceleration } => {
+                let a = -theta_dot.signum() * deceleration.min(theta_dot.abs() / 1e-3);
                 if theta_dot.abs() < 0.05 {
                     self.phase = Phase::Holding { target: theta };
                 }
-                let a = -theta_dot.signum() * s.stop_deceleration.min(theta_dot.abs() / 1e-3);
                 (grasp::arm_torque(cell, theta, theta_dot, a), Mode::SafeStop)
             }
         };
@@ -271,12 +276,24 @@ impl Servo {
         }
     }
 
-    /// The inputs went stale: brake to rest from the last known speed.
+    /// The inputs went stale: brake to rest from the last known speed, at the safe stop's
+    /// deceleration; a throw past its release goes on braking at its own, harder one, so that
+    /// the part leaves the arm as planned and the arm rests sooner.
     pub fn stale(&mut self, theta: f64, theta_dot: f64) -> Command {
-        self.phase = Phase::SafeStop;
+        let stop = self.settings.stop_deceleration;
+        let deceleration = match &self.phase {
+            Phase::Throwing {
+                released: true,
+                reference,
+                ..
+            } => reference.braking_deceleration.max(stop),
+            Phase::SafeStop { deceleration } => *deceleration,
+            _ => stop,
+        };
+        self.phase = Phase::SafeStop { deceleration };
         self.return_target = None;
         let w = if theta_dot.is_finite() { theta_dot } else { 0.0 };
-        let a = -w.signum() * self.settings.stop_deceleration;
+        let a = -w.signum() * deceleration;
         let tau = grasp::arm_torque(&self.cell, theta, w, a);
         Command {
             tau: guard(&self.cell, theta, w, tau, self.settings.angle_margin),
@@ -392,6 +409,53 @@ mod tests {
         assert!(servo.start(0.0, nan).is_err());
         servo.start(0.0, paper_reference()).unwrap();
         assert_eq!(servo.start(0.0, paper_reference()), Err(ServoError::Busy));
+    }
+
+    #[test]
+    fn a_stale_stop_past_release_goes_on_braking_as_planned() {
+        let cell = Cell::paper();
+        // The deceleration over the ticks after a stale stop at 0.2 s + `after` into the throw.
+        let decel_after_stale = |after: f64| {
+            let mut servo = Servo::new(cell.clone(), ServoSettings::default());
+            servo.start(0.0, paper_reference()).unwrap();
+            let (mut th, mut w, dt) = (-0.57, 0.0, 1e-3);
+            let ticks = ((0.2 + after) / dt).round() as usize;
+            for k in 0..ticks {
+                let c = servo.update(k as f64 * dt, th, w);
+                let r = paper_reference().radius;
+                let (j, h) = match servo.mode() {
+                    Mode::Tracking => {
+                        let p = &cell.part;
+                        let j = cell.arm.inertia + p.inertia + p.mass * (r * r + p.d * p.d);
+                        (j, grasp::loads(&cell, th, w, 0.0, r).tau)
+                    }
+                    _ => (cell.arm.inertia, grasp::arm_torque(&cell, th, w, 0.0)),
+                };
+                w += (c.tau - h) / j * dt;
+                th += w * dt;
+            }
+            let mode = servo.mode();
+            let c = servo.stale(th, w);
+            assert_eq!(c.mode, Mode::SafeStop);
+            let (w0, mut w1) = (w, w);
+            for k in 0..10 {
+                let c = servo.update((ticks + k) as f64 * dt, th, w1);
+                w1 += (c.tau - grasp::arm_torque(&cell, th, w1, 0.0)) / cell.arm.inertia * dt;
+                th += w1 * dt;
+            }
+            (mode, (w0 - w1) / 0.01)
+        };
+        // Past release the arm brakes at the throw's 250 rad/s², not the safe stop's 100.
+        let (mode, decel) = decel_after_stale(0.01);
+        assert_eq!(mode, Mode::Braking);
+        assert!((decel - 250.0).abs() < 5.0, "{decel}");
+        // Before it (the part still on the arm), at the safe stop's.
+        let (mode, decel) = decel_after_stale(-0.05);
+        assert_eq!(mode, Mode::Tracking);
+        assert!(
+            (decel - ServoSettings::default().stop_deceleration).abs() < 5.0,
+            "{decel}"
+        );
     }
 
     #[test]
