@@ -137,6 +137,23 @@ fn launch_and_wait(args: &[&str], run: &Path) -> (std::process::Child, String) {
     (child, cell)
 }
 
+/// The records in `run`'s `outcomes.jsonl` so far.
+fn records(run: &Path) -> usize {
+    std::fs::read_to_string(run.join("outcomes.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .count()
+}
+
+/// Waits (at most 60 s) until `run` holds `n` records.
+fn wait_for_records(run: &Path, n: usize) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while records(run) < n {
+        assert!(Instant::now() < deadline, "the sort never got going");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// Waits until the launcher in `run` says every process is ready; the cell's bus name.
 fn ready(run: &Path, child: &mut std::process::Child) -> String {
     let deadline = Instant::now() + Duration::from_secs(60);
@@ -304,20 +321,10 @@ fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("resumed");
     let (mut child, _) = launch_and_wait(&["--scenario", "sort", "--parts", &PARTS.to_string()], &run);
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let records = || {
-        std::fs::read_to_string(run.join("outcomes.jsonl"))
-            .unwrap_or_default()
-            .lines()
-            .count()
-    };
-    while records() < 6 {
-        assert!(Instant::now() < deadline, "the sort never got going");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_records(&run, 6);
     child.kill().unwrap();
     child.wait().unwrap();
-    let before = records();
+    let before = records(&run);
     assert!(before < PARTS as usize, "{before}");
     // Its processes stop with it.
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -375,16 +382,7 @@ fn a_recorder_killed_mid_run_is_restarted_and_its_recording_keeps_what_it_wrote(
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("recorded");
     let (mut child, _) = launch_and_wait(&["--scenario", "sort", "--parts", &PARTS.to_string(), "--record"], &run);
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while std::fs::read_to_string(run.join("outcomes.jsonl"))
-        .unwrap_or_default()
-        .lines()
-        .count()
-        < 3
-    {
-        assert!(Instant::now() < deadline, "the sort never got going");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_records(&run, 3);
     let pids: Value = serde_json::from_str(&std::fs::read_to_string(run.join("pids.json")).unwrap()).unwrap();
     let recorder = pids["record"].as_i64().unwrap() as i32;
     assert!(Command::new("kill")

@@ -85,15 +85,23 @@ pub fn log_result(r: &ThrowRecord) {
     );
 }
 
-/// The field `field` of each line a process logged as `event = <event>`.
-fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<serde_json::Value> {
+/// The fields of each line a process logged as `event = <event>`.
+fn events(logs: &Path, process: &str, event: &str) -> Vec<serde_json::Value> {
     let Ok(text) = std::fs::read_to_string(logs.join(format!("{process}.jsonl"))) else {
         return Vec::new();
     };
     text.lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter(|v| v["fields"]["event"] == event)
-        .map(|v| v["fields"][field].clone())
+        .map(|mut v| v["fields"].take())
+        .collect()
+}
+
+/// The field `field` of each line a process logged as `event = <event>`.
+fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<serde_json::Value> {
+    events(logs, process, event)
+        .into_iter()
+        .map(|mut f| f[field].take())
         .collect()
 }
 
@@ -102,14 +110,7 @@ fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<se
 fn bad_samples(logs: &Path) -> BTreeMap<String, BTreeMap<String, BadCount>> {
     let mut table: BTreeMap<String, BTreeMap<String, BadCount>> = BTreeMap::new();
     for process in ["launch", "sim", "servo", "vision", "planner", "scheduler", "record"] {
-        let Ok(text) = std::fs::read_to_string(logs.join(format!("{process}.jsonl"))) else {
-            continue;
-        };
-        let lines = text
-            .lines()
-            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok());
-        for v in lines.filter(|v| v["fields"]["event"] == "bad_samples") {
-            let f = &v["fields"];
+        for f in events(logs, process, "bad_samples") {
             let Some(topic) = f["topic"].as_str() else { continue };
             let n = |k: &str| f[k].as_u64().unwrap_or(0);
             let count = table
@@ -176,7 +177,9 @@ fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowR
 /// The servo loop's figures: its ticks and safe stops as the servo counted them, the rest from
 /// the simulator's loop clock.
 fn servo_stats(logs: &Path) -> ServoStats {
-    let sim = |field: &str| logged(logs, "sim", "sim_stats", field).first().copied();
+    let sim_stats = events(logs, "sim", "sim_stats");
+    let servo_stats = events(logs, "servo", "servo_stats");
+    let sim = |field: &str| sim_stats.first().and_then(|f| f[field].as_f64());
     let times = |name: &str| {
         let f = |field: &str| sim(&format!("{name}_us_{field}"));
         match (f("min"), f("mean"), f("max"), f("p99"), f("p999")) {
@@ -190,18 +193,14 @@ fn servo_stats(logs: &Path) -> ServoStats {
             _ => None,
         }
     };
-    let servo = |field: &str| logged(logs, "servo", "servo_stats", field);
     ServoStats {
-        ticks: logged(logs, "servo", "servo_stats", "ticks")
-            .first()
-            .copied()
-            .unwrap_or(0.0) as u64,
+        ticks: servo_stats.first().and_then(|f| f["ticks"].as_u64()).unwrap_or(0),
         deadline_misses: sim("deadline_misses").unwrap_or(0.0) as u64,
         overruns: sim("overruns").unwrap_or(0.0) as u64,
         period_us: times("period"),
         max_late_us: sim("max_late_us").unwrap_or(0.0),
         work_us: times("work"),
-        stale_stops: servo("stale_events").iter().sum::<f64>() as u64,
+        stale_stops: servo_stats.iter().filter_map(|f| f["stale_events"].as_u64()).sum(),
         watchdog_stops: sim("watchdog_stops").unwrap_or(0.0) as u64,
     }
 }

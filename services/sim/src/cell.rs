@@ -404,7 +404,9 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         let resend = || states.send(&state).map(|_| ());
         // The servo has a period from the state it answers, however late the tick began.
         let deadline = Instant::now() + period;
-        clock.due(tick, throwcell_process::monotonic_ns() + period.as_nanos() as u64);
+        if o.realtime {
+            clock.due(tick, throwcell_process::monotonic_ns() + period.as_nanos() as u64);
+        }
         let patient = !o.realtime || !answered;
         let commanded = match wait_command(&inputs.commands, tick, patient, deadline, &bus, &resend, &mut clock)? {
             Some(c) => {
@@ -462,8 +464,7 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
                 Some((id, None)) if !o.nests.is_empty() => {
                     feeder.unrouted.insert(id);
                 }
-                Some(_) => {}
-                None => {}
+                _ => {}
             }
         }
         let filming = settling.iter_mut().map(|(c, own)| (c, &*own));
