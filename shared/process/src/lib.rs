@@ -33,6 +33,9 @@ pub struct CommonArgs {
     /// passed over, and they hear it is ready again.
     #[arg(long)]
     pub restarted: bool,
+    /// Write this incarnation's figures here (JSON, rewritten each second and on exit).
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
 }
 
 /// A started process: its configuration and the name of its cell's bus.
@@ -40,6 +43,8 @@ pub struct Started {
     pub config: CellConfig,
     pub cell: String,
     pub restarted: bool,
+    /// Where this incarnation keeps its figures (`--stats`).
+    pub stats: Option<throwcell_telemetry::stats::StatsFile>,
 }
 
 impl CommonArgs {
@@ -68,6 +73,7 @@ impl CommonArgs {
             config,
             cell,
             restarted: self.restarted,
+            stats: self.stats.clone().map(throwcell_telemetry::stats::StatsFile::new),
         })
     }
 }
