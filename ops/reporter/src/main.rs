@@ -16,6 +16,7 @@ use throwcell_reporter::series::Limits;
 use throwcell_reporter::sort_view;
 use throwcell_reporter::throw_views::{self, ThrowView};
 use throwcell_rundir as rundir;
+use throwcell_rundir::summary::ThrowRecord;
 
 #[derive(Parser)]
 #[command(name = "throwcell-report", version, about = "Draws the report of a recorded run")]
@@ -66,12 +67,11 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         .filter_map(|t| throw_views::view(t, &data.config, &cell, &nests))
         .collect();
     let mut figs = Vec::new();
-    let ext = |name: &str| format!("{name}.svg");
     for v in views.iter().take(args.max_throw_figures as usize) {
         let name = format!("throw-{}-arm", v.part);
         figures::render(&ArmFigure { view: v, limits }, &out, &name, png)?;
         figs.push(FigureRef {
-            file: ext(&name),
+            file: svg(&name),
             caption: format!("Part {}: θ, θ̇, τ, N, M_A, M_B over time, planned (blue) and measured (red); limits dashed, release grey", v.part),
         });
         let name = format!("throw-{}-scene", v.part);
@@ -81,68 +81,17 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         );
         figures::render(&SceneFigure { scene: &v.scene, title }, &out, &name, png)?;
         figs.push(FigureRef {
-            file: ext(&name),
+            file: svg(&name),
             caption: format!("Part {}: the throw to scale", v.part),
         });
     }
     let records: Vec<_> = data.throws.iter().filter_map(|t| t.record.as_ref()).collect();
     if data.sort {
-        if !data.recorded {
-            eprintln!(
-                "throwcell-report: {} holds no recording: drawing the sort layout only",
-                dir.display()
-            );
-        }
-        match sort_view::sort_scene(&data.config, data.assemble, records.iter().copied()) {
-            Ok(scene) => {
-                figures::render(&SortFigure { scene: &scene }, &out, "sort-layout", png)?;
-                figs.push(FigureRef {
-                    file: ext("sort-layout"),
-                    caption: format!(
-                        "{}: pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
-                        match data.assemble {
-                            true => "The assembly (Fig. 11): the base as pallet 1, each step's place on the stack as a nest",
-                            false => "The sort layout (Fig. 10)",
-                        },
-                        sort_view::STEP * 1e3,
-                        scene.model
-                    ),
-                });
-            }
-            Err(why) => eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn"),
-        }
+        figs.extend(sort_figure(&data, &records, &dir, &out, png)?);
     }
     let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
     if data.recorded && records.len() >= 2 && one_goal {
-        let rows = records
-            .iter()
-            .map(|r| (r.part, r.measured_error, r.true_error))
-            .collect();
-        let threshold = data
-            .summary
-            .as_ref()
-            .and_then(|s| s.learn.as_ref())
-            .map(|l| l.threshold);
-        figures::render(&ErrorsFigure { rows, threshold }, &out, "errors", png)?;
-        figs.push(FigureRef {
-            file: ext("errors"),
-            caption: match threshold {
-                Some(_) => "Error norms per trial of the learning loop (Fig. 7): camera (red) and simulator truth (blue), threshold dashed".into(),
-                None => "Error norms per throw: camera (red) and simulator truth (blue)".into(),
-            },
-        });
-        figures::render(
-            &SuccessiveFigure {
-                views: views.iter().collect(),
-            },
-            &out,
-            "successive",
-            png,
-        )?;
-        figs.push(FigureRef {
-            file: ext("successive"),
-            caption: "Trajectories of successive throws (Fig. 8), first light to last dark".into(),
-        });
+        figs.extend(learning_figures(&data, &records, &views, &out, png)?);
     }
     let title = format!(
         "throwcell run {}",
@@ -155,6 +104,89 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         why: e.to_string(),
     })?;
     Ok(index)
+}
+
+/// The sort layout (Fig. 10) or the assembly (Fig. 11) of a sort run, if it can be drawn.
+fn sort_figure(
+    data: &run_data::RunData,
+    records: &[&ThrowRecord],
+    dir: &std::path::Path,
+    out: &std::path::Path,
+    png: bool,
+) -> Result<Option<FigureRef>, ReportError> {
+    if !data.recorded {
+        eprintln!(
+            "throwcell-report: {} holds no recording: drawing the sort layout only",
+            dir.display()
+        );
+    }
+    match sort_view::sort_scene(&data.config, data.assemble, records.iter().copied()) {
+        Ok(scene) => {
+            figures::render(&SortFigure { scene: &scene }, out, "sort-layout", png)?;
+            Ok(Some(FigureRef {
+                file: svg("sort-layout"),
+                caption: format!(
+                    "{}: pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
+                    match data.assemble {
+                        true => "The assembly (Fig. 11): the base as pallet 1, each step's place on the stack as a nest",
+                        false => "The sort layout (Fig. 10)",
+                    },
+                    sort_view::STEP * 1e3,
+                    scene.model
+                ),
+            }))
+        }
+        Err(why) => {
+            eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn");
+            Ok(None)
+        }
+    }
+}
+
+/// The error norms (Fig. 7) and successive trajectories (Fig. 8) of throws to one goal.
+fn learning_figures(
+    data: &run_data::RunData,
+    records: &[&ThrowRecord],
+    views: &[ThrowView],
+    out: &std::path::Path,
+    png: bool,
+) -> Result<Vec<FigureRef>, ReportError> {
+    let mut figs = Vec::new();
+    let rows = records
+        .iter()
+        .map(|r| (r.part, r.measured_error, r.true_error))
+        .collect();
+    let threshold = data
+        .summary
+        .as_ref()
+        .and_then(|s| s.learn.as_ref())
+        .map(|l| l.threshold);
+    figures::render(&ErrorsFigure { rows, threshold }, out, "errors", png)?;
+    figs.push(FigureRef {
+        file: svg("errors"),
+        caption: match threshold {
+            Some(_) => "Error norms per trial of the learning loop (Fig. 7): camera (red) and simulator truth (blue), threshold dashed".into(),
+            None => "Error norms per throw: camera (red) and simulator truth (blue)".into(),
+        },
+    });
+    figures::render(
+        &SuccessiveFigure {
+            views: views.iter().collect(),
+        },
+        out,
+        "successive",
+        png,
+    )?;
+    figs.push(FigureRef {
+        file: svg("successive"),
+        caption: "Trajectories of successive throws (Fig. 8), first light to last dark".into(),
+    });
+    Ok(figs)
+}
+
+/// The file name of figure `name` in the report.
+fn svg(name: &str) -> String {
+    format!("{name}.svg")
 }
 
 fn main() -> ExitCode {

@@ -49,12 +49,9 @@ pub struct CellArgs {
 }
 
 impl CellArgs {
-    /// The cell to join; when there is none, says why on stderr as `tool` and gives exit code 2.
-    pub fn cell_or_exit(&self, tool: &str) -> Result<String, std::process::ExitCode> {
-        choose_cell(self.cell.as_deref(), self.run_dir.as_deref()).map_err(|e| {
-            eprintln!("{tool}: {e}");
-            std::process::ExitCode::from(2)
-        })
+    /// The cell to join: see [`choose_cell`].
+    pub fn cell(&self) -> Result<String, NoCell> {
+        choose_cell(self.cell.as_deref(), self.run_dir.as_deref())
     }
 }
 

@@ -2,8 +2,8 @@
 
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use throwcell_bus::topics::{CellStatus, Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
-use throwcell_bus::{Bus, BusError, Publisher};
+use throwcell_bus::topics::{Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
+use throwcell_bus::{Bus, BusError};
 use throwcell_config::CellConfig;
 use throwcell_model::{Goal, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
@@ -53,14 +53,13 @@ fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), St
         .subscriber::<PlanRequest>(config.bus.wait)
         .map_err(|e| e.to_string())?;
     let plans = bus.publisher::<PlanTrajectory>().map_err(|e| e.to_string())?;
-    let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
     if restarted {
         let passed = requests
             .pass_over(throwcell_process::HISTORY_WITHIN)
             .map_err(|e| e.to_string())?;
         tracing::info!(passed, "requests sent before the restart passed over");
     }
-    announce(&status, ProcessState::Ready);
+    bus.announce(ProcessState::Ready).map_err(|e| e.to_string())?;
     tracing::info!(cell = cell_name, flight_model = model.name(), "planner ready");
     loop {
         // Idle, it hands late subscribers the latest plans every 20 ms.
@@ -124,7 +123,7 @@ fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), St
             tracing::error!(part = request.part_id, error = %e, "could not deliver the plan");
         }
     }
-    announce(&status, ProcessState::Stopping);
+    let _ = bus.announce(ProcessState::Stopping);
     tracing::info!("planner stopped");
     Ok(())
 }
@@ -166,12 +165,6 @@ pub fn refusal(e: &PlanError) -> (PlanRefusal, Vec<[f64; 2]>) {
         }
     };
     (code, Vec::new())
-}
-
-fn announce(status: &Publisher<CellStatus>, state: ProcessState) {
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "planner", state) {
-        let _ = status.send(&s);
-    }
 }
 
 #[cfg(test)]

@@ -23,9 +23,14 @@ fn json_of(out: &Output) -> Value {
 /// A file in this test process's temporary directory, which is removed when the tests end.
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
     static DIR: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
-    let dir = DIR.get_or_init(|| tempfile::Builder::new().prefix("throwcell-cli-").tempdir().unwrap());
+    let dir = DIR.get_or_init(|| {
+        tempfile::Builder::new()
+            .prefix("throwcell-cli-")
+            .tempdir()
+            .expect("a temporary directory")
+    });
     let path = dir.path().join(name);
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, text).expect("a temporary file");
     path
 }
 

@@ -10,9 +10,7 @@
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::Duration;
-use throwcell_bus::topics::{
-    CameraMarkers, CellStatus, FrameAck, Header, ProcessState, ThrowOutcome, ThrowStarted, ThrowStatus,
-};
+use throwcell_bus::topics::{CameraMarkers, FrameAck, Header, ProcessState, ThrowOutcome, ThrowStarted, ThrowStatus};
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
 use throwcell_config::CellConfig;
 use throwcell_fit::{ClosedFlight, FitError, Segmenter};
@@ -42,10 +40,7 @@ fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusErro
     let starts = bus.subscriber::<ThrowStarted>(config.bus.wait)?;
     let outcomes = bus.publisher::<ThrowOutcome>()?;
     let acks = bus.publisher::<FrameAck>()?;
-    let status = bus.publisher::<CellStatus>()?;
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "vision", ProcessState::Ready) {
-        status.send(&s)?;
-    }
+    bus.announce(ProcessState::Ready)?;
     tracing::info!(cell = cell_name, markers = config.part.markers.len(), "vision ready");
     for &part in lost {
         tracing::warn!(event = "outcome", part, "flight lost to a restart: not measured");
@@ -98,9 +93,7 @@ fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusErro
             publish(&outcomes, &flight, config)?;
         }
     }
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "vision", ProcessState::Stopping) {
-        let _ = status.send(&s);
-    }
+    let _ = bus.announce(ProcessState::Stopping);
     tracing::info!("vision stopped");
     Ok(())
 }

@@ -8,6 +8,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::subscriber::Screen;
 use crate::subscriber::HELD_SAMPLES;
+use crate::topics::{CellStatus, Header, ProcessState};
 use crate::{check_cell_name, stop, BadSamples, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
 /// Subscribers a topic admits at once: the cell's own plus at least 4 tools listening in.
@@ -32,6 +33,8 @@ pub struct Bus {
     pub(crate) node: Node<ipc::Service>,
     cell: String,
     bad: BadSamples,
+    /// `cell/status`, opened by the first [`announce`](Bus::announce).
+    status: std::cell::OnceCell<Publisher<CellStatus>>,
 }
 
 impl Bus {
@@ -59,6 +62,7 @@ impl Bus {
             node,
             cell: cell.to_owned(),
             bad: BadSamples::default(),
+            status: std::cell::OnceCell::new(),
         })
     }
 
@@ -95,6 +99,22 @@ impl Bus {
         };
         let screen = Screen::new(self.bad.clone(), self.node_name());
         Subscriber::new(self.topic::<T>()?, event.as_ref(), strategy, Some(screen))
+    }
+
+    /// Announces on `cell/status` that this process (named as its node, at most 16 bytes) is
+    /// in `state`.
+    pub fn announce(&self, state: ProcessState) -> Result<(), BusError> {
+        let status = match self.status.get() {
+            Some(p) => p,
+            None => {
+                let p = self.publisher::<CellStatus>()?;
+                self.status.get_or_init(|| p)
+            }
+        };
+        let name = self.node_name();
+        let sample = CellStatus::new(Header::default(), name, state)
+            .ok_or_else(|| BusError::InvalidNodeName(name.to_owned()))?;
+        status.send(&sample).map(drop)
     }
 
     /// The samples this node's subscribers refused so far, by topic.

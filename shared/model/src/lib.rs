@@ -10,6 +10,7 @@
 //! z = g(u), u = (θ_t, θ̇_t, l_t, t_f) (eq 11).
 //!
 //! Modules, each using only those above it in this list:
+//! - [`angle`]: the wrap of an angle into one turn.
 //! - [`polygon`]: whether an outline is a simple polygon (no two edges meet).
 //! - [`shape`]: the part's polygon and the mass properties it implies (m, J, d, l_A, l_B).
 //! - [`cell`]: arm and part parameters of one cell.
@@ -38,6 +39,7 @@
 //!   (unless [`SearchOptions::threads`] is 1). They belong in the planner, never in a control
 //!   loop.
 
+pub mod angle;
 pub mod bspline;
 pub mod cell;
 pub mod curve;

@@ -6,6 +6,7 @@
 //! `fields` (the message and the event's fields) and `process`. The level comes from
 //! `THROWCELL_LOG` (an `EnvFilter` directive such as `info` or `throwcell=debug`), default `info`.
 
+pub mod exit;
 pub mod stats;
 
 use std::fs::File;

@@ -105,7 +105,8 @@ impl Default for Micros {
 impl Micros {
     /// Records `d` (at least 1 µs; beyond 60 s as 60 s).
     pub fn record(&mut self, d: Duration) {
-        self.0.saturating_record(u64::try_from(d.as_micros().max(1)).unwrap_or(u64::MAX));
+        self.0
+            .saturating_record(u64::try_from(d.as_micros().max(1)).unwrap_or(u64::MAX));
     }
 
     /// Adds every time of `other`.
@@ -273,7 +274,14 @@ mod tests {
             stale_stops: 0,
             throws: 1,
         });
-        assert_eq!(s, ServoFigures { ticks: 10, stale_stops: 1, throws: 3 });
+        assert_eq!(
+            s,
+            ServoFigures {
+                ticks: 10,
+                stale_stops: 1,
+                throws: 3
+            }
+        );
     }
 
     #[test]
@@ -283,11 +291,17 @@ mod tests {
         let mut f = StatsFile::new(path.clone());
         let t0 = Instant::now();
         let mut stats = ProcessStats {
-            servo: Some(ServoFigures { ticks: 1, ..Default::default() }),
+            servo: Some(ServoFigures {
+                ticks: 1,
+                ..Default::default()
+            }),
             ..Default::default()
         };
         f.maybe_write(t0, &stats).unwrap();
-        stats.servo = Some(ServoFigures { ticks: 2, ..Default::default() });
+        stats.servo = Some(ServoFigures {
+            ticks: 2,
+            ..Default::default()
+        });
         f.maybe_write(t0 + Duration::from_millis(500), &stats).unwrap();
         assert_eq!(read(&path).unwrap().servo.unwrap().ticks, 1);
         f.maybe_write(t0 + Duration::from_millis(1000), &stats).unwrap();
@@ -295,7 +309,10 @@ mod tests {
         stats.stopped = true;
         f.write(t0 + Duration::from_millis(1100), &stats).unwrap();
         assert!(read(&path).unwrap().stopped);
-        assert!(matches!(read(&dir.path().join("none.json")), Err(StatsError::Read { .. })));
+        assert!(matches!(
+            read(&dir.path().join("none.json")),
+            Err(StatsError::Read { .. })
+        ));
         std::fs::write(dir.path().join("bad.json"), "{").unwrap();
         let e = read(&dir.path().join("bad.json")).unwrap_err().to_string();
         assert!(e.contains("bad.json"), "{e}");

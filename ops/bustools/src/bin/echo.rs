@@ -10,6 +10,7 @@ use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor};
 use throwcell_bus::RawSample;
 use throwcell_bustools::{bus_tap, sample_view};
 use throwcell_rundir::args;
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(
@@ -74,25 +75,16 @@ impl TopicVisitor for Echo<'_> {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-echo", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
-    let cell = match args.at.cell_or_exit("throwcell-echo") {
-        Ok(c) => c,
-        Err(code) => return code,
-    };
+    let cell = args.at.cell().map_err(Exit::bad_input)?;
     let topic = args.topic.clone();
-    match visit_topic(&topic, Echo { args: &args, cell }) {
-        Ok(Ok(0)) if args.timeout.is_some() => {
-            eprintln!("throwcell-echo: no sample on {topic}");
-            ExitCode::from(1)
-        }
-        Ok(Ok(_)) => ExitCode::SUCCESS,
-        Ok(Err(e)) => {
-            eprintln!("throwcell-echo: {e}");
-            ExitCode::from(1)
-        }
-        Err(e) => {
-            eprintln!("throwcell-echo: {e}");
-            ExitCode::from(2)
-        }
+    match visit_topic(&topic, Echo { args: &args, cell }).map_err(Exit::bad_input)? {
+        Ok(0) if args.timeout.is_some() => Err(Exit::failed(format!("no sample on {topic}"))),
+        Ok(_) => Ok(()),
+        Err(e) => Err(Exit::failed(e)),
     }
 }

@@ -11,6 +11,7 @@ use throwcell_bus::RawSample;
 use throwcell_bustools::bus_tap;
 use throwcell_bustools::rate::RateWindow;
 use throwcell_rundir::args;
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(
@@ -94,21 +95,15 @@ impl TopicVisitor for Hz<'_> {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-hz", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
-    let cell = match args.at.cell_or_exit("throwcell-hz") {
-        Ok(c) => c,
-        Err(code) => return code,
-    };
+    let cell = args.at.cell().map_err(Exit::bad_input)?;
     let topic = args.topic.clone();
-    match visit_topic(&topic, Hz { args: &args, cell }) {
-        Ok(Ok(_)) => ExitCode::SUCCESS,
-        Ok(Err(e)) => {
-            eprintln!("throwcell-hz: {e}");
-            ExitCode::from(1)
-        }
-        Err(e) => {
-            eprintln!("throwcell-hz: {e}");
-            ExitCode::from(2)
-        }
-    }
+    visit_topic(&topic, Hz { args: &args, cell })
+        .map_err(Exit::bad_input)?
+        .map_err(Exit::failed)
+        .map(drop)
 }

@@ -22,11 +22,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant, SystemTime};
 use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor, TOPIC_NAMES};
-use throwcell_bus::topics::{
-    ArmCommand, ArmState, CameraMarkers, CellStatus, FrameAck, Header, ProcessState, RecordAck,
-};
-use throwcell_bus::{Bus, BusError, Publisher, RawSample, Topic, WaitStrategy};
+use throwcell_bus::topics::{ArmCommand, ArmState, CameraMarkers, FrameAck, Header, ProcessState, RecordAck};
+use throwcell_bus::{Bus, BusError, RawSample, Topic, WaitStrategy};
 use throwcell_rundir::recording::{ChannelId, Recording, RecordingWriter, TopicLayout};
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(
@@ -229,7 +228,6 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
     }
     // Kept open to the end: a subscriber that attaches late still gets the newest status.
     let bus = Bus::open(cell, "record").map_err(|e| e.to_string())?;
-    let status = bus.publisher::<CellStatus>().map_err(|e| e.to_string())?;
     let (mut subscribed, mut done) = (0, 0);
     let mut seq_gaps = BTreeMap::new();
     let mut samples = 0u64;
@@ -241,7 +239,7 @@ fn run(args: &Args, cell: &str) -> Result<(), String> {
             Ok(Event::Subscribed) => {
                 subscribed += 1;
                 if subscribed == topics.len() {
-                    announce_ready(&status)?;
+                    bus.announce(ProcessState::Ready).map_err(|e| e.to_string())?;
                     tracing::info!(cell, topics = topics.len(), out = %args.out.display(), "recorder ready");
                 }
             }
@@ -322,29 +320,16 @@ fn carry_over(
     Ok((kept, passed))
 }
 
-/// Says on `cell/status` that the recorder is ready.
-fn announce_ready(status: &Publisher<CellStatus>) -> Result<(), String> {
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "record", ProcessState::Ready) {
-        status.send(&s).map_err(|e| e.to_string())?;
-    }
-    Ok(())
+fn main() -> ExitCode {
+    main_of("throwcell-record", try_main)
 }
 
-fn main() -> ExitCode {
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
-    let cell = match args.at.cell_or_exit("throwcell-record") {
-        Ok(c) => c,
-        Err(code) => return code,
-    };
-    if let Err(e) = throwcell_telemetry::init("record", args.log.as_deref()) {
-        eprintln!("throwcell-record: {e}");
-        return ExitCode::from(2);
-    }
-    match run(&args, &cell) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "recorder stopped");
-            ExitCode::from(1)
-        }
-    }
+    let cell = args.at.cell().map_err(Exit::bad_input)?;
+    throwcell_telemetry::init("record", args.log.as_deref()).map_err(Exit::bad_input)?;
+    run(&args, &cell).map_err(|e| {
+        tracing::error!(error = %e, "recorder stopped");
+        Exit::logged(throwcell_telemetry::exit::FAILED)
+    })
 }

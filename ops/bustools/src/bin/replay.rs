@@ -15,6 +15,7 @@ use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor};
 use throwcell_bus::{Bus, BusError, Publisher, RawSample};
 use throwcell_rundir::args;
 use throwcell_rundir::recording::{recording_path, Recording, TopicLayout};
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(
@@ -180,15 +181,12 @@ fn run(args: &Args) -> Result<u64, String> {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-replay", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
-    match run(&args) {
-        Ok(sent) => {
-            eprintln!("throwcell-replay: {sent} samples published on cell {}", args.cell);
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("throwcell-replay: {e}");
-            ExitCode::from(1)
-        }
-    }
+    let sent = run(&args).map_err(Exit::failed)?;
+    eprintln!("throwcell-replay: {sent} samples published on cell {}", args.cell);
+    Ok(())
 }

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_rundir::logline::{Filter, Level, LogLine};
 use throwcell_rundir::{logs_dir, newest_run, runs_root};
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(name = "throwcell-tail", version, about = "Merged, readable logs of a throwcell run")]
@@ -76,18 +77,21 @@ impl Reader {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-tail", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
     let Some(run) = args.run_dir.clone().or_else(|| newest_run(&runs_root())) else {
-        eprintln!(
-            "throwcell-tail: no run directory under {} (give --run-dir)",
-            runs_root().display()
-        );
-        return ExitCode::from(2);
+        let root = runs_root();
+        return Err(Exit::bad_input(format!(
+            "no run directory under {} (give --run-dir)",
+            root.display()
+        )));
     };
     let dir = logs_dir(&run);
     if !dir.is_dir() {
-        eprintln!("throwcell-tail: {} has no logs/ directory", run.display());
-        return ExitCode::from(2);
+        return Err(Exit::bad_input(format!("{} has no logs/ directory", run.display())));
     }
     let filter = Filter {
         service: args.service,
@@ -104,18 +108,15 @@ fn main() -> ExitCode {
             Ok(lines) => {
                 for l in lines.iter().filter(|l| filter.accepts(l)) {
                     if writeln!(stdout, "{}", l.render(color)).is_err() {
-                        return ExitCode::SUCCESS; // the reader went away (e.g. `| head`)
+                        return Ok(()); // the reader went away (e.g. `| head`)
                     }
                 }
                 let _ = stdout.flush();
             }
-            Err(e) => {
-                eprintln!("throwcell-tail: cannot read {}: {e}", dir.display());
-                return ExitCode::from(1);
-            }
+            Err(e) => return Err(Exit::failed(format!("cannot read {}: {e}", dir.display()))),
         }
         if !args.follow {
-            return ExitCode::SUCCESS;
+            return Ok(());
         }
         std::thread::sleep(Duration::from_millis(200));
     }

@@ -5,6 +5,7 @@ use clap::Parser;
 use std::process::ExitCode;
 use throwcell_bus::registry::{visit_topic, TopicVisitor, TOPIC_NAMES};
 use throwcell_bus::{Bus, Delivery, PortOwner, RawSample, TopicPeers};
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(
@@ -61,18 +62,13 @@ fn owners(list: &[PortOwner]) -> String {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-topics", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
-    let cell = match args.at.cell_or_exit("throwcell-topics") {
-        Ok(c) => c,
-        Err(code) => return code,
-    };
-    let bus = match Bus::open(&cell, "topics") {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("throwcell-topics: {e}");
-            return ExitCode::from(1);
-        }
-    };
+    let cell = args.at.cell().map_err(Exit::bad_input)?;
+    let bus = Bus::open(&cell, "topics").map_err(Exit::failed)?;
     let mut rows = Vec::new();
     for &topic in TOPIC_NAMES {
         match visit_topic(topic, Look { bus: &bus, topic }) {
@@ -113,5 +109,5 @@ fn main() -> ExitCode {
             );
         }
     }
-    ExitCode::SUCCESS
+    Ok(())
 }

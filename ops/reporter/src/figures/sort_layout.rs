@@ -67,26 +67,7 @@ impl Figure for SortFigure<'_> {
             .max_light_lines(1)
             .draw()
             .map_err(e)?;
-        let wood = RGBColor(205, 190, 160);
-        for (id, p) in &s.pallets {
-            chart.draw_series([Polygon::new(closed(p), wood.filled())]).map_err(e)?;
-            chart
-                .draw_series([PathElement::new(closed(p), BLACK.stroke_width(1))])
-                .map_err(e)?;
-            // The pallet's id under its slab's lowest point.
-            let low = p
-                .iter()
-                .copied()
-                .min_by(|a, b| a[1].total_cmp(&b[1]))
-                .unwrap_or([0.0; 2]);
-            chart
-                .draw_series([Text::new(
-                    format!("pallet {id}"),
-                    (low[0], low[1] - 0.008),
-                    ("sans-serif", 13).into_font().color(&RGBColor(90, 70, 40)),
-                )])
-                .map_err(e)?;
-        }
+        draw_pallets(&mut chart, s)?;
         let grey = RGBColor(170, 170, 170);
         for f in &s.flights {
             let [a, b] = f.arm;
@@ -141,19 +122,7 @@ impl Figure for SortFigure<'_> {
                     .map_err(e)?;
             }
         }
-        for n in &s.nests {
-            chart
-                .draw_series(DashedLineSeries::new(closed(&n.seated), 4, 3, BLACK.stroke_width(1)))
-                .map_err(e)?;
-            let top = n.seated.iter().map(|q| q[1]).fold(f64::NEG_INFINITY, f64::max);
-            chart
-                .draw_series([Text::new(
-                    format!("nest {}", n.id),
-                    (n.pose[0] - 0.02, top + 0.02),
-                    ("sans-serif", 15).into_font(),
-                )])
-                .map_err(e)?;
-        }
+        draw_nests(&mut chart, s)?;
         if !labelled.is_empty() {
             chart
                 .configure_series_labels()
@@ -165,6 +134,53 @@ impl Figure for SortFigure<'_> {
         }
         Ok(())
     }
+}
+
+/// The chart a sort figure draws on: metres on both axes.
+type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// Each pallet's slab, outlined, with its id under its lowest point.
+fn draw_pallets<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, s: &SortScene) -> Res {
+    let wood = RGBColor(205, 190, 160);
+    for (id, p) in &s.pallets {
+        chart.draw_series([Polygon::new(closed(p), wood.filled())]).map_err(e)?;
+        chart
+            .draw_series([PathElement::new(closed(p), BLACK.stroke_width(1))])
+            .map_err(e)?;
+        // The pallet's id under its slab's lowest point.
+        let low = p
+            .iter()
+            .copied()
+            .min_by(|a, b| a[1].total_cmp(&b[1]))
+            .unwrap_or([0.0; 2]);
+        chart
+            .draw_series([Text::new(
+                format!("pallet {id}"),
+                (low[0], low[1] - 0.008),
+                ("sans-serif", 13).into_font().color(&RGBColor(90, 70, 40)),
+            )])
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// Each nest's seated outline, dashed, with its id over it.
+fn draw_nests<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, s: &SortScene) -> Res {
+    for n in &s.nests {
+        chart
+            .draw_series(DashedLineSeries::new(closed(&n.seated), 4, 3, BLACK.stroke_width(1)))
+            .map_err(e)?;
+        let top = n.seated.iter().map(|q| q[1]).fold(f64::NEG_INFINITY, f64::max);
+        chart
+            .draw_series([Text::new(
+                format!("nest {}", n.id),
+                (n.pose[0] - 0.02, top + 0.02),
+                ("sans-serif", 15).into_font(),
+            )])
+            .map_err(e)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 
 use iceoryx2::prelude::*;
 
+use super::wire::wire_enum;
 use super::{topic, Header};
 use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
@@ -33,39 +34,20 @@ impl ArmState {
     }
 }
 
-/// What the servo does with the arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum ArmMode {
-    /// At rest, holding an angle: home, a plan's start θ_0, or where a safe stop ended.
-    Hold = 0,
-    /// Tracking the planned trajectory up to release.
-    Tracking = 1,
-    /// Braking at the plan's deceleration after release.
-    Braking = 2,
-    /// A minimum-jerk move: home after a throw, or to the next plan's start θ_0.
-    Returning = 3,
-    /// Braking to rest at the servo's stop deceleration after bad or stale input; then it holds
-    /// where the arm stopped.
-    SafeStop = 4,
-}
-
-impl ArmMode {
-    /// The mode for its wire code, `None` for an unknown code.
-    pub const fn from_code(code: u32) -> Option<Self> {
-        match code {
-            0 => Some(ArmMode::Hold),
-            1 => Some(ArmMode::Tracking),
-            2 => Some(ArmMode::Braking),
-            3 => Some(ArmMode::Returning),
-            4 => Some(ArmMode::SafeStop),
-            _ => None,
-        }
-    }
-
-    /// The wire code.
-    pub const fn code(self) -> u32 {
-        self as u32
+wire_enum! {
+    /// What the servo does with the arm.
+    pub enum ArmMode: u32 {
+        /// At rest, holding an angle: home, a plan's start θ_0, or where a safe stop ended.
+        Hold = 0,
+        /// Tracking the planned trajectory up to release.
+        Tracking = 1,
+        /// Braking at the plan's deceleration after release.
+        Braking = 2,
+        /// A minimum-jerk move: home after a throw, or to the next plan's start θ_0.
+        Returning = 3,
+        /// Braking to rest at the servo's stop deceleration after bad or stale input; then it holds
+        /// where the arm stopped.
+        SafeStop = 4,
     }
 }
 
@@ -99,6 +81,6 @@ impl ArmCommand {
 
     fn check(&self) -> Result<(), SampleError> {
         check_finite("arm/command", "tau", &[self.tau])?;
-        check_at_most("arm/command", "mode", self.mode, 4, "0..=4")
+        check_at_most("arm/command", "mode", self.mode, ArmMode::MAX, ArmMode::RANGE)
     }
 }

@@ -16,6 +16,7 @@ mod plan;
 mod route;
 mod status;
 mod throw;
+mod wire;
 
 pub use ack::{FrameAck, RecordAck};
 pub use arm::{ArmCommand, ArmMode, ArmState};

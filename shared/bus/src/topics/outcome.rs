@@ -2,39 +2,22 @@
 
 use iceoryx2::prelude::*;
 
+use super::wire::wire_enum;
 use super::{topic, Header};
 use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
 
-/// How the measurement of a throw ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum ThrowStatus {
-    /// The flight was fitted; `z` and the residuals are valid.
-    Fitted = 0,
-    /// Too few marker frames to fit the flight.
-    TooFewSamples = 1,
-    /// The fit did not converge.
-    FitFailed = 2,
-    /// The camera fit was restarted during the flight: its frames are lost.
-    Lost = 3,
-}
-
-impl ThrowStatus {
-    /// The status for its wire code, `None` for an unknown code.
-    pub const fn from_code(code: u32) -> Option<Self> {
-        match code {
-            0 => Some(ThrowStatus::Fitted),
-            1 => Some(ThrowStatus::TooFewSamples),
-            2 => Some(ThrowStatus::FitFailed),
-            3 => Some(ThrowStatus::Lost),
-            _ => None,
-        }
-    }
-
-    /// The wire code.
-    pub const fn code(self) -> u32 {
-        self as u32
+wire_enum! {
+    /// How the measurement of a throw ended.
+    pub enum ThrowStatus: u32 {
+        /// The flight was fitted; `z` and the residuals are valid.
+        Fitted = 0,
+        /// Too few marker frames to fit the flight.
+        TooFewSamples = 1,
+        /// The fit did not converge.
+        FitFailed = 2,
+        /// The camera fit was restarted during the flight: its frames are lost.
+        Lost = 3,
     }
 }
 
@@ -75,7 +58,13 @@ impl ThrowOutcome {
 
     /// A failed measurement may leave `z` and the residuals unset (NaN); a fitted one may not.
     fn check(&self) -> Result<(), SampleError> {
-        check_at_most("throw/outcome", "status", self.status, 3, "0..=3")?;
+        check_at_most(
+            "throw/outcome",
+            "status",
+            self.status,
+            ThrowStatus::MAX,
+            ThrowStatus::RANGE,
+        )?;
         if self.status == ThrowStatus::Fitted.code() {
             check_finite("throw/outcome", "z", &self.z)?;
             check_finite("throw/outcome", "residual_pos", &[self.residual_pos])?;

@@ -2,6 +2,7 @@
 
 use iceoryx2::prelude::*;
 
+use super::wire::wire_enum;
 use super::{topic, Header};
 use crate::topic::{check_at_most, check_finite, SampleError};
 use crate::Delivery;
@@ -45,128 +46,76 @@ impl PlanRequest {
     fn check(&self) -> Result<(), SampleError> {
         check_finite("plan/request", "goal", &self.goal)?;
         check_finite("plan/request", "braking", &[self.braking])?;
-        check_at_most("plan/request", "intent", self.intent, 1, "0..=1")
+        check_at_most(
+            "plan/request",
+            "intent",
+            self.intent,
+            PlanIntent::MAX,
+            PlanIntent::RANGE,
+        )
     }
 }
 
-/// What a plan is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum PlanIntent {
-    /// The servo throws it.
-    Throw = 0,
-    /// Only its release state is wanted (the scheduler places a new goal among the learned
-    /// ones with it): the servo never throws it.
-    Preview = 1,
-}
-
-impl PlanIntent {
-    /// The intent for its wire code, `None` for an unknown code.
-    pub const fn from_code(code: u32) -> Option<Self> {
-        match code {
-            0 => Some(PlanIntent::Throw),
-            1 => Some(PlanIntent::Preview),
-            _ => None,
-        }
-    }
-
-    /// The wire code.
-    pub const fn code(self) -> u32 {
-        self as u32
+wire_enum! {
+    /// What a plan is for.
+    pub enum PlanIntent: u32 {
+        /// The servo throws it.
+        Throw = 0,
+        /// Only its release state is wanted (the scheduler places a new goal among the learned
+        /// ones with it): the servo never throws it.
+        Preview = 1,
     }
 }
 
-/// How planning ended; the codes are the planner's exit codes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum PlanStatus {
-    /// A trajectory was planned; every field of the sample is valid.
-    Planned = 0,
-    /// The planner failed internally.
-    Internal = 1,
-    /// The request was invalid.
-    BadInput = 2,
-    /// The goal is out of reach; the sample's [`PlanRefusal`] says why.
-    OutOfReach = 3,
-}
-
-impl PlanStatus {
-    /// The status for its wire code, `None` for an unknown code.
-    pub const fn from_code(code: i32) -> Option<Self> {
-        match code {
-            0 => Some(PlanStatus::Planned),
-            1 => Some(PlanStatus::Internal),
-            2 => Some(PlanStatus::BadInput),
-            3 => Some(PlanStatus::OutOfReach),
-            _ => None,
-        }
-    }
-
-    /// The wire code.
-    pub const fn code(self) -> i32 {
-        self as i32
+wire_enum! {
+    /// How planning ended; the codes are the planner's exit codes.
+    pub enum PlanStatus: i32 {
+        /// A trajectory was planned; every field of the sample is valid.
+        Planned = 0,
+        /// The planner failed internally.
+        Internal = 1,
+        /// The request was invalid.
+        BadInput = 2,
+        /// The goal is out of reach; the sample's [`PlanRefusal`] says why.
+        OutOfReach = 3,
     }
 }
 
-/// Why the planner made no plan: the wire code of `PlanTrajectory::refusal`. Codes 1–8 are
-/// the planner's limits and failures as numbered since the first release.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum PlanRefusal {
-    /// No refusal: the trajectory was planned.
-    None = 0,
-    /// The nearest release needs the part farther out than the plate allows.
-    RadiusBeyondArm = 1,
-    /// The nearest release needs the part closer to the pivot than the plate allows.
-    RadiusInsideHub = 2,
-    /// The nearest release needs a release speed beyond θ̇_max.
-    SpeedBeyondLimit = 3,
-    /// The nearest release needs a release angle outside the joint's range.
-    AngleBeyondLimit = 4,
-    /// No ballistic flight from the arm reaches the goal at all.
-    NoFlight = 5,
-    /// Release states exist, but no trajectory meets every grasp and arm constraint.
-    NoFeasiblePlan = 6,
-    /// The braking after release would not make the part leave the arm.
-    NoSeparation = 7,
-    /// A goal coordinate is NaN or infinite.
-    NonFiniteGoal = 8,
-    /// The landing point is reachable, but not with the goal's orientation: the sample's
-    /// reachable band ([`PlanTrajectory::reach`]) lists the orientations that are.
-    OrientationOutOfReach = 9,
-    /// The request names a kind of part, or a way it lies, that the cell does not have. (A
-    /// request that fails its check never reaches the planner: its subscriber refuses it.)
-    InvalidRequest = 10,
-    /// The planner failed internally (its solver could not be set up, or its own settings are
-    /// unusable).
-    Internal = 11,
+wire_enum! {
+    /// Why the planner made no plan: the wire code of `PlanTrajectory::refusal`. Codes 1–8 are
+    /// the planner's limits and failures as numbered since the first release.
+    pub enum PlanRefusal: u32 {
+        /// No refusal: the trajectory was planned.
+        None = 0,
+        /// The nearest release needs the part farther out than the plate allows.
+        RadiusBeyondArm = 1,
+        /// The nearest release needs the part closer to the pivot than the plate allows.
+        RadiusInsideHub = 2,
+        /// The nearest release needs a release speed beyond θ̇_max.
+        SpeedBeyondLimit = 3,
+        /// The nearest release needs a release angle outside the joint's range.
+        AngleBeyondLimit = 4,
+        /// No ballistic flight from the arm reaches the goal at all.
+        NoFlight = 5,
+        /// Release states exist, but no trajectory meets every grasp and arm constraint.
+        NoFeasiblePlan = 6,
+        /// The braking after release would not make the part leave the arm.
+        NoSeparation = 7,
+        /// A goal coordinate is NaN or infinite.
+        NonFiniteGoal = 8,
+        /// The landing point is reachable, but not with the goal's orientation: the sample's
+        /// reachable band ([`PlanTrajectory::reach`]) lists the orientations that are.
+        OrientationOutOfReach = 9,
+        /// The request names a kind of part, or a way it lies, that the cell does not have. (A
+        /// request that fails its check never reaches the planner: its subscriber refuses it.)
+        InvalidRequest = 10,
+        /// The planner failed internally (its solver could not be set up, or its own settings are
+        /// unusable).
+        Internal = 11,
+    }
 }
 
 impl PlanRefusal {
-    /// The refusal for its wire code, `None` for an unknown code.
-    pub const fn from_code(code: u32) -> Option<Self> {
-        Some(match code {
-            0 => PlanRefusal::None,
-            1 => PlanRefusal::RadiusBeyondArm,
-            2 => PlanRefusal::RadiusInsideHub,
-            3 => PlanRefusal::SpeedBeyondLimit,
-            4 => PlanRefusal::AngleBeyondLimit,
-            5 => PlanRefusal::NoFlight,
-            6 => PlanRefusal::NoFeasiblePlan,
-            7 => PlanRefusal::NoSeparation,
-            8 => PlanRefusal::NonFiniteGoal,
-            9 => PlanRefusal::OrientationOutOfReach,
-            10 => PlanRefusal::InvalidRequest,
-            11 => PlanRefusal::Internal,
-            _ => return None,
-        })
-    }
-
-    /// The wire code.
-    pub const fn code(self) -> u32 {
-        self as u32
-    }
-
     /// The status a plan refused for this reason carries: the limits of the cell are
     /// [`PlanStatus::OutOfReach`], a bad goal or request [`PlanStatus::BadInput`].
     pub const fn status(self) -> PlanStatus {
@@ -315,10 +264,10 @@ impl PlanTrajectory {
             allowed,
         };
         if self.intent().is_none() {
-            return Err(out_of_range("intent", i64::from(self.intent), "0..=1"));
+            return Err(out_of_range("intent", i64::from(self.intent), PlanIntent::RANGE));
         }
         match self.status() {
-            None => Err(out_of_range("status", i64::from(self.status), "0..=3")),
+            None => Err(out_of_range("status", i64::from(self.status), PlanStatus::RANGE)),
             Some(PlanStatus::Planned) => {
                 let control = self
                     .control_points()
@@ -339,7 +288,7 @@ impl PlanTrajectory {
             }
             Some(_) => {
                 if self.refusal().is_none() {
-                    return Err(out_of_range("refusal", i64::from(self.refusal), "0..=11"));
+                    return Err(out_of_range("refusal", i64::from(self.refusal), PlanRefusal::RANGE));
                 }
                 let band = self
                     .reach_band()

@@ -2,35 +2,20 @@
 
 use iceoryx2::prelude::*;
 
+use super::wire::wire_enum;
 use super::{topic, Header};
 use crate::topic::check_at_most;
 use crate::{Delivery, SampleError};
 
-/// Where the conveyor sends a part.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum Route {
-    /// The part waits at the pick position for the arm: its plan is on `plan/trajectory`.
-    Throw = 0,
-    /// No throw is assigned to the part: it stays on the belt and goes round again.
-    Recirculate = 1,
-    /// No throw can place the part (the planner refused it): it goes to the reject bin.
-    Reject = 2,
-}
-
-impl Route {
-    /// The route a code on the wire stands for.
-    pub const fn from_code(code: u32) -> Option<Self> {
-        match code {
-            0 => Some(Route::Throw),
-            1 => Some(Route::Recirculate),
-            2 => Some(Route::Reject),
-            _ => None,
-        }
-    }
-
-    pub const fn code(self) -> u32 {
-        self as u32
+wire_enum! {
+    /// Where the conveyor sends a part.
+    pub enum Route: u32 {
+        /// The part waits at the pick position for the arm: its plan is on `plan/trajectory`.
+        Throw = 0,
+        /// No throw is assigned to the part: it stays on the belt and goes round again.
+        Recirculate = 1,
+        /// No throw can place the part (the planner refused it): it goes to the reject bin.
+        Reject = 2,
     }
 }
 
@@ -74,6 +59,6 @@ impl ConveyorRoute {
     }
 
     fn check(&self) -> Result<(), SampleError> {
-        check_at_most("conveyor/route", "route", self.route, 2, "0..=2")
+        check_at_most("conveyor/route", "route", self.route, Route::MAX, Route::RANGE)
     }
 }

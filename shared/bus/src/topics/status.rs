@@ -2,6 +2,7 @@
 
 use iceoryx2::prelude::*;
 
+use super::wire::wire_enum;
 use super::{topic, Header};
 use crate::topic::check_at_most;
 use crate::{Delivery, SampleError};
@@ -9,35 +10,17 @@ use crate::{Delivery, SampleError};
 /// Bytes of a process name (UTF-8, padded with NUL).
 pub const PROCESS_NAME_LEN: usize = 16;
 
-/// The life cycle of a process on the bus.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum ProcessState {
-    /// Opening its ports.
-    Starting = 0,
-    /// All ports open; the process takes samples.
-    Ready = 1,
-    /// Shutting down; it takes no more samples.
-    Stopping = 2,
-    /// Its work is done (the scheduler: no more throws to make); it still takes samples.
-    Done = 3,
-}
-
-impl ProcessState {
-    /// The state for its wire code, `None` for an unknown code.
-    pub const fn from_code(code: u32) -> Option<Self> {
-        match code {
-            0 => Some(ProcessState::Starting),
-            1 => Some(ProcessState::Ready),
-            2 => Some(ProcessState::Stopping),
-            3 => Some(ProcessState::Done),
-            _ => None,
-        }
-    }
-
-    /// The wire code.
-    pub const fn code(self) -> u32 {
-        self as u32
+wire_enum! {
+    /// The life cycle of a process on the bus.
+    pub enum ProcessState: u32 {
+        /// Opening its ports.
+        Starting = 0,
+        /// All ports open; the process takes samples.
+        Ready = 1,
+        /// Shutting down; it takes no more samples.
+        Stopping = 2,
+        /// Its work is done (the scheduler: no more throws to make); it still takes samples.
+        Done = 3,
     }
 }
 
@@ -88,7 +71,13 @@ impl CellStatus {
     }
 
     fn check(&self) -> Result<(), SampleError> {
-        check_at_most("cell/status", "state", self.state, 3, "0..=3")?;
+        check_at_most(
+            "cell/status",
+            "state",
+            self.state,
+            ProcessState::MAX,
+            ProcessState::RANGE,
+        )?;
         match self.process_name() {
             Some(name) if !name.is_empty() => Ok(()),
             _ => Err(SampleError::Invalid {
