@@ -305,7 +305,7 @@ fn every_cargo_package_bench_and_example_quoted_in_the_docs_exists() {
 }
 
 #[test]
-fn the_quoting_helpers_read_what_the_docs_write() {
+fn the_quoting_functions_read_what_the_docs_write() {
     let text = "Run `ops/launch --scenario sort`.\n```sh\ncargo bench -p throwcell --bench planner # x\n```\n";
     let snippets = quoted(text);
     assert_eq!(
