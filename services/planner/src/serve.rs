@@ -4,7 +4,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
 use throwcell_bus::{Bus, BusError};
-use throwcell_config::CellConfig;
+use throwcell_config::{CellConfig, Lying};
 use throwcell_model::{Goal, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
 use throwcell_process::CommonArgs;
@@ -27,18 +27,16 @@ pub fn run(args: ServeArgs) -> ExitCode {
 fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), String> {
     // One planner per kind of part and way it lies on the arm, by the requests' kind and
     // presentation indices.
-    let lying: Vec<(u32, u32)> = (0..config.parts().count())
-        .flat_map(|k| (0..config.presentations(k)).map(move |p| (k as u32, p as u32)))
-        .collect();
+    let lying = config.lyings();
     let cells = lying
         .iter()
-        .map(|&(k, p)| config.cell_presented(k as usize, p as usize))
+        .map(|l| config.cell_presented(l.kind as usize, l.presentation as usize))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let models = lying
         .iter()
         .zip(&cells)
-        .map(|(&(k, p), cell)| config.flight_model_presented(k as usize, p as usize, cell))
+        .map(|(l, cell)| config.flight_model_presented(l.kind as usize, l.presentation as usize, cell))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let planners = cells
@@ -82,7 +80,7 @@ fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), St
         };
         let planner = lying
             .iter()
-            .position(|&l| l == (request.kind, request.presentation))
+            .position(|&l| l == Lying::new(request.kind, request.presentation))
             .map(|i| &planners[i]);
         if planner.is_none() {
             tracing::warn!(

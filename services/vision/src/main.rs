@@ -8,11 +8,12 @@
 //! [`ThrowStatus::Lost`], and passes over their frames.
 
 use clap::Parser;
+use std::collections::BTreeMap;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{CameraMarkers, FrameAck, Header, ProcessState, ThrowOutcome, ThrowStarted, ThrowStatus};
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
-use throwcell_config::CellConfig;
+use throwcell_config::{CellConfig, Lying};
 use throwcell_fit::{ClosedFlight, FitError, Segmenter};
 use throwcell_process::CommonArgs;
 
@@ -50,17 +51,14 @@ fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusErro
             ..Default::default()
         })?;
     }
-    // Each kind's markers lying each way on the arm (turned with it), by (kind, presentation);
-    // a flight's are its throw's (kind 0 as given until its start is read).
-    let mut layouts: std::collections::BTreeMap<(u32, u32), Vec<[f64; 2]>> = Default::default();
-    for k in 0..config.parts().count() {
-        for p in 0..config.presentations(k) {
-            if let Ok((lying, _)) = config.presented(k, p) {
-                layouts.insert((k as u32, p as u32), lying.markers);
-            }
-        }
-    }
-    let mut kinds: std::collections::BTreeMap<u64, (u32, u32)> = Default::default();
+    // Each kind's markers lying each way on the arm (turned with it); a flight's are its
+    // throw's (kind 0 as given until its start is read).
+    let layouts: BTreeMap<Lying, Vec<[f64; 2]>> = config
+        .lyings()
+        .into_iter()
+        .filter_map(|l| Some((l, config.lying_as(l).ok()?.0.markers)))
+        .collect();
+    let mut kinds: BTreeMap<u64, Lying> = BTreeMap::new();
     let mut segmenter = Segmenter::new();
     let mut closed = Vec::new();
 
@@ -77,7 +75,7 @@ fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusErro
             Some(f) => {
                 let time = f.header.time_ns as f64 * 1e-9;
                 let seen = f.valid_markers();
-                let lying = kinds.get(&f.header.throw_id).copied().unwrap_or((0, 0));
+                let lying = kinds.get(&f.header.throw_id).copied().unwrap_or_default();
                 let layout = layouts.get(&lying).map_or(&config.part.markers[..], |m| &m[..]);
                 if !lost.contains(&f.header.throw_id) {
                     segmenter.frame(f.header.throw_id, time, layout, seen, &mut closed);
@@ -101,14 +99,14 @@ fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusErro
 fn read_starts(
     starts: &Subscriber<ThrowStarted>,
     segmenter: &mut Segmenter,
-    kinds: &mut std::collections::BTreeMap<u64, (u32, u32)>,
+    kinds: &mut BTreeMap<u64, Lying>,
 ) -> Result<(), BusError> {
     while let Some(s) = starts.try_recv()? {
         // Only the newest throws' kinds are needed: at most a few parts fly at once.
         while kinds.len() > 16 {
             kinds.pop_first();
         }
-        kinds.insert(s.part_id, (s.kind, s.presentation));
+        kinds.insert(s.part_id, Lying::new(s.kind, s.presentation));
         segmenter.started(s.part_id, s.goal_ns as f64 * 1e-9)
     }
     Ok(())

@@ -7,12 +7,14 @@
 //! reads it for the services). No I/O here.
 
 mod assemble;
+mod lying;
 mod planner;
 mod presentation;
 mod sort;
 mod supervise;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
+pub use lying::Lying;
 pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
 pub use presentation::{lying, lying_outline, PresentationConfig};
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};

@@ -11,7 +11,7 @@
 //!
 //! Modules, each using only those above it in this list:
 //! - [`angle`]: the wrap of an angle into one turn.
-//! - [`polygon`]: whether an outline is a simple polygon (no two edges meet).
+//! - [`polygon`]: signed area and turning of a vertex list, and whether an outline is a simple polygon.
 //! - [`shape`]: the part's polygon and the mass properties it implies (m, J, d, l_A, l_B).
 //! - [`cell`]: arm and part parameters of one cell.
 //! - [`grasp`]: N, M_A, M_B (eqs 1–3) and the arm torque τ (eq 20), with analytic partials.

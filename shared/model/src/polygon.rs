@@ -1,5 +1,22 @@
-//! Whether an outline is a simple polygon: no two of its edges meet except neighbours at their
-//! shared vertex. Edge k runs from vertex k to vertex k + 1 (the last back to the first).
+//! Polygons as vertex lists: their signed area, turning them, and whether an outline is a
+//! simple polygon (no two of its edges meet except neighbours at their shared vertex). Edge k
+//! runs from vertex k to vertex k + 1 (the last back to the first).
+
+/// Twice the signed area of `v` (positive: counter-clockwise), by the shoelace formula.
+pub fn signed_area2(v: &[[f64; 2]]) -> f64 {
+    (0..v.len())
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum()
+}
+
+/// `v` turned by `phi` (rad, counter-clockwise) about the origin.
+pub fn turned(v: &[[f64; 2]], phi: f64) -> Vec<[f64; 2]> {
+    let (s, c) = phi.sin_cos();
+    v.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]]).collect()
+}
 
 /// Twice the signed area of the triangle abc (positive: counter-clockwise).
 pub fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
@@ -50,6 +67,18 @@ pub fn first_crossing(p: &[[f64; 2]]) -> Option<(usize, usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_area_has_the_sense_of_the_vertices_and_turning_keeps_it() {
+        let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]];
+        assert_eq!(signed_area2(&square), 4.0);
+        let mut cw = square;
+        cw.reverse();
+        assert_eq!(signed_area2(&cw), -4.0);
+        let t = turned(&square, std::f64::consts::FRAC_PI_2);
+        assert!((t[1][0]).abs() < 1e-12 && (t[1][1] - 2.0).abs() < 1e-12);
+        assert!((signed_area2(&t) - 4.0).abs() < 1e-12);
+    }
 
     #[test]
     fn a_bow_tie_crosses_and_a_square_does_not() {
