@@ -314,7 +314,9 @@ impl Stats {
     }
 }
 
-fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
+/// The variants to time: every wait strategy, the socket and the channel, with `sweep` other
+/// spin times, and with `only` just those keys.
+fn transports(sweep: bool, only: Option<&str>) -> BenchResult<Vec<Transport>> {
     let mut transports = vec![
         Transport::Iceoryx2(WaitStrategy::Spin),
         Transport::Iceoryx2(WaitStrategy::Block),
@@ -338,6 +340,12 @@ fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
         }
         transports.retain(|t| keys.contains(&t.key().as_str()));
     }
+    Ok(transports)
+}
+
+/// The round-trip times (ns) of each transport over [`ROUNDS`] rounds, interleaved; the cell's
+/// bus files are removed afterwards, whatever happened.
+fn measure(transports: &[Transport], verbose: bool) -> BenchResult<Vec<Vec<u64>>> {
     let cell = format!("bench-{}", std::process::id());
     let mut times: Vec<Vec<u64>> = vec![Vec::new(); transports.len()];
     let result = (|| -> BenchResult<()> {
@@ -361,8 +369,11 @@ fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
         Ok(())
     })();
     let _ = remove_cell_files(&cell);
-    result?;
+    result.map(|()| times)
+}
 
+/// Prints the table; returns each transport's figures by key, and its statistics.
+fn report(transports: &[Transport], times: Vec<Vec<u64>>) -> (Map<String, Value>, Vec<(Transport, Stats)>) {
     println!("\nround trip ArmState → ArmCommand, two processes (crossbeam: two threads), µs");
     println!(
         "{:<34} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}",
@@ -385,11 +396,12 @@ fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
         report.insert(t.key(), s.json());
         stats.push((*t, s));
     }
-    if only.is_some() {
-        return Ok(());
-    }
+    (report, stats)
+}
+
+/// Prints whether the default strategy beats the socket and spinning stays near the channel.
+fn check_targets(stats: &[(Transport, Stats)]) -> BenchResult<()> {
     let default_key = Transport::Iceoryx2(WaitStrategy::default()).key();
-    report.insert("default".into(), Value::String(default_key.clone()));
     let find = |t: Transport| {
         stats
             .iter()
@@ -416,6 +428,19 @@ fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
         crossbeam.p50,
         met(spin.p50 <= 2.0 * crossbeam.p50)
     );
+    Ok(())
+}
+
+fn run(sweep: bool, verbose: bool, only: Option<&str>) -> BenchResult<()> {
+    let transports = transports(sweep, only)?;
+    let times = measure(&transports, verbose)?;
+    let (mut report, stats) = report(&transports, times);
+    if only.is_some() {
+        return Ok(());
+    }
+    let default_key = Transport::Iceoryx2(WaitStrategy::default()).key();
+    report.insert("default".into(), Value::String(default_key));
+    check_targets(&stats)?;
 
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/target/bench");
     std::fs::create_dir_all(dir).map_err(|e| format!("{dir}: {e}"))?;

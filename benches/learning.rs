@@ -122,84 +122,110 @@ fn errors(s: &Value, last: bool) -> [f64; 3] {
     ]
 }
 
-fn main() {
-    let root = common::root();
-    let work = root.join("target/bench/learning-runs");
-    std::fs::create_dir_all(&work).expect("target/bench is writable");
-    let shipped = std::fs::read_to_string(root.join("ops/cell.toml")).expect("ops/cell.toml");
-    let configs: Vec<PathBuf> = ["release", "ideal"]
-        .iter()
-        .map(|model| {
-            let path = work.join(format!("cell-{model}.toml"));
+/// Where the runs go: the shipped configuration with each flight model, and the learning
+/// state kept across goals.
+struct Work {
+    dir: PathBuf,
+    release: PathBuf,
+    ideal: PathBuf,
+    state: PathBuf,
+}
+
+impl Work {
+    /// Writes the configurations into `target/bench/learning-runs` and removes the state a
+    /// former run kept.
+    fn prepare(root: &Path) -> Self {
+        let dir = root.join("target/bench/learning-runs");
+        std::fs::create_dir_all(&dir).expect("target/bench is writable");
+        let shipped = std::fs::read_to_string(root.join("ops/cell.toml")).expect("ops/cell.toml");
+        let config = |model: &str| {
+            let path = dir.join(format!("cell-{model}.toml"));
             let text = shipped.replacen("model = \"release\"", &format!("model = \"{model}\""), 1);
             std::fs::write(&path, text).expect("config written");
             path
-        })
-        .collect();
-    let config = |model: &str| if model == "ideal" { &configs[1] } else { &configs[0] };
-    let state = work.join("learned.json");
-    let _ = std::fs::remove_file(&state);
-
-    println!("learning on the real processes: at most {TRIALS} trials, lock-step, seed 1");
-    println!(
-        "{:<24} {:<30} {:>11} {:>13} {:>11} {:>11}",
-        "strategy", "goal (x, y, φ°, ẏ)", "converged", "meas. φ err°", "true φ err°", "true pos mm"
-    );
-    let mut rows = Vec::new();
-    for v in &VARIANTS {
-        let mut converged = Vec::new();
-        let goals: Vec<&[f64; 4]> = match v.memory {
-            true => GOALS.iter().collect(),
-            false => GOALS.iter().chain(&SHARED_GOALS).collect(),
         };
-        for (i, goal) in goals.into_iter().enumerate() {
-            let keep = v.memory.then_some(state.as_path());
-            let memory = if v.memory { "-memory" } else { "" };
-            let dir = work.join(format!("{}-{}{memory}-{i}", v.strategy, v.model));
-            let (code, s) = learn(&dir, config(v.model), goal, v.strategy, TRIALS, keep);
-            let at = s["converged_at"].as_u64();
-            let [m, t, p] = errors(&s, true);
-            let verdict = match (at, code) {
-                (Some(n), _) => n.to_string(),
-                (None, Some(3)) => "unplannable".into(),
-                (None, _) => "no".into(),
-            };
-            println!(
-                "{:<24} {:<30} {:>11} {:>13.3} {:>11.3} {:>11.2}",
-                v.name,
-                format!("{goal:?}"),
-                verdict,
-                m,
-                t,
-                p
-            );
-            converged.push(at);
-            let trials: Vec<Value> = s["throws"]
-                .as_array()
-                .cloned()
-                .unwrap_or_default()
-                .iter()
-                .map(|t| {
-                    json!({"trial": t["trial"], "virtual_goal": t["virtual_goal"],
-                           "measured_error": t["measured_error"], "true_error": t["true_error"]})
-                })
-                .collect();
-            rows.push(json!({
-                "strategy": v.strategy, "model": v.model, "memory": v.memory, "goal": goal,
-                "start": s["start"], "converged_at": at, "out_of_reach": code == Some(3), "final": {"measured_phi_deg": m, "true_phi_deg": t, "true_pos_mm": p},
-                "trials": trials,
-            }));
+        let (release, ideal) = (config("release"), config("ideal"));
+        let state = dir.join("learned.json");
+        let _ = std::fs::remove_file(&state);
+        Work {
+            dir,
+            release,
+            ideal,
+            state,
         }
-        let n = converged.iter().flatten().count();
-        let throws: u64 = converged.iter().flatten().sum();
-        println!(
-            "{:<24} {n} of {} goals converged, {:.1} throws on average where they did\n",
-            v.name,
-            converged.len(),
-            throws as f64 / n.max(1) as f64
-        );
     }
 
+    /// The configuration with flight model `model`.
+    fn config(&self, model: &str) -> &Path {
+        if model == "ideal" {
+            &self.ideal
+        } else {
+            &self.release
+        }
+    }
+}
+
+/// Runs variant `v` at each of its goals, printing a row for each and the variant's summary;
+/// returns each goal's figures.
+fn learn_variant(work: &Work, v: &Variant) -> Vec<Value> {
+    let mut rows = Vec::new();
+    let mut converged = Vec::new();
+    let goals: Vec<&[f64; 4]> = match v.memory {
+        true => GOALS.iter().collect(),
+        false => GOALS.iter().chain(&SHARED_GOALS).collect(),
+    };
+    for (i, goal) in goals.into_iter().enumerate() {
+        let keep = v.memory.then_some(work.state.as_path());
+        let memory = if v.memory { "-memory" } else { "" };
+        let dir = work.dir.join(format!("{}-{}{memory}-{i}", v.strategy, v.model));
+        let (code, s) = learn(&dir, work.config(v.model), goal, v.strategy, TRIALS, keep);
+        let at = s["converged_at"].as_u64();
+        let [m, t, p] = errors(&s, true);
+        let verdict = match (at, code) {
+            (Some(n), _) => n.to_string(),
+            (None, Some(3)) => "unplannable".into(),
+            (None, _) => "no".into(),
+        };
+        println!(
+            "{:<24} {:<30} {:>11} {:>13.3} {:>11.3} {:>11.2}",
+            v.name,
+            format!("{goal:?}"),
+            verdict,
+            m,
+            t,
+            p
+        );
+        converged.push(at);
+        let trials: Vec<Value> = s["throws"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default()
+            .iter()
+            .map(|t| {
+                json!({"trial": t["trial"], "virtual_goal": t["virtual_goal"],
+                       "measured_error": t["measured_error"], "true_error": t["true_error"]})
+            })
+            .collect();
+        rows.push(json!({
+            "strategy": v.strategy, "model": v.model, "memory": v.memory, "goal": goal,
+            "start": s["start"], "converged_at": at, "out_of_reach": code == Some(3), "final": {"measured_phi_deg": m, "true_phi_deg": t, "true_pos_mm": p},
+            "trials": trials,
+        }));
+    }
+    let n = converged.iter().flatten().count();
+    let throws: u64 = converged.iter().flatten().sum();
+    println!(
+        "{:<24} {n} of {} goals converged, {:.1} throws on average where they did\n",
+        v.name,
+        converged.len(),
+        throws as f64 / n.max(1) as f64
+    );
+    rows
+}
+
+/// The first throw at each new goal without a state and from a copy of the state learned
+/// with memory, printing a row for each; returns each goal's figures.
+fn transfer(work: &Work) -> Vec<Value> {
     println!("transfer: the first throw at a new goal, from the learned state and without it");
     println!(
         "{:<30} {:>16} {:>16} {:>12}",
@@ -208,19 +234,19 @@ fn main() {
     let mut transfer = Vec::new();
     for (i, goal) in NEW_GOALS.iter().enumerate() {
         let (_, fresh) = learn(
-            &work.join(format!("fresh-{i}")),
-            config("release"),
+            &work.dir.join(format!("fresh-{i}")),
+            work.config("release"),
             goal,
             "secant",
             1,
             None,
         );
         // A copy, so that the transfer runs do not learn from each other.
-        let copy = work.join(format!("transfer-{i}.json"));
-        let _ = std::fs::copy(&state, &copy);
+        let copy = work.dir.join(format!("transfer-{i}.json"));
+        let _ = std::fs::copy(&work.state, &copy);
         let (_, moved) = learn(
-            &work.join(format!("transfer-{i}")),
-            config("release"),
+            &work.dir.join(format!("transfer-{i}")),
+            work.config("release"),
             goal,
             "secant",
             1,
@@ -237,6 +263,19 @@ fn main() {
                              "start": moved["start"]}),
         );
     }
+    transfer
+}
+
+fn main() {
+    let root = common::root();
+    let work = Work::prepare(&root);
+    println!("learning on the real processes: at most {TRIALS} trials, lock-step, seed 1");
+    println!(
+        "{:<24} {:<30} {:>11} {:>13} {:>11} {:>11}",
+        "strategy", "goal (x, y, φ°, ẏ)", "converged", "meas. φ err°", "true φ err°", "true pos mm"
+    );
+    let rows: Vec<Value> = VARIANTS.iter().flat_map(|v| learn_variant(&work, v)).collect();
+    let transfer = transfer(&work);
     let out = root.join("target/bench/learning.json");
     let doc = json!({"trials": TRIALS, "seed": 1, "learn": rows, "transfer": transfer});
     std::fs::write(&out, serde_json::to_string_pretty(&doc).unwrap_or_default()).expect("learning.json written");

@@ -5,11 +5,11 @@
 //! the repetitions (the machine is shared). The reference objective of an independent SLSQP
 //! implementation of the same problem (scipy, analytic Jacobians) for the paper's goal is 118.8.
 
-use serde_json::json;
+use serde_json::{json, Value};
 use std::time::Instant;
 use throwcell_fit::median;
 use throwcell_model::{Cell, FlightModel, FlightParams, Goal, IdealFlight};
-use throwcell_plan::{Objective, Planner, PlannerSettings, SolverSettings};
+use throwcell_plan::{Objective, Plan, PlanError, Planner, PlannerSettings, SolverSettings};
 
 const REPETITIONS: usize = 21;
 const SLSQP_OBJECTIVE: f64 = 118.8;
@@ -21,9 +21,9 @@ struct Variant {
     solver: SolverSettings,
 }
 
-fn main() {
-    let cell = Cell::paper();
-    let model = IdealFlight::new(&cell);
+/// The paper's goal, then goals reachable by construction: the flight of a release inside
+/// every limit.
+fn goals(model: &IdealFlight) -> Vec<(&'static str, Goal)> {
     let mut goals = vec![(
         "paper (0, 0.4, 150°, 0)",
         Goal {
@@ -33,7 +33,6 @@ fn main() {
             y_dot: 0.0,
         },
     )];
-    // Goals reachable by construction: the flight of a release inside every limit.
     for (name, u) in [
         ("from θ 0.5, θ̇ 8, r 0.25, t 0.3", [0.5, 8.0, 0.25, 0.3]),
         ("from θ 0.1, θ̇ 10, r 0.2, t 0.25", [0.1, 10.0, 0.2, 0.25]),
@@ -49,8 +48,12 @@ fn main() {
             .z;
         goals.push((name, Goal::from_vector(&z)));
     }
+    goals
+}
+
+fn variants() -> [Variant; 4] {
     let base = PlannerSettings::default();
-    let variants = [
+    [
         Variant {
             name: "default, 2 threads",
             settings: PlannerSettings {
@@ -88,69 +91,77 @@ fn main() {
             },
             solver: SolverSettings::default(),
         },
-    ];
+    ]
+}
 
-    // `cargo bench --bench planner -- WORD` runs only the goals whose name contains WORD.
-    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    goals.retain(|(name, _)| filter.as_ref().is_none_or(|f| name.contains(f.as_str())));
-    let mut rows = Vec::new();
-    println!(
-        "{:<34} {:<32} {:>9} {:>9} {:>10} {:>12} {:>6} {:>5} {:>6}",
-        "goal", "variant", "p50 ms", "min ms", "ms/start", "objective", "ok", "iters", "ipm"
-    );
-    for (gname, goal) in &goals {
-        let planners: Vec<Planner> = variants
-            .iter()
-            .map(|v| Planner::with_solver(&cell, &model, v.settings.clone(), v.solver).expect("valid settings"))
-            .collect();
-        let mut times = vec![Vec::new(); variants.len()];
-        let mut plans = vec![None; variants.len()];
-        // Interleave the variants so that load on the machine falls on all of them alike.
-        for _ in 0..REPETITIONS {
-            for (k, planner) in planners.iter().enumerate() {
-                let t = Instant::now();
-                let plan = planner.plan(goal);
-                times[k].push(t.elapsed().as_secs_f64() * 1e3);
-                plans[k] = Some(plan);
-            }
-        }
-        for (k, v) in variants.iter().enumerate() {
-            let t = &times[k];
-            let p50 = median(t).unwrap_or(f64::NAN);
-            let min = t.iter().copied().fold(f64::INFINITY, f64::min);
-            let row = match plans[k].take().expect("ran") {
-                Ok(plan) => {
-                    println!(
-                        "{:<34} {:<32} {:>9.2} {:>9.2} {:>10.3} {:>12.5} {:>3}/{:<2} {:>5} {:>6}",
-                        gname,
-                        v.name,
-                        p50,
-                        min,
-                        p50 / plan.starts as f64,
-                        plan.objective,
-                        plan.successful_starts,
-                        plan.starts,
-                        plan.sqp_iterations,
-                        plan.qp_iterations
-                    );
-                    json!({
-                        "goal": gname, "variant": v.name, "threads": v.settings.threads,
-                        "objective_kind": v.settings.objective.name(),
-                        "p50_ms": p50, "min_ms": min, "per_start_ms": p50 / plan.starts as f64,
-                        "starts": plan.starts, "successful_starts": plan.successful_starts,
-                        "objective": plan.objective, "sqp_iterations": plan.sqp_iterations, "qp_iterations": plan.qp_iterations,
-                        "theta_t": plan.release.theta, "theta_dot_t": plan.release.theta_dot,
-                        "theta0": plan.theta0, "release_time": plan.release_time,
-                    })
-                }
-                Err(e) => {
-                    println!("{gname:<34} {:<32} failed: {e}", v.name);
-                    json!({ "goal": gname, "variant": v.name, "error": e.to_string() })
-                }
-            };
-            rows.push(row);
+/// Plans `goal` with each variant [`REPETITIONS`] times; by variant, the times (ms) and the
+/// last plan.
+fn measure(
+    cell: &Cell,
+    model: &IdealFlight,
+    goal: &Goal,
+    variants: &[Variant],
+) -> Vec<(Vec<f64>, Result<Plan, PlanError>)> {
+    let planners: Vec<Planner> = variants
+        .iter()
+        .map(|v| Planner::with_solver(cell, model, v.settings.clone(), v.solver).expect("valid settings"))
+        .collect();
+    let mut times = vec![Vec::new(); variants.len()];
+    let mut plans = vec![None; variants.len()];
+    // Interleave the variants so that load on the machine falls on all of them alike.
+    for _ in 0..REPETITIONS {
+        for (k, planner) in planners.iter().enumerate() {
+            let t = Instant::now();
+            let plan = planner.plan(goal);
+            times[k].push(t.elapsed().as_secs_f64() * 1e3);
+            plans[k] = Some(plan);
         }
     }
+    times
+        .into_iter()
+        .zip(plans)
+        .map(|(t, p)| (t, p.expect("every variant ran")))
+        .collect()
+}
+
+/// Prints the row of `goal` planned with `v` and returns its figures.
+fn report(gname: &str, v: &Variant, times: &[f64], plan: &Result<Plan, PlanError>) -> Value {
+    let p50 = median(times).unwrap_or(f64::NAN);
+    let min = times.iter().copied().fold(f64::INFINITY, f64::min);
+    match plan {
+        Ok(plan) => {
+            println!(
+                "{:<34} {:<32} {:>9.2} {:>9.2} {:>10.3} {:>12.5} {:>3}/{:<2} {:>5} {:>6}",
+                gname,
+                v.name,
+                p50,
+                min,
+                p50 / plan.starts as f64,
+                plan.objective,
+                plan.successful_starts,
+                plan.starts,
+                plan.sqp_iterations,
+                plan.qp_iterations
+            );
+            json!({
+                "goal": gname, "variant": v.name, "threads": v.settings.threads,
+                "objective_kind": v.settings.objective.name(),
+                "p50_ms": p50, "min_ms": min, "per_start_ms": p50 / plan.starts as f64,
+                "starts": plan.starts, "successful_starts": plan.successful_starts,
+                "objective": plan.objective, "sqp_iterations": plan.sqp_iterations, "qp_iterations": plan.qp_iterations,
+                "theta_t": plan.release.theta, "theta_dot_t": plan.release.theta_dot,
+                "theta0": plan.theta0, "release_time": plan.release_time,
+            })
+        }
+        Err(e) => {
+            println!("{gname:<34} {:<32} failed: {e}", v.name);
+            json!({ "goal": gname, "variant": v.name, "error": e.to_string() })
+        }
+    }
+}
+
+/// Prints the paper goal's verdict and returns the figures of `rows`.
+fn summarise(rows: Vec<Value>) -> Value {
     let paper = &rows[0];
     let p50 = paper["p50_ms"].as_f64().unwrap_or(f64::NAN);
     let objective = paper["objective"].as_f64().unwrap_or(f64::NAN);
@@ -164,14 +175,35 @@ fn main() {
             "LOWER"
         }
     );
-    let out = json!({
+    json!({
         "repetitions": REPETITIONS,
         "target_ms": TARGET_MS,
         "slsqp_objective": SLSQP_OBJECTIVE,
         "paper_goal": { "p50_ms": p50, "objective": objective, "target_met": p50 <= TARGET_MS,
                         "objective_not_below_slsqp": objective >= SLSQP_OBJECTIVE },
         "rows": rows,
-    });
+    })
+}
+
+fn main() {
+    let cell = Cell::paper();
+    let model = IdealFlight::new(&cell);
+    let mut goals = goals(&model);
+    let variants = variants();
+    // `cargo bench --bench planner -- WORD` runs only the goals whose name contains WORD.
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    goals.retain(|(name, _)| filter.as_ref().is_none_or(|f| name.contains(f.as_str())));
+    let mut rows = Vec::new();
+    println!(
+        "{:<34} {:<32} {:>9} {:>9} {:>10} {:>12} {:>6} {:>5} {:>6}",
+        "goal", "variant", "p50 ms", "min ms", "ms/start", "objective", "ok", "iters", "ipm"
+    );
+    for (gname, goal) in &goals {
+        for (v, (times, plan)) in variants.iter().zip(measure(&cell, &model, goal, &variants)) {
+            rows.push(report(gname, v, &times, &plan));
+        }
+    }
+    let out = summarise(rows);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
     if let Err(e) = std::fs::create_dir_all(&dir).and_then(|_| {
         std::fs::write(

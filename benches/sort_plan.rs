@@ -219,10 +219,8 @@ fn row(nest: u32, item: &str, times: &[f64], ratio: Option<(f64, &str)>, note: &
     })
 }
 
-fn main() {
-    let config = CellConfig::default();
-    let layout = config.layout().expect("the shipped layout is valid");
-    // Each kind of part's cell and flight model, by kind index.
+/// Each kind of part's cell and flight model, by kind index.
+fn kinds(config: &CellConfig) -> (Vec<Cell>, Vec<Box<dyn FlightModel>>) {
     let cells: Vec<Cell> = (0..config.parts().count())
         .map(|k| config.cell_for(k).expect("the shipped kinds are valid"))
         .collect();
@@ -231,16 +229,53 @@ fn main() {
         .enumerate()
         .map(|(k, c)| config.flight_model_for(k, c).expect("the shipped flight models"))
         .collect();
-    let settings = config.sort.settings();
-    let y_dots = settings.y_dot.values().expect("the shipped ẏ candidates");
-    // The planner process's planners, one per kind, built once as at its start.
-    let planners: Vec<Planner> = cells
-        .iter()
-        .zip(&models)
-        .map(|(c, m)| Planner::new(c, m.as_ref(), config.planner.clone()).expect("the shipped planner settings"))
-        .collect();
+    (cells, models)
+}
+
+/// The shipped cell as the scheduler and the planner process see it, built once.
+struct Bench<'a> {
+    config: CellConfig,
+    layout: Layout,
+    settings: SortSettings,
+    y_dots: Vec<f64>,
+    /// Each kind of part's cell, flight model and planner process's planner, by kind index.
+    cells: &'a [Cell],
+    models: &'a [Box<dyn FlightModel>],
+    planners: Vec<Planner<'a>>,
+    nests: Vec<Nest>,
+    traces: [Trace; 4],
+}
+
+impl<'a> Bench<'a> {
+    fn new(config: CellConfig, cells: &'a [Cell], models: &'a [Box<dyn FlightModel>]) -> Self {
+        let layout = config.layout().expect("the shipped layout is valid");
+        let settings = config.sort.settings();
+        let y_dots = settings.y_dot.values().expect("the shipped ẏ candidates");
+        // The planner process's planners, one per kind, built once as at its start.
+        let planners: Vec<Planner> = cells
+            .iter()
+            .zip(models)
+            .map(|(c, m)| Planner::new(c, m.as_ref(), config.planner.clone()).expect("the shipped planner settings"))
+            .collect();
+        let nests: Vec<Nest> = layout.nests().cloned().collect();
+        Bench {
+            config,
+            layout,
+            settings,
+            y_dots,
+            cells,
+            models,
+            planners,
+            nests,
+            traces: traces(),
+        }
+    }
+}
+
+/// The ways of tracing the curves; the first is the scheduler's.
+fn traces() -> [Trace; 4] {
     let default = SearchOptions::default();
-    let traces = [
+    [
         Trace {
             name: "default: all cores, 40 speed seeds",
             search: default,
@@ -264,263 +299,374 @@ fn main() {
                 ..default
             },
         },
-    ];
-    let nests: Vec<Nest> = layout.nests().cloned().collect();
+    ]
+}
 
-    struct Times {
-        setup: Vec<f64>,
-        traces: Vec<Vec<f64>>,
-        predictions: Vec<f64>,
-        choice: Vec<f64>,
-        preview: Vec<f64>,
-        plan: Vec<f64>,
-        own_order: Vec<f64>,
-        release_states: Vec<f64>,
-        total: Vec<f64>,
-        cached: Vec<f64>,
-    }
-    let mut times: Vec<Times> = nests
-        .iter()
-        .map(|_| Times {
-            setup: Vec::new(),
-            traces: vec![Vec::new(); traces.len()],
-            predictions: Vec::new(),
-            choice: Vec::new(),
-            preview: Vec::new(),
-            plan: Vec::new(),
-            own_order: Vec::new(),
-            release_states: Vec::new(),
-            total: Vec::new(),
-            cached: Vec::new(),
-        })
-        .collect();
-    // Per nest: each trace's decision (from the first repetition), the curves' count, the plan.
-    let mut decisions: Vec<Vec<(usize, Decision)>> = nests.iter().map(|_| Vec::new()).collect();
-    let mut curve_counts = vec![0; nests.len()];
-    let mut plans: Vec<Option<Value>> = vec![None; nests.len()];
-    // Whether the plan with the predicted braking first was, every time, the planner's own.
-    let mut same_plan = vec![true; nests.len()];
-    // The same decisions through `SortRun::plan`, which builds its scene itself: a part is
-    // assigned to each nest (a nest only reserved is no obstacle), then each is planned.
-    let mut run = SortRun::new(layout.clone(), settings.clone()).expect("the shipped layout");
-    let mut part_of = BTreeMap::new();
-    for part in 1..=nests.len() as u64 {
-        run.arrive(part, &nests[part as usize - 1].kind, 0.0)
-            .expect("a part arrives");
-        if let Ok(Event::Assigned { nest, .. }) = run.assign(part) {
-            part_of.insert(nest, part);
+/// One nest's timings, ms, one per repetition.
+struct Times {
+    setup: Vec<f64>,
+    /// By trace, in the order of [`traces`].
+    traces: Vec<Vec<f64>>,
+    predictions: Vec<f64>,
+    choice: Vec<f64>,
+    preview: Vec<f64>,
+    plan: Vec<f64>,
+    own_order: Vec<f64>,
+    release_states: Vec<f64>,
+    total: Vec<f64>,
+    cached: Vec<f64>,
+}
+
+/// What was measured at one nest.
+struct NestRecord {
+    times: Times,
+    /// Each trace's decision (from the first repetition), with the trace's index.
+    decisions: Vec<(usize, Decision)>,
+    /// The curves traced: brakings × ẏ candidates.
+    curve_count: usize,
+    /// The plan of the chosen goal, or why there is none.
+    plan: Option<Value>,
+    /// Whether the plan with the predicted braking first was, every time, the planner's own.
+    same_plan: bool,
+    /// The goal `SortRun::plan` chooses with the same curves and predictor.
+    sort_run_goal: Option<Goal>,
+}
+
+impl NestRecord {
+    fn new(traces: usize) -> Self {
+        NestRecord {
+            times: Times {
+                setup: Vec::new(),
+                traces: vec![Vec::new(); traces],
+                predictions: Vec::new(),
+                choice: Vec::new(),
+                preview: Vec::new(),
+                plan: Vec::new(),
+                own_order: Vec::new(),
+                release_states: Vec::new(),
+                total: Vec::new(),
+                cached: Vec::new(),
+            },
+            decisions: Vec::new(),
+            curve_count: 0,
+            plan: None,
+            same_plan: true,
+            sort_run_goal: None,
         }
     }
-    let mut sort_run_goals: Vec<Option<Goal>> = vec![None; nests.len()];
 
+    /// The decisions in the order of the traces.
+    fn sort_decisions(&mut self) {
+        self.decisions.sort_by_key(|(j, _)| *j);
+    }
+
+    /// The decision of trace `j`, once [`NestRecord::sort_decisions`] has run.
+    fn decision(&self, j: usize) -> &Decision {
+        &self.decisions[j].1
+    }
+
+    /// Whether `SortRun::plan` chose the goal of the default trace's decision.
+    fn sort_run_agrees(&self) -> bool {
+        self.sort_run_goal.is_some() && self.sort_run_goal == self.decision(0).choice.map(|c| c.goal)
+    }
+}
+
+/// The same decisions through `SortRun::plan`, which builds its scene itself: a part is
+/// assigned to each nest (a nest only reserved is no obstacle), then each is planned.
+struct SortRunCheck {
+    run: SortRun,
+    /// The part assigned to each nest, by nest id.
+    part_of: BTreeMap<u32, u64>,
+}
+
+impl SortRunCheck {
+    fn new(b: &Bench) -> Self {
+        let mut run = SortRun::new(b.layout.clone(), b.settings.clone()).expect("the shipped layout");
+        let mut part_of = BTreeMap::new();
+        for part in 1..=b.nests.len() as u64 {
+            run.arrive(part, &b.nests[part as usize - 1].kind, 0.0)
+                .expect("a part arrives");
+            if let Ok(Event::Assigned { nest, .. }) = run.assign(part) {
+                part_of.insert(nest, part);
+            }
+        }
+        SortRunCheck { run, part_of }
+    }
+
+    /// The goal `SortRun::plan` chooses for the part assigned to `nest`.
+    fn goal(&mut self, nest: &Nest, curves: &Curves, predictions: &Predictions) -> Option<Goal> {
+        let &part = self.part_of.get(&nest.id)?;
+        match self.run.plan(part, &curves.reach(), predictor(predictions)) {
+            Ok(Event::Planned { goal, .. }) => Some(goal),
+            _ => None,
+        }
+    }
+}
+
+/// Repetition `rep` of the first part thrown to `nest`: every step timed into `record`.
+fn measure_nest(b: &Bench, rep: usize, nest: &Nest, record: &mut NestRecord, check: &mut SortRunCheck) {
+    let kind = b.config.kind_index(&nest.kind).expect("a nest's kind is configured");
+    let (cell, model, planner) = (&b.cells[kind], b.models[kind].as_ref(), &b.planners[kind]);
+    // The scheduler's side: its planner's brakings and the flight model of each.
+    let start = Instant::now();
+    let scheduler_planner = Planner::new(cell, model, b.config.planner.clone()).expect("the shipped planner settings");
+    let brakings = scheduler_planner.brakings();
+    let models: Vec<&dyn FlightModel> = brakings.iter().map(|(_, m)| m.as_deref().unwrap_or(model)).collect();
+    let setup = elapsed_ms(start);
+    record.times.setup.push(setup);
+    record.curve_count = models.len() * b.y_dots.len();
+
+    let curves = trace_curves(b, rep, nest, cell, &models, record);
+    let start = Instant::now();
+    let predictions = predict_flights(&curves, nest, &b.config, &b.y_dots);
+    record.times.predictions.push(elapsed_ms(start));
+    if rep == 0 {
+        record.sort_run_goal = check.goal(nest, &curves, &predictions);
+    }
+
+    let start = Instant::now();
+    let decision = decide(&curves, &predictions, nest, &b.layout, &b.settings);
+    let choice = elapsed_ms(start);
+    record.times.choice.push(choice);
+
+    let (preview, plan) = match decision.choice {
+        Some(c) => {
+            // As the scheduler asks: the braking that reaches the goal by its curves first.
+            let braking = curves
+                .release(&c.goal)
+                .and_then(|(m, _)| models.iter().position(|&other| std::ptr::addr_eq(other, m)))
+                .map(|i| brakings[i].0);
+            time_plan(planner, &curves, &c.goal, braking, record)
+        }
+        None => (0.0, 0.0),
+    };
+    let t = &mut record.times;
+    t.preview.push(preview);
+    t.plan.push(plan);
+    t.total
+        .push(setup + t.traces[0][rep] + t.predictions[rep] + choice + preview + plan);
+    t.cached.push(choice + preview + plan);
+}
+
+/// Traces the curves of `nest` every way, in an order that turns with `rep`, timing each;
+/// at the first repetition, records each trace's decision. Returns the default trace's curves.
+fn trace_curves<'a>(
+    b: &Bench,
+    rep: usize,
+    nest: &Nest,
+    cell: &'a Cell,
+    models: &[&'a dyn FlightModel],
+    record: &mut NestRecord,
+) -> Curves<'a> {
+    let mut default_curves = None;
+    for j in (0..b.traces.len()).map(|i| (i + rep) % b.traces.len()) {
+        let start = Instant::now();
+        let curves = Curves::trace(
+            models,
+            cell,
+            [nest.pose[0], nest.pose[1]],
+            &b.y_dots,
+            &b.traces[j].search,
+        );
+        record.times.traces[j].push(elapsed_ms(start));
+        if rep == 0 {
+            let predictions = predict_flights(&curves, nest, &b.config, &b.y_dots);
+            record
+                .decisions
+                .push((j, decide(&curves, &predictions, nest, &b.layout, &b.settings)));
+        }
+        if j == 0 {
+            default_curves = Some(curves);
+        }
+    }
+    default_curves.expect("the default trace ran")
+}
+
+/// Times the second look-up and the plan of `goal` with `braking` tried first, then, apart,
+/// the same plan in the planner's own order and its first release-state search. Returns the
+/// look-up's and the plan's ms.
+fn time_plan(
+    planner: &Planner,
+    curves: &Curves,
+    goal: &Goal,
+    braking: Option<f64>,
+    record: &mut NestRecord,
+) -> (f64, f64) {
+    // The transfer's second look-up takes the release state the curves give the
+    // virtual goal's orientation (no learning here: the goal's own).
+    let start = Instant::now();
+    let _ = curves.release(goal);
+    let preview = elapsed_ms(start);
+    let start = Instant::now();
+    let result = planner.plan_trying_first(goal, braking);
+    let ms = elapsed_ms(start);
+    let start = Instant::now();
+    let own = planner.plan(goal);
+    record.times.own_order.push(elapsed_ms(start));
+    let same = match (&result, &own) {
+        (Ok(a), Ok(b)) => a.control_points == b.control_points,
+        _ => false,
+    };
+    record.same_plan &= same;
+    record.plan = Some(match result {
+        Ok(p) => json!({
+            "goal": [p.goal.x, p.goal.y, p.goal.phi.to_degrees(), p.goal.y_dot],
+            "objective": p.objective, "starts": p.starts,
+            "successful_starts": p.successful_starts, "braking": p.braking.deceleration,
+        }),
+        Err(e) => json!({ "error": e.to_string() }),
+    });
+    // The release states the planner looks for on its own, within the plan.
+    let start = Instant::now();
+    let _ = planner.release_states(goal);
+    record.times.release_states.push(elapsed_ms(start));
+    (preview, ms)
+}
+
+/// Every nest, every step, [`REPETITIONS`] times, interleaved.
+fn measure(b: &Bench) -> Vec<NestRecord> {
+    let mut records: Vec<NestRecord> = b.nests.iter().map(|_| NestRecord::new(b.traces.len())).collect();
+    let mut check = SortRunCheck::new(b);
     for rep in 0..REPETITIONS {
-        for (k, nest) in nests.iter().enumerate() {
-            let t = &mut times[k];
-            let kind = config.kind_index(&nest.kind).expect("a nest's kind is configured");
-            let (cell, model, planner) = (&cells[kind], models[kind].as_ref(), &planners[kind]);
-            // The scheduler's side: its planner's brakings and the flight model of each.
-            let start = Instant::now();
-            let scheduler_planner =
-                Planner::new(cell, model, config.planner.clone()).expect("the shipped planner settings");
-            let brakings = scheduler_planner.brakings();
-            let models: Vec<&dyn FlightModel> = brakings.iter().map(|(_, m)| m.as_deref().unwrap_or(model)).collect();
-            let setup = elapsed_ms(start);
-            t.setup.push(setup);
-            curve_counts[k] = models.len() * y_dots.len();
-
-            let mut default_curves = None;
-            for j in (0..traces.len()).map(|i| (i + rep) % traces.len()) {
-                let start = Instant::now();
-                let curves = Curves::trace(&models, cell, [nest.pose[0], nest.pose[1]], &y_dots, &traces[j].search);
-                t.traces[j].push(elapsed_ms(start));
-                if rep == 0 {
-                    let predictions = predict_flights(&curves, nest, &config, &y_dots);
-                    decisions[k].push((j, decide(&curves, &predictions, nest, &layout, &settings)));
-                }
-                if j == 0 {
-                    default_curves = Some(curves);
-                }
-            }
-            let curves = default_curves.expect("the default trace ran");
-            let start = Instant::now();
-            let predictions = predict_flights(&curves, nest, &config, &y_dots);
-            t.predictions.push(elapsed_ms(start));
-            if rep == 0 {
-                sort_run_goals[k] = part_of.get(&nest.id).and_then(|&part| {
-                    match run.plan(part, &curves.reach(), predictor(&predictions)) {
-                        Ok(Event::Planned { goal, .. }) => Some(goal),
-                        _ => None,
-                    }
-                });
-            }
-
-            let start = Instant::now();
-            let decision = decide(&curves, &predictions, nest, &layout, &settings);
-            let choice = elapsed_ms(start);
-            t.choice.push(choice);
-
-            let (preview, plan) = match decision.choice {
-                Some(c) => {
-                    // As the scheduler asks: the braking that reaches the goal by its curves first.
-                    let braking = curves
-                        .release(&c.goal)
-                        .and_then(|(m, _)| models.iter().position(|&b| std::ptr::addr_eq(b, m)))
-                        .map(|i| brakings[i].0);
-                    // The transfer's second look-up takes the release state the curves give the
-                    // virtual goal's orientation (no learning here: the goal's own).
-                    let start = Instant::now();
-                    let _ = curves.release(&c.goal);
-                    let preview = elapsed_ms(start);
-                    let start = Instant::now();
-                    let result = planner.plan_trying_first(&c.goal, braking);
-                    let ms = elapsed_ms(start);
-                    let start = Instant::now();
-                    let own = planner.plan(&c.goal);
-                    t.own_order.push(elapsed_ms(start));
-                    let same = match (&result, &own) {
-                        (Ok(a), Ok(b)) => a.control_points == b.control_points,
-                        _ => false,
-                    };
-                    same_plan[k] &= same;
-                    plans[k] = Some(match result {
-                        Ok(p) => json!({
-                            "goal": [p.goal.x, p.goal.y, p.goal.phi.to_degrees(), p.goal.y_dot],
-                            "objective": p.objective, "starts": p.starts,
-                            "successful_starts": p.successful_starts, "braking": p.braking.deceleration,
-                        }),
-                        Err(e) => json!({ "error": e.to_string() }),
-                    });
-                    // The release states the planner looks for on its own, within the plan.
-                    let start = Instant::now();
-                    let _ = planner.release_states(&c.goal);
-                    t.release_states.push(elapsed_ms(start));
-                    (preview, ms)
-                }
-                None => (0.0, 0.0),
-            };
-            t.preview.push(preview);
-            t.plan.push(plan);
-            t.total
-                .push(setup + t.traces[0][rep] + t.predictions[rep] + choice + preview + plan);
-            t.cached.push(choice + preview + plan);
+        for (nest, record) in b.nests.iter().zip(&mut records) {
+            measure_nest(b, rep, nest, record, &mut check);
         }
     }
-    // The decisions in the order of `traces`.
-    for d in &mut decisions {
-        d.sort_by_key(|(j, _)| *j);
+    for r in &mut records {
+        r.sort_decisions();
     }
-    let decisions: Vec<Vec<Decision>> = decisions
-        .into_iter()
-        .map(|d| d.into_iter().map(|(_, d)| d).collect())
-        .collect();
+    records
+}
 
+/// What the default trace's decision is, for its note.
+fn describe(d: &Decision) -> String {
+    match (d.phi, d.choice) {
+        (Some(phi), Some(c)) => format!(
+            "φ {:.2}°, ẏ {} m/s, clearance {:.1} mm",
+            phi.to_degrees(),
+            c.goal.y_dot,
+            c.clearance.distance * 1e3
+        ),
+        _ => format!("no choice: {}", d.error.as_deref().unwrap_or("?")),
+    }
+}
+
+/// The rows of the traces of `nest`, each against the default trace.
+fn report_traces(b: &Bench, nest: &Nest, r: &NestRecord) -> Vec<Value> {
+    let t = &r.times;
+    let d0 = r.decision(0);
+    let default_p50 = p50(&t.traces[0]);
+    let mut trace_json = Vec::new();
+    for (j, tr) in b.traces.iter().enumerate() {
+        let d = r.decision(j);
+        let band_diff = band_difference(&d.band, &d0.band);
+        let same_band = band_diff.is_some_and(|d| d <= BAND_TOLERANCE);
+        let same_choice = d.phi == d0.phi && d.choice.map(|c| c.goal.y_dot) == d0.choice.map(|c| c.goal.y_dot);
+        let note = match j {
+            0 => format!(
+                "{} curves; {}; SortRun::plan decides {}",
+                r.curve_count,
+                describe(d0),
+                if r.sort_run_agrees() { "the same" } else { "OTHERWISE" }
+            ),
+            _ => format!(
+                "band {} (max Δ {}), decision {}",
+                if same_band { "same" } else { "DIFFERS" },
+                band_diff.map_or("—: other intervals".into(), |d| format!("{:.4}°", d.to_degrees())),
+                if same_choice { "same" } else { "DIFFERS" },
+            ),
+        };
+        let ratio = (j > 0).then(|| (p50(&t.traces[j]) / default_p50, "default"));
+        let timing = row(nest.id, &format!("trace, {}", tr.name), &t.traces[j], ratio, &note);
+        trace_json.push(json!({
+            "variant": tr.name, "threads": tr.search.threads, "speed_seeds": tr.search.speed_seeds,
+            "timing": timing, "decision": decision_json(d),
+            "band_max_difference_deg": band_diff.map(f64::to_degrees),
+            "same_band": same_band, "same_decision": same_choice,
+        }));
+    }
+    trace_json
+}
+
+/// The plan row's note: the braking it was planned at, or why there is no plan.
+fn plan_note(plan: Option<&Value>) -> String {
+    match plan {
+        Some(p) => match (p.get("error").and_then(Value::as_str), p["braking"].as_f64()) {
+            (Some(e), _) => format!("refused: {e}"),
+            (None, Some(b)) => format!("planned at braking {b:.1} rad/s²"),
+            (None, None) => String::new(),
+        },
+        None => "no goal chosen".into(),
+    }
+}
+
+/// Prints the rows of `nest` and returns its figures.
+fn report_nest(b: &Bench, nest: &Nest, r: &NestRecord) -> Value {
+    let t = &r.times;
+    let setup_row = row(nest.id, "setup (planner, brakings)", &t.setup, None, "");
+    let trace_json = report_traces(b, nest, r);
+    let predictions_row = row(nest.id, "predicted flights at each ẏ", &t.predictions, None, "");
+    let choice_row = row(nest.id, "band + ẏ choice", &t.choice, None, "");
+    let preview_row = row(nest.id, "release state for the second look-up", &t.preview, None, "");
+    let plan_row = row(
+        nest.id,
+        "plan of the chosen goal",
+        &t.plan,
+        None,
+        &plan_note(r.plan.as_ref()),
+    );
+    let own_row = row(
+        nest.id,
+        "  the same, brakings in the planner's own order",
+        &t.own_order,
+        Some((p50(&t.own_order) / p50(&t.plan), "plan")),
+        if r.same_plan { "the same plan" } else { "ANOTHER PLAN" },
+    );
+    let release_row = row(
+        nest.id,
+        "  its first release-state search",
+        &t.release_states,
+        Some((p50(&t.release_states) / p50(&t.plan), "plan")),
+        &format!(
+            "Planner::release_states at {:.1} rad/s², timed apart: part of the plan",
+            b.config.planner.braking_deceleration
+        ),
+    );
+    let total = p50(&t.total);
+    let cached = p50(&t.cached);
+    let verdict = |v: f64| if v <= TARGET_MS { "pass" } else { "FAIL" };
+    let total_row = row(
+        nest.id,
+        "total per part",
+        &t.total,
+        Some((total / TARGET_MS, "target")),
+        &format!("target ≤ {TARGET_MS} ms: {}", verdict(total)),
+    );
+    let cached_row = row(
+        nest.id,
+        "total, curves cached (choice + look-up + plan)",
+        &t.cached,
+        Some((cached / total, "total")),
+        &format!("target ≤ {TARGET_MS} ms: {}", verdict(cached)),
+    );
+    json!({
+        "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
+        "curves": r.curve_count, "decision": decision_json(r.decision(0)), "plan": r.plan,
+        "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": r.same_plan, "plan_release_states": release_row,
+        "sort_run_same_decision": r.sort_run_agrees(),
+        "total": total_row, "cached": cached_row,
+        "total_p50_ms": total, "cached_p50_ms": cached,
+        "target_met": total <= TARGET_MS, "cached_target_met": cached <= TARGET_MS,
+    })
+}
+
+/// Prints the table and the worst nest; returns the figures.
+fn report(b: &Bench, records: &[NestRecord]) -> Value {
     println!(
         "{:>4} {:<44} {:>9} {:>9} {:>7} {:<10} note",
         "nest", "item", "p50 ms", "min ms", "ratio", "to"
     );
-    let mut nest_rows = Vec::new();
-    for (k, nest) in nests.iter().enumerate() {
-        let t = &times[k];
-        let d0 = &decisions[k][0];
-        let decided = match (d0.phi, d0.choice) {
-            (Some(phi), Some(c)) => format!(
-                "φ {:.2}°, ẏ {} m/s, clearance {:.1} mm",
-                phi.to_degrees(),
-                c.goal.y_dot,
-                c.clearance.distance * 1e3
-            ),
-            _ => format!("no choice: {}", d0.error.as_deref().unwrap_or("?")),
-        };
-        let setup_row = row(nest.id, "setup (planner, brakings)", &t.setup, None, "");
-        let default_p50 = p50(&t.traces[0]);
-        let mut trace_json = Vec::new();
-        for (j, tr) in traces.iter().enumerate() {
-            let d = &decisions[k][j];
-            let band_diff = band_difference(&d.band, &d0.band);
-            let same_band = band_diff.is_some_and(|b| b <= BAND_TOLERANCE);
-            let same_choice = d.phi == d0.phi && d.choice.map(|c| c.goal.y_dot) == d0.choice.map(|c| c.goal.y_dot);
-            let note = match j {
-                0 => format!(
-                    "{} curves; {decided}; SortRun::plan decides {}",
-                    curve_counts[k],
-                    if sort_run_goals[k].is_some() && sort_run_goals[k] == d0.choice.map(|c| c.goal) {
-                        "the same"
-                    } else {
-                        "OTHERWISE"
-                    }
-                ),
-                _ => format!(
-                    "band {} (max Δ {}), decision {}",
-                    if same_band { "same" } else { "DIFFERS" },
-                    band_diff.map_or("—: other intervals".into(), |b| format!("{:.4}°", b.to_degrees())),
-                    if same_choice { "same" } else { "DIFFERS" },
-                ),
-            };
-            let ratio = (j > 0).then(|| (p50(&t.traces[j]) / default_p50, "default"));
-            let r = row(nest.id, &format!("trace, {}", tr.name), &t.traces[j], ratio, &note);
-            trace_json.push(json!({
-                "variant": tr.name, "threads": tr.search.threads, "speed_seeds": tr.search.speed_seeds,
-                "timing": r, "decision": decision_json(d),
-                "band_max_difference_deg": band_diff.map(f64::to_degrees),
-                "same_band": same_band, "same_decision": same_choice,
-            }));
-        }
-        let predictions_row = row(nest.id, "predicted flights at each ẏ", &t.predictions, None, "");
-        let choice_row = row(nest.id, "band + ẏ choice", &t.choice, None, "");
-        let plan_note = match plans[k].as_ref() {
-            Some(p) => match (p.get("error").and_then(Value::as_str), p["braking"].as_f64()) {
-                (Some(e), _) => format!("refused: {e}"),
-                (None, Some(b)) => format!("planned at braking {b:.1} rad/s²"),
-                (None, None) => String::new(),
-            },
-            None => "no goal chosen".into(),
-        };
-        let preview_row = row(nest.id, "release state for the second look-up", &t.preview, None, "");
-        let plan_row = row(nest.id, "plan of the chosen goal", &t.plan, None, &plan_note);
-        let own_row = row(
-            nest.id,
-            "  the same, brakings in the planner's own order",
-            &t.own_order,
-            Some((p50(&t.own_order) / p50(&t.plan), "plan")),
-            if same_plan[k] { "the same plan" } else { "ANOTHER PLAN" },
-        );
-        let release_row = row(
-            nest.id,
-            "  its first release-state search",
-            &t.release_states,
-            Some((p50(&t.release_states) / p50(&t.plan), "plan")),
-            &format!(
-                "Planner::release_states at {:.1} rad/s², timed apart: part of the plan",
-                config.planner.braking_deceleration
-            ),
-        );
-        let total = p50(&t.total);
-        let cached = p50(&t.cached);
-        let verdict = |v: f64| if v <= TARGET_MS { "pass" } else { "FAIL" };
-        let total_row = row(
-            nest.id,
-            "total per part",
-            &t.total,
-            Some((total / TARGET_MS, "target")),
-            &format!("target ≤ {TARGET_MS} ms: {}", verdict(total)),
-        );
-        let cached_row = row(
-            nest.id,
-            "total, curves cached (choice + look-up + plan)",
-            &t.cached,
-            Some((cached / total, "total")),
-            &format!("target ≤ {TARGET_MS} ms: {}", verdict(cached)),
-        );
-        nest_rows.push(json!({
-            "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
-            "curves": curve_counts[k], "decision": decision_json(d0), "plan": plans[k],
-            "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": same_plan[k], "plan_release_states": release_row,
-            "sort_run_same_decision": sort_run_goals[k].is_some() && sort_run_goals[k] == d0.choice.map(|c| c.goal),
-            "total": total_row, "cached": cached_row,
-            "total_p50_ms": total, "cached_p50_ms": cached,
-            "target_met": total <= TARGET_MS, "cached_target_met": cached <= TARGET_MS,
-        }));
-    }
+    let nest_rows: Vec<Value> = b.nests.iter().zip(records).map(|(n, r)| report_nest(b, n, r)).collect();
     let worst = |key: &str| {
         nest_rows
             .iter()
@@ -534,20 +680,28 @@ fn main() {
          with the curves cached {worst_cached:.1} ms ({}); {} ẏ × {} brakings, {REPETITIONS} repetitions",
         met(worst_total),
         met(worst_cached),
-        y_dots.len(),
-        curve_counts.first().map_or(0, |c| c / y_dots.len().max(1)),
+        b.y_dots.len(),
+        records.first().map_or(0, |r| r.curve_count / b.y_dots.len().max(1)),
     );
-    let out = json!({
+    json!({
         "repetitions": REPETITIONS,
         "target_ms": TARGET_MS,
         "band_tolerance_deg": BAND_TOLERANCE.to_degrees(),
-        "y_dots": y_dots,
+        "y_dots": b.y_dots,
         "worst_total_p50_ms": worst_total,
         "worst_cached_p50_ms": worst_cached,
         "target_met": worst_total <= TARGET_MS,
         "cached_target_met": worst_cached <= TARGET_MS,
         "nests": nest_rows,
-    });
+    })
+}
+
+fn main() {
+    let config = CellConfig::default();
+    let (cells, models) = kinds(&config);
+    let bench = Bench::new(config, &cells, &models);
+    let records = measure(&bench);
+    let out = report(&bench, &records);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
     if let Err(e) = std::fs::create_dir_all(&dir).and_then(|_| {
         std::fs::write(

@@ -23,56 +23,85 @@ fn ns(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round() as u64
 }
 
+/// The command-line argument `i` parsed, `default` without it.
+fn arg<T: std::str::FromStr>(args: &[String], i: usize, what: &str, default: T) -> T
+where
+    T::Err: std::fmt::Display,
+{
+    args.get(i).map_or(default, |s| {
+        s.parse()
+            .unwrap_or_else(|e| panic!("{what} {s:?} is not a number: {e}"))
+    })
+}
+
+/// The environment variable `name` parsed, if set.
+fn env<T: std::str::FromStr>(name: &str) -> Option<T>
+where
+    T::Err: std::fmt::Display,
+{
+    std::env::var(name).ok().map(|v| {
+        v.parse()
+            .unwrap_or_else(|e| panic!("{name}={v:?} is not a number: {e}"))
+    })
+}
+
+/// The number at `v`, which the plan's JSON has as `what`.
+fn number(v: &serde_json::Value, what: &str) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("the plan's {what} is a number"))
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let knob = args.get(1).cloned().unwrap_or("none".into());
-    let lo: f64 = args.get(2).map_or(1.0, |s| s.parse().unwrap());
-    let hi: f64 = args.get(3).map_or(1.0, |s| s.parse().unwrap());
-    let n: usize = args.get(4).map_or(1, |s| s.parse().unwrap());
-    let steps: u32 = std::env::var("STEPS").map_or(0, |s| s.parse().unwrap());
+    let lo: f64 = arg(&args, 2, "LO", 1.0);
+    let hi: f64 = arg(&args, 3, "HI", 1.0);
+    let n: usize = arg(&args, 4, "N", 1);
+    let steps: u32 = env("STEPS").unwrap_or(0);
     let config = CellConfig::default();
-    let cell = config.cell().unwrap();
-    let mut params = PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(1)).unwrap();
+    let cell = config.cell().expect("the built-in cell is valid");
+    let mut params =
+        PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(1)).expect("the built-in plant is valid");
     if std::env::var("NONEST").is_ok() {
         params.nests.clear();
     }
-    if let Ok(r) = std::env::var("RSTEPS") {
-        params.solver.release_steps_per_tick = r.parse().unwrap();
+    if let Some(r) = env("RSTEPS") {
+        params.solver.release_steps_per_tick = r;
     }
-    if let Ok(n) = std::env::var("ESTEPS") {
-        params.solver.edge_steps_per_tick = n.parse().unwrap();
+    if let Some(n) = env("ESTEPS") {
+        params.solver.edge_steps_per_tick = n;
     }
-    if let Ok(b) = std::env::var("EDGE") {
-        params.solver.edge_band = b.parse().unwrap();
+    if let Some(b) = env("EDGE") {
+        params.solver.edge_band = b;
     }
-    if let Ok(v) = std::env::var("PEN") {
-        params.solver.allowed_penetration = v.parse().unwrap();
+    if let Some(v) = env("PEN") {
+        params.solver.allowed_penetration = v;
     }
-    if let Ok(v) = std::env::var("CF") {
-        params.solver.contact_frequency = v.parse().unwrap();
+    if let Some(v) = env("CF") {
+        params.solver.contact_frequency = v;
     }
-    if let Ok(v) = std::env::var("DR") {
-        params.solver.contact_damping_ratio = v.parse().unwrap();
+    if let Some(v) = env("DR") {
+        params.solver.contact_damping_ratio = v;
     }
-    if let Ok(v) = std::env::var("SUB") {
-        params.solver.substeps = v.parse().unwrap();
+    if let Some(v) = env("SUB") {
+        params.solver.substeps = v;
     }
     if steps > 0 {
         params.solver.steps_per_tick = steps;
     }
     let mut servo = config.servo;
-    if let Ok(kp) = std::env::var("KP") {
-        servo.kp = kp.parse().unwrap();
+    if let Some(kp) = env("KP") {
+        servo.kp = kp;
     }
     for line in std::io::stdin().lock().lines() {
-        let p: serde_json::Value = serde_json::from_str(&line.unwrap()).unwrap();
+        let line = line.expect("stdin is readable");
+        let p: serde_json::Value = serde_json::from_str(&line).expect("each line of stdin is a plan's JSON");
         let control: Vec<f64> = p["control_points"]
             .as_array()
-            .unwrap()
+            .expect("the plan has control_points")
             .iter()
-            .map(|v| v.as_f64().unwrap())
+            .map(|v| number(v, "control point"))
             .collect();
-        let dt = p["dt"].as_f64().unwrap();
+        let dt = number(&p["dt"], "dt");
         let rel = &p["release"];
         for k in 0..n {
             let s = if n > 1 {
@@ -83,7 +112,7 @@ fn main() {
             let (mut c, mut d) = (control.clone(), dt);
             match knob.as_str() {
                 "amp" => {
-                    let th0 = p["theta0"].as_f64().unwrap();
+                    let th0 = number(&p["theta0"], "theta0");
                     c.iter_mut().for_each(|v| *v = th0 + s * (*v - th0));
                 }
                 "time" => d *= s,
@@ -92,15 +121,15 @@ fn main() {
             let reference = ThrowReference {
                 control: c,
                 dt: d,
-                braking_deceleration: p["braking"]["deceleration"].as_f64().unwrap(),
-                radius: rel["radius"].as_f64().unwrap(),
+                braking_deceleration: number(&p["braking"]["deceleration"], "braking deceleration"),
+                radius: number(&rel["radius"], "release radius"),
             };
             let (_, w_t) = reference.release_state();
             let t_t = reference.release_time();
             let plan = ThrowPlan {
                 part: 1,
                 reference,
-                flight_time: rel["flight_time"].as_f64().unwrap(),
+                flight_time: number(&rel["flight_time"], "release flight_time"),
             };
             let row = throw(&cell, &params, &config, servo, plan, t_t);
             println!("{s:.6} {w_t:.6} {t_t:.9} {row}");
@@ -116,8 +145,10 @@ fn throw(
     plan: ThrowPlan,
     t_t: f64,
 ) -> String {
-    let mut plant = Plant::new(params).unwrap();
-    plant.reset(config.servo.home).unwrap();
+    let mut plant = Plant::new(params).expect("the plant builds from its parameters");
+    plant
+        .reset(config.servo.home)
+        .expect("the arm starts at the servo's home");
     let mut seq = Sequencer::new(cell.clone(), servo, SequencerSettings::default());
     seq.offer(plan);
     let mut events = Vec::new();
@@ -130,7 +161,9 @@ fn throw(
         let c = seq.update(now, r.theta, r.theta_dot, &mut events);
         for e in events.drain(..) {
             match e {
-                Event::Load { radius, .. } => plant.load_part(radius, plant.arm().theta).unwrap(),
+                Event::Load { radius, .. } => plant
+                    .load_part(radius, plant.arm().theta)
+                    .expect("the part loads onto the arm"),
                 Event::Started { start: s, goal: g, .. } => {
                     goal = Some(g);
                     start = s;
@@ -155,7 +188,7 @@ fn throw(
         slowest.as_micros(),
         braking.as_secs_f64() * 1e6 / f64::from(braking_ticks.max(1)),
     );
-    let g = goal.unwrap();
+    let g = goal.expect("the throw started within 6000 ticks");
     let rel = plant.released_at().unwrap_or(f64::NAN);
     let sep = plant.separation();
     let spin = plant
