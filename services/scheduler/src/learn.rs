@@ -4,29 +4,20 @@ use std::path::PathBuf;
 use throwcell_bus::topics::{ConveyorPart, PlanIntent, PlanRefusal, PlanStatus, PlanTrajectory, Route, ThrowOutcome};
 use throwcell_bus::BusError;
 use throwcell_config::CellConfig;
-use throwcell_learn::{Measurement, Memory, Outcome, SameGoal, Source};
+use throwcell_learn::{LearnRun, Memory, Outcome, Planned, Refused, Replan};
 use throwcell_model::{orientation::describe, Goal};
-use throwcell_schedule::{LearnRun, Planned, Progress, Refused, Replan};
 
-use crate::{band, refusal_name, Out};
-
-/// The learning state's name for a part kind.
-fn kind_name(kind: u32) -> String {
-    match kind {
-        0 => "block".into(),
-        k => format!("kind-{k}"),
-    }
-}
+use crate::{band, measurement, refusal_name, Failure, Out, Schedule};
 
 pub struct Learning {
     run: LearnRun,
     memory: Memory,
     state: Option<PathBuf>,
-    kind: String,
 }
 
 impl Learning {
-    /// The learning of `goal`, from the state file when there is one.
+    /// The learning of `goal` (a part of the cell's first kind, "block" in the state), from
+    /// the state file when there is one.
     pub fn start(
         config: &CellConfig,
         goal: Goal,
@@ -39,85 +30,47 @@ impl Learning {
             Some(path) => crate::state::read(path)?,
             None => Memory::default(),
         };
-        let kind = kind_name(0);
-        let same = SameGoal::default();
-        let start = memory.start(&kind, &goal, &same);
-        let entry = memory.find(&kind, &goal, &same);
-        let earlier = entry.map_or(0, |e| e.throws);
-        let mut run = LearnRun::new(&kind, goal, settings, trials, &start, earlier);
-        // A fresh goal starts from the transfer, applied once the goal's own plan is in.
-        let source = match (start.source, memory.transfer(&kind)) {
-            (Source::Fresh, Some(t)) => {
-                run = run.with_transfer(t);
-                "transferred"
-            }
-            (s, _) => s.name(),
-        };
+        let (run, source) = LearnRun::from_memory("block", goal, settings, trials, &memory);
+        let (virtual_goal, slope) = (run.learner().virtual_goal(), run.learner().slope());
+        let (strategy, phi_hat_deg) = (settings.strategy.name(), virtual_goal.phi.to_degrees());
         tracing::info!(
             event = "learn_start",
             source,
-            strategy = settings.strategy.name(),
-            phi_hat_deg = start.virtual_goal.phi.to_degrees(),
-            slope_phi = start.slope[2],
+            strategy,
+            phi_hat_deg,
+            slope_phi = slope[2],
             trials,
             "learning starts"
         );
-        Ok(Learning {
-            run,
-            memory,
-            state,
-            kind,
-        })
+        Ok(Learning { run, memory, state })
     }
 
-    pub fn done(&self) -> bool {
-        self.run.done()
-    }
-
-    pub fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), BusError> {
+    fn trial(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), BusError> {
         let (id, t) = (part.part_id, part.header.time_ns);
-        match self.run.assign(id) {
-            Some((trial, zhat)) => {
-                tracing::info!(
-                    event = "learn_trial",
-                    part = id,
-                    trial,
-                    x = zhat.x,
-                    y = zhat.y,
-                    phi_deg = zhat.phi.to_degrees(),
-                    y_dot = zhat.y_dot,
-                    "trial at the virtual goal"
-                );
-                out.request(id, t, zhat, self.intent(id))
-            }
-            None => {
-                tracing::info!(part = id, "no trial for this part: recirculated");
-                out.route(id, t, Route::Recirculate)
-            }
-        }
+        let Some((trial, zhat)) = self.run.assign(id) else {
+            tracing::info!(part = id, "no trial for this part: recirculated");
+            return out.route(id, t, Route::Recirculate);
+        };
+        tracing::info!(event = "learn_trial", part = id, trial, virtual_goal = ?zhat, "trial at the virtual goal");
+        out.request(id, t, zhat, self.intent(id))
     }
 
     /// The intent of the plan asked for `id`: a preview for the transfer is never thrown.
     fn intent(&self, id: u64) -> PlanIntent {
-        if self.run.preview(id) {
-            PlanIntent::Preview
-        } else {
-            PlanIntent::Throw
+        match self.run.preview(id) {
+            true => PlanIntent::Preview,
+            false => PlanIntent::Throw,
         }
     }
 
-    pub fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), BusError> {
-        let (id, t) = (plan.part_id, plan.header.time_ns);
+    fn planned(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), BusError> {
+        let (id, t, reason) = (plan.part_id, plan.header.time_ns, refusal_name(plan));
         if plan.status() == Some(PlanStatus::Planned) {
             return match self.run.planned(id, plan.release) {
                 Some(Planned::Again(zhat)) => {
-                    tracing::info!(
-                        event = "learn_transfer",
-                        part = id,
-                        phi_hat_deg = zhat.phi.to_degrees(),
-                        source = self.run.source().name(),
-                        "the transfer looked up at the plan's release state: planning for its virtual goal"
-                    );
+                    let source = self.run.source().name();
+                    tracing::info!(event = "learn_transfer", part = id, virtual_goal = ?zhat, source,
+                        "the transfer looked up at the plan's release state: planning for its virtual goal");
                     out.request(id, t, zhat, self.intent(id))
                 }
                 Some(Planned::Throw) => out.route(id, t, Route::Throw),
@@ -133,12 +86,7 @@ impl Learning {
         };
         match self.run.refused(id, why) {
             Some(Replan::Again(zhat)) => {
-                tracing::warn!(
-                    part = id,
-                    reason = refusal_name(plan),
-                    phi_hat_deg = zhat.phi.to_degrees(),
-                    "virtual goal refused: planning again"
-                );
+                tracing::warn!(part = id, reason, virtual_goal = ?zhat, "virtual goal refused: planning again");
                 out.request(id, t, zhat, PlanIntent::Throw)
             }
             Some(Replan::OutOfReach(band)) => {
@@ -146,7 +94,7 @@ impl Learning {
                 tracing::error!(
                     event = "goal_out_of_reach",
                     part = id,
-                    reason = refusal_name(plan),
+                    reason,
                     reachable = reachable.as_deref(),
                     "the goal is out of reach: learning stops"
                 );
@@ -159,86 +107,54 @@ impl Learning {
         }
     }
 
-    pub fn outcome(&mut self, o: &ThrowOutcome) {
-        let id = o.header.throw_id;
-        let m = o.fitted_z().map(|z| Measurement {
-            z: Goal {
-                x: z[0],
-                y: z[1],
-                phi: z[2],
-                y_dot: z[3],
-            },
-            samples: o.samples,
-            residual_pos: o.residual_pos,
-            residual_phi: o.residual_phi,
-        });
-        let outcome = self.run.measured(id, m.as_ref());
-        let learned = match outcome {
-            Some(Outcome::Converged { norms }) => Some(("converged", norms)),
-            Some(Outcome::Step { norms, .. }) => Some(("step", norms)),
-            Some(Outcome::Diverged { norms }) => Some(("diverged", norms)),
+    fn measured(&mut self, o: &ThrowOutcome) {
+        let (id, m) = (o.header.throw_id, measurement(o));
+        match self.run.measured(id, m.as_ref()) {
             Some(Outcome::NotLearned { skip }) => {
-                tracing::warn!(event = "learn_step", part = id, result = "not_learned", %skip, "not learned from");
-                None
+                tracing::warn!(event = "learn_step", part = id, result = "not_learned", %skip, "not learned from")
             }
-            None if m.is_none() => {
-                tracing::warn!(
+            Some(outcome) => {
+                let virtual_goal = self.run.learner().virtual_goal();
+                tracing::info!(
                     event = "learn_step",
                     part = id,
-                    result = "unmeasured",
-                    "not learned from"
+                    result = outcome.name(),
+                    ?outcome,
+                    ?virtual_goal,
+                    "learned from the throw"
                 );
-                None
+                if let Some(path) = &self.state {
+                    self.run.keep_in(&mut self.memory);
+                    crate::state::write(path, &self.memory);
+                }
             }
-            None => {
-                tracing::warn!(part = id, "outcome of a part that is not a trial");
-                None
-            }
-        };
-        if let Some((result, norms)) = learned {
-            let (cut, pulled_back) = match outcome {
-                Some(Outcome::Step { cut, pulled_back, .. }) => (cut, pulled_back),
-                _ => (false, false),
-            };
-            tracing::info!(
-                event = "learn_step",
+            None => tracing::warn!(
                 part = id,
-                result,
-                pos_mm = norms.pos * 1e3,
-                phi_deg = norms.phi.to_degrees(),
-                y_dot = norms.y_dot,
-                phi_hat_deg = self.run.learner().virtual_goal().phi.to_degrees(),
-                cut,
-                pulled_back,
-                "learned from the throw"
-            );
-            self.save();
-        }
-        match self.run.progress() {
-            Progress::Diverged if self.run.done() => tracing::error!(
-                event = "learn_end",
-                result = "diverged",
-                "the error grew throw after throw: learning stops"
+                measured = m.is_some(),
+                "not learned from: unmeasured, or no trial"
             ),
-            Progress::Exhausted if self.run.done() => {
-                tracing::warn!(event = "learn_end", result = "exhausted", "the trials ran out")
-            }
-            Progress::Converged { trial } if self.run.done() => {
-                tracing::info!(event = "learn_end", result = "converged", trial, "learned")
-            }
-            _ => {}
+        }
+        if self.run.done() {
+            tracing::info!(event = "learn_end", progress = ?self.run.progress(), "learning ends");
         }
     }
+}
 
-    /// Writes the state file, whole or not at all.
-    fn save(&mut self) {
-        let Some(path) = &self.state else { return };
-        let goal = self.run.learner().goal();
-        self.memory
-            .remember(&self.kind, &goal, self.run.learned(), &SameGoal::default());
-        for sample in self.run.take_samples() {
-            self.memory.record(sample);
-        }
-        crate::state::write(path, &self.memory);
+impl Schedule for Learning {
+    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
+        Ok(self.trial(part, out)?)
+    }
+
+    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
+        Ok(self.planned(plan, out)?)
+    }
+
+    fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {
+        self.measured(o);
+        Ok(())
+    }
+
+    fn done(&self) -> bool {
+        self.run.done()
     }
 }

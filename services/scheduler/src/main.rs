@@ -1,36 +1,25 @@
 //! `throwcell-scheduler`: for each part on `conveyor/part` it chooses the goal and sends
 //! `plan/request`; once the part's `plan/trajectory` is in it routes the part on
-//! `conveyor/route` (thrown, or rejected when there is no plan; recirculated when no throw is
-//! left for it). It follows `throw/outcome` to keep the journal of every part.
-//!
-//! Three schedules: a fixed list of throws to one goal (`--throws N`); the sort of `--parts N`
-//! parts into the nests of `[sort]`'s pallets (`--sort --journal FILE`), each goal's orientation
-//! turned by the part's symmetry into reach and its ẏ chosen for the largest clearance of the
-//! flight, aimed with what the throws before taught; the same onto `[assemble]`'s stack
-//! (`--assemble --journal FILE`), each step's ẏ chosen for the steepest final approach and a
-//! missed step thrown again with the next part of its kind; or the learning loop of
-//! section V-B (`--learn`): each part is a trial aimed at the virtual goal that the camera's
-//! outcome of the trial before moved, until a measured throw meets the threshold or
-//! `--trials` run out. With `--state FILE` it starts from what earlier runs learned and writes
-//! back what this one learns, after every throw. Once its work is done it announces `Done` on
-//! `cell/status`.
+//! `conveyor/route` (thrown, rejected when there is no plan, recirculated when no throw is left
+//! for it), and it follows `throw/outcome`. Three schedules: a fixed list of throws to one goal
+//! (`--throws N`, [`ThrowList`]); the sort of `--parts N` parts into `[sort]`'s pallets or onto
+//! `[assemble]`'s stack, journalled (`--sort`/`--assemble --journal FILE`, [`sort`]); or the
+//! learning loop of section V-B at one goal (`--learn`, [`learn`]). With `--state FILE` it
+//! starts from what earlier runs learned and writes back what this one learns after every
+//! throw. Once its work is done it announces `Done` on `cell/status`.
 //!
 //! Before it decides on a part it reads every outcome already sent: in lock-step the simulator
 //! sends the next part only after the last flight's outcome, so each decision sees the same
-//! outcomes in every run.
-//!
-//! It takes a plan only in answer to a request of its own. When a planner announces itself
-//! ready again (it was restarted), the requests it has not answered are sent again; when a
-//! servo does, so are the requests of the parts planned for a throw that has not started. A
-//! scheduler restarted on its journal goes on from it (`--sort`, `--assemble`), with what the
-//! throws taught read back from `--state`.
+//! outcomes in every run. It takes a plan only in answer to a request of its own; a restarted
+//! planner gets the requests it has not answered again, a restarted servo those of the parts
+//! planned for a throw that has not started ([`Outstanding`]). A scheduler restarted on its
+//! journal goes on from it.
 
 mod learn;
 mod sort;
 mod state;
 
 use clap::Parser;
-use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -40,9 +29,10 @@ use throwcell_bus::topics::{
 };
 use throwcell_bus::{Bus, BusError, Publisher};
 use throwcell_config::CellConfig;
+use throwcell_learn::Measurement;
 use throwcell_model::{orientation::describe, Goal, PhiInterval};
 use throwcell_process::{finite_f64, CommonArgs};
-use throwcell_schedule::ThrowList;
+use throwcell_schedule::{Answer, Outstanding, ThrowList};
 
 #[derive(Parser)]
 #[command(name = "throwcell-scheduler", version, about = "Assigns parts to goals")]
@@ -89,58 +79,59 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let goal = match args.goal[..] {
-        [x, y, phi_deg, y_dot] => Goal {
-            x,
-            y,
-            phi: phi_deg.to_radians(),
-            y_dot,
-        },
-        _ => Goal {
-            x: 0.0,
-            y: 0.0,
-            phi: 0.0,
-            y_dot: 0.0,
-        },
+    let [x, y, phi_deg, y_dot] = <[f64; 4]>::try_from(args.goal.as_slice()).unwrap_or_default();
+    let goal = Goal {
+        x,
+        y,
+        phi: phi_deg.to_radians(),
+        y_dot,
     };
     let s = match args.common.start("scheduler") {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let schedule = if args.sort || args.assemble {
-        let journal = args.journal.clone().unwrap_or_default();
-        let layout = match args.assemble {
-            true => sort::LayoutChoice::Assemble,
-            false => sort::LayoutChoice::Sort,
-        };
-        match sort::Sorting::start(&s.config, layout, args.parts, journal, args.state.clone()) {
-            Ok(sorting) => Schedule::Sort(Box::new(sorting)),
-            Err(message) => {
-                tracing::error!(%message, "cannot start sorting");
-                eprintln!("throwcell-scheduler: {message}");
-                return ExitCode::from(2);
-            }
-        }
-    } else if args.learn {
-        match learn::Learning::start(&s.config, goal, args.trials, args.strategy.as_deref(), args.state) {
-            Ok(l) => Schedule::Learn(Box::new(l)),
-            Err(message) => {
-                tracing::error!(%message, "cannot start learning");
-                eprintln!("throwcell-scheduler: {message}");
-                return ExitCode::from(2);
-            }
-        }
-    } else {
-        Schedule::List(ThrowList::repeat(goal, args.throws))
+    let layout = match args.assemble {
+        true => sort::LayoutChoice::Assemble,
+        false => sort::LayoutChoice::Sort,
     };
-    throwcell_process::finish("scheduler", run(&s.config, &s.cell, schedule, s.restarted))
+    let schedule: Result<Box<dyn Schedule>, String> = if args.sort || args.assemble {
+        let journal = args.journal.clone().unwrap_or_default();
+        sort::Sorting::start(&s.config, layout, args.parts, journal, args.state.clone()).map(|s| Box::new(s) as _)
+    } else if args.learn {
+        let strategy = args.strategy.as_deref();
+        learn::Learning::start(&s.config, goal, args.trials, strategy, args.state).map(|l| Box::new(l) as _)
+    } else {
+        Ok(Box::new(ThrowList::repeat(goal, args.throws)))
+    };
+    match schedule {
+        Ok(schedule) => throwcell_process::finish("scheduler", run(&s.config, &s.cell, schedule, s.restarted)),
+        Err(message) => {
+            tracing::error!(%message, "cannot start the schedule");
+            eprintln!("throwcell-scheduler: {message}");
+            ExitCode::from(2)
+        }
+    }
 }
 
-/// What decides the parts' goals.
-enum Schedule {
-    List(ThrowList),
-    Learn(Box<learn::Learning>),
-    Sort(Box<sort::Sorting>),
+/// What decides the parts' goals: it answers a part's arrival, the plan for its request and
+/// the throw's outcome, and is done once every part it needs has ended.
+trait Schedule {
+    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure>;
+    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure>;
+    fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure>;
+    fn done(&self) -> bool;
+    /// An empty pallet replaced a full one.
+    fn pallet_swapped(&mut self, _swap: &PalletSwapped) -> Result<(), Failure> {
+        Ok(())
+    }
+    /// The conveyor took part `id` off the line unthrown.
+    fn off_the_line(&mut self, _id: u64) -> Result<(), Failure> {
+        Ok(())
+    }
+    /// Does the next piece of the work that spares the parts a wait; false when none is left.
+    fn prepare(&mut self) -> bool {
+        false
+    }
 }
 
 /// Why the scheduler stopped.
@@ -157,12 +148,7 @@ pub enum Failure {
 pub struct Out {
     requests: Publisher<PlanRequest>,
     routes: Publisher<ConveyorRoute>,
-    /// Requests sent and not answered yet, by part and intent.
-    pending: BTreeMap<(u64, u32), PlanRequest>,
-    /// The requests of parts planned for a throw that has not started, by part.
-    unstarted: BTreeMap<u64, PlanRequest>,
-    /// Parts asked for again for a restarted servo: their answer goes to the servo alone.
-    replanned: BTreeSet<u64>,
+    outstanding: Outstanding<PlanRequest>,
 }
 
 impl Out {
@@ -171,7 +157,7 @@ impl Out {
         self.request_kind(part, time_ns, (0, 0), goal, intent, None)
     }
 
-    /// Asks for a plan for a part of kind and presentation `(kind, presentation)`.
+    /// Asks for a plan for a part of kind and presentation `(kind, presentation)`, braking so.
     fn request_kind(
         &mut self,
         part: u64,
@@ -192,37 +178,30 @@ impl Out {
             braking: braking.unwrap_or(0.0),
         };
         self.requests.send(&request)?;
-        self.pending.insert((part, request.intent), request);
+        self.outstanding.sent(part, request.intent, request);
         Ok(())
     }
 
     /// Whether `plan` answers a request of this scheduler that is waiting, and for the
-    /// schedule to act on: an answer for a restarted servo only moves its part to `unstarted`.
+    /// schedule to act on: an answer for a restarted servo only waits for its throw to start.
     fn answered(&mut self, plan: &PlanTrajectory) -> bool {
-        let Some(request) = self.pending.remove(&(plan.part_id, plan.intent)) else {
-            tracing::info!(part = plan.part_id, "a plan answers no request waiting: passed over");
-            return false;
-        };
         let thrown = plan.status() == Some(PlanStatus::Planned) && plan.intent() == Some(PlanIntent::Throw);
-        if thrown {
-            self.unstarted.insert(plan.part_id, request);
+        match self.outstanding.answered(plan.part_id, plan.intent, thrown) {
+            Answer::Unasked => {
+                tracing::info!(part = plan.part_id, "a plan answers no request waiting: passed over");
+                false
+            }
+            Answer::ForTheServo => false,
+            Answer::Act => true,
         }
-        !self.replanned.remove(&plan.part_id)
     }
 
     /// A process announced itself ready: a restarted planner gets the requests it lost, a
     /// restarted servo the plans of the throws it lost.
     fn peer_ready(&mut self, process: &str) -> Result<(), BusError> {
-        let again: Vec<PlanRequest> = match process {
-            "planner" => self.pending.values().copied().collect(),
-            "servo" => {
-                let lost: Vec<PlanRequest> = std::mem::take(&mut self.unstarted).into_values().collect();
-                for r in &lost {
-                    self.replanned.insert(r.part_id);
-                    self.pending.insert((r.part_id, r.intent), *r);
-                }
-                lost
-            }
+        let again = match process {
+            "planner" => self.outstanding.planner_restarted(),
+            "servo" => self.outstanding.servo_restarted(),
             _ => return Ok(()),
         };
         for r in &again {
@@ -237,20 +216,11 @@ impl Out {
     }
 
     fn route(&mut self, part: u64, time_ns: u64, route: Route) -> Result<(), BusError> {
-        self.send_route(part, time_ns, route, NO_NEST)
+        self.route_nest(part, time_ns, route, NO_NEST)
     }
 
-    /// The part is thrown, aimed at `nest`.
-    fn throw_to(&mut self, part: u64, time_ns: u64, nest: u32) -> Result<(), BusError> {
-        self.send_route(part, time_ns, Route::Throw, nest)
-    }
-
-    /// The part is rejected, giving up `nest`, which no throw reaches.
-    fn reject_giving_up(&mut self, part: u64, time_ns: u64, nest: u32) -> Result<(), BusError> {
-        self.send_route(part, time_ns, Route::Reject, nest)
-    }
-
-    fn send_route(&mut self, part: u64, time_ns: u64, route: Route, nest: u32) -> Result<(), BusError> {
+    /// Routes the part; `nest`: the nest it is thrown to, or, rejected, gives up.
+    fn route_nest(&mut self, part: u64, time_ns: u64, route: Route, nest: u32) -> Result<(), BusError> {
         self.routes.send(&ConveyorRoute {
             header: Header::new(0, time_ns, part),
             part_id: part,
@@ -261,7 +231,7 @@ impl Out {
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule, restarted: bool) -> Result<(), Failure> {
+fn run(config: &CellConfig, cell_name: &str, mut schedule: Box<dyn Schedule>, restarted: bool) -> Result<(), Failure> {
     let bus = Bus::open(cell_name, "scheduler")?;
     let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
     let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
@@ -270,15 +240,13 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule, restarted: 
     let starts = bus.subscriber::<ThrowStarted>(config.bus.wait)?;
     let landings = bus.subscriber::<CellLanding>(config.bus.wait)?;
     let peers = bus.subscriber::<CellStatus>(config.bus.wait)?;
-    if let Some(s) = schedule.as_sort().filter(|_| !restarted) {
-        s.prepare_nests();
+    if !restarted {
+        while schedule.prepare() {}
     }
     let mut out = Out {
         requests: bus.publisher::<PlanRequest>()?,
         routes: bus.publisher::<ConveyorRoute>()?,
-        pending: BTreeMap::new(),
-        unstarted: BTreeMap::new(),
-        replanned: BTreeSet::new(),
+        outstanding: Outstanding::default(),
     };
     let status = bus.publisher::<CellStatus>()?;
     // What the peers announced before this scheduler was ready is no news.
@@ -301,9 +269,7 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule, restarted: 
             Ok(None) => {
                 out.requests.update_connections()?;
                 out.routes.update_connections()?;
-                if let Some(s) = schedule.as_sort() {
-                    s.prepare_one();
-                }
+                schedule.prepare();
             }
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e.into()),
@@ -314,14 +280,12 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Schedule, restarted: 
             }
         }
         while let Some(started) = starts.try_recv()? {
-            out.unstarted.remove(&started.part_id);
+            out.outstanding.started(started.part_id);
         }
         while let Some(landing) = landings.try_recv()? {
             if !landing.was_thrown() {
-                out.unstarted.remove(&landing.part_id);
-                if let Some(s) = schedule.as_sort() {
-                    s.off_the_line(landing.part_id)?;
-                }
+                out.outstanding.started(landing.part_id);
+                schedule.off_the_line(landing.part_id)?;
             }
         }
         // After the plans: a plan that came before a restarted servo was ready is asked again.
@@ -350,88 +314,46 @@ fn announce(status: &Publisher<CellStatus>, state: ProcessState) -> Result<(), B
     }
 }
 
-impl Schedule {
-    fn as_sort(&mut self) -> Option<&mut sort::Sorting> {
-        match self {
-            Schedule::Sort(s) => Some(s),
-            _ => None,
-        }
-    }
-
+impl Schedule for ThrowList {
     fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (part.part_id, part.header.time_ns);
-        match self {
-            Schedule::Sort(s) => s.part(part, out),
-            Schedule::List(list) => match list.assign(id) {
-                Some(goal) => {
-                    tracing::info!(
-                        part = id,
-                        x = goal.x,
-                        y = goal.y,
-                        phi_deg = goal.phi.to_degrees(),
-                        y_dot = goal.y_dot,
-                        "part assigned"
-                    );
-                    Ok(out.request(id, t, goal, PlanIntent::Throw)?)
-                }
-                None => {
-                    tracing::info!(part = id, "no throw left for this part: recirculated");
-                    Ok(out.route(id, t, Route::Recirculate)?)
-                }
-            },
-            Schedule::Learn(l) => Ok(l.part(part, out)?),
-        }
+        let Some(goal) = self.assign(id) else {
+            tracing::info!(part = id, "no throw left for this part: recirculated");
+            return Ok(out.route(id, t, Route::Recirculate)?);
+        };
+        tracing::info!(part = id, ?goal, "part assigned");
+        Ok(out.request(id, t, goal, PlanIntent::Throw)?)
     }
 
     fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
         let (id, t) = (plan.part_id, plan.header.time_ns);
-        let list = match self {
-            Schedule::Learn(l) => return Ok(l.plan(plan, out)?),
-            Schedule::Sort(s) => return s.plan_reply(plan, out),
-            Schedule::List(list) => list,
-        };
         if plan.status() == Some(PlanStatus::Planned) {
             return Ok(out.route(id, t, Route::Throw)?);
         }
-        if !list.rejected(id) {
+        if !self.rejected(id) {
             tracing::warn!(part = id, "plan of a part not in the journal");
         }
+        let (reason, band) = (refusal_name(plan), band(plan));
+        let reachable = (!band.is_empty()).then(|| describe(&band));
         tracing::warn!(
             part = id,
             status = plan.status,
-            reason = refusal_name(plan),
-            reachable = reachable(plan).as_deref(),
+            reason,
+            reachable,
             "part rejected: no plan"
         );
         Ok(out.route(id, t, Route::Reject)?)
     }
 
     fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {
-        match self {
-            Schedule::List(list) => {
-                if !list.measured(o.header.throw_id, o.z) {
-                    tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
-                }
-            }
-            Schedule::Learn(l) => l.outcome(o),
-            Schedule::Sort(s) => s.outcome(o)?,
+        if !self.measured(o.header.throw_id, o.z) {
+            tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
         }
         Ok(())
     }
 
-    fn pallet_swapped(&mut self, swap: &PalletSwapped) -> Result<(), Failure> {
-        match self {
-            Schedule::Sort(s) => s.pallet_swapped(swap.pallet_id, swap.header.time_ns),
-            _ => Ok(()),
-        }
-    }
-
     fn done(&self) -> bool {
-        match self {
-            Schedule::List(list) => list.done(),
-            Schedule::Learn(l) => l.done(),
-            Schedule::Sort(s) => s.done(),
-        }
+        ThrowList::done(self)
     }
 }
 
@@ -444,8 +366,8 @@ fn band(plan: &PlanTrajectory) -> Vec<PhiInterval> {
     PhiInterval::from_pairs(plan.reach_band().unwrap_or_default())
 }
 
-/// [`band`] in words, `None` when there is none.
-fn reachable(plan: &PlanTrajectory) -> Option<String> {
-    let band = band(plan);
-    (!band.is_empty()).then(|| describe(&band))
+/// What the camera measured of a throw, if it did.
+fn measurement(o: &ThrowOutcome) -> Option<Measurement> {
+    let z = o.fitted_z()?;
+    Some(Measurement::of(z, o.samples, o.residual_pos, o.residual_phi))
 }

@@ -7,16 +7,15 @@
 //! reads it for the services). No I/O here.
 
 mod assemble;
-mod planner;
 mod presentation;
 mod sort;
 mod supervise;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
-pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
 pub use presentation::{lying, lying_outline, PresentationConfig};
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
 pub use supervise::SuperviseConfig;
+use throwcell_plan::{PlannerSettings, PlannerSettingsError};
 
 use serde::{Deserialize, Serialize};
 pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};

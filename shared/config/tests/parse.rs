@@ -1,6 +1,8 @@
 //! Config parsing takes any text without panicking, and a bad value anywhere in the shipped
 //! cell is refused with the field named. Property-based (proptest).
 
+#![allow(clippy::unwrap_used)] // test helpers: a failure is the test's panic
+
 use proptest::prelude::*;
 use throwcell_config::{CellConfig, ConfigError};
 

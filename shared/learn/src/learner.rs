@@ -126,6 +126,18 @@ pub struct Measurement {
     pub residual_phi: f64,
 }
 
+impl Measurement {
+    /// z = [x, y, φ, ẏ] fitted from `samples` frames with these RMS residuals.
+    pub fn of(z: [f64; 4], samples: u32, residual_pos: f64, residual_phi: f64) -> Measurement {
+        Measurement {
+            z: from_array(z),
+            samples,
+            residual_pos,
+            residual_phi,
+        }
+    }
+}
+
 /// Why a throw was not learned from.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum Skip {
@@ -156,6 +168,18 @@ pub enum Outcome {
     NotLearned { skip: Skip },
     /// The error grew on `max_growth` throws in a row: the loop stops rather than walk away.
     Diverged { norms: ErrorNorms },
+}
+
+impl Outcome {
+    /// A stable name: `converged`, `step`, `not_learned` or `diverged`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::Converged { .. } => "converged",
+            Outcome::Step { .. } => "step",
+            Outcome::NotLearned { .. } => "not_learned",
+            Outcome::Diverged { .. } => "diverged",
+        }
+    }
 }
 
 /// The set of virtual goals the cell can plan for.

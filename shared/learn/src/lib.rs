@@ -25,14 +25,20 @@
 //! before resumes from its entry, and [`Transfer`] starts a goal never thrown to from the
 //! corrections learned elsewhere, fitted over the release states the planner chose.
 //!
+//! [`LearnRun`] is the learn scenario's: each arriving part a trial of the loop at one goal.
+//!
 //! Pure computation: no I/O, no clock; each call is at most a 5 × 5 linear solve.
 
 mod band;
 mod learner;
+mod lessons;
 mod memory;
 mod norms;
+mod run;
 
 pub use band::PhiBand;
 pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
+pub use lessons::{Lessons, TooFarOff};
 pub use memory::{Learned, Memory, MemoryError, SameGoal, Sample, Source, Start, Transfer, FORMAT, MAX_SAMPLES};
 pub use norms::{error, ErrorNorms, Threshold};
+pub use run::{LearnRun, Planned, Progress, Refused, Replan, BAND_INSET};

@@ -32,7 +32,7 @@ pub use braking::Braking;
 pub use error::PlanError;
 pub use margins::Margins;
 pub use planner::{Plan, Planner};
-pub use settings::{Objective, PlannerSettings, SolverSettings};
+pub use settings::{Objective, PlannerSettings, PlannerSettingsError, SolverSettings};
 pub use sqp::SqpSettings;
 /// The trajectory's B-spline (eq 12) lives in the model, which the servo shares.
 pub use throwcell_model::bspline::{self, BSpline};

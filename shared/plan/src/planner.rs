@@ -6,12 +6,12 @@ use crate::bspline::BSpline;
 use crate::error::PlanError;
 use crate::margins::{dense_margins, Margins};
 use crate::problem::ThrowNlp;
+use crate::settings::PlannerSettingsError;
 use crate::settings::{PlannerSettings, SolverSettings};
 use crate::sqp::{self, SqpStatus};
 use crate::start::{initial_guess, rng_for};
 use crate::substitute::Substituted;
 use nalgebra::Vector4;
-use throwcell_config::PlannerSettingsError;
 use throwcell_model::{
     parallel, reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
     ReachError, ReleaseSolution,

@@ -2,6 +2,8 @@
 //! lands where the paper's does, satisfies every constraint at the knots and between them,
 //! brakes inside the limits, and does not depend on the number of threads.
 
+#![allow(clippy::unwrap_used)] // test helpers: a failure is the test's panic
+
 use throwcell_model::{grasp, Cell, FlightModel, Goal, IdealFlight};
 use throwcell_plan::{Objective, Plan, Planner, PlannerSettings};
 

@@ -3,6 +3,8 @@
 //! release states on both sides of the spin's peak reach a goal, the plan takes the one whose
 //! outcome turns with the command.
 
+#![allow(clippy::unwrap_used)] // test helpers: a failure is the test's panic
+
 use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, PartShape, ReleaseFlight, ReleaseParams};
 use throwcell_plan::{Planner, PlannerSettings};
 

@@ -3,7 +3,6 @@
 //! [`ThrowList`] is the simplest schedule: a fixed list of goals, one per arriving part, each
 //! thrown once (repeating one goal N times measures the cell's repeatability). It keeps the
 //! journal of every part — assigned, thrown, measured — so that none is lost or thrown twice.
-//! [`LearnRun`] is the learn scenario's: each part a trial of the learning loop at one goal.
 //!
 //! [`SortRun`] is the sortation scenario's (section VI-C): a [`Layout`] of part kinds and
 //! pallets with nests; each arriving part gets the first free nest of its kind
@@ -12,17 +11,20 @@
 //! parts already placed ([`choose_y_dot`], with [`clearance`] sweeping the part's polygon along
 //! the flight, and [`Curves`] sampling flights from the cell's flight model, eq 11). Every
 //! decision is an [`Event`], one JSON line of the journal, and [`SortRun::replay`] rebuilds the
-//! run from them after a crash. Pure bookkeeping and geometry; the scheduler process wires it
-//! to the bus and keeps the journal file.
+//! run from them after a crash. [`Sorter`] makes the sort's decisions part by part over a
+//! [`SortRun`], with the landing curves and flights it predicts cached for the run, and aims
+//! each throw with what the throws before taught. Pure bookkeeping and geometry; the scheduler
+//! process wires it to the bus and keeps the journal file.
 
 mod clearance;
 mod geometry;
 mod journal;
 mod layout;
-mod learning;
 mod nests;
+mod outstanding;
 mod predictor;
 mod sort;
+mod sorter;
 mod symmetry;
 mod y_dot;
 
@@ -30,10 +32,11 @@ pub use clearance::{clearance, Clearance, ClearanceError, ClearanceOptions, Obst
 pub use geometry::{check_simple, rest_height, segments_intersect, PolygonError};
 pub use journal::{parse_journal, Event, JournalError, Reason};
 pub use layout::{Layout, LayoutError, Nest, Pallet, PartKind};
-pub use learning::{LearnRun, Planned, Progress, Refused, Replan};
 pub use nests::{NestError, NestState, Occupancy};
+pub use outstanding::{Answer, Outstanding};
 pub use predictor::{descent_angle, sample_flight, Curves};
 pub use sort::{Fate, SortError, SortRun, SortSettings, Stage, Summary};
+pub use sorter::{Action, Note, PredictionOptions, Presented, Request, Routing, Sorter};
 pub use symmetry::{equivalent_in_band, SymmetryError};
 pub use y_dot::{choose_y_dot, Preference, Scene, YDotCandidates, YDotChoice, YDotError};
 

@@ -165,6 +165,7 @@ pub enum SqpError {
 }
 
 /// Runs SQP from `x0`.
+#[allow(clippy::too_many_lines)] // a numerical kernel: the SQP iteration reads best as one loop
 pub fn solve(nlp: &dyn Nlp, x0: &[f64], settings: &SqpSettings) -> Result<SqpResult, SqpError> {
     let n = nlp.n_var();
     if x0.len() != n {

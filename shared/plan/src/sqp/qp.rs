@@ -178,6 +178,7 @@ impl QpBuilder {
     }
 
     /// One clarabel solve on a working set; `None` if it found no solution.
+    #[allow(clippy::too_many_lines)] // a numerical kernel: the QP's assembly and solve read best as one
     fn solve_on(
         &mut self,
         ev: &Eval,

@@ -35,24 +35,7 @@ impl SortRun {
         };
         let ev = event.name();
         if let Event::Arrived { kind, presentation, .. } = event {
-            return match self.parts.get(&part) {
-                Some(l) if l.last == *event => Ok(false),
-                Some(l) => Err(JournalError::OutOfOrder {
-                    part,
-                    event: ev,
-                    stage: l.stage.name(),
-                }),
-                None => {
-                    let life = Life {
-                        kind: kind.clone(),
-                        presentation: *presentation,
-                        stage: Stage::Arrived,
-                        last: event.clone(),
-                    };
-                    self.parts.insert(part, life);
-                    Ok(true)
-                }
-            };
+            return self.arrived(part, event, kind, *presentation);
         }
         let life = self
             .parts
@@ -107,16 +90,7 @@ impl SortRun {
             }
             (&Event::Missed { nest, pose, .. }, &Stage::Thrown { nest: n, .. }) => {
                 check_nest(nest, n)?;
-                // A part seen arriving in the nest's mouth may rest in it all the same: the
-                // nest is not used again until its pallet is swapped.
-                let goal = self.layout.nest(nest).map(|n| n.pose);
-                let near = pose
-                    .zip(goal)
-                    .is_some_and(|(p, g)| (p[0] - g[0]).hypot(p[1] - g[1]) <= self.settings.clearance.mouth);
-                match near {
-                    true => self.nests.block(nest, part).map_err(nest_err)?,
-                    false => self.nests.release(nest, part).map_err(nest_err)?,
-                }
+                self.missed(part, nest, pose).map_err(nest_err)?;
                 Stage::Ended(Fate::Missed { nest })
             }
             (Event::Unmeasured { .. }, &Stage::Thrown { nest, .. }) => {
@@ -124,24 +98,7 @@ impl SortRun {
                 Stage::Ended(Fate::Unmeasured { nest })
             }
             (Event::Rejected { reason, .. }, s @ (Stage::Arrived | Stage::Assigned { .. } | Stage::Planned { .. })) => {
-                if let Some(n) = s.nest() {
-                    // No throw reaches the nest: it is not tried again until its pallet is
-                    // swapped.
-                    let unreachable = matches!(
-                        reason,
-                        Reason::OutOfReach { .. } | Reason::Unreachable { .. } | Reason::NoClearPath { .. }
-                    );
-                    match unreachable {
-                        true => self.nests.block(n, part).map_err(nest_err)?,
-                        false => self.nests.release(n, part).map_err(nest_err)?,
-                    }
-                } else if let Reason::NoFreeNest { kind } = reason {
-                    // A nest of its kind waits for one that may hold its part but was never
-                    // seen to: the part gives it up, so that its pallet is swapped.
-                    if let Some(n) = self.nests.stuck(&self.layout, kind).map(|n| n.id) {
-                        self.nests.give_up(n, part).map_err(nest_err)?;
-                    }
-                }
+                self.rejected(part, s.nest(), reason).map_err(nest_err)?;
                 Stage::Ended(Fate::Rejected(reason.clone()))
             }
             // Also after its route to be thrown: the conveyor takes off the line a part the arm
@@ -161,5 +118,65 @@ impl SortRun {
         life.stage = stage;
         life.last = event.clone();
         Ok(true)
+    }
+
+    /// Records part `part`'s arrival `event` (of kind `kind`, presented turned by `presentation`).
+    fn arrived(&mut self, part: u64, event: &Event, kind: &str, presentation: f64) -> Result<bool, JournalError> {
+        match self.parts.get(&part) {
+            Some(l) if l.last == *event => Ok(false),
+            Some(l) => Err(JournalError::OutOfOrder {
+                part,
+                event: event.name(),
+                stage: l.stage.name(),
+            }),
+            None => {
+                let life = Life {
+                    kind: kind.into(),
+                    presentation,
+                    stage: Stage::Arrived,
+                    last: event.clone(),
+                };
+                self.parts.insert(part, life);
+                Ok(true)
+            }
+        }
+    }
+
+    /// Part `part` missed `nest`, seen at `pose`.
+    fn missed(&mut self, part: u64, nest: u32, pose: Option<[f64; 3]>) -> Result<(), NestError> {
+        // A part seen arriving in the nest's mouth may rest in it all the same: the nest is not
+        // used again until its pallet is swapped.
+        let goal = self.layout.nest(nest).map(|n| n.pose);
+        let near = pose
+            .zip(goal)
+            .is_some_and(|(p, g)| (p[0] - g[0]).hypot(p[1] - g[1]) <= self.settings.clearance.mouth);
+        match near {
+            true => self.nests.block(nest, part),
+            false => self.nests.release(nest, part),
+        }
+    }
+
+    /// Part `part`, which held `nest` if any, was rejected for `reason`.
+    fn rejected(&mut self, part: u64, nest: Option<u32>, reason: &Reason) -> Result<(), NestError> {
+        if let Some(n) = nest {
+            // No throw reaches the nest: it is not tried again until its pallet is swapped.
+            let unreachable = matches!(
+                reason,
+                Reason::OutOfReach { .. } | Reason::Unreachable { .. } | Reason::NoClearPath { .. }
+            );
+            match unreachable {
+                true => self.nests.block(n, part),
+                false => self.nests.release(n, part),
+            }
+        } else if let Reason::NoFreeNest { kind } = reason {
+            // A nest of its kind waits for one that may hold its part but was never seen to:
+            // the part gives it up, so that its pallet is swapped.
+            match self.nests.stuck(&self.layout, kind).map(|n| n.id) {
+                Some(n) => self.nests.give_up(n, part),
+                None => Ok(()),
+            }
+        } else {
+            Ok(())
+        }
     }
 }

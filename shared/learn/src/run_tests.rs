@@ -1,5 +1,5 @@
 use super::*;
-use throwcell_learn::{Memory, SameGoal, Sample, Source};
+use crate::{Memory, SameGoal, Sample, Source};
 
 use crate::Planned;
 

@@ -2,14 +2,15 @@
 //! of section V-B's loop, until a measured throw meets the threshold or the trials run out.
 //! Pure bookkeeping; the scheduler process wires it to the bus and keeps the state file.
 
-use std::collections::BTreeMap;
-use throwcell_learn::{
-    LearnSettings, Learned, Learner, Measurement, Outcome, PhiBand, Reach, Sample, Source, Start, Transfer, Unbounded,
+use crate::{
+    LearnSettings, Learned, Learner, Measurement, Memory, Outcome, PhiBand, Reach, SameGoal, Sample, Source, Start,
+    Transfer, Unbounded,
 };
+use std::collections::BTreeMap;
 use throwcell_model::{Goal, PhiInterval};
 
 /// How far inside the planner's reachable band a pulled-back orientation lands: 0.2°.
-const BAND_INSET: f64 = 0.2 * std::f64::consts::PI / 180.0;
+pub const BAND_INSET: f64 = 0.2 * std::f64::consts::PI / 180.0;
 /// Plans tried for one part; the last is for the goal itself.
 const MAX_PLANS_PER_PART: u32 = 6;
 
@@ -109,7 +110,7 @@ pub struct LearnRun {
 
 impl LearnRun {
     /// At most `trials` throws of part kind `kind` at `goal`, starting from `start` (see
-    /// [`throwcell_learn::Memory::start`]); `earlier_throws` were learned from in earlier runs.
+    /// [`crate::Memory::start`]); `earlier_throws` were learned from in earlier runs.
     pub fn new(
         kind: &str,
         goal: Goal,
@@ -132,6 +133,35 @@ impl LearnRun {
             band: None,
             progress: Progress::Learning,
             parts: BTreeMap::new(),
+        }
+    }
+
+    /// At most `trials` throws of part kind `kind` at `goal`, starting from what `memory`
+    /// learned: the goal's own entry, else (once the goal's own plan is in) the transfer of
+    /// the kind's throws, else the goal itself; with the name of where it starts.
+    pub fn from_memory(
+        kind: &str,
+        goal: Goal,
+        settings: LearnSettings,
+        trials: u32,
+        memory: &Memory,
+    ) -> (Self, &'static str) {
+        let same = SameGoal::default();
+        let start = memory.start(kind, &goal, &same);
+        let earlier = memory.find(kind, &goal, &same).map_or(0, |e| e.throws);
+        let run = LearnRun::new(kind, goal, settings, trials, &start, earlier);
+        match (start.source, memory.transfer(kind)) {
+            (Source::Fresh, Some(t)) => (run.with_transfer(t), "transferred"),
+            (s, _) => (run, s.name()),
+        }
+    }
+
+    /// Keeps in `memory` what the run learned at its goal, and the throws it learned from
+    /// since the last call.
+    pub fn keep_in(&mut self, memory: &mut Memory) {
+        memory.remember(&self.kind, &self.learner.goal(), self.learned(), &SameGoal::default());
+        for sample in self.take_samples() {
+            memory.record(sample);
         }
     }
 
@@ -363,5 +393,5 @@ impl LearnRun {
 }
 
 #[cfg(test)]
-#[path = "learning_tests.rs"]
+#[path = "run_tests.rs"]
 mod tests;
