@@ -8,17 +8,16 @@
 
 mod assemble;
 mod lying;
-mod planner;
 mod presentation;
 mod sort;
 mod supervise;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
 pub use lying::Lying;
-pub use planner::{Objective, PlannerSettings, PlannerSettingsError};
 pub use presentation::{lying, lying_outline, PresentationConfig};
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
 pub use supervise::SuperviseConfig;
+use throwcell_plan::{PlannerSettings, PlannerSettingsError};
 
 use serde::{Deserialize, Serialize};
 pub use throwcell_bus_settings::{check_cell_name, WaitStrategy};
