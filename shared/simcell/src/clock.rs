@@ -1,0 +1,168 @@
+//! How well the cell's 1 kHz loop kept its period, as [`SimFigures`]: the wall time between tick
+//! starts, the wall time the simulator's own work of a tick took once its command was in (the
+//! plant's physics, the camera, the conveyor), the ticks that started over a period behind
+//! their slot because that work ran long (an overrun: the plant's physics, not the servo), and
+//! how late the servo's commands came for the ticks that went without one (a deadline miss: no
+//! command a period after the tick's state was sent). A second answer to a tick that had its
+//! command in time (the servo's safe stop after a long tick) is not late. The simulator runs the
+//! loop, as a drive's clock would; in lock-step the period is the compute pace, and nothing
+//! overruns or is late (each tick waits for its command). The times are given, never read here,
+//! and no figure decides anything in the cell.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+use throwcell_telemetry::stats::{ProcessStats, SimFigures};
+
+/// Ticks whose deadline is kept, to time a command that comes after it.
+const KEPT: usize = 1024;
+
+pub struct LoopClock {
+    period: Duration,
+    /// The figures so far, as a stats file holds them (`sim` is always there).
+    stats: ProcessStats,
+    last_start: Option<Instant>,
+    /// The kept ticks' deadlines on the host's monotonic clock, ns, and whether each went
+    /// without its command.
+    deadlines: VecDeque<(u64, u64, bool)>,
+    max_late_ns: u64,
+}
+
+impl LoopClock {
+    /// A loop of period `period`.
+    pub fn new(period: Duration) -> Self {
+        LoopClock {
+            period,
+            stats: ProcessStats {
+                sim: Some(SimFigures::default()),
+                ..ProcessStats::default()
+            },
+            last_start: None,
+            deadlines: VecDeque::with_capacity(KEPT),
+            max_late_ns: 0,
+        }
+    }
+
+    fn figures_mut(&mut self) -> &mut SimFigures {
+        self.stats.sim.get_or_insert_with(SimFigures::default)
+    }
+
+    /// A tick started at `now`, in its slot starting at `slot` (real time; `None` in lock-step).
+    pub fn started(&mut self, now: Instant, slot: Option<Instant>) {
+        let overrun = slot.is_some_and(|s| now > s + self.period);
+        let last = self.last_start.replace(now);
+        let f = self.figures_mut();
+        if let Some(last) = last {
+            f.period_us.record(now.saturating_duration_since(last));
+        }
+        f.overruns += u64::from(overrun);
+    }
+
+    /// Tick `tick`'s command is due by `deadline_ns` (the host's monotonic clock).
+    pub fn due(&mut self, tick: u64, deadline_ns: u64) {
+        if self.deadlines.len() == KEPT {
+            self.deadlines.pop_front();
+        }
+        self.deadlines.push_back((tick, deadline_ns, false));
+    }
+
+    /// Tick `tick` went without its command: a deadline miss.
+    pub fn missed(&mut self, tick: u64) {
+        if let Some(d) = self.deadlines.iter_mut().find(|(t, _, _)| *t == tick) {
+            d.2 = true;
+        }
+        self.figures_mut().deadline_misses += 1;
+    }
+
+    /// The simulator's own work of a tick took `took`.
+    pub fn worked(&mut self, took: Duration) {
+        self.figures_mut().work_us.record(took);
+    }
+
+    /// The loop starts again at `now` after a wait that was not a period (the servo's first
+    /// answer): the wait is not counted as one.
+    pub fn restart(&mut self, now: Instant) {
+        self.last_start = Some(now);
+    }
+
+    /// A command for the earlier tick `tick` was sent at `sent_ns` (the host's monotonic
+    /// clock): late if its tick went without one.
+    pub fn answered_late(&mut self, tick: u64, sent_ns: u64) {
+        let deadline = self.deadlines.iter().find(|(t, _, missed)| *t == tick && *missed);
+        if let Some(&(_, deadline, _)) = deadline {
+            self.max_late_ns = self.max_late_ns.max(sent_ns.saturating_sub(deadline));
+            let late_us = self.max_late_ns as f64 * 1e-3;
+            self.figures_mut().max_late_us = late_us;
+        }
+    }
+
+    /// The cell's own counts: ticks, the drive watchdog's stops and the parts brought.
+    pub fn counted(&mut self, ticks: u64, watchdog_stops: u64, parts: u64) {
+        let f = self.figures_mut();
+        (f.ticks, f.watchdog_stops, f.parts) = (ticks, watchdog_stops, parts);
+    }
+
+    /// The figures so far, as the stats file holds them.
+    pub fn stats(&self) -> &ProcessStats {
+        &self.stats
+    }
+
+    /// The figures as the process stops.
+    pub fn stopped(&mut self) -> &ProcessStats {
+        self.stats.stopped = true;
+        &self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn figures(c: &LoopClock) -> &SimFigures {
+        c.stats().sim.as_ref().unwrap()
+    }
+
+    #[test]
+    fn periods_and_lateness_are_measured_from_the_times_given() {
+        let t0 = Instant::now();
+        let ms = |n: u64| t0 + Duration::from_micros(n * 1000);
+        // The host's monotonic clock, ns.
+        let ns = |at: Instant| at.duration_since(t0).as_nanos() as u64;
+        let mut s = LoopClock::new(Duration::from_millis(1));
+        assert!(figures(&s).period_us.times().is_none());
+        // Ticks at 0, 1, 2 ms and one 3.5 ms behind its slot (at 6.5 ms instead of 3 ms).
+        for (tick, at) in [(1, ms(0)), (2, ms(1)), (3, ms(2))] {
+            s.started(at, Some(at));
+            s.due(tick, ns(at + Duration::from_millis(1)));
+            s.worked(Duration::from_micros(300 * tick));
+        }
+        s.started(ms(6) + Duration::from_micros(500), Some(ms(3)));
+        s.due(4, ns(ms(7) + Duration::from_micros(500)));
+        assert_eq!(figures(&s).overruns, 1);
+        let p = figures(&s).period_us.times().unwrap();
+        assert!((p.min - 1000.0).abs() <= 1.0, "{p:?}");
+        assert!((p.max - 4500.0).abs() <= 5.0, "{p:?}");
+        assert!((p.mean - 6500.0 / 3.0).abs() < 5.0, "{p:?}");
+        assert!((p.p999 - 4500.0).abs() <= 5.0, "{p:?}");
+        // Tick 2 had its command; a second answer to it at 4 ms is not late.
+        s.answered_late(2, ns(ms(4)));
+        assert_eq!(figures(&s).max_late_us, 0.0);
+        // Tick 3 went without; its command was sent at 4.2 ms: 1.2 ms after its deadline at 3 ms.
+        s.missed(3);
+        s.answered_late(3, ns(ms(4) + Duration::from_micros(200)));
+        assert!((figures(&s).max_late_us - 1200.0).abs() < 1.0);
+        assert_eq!(figures(&s).deadline_misses, 1);
+        // A tick no longer kept is not timed.
+        s.answered_late(99, ns(ms(50)));
+        assert!((figures(&s).max_late_us - 1200.0).abs() < 1.0);
+        let w = figures(&s).work_us.times().unwrap();
+        assert!((w.min - 300.0).abs() <= 1.0 && (w.max - 900.0).abs() <= 1.0, "{w:?}");
+        // A restart is not a period: the next tick's period is from it.
+        s.restart(ms(100));
+        s.started(ms(101), Some(ms(101)));
+        assert!((figures(&s).period_us.times().unwrap().max - 4500.0).abs() <= 5.0);
+        s.counted(5, 1, 2);
+        let f = figures(&s);
+        assert_eq!((f.ticks, f.watchdog_stops, f.parts), (5, 1, 2));
+        assert!(!s.stats().stopped && s.stopped().stopped);
+    }
+}
