@@ -10,6 +10,7 @@ use throwcell_bus::topics::{
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, WaitStrategy};
 use throwcell_simcell::clock::LoopClock;
 use throwcell_simcell::{Hold, Inputs, Output, Resumed, SimCell};
+use throwcell_telemetry::stats::StatsFile;
 
 use crate::lockstep::{self, Lockstep};
 
@@ -22,6 +23,8 @@ pub struct Options {
     pub recorder: bool,
     /// A sort that goes on from its journal.
     pub resumed: Option<Resumed>,
+    /// Where the loop's figures go (`--stats`).
+    pub stats: Option<StatsFile>,
 }
 
 /// Ticks between offers of recent samples to late subscribers.
@@ -54,6 +57,7 @@ struct Pace {
     /// The servo has answered once: the clock runs.
     answered: bool,
     clock: LoopClock,
+    stats: Option<StatsFile>,
 }
 
 /// What a tick received, kept from tick to tick.
@@ -108,6 +112,7 @@ pub fn serve(cell_name: &str, sim: &mut SimCell, o: Options) -> Result<(), BusEr
         next_tick: Instant::now(),
         answered: false,
         clock: LoopClock::new(PERIOD),
+        stats: o.stats,
     };
     while !w.bus.stop_requested() && w.tick(sim, &mut pace, &mut got)? {}
     pace.stopped(sim);
@@ -175,7 +180,7 @@ impl Wire {
         if !self.carry_out(sim, &mut got.out)? {
             return Ok(false);
         }
-        pace.tick_done(work);
+        pace.tick_done(work, sim);
         Ok(true)
     }
 
@@ -308,11 +313,18 @@ impl Wire {
 }
 
 impl Pace {
-    /// The tick's work is done: its figures kept, and in real time the loop waits for the next
-    /// tick's slot.
-    fn tick_done(&mut self, work: Instant) {
+    /// The tick's work is done: its figures kept (and written, at most once a second, in the
+    /// slack of the tick's slot), and in real time the loop waits for the next tick's slot.
+    fn tick_done(&mut self, work: Instant, sim: &SimCell) {
         if self.realtime {
             self.clock.worked(work.elapsed());
+        }
+        if let Some(file) = self.stats.as_mut() {
+            self.clock.counted(sim.ticks(), sim.watchdog_stops(), sim.parts());
+            if let Err(e) = file.maybe_write(Instant::now(), self.clock.stats()) {
+                tracing::warn!(error = %e, "cannot write the loop's figures: no more are written");
+                self.stats = None;
+            }
         }
         if self.realtime {
             self.next_tick += PERIOD;
@@ -320,7 +332,7 @@ impl Pace {
         }
     }
 
-    /// The loop stopped: its figures logged.
+    /// The loop stopped: its figures logged and written.
     fn stopped(&mut self, sim: &SimCell) {
         self.clock.counted(sim.ticks(), sim.watchdog_stops(), sim.parts());
         let f = self.clock.stats().sim.clone().unwrap_or_default();
@@ -345,5 +357,10 @@ impl Pace {
             parts = f.parts,
             "simulator stopped"
         );
+        if let Some(file) = self.stats.as_mut() {
+            if let Err(e) = file.write(Instant::now(), self.clock.stopped()) {
+                tracing::warn!(error = %e, "cannot write the loop's figures");
+            }
+        }
     }
 }

@@ -49,7 +49,7 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let started = match args.common.start("sim") {
+    let mut started = match args.common.start("sim") {
         Ok(s) => s,
         Err(code) => return code,
     };
@@ -78,6 +78,7 @@ fn main() -> ExitCode {
         wait: config.bus.wait,
         recorder: args.recorder,
         resumed,
+        stats: started.stats.take(),
     };
     let result = SimCell::new(&params, setup)
         .map_err(|e| e.to_string())
