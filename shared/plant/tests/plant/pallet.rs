@@ -7,7 +7,10 @@ use throwcell_plant::{LandingSite, NestParams, PalletParams, PartParams, Plant, 
 /// A pocket tilted 20° seating `part` at (x, 0.4).
 fn pocket(part: &PartParams, x: f64) -> (NestParams, [f64; 3]) {
     let goal = [x, 0.4, 20f64.to_radians()];
-    (NestParams::seated(goal, part, Presentation::Upright).unwrap(), goal)
+    (
+        NestParams::seated(goal, part, Presentation::Upright).expect("a nest that seats the part"),
+        goal,
+    )
 }
 
 /// Arrives moving left at 2 m/s, 15° into the pocket's floor, spinning at 3 rad/s.

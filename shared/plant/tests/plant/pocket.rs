@@ -41,7 +41,7 @@ pub fn arrive(part: &PartParams, goal: [f64; 3], a: &Arrival) -> Caught {
         nests: vec![nest],
         ..PlantParams::default()
     };
-    let mut plant = Plant::new(&params).unwrap();
+    let mut plant = Plant::new(&params).expect("valid parameters");
     launch(&mut plant, part, goal, a, Some(0));
     land(&mut plant);
     let Some(l) = plant.landing() else {
@@ -84,7 +84,7 @@ pub fn launch(plant: &mut Plant, part: &PartParams, goal: [f64; 3], a: &Arrival,
     };
     plant
         .launch_free(part, Presentation::Upright, pose, velocity, target)
-        .unwrap();
+        .expect("the part launched");
 }
 
 /// Every combination of the arrival errors at one tilt: the failures, and the count.

@@ -5,9 +5,9 @@ use throwcell_plant::{Plant, PlantParams};
 /// Holds the arm at `theta0` by PD with gravity feed-forward for `seconds` and returns the
 /// largest drift of the part's centre (along, across the arm) and of its angle.
 fn hold(theta0: f64, radius: f64, seconds: f64) -> (f64, f64, f64, Plant) {
-    let mut plant = Plant::new(&PlantParams::default()).unwrap();
-    plant.load_part(radius, theta0).unwrap();
-    let p0 = plant.part_pose().unwrap();
+    let mut plant = Plant::new(&PlantParams::default()).expect("valid parameters");
+    plant.load_part(radius, theta0).expect("the part loaded");
+    let p0 = plant.part_pose().expect("a part on the arm");
     let (s, c) = theta0.sin_cos();
     let mut reading = plant.arm();
     let (mut along, mut across, mut turn) = (0.0f64, 0.0f64, 0.0f64);
@@ -15,7 +15,7 @@ fn hold(theta0: f64, radius: f64, seconds: f64) -> (f64, f64, f64, Plant) {
     for _ in 0..ticks {
         let gravity = 0.029 * 9.81 * (radius * c - 0.015 * s);
         reading = plant.step(gravity + 400.0 * (theta0 - reading.theta) - 12.0 * reading.theta_dot);
-        let p = plant.part_pose().unwrap();
+        let p = plant.part_pose().expect("a part on the arm");
         let (dx, dy) = (p.x - p0.x, p.y - p0.y);
         along = along.max((c * dx + s * dy).abs());
         across = across.max((-s * dx + c * dy).abs());

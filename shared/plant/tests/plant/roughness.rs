@@ -22,7 +22,7 @@ fn throw(params: &PlantParams, radius: f64, speed: f64) -> (f64, f64) {
         out.plant.touchdown_at().is_none_or(|td| td > t),
         "the part must still fly at {t}"
     );
-    let s = out.plant.true_state_at_time(t).unwrap();
+    let s = out.plant.true_state_at_time(t).expect("the true state then");
     (s.pose.phi, s.pose.y)
 }
 

@@ -13,7 +13,7 @@ const BASE: [f64; 2] = [-0.45, 0.15];
 
 /// The T's outline about its centre of mass, turned by `phi`, at (x, y).
 fn t_at(x: f64, y: f64, phi: f64) -> Vec<[f64; 2]> {
-    let v = PartShape::t_part().outline_about_com().unwrap();
+    let v = PartShape::t_part().outline_about_com().expect("the T part's outline");
     let (s, c) = phi.sin_cos();
     v.iter()
         .map(|p| [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]])
@@ -22,7 +22,10 @@ fn t_at(x: f64, y: f64, phi: f64) -> Vec<[f64; 2]> {
 
 /// The T's centre of mass above its bar's underside, m.
 fn t_com() -> f64 {
-    PartShape::t_part().mass_properties(1.0).unwrap().d
+    PartShape::t_part()
+        .mass_properties(1.0)
+        .expect("the T part's mass properties")
+        .d
 }
 
 /// The goals: the H's posts on the base's bar, the turned T's bar on the H's posts.
@@ -51,7 +54,7 @@ fn seats(part: &PartParams, goal: [f64; 3], below: Vec<Vec<[f64; 2]>>, a: &Arriv
         pallets,
         ..PlantParams::default()
     };
-    let mut plant = Plant::new(&params).unwrap();
+    let mut plant = Plant::new(&params).expect("valid parameters");
     launch(&mut plant, part, goal, a, Some(0));
     land(&mut plant);
     plant.landing().is_some_and(|l| {
@@ -87,7 +90,7 @@ fn stack() -> Stack {
     let base = t_at(BASE[0], BASE[1] + t_com(), 0.0);
     let h_outline = PartShape::h_part()
         .outline_about_com()
-        .unwrap()
+        .expect("the H part's outline")
         .iter()
         .map(|p| [h_goal[0] + p[0], h_goal[1] + p[1]])
         .collect();
