@@ -4,7 +4,6 @@
 //! off the line (their throw, if it had begun, is not followed).
 
 use std::collections::BTreeSet;
-use std::path::Path;
 use throwcell_config::CellConfig;
 use throwcell_schedule::{parse_journal, NestState, SortRun};
 
@@ -19,24 +18,35 @@ pub struct Resumed {
     pub taken: BTreeSet<u32>,
 }
 
-/// Where the sort journalled at `path` stood.
-pub fn from_journal(config: &CellConfig, path: &Path) -> Result<Resumed, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let events = parse_journal(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let layout = config.layout().map_err(|e| e.to_string())?;
-    let run =
-        SortRun::replay(layout, config.sort.settings(), &events).map_err(|e| format!("{}: {e}", path.display()))?;
-    let arrived = events.iter().filter_map(|e| e.part()).max().unwrap_or(0);
-    let under_way = run.under_way();
-    let taken = (run.layout().nests())
-        .filter(|n| matches!(run.nest_state(n.id), Some(NestState::Filled(_) | NestState::Blocked(_))))
-        .map(|n| n.id)
-        .collect();
-    Ok(Resumed {
-        arrived,
-        under_way,
-        taken,
-    })
+/// Why a journal cannot be resumed from.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    #[error(transparent)]
+    Journal(#[from] throwcell_schedule::JournalError),
+    #[error(transparent)]
+    Layout(#[from] throwcell_config::ConfigError),
+    #[error(transparent)]
+    Replay(#[from] throwcell_schedule::SortError),
+}
+
+impl Resumed {
+    /// Where the sort of `config` whose journal is `text` stood.
+    pub fn from_journal(config: &CellConfig, text: &str) -> Result<Resumed, ResumeError> {
+        let events = parse_journal(text)?;
+        let layout = config.layout()?;
+        let run = SortRun::replay(layout, config.sort.settings(), &events)?;
+        let arrived = events.iter().filter_map(|e| e.part()).max().unwrap_or(0);
+        let under_way = run.under_way();
+        let taken = (run.layout().nests())
+            .filter(|n| matches!(run.nest_state(n.id), Some(NestState::Filled(_) | NestState::Blocked(_))))
+            .map(|n| n.id)
+            .collect();
+        Ok(Resumed {
+            arrived,
+            under_way,
+            taken,
+        })
+    }
 }
 
 #[cfg(test)]
@@ -47,8 +57,6 @@ mod tests {
     fn a_journal_gives_the_parts_brought_those_under_way_and_the_nests_taken() {
         let config = CellConfig::default();
         let nests: Vec<u32> = config.layout().unwrap().nests().map(|n| n.id).collect();
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("journal.jsonl");
         let goal = r#"{"x":0.0,"y":0.4,"phi":0.0,"y_dot":0.0}"#;
         let kind = &config.layout().unwrap().nests().next().unwrap().kind.clone();
         let lines = [
@@ -62,13 +70,10 @@ mod tests {
             ),
             format!(r#"{{"event":"arrived","part":2,"kind":"{kind}","presentation":0.0}}"#),
         ];
-        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
-        let r = from_journal(&config, &path).unwrap();
+        let r = Resumed::from_journal(&config, &(lines.join("\n") + "\n")).unwrap();
         assert_eq!(r.arrived, 2);
         assert_eq!(r.under_way, vec![2]);
         assert_eq!(r.taken, BTreeSet::from([nests[0]]));
-        assert!(from_journal(&config, &dir.path().join("none"))
-            .unwrap_err()
-            .contains("cannot read"));
+        assert!(Resumed::from_journal(&config, "{").is_err());
     }
 }
