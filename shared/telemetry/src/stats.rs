@@ -105,7 +105,8 @@ impl Default for Micros {
 impl Micros {
     /// Records `d` (at least 1 µs; beyond 60 s as 60 s).
     pub fn record(&mut self, d: Duration) {
-        self.0.saturating_record(u64::try_from(d.as_micros().max(1)).unwrap_or(u64::MAX));
+        self.0
+            .saturating_record(u64::try_from(d.as_micros().max(1)).unwrap_or(u64::MAX));
     }
 
     /// Adds every time of `other`.
@@ -184,10 +185,17 @@ impl StatsFile {
     /// Rewrites the file with `stats` if [`REWRITE_EVERY`] has passed since it was last
     /// written (or it never was), at wall time `now`.
     pub fn maybe_write(&mut self, now: Instant, stats: &ProcessStats) -> Result<(), StatsError> {
-        match self.written {
-            Some(at) if now.saturating_duration_since(at) < REWRITE_EVERY => Ok(()),
-            _ => self.write(now, stats),
+        match self.due(now) {
+            true => self.write(now, stats),
+            false => Ok(()),
         }
+    }
+
+    /// Whether [`REWRITE_EVERY`] has passed at `now` since the file was last written (or it
+    /// never was): a process whose figures are costly to gather asks before it gathers them.
+    pub fn due(&self, now: Instant) -> bool {
+        self.written
+            .is_none_or(|at| now.saturating_duration_since(at) >= REWRITE_EVERY)
     }
 
     /// Rewrites the file with `stats` now: whole, beside it, then renamed over it.
@@ -273,7 +281,14 @@ mod tests {
             stale_stops: 0,
             throws: 1,
         });
-        assert_eq!(s, ServoFigures { ticks: 10, stale_stops: 1, throws: 3 });
+        assert_eq!(
+            s,
+            ServoFigures {
+                ticks: 10,
+                stale_stops: 1,
+                throws: 3
+            }
+        );
     }
 
     #[test]
@@ -283,11 +298,17 @@ mod tests {
         let mut f = StatsFile::new(path.clone());
         let t0 = Instant::now();
         let mut stats = ProcessStats {
-            servo: Some(ServoFigures { ticks: 1, ..Default::default() }),
+            servo: Some(ServoFigures {
+                ticks: 1,
+                ..Default::default()
+            }),
             ..Default::default()
         };
         f.maybe_write(t0, &stats).unwrap();
-        stats.servo = Some(ServoFigures { ticks: 2, ..Default::default() });
+        stats.servo = Some(ServoFigures {
+            ticks: 2,
+            ..Default::default()
+        });
         f.maybe_write(t0 + Duration::from_millis(500), &stats).unwrap();
         assert_eq!(read(&path).unwrap().servo.unwrap().ticks, 1);
         f.maybe_write(t0 + Duration::from_millis(1000), &stats).unwrap();
@@ -295,7 +316,10 @@ mod tests {
         stats.stopped = true;
         f.write(t0 + Duration::from_millis(1100), &stats).unwrap();
         assert!(read(&path).unwrap().stopped);
-        assert!(matches!(read(&dir.path().join("none.json")), Err(StatsError::Read { .. })));
+        assert!(matches!(
+            read(&dir.path().join("none.json")),
+            Err(StatsError::Read { .. })
+        ));
         std::fs::write(dir.path().join("bad.json"), "{").unwrap();
         let e = read(&dir.path().join("bad.json")).unwrap_err().to_string();
         assert!(e.contains("bad.json"), "{e}");
