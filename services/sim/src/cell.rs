@@ -48,6 +48,8 @@ pub struct Options {
     pub feed_in_flight: bool,
     /// A sort that goes on from its journal.
     pub resumed: Option<crate::resume::Resumed>,
+    /// Where this incarnation keeps its loop figures (`--stats`).
+    pub stats: Option<throwcell_telemetry::stats::StatsFile>,
 }
 
 /// One kind of part as the plant simulates it, with the markers the camera sees on it.
@@ -203,14 +205,21 @@ struct Inputs {
 pub fn run(cell_name: &str, params: PlantParams, o: Options) -> Result<(), String> {
     let mut plant = Plant::new(&params).map_err(|e| e.to_string())?;
     plant.reset(o.home).map_err(|e| e.to_string())?;
-    serve(cell_name, &mut plant, &o).map_err(|e| e.to_string())
+    let mut o = o;
+    let mut stats = o.stats.take();
+    serve(cell_name, &mut plant, &o, &mut stats).map_err(|e| e.to_string())
 }
 
 fn ns(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round() as u64
 }
 
-fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError> {
+fn serve(
+    cell_name: &str,
+    plant: &mut Plant,
+    o: &Options,
+    stats: &mut Option<throwcell_telemetry::stats::StatsFile>,
+) -> Result<(), BusError> {
     let bus = Bus::open(cell_name, "sim")?;
     let states = bus.publisher::<ArmState>()?;
     let mut frames = Camera {
@@ -517,10 +526,19 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         if o.realtime {
             clock.worked(work.elapsed());
             next_tick += period;
-            let wait = next_tick.saturating_duration_since(Instant::now());
-            std::thread::sleep(wait);
+        }
+        // The parts this incarnation brought (a resumed run's first half counted its own).
+        let brought = fed - o.resumed.as_ref().map_or(0, |r| r.arrived);
+        let figures = || clock.figures(tick, misses, plant.watchdog_stops(), brought);
+        write_stats(stats, false, figures);
+        if o.realtime {
+            std::thread::sleep(next_tick.saturating_duration_since(Instant::now()));
         }
     }
+    let brought = fed - o.resumed.as_ref().map_or(0, |r| r.arrived);
+    write_stats(stats, true, || {
+        clock.figures(tick, misses, plant.watchdog_stops(), brought)
+    });
     let (p, w) = (clock.period(), clock.work());
     tracing::info!(
         event = "sim_stats",
@@ -546,6 +564,28 @@ fn serve(cell_name: &str, plant: &mut Plant, o: &Options) -> Result<(), BusError
         let _ = status.send(&s);
     }
     Ok(())
+}
+
+/// Rewrites the stats file with `figures`: when a second has passed since it was last written,
+/// and when `stopped`.
+fn write_stats(
+    stats: &mut Option<throwcell_telemetry::stats::StatsFile>,
+    stopped: bool,
+    figures: impl FnOnce() -> throwcell_telemetry::stats::SimFigures,
+) {
+    let now = Instant::now();
+    let Some(file) = stats.as_mut().filter(|f| stopped || f.due(now)) else {
+        return;
+    };
+    let s = throwcell_telemetry::stats::ProcessStats {
+        stopped,
+        sim: Some(figures()),
+        servo: None,
+    };
+    if let Err(e) = file.write(now, &s) {
+        tracing::warn!(error = %e, "cannot write the stats file: it is not written again");
+        *stats = None;
+    }
 }
 
 /// The servo's command for `tick`: waited for if `patient` (lock-step, and the first tick in

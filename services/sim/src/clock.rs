@@ -8,29 +8,20 @@
 //! clock would; in lock-step the period is the compute pace, and nothing overruns or is late
 //! (each tick waits for its command).
 
-use hdrhistogram::Histogram;
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
+pub use throwcell_telemetry::stats::Times;
+use throwcell_telemetry::stats::{Micros, SimFigures};
 
 /// Ticks whose deadline is kept, to time a command that comes after it.
 const KEPT: usize = 1024;
 
-/// Statistics of a loop's times, µs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Times {
-    pub min: f64,
-    pub mean: f64,
-    pub max: f64,
-    pub p99: f64,
-    pub p999: f64,
-}
-
 pub struct LoopStats {
     period: Duration,
-    /// Periods, µs (1 µs to 60 s, 3 significant digits).
-    periods: Histogram<u64>,
+    /// Periods, µs.
+    periods: Micros,
     /// The simulator's own work of each tick, µs.
-    work: Histogram<u64>,
+    work: Micros,
     last_start: Option<Instant>,
     overruns: u64,
     /// The kept ticks' deadlines on the host's monotonic clock, ns, and whether each went
@@ -39,33 +30,13 @@ pub struct LoopStats {
     max_late_ns: u64,
 }
 
-/// A histogram of µs from 1 µs to 60 s, 3 significant digits.
-fn micros() -> Histogram<u64> {
-    // Bounds 1..6e7 with 3 digits are valid, so creation cannot fail.
-    Histogram::new_with_bounds(1, 60_000_000, 3).expect("valid histogram bounds")
-}
-
-fn record(h: &mut Histogram<u64>, d: Duration) {
-    h.saturating_record(u64::try_from(d.as_micros().max(1)).unwrap_or(u64::MAX));
-}
-
-fn times(h: &Histogram<u64>) -> Option<Times> {
-    (!h.is_empty()).then(|| Times {
-        min: h.min() as f64,
-        mean: h.mean(),
-        max: h.max() as f64,
-        p99: h.value_at_quantile(0.99) as f64,
-        p999: h.value_at_quantile(0.999) as f64,
-    })
-}
-
 impl LoopStats {
     /// A loop of period `period`.
     pub fn new(period: Duration) -> Self {
         LoopStats {
             period,
-            periods: micros(),
-            work: micros(),
+            periods: Micros::default(),
+            work: Micros::default(),
             last_start: None,
             overruns: 0,
             deadlines: VecDeque::with_capacity(KEPT),
@@ -76,7 +47,7 @@ impl LoopStats {
     /// A tick started at `now`, in its slot starting at `slot` (real time; `None` in lock-step).
     pub fn started(&mut self, now: Instant, slot: Option<Instant>) {
         if let Some(last) = self.last_start.replace(now) {
-            record(&mut self.periods, now.saturating_duration_since(last));
+            self.periods.record(now.saturating_duration_since(last));
         }
         if slot.is_some_and(|s| now > s + self.period) {
             self.overruns += 1;
@@ -100,7 +71,7 @@ impl LoopStats {
 
     /// The simulator's own work of a tick took `took`.
     pub fn worked(&mut self, took: Duration) {
-        record(&mut self.work, took);
+        self.work.record(took);
     }
 
     /// The loop starts again at `now` after a wait that was not a period (the servo's first
@@ -124,17 +95,31 @@ impl LoopStats {
 
     /// The periods so far; `None` before two ticks.
     pub fn period(&self) -> Option<Times> {
-        times(&self.periods)
+        self.periods.times()
     }
 
     /// The simulator's own work per tick so far; `None` before a tick.
     pub fn work(&self) -> Option<Times> {
-        times(&self.work)
+        self.work.times()
     }
 
     /// The latest a command came after its tick's deadline, µs (0: none came late).
     pub fn max_late_us(&self) -> f64 {
         self.max_late_ns as f64 * 1e-3
+    }
+
+    /// The loop's figures so far, with the counts the simulator keeps itself.
+    pub fn figures(&self, ticks: u64, deadline_misses: u64, watchdog_stops: u64, parts: u64) -> SimFigures {
+        SimFigures {
+            ticks,
+            deadline_misses,
+            overruns: self.overruns,
+            period_us: self.periods.clone(),
+            work_us: self.work.clone(),
+            max_late_us: self.max_late_us(),
+            watchdog_stops,
+            parts,
+        }
     }
 }
 

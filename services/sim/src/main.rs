@@ -162,6 +162,7 @@ fn main() -> ExitCode {
         seed: params.seed,
         feed_in_flight: args.sort,
         resumed,
+        stats: started.stats,
     };
     throwcell_process::finish("simulator", cell::run(&started.cell, params, options))
 }
