@@ -12,6 +12,10 @@
 //! brakes it to rest (a safe stop). It takes no plan sent before it joined: the scheduler asks
 //! again for the throws that had not started. A part's plan is taken once, and none of a part
 //! the conveyor took off the line unthrown (`cell/landing`): the arm does not throw nothing.
+//!
+//! With `--stats` it keeps its figures there ([`ServoFigures`]: the ticks it answered, its
+//! safe stops on stale input, the throws it finished), rewritten at most once a second and as it
+//! stops.
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -20,10 +24,10 @@ use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmMode, ArmState, CellLanding, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory,
     ProcessState, ThrowStarted,
 };
-use throwcell_bus::{Bus, BusError, Publisher};
-use throwcell_config::CellConfig;
+use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
 use throwcell_control::{Command, Event, InputWatch, Mode, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
 use throwcell_process::CommonArgs;
+use throwcell_telemetry::stats::{ProcessStats, ServoFigures, StatsFile};
 
 #[derive(Parser)]
 #[command(name = "throwcell-servo", version, about = "The throwing arm's servo loop")]
@@ -41,15 +45,17 @@ const STALE_AFTER_S: f64 = 0.005;
 fn main() -> ExitCode {
     let args = Args::parse();
     match args.common.start("servo") {
-        Ok(s) => throwcell_process::finish("servo", run(&s.config, &s.cell, args.realtime, s.restarted)),
+        Ok(s) => throwcell_process::finish("servo", run(s, args.realtime)),
         Err(code) => code,
     }
 }
 
-fn run(config: &CellConfig, cell_name: &str, realtime: bool, restarted: bool) -> Result<(), String> {
+fn run(mut started: throwcell_process::Started, realtime: bool) -> Result<(), String> {
+    let stats = started.stats.take();
+    let config = &started.config;
     let cell = config.cell().map_err(|e| e.to_string())?;
     let sequencer = Sequencer::new(cell, config.servo, SequencerSettings::default());
-    serve(config, sequencer, cell_name, realtime, restarted).map_err(|e| e.to_string())
+    serve(&started, sequencer, realtime, stats).map_err(|e| e.to_string())
 }
 
 /// The servo's publishers.
@@ -63,22 +69,31 @@ struct Out {
     realtime: bool,
 }
 
+/// The servo's subscriptions.
+struct Inputs {
+    states: Subscriber<ArmState>,
+    plans: Subscriber<PlanTrajectory>,
+    landings: Subscriber<CellLanding>,
+}
+
 /// The servo loop's FIFO priority in real time: the simulator's loop clock, standing in for
 /// the drive, runs at the same.
 const LOOP_PRIORITY: u8 = 80;
 
 fn serve(
-    config: &CellConfig,
-    mut sequencer: Sequencer,
-    cell_name: &str,
+    started: &throwcell_process::Started,
+    sequencer: Sequencer,
     realtime: bool,
-    restarted: bool,
+    stats: Option<StatsFile>,
 ) -> Result<(), BusError> {
+    let (config, cell_name) = (&started.config, started.cell.as_str());
     let bus = Bus::open(cell_name, "servo")?;
-    let states = bus.subscriber::<ArmState>(config.bus.wait)?;
-    let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
-    let landings = bus.subscriber::<CellLanding>(config.bus.wait)?;
-    let mut out = Out {
+    let inputs = Inputs {
+        states: bus.subscriber(config.bus.wait)?,
+        plans: bus.subscriber(config.bus.wait)?,
+        landings: bus.subscriber(config.bus.wait)?,
+    };
+    let out = Out {
         commands: bus.publisher()?,
         loads: bus.publisher()?,
         started: bus.publisher()?,
@@ -86,8 +101,8 @@ fn serve(
         realtime,
     };
     let status = bus.publisher::<CellStatus>()?;
-    if restarted {
-        let passed = plans.pass_over(throwcell_process::HISTORY_WITHIN)?;
+    if started.restarted {
+        let passed = inputs.plans.pass_over(throwcell_process::HISTORY_WITHIN)?;
         tracing::info!(passed, "plans sent before the restart passed over");
     }
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Ready) {
@@ -97,88 +112,149 @@ fn serve(
     if realtime {
         throwcell_process::realtime_thread("servo", LOOP_PRIORITY);
     }
-    let wall = Instant::now();
-    let wall_s = || wall.elapsed().as_secs_f64();
-    let mut watch = InputWatch::new(STALE_AFTER_S);
-    let (mut ticks, mut stale_events) = (0u64, 0u64);
-    let mut last: Option<(ArmState, ArmCommand)> = None;
-    let mut events = Vec::new();
-    // The parts whose plan was taken: a plan sent again for one is passed over.
-    let mut taken = std::collections::BTreeSet::new();
-    // The parts the conveyor took off the line unthrown: no plan of theirs is thrown.
-    let mut gone = std::collections::BTreeSet::new();
-    let home = config.servo.home;
+    let mut servo = Servo {
+        sequencer,
+        out,
+        watch: InputWatch::new(STALE_AFTER_S),
+        wall: Instant::now(),
+        last: None,
+        events: Vec::new(),
+        taken: Default::default(),
+        gone: Default::default(),
+        home: config.servo.home,
+        figures: ServoFigures::default(),
+        stats,
+    };
     loop {
-        let state = match states.recv_timeout(Duration::from_millis(1)) {
-            Ok(Some(s)) => s,
-            Ok(None) => {
-                if let Some((s, _)) = last.filter(|_| realtime && !sequencer.is_idle()) {
-                    let wall_now = wall_s();
-                    let silent_ms = watch.silent_for(wall_now).unwrap_or(0.0) * 1e3;
-                    if watch.expired(wall_now) {
-                        stale_events += 1;
-                        tracing::warn!(silent_ms, "arm/state is stale: safe stop");
-                        let c = sequencer.stale(s.theta, s.theta_dot, &mut events);
-                        send_command(&out, &s, sequencer.part(), c)?;
-                        publish(&mut out, &mut events, s.header.time_ns)?;
-                    }
-                }
-                continue;
-            }
+        match inputs.states.recv_timeout(Duration::from_millis(1)) {
+            Ok(Some(state)) => servo.tick(&inputs, state)?,
+            Ok(None) => servo.silent()?,
             Err(BusError::StopRequested) => break,
             Err(e) => return Err(e),
-        };
-        watch.fed(wall_s());
-        if let Some((_, answer)) = last.filter(|(s, _)| s.tick == state.tick) {
-            // The same tick again (the simulator repeats a state nobody answered): the same answer.
-            out.commands.send(&answer)?;
-            continue;
         }
-        // Landings and plans sent before this tick's state are all here now: reading them after
-        // the state makes the tick a plan is taken (or dropped) on independent of how fast it came.
-        while let Some(l) = landings.try_recv()? {
-            if !l.was_thrown() && gone.insert(l.part_id) {
-                sequencer.withdraw(l.part_id, &mut events);
-            }
-        }
-        while let Some(plan) = plans.try_recv()? {
-            if let Some(p) = throw_plan(&plan).filter(|p| !gone.contains(&p.part) && taken.insert(p.part)) {
-                out.kinds.insert(p.part, (plan.kind, plan.presentation));
-                sequencer.offer(p);
-            }
-        }
-        let now = state.header.time_ns as f64 * 1e-9;
-        let c = match last.is_none() && !at_rest_at(&state, home) {
-            true => {
-                tracing::warn!(
-                    theta = state.theta,
-                    theta_dot = state.theta_dot,
-                    "the arm is not at rest at home: braking it to rest first"
-                );
-                sequencer.stale(state.theta, state.theta_dot, &mut events)
-            }
-            false => sequencer.update(now, state.theta, state.theta_dot, &mut events),
-        };
-        publish(&mut out, &mut events, state.header.time_ns)?;
-        ticks += 1;
-        if ticks % 64 == 0 {
-            out.loads.update_connections()?;
-            out.started.update_connections()?;
-        }
-        let answer = send_command(&out, &state, sequencer.part(), c)?;
-        last = Some((state, answer));
     }
+    servo.write_stats(true);
+    let f = servo.figures;
     tracing::info!(
         event = "servo_stats",
-        ticks,
-        stale_events,
-        throws = sequencer.servo().throws_done(),
+        ticks = f.ticks,
+        stale_events = f.stale_stops,
+        throws = f.throws,
         "servo stopped"
     );
     if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Stopping) {
         let _ = status.send(&s);
     }
     Ok(())
+}
+
+/// The servo loop's state between ticks.
+struct Servo {
+    sequencer: Sequencer,
+    out: Out,
+    watch: InputWatch,
+    /// The wall clock the input watch reads.
+    wall: Instant,
+    /// The last state answered, and its answer.
+    last: Option<(ArmState, ArmCommand)>,
+    events: Vec<Event>,
+    /// The parts whose plan was taken: a plan sent again for one is passed over.
+    taken: std::collections::BTreeSet<u64>,
+    /// The parts the conveyor took off the line unthrown: no plan of theirs is thrown.
+    gone: std::collections::BTreeSet<u64>,
+    home: f64,
+    /// What this incarnation counted, and where it keeps it (`--stats`).
+    figures: ServoFigures,
+    stats: Option<StatsFile>,
+}
+
+impl Servo {
+    fn wall_s(&self) -> f64 {
+        self.wall.elapsed().as_secs_f64()
+    }
+
+    /// No `arm/state` came: in real time, stale input during a throw or move is a safe stop.
+    fn silent(&mut self) -> Result<(), BusError> {
+        let Some((s, _)) = self.last.filter(|_| self.out.realtime && !self.sequencer.is_idle()) else {
+            return Ok(());
+        };
+        let wall_now = self.wall_s();
+        let silent_ms = self.watch.silent_for(wall_now).unwrap_or(0.0) * 1e3;
+        if self.watch.expired(wall_now) {
+            self.figures.stale_stops += 1;
+            tracing::warn!(silent_ms, "arm/state is stale: safe stop");
+            let c = self.sequencer.stale(s.theta, s.theta_dot, &mut self.events);
+            send_command(&self.out, &s, self.sequencer.part(), c)?;
+            publish(&mut self.out, &mut self.events, s.header.time_ns)?;
+        }
+        Ok(())
+    }
+
+    /// Answers `state` with its tick's command.
+    fn tick(&mut self, inputs: &Inputs, state: ArmState) -> Result<(), BusError> {
+        self.watch.fed(self.wall_s());
+        if let Some((_, answer)) = self.last.filter(|(s, _)| s.tick == state.tick) {
+            // The same tick again (the simulator repeats a state nobody answered): the same answer.
+            self.out.commands.send(&answer)?;
+            return Ok(());
+        }
+        // Landings and plans sent before this tick's state are all here now: reading them after
+        // the state makes the tick a plan is taken (or dropped) on independent of how fast it came.
+        while let Some(l) = inputs.landings.try_recv()? {
+            if !l.was_thrown() && self.gone.insert(l.part_id) {
+                self.sequencer.withdraw(l.part_id, &mut self.events);
+            }
+        }
+        while let Some(plan) = inputs.plans.try_recv()? {
+            if let Some(p) = throw_plan(&plan).filter(|p| !self.gone.contains(&p.part) && self.taken.insert(p.part)) {
+                self.out.kinds.insert(p.part, (plan.kind, plan.presentation));
+                self.sequencer.offer(p);
+            }
+        }
+        let now = state.header.time_ns as f64 * 1e-9;
+        let c = match self.last.is_none() && !at_rest_at(&state, self.home) {
+            true => {
+                tracing::warn!(
+                    theta = state.theta,
+                    theta_dot = state.theta_dot,
+                    "the arm is not at rest at home: braking it to rest first"
+                );
+                self.sequencer.stale(state.theta, state.theta_dot, &mut self.events)
+            }
+            false => self
+                .sequencer
+                .update(now, state.theta, state.theta_dot, &mut self.events),
+        };
+        publish(&mut self.out, &mut self.events, state.header.time_ns)?;
+        self.figures.ticks += 1;
+        if self.figures.ticks.is_multiple_of(64) {
+            self.out.loads.update_connections()?;
+            self.out.started.update_connections()?;
+        }
+        let answer = send_command(&self.out, &state, self.sequencer.part(), c)?;
+        self.last = Some((state, answer));
+        self.write_stats(false);
+        Ok(())
+    }
+
+    /// Rewrites the stats file: at most once a second while it runs, and as it stops.
+    fn write_stats(&mut self, stopped: bool) {
+        self.figures.throws = self.sequencer.servo().throws_done();
+        let Some(file) = self.stats.as_mut() else { return };
+        let stats = ProcessStats {
+            stopped,
+            servo: Some(self.figures),
+            ..ProcessStats::default()
+        };
+        let written = match stopped {
+            true => file.write(Instant::now(), &stats),
+            false => file.maybe_write(Instant::now(), &stats),
+        };
+        if let Err(e) = written {
+            tracing::warn!(error = %e, "cannot write the stats file: it is not written again");
+            self.stats = None;
+        }
+    }
 }
 
 /// Whether the arm is at rest at `home`, as a servo finds it when it starts.
