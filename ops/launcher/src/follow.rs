@@ -1,8 +1,10 @@
 //! Following a run on the bus and writing its record.
 
 use crate::live::Live;
-use crate::processes::Processes;
+use crate::options::{Chaos, Scenario};
+use crate::processes::{absolute, part_count, Process, Processes, Run};
 use crate::records::{log_result, record, write_summary};
+use crate::sorting::Judge;
 use crate::supervise::{Supervisor, Verdict};
 use crate::Args;
 use std::collections::{BTreeMap, BTreeSet};
@@ -15,10 +17,8 @@ use throwcell_bus::topics::{
 };
 use throwcell_bus::{Bus, Subscriber};
 use throwcell_config::CellConfig;
-use throwcell_rundir::recording::recording_path;
-use throwcell_rundir::summary::ThrowRecord;
-
-const PROCESSES: [&str; 5] = ["sim", "servo", "vision", "planner", "scheduler"];
+use throwcell_rundir::summary::{Fault, ThrowRecord};
+use throwcell_rundir::RunDir;
 
 /// What is known of one part.
 #[derive(Default)]
@@ -93,11 +93,11 @@ fn remove_dead_cells() {
 }
 
 /// Runs the scenario.
-pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, String> {
+pub fn run(args: &Args, config: &CellConfig, run_dir: &RunDir) -> Result<Ended, String> {
     remove_dead_cells();
     let base: String = config.bus.cell.chars().take(14).collect();
     let cell = format!("{base}-{}", std::process::id());
-    let bus = Bus::open(&cell, "launch").map_err(|e| e.to_string())?;
+    let bus = Bus::open(&cell, crate::processes::LAUNCHER).map_err(|e| e.to_string())?;
     let w = config.bus.wait;
     let ports = Ports {
         status: bus.subscriber(w).map_err(|e| e.to_string())?,
@@ -108,30 +108,21 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         arrivals: bus.subscriber(w).map_err(|e| e.to_string())?,
         starts: bus.subscriber(w).map_err(|e| e.to_string())?,
     };
-    let logs = run_dir.join("logs");
     write_cell_files(&cell, config, run_dir)?;
-    let mut procs = Processes { list: Vec::new() };
-    let mut view = Live::new(match args.scenario.as_str() {
-        "learn" => args.trials,
-        "sort" | "assemble" => args.parts,
-        _ => args.throws,
+    let mut procs = Processes::new(Run {
+        args: args.clone(),
+        cell: cell.clone(),
+        dir: run_dir.absolute(),
+        config: args.config.as_deref().map(absolute),
     });
-    let judge = match sorting(args) {
-        true => Some(crate::sorting::Judge::new(config, assembling(args))?),
-        false => None,
-    };
-    let result = drive(
-        args,
-        config,
-        &cell,
-        &ports,
-        &mut procs,
-        run_dir,
-        &mut view,
-        judge.as_ref(),
-    );
+    let mut view = Live::new(match args.scenario {
+        Scenario::Learn => args.trials,
+        Scenario::Sort | Scenario::Assemble => args.parts,
+        Scenario::Throw => args.throws,
+    });
+    let result = drive(args, config, &ports, &mut procs, &mut view);
     // The recorder stops last, so that it sees everything the others sent.
-    let mut unclean = procs.stop_where(Duration::from_secs(5), |name| name != RECORDER);
+    let mut unclean = procs.stop_where(Duration::from_secs(5), |p| p != Process::Recorder);
     unclean.extend(procs.stop(Duration::from_secs(5)));
     for u in &unclean {
         tracing::warn!(process = %u, "did not stop cleanly");
@@ -145,7 +136,7 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
     }
     view.finish();
     let (followed, end) = result?;
-    let summary = write_summary(args, config, run_dir, &logs, followed, end == End::Completed)?;
+    let summary = write_summary(args, config, run_dir, followed, end == End::Completed)?;
     if view.tty() {
         println!("{}", crate::progress::summary_table(&summary));
     }
@@ -157,37 +148,6 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &Path) -> Result<Ended, St
         }
         _ => Ended::Failed,
     })
-}
-
-/// Whether the run is the learn scenario.
-pub fn learning(args: &Args) -> bool {
-    args.scenario == "learn"
-}
-
-/// Whether the run puts parts into a layout's nests: the sort scenario or the assemble one.
-pub fn sorting(args: &Args) -> bool {
-    args.scenario == "sort" || assembling(args)
-}
-
-/// Whether the run is the assemble scenario.
-pub fn assembling(args: &Args) -> bool {
-    args.scenario == "assemble"
-}
-
-/// The flag that gives the scheduler and the simulator the run's layout.
-fn layout_flag(args: &Args) -> String {
-    match assembling(args) {
-        true => "--assemble".into(),
-        false => "--sort".into(),
-    }
-}
-
-/// What a sort or assembly learned, in the run directory: a restarted scheduler reads it back.
-const LEARNED_FILE: &str = "learned.json";
-
-/// The sort scenario's journal in the run directory.
-pub fn journal_path(run_dir: &Path) -> std::path::PathBuf {
-    run_dir.join("journal.jsonl")
 }
 
 /// The parts the sort journalled at `journal` had under way when it stopped: the resumed
@@ -209,16 +169,12 @@ enum End {
     OutOfReach(String),
 }
 
-/// The recorder's process name.
-const RECORDER: &str = "record";
-
 /// `cell` (the bus name, for the tools that listen in) and `cell.toml` (the configuration the
 /// run used, for the report).
-fn write_cell_files(cell: &str, config: &CellConfig, run_dir: &Path) -> Result<(), String> {
-    std::fs::write(run_dir.join(throwcell_rundir::CELL_FILE), format!("{cell}\n"))
-        .map_err(|e| format!("cannot write the cell file: {e}"))?;
+fn write_cell_files(cell: &str, config: &CellConfig, run_dir: &RunDir) -> Result<(), String> {
+    std::fs::write(run_dir.cell(), format!("{cell}\n")).map_err(|e| format!("cannot write the cell file: {e}"))?;
     let text = toml::to_string(config).map_err(|e| format!("cannot write cell.toml: {e}"))?;
-    std::fs::write(run_dir.join("cell.toml"), text).map_err(|e| format!("cannot write cell.toml: {e}"))
+    std::fs::write(run_dir.config(), text).map_err(|e| format!("cannot write cell.toml: {e}"))
 }
 
 /// What following a run gave.
@@ -226,305 +182,273 @@ pub struct Followed {
     pub records: Vec<ThrowRecord>,
     /// The last landing's cell time, s.
     pub end_s: f64,
-    pub faults: Vec<throwcell_rundir::summary::Fault>,
+    pub faults: Vec<Fault>,
 }
 
-/// Starts the processes and follows the scenario to its end, restarting the processes that die.
-#[allow(clippy::too_many_arguments)]
+/// Starts the processes, waits until they are ready and follows the scenario to its end,
+/// restarting the processes that die.
 fn drive(
     args: &Args,
     config: &CellConfig,
-    cell: &str,
     ports: &Ports,
     procs: &mut Processes,
-    run_dir: &Path,
     view: &mut Live,
-    judge: Option<&crate::sorting::Judge>,
 ) -> Result<(Followed, End), String> {
-    let logs = run_dir.join("logs");
-    let common = |name: &str| {
-        let mut a = vec![
-            "--cell".to_string(),
-            cell.to_string(),
-            "--log".into(),
-            logs.join(format!("{name}.jsonl")).display().to_string(),
-        ];
-        if let Some(c) = &args.config {
-            a.push("--config".into());
-            a.push(
-                std::path::absolute(c)
-                    .unwrap_or_else(|_| c.clone())
-                    .display()
-                    .to_string(),
-            );
-        }
-        a
+    let expected = start_all(procs)?;
+    wait_ready(ports, procs, &expected)?;
+    let chaos = match args.chaos {
+        Some(Chaos::KillEachOnce) => crate::supervise::kill_each_once(args.seed),
+        None => Default::default(),
     };
-    let mut expected: Vec<&str> = PROCESSES.to_vec();
-    if args.record {
-        // First, so that it is listening before anyone sends. It joins the cell by name and
-        // needs no configuration.
-        let out = recording_path(run_dir).display().to_string();
-        let log = logs.join(format!("{RECORDER}.jsonl")).display().to_string();
-        let recorder = ["--cell", cell, "--log", &log, "--out", &out].map(String::from);
-        procs.spawn(RECORDER, &recorder, &logs)?;
-        expected.push(RECORDER);
+    let mut supervisor = Supervisor::new(config.supervise.clone(), &procs.run.cell, chaos);
+    let mut follow = Follow::new(args, config, procs.run.dir.clone(), view)?;
+    let end = follow.follow(ports, procs, &mut supervisor)?;
+    if supervisor.kills_left() > 0 {
+        tracing::warn!(left = supervisor.kills_left(), "chaos: the run ended before every kill");
     }
-    let goal: Vec<String> = args.goal.iter().map(|g| g.to_string()).collect();
-    let realtime: Vec<String> = if args.realtime {
-        vec!["--realtime".into()]
-    } else {
-        vec![]
-    };
-    procs.spawn(
-        "planner",
-        &[vec!["serve".to_string()], common("planner")].concat(),
-        &logs,
-    )?;
-    procs.spawn("vision", &common("vision"), &logs)?;
-    procs.spawn("servo", &[common("servo"), realtime.clone()].concat(), &logs)?;
-    let schedule: Vec<String> = if learning(args) {
-        let mut a = vec!["--learn".into(), "--trials".into(), args.trials.to_string()];
-        if let Some(s) = &args.strategy {
-            a.extend(["--strategy".into(), s.clone()]);
-        }
-        if let Some(f) = &args.state {
-            let f = std::path::absolute(f).unwrap_or_else(|_| f.clone());
-            a.extend(["--state".into(), f.display().to_string()]);
-        }
-        a
-    } else if sorting(args) {
-        let dir = absolute(run_dir);
-        vec![
-            layout_flag(args),
-            "--parts".into(),
-            args.parts.to_string(),
-            "--journal".into(),
-            journal_path(&dir).display().to_string(),
-            "--state".into(),
-            dir.join(LEARNED_FILE).display().to_string(),
-        ]
-    } else {
-        vec!["--throws".into(), args.throws.to_string()]
-    };
-    let goal = match goal.is_empty() {
-        true => vec![],
-        false => [vec!["--goal".to_string()], goal].concat(),
-    };
-    let sched = [common("scheduler"), goal, schedule].concat();
-    procs.spawn("scheduler", &sched, &logs)?;
-    // In lock-step the simulator keeps pace with the recorder, so the recording misses nothing.
-    let recorder: Vec<String> = match args.record {
-        true => vec!["--recorder".into()],
-        false => vec![],
-    };
-    let pallets: Vec<String> = match sorting(args) {
-        true => vec![layout_flag(args)],
-        false => vec![],
-    };
-    let sim = [
-        common("sim"),
-        realtime,
-        recorder,
-        pallets,
-        vec![
-            "--seed".into(),
-            args.seed.to_string(),
-            "--parts".into(),
-            part_count(args).to_string(),
-        ],
-        match args.resume.is_some() {
-            true => vec![
-                "--resume-from".into(),
-                journal_path(&absolute(run_dir)).display().to_string(),
-            ],
-            false => vec![],
-        },
-    ]
-    .concat();
-    procs.spawn("sim", &sim, &logs)?;
-    let pids: BTreeMap<&str, u32> = procs.list.iter().map(|p| (p.name, p.child.id())).collect();
-    std::fs::write(
-        run_dir.join("pids.json"),
-        serde_json::to_string_pretty(&pids).unwrap_or_default(),
-    )
-    .map_err(|e| format!("cannot write pids.json: {e}"))?;
+    Ok((follow.followed(supervisor.faults()), end))
+}
 
-    // Every process announces itself ready on cell/status.
+/// Starts every process of the run; the ones that must announce themselves ready.
+fn start_all(procs: &mut Processes) -> Result<Vec<Process>, String> {
+    // The run is ready again when every process of this launcher is.
+    let ready = procs.run.dir.ready();
+    if ready.exists() {
+        std::fs::remove_file(&ready).map_err(|e| format!("cannot remove {}: {e}", ready.display()))?;
+    }
+    let mut expected = Process::CELL.to_vec();
+    if procs.run.args.record {
+        // First, so that it is listening before anyone sends.
+        procs.start(Process::Recorder, false, Vec::new())?;
+        expected.push(Process::Recorder);
+    }
+    for p in [
+        Process::Planner,
+        Process::Vision,
+        Process::Servo,
+        Process::Scheduler,
+        Process::Sim,
+    ] {
+        procs.start(p, false, Vec::new())?;
+    }
+    Ok(expected)
+}
+
+/// Waits until each of `expected` announced itself ready on cell/status (at most 60 s), then
+/// writes the run directory's `ready`.
+fn wait_ready(ports: &Ports, procs: &mut Processes, expected: &[Process]) -> Result<(), String> {
     let mut ready = BTreeSet::new();
     let started = Instant::now();
     while ready.len() < expected.len() {
         if let Some((p, status)) = procs.take_exited() {
             return Err(format!(
                 "{} exited while starting ({status}); see {}",
-                p.name,
-                logs.join(format!("{}.out", p.name)).display()
+                p.name(),
+                procs.run.dir.output(p.name()).display()
             ));
         }
         if throwcell_bus::stop_requested() {
             return Err("stopped before the cell was ready".into());
         }
         if started.elapsed() > Duration::from_secs(60) {
-            let missing: Vec<&str> = expected.iter().copied().filter(|p| !ready.contains(p)).collect();
+            let missing: Vec<&str> = (expected.iter())
+                .filter(|p| !ready.contains(*p))
+                .map(|p| p.name())
+                .collect();
             return Err(format!("not ready after 60 s: {}", missing.join(", ")));
         }
         match ports.status.recv_timeout(Duration::from_millis(50)) {
             Ok(Some(s)) if s.state() == Some(ProcessState::Ready) => {
-                if let Some(name) = s.process_name().and_then(|n| expected.iter().find(|p| **p == n)) {
-                    ready.insert(*name);
+                if let Some(p) = s
+                    .process_name()
+                    .and_then(Process::named)
+                    .filter(|p| expected.contains(p))
+                {
+                    ready.insert(p);
                 }
             }
             Ok(_) => {}
             Err(e) => return Err(e.to_string()),
         }
     }
-    tracing::info!(ms = started.elapsed().as_millis() as u64, "every process ready");
-    let chaos = match args.chaos.as_deref() {
-        Some(_) => crate::supervise::kill_each_once(args.seed),
-        None => Default::default(),
-    };
-    let mut supervisor = Supervisor::new(config.supervise.clone(), cell, chaos);
-    let mut now_ready = Vec::new();
+    let ms = started.elapsed().as_millis() as u64;
+    tracing::info!(ms, "every process ready");
+    let path = procs.run.dir.ready();
+    std::fs::write(&path, format!("{ms}\n")).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
 
-    let mut parts: BTreeMap<u64, Part> = BTreeMap::new();
-    // A resumed run goes on with the records of the parts that came to an end before.
-    let mut records = match args.resume {
-        Some(_) => throwcell_rundir::summary::read_outcomes(run_dir).map_err(|e| e.to_string())?,
-        None => Vec::new(),
-    };
-    for r in &records {
-        parts.entry(r.part).or_default().written = true;
-    }
-    if args.resume.is_some() {
-        for p in under_way_at_stop(config, &journal_path(run_dir))? {
-            parts.entry(p).or_default().under_way_at_stop = true;
-        }
-    }
-    let mut scheduler_done = false;
-    let mut outcomes_file = std::fs::File::options()
-        .create(true)
-        .append(true)
-        .open(run_dir.join("outcomes.jsonl"))
-        .map_err(|e| e.to_string())?;
-    if args.resume.is_none() {
-        outcomes_file.set_len(0).map_err(|e| e.to_string())?;
-    }
-    let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(args));
-    let z_d = goal_rad(args);
-    let learn = learning(args);
-    let sort = sorting(args);
-    let mut trials = 0;
-    let mut end = End::Incomplete;
-    'follow: loop {
-        supervisor.chaos(procs);
-        while let Some((p, status)) = procs.take_exited() {
-            if let Verdict::Stop(why) = supervisor.died(p, status) {
-                tracing::error!(%why, "the cell stops");
-                break 'follow;
-            }
-        }
-        if throwcell_bus::stop_requested() {
-            tracing::warn!("stopped by the operator");
-            break;
-        }
-        if Instant::now() > deadline {
-            tracing::error!("the scenario did not complete in time");
-            break;
-        }
-        match drain(ports, &mut parts, &mut scheduler_done, &mut now_ready) {
-            Ok(()) => {}
-            Err(throwcell_bus::BusError::StopRequested) => {
-                tracing::warn!("stopped by the operator");
-                break;
-            }
-            Err(e) => return Err(e.to_string()),
-        }
-        for name in now_ready.drain(..) {
-            supervisor.ready(&name);
-        }
-        // A throw started and not measured is lost to a vision that died: everything the dead
-        // vision sent is in by now.
-        let lost = || {
-            (parts.iter())
-                .filter(|(_, p)| p.started.is_some() && p.outcome.is_none())
-                .map(|(id, _)| *id)
-                .collect()
+/// Following the scenario: what is known of each part, and the records written.
+struct Follow<'a> {
+    args: &'a Args,
+    run: RunDir,
+    view: &'a mut Live,
+    judge: Option<Judge>,
+    parts: BTreeMap<u64, Part>,
+    records: Vec<ThrowRecord>,
+    outcomes: std::fs::File,
+    scheduler_done: bool,
+    /// The learn scenario's trials recorded, and its goal.
+    trials: u32,
+    z_d: [f64; 4],
+}
+
+impl<'a> Follow<'a> {
+    /// A follow from the start, or of a resumed run from the records of the parts that came
+    /// to an end before.
+    fn new(args: &'a Args, config: &CellConfig, run: RunDir, view: &'a mut Live) -> Result<Follow<'a>, String> {
+        let judge = match args.scenario.sorting() {
+            true => Some(Judge::new(config, args.scenario.assembling())?),
+            false => None,
         };
-        supervisor.restart_due(procs, &logs, lost)?;
-        // A learn run's parts that were no trial pass unthrown: they have no record.
-        for (id, p) in parts
-            .iter_mut()
-            .filter(|(_, p)| p.complete() && !p.written && !(learn && p.goal.is_none()))
+        let mut parts: BTreeMap<u64, Part> = BTreeMap::new();
+        let records = match args.resume {
+            Some(_) => throwcell_rundir::summary::read_outcomes(&run).map_err(|e| e.to_string())?,
+            None => Vec::new(),
+        };
+        for r in &records {
+            parts.entry(r.part).or_default().written = true;
+        }
+        if args.resume.is_some() {
+            for p in under_way_at_stop(config, &run.journal())? {
+                parts.entry(p).or_default().under_way_at_stop = true;
+            }
+        }
+        let outcomes = std::fs::File::options()
+            .create(true)
+            .append(true)
+            .open(run.outcomes())
+            .map_err(|e| e.to_string())?;
+        if args.resume.is_none() {
+            outcomes.set_len(0).map_err(|e| e.to_string())?;
+        }
+        Ok(Follow {
+            args,
+            run,
+            view,
+            judge,
+            parts,
+            records,
+            outcomes,
+            scheduler_done: false,
+            trials: 0,
+            z_d: goal_rad(args),
+        })
+    }
+
+    /// Follows the run to its end: the processes that die are restarted, each part that ends
+    /// is recorded.
+    fn follow(&mut self, ports: &Ports, procs: &mut Processes, supervisor: &mut Supervisor) -> Result<End, String> {
+        let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(self.args));
+        let mut now_ready = Vec::new();
+        loop {
+            supervisor.chaos(procs);
+            while let Some((p, status)) = procs.take_exited() {
+                if let Verdict::Stop(why) = supervisor.died(p, status) {
+                    tracing::error!(%why, "the cell stops");
+                    return Ok(End::Incomplete);
+                }
+            }
+            if throwcell_bus::stop_requested() {
+                tracing::warn!("stopped by the operator");
+                return Ok(End::Incomplete);
+            }
+            if Instant::now() > deadline {
+                tracing::error!("the scenario did not complete in time");
+                return Ok(End::Incomplete);
+            }
+            match drain(ports, &mut self.parts, &mut self.scheduler_done, &mut now_ready) {
+                Ok(()) => {}
+                Err(throwcell_bus::BusError::StopRequested) => {
+                    tracing::warn!("stopped by the operator");
+                    return Ok(End::Incomplete);
+                }
+                Err(e) => return Err(e.to_string()),
+            }
+            for p in now_ready.drain(..) {
+                supervisor.ready(p);
+            }
+            // A throw started and not measured is lost to a vision that died: everything the
+            // dead vision sent is in by now.
+            let parts = &self.parts;
+            let lost = || {
+                (parts.iter())
+                    .filter(|(_, p)| p.started.is_some() && p.outcome.is_none())
+                    .map(|(id, _)| *id)
+                    .collect()
+            };
+            supervisor.restart_due(procs, lost)?;
+            if let Some(why) = self.record_ended()? {
+                return Ok(End::OutOfReach(why));
+            }
+            self.view.tick();
+            if self.finished() {
+                tracing::info!(throws = self.records.len(), "scenario complete");
+                return Ok(End::Completed);
+            }
+        }
+    }
+
+    /// Records each part that came to its end (`outcomes.jsonl`, the log, the live view);
+    /// why the learn scenario's goal is out of reach, when a record says so.
+    fn record_ended(&mut self) -> Result<Option<String>, String> {
+        let learn = self.args.scenario.learning();
+        let mut out_of_reach_why = None;
+        for (id, p) in
+            (self.parts.iter_mut()).filter(|(_, p)| p.complete() && !p.written && !(learn && p.goal.is_none()))
         {
             p.written = true;
             // A sort's errors are against the nest's goal, which the scheduler journalled.
-            let journal = judge.map(|_| crate::sorting::read_journal(&journal_path(run_dir)));
+            let journal = self
+                .judge
+                .as_ref()
+                .map(|_| crate::sorting::read_journal(&self.run.journal()));
             let goal = match &journal {
                 Some(events) => crate::sorting::planned_goal(events, *id),
-                None => learn.then_some(z_d),
+                None => learn.then_some(self.z_d),
             };
             let mut record = record(*id, p, goal);
-            if let (Some(j), Some(events)) = (judge, &journal) {
+            if let (Some(j), Some(events)) = (&self.judge, &journal) {
                 j.judge(&mut record, p.landing.as_ref(), events);
             }
             if learn {
-                trials += 1;
-                record.trial = Some(trials);
-                if let Some(why) = out_of_reach(p, &z_d) {
-                    end = End::OutOfReach(why);
+                self.trials += 1;
+                record.trial = Some(self.trials);
+                if let Some(why) = out_of_reach(p, &self.z_d) {
+                    out_of_reach_why = Some(why);
                 }
             }
             log_result(&record);
-            view.throw(&record);
+            self.view.throw(&record);
             let line = serde_json::to_string(&record).map_err(|e| e.to_string())?;
-            writeln!(outcomes_file, "{line}").map_err(|e| e.to_string())?;
-            records.push(record);
+            writeln!(self.outcomes, "{line}").map_err(|e| e.to_string())?;
+            self.records.push(record);
         }
-        view.tick();
-        if matches!(end, End::OutOfReach(_)) {
-            break;
-        }
-        let finished = match (learn, sort) {
+        Ok(out_of_reach_why)
+    }
+
+    /// Whether the scenario is complete.
+    fn finished(&self) -> bool {
+        let args = self.args;
+        let recorded = self.records.len() as u64;
+        match args.scenario {
             // Every trial the scheduler started has its record.
-            (true, _) => scheduler_done && parts.values().all(|p| p.goal.is_none() || p.written),
+            Scenario::Learn => self.scheduler_done && self.parts.values().all(|p| p.goal.is_none() || p.written),
             // Every part the conveyor brought has its end.
-            (_, true) => scheduler_done && records.len() as u64 >= args.parts,
-            _ => records.len() as u64 >= args.throws,
-        };
-        if finished {
-            end = End::Completed;
-            tracing::info!(throws = records.len(), "scenario complete");
-            break;
+            Scenario::Sort | Scenario::Assemble => self.scheduler_done && recorded >= args.parts,
+            Scenario::Throw => recorded >= args.throws,
         }
     }
-    let end_s = parts
-        .values()
-        .filter_map(|p| p.landing.map(|l| l.header.time_ns as f64 * 1e-9))
-        .fold(0.0, f64::max);
-    if supervisor.kills_left() > 0 {
-        tracing::warn!(left = supervisor.kills_left(), "chaos: the run ended before every kill");
-    }
-    let followed = Followed {
-        records,
-        end_s,
-        faults: supervisor.faults(),
-    };
-    Ok((followed, end))
-}
 
-/// `path` made absolute, as the processes take it.
-fn absolute(path: &Path) -> std::path::PathBuf {
-    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
-}
-
-/// The parts the simulator brings: in a learn run a part that comes while a trial is still
-/// out passes unthrown, so in real time it brings three per trial.
-pub fn part_count(args: &Args) -> u64 {
-    match (args.scenario.as_str(), args.realtime) {
-        ("learn", true) => 3 * args.trials,
-        ("learn", false) => args.trials,
-        ("sort" | "assemble", _) => args.parts,
-        _ => args.throws,
+    /// What the follow gave, with the run's `faults`.
+    fn followed(self, faults: Vec<Fault>) -> Followed {
+        let end_s = (self.parts.values())
+            .filter_map(|p| p.landing.map(|l| l.header.time_ns as f64 * 1e-9))
+            .fold(0.0, f64::max);
+        Followed {
+            records: self.records,
+            end_s,
+            faults,
+        }
     }
 }
 
@@ -561,7 +485,7 @@ fn drain(
     ports: &Ports,
     parts: &mut BTreeMap<u64, Part>,
     scheduler_done: &mut bool,
-    ready: &mut Vec<String>,
+    ready: &mut Vec<Process>,
 ) -> Result<(), throwcell_bus::BusError> {
     if let Some(o) = ports.outcomes.recv_timeout(Duration::from_millis(10))? {
         parts.entry(o.header.throw_id).or_default().outcome = Some(o);
@@ -588,11 +512,12 @@ fn drain(
         parts.entry(t.part_id).or_default().started = Some(t);
     }
     while let Some(s) = ports.status.try_recv()? {
-        if s.state() == Some(ProcessState::Done) && s.process_name() == Some("scheduler") {
+        let process = s.process_name().and_then(Process::named);
+        if s.state() == Some(ProcessState::Done) && process == Some(Process::Scheduler) {
             *scheduler_done = true;
         }
         if s.state() == Some(ProcessState::Ready) {
-            ready.extend(s.process_name().map(str::to_owned));
+            ready.extend(process);
         }
     }
     Ok(())

@@ -1,7 +1,8 @@
 //! `throwcell-launch`: runs a scenario on the cell's processes. It starts every process on a
 //! bus of its own, waits until each is ready, follows the run on the bus, writes the run
-//! directory (`summary.json`, `outcomes.jsonl`, `logs/`, `pids.json`, `cell`, `cell.toml`, `launch.json`,
-//! with `--record` `recording.mcap`), stops everything
+//! directory (`throwcell_rundir::RunDir`: the summary, the records, the logs, the pids, the
+//! bus name, the configuration, the arguments, each incarnation's stats and, with `--record`,
+//! the recording), stops everything
 //! cleanly (also on Ctrl-C) and leaves no process or shared memory behind. A process that dies
 //! meanwhile is restarted by `[supervise]` (see `supervise`); `--resume` goes on with a sort
 //! whose launcher was killed. Exit code 0 only
@@ -12,6 +13,7 @@
 
 mod follow;
 mod live;
+mod options;
 mod processes;
 mod progress;
 mod reach;
@@ -20,11 +22,13 @@ mod sorting;
 mod supervise;
 
 use clap::Parser;
+use options::{Chaos, Scenario, Strategy};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use throwcell_rundir::args;
+use throwcell_config::CellConfig;
+use throwcell_rundir::{args, RunDir};
 
-#[derive(Parser)]
+#[derive(Parser, Clone)]
 #[command(
     name = "throwcell-launch",
     version,
@@ -36,8 +40,8 @@ pub struct Args {
     /// conveyor's parts into the nests of the config's `[sort]` pallets; `assemble` throws
     /// them onto the stack of `[assemble]` (Fig. 11: an H onto a fixed T, then a T into the H),
     /// a step missed again with the next part of its kind.
-    #[arg(long, value_parser = ["throw", "learn", "sort", "assemble"], default_value = "throw")]
-    scenario: String,
+    #[arg(long, value_enum, default_value_t = Scenario::Throw)]
+    scenario: Scenario,
     /// Goal of the throws of `throw` and `learn`: x (m), y (m), φ (degrees), ẏ (m/s), each
     /// within ±1000.
     #[arg(long, num_args = 4, value_names = ["X", "Y", "PHI_DEG", "YDOT"], allow_negative_numbers = true,
@@ -54,8 +58,8 @@ pub struct Args {
     trials: u64,
     /// The learning strategy of `learn`: `paper` (the paper's update with K = I) or `secant`
     /// (default: the config's `[learn] strategy`).
-    #[arg(long, value_parser = ["paper", "secant"])]
-    strategy: Option<String>,
+    #[arg(long, value_enum)]
+    strategy: Option<Strategy>,
     /// The learning state of `learn`: read at the start (a goal learned before resumes, a new
     /// goal starts from what was learned elsewhere) and updated after every throw. Without it
     /// a run starts fresh.
@@ -70,8 +74,8 @@ pub struct Args {
     /// Faults to inject: `kill-each-once` SIGKILLs each control process (servo, vision,
     /// planner, scheduler) once, at seeded wall times during the run; `[supervise]` restarts
     /// them. `summary.json`'s `faults` lists each.
-    #[arg(long, value_parser = ["kill-each-once"])]
-    chaos: Option<String>,
+    #[arg(long, value_enum)]
+    chaos: Option<Chaos>,
     /// Cell configuration (TOML); without it, the built-in paper cell.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -92,30 +96,28 @@ pub struct Args {
     resume: Option<PathBuf>,
 }
 
-/// The file of a run directory that keeps the launcher's arguments, for `--resume`.
-const LAUNCH_FILE: &str = "launch.json";
-
 /// The arguments of the run in `dir` resumed: its own, its directory and configuration.
 fn resumed(dir: &std::path::Path) -> Result<Args, String> {
-    let path = dir.join(LAUNCH_FILE);
+    let run = RunDir::new(dir);
+    let path = run.launch();
     let text = std::fs::read_to_string(&path).map_err(|e| format!("--resume: cannot read {}: {e}", path.display()))?;
     let argv: Vec<String> = serde_json::from_str::<serde_json::Value>(&text)
         .ok()
         .and_then(|v| serde_json::from_value(v["argv"].clone()).ok())
         .ok_or_else(|| format!("--resume: {} holds no argv", path.display()))?;
     let mut args = Args::try_parse_from(&argv).map_err(|e| format!("--resume: {}: {e}", path.display()))?;
-    if args.scenario != "sort" {
+    if args.scenario != Scenario::Sort {
         return Err(format!(
             "--resume: {} is a {} run: only a sort resumes",
             dir.display(),
-            args.scenario
+            args.scenario.name()
         ));
     }
-    if !follow::journal_path(dir).exists() {
+    if !run.journal().exists() {
         return Err(format!("--resume: {} has no journal", dir.display()));
     }
     args.run_dir = Some(dir.to_path_buf());
-    args.config = Some(dir.join("cell.toml"));
+    args.config = Some(run.config());
     args.chaos = None;
     args.resume = Some(dir.to_path_buf());
     Ok(args)
@@ -129,50 +131,52 @@ fn config_source(args: &Args) -> String {
     )
 }
 
-fn main() -> ExitCode {
-    let mut args = Args::parse();
-    if let Some(dir) = args.resume.clone() {
-        args = match resumed(&dir) {
-            Ok(a) => a,
-            Err(message) => {
-                eprintln!("throwcell-launch: {message}");
-                return ExitCode::from(2);
-            }
-        };
+/// The arguments and the configuration checked together, before anything starts.
+fn check(args: &Args, config: &CellConfig) -> Result<(), String> {
+    // The simulator's own section is checked too, whole.
+    throwcell_plant::PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(args.seed))
+        .map_err(|e| format!("{}: [sim] {e}", config_source(args)))?;
+    let scenario = args.scenario;
+    if !scenario.sorting() && args.goal.len() != 4 {
+        return Err(format!("--scenario {} needs --goal X Y PHI_DEG YDOT", scenario.name()));
     }
-    let config = match throwcell_process::load_config(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(message) => {
-            eprintln!("throwcell-launch: {message}");
-            return ExitCode::from(2);
-        }
-    };
-    // The simulator's own section is checked too, whole, before any process starts.
-    if let Err(e) = throwcell_plant::PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(args.seed)) {
-        eprintln!("throwcell-launch: {}: [sim] {e}", config_source(&args));
-        return ExitCode::from(2);
+    if scenario.sorting() && !args.goal.is_empty() {
+        return Err(format!(
+            "--scenario {0} takes its goals from [{0}]: no --goal",
+            scenario.name()
+        ));
     }
-    let run_dir = args.run_dir.clone().unwrap_or_else(|| {
+    if !scenario.learning() && (args.strategy.is_some() || args.state.is_some()) {
+        return Err("--strategy and --state belong to --scenario learn".into());
+    }
+    // A nest the cell cannot reach with its orientation stops a run before anything starts.
+    if scenario.sorting() {
+        reach::check_nests(config, scenario.assembling()).map_err(|why| format!("{}: {why}", config_source(args)))?;
+    }
+    // So does a learning state that cannot be used.
+    if let Some(path) = args.state.as_ref().filter(|p| p.exists()) {
+        std::fs::read_to_string(path)
+            .map_err(|e| e.to_string())
+            .and_then(|text| throwcell_learn::Memory::from_json(&text).map_err(|e| e.to_string()))
+            .map_err(|e| format!("--state {}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// The run directory made (with `launch.json` for a new run) and the launcher's log started.
+fn prepare(args: &Args) -> Result<RunDir, String> {
+    let run = RunDir::new(args.run_dir.clone().unwrap_or_else(|| {
         // e.g. runs/2026-12-14T12-30-15Z-throw-4242 (UTC, sortable, no colons).
         let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
             .to_string()
             .replace(':', "-");
-        throwcell_rundir::runs_root().join(format!("{stamp}-{}-{}", args.scenario, std::process::id()))
-    });
-    if let Err(e) = std::fs::create_dir_all(run_dir.join("logs")) {
-        eprintln!("throwcell-launch: cannot create {}: {e}", run_dir.display());
-        return ExitCode::from(2);
-    }
+        throwcell_rundir::runs_root().join(format!("{stamp}-{}-{}", args.scenario.name(), std::process::id()))
+    }));
+    run.create().map_err(|e| e.to_string())?;
     if args.resume.is_none() {
         let argv: Vec<String> = std::env::args().collect();
         let text = serde_json::json!({ "argv": argv }).to_string();
-        if let Err(e) = std::fs::write(run_dir.join(LAUNCH_FILE), text) {
-            eprintln!(
-                "throwcell-launch: cannot write {}: {e}",
-                run_dir.join(LAUNCH_FILE).display()
-            );
-            return ExitCode::from(2);
-        }
+        std::fs::write(run.launch(), text).map_err(|e| format!("cannot write {}: {e}", run.launch().display()))?;
     }
     // On a terminal the live view tells what the log's info lines would: only warnings go to stderr.
     let to_stderr = if std::io::IsTerminal::is_terminal(&std::io::stdout()) {
@@ -180,47 +184,34 @@ fn main() -> ExitCode {
     } else {
         throwcell_telemetry::Stderr::Filtered
     };
-    if let Err(e) = throwcell_telemetry::init_with("launch", Some(&run_dir.join("logs/launch.jsonl")), to_stderr) {
-        eprintln!("throwcell-launch: {e}");
-        return ExitCode::from(2);
+    throwcell_telemetry::init_with(processes::LAUNCHER, Some(&run.log(processes::LAUNCHER)), to_stderr)
+        .map_err(|e| e.to_string())?;
+    Ok(run)
+}
+
+/// Bad input: said on stderr, exit code 2.
+fn bad_input(message: &str) -> ExitCode {
+    eprintln!("throwcell-launch: {message}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let mut args = Args::parse();
+    if let Some(dir) = args.resume.clone() {
+        args = match resumed(&dir) {
+            Ok(a) => a,
+            Err(message) => return bad_input(&message),
+        };
     }
-    let layout_scenario = follow::sorting(&args);
-    if !layout_scenario && args.goal.len() != 4 {
-        eprintln!(
-            "throwcell-launch: --scenario {} needs --goal X Y PHI_DEG YDOT",
-            args.scenario
-        );
-        return ExitCode::from(2);
-    }
-    if layout_scenario && !args.goal.is_empty() {
-        eprintln!(
-            "throwcell-launch: --scenario {0} takes its goals from [{0}]: no --goal",
-            args.scenario
-        );
-        return ExitCode::from(2);
-    }
-    if args.scenario != "learn" && (args.strategy.is_some() || args.state.is_some()) {
-        eprintln!("throwcell-launch: --strategy and --state belong to --scenario learn");
-        return ExitCode::from(2);
-    }
-    // A nest the cell cannot reach with its orientation stops a run before anything starts.
-    if layout_scenario {
-        if let Err(why) = reach::check_nests(&config, follow::assembling(&args)) {
-            eprintln!("throwcell-launch: {}: {why}", config_source(&args));
-            return ExitCode::from(2);
-        }
-    }
-    // A learning state that cannot be used stops the run before anything starts.
-    if let Some(path) = args.state.as_ref().filter(|p| p.exists()) {
-        let checked = std::fs::read_to_string(path)
-            .map_err(|e| e.to_string())
-            .and_then(|text| throwcell_learn::Memory::from_json(&text).map_err(|e| e.to_string()));
-        if let Err(e) = checked {
-            eprintln!("throwcell-launch: --state {}: {e}", path.display());
-            return ExitCode::from(2);
-        }
-    }
-    let code = match follow::run(&args, &config, &run_dir) {
+    let config = match throwcell_process::load_config(args.config.as_deref()) {
+        Ok(c) => c,
+        Err(e) => return bad_input(&e.to_string()),
+    };
+    let run = match check(&args, &config).and_then(|()| prepare(&args)) {
+        Ok(run) => run,
+        Err(message) => return bad_input(&message),
+    };
+    let code = match follow::run(&args, &config, &run) {
         Ok(follow::Ended::Completed) => ExitCode::SUCCESS,
         Ok(follow::Ended::Failed) => ExitCode::from(1),
         Ok(follow::Ended::OutOfReach(why)) => {
@@ -233,6 +224,6 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
     };
-    println!("{}", run_dir.display());
+    println!("{}", run.root().display());
     code
 }

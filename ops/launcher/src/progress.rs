@@ -106,7 +106,7 @@ pub fn summary_table(s: &Summary) -> String {
         p.rejected,
         p.lost,
         s.servo.ticks,
-        s.servo.deadline_misses,
+        s.sim.deadline_misses,
         s.planner_ms.p50,
         s.planner_ms.max
     )
@@ -116,7 +116,7 @@ pub fn summary_table(s: &Summary) -> String {
 mod tests {
     use super::*;
     use throwcell_model::FlightParams;
-    use throwcell_rundir::summary::{Parts, PlannerMs, ServoStats};
+    use throwcell_rundir::summary::{Parts, PlannerMs};
 
     fn throw(part: u64, caught: bool, planned: bool) -> ThrowRecord {
         let goal = [0.0, 0.4, 150f64.to_radians(), 0.0];
@@ -161,7 +161,8 @@ mod tests {
             mode: "lockstep".into(),
             completed: true,
             throws: vec![throw(1, true, true), throw(2, false, false)],
-            servo: ServoStats::default(),
+            sim: Default::default(),
+            servo: Default::default(),
             planner_ms: PlannerMs::default(),
             parts: Parts {
                 total: 2,

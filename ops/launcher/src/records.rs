@@ -2,16 +2,17 @@
 //! `throw_result` log line) and the [`Summary`] (`summary.json`).
 
 use crate::follow::Part;
+use crate::processes::{part_count, Process, LAUNCHER};
 use crate::Args;
 use std::collections::BTreeMap;
-use std::path::Path;
 use throwcell_bus::topics::{PlanStatus, ThrowStatus};
 use throwcell_bus::BadCount;
 use throwcell_config::{CellConfig, FlightModelKind};
 use throwcell_model::FlightParams;
 use throwcell_rundir::summary::{
-    LearnSummary, Parts, PlannerMs, ServoStats, Summary, ThresholdSummary, ThrowRecord, TimesUs, Timing,
+    LearnSummary, LoopFigures, Parts, PlannerMs, SimLoop, Summary, ThresholdSummary, ThrowRecord, Timing,
 };
+use throwcell_rundir::RunDir;
 
 /// The record of part `id`. A learn run's errors are against its goal `z_d`, and a sort run's
 /// against its nest's, while the plan aimed at the requested virtual goal.
@@ -85,9 +86,9 @@ pub fn log_result(r: &ThrowRecord) {
     );
 }
 
-/// The fields of each line a process logged as `event = <event>`.
-fn events(logs: &Path, process: &str, event: &str) -> Vec<serde_json::Value> {
-    let Ok(text) = std::fs::read_to_string(logs.join(format!("{process}.jsonl"))) else {
+/// The fields of each line `process` logged as `event = <event>`.
+fn events(run: &RunDir, process: &str, event: &str) -> Vec<serde_json::Value> {
+    let Ok(text) = std::fs::read_to_string(run.log(process)) else {
         return Vec::new();
     };
     text.lines()
@@ -97,9 +98,9 @@ fn events(logs: &Path, process: &str, event: &str) -> Vec<serde_json::Value> {
         .collect()
 }
 
-/// The field `field` of each line a process logged as `event = <event>`.
-fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<serde_json::Value> {
-    events(logs, process, event)
+/// The field `field` of each line `process` logged as `event = <event>`.
+fn logged_values(run: &RunDir, process: Process, event: &str, field: &str) -> Vec<serde_json::Value> {
+    events(run, process.name(), event)
         .into_iter()
         .map(|mut f| f[field].take())
         .collect()
@@ -107,10 +108,11 @@ fn logged_values(logs: &Path, process: &str, event: &str, field: &str) -> Vec<se
 
 /// The samples each process refused, by process and topic: the sum of the `bad_samples` lines
 /// each of its runs logged as it stopped.
-fn bad_samples(logs: &Path) -> BTreeMap<String, BTreeMap<String, BadCount>> {
+fn bad_samples(run: &RunDir) -> BTreeMap<String, BTreeMap<String, BadCount>> {
     let mut table: BTreeMap<String, BTreeMap<String, BadCount>> = BTreeMap::new();
-    for process in ["launch", "sim", "servo", "vision", "planner", "scheduler", "record"] {
-        for f in events(logs, process, "bad_samples") {
+    let names = std::iter::once(LAUNCHER).chain(Process::ALL.iter().map(|p| p.name()));
+    for process in names {
+        for f in events(run, process, "bad_samples") {
             let Some(topic) = f["topic"].as_str() else { continue };
             let n = |k: &str| f[k].as_u64().unwrap_or(0);
             let count = table
@@ -128,11 +130,14 @@ fn bad_samples(logs: &Path) -> BTreeMap<String, BTreeMap<String, BadCount>> {
 
 /// The sort scenario's planning time of each part, ms: the scheduler's decision (its nest and
 /// the ẏ search) and every plan the planner made for it (the preview and the throw).
-fn decision_ms(logs: &Path) -> Vec<f64> {
+fn decision_ms(run: &RunDir) -> Vec<f64> {
     let mut per_part = std::collections::BTreeMap::<u64, f64>::new();
-    for (process, event, field) in [("scheduler", "decided", "decide_ms"), ("planner", "plan", "solve_ms")] {
-        let parts = logged_values(logs, process, event, "part");
-        for (part, ms) in parts.iter().zip(logged_values(logs, process, event, field)) {
+    for (process, event, field) in [
+        (Process::Scheduler, "decided", "decide_ms"),
+        (Process::Planner, "plan", "solve_ms"),
+    ] {
+        let parts = logged_values(run, process, event, "part");
+        for (part, ms) in parts.iter().zip(logged_values(run, process, event, field)) {
             if let (Some(part), Some(ms)) = (part.as_u64(), ms.as_f64()) {
                 *per_part.entry(part).or_default() += ms;
             }
@@ -142,15 +147,15 @@ fn decision_ms(logs: &Path) -> Vec<f64> {
 }
 
 /// [`logged_values`] that are numbers.
-fn logged(logs: &Path, process: &str, event: &str, field: &str) -> Vec<f64> {
-    logged_values(logs, process, event, field)
+fn logged(run: &RunDir, process: Process, event: &str, field: &str) -> Vec<f64> {
+    logged_values(run, process, event, field)
         .iter()
         .filter_map(serde_json::Value::as_f64)
         .collect()
 }
 
 /// The learn scenario's result, judged with the simulator's truth.
-fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowRecord]) -> LearnSummary {
+fn learn_summary(args: &Args, config: &CellConfig, run: &RunDir, throws: &[ThrowRecord]) -> LearnSummary {
     let l = &config.learn;
     let threshold = ThresholdSummary {
         pos_mm: l.threshold_pos_mm,
@@ -159,11 +164,13 @@ fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowR
     };
     let first = |on: &dyn Fn(&ThrowRecord) -> bool| throws.iter().find(|t| on(t)).and_then(|t| t.trial);
     let measured = |t: &ThrowRecord| t.measured_error.is_some_and(|e| threshold.met(&e));
-    let start = logged_values(logs, "scheduler", "learn_start", "source");
+    let start = logged_values(run, Process::Scheduler, "learn_start", "source");
     LearnSummary {
         converged_at: first(&|t| measured(t) && t.true_error.is_some_and(|e| threshold.met(&e))),
         measured_converged_at: first(&measured),
-        strategy: args.strategy.clone().unwrap_or_else(|| l.strategy.clone()),
+        strategy: args
+            .strategy
+            .map_or_else(|| l.strategy.clone(), |s| s.name().to_owned()),
         model: match config.flight.model {
             FlightModelKind::Release => "release",
             FlightModelKind::Ideal => "ideal",
@@ -174,70 +181,50 @@ fn learn_summary(args: &Args, config: &CellConfig, logs: &Path, throws: &[ThrowR
     }
 }
 
-/// The servo loop's figures: its ticks and safe stops as the servo counted them, the rest from
-/// the simulator's loop clock.
-fn servo_stats(logs: &Path) -> ServoStats {
-    let sim_stats = events(logs, "sim", "sim_stats");
-    let servo_stats = events(logs, "servo", "servo_stats");
-    let sim = |field: &str| sim_stats.first().and_then(|f| f[field].as_f64());
-    let times = |name: &str| {
-        let f = |field: &str| sim(&format!("{name}_us_{field}"));
-        match (f("min"), f("mean"), f("max"), f("p99"), f("p999")) {
-            (Some(min), Some(mean), Some(max), Some(p99), Some(p999)) => Some(TimesUs {
-                min,
-                mean,
-                max,
-                p99,
-                p999,
-            }),
-            _ => None,
-        }
-    };
-    ServoStats {
-        ticks: servo_stats.first().and_then(|f| f["ticks"].as_u64()).unwrap_or(0),
-        deadline_misses: sim("deadline_misses").unwrap_or(0.0) as u64,
-        overruns: sim("overruns").unwrap_or(0.0) as u64,
-        period_us: times("period"),
-        max_late_us: sim("max_late_us").unwrap_or(0.0),
-        work_us: times("work"),
-        stale_stops: servo_stats.iter().filter_map(|f| f["stale_events"].as_u64()).sum(),
-        watchdog_stops: sim("watchdog_stops").unwrap_or(0.0) as u64,
+/// The run's loop figures: every stats file of the run directory added up.
+fn loop_figures(run: &RunDir) -> LoopFigures {
+    let figures = LoopFigures::of(run);
+    for why in &figures.unreadable {
+        tracing::warn!(%why, "a stats file could not be read: its figures are left out");
     }
+    figures
 }
 
 pub fn write_summary(
     args: &Args,
     config: &CellConfig,
-    run_dir: &Path,
-    logs: &Path,
+    run: &RunDir,
     followed: crate::follow::Followed,
     completed: bool,
 ) -> Result<Summary, String> {
     let (throws, end_s, faults) = (followed.records, followed.end_s, followed.faults);
-    let parts = Parts::of(&throws, crate::follow::part_count(args));
-    let sort = match crate::follow::sorting(args) {
-        true => Some(crate::sorting::Judge::new(config, crate::follow::assembling(args))?.summary(&throws, end_s)),
+    let parts = Parts::of(&throws, part_count(args));
+    let scenario = args.scenario;
+    let sort = match scenario.sorting() {
+        true => Some(crate::sorting::Judge::new(config, scenario.assembling())?.summary(&throws, end_s)),
         false => None,
     };
-    let learn = crate::follow::learning(args).then(|| learn_summary(args, config, logs, &throws));
+    let learn = scenario.learning().then(|| learn_summary(args, config, run, &throws));
+    let figures = loop_figures(run);
     let summary = Summary {
-        scenario: args.scenario.clone(),
+        scenario: scenario.name().into(),
         seed: args.seed,
         mode: if args.realtime { "realtime" } else { "lockstep" }.into(),
         completed,
         throws,
-        servo: servo_stats(logs),
+        sim: SimLoop::of(&figures.sim),
+        servo: figures.servo,
         planner_ms: PlannerMs::of(&match sort.is_some() {
-            true => decision_ms(logs),
-            false => logged(logs, "planner", "plan", "solve_ms"),
+            true => decision_ms(run),
+            false => logged(run, Process::Planner, "plan", "solve_ms"),
         }),
         parts,
         learn,
         sort,
         faults,
-        bad_samples: bad_samples(logs),
+        bad_samples: bad_samples(run),
     };
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    std::fs::write(run_dir.join("summary.json"), text).map_err(|e| format!("cannot write summary.json: {e}"))?;
+    std::fs::write(run.summary(), text).map_err(|e| format!("cannot write summary.json: {e}"))?;
     Ok(summary)
 }

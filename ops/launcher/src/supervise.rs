@@ -11,14 +11,9 @@ use nix::sys::signal::{kill, Signal};
 use nix::unistd::Pid;
 use rand::{RngExt, SeedableRng};
 use std::collections::{BTreeMap, VecDeque};
-use std::path::Path;
 use std::time::{Duration, Instant};
 use throwcell_config::SuperviseConfig;
 use throwcell_rundir::summary::Fault;
-
-/// The processes `--chaos kill-each-once` kills: every control process. The simulator stands
-/// in for the physical world, which does not crash.
-pub const CONTROL: [&str; 4] = ["servo", "vision", "planner", "scheduler"];
 
 /// First kill, s after every process was ready (and up to 1 s more), and the least and most
 /// time between kills: a 30-part lock-step sort runs about 13 s.
@@ -30,9 +25,9 @@ const CHAOS_STREAM: u64 = 0xC4A0_5EED;
 
 /// The kills of `--chaos kill-each-once`: each control process once, in a seeded order at seeded
 /// wall times, each well after the one before recovered.
-pub fn kill_each_once(seed: u64) -> VecDeque<(Duration, &'static str)> {
+pub fn kill_each_once(seed: u64) -> VecDeque<(Duration, Process)> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ CHAOS_STREAM);
-    let mut order = CONTROL.to_vec();
+    let mut order = Process::CONTROL.to_vec();
     for i in (1..order.len()).rev() {
         order.swap(i, rng.random_range(0..=i));
     }
@@ -65,21 +60,21 @@ pub struct Supervisor {
     policy: SuperviseConfig,
     started: Instant,
     cell: String,
-    chaos: VecDeque<(Duration, &'static str)>,
+    chaos: VecDeque<(Duration, Process)>,
     /// Processes killed by chaos and not seen dead yet, with when.
-    killed: BTreeMap<&'static str, Instant>,
-    /// Processes to start again, when, with their arguments.
+    killed: BTreeMap<Process, Instant>,
+    /// Processes to start again, and when.
     due: Vec<(Instant, Process)>,
     /// Restarted processes not ready yet, with their fault's index.
-    unready: BTreeMap<&'static str, usize>,
+    unready: BTreeMap<Process, usize>,
     /// Each process's restarts, s since the start.
-    restarts: BTreeMap<&'static str, Vec<f64>>,
+    restarts: BTreeMap<Process, Vec<f64>>,
     faults: Vec<Open>,
 }
 
 impl Supervisor {
     /// Supervises the processes of `cell` from now on, with `chaos`'s kills.
-    pub fn new(policy: SuperviseConfig, cell: &str, chaos: VecDeque<(Duration, &'static str)>) -> Supervisor {
+    pub fn new(policy: SuperviseConfig, cell: &str, chaos: VecDeque<(Duration, Process)>) -> Supervisor {
         Supervisor {
             policy,
             started: Instant::now(),
@@ -99,21 +94,24 @@ impl Supervisor {
 
     /// Kills the process whose chaos time has come.
     pub fn chaos(&mut self, procs: &Processes) {
-        let Some(&(at, name)) = self.chaos.front() else { return };
+        let Some(&(at, process)) = self.chaos.front() else {
+            return;
+        };
         if self.started.elapsed() < at {
             return;
         }
         // A process restarting or not ready yet is killed once it serves again.
-        if self.unready.contains_key(name) || self.due.iter().any(|(_, p)| p.name == name) {
+        if self.unready.contains_key(&process) || self.due.iter().any(|(_, p)| *p == process) {
             return;
         }
         self.chaos.pop_front();
-        let Some(pid) = procs.pid(name) else { return };
+        let Some(pid) = procs.pid(process) else { return };
         let now = Instant::now();
+        let name = process.name();
         match kill(Pid::from_raw(pid as i32), Signal::SIGKILL) {
             Ok(()) => {
                 tracing::warn!(process = name, pid, "chaos: killed");
-                self.killed.insert(name, now);
+                self.killed.insert(process, now);
             }
             Err(e) => tracing::warn!(process = name, error = %e, "chaos: could not kill"),
         }
@@ -128,38 +126,39 @@ impl Supervisor {
     /// bus, and it is restarted if the policy allows.
     pub fn died(&mut self, p: Process, status: std::process::ExitStatus) -> Verdict {
         let now = Instant::now();
-        let killed = self.killed.remove(p.name);
+        let killed = self.killed.remove(&p);
         let since = killed.unwrap_or(now);
         let fault = Fault {
-            process: p.name.to_string(),
+            process: p.name().to_string(),
             cause: match killed {
                 Some(_) => "chaos".into(),
                 None => status.to_string(),
             },
             at_ms: self.ms_since_start(since),
-            detected_ms: now.duration_since(since).as_secs_f64() * 1e3,
+            // Only a kill of its own tells the launcher when the process died.
+            detected_ms: killed.map(|k| now.duration_since(k).as_secs_f64() * 1e3),
             recovered_ms: None,
         };
-        tracing::warn!(process = p.name, %status, detected_ms = fault.detected_ms, "a process died");
+        tracing::warn!(process = p.name(), %status, detected_ms = ?fault.detected_ms, "a process died");
         self.faults.push(Open { fault, since });
         match throwcell_bus::remove_dead_nodes(&self.cell) {
             Ok(n) => tracing::info!(nodes = n, "removed the dead nodes' ports from the bus"),
             Err(e) => tracing::warn!(error = %e, "could not remove the dead nodes' ports"),
         }
-        if p.name == "sim" {
+        if p == Process::Sim {
             return Verdict::Stop("the simulator (the cell's world) ended".into());
         }
         let t = now.duration_since(self.started).as_secs_f64();
-        let restarts = self.restarts.entry(p.name).or_default();
+        let restarts = self.restarts.entry(p).or_default();
         if !self.policy.may_restart(restarts, t) {
             return Verdict::Stop(match self.policy.restart {
                 true => format!(
                     "{} died {} times within {} s",
-                    p.name,
+                    p.name(),
                     self.policy.max_restarts + 1,
                     self.policy.window
                 ),
-                false => format!("{} died ([supervise] restart = false)", p.name),
+                false => format!("{} died ([supervise] restart = false)", p.name()),
             });
         }
         restarts.push(t);
@@ -170,42 +169,29 @@ impl Supervisor {
 
     /// Starts again the processes whose delay is over; `lost` gives the throws whose flight a
     /// dead vision was measuring.
-    pub fn restart_due(
-        &mut self,
-        procs: &mut Processes,
-        logs: &Path,
-        lost: impl Fn() -> Vec<u64>,
-    ) -> Result<(), String> {
+    pub fn restart_due(&mut self, procs: &mut Processes, lost: impl Fn() -> Vec<u64>) -> Result<(), String> {
         let now = Instant::now();
         let (ready, waiting): (Vec<_>, Vec<_>) =
             std::mem::take(&mut self.due).into_iter().partition(|(t, _)| *t <= now);
         self.due = waiting;
         for (_, p) in ready {
-            let mut args: Vec<String> = p.args.iter().filter(|a| *a != "--restarted").cloned().collect();
-            if let Some(i) = args.iter().position(|a| a == "--lost") {
-                args.drain(i..(i + 2).min(args.len()));
-            }
-            args.push("--restarted".into());
-            let lost = match p.name {
-                "vision" => lost(),
+            let lost = match p {
+                Process::Vision => lost(),
                 _ => Vec::new(),
             };
-            if !lost.is_empty() {
-                let list: Vec<String> = lost.iter().map(u64::to_string).collect();
-                args.extend(["--lost".into(), list.join(",")]);
-            }
-            procs.spawn(p.name, &args, logs)?;
-            tracing::warn!(process = p.name, lost = ?lost, "restarted");
-            if let Some(i) = self.faults.iter().rposition(|f| f.fault.process == p.name) {
-                self.unready.insert(p.name, i);
+            tracing::warn!(process = p.name(), lost = ?lost, "restarted");
+            procs.start(p, true, lost)?;
+            if let Some(i) = self.faults.iter().rposition(|f| f.fault.process == p.name()) {
+                self.unready.insert(p, i);
             }
         }
         Ok(())
     }
 
-    /// `name` announced itself ready: a restarted process serves again.
-    pub fn ready(&mut self, name: &str) {
-        let Some(i) = self.unready.remove(name) else { return };
+    /// `process` announced itself ready: a restarted process serves again.
+    pub fn ready(&mut self, process: Process) {
+        let name = process.name();
+        let Some(i) = self.unready.remove(&process) else { return };
         let f = &mut self.faults[i];
         let ms = f.since.elapsed().as_secs_f64() * 1e3;
         f.fault.recovered_ms = Some(ms);
@@ -225,9 +211,9 @@ mod tests {
     #[test]
     fn chaos_kills_each_control_process_once_by_its_seed() {
         let kills = kill_each_once(7);
-        let mut names: Vec<&str> = kills.iter().map(|(_, n)| *n).collect();
+        let mut names: Vec<Process> = kills.iter().map(|(_, n)| *n).collect();
         names.sort();
-        let mut all = CONTROL.to_vec();
+        let mut all = Process::CONTROL.to_vec();
         all.sort();
         assert_eq!(names, all);
         let times: Vec<f64> = kills.iter().map(|(t, _)| t.as_secs_f64()).collect();

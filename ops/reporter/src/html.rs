@@ -28,7 +28,7 @@ pub fn index(title: &str, summary: Option<&Summary>, figures: &[FigureRef]) -> S
         h.push_str(&format!(
             "<p>{} run, seed {}, {}: {} of {} placed, {} misplaced, {} dropped, {} rejected, {} lost; {} servo ticks, {} deadline misses; planner p50 {:.0} ms, max {:.0} ms.</p>\n",
             escape(&s.mode), s.seed, if s.completed { "completed" } else { "not completed" },
-            p.placed, p.total, p.misplaced, p.dropped, p.rejected, p.lost, s.servo.ticks, s.servo.deadline_misses, s.planner_ms.p50, s.planner_ms.max
+            p.placed, p.total, p.misplaced, p.dropped, p.rejected, p.lost, s.servo.ticks, s.sim.deadline_misses, s.planner_ms.p50, s.planner_ms.max
         ));
         h.push_str("<table><tr><th>part</th><th>result</th><th>pos mm</th><th>φ °</th><th>ẏ m/s</th><th>true pos mm</th><th>true φ °</th><th>true ẏ m/s</th><th>frames</th></tr>\n");
         let f = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |v| format!("{v:.d$}"));

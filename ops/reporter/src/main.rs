@@ -38,7 +38,7 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
     };
     let data = run_data::load(&dir)?;
     let cell = data.config.cell().map_err(|e| ReportError::Cell {
-        path: dir.join("cell.toml"),
+        path: rundir::RunDir::new(&dir).config(),
         why: e.to_string(),
     })?;
     let out = dir.join("report");

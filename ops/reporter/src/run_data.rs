@@ -10,8 +10,9 @@ use throwcell_bus::topics::{ArmLoad, ArmState, CameraMarkers, CellLanding, PlanS
 use throwcell_bus::Topic;
 use throwcell_config::CellConfig;
 use throwcell_plant::{PlantError, PlantParams};
-use throwcell_rundir::recording::{recording_path, Recording, RecordingError};
+use throwcell_rundir::recording::{Recording, RecordingError};
 use throwcell_rundir::summary::{Summary, ThrowRecord};
+use throwcell_rundir::RunDir;
 
 /// Why a run cannot be reported.
 #[derive(Debug, thiserror::Error)]
@@ -79,20 +80,21 @@ pub struct RunData {
 
 /// Reads run directory `run`.
 pub fn load(run: &Path) -> Result<RunData, ReportError> {
-    let config_path = run.join("cell.toml");
+    let dir = RunDir::new(run);
+    let config_path = dir.config();
     let config = match config_path.exists() {
         true => throwcell_process::load_config(Some(&config_path)).map_err(|e| ReportError::Config(e.to_string()))?,
         false => CellConfig::default(),
     };
     let plant = PlantParams::from_sim_table(&config.sim, &config.part.markers, None);
-    let summary = read_summary(run)?;
+    let summary = read_summary(&dir)?;
     let sort = match &summary {
         Some(s) => s.scenario == "sort" || s.scenario == "assemble",
-        None => run.join("journal.jsonl").exists(),
+        None => dir.journal().exists(),
     };
     let assemble = summary.as_ref().is_some_and(|s| s.scenario == "assemble");
     let mut throws: BTreeMap<u64, ThrowData> = BTreeMap::new();
-    let path = recording_path(run);
+    let path = dir.recording();
     let recorded = path.exists();
     match recorded {
         true => read_recording(&path, &mut throws)?,
@@ -101,7 +103,7 @@ pub fn load(run: &Path) -> Result<RunData, ReportError> {
     }
     let records: Vec<ThrowRecord> = match &summary {
         Some(s) => s.throws.clone(),
-        None => read_outcomes(run)?,
+        None => read_outcomes(&dir)?,
     };
     for r in records {
         let part = r.part;
@@ -174,8 +176,8 @@ fn read_recording(path: &Path, throws: &mut BTreeMap<u64, ThrowData>) -> Result<
     Ok(())
 }
 
-fn read_summary(run: &Path) -> Result<Option<Summary>, ReportError> {
-    let path = run.join("summary.json");
+fn read_summary(run: &RunDir) -> Result<Option<Summary>, ReportError> {
+    let path = run.summary();
     let Ok(text) = std::fs::read_to_string(&path) else {
         return Ok(None);
     };
@@ -185,7 +187,7 @@ fn read_summary(run: &Path) -> Result<Option<Summary>, ReportError> {
     })
 }
 
-fn read_outcomes(run: &Path) -> Result<Vec<ThrowRecord>, ReportError> {
+fn read_outcomes(run: &RunDir) -> Result<Vec<ThrowRecord>, ReportError> {
     throwcell_rundir::summary::read_outcomes(run).map_err(|e| ReportError::Record {
         why: format!("line {}: {}", e.line, e.why),
         path: e.path,

@@ -1,8 +1,9 @@
 //! # throwcell-rundir — what the operator's tools share
 //!
-//! - [`layout`]: the run directory a launch writes and how a tool finds the run, or the cell,
-//!   to look at (re-exported here).
-//! - [`summary`]: the records of a run (`outcomes.jsonl`, `summary.json`).
+//! - [`layout`]: the run directory a launch writes ([`RunDir`]: every path in it) and how a
+//!   tool finds the run, or the cell, to look at (re-exported here).
+//! - [`summary`]: the records of a run (`outcomes.jsonl`, `summary.json`), its loop figures
+//!   added up from every incarnation's stats file.
 //! - [`logline`]: the JSON log lines every process writes, parsed and rendered for people.
 //! - [`recording`]: `recording.mcap`, written by the recorder, read by replay and the report.
 //! - [`args`]: the tools' numeric arguments, checked as they are parsed.
@@ -13,4 +14,4 @@ pub mod logline;
 pub mod recording;
 pub mod summary;
 
-pub use layout::{cell_of, choose_cell, logs_dir, newest_run, runs_root, CellArgs, NoCell, CELL_FILE};
+pub use layout::{choose_cell, newest_run, runs_root, CellArgs, NoCell, RunDir, RunDirError};

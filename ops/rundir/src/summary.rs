@@ -3,8 +3,11 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use throwcell_model::FlightParams;
+use throwcell_telemetry::stats::{ServoFigures, SimFigures, Times};
+
+use crate::RunDir;
 
 /// Errors of a state z = (x, y, φ, ẏ) against a reference.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -80,10 +83,9 @@ pub struct BadRecord {
     pub why: String,
 }
 
-/// The records of the run in `run_dir` (`outcomes.jsonl`; none without the file), blank lines
-/// passed over.
-pub fn read_outcomes(run_dir: &Path) -> Result<Vec<ThrowRecord>, BadRecord> {
-    let path = run_dir.join("outcomes.jsonl");
+/// The records of `run` (`outcomes.jsonl`; none without the file), blank lines passed over.
+pub fn read_outcomes(run: &RunDir) -> Result<Vec<ThrowRecord>, BadRecord> {
+    let path = run.outcomes();
     let text = std::fs::read_to_string(&path).unwrap_or_default();
     (text.lines().enumerate())
         .filter(|(_, l)| !l.trim().is_empty())
@@ -314,42 +316,74 @@ impl ThrowRecord {
     }
 }
 
-/// Servo loop figures: its ticks; the ticks that went without the servo's command a period
-/// after their state was sent (`deadline_misses`); the ticks that began over a period behind
-/// their slot because the simulator's step ran long (`overruns`: the plant's physics, not the
-/// servo); the wall time between tick starts; the latest a command came after the deadline of
-/// a tick that went without it; in real time, the wall time of the simulator's own work per
-/// tick once its command was in (`work_us`: the plant's physics, the camera and the conveyor);
-/// and the servo's safe stops on stale `arm/state` (the simulator's loop clock; in lock-step
-/// the period is the compute pace).
+/// The simulator's 1 kHz loop in `summary.json`, added up over every incarnation of the
+/// simulator (both halves of a resumed run): its ticks; the ticks that went without the servo's
+/// command a period after their state was sent (`deadline_misses`); the ticks that began over a
+/// period behind their slot because the simulator's step ran long (`overruns`: the plant's
+/// physics, not the servo); the wall time between tick starts (`period_us`; in lock-step the
+/// compute pace); in real time, the wall time of the simulator's own work per tick once its
+/// command was in (`work_us`: the plant's physics, the camera and the conveyor); the latest a
+/// command came after the deadline of a tick that went without it; the drive watchdog's stops;
+/// and the parts the conveyor brought.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ServoStats {
+pub struct SimLoop {
     pub ticks: u64,
     pub deadline_misses: u64,
-    #[serde(default)]
     pub overruns: u64,
-    #[serde(default)]
-    pub period_us: Option<TimesUs>,
-    #[serde(default)]
+    pub period_us: Option<Times>,
+    pub work_us: Option<Times>,
     pub max_late_us: f64,
-    #[serde(default)]
-    pub work_us: Option<TimesUs>,
-    /// Times the servo braked to a safe stop because `arm/state` was stale (real time).
-    #[serde(default)]
-    pub stale_stops: u64,
-    /// Times the simulated drive's watchdog stopped the arm: no command for its time.
-    #[serde(default)]
     pub watchdog_stops: u64,
+    pub parts: u64,
 }
 
-/// Statistics of a loop's times (its period, its work per tick), µs.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct TimesUs {
-    pub min: f64,
-    pub mean: f64,
-    pub max: f64,
-    pub p99: f64,
-    pub p999: f64,
+impl SimLoop {
+    /// The summary of `f` (figures added up with [`SimFigures::merge`]).
+    pub fn of(f: &SimFigures) -> SimLoop {
+        SimLoop {
+            ticks: f.ticks,
+            deadline_misses: f.deadline_misses,
+            overruns: f.overruns,
+            period_us: f.period_us.times(),
+            work_us: f.work_us.times(),
+            max_late_us: f.max_late_us,
+            watchdog_stops: f.watchdog_stops,
+            parts: f.parts,
+        }
+    }
+}
+
+/// The loop figures of a run: every stats file of the run directory (each incarnation of each
+/// process, both halves of a resumed run) added up, the simulator's and the servo's.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoopFigures {
+    pub sim: SimFigures,
+    pub servo: ServoFigures,
+    /// The stats files read, and those that could not be (with why).
+    pub files: usize,
+    pub unreadable: Vec<String>,
+}
+
+impl LoopFigures {
+    /// Adds up every stats file of `run`.
+    pub fn of(run: &RunDir) -> LoopFigures {
+        let mut figures = LoopFigures::default();
+        for (_, _, path) in run.stats_files() {
+            match throwcell_telemetry::stats::read(&path) {
+                Ok(stats) => {
+                    figures.files += 1;
+                    if let Some(sim) = &stats.sim {
+                        figures.sim.merge(sim);
+                    }
+                    if let Some(servo) = &stats.servo {
+                        figures.servo.merge(servo);
+                    }
+                }
+                Err(e) => figures.unreadable.push(e.to_string()),
+            }
+        }
+        figures
+    }
 }
 
 /// Planner solve times, ms.
@@ -460,7 +494,9 @@ pub struct Summary {
     pub mode: String,
     pub completed: bool,
     pub throws: Vec<ThrowRecord>,
-    pub servo: ServoStats,
+    /// The simulator's loop, and the servo's (every incarnation of each added up).
+    pub sim: SimLoop,
+    pub servo: ServoFigures,
     /// Planning time: each plan's solve; in the sort scenario each part's, its nest and ẏ
     /// search in the scheduler and every plan made for it (preview and throw).
     pub planner_ms: PlannerMs,
@@ -488,8 +524,9 @@ pub struct Fault {
     pub cause: String,
     /// When it was killed (chaos) or seen dead, ms of wall time since the run started.
     pub at_ms: f64,
-    /// From the kill to the launcher seeing the process dead, ms; 0 when it was not killed.
-    pub detected_ms: f64,
+    /// From the kill to the launcher seeing the process dead, ms; `None` when the launcher did
+    /// not kill it (it does not know when it died).
+    pub detected_ms: Option<f64>,
     /// From the kill (or its death seen) to the restarted process announcing itself ready,
     /// ms; `None`: not serving again (not restarted, or the run ended first).
     pub recovered_ms: Option<f64>,
@@ -641,5 +678,51 @@ mod tests {
     fn planner_percentiles() {
         let p = PlannerMs::of(&[3.0, 1.0, 2.0, f64::NAN]);
         assert_eq!((p.p50, p.max), (2.0, 3.0));
+    }
+
+    #[test]
+    fn the_loop_figures_add_up_every_stats_file() {
+        use throwcell_telemetry::stats::{ProcessStats, StatsFile};
+        let tmp = tempfile::tempdir().unwrap();
+        let run = RunDir::new(tmp.path());
+        run.create().unwrap();
+        let now = std::time::Instant::now();
+        let servo = |ticks| ProcessStats {
+            servo: Some(ServoFigures {
+                ticks,
+                stale_stops: 1,
+                throws: 2,
+            }),
+            ..Default::default()
+        };
+        StatsFile::new(run.stats("servo", 1)).write(now, &servo(100)).unwrap();
+        StatsFile::new(run.stats("servo", 2)).write(now, &servo(50)).unwrap();
+        let mut sim = SimFigures {
+            ticks: 160,
+            deadline_misses: 10,
+            parts: 3,
+            ..Default::default()
+        };
+        sim.period_us.record(std::time::Duration::from_micros(1000));
+        let stats = ProcessStats {
+            sim: Some(sim),
+            ..Default::default()
+        };
+        StatsFile::new(run.stats("sim", 1)).write(now, &stats).unwrap();
+        std::fs::write(run.stats("vision", 1), "{").unwrap();
+        let f = LoopFigures::of(&run);
+        assert_eq!(
+            f.servo,
+            ServoFigures {
+                ticks: 150,
+                stale_stops: 2,
+                throws: 4
+            }
+        );
+        assert_eq!((f.sim.ticks, f.sim.deadline_misses, f.sim.parts), (160, 10, 3));
+        assert_eq!((f.files, f.unreadable.len()), (3, 1));
+        let s = SimLoop::of(&f.sim);
+        assert_eq!(s.period_us.map(|t| t.max), Some(1000.0));
+        assert_eq!(s.work_us, None);
     }
 }

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::registry::{topic_name, visit_topic, TopicVisitor};
 use throwcell_bus::{Bus, BusError, Publisher, RawSample};
 use throwcell_rundir::args;
-use throwcell_rundir::recording::{recording_path, Recording, TopicLayout};
+use throwcell_rundir::recording::{Recording, TopicLayout};
 
 #[derive(Parser)]
 #[command(
@@ -84,7 +84,7 @@ impl<'a> TopicVisitor for Open<'a> {
 
 fn run(args: &Args) -> Result<u64, String> {
     let path = match args.dir.is_dir() {
-        true => recording_path(&args.dir),
+        true => throwcell_rundir::RunDir::new(&args.dir).recording(),
         false => args.dir.clone(),
     };
     if !path.exists() {

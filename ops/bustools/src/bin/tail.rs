@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_rundir::logline::{Filter, Level, LogLine};
-use throwcell_rundir::{logs_dir, newest_run, runs_root};
+use throwcell_rundir::{newest_run, runs_root, RunDir};
 
 #[derive(Parser)]
 #[command(name = "throwcell-tail", version, about = "Merged, readable logs of a throwcell run")]
@@ -84,7 +84,7 @@ fn main() -> ExitCode {
         );
         return ExitCode::from(2);
     };
-    let dir = logs_dir(&run);
+    let dir = RunDir::new(&run).logs();
     if !dir.is_dir() {
         eprintln!("throwcell-tail: {} has no logs/ directory", run.display());
         return ExitCode::from(2);

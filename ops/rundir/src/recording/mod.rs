@@ -25,10 +25,8 @@ mod write;
 pub use read::{RecordedMessage, Recording, RecordingChannel};
 pub use write::{ChannelId, RecordingWriter};
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// The recording's file name in a run directory.
-pub const RECORDING_FILE: &str = "recording.mcap";
 /// The message encoding of every channel: a sample's raw bytes.
 pub const MESSAGE_ENCODING: &str = "throwcell-raw";
 /// The schema encoding of every channel: a JSON object naming the Rust type and its size.
@@ -37,11 +35,6 @@ pub const SCHEMA_ENCODING: &str = "throwcell-layout+json";
 pub const LAYOUT: &str = "repr(C), little endian, no padding";
 /// Name of the metadata record the recorder writes at the end.
 pub const RECORDER_METADATA: &str = "throwcell/recorder";
-
-/// Where a run keeps its recording.
-pub fn recording_path(run: &Path) -> PathBuf {
-    run.join(RECORDING_FILE)
-}
 
 /// What a channel carries: a topic and the layout of its samples.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -130,7 +123,7 @@ mod tests {
     #[test]
     fn samples_come_back_byte_for_byte_in_receive_order() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join(RECORDING_FILE);
+        let path = crate::RunDir::new(dir.path()).recording();
         let mut w = RecordingWriter::create(&path).unwrap();
         let arm = w.add_topic(&TopicLayout::of::<ArmState>()).unwrap();
         let outcome = w.add_topic(&TopicLayout::of::<ThrowOutcome>()).unwrap();
