@@ -7,6 +7,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use throwcell_rundir::RunDir;
 
 mod common;
 
@@ -45,26 +46,23 @@ fn lines(path: &Path) -> Vec<Value> {
 #[test]
 fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state() {
     let tmp = tempfile::tempdir().unwrap();
-    let state = tmp.path().join("learned.json");
-    let out = learn(&tmp.path().join("first"), GOAL, &["--trials", "10"], Some(&state));
-    let summary = read_json(&tmp.path().join("first/summary.json"));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{summary}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(summary["scenario"], "learn");
-    assert_eq!(summary["strategy"], "secant");
-    assert_eq!(summary["model"], "release");
-    assert_eq!(summary["start"], "fresh");
-    assert_eq!(summary["threshold"]["phi_deg"], 0.1);
-    let at = summary["converged_at"].as_u64().expect("converged by the truth");
+    let state = tmp.path().join("state.json");
+    let first_run = RunDir::new(tmp.path().join("first"));
+    let out = learn(first_run.root(), GOAL, &["--trials", "10"], Some(&state));
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary = first_run.read_summary().unwrap();
+    assert_eq!(summary.scenario, "learn");
+    let l = summary.learn.as_ref().expect("the learn scenario's result");
+    assert_eq!(l.strategy, "secant");
+    assert_eq!(l.model, "release");
+    assert_eq!(l.start, "fresh");
+    assert_eq!(l.threshold.phi_deg, 0.1);
+    let at = u64::from(l.converged_at.expect("converged by the truth"));
     assert!((1..=10).contains(&at), "converged at {at}");
 
     // One line per trial: the goal, the virtual goal aimed at, measured and true errors.
-    let trials = lines(&tmp.path().join("first/outcomes.jsonl"));
-    let measured_at = summary["measured_converged_at"].as_u64().unwrap();
+    let trials = lines(&first_run.outcomes());
+    let measured_at = u64::from(l.measured_converged_at.unwrap());
     assert_eq!(trials.len() as u64, measured_at, "the loop stops on the measured error");
     for (i, t) in trials.iter().enumerate() {
         assert_eq!(t["trial"], i as u64 + 1);
@@ -93,18 +91,23 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
     let saved = read_json(&state);
     assert_eq!(saved["entries"].as_array().unwrap().len(), 1);
     assert_eq!(saved["entries"][0]["converged"], true);
-    let throws = summary["throws"].as_array().unwrap().len();
     let samples = saved["samples"].as_array().unwrap();
-    assert_eq!(samples.len(), throws, "one sample per throw learned from");
-    for (s, t) in samples.iter().zip(summary["throws"].as_array().unwrap()) {
+    assert_eq!(samples.len(), summary.throws.len(), "one sample per throw learned from");
+    for (s, t) in samples.iter().zip(&summary.throws) {
         let aimed = s["virtual_goal"][2].as_f64().unwrap().to_degrees();
-        assert!((aimed - t["virtual_goal"][2].as_f64().unwrap()).abs() < 1e-9);
+        assert!((aimed - t.virtual_goal.unwrap()[2]).abs() < 1e-9);
     }
-    let out = learn(&tmp.path().join("again"), GOAL, &["--trials", "3"], Some(&state));
-    let again = read_json(&tmp.path().join("again/summary.json"));
-    assert_eq!(again["start"], "resumed", "{}", String::from_utf8_lossy(&out.stderr));
+    let again_run = RunDir::new(tmp.path().join("again"));
+    let out = learn(again_run.root(), GOAL, &["--trials", "3"], Some(&state));
+    let again = again_run.read_summary().unwrap();
+    assert_eq!(
+        again.learn.map(|l| l.start).as_deref(),
+        Some("resumed"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let phi_hat = saved["entries"][0]["virtual_goal"][2].as_f64().unwrap().to_degrees();
-    let resumed = lines(&tmp.path().join("again/outcomes.jsonl"));
+    let resumed = lines(&again_run.outcomes());
     let aimed = resumed[0]["virtual_goal"][2].as_f64().unwrap();
     assert!(
         (aimed - phi_hat).abs() < 1e-9,
@@ -114,15 +117,16 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
     // A goal 5 cm away, never thrown to, starts from the transfer, and its first throw lands
     // closer than the uncorrected one did.
     let near = ["0.05", "0.4", "45", "0"];
-    let out = learn(&tmp.path().join("near"), near, &["--trials", "1"], Some(&state));
-    let near_run = read_json(&tmp.path().join("near/summary.json"));
+    let near_dir = RunDir::new(tmp.path().join("near"));
+    let out = learn(near_dir.root(), near, &["--trials", "1"], Some(&state));
+    let near_run = near_dir.read_summary().unwrap();
     assert_eq!(
-        near_run["start"],
-        "transferred",
+        near_run.learn.as_ref().map(|l| l.start.as_str()),
+        Some("transferred"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let phi = near_run["throws"][0]["true_error"]["phi_deg"].as_f64().unwrap();
+    let phi = near_run.throws[0].true_error.unwrap().phi_deg;
     assert!(
         phi < first / 2.0,
         "the transferred first throw is off by {phi}° (uncorrected {first}°)"
@@ -132,11 +136,12 @@ fn one_goal_is_learned_within_the_limit_and_the_next_run_resumes_from_its_state(
 #[test]
 fn a_goal_out_of_reach_exits_3_at_once_with_the_reachable_band() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = learn(&tmp.path().join("run"), ["0", "0.4", "150", "0"], &[], None);
+    let run = RunDir::new(tmp.path().join("run"));
+    let out = learn(run.root(), ["0", "0.4", "150", "0"], &[], None);
     assert_eq!(out.status.code(), Some(3));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("out of reach") && stderr.contains("°–"), "{stderr}");
-    let trials = lines(&tmp.path().join("run/outcomes.jsonl"));
+    let trials = lines(&run.outcomes());
     assert_eq!(trials.len(), 1, "one plan tried, nothing thrown");
     assert_eq!(trials[0]["thrown"], false);
 }
@@ -157,5 +162,5 @@ fn learn_options_are_checked() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("bad.json") && stderr.contains("format 9"), "{stderr}");
-    assert!(!tmp.path().join("run2/pids.json").exists(), "nothing started");
+    assert!(!RunDir::new(tmp.path().join("run2")).pids().exists(), "nothing started");
 }

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
+use throwcell_rundir::RunDir;
 
 mod common;
 
@@ -21,39 +22,31 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
     let run = tmp.path().join("sort");
     let summary = common::launch_parts("sort", PARTS, &run);
     common::assert_one_fate_each(&summary, PARTS);
-    let parts = &summary["parts"];
-    assert_eq!(parts["misplaced"], 0, "no part rests in a nest that is not its own");
+    let parts = &summary.parts;
+    assert_eq!(parts.misplaced, 0, "no part rests in a nest that is not its own");
     // Three pallets of two nests each: full pallets are swapped, so every part finds a nest.
-    assert!(parts["placed"].as_u64().unwrap() >= PARTS - 1, "{parts}");
+    assert!(parts.placed >= PARTS - 1, "{parts:?}");
 
     // Every part placed by the truth rests in the nest it was assigned to, within 5°.
-    for t in summary["throws"].as_array().unwrap() {
-        if t["caught"] == true {
-            assert_eq!(t["nest"], t["assigned_nest"], "{t}");
-            assert!(t["seat_error_deg"].as_f64().unwrap() <= 5.0, "{t}");
-        }
+    for t in summary.throws.iter().filter(|t| t.caught) {
+        assert_eq!(t.nest, t.assigned_nest, "{t:?}");
+        assert!(t.seat_error_deg.unwrap() <= 5.0, "{t:?}");
     }
-    assert!(summary["min_clearance_mm"].as_f64().unwrap() > 0.0, "{summary}");
+    let sort = summary.sort.as_ref().expect("the sort's result");
+    assert!(sort.min_clearance_mm.unwrap() > 0.0, "{sort:?}");
     // The cycle is broken down, and its parts add up to the period.
-    let c = &summary["cycle_s"];
-    let f = |k: &str| c[k].as_f64().unwrap_or_else(|| panic!("cycle_s.{k}: {c}"));
+    let c = sort.cycle_s.expect("a cycle of several throws");
+    assert!(c.throw > 0.1 && c.braking > 0.0 && c.to_next_start > 0.0, "{c:?}");
+    assert!((c.throw + c.braking + c.to_next_start - c.period).abs() < 1e-9, "{c:?}");
     assert!(
-        f("throw") > 0.1 && f("braking") > 0.0 && f("to_next_start") > 0.0,
-        "{c}"
+        c.waiting_for_part >= 0.0 && c.waiting_for_part <= c.to_next_start,
+        "{c:?}"
     );
-    assert!(
-        (f("throw") + f("braking") + f("to_next_start") - f("period")).abs() < 1e-9,
-        "{c}"
-    );
-    assert!(
-        f("waiting_for_part") >= 0.0 && f("waiting_for_part") <= f("to_next_start"),
-        "{c}"
-    );
-    assert_eq!(summary["nests"].as_array().unwrap().len(), 6);
+    assert_eq!(sort.nests.len(), 6);
 
     // The journal: one JSON line per event, exactly one end per part; the conveyor brought
     // more than one kind, each assigned to a nest of its kind, and full pallets were swapped.
-    let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap();
+    let journal = std::fs::read_to_string(RunDir::new(&run).journal()).unwrap();
     let nest_kind: BTreeMap<u64, &str> =
         BTreeMap::from([(1, "block"), (2, "block"), (3, "h"), (4, "h"), (5, "t"), (6, "t")]);
     let mut kinds: BTreeMap<u64, String> = BTreeMap::new();
@@ -85,7 +78,7 @@ fn sort_with(dir: &Path, edit: impl Fn(&str) -> String) -> (Output, Duration) {
     let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
     let edited = edit(&shipped);
     assert_ne!(edited, shipped, "the edit applies");
-    let config = dir.join("cell.toml");
+    let config = dir.join("edited.toml");
     std::fs::write(&config, edited).unwrap();
     let launcher = common::bin("launch");
     let started = Instant::now();
@@ -103,8 +96,9 @@ fn sort_with(dir: &Path, edit: impl Fn(&str) -> String) -> (Output, Duration) {
 fn refused(dir: &Path, out: &Output, took: Duration) -> String {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(!dir.join("run/pids.json").exists(), "no process started: {stderr}");
-    assert!(!dir.join("run/logs/sim.out").exists(), "no process started: {stderr}");
+    let run = RunDir::new(dir.join("run"));
+    assert!(!run.pids().exists(), "no process started: {stderr}");
+    assert!(!run.output("sim").exists(), "no process started: {stderr}");
     assert!(
         took < Duration::from_secs(30),
         "refused at once, not after a run ({took:?})"
@@ -125,7 +119,7 @@ fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
     });
     let stderr = refused(tmp.path(), &out, took);
     assert!(
-        stderr.contains("cell.toml: sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
+        stderr.contains("edited.toml: sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
         "{stderr}"
     );
     assert!(stderr.contains("wants φ = 135.0° or -45.0° (symmetry 2)"), "{stderr}");
@@ -166,5 +160,8 @@ fn overlapping_pallets_are_refused_naming_both() {
         c.replacen("pose = [-0.7, 0.16,", "pose = [-0.48, 0.43,", 1)
     });
     let stderr = refused(tmp.path(), &out, took);
-    assert!(stderr.contains("cell.toml: sort: pallets 1 and 3 overlap"), "{stderr}");
+    assert!(
+        stderr.contains("edited.toml: sort: pallets 1 and 3 overlap"),
+        "{stderr}"
+    );
 }

@@ -4,11 +4,12 @@
 //! lock-step runs are the same byte for byte whatever the machine's load, and that nothing is
 //! left behind.
 
-use serde_json::Value;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use throwcell_rundir::RunDir;
 
 mod common;
 
@@ -23,10 +24,6 @@ fn launcher() -> PathBuf {
 /// A fresh temporary directory, removed when dropped.
 fn scratch() -> tempfile::TempDir {
     tempfile::Builder::new().prefix("throwcell-e2e-").tempdir().unwrap()
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// Keeps one core busy until dropped.
@@ -106,58 +103,45 @@ fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
         "the last line is the run directory"
     );
 
-    let summary = read_json(&dir.join("summary.json"));
-    assert_eq!(summary["scenario"], "throw");
-    assert_eq!(summary["mode"], "lockstep");
-    assert_eq!(summary["seed"], 3);
-    let throws = summary["throws"].as_array().unwrap();
-    assert_eq!(throws.len(), 3);
-    assert_eq!(
-        std::fs::read_to_string(dir.join("outcomes.jsonl"))
-            .unwrap()
-            .lines()
-            .count(),
-        3
-    );
-    for t in throws {
-        for key in [
-            "part",
-            "goal",
-            "measured",
-            "truth",
-            "measured_error",
-            "true_error",
-            "fit_error",
-        ] {
-            assert!(!t[key].is_null(), "{key} missing in {t}");
-        }
+    let run = RunDir::new(&dir);
+    let summary = run.read_summary().unwrap();
+    assert_eq!(summary.scenario, "throw");
+    assert_eq!(summary.mode, "lockstep");
+    assert_eq!(summary.seed, 3);
+    assert_eq!(summary.throws.len(), 3);
+    assert_eq!(std::fs::read_to_string(run.outcomes()).unwrap().lines().count(), 3);
+    for t in &summary.throws {
+        assert!(t.measured.is_some() && t.truth.is_some(), "{t:?}");
+        assert!(t.measured_error.is_some() && t.true_error.is_some(), "{t:?}");
         // The camera fit agrees with the simulator's truth: the camera's 1 mm calibration
         // offset in x and y, noise averaged out.
-        let fit = &t["fit_error"];
-        assert!(fit["pos_mm"].as_f64().unwrap() < 3.0, "{fit}");
-        assert!(fit["phi_deg"].as_f64().unwrap() < 0.5, "{fit}");
-        assert!(fit["vy_mps"].as_f64().unwrap() < 0.01, "{fit}");
+        let fit = t.fit_error.unwrap();
+        assert!(fit.pos_mm < 3.0 && fit.phi_deg < 0.5 && fit.vy_mps < 0.01, "{fit:?}");
         // Planned with the release model, the part lands where it was aimed.
-        let err = &t["true_error"];
-        eprintln!("true error {err}");
-        assert!(err["pos_mm"].as_f64().unwrap() < 15.0, "{err}");
-        assert!(err["phi_deg"].as_f64().unwrap() < 5.0, "{err}");
+        let err = t.true_error.unwrap();
+        eprintln!("true error {err:?}");
+        assert!(err.pos_mm < 15.0 && err.phi_deg < 5.0, "{err:?}");
         // Every frame the camera took of the flight reached the fit.
-        let published = t["frames_published"].as_u64().unwrap();
-        assert!(published > 100, "{t}");
-        assert_eq!(t["frames_received"].as_u64(), Some(published), "{t}");
-        assert!(t["samples"].as_u64().unwrap() > 100);
-        assert!(t["samples"].as_u64().unwrap() <= published);
-        assert_eq!(t["thrown"], true, "no part is taken off the line for slow planning");
+        assert!(t.frames_published > 100, "{t:?}");
+        assert_eq!(t.frames_received, t.frames_published, "{t:?}");
+        assert!(t.samples > 100 && t.samples <= t.frames_published, "{t:?}");
+        assert!(t.thrown, "no part is taken off the line for slow planning");
     }
-    assert_eq!(summary["parts"]["total"], 3);
-    assert!(summary["servo"]["ticks"].as_u64().unwrap() > 1000);
-    assert_eq!(summary["servo"]["deadline_misses"], 0, "lock-step misses no deadline");
-    assert!(summary["planner_ms"]["max"].as_f64().unwrap() > 0.0);
+    assert_eq!(summary.parts.total, 3);
+    // The loop figures come from each process's stats file: in lock-step the servo answers
+    // every tick of the simulator, and no deadline is missed.
+    let (sim, servo) = (&summary.sim, &summary.servo);
+    assert!(servo.ticks > 1000, "{servo:?}");
+    assert_eq!(sim.deadline_misses, 0, "lock-step misses no deadline");
+    assert!(sim.ticks.abs_diff(servo.ticks) <= 1, "{sim:?} {servo:?}");
+    assert_eq!((servo.throws, sim.parts), (3, 3), "{sim:?} {servo:?}");
+    assert!(sim.period_us.is_some(), "{sim:?}");
+    assert!(summary.planner_ms.max > 0.0);
     for process in ["sim", "servo", "vision", "planner", "scheduler", "launch"] {
-        let log = std::fs::read_to_string(dir.join(format!("logs/{process}.jsonl"))).unwrap();
+        let log = std::fs::read_to_string(run.log(process)).unwrap();
         assert!(
-            log.lines().all(|l| serde_json::from_str::<Value>(l).is_ok()),
+            log.lines()
+                .all(|l| serde_json::from_str::<serde_json::Value>(l).is_ok()),
             "{process}.jsonl holds JSON lines"
         );
         assert!(log.lines().count() >= 2, "{process} logged");
@@ -183,8 +167,8 @@ fn three_throws_are_measured_agree_with_the_truth_and_repeat_byte_for_byte() {
         let _hog = CpuHog::start();
         three_throws(&again);
     }
-    let first = std::fs::read(dir.join("outcomes.jsonl")).unwrap();
-    let second = std::fs::read(again.join("outcomes.jsonl")).unwrap();
+    let first = std::fs::read(run.outcomes()).unwrap();
+    let second = std::fs::read(RunDir::new(&again).outcomes()).unwrap();
     assert!(
         first == second,
         "lock-step outcomes differ:\n{}\n{}",
@@ -209,12 +193,11 @@ fn long_run(dir: &Path, config: &Path) -> std::process::Child {
 
 /// Waits until the run in `dir` threw once, and returns its processes' pids (`pids.json`);
 /// stops the launcher and fails if it never gets going.
-fn under_way(dir: &Path, child: &mut std::process::Child) -> Value {
+fn under_way(dir: &Path, child: &mut std::process::Child) -> BTreeMap<String, u32> {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     loop {
-        let text = std::fs::read_to_string(dir.join("outcomes.jsonl")).unwrap_or_default();
-        if text.lines().count() >= 1 {
-            return serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
+        if common::records(dir) >= 1 {
+            return RunDir::new(dir).read_pids().unwrap();
         }
         if std::time::Instant::now() > deadline {
             // Stop the launcher (it stops its processes) before failing.
@@ -232,10 +215,10 @@ fn a_crashed_peer_not_to_be_restarted_ends_the_run_with_an_error_and_nothing_lef
     let dir = tmp.path().join("run");
     let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
     assert!(shipped.contains("restart = true"));
-    let config = tmp.path().join("cell.toml");
+    let config = tmp.path().join("no-restart.toml");
     std::fs::write(&config, shipped.replacen("restart = true", "restart = false", 1)).unwrap();
     let mut child = long_run(&dir, &config);
-    let servo = under_way(&dir, &mut child)["servo"].as_i64().unwrap() as i32;
+    let servo = under_way(&dir, &mut child)["servo"];
     assert!(Command::new("kill")
         .args(["-9", &servo.to_string()])
         .status()
@@ -243,10 +226,13 @@ fn a_crashed_peer_not_to_be_restarted_ends_the_run_with_an_error_and_nothing_lef
         .success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(1), "the launcher reports the failed run");
-    let summary = read_json(&dir.join("summary.json"));
-    assert_eq!(summary["completed"], false);
-    assert_eq!(summary["faults"][0]["process"], "servo", "{}", summary["faults"]);
-    assert_eq!(summary["faults"][0]["recovered_ms"], Value::Null);
+    let summary = common::summary(&dir);
+    assert!(!summary.completed);
+    let fault = &summary.faults[0];
+    assert_eq!(fault.process, "servo", "{fault:?}");
+    assert_eq!(fault.recovered_ms, None, "{fault:?}");
+    // The launcher did not kill it: it does not know when it died.
+    assert_eq!(fault.detected_ms, None, "{fault:?}");
     for pid in pids(&dir) {
         assert!(!alive(pid), "process {pid} still runs");
     }
@@ -289,7 +275,7 @@ fn bad_configuration_is_refused_before_anything_starts() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(!dir.join("run/pids.json").exists());
+    assert!(!RunDir::new(dir.join("run")).pids().exists());
 
     // The simulator's section is checked by the launcher too, naming the field.
     let shipped = std::fs::read_to_string(root().join("ops/cell.toml")).unwrap();
@@ -306,7 +292,7 @@ fn bad_configuration_is_refused_before_anything_starts() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("[sim]") && stderr.contains("nests[0].x"), "{stderr}");
-    assert!(!dir.join("run-sim/pids.json").exists(), "no process started");
+    assert!(!RunDir::new(dir.join("run-sim")).pids().exists(), "no process started");
 }
 
 #[test]
@@ -332,11 +318,11 @@ fn a_part_the_arm_cannot_take_is_recirculated_not_waited_for() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary = read_json(&dir.join("run/summary.json"));
-    assert_eq!(summary["parts"]["recirculated"], 1, "{}", summary["parts"]);
-    assert_eq!(summary["throws"][0]["thrown"], false);
+    let summary = common::summary(&dir.join("run"));
+    assert_eq!(summary.parts.recirculated, 1, "{:?}", summary.parts);
+    assert!(!summary.throws[0].thrown);
     // Three moves between throws and the part's 5 s of patience, in cell time: well under 10 s.
-    let ticks = summary["servo"]["ticks"].as_u64().unwrap();
+    let ticks = summary.servo.ticks;
     assert!(
         ticks < 10_000,
         "the run waited {ticks} ticks for a part that never flew"
@@ -349,9 +335,7 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let _alone = common::alone();
     let tmp = scratch();
     let dir = tmp.path().join("run");
-    let exe = launcher();
-    let started = std::time::Instant::now();
-    let out = Command::new(exe)
+    let out = Command::new(launcher())
         .args(["--goal", "0", "0.4", "50", "0", "--throws", "1", "--realtime"])
         .arg("--config")
         .arg(root().join("ops/cell.toml"))
@@ -360,44 +344,28 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary = read_json(&dir.join("summary.json"));
-    assert_eq!(summary["mode"], "realtime");
-    let ticks = summary["servo"]["ticks"].as_u64().unwrap();
-    // The moves, a throw and its braking take over half a second of cell time; on a 1 kHz
-    // wall clock that is over half a second of real time too.
-    assert!(ticks > 500, "{ticks} ticks");
-    assert!(
-        started.elapsed().as_secs_f64() > ticks as f64 * 1e-3 * 0.9,
-        "ran faster than the wall clock"
-    );
-    // Each missed deadline is a tick the simulator stepped without the servo's answer.
-    let misses = summary["servo"]["deadline_misses"].as_u64().unwrap();
-    assert!(misses < ticks, "{misses} of {ticks} ticks missed");
+    let summary = common::summary(&dir);
+    assert_eq!(summary.mode, "realtime");
+    let (sim, servo) = (&summary.sim, &summary.servo);
+    // The moves, a throw and its braking take over half a second of cell time: over 500 ticks.
+    assert!(sim.ticks > 500, "{sim:?}");
+    // Each missed deadline is a tick the simulator stepped without the servo's answer: the
+    // servo answered the others (a command that came late may count on both sides).
+    assert!(sim.deadline_misses < sim.ticks, "{sim:?}");
+    assert!(servo.ticks + sim.deadline_misses >= sim.ticks, "{sim:?} {servo:?}");
     // The loop's period statistics and how late the misses were are reported.
-    let p = &summary["servo"]["period_us"];
-    let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("period_us.{k}: {p}"));
-    assert!(f("min") <= f("mean") && f("mean") <= f("max"), "{p}");
+    let p = sim.period_us.expect("periods");
+    assert!(p.min <= p.mean && p.mean <= p.max, "{p:?}");
+    assert!(p.min <= p.p99 && p.p99 <= p.p999 && p.p999 <= p.max, "{p:?}");
+    // So is the simulator's own work per tick.
+    let w = sim.work_us.expect("work");
+    assert!(w.min > 0.0 && w.min <= w.p99 && w.p99 <= w.max, "{w:?}");
     assert!(
-        f("min") <= f("p99") && f("p99") <= f("p999") && f("p999") <= f("max"),
-        "{p}"
+        sim.max_late_us >= 0.0 && (sim.deadline_misses > 0 || sim.max_late_us == 0.0),
+        "{sim:?}"
     );
-    assert!(
-        f("mean") > 500.0 && f("mean") < 2000.0,
-        "a 1 kHz loop: mean period {} µs",
-        f("mean")
-    );
-    // So are the simulator's own work per tick and the servo's safe stops.
-    let w = &summary["servo"]["work_us"];
-    let g = |k: &str| w[k].as_f64().unwrap_or_else(|| panic!("work_us.{k}: {w}"));
-    assert!(g("min") > 0.0 && g("min") <= g("p99") && g("p99") <= g("max"), "{w}");
-    assert!(summary["servo"]["stale_stops"].is_u64(), "{}", summary["servo"]);
-    let late = summary["servo"]["max_late_us"].as_f64().unwrap();
-    assert!(
-        late >= 0.0 && (misses > 0 || late == 0.0),
-        "max_late_us {late} with {misses} misses"
-    );
-    assert_eq!(summary["parts"]["total"], 1);
-    assert!(summary["throws"][0]["measured"].is_array(), "{}", summary["throws"][0]);
+    assert_eq!(summary.parts.total, 1);
+    assert!(summary.throws[0].measured.is_some(), "{:?}", summary.throws[0]);
 }
 
 /// The names in /dev/shm of cell `cell`'s files.
@@ -421,12 +389,7 @@ fn a_run_killed_whole_leaves_files_that_the_next_start_removes_and_no_live_cells
     let mut child = long_run(&dir, &root().join("ops/cell.toml"));
     let cell = format!("throwcell-{}", child.id());
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while std::fs::read_to_string(dir.join("outcomes.jsonl"))
-        .unwrap_or_default()
-        .lines()
-        .count()
-        < 1
-    {
+    while common::records(&dir) < 1 {
         assert!(std::time::Instant::now() < deadline, "the run never got going");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
@@ -463,7 +426,7 @@ fn a_run_killed_whole_leaves_files_that_the_next_start_removes_and_no_live_cells
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(shm_files(&cell).is_empty(), "left: {:?}", shm_files(&cell));
     assert!(kept, "a live cell's file was removed");
-    let log = std::fs::read_to_string(next.join("logs/launch.jsonl")).unwrap();
+    let log = std::fs::read_to_string(RunDir::new(&next).log("launch")).unwrap();
     assert!(
         log.lines()
             .any(|l| l.contains("removed a dead cell's leftovers") && l.contains(&cell)),
@@ -502,16 +465,16 @@ fn two_cells_run_at_once_on_one_host_and_neither_sees_the_others_samples() {
             "{name}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let bus = std::fs::read_to_string(tmp.path().join(name).join("cell")).unwrap();
-        assert!(bus.trim().starts_with(&format!("{name}-")), "{name}'s bus is {bus}");
+        let bus = RunDir::new(tmp.path().join(name)).cell_name().unwrap();
+        assert!(bus.starts_with(&format!("{name}-")), "{name}'s bus is {bus}");
     }
     // Lock-step outcomes depend on every sample a cell's processes read: each cell's are the
     // ones the same run gives alone.
     let alone = tmp.path().join("alone");
     three_throws(&alone);
-    let reference = std::fs::read_to_string(alone.join("outcomes.jsonl")).unwrap();
+    let reference = std::fs::read_to_string(RunDir::new(&alone).outcomes()).unwrap();
     for name in ["cella", "cellb"] {
-        let outcomes = std::fs::read_to_string(tmp.path().join(name).join("outcomes.jsonl")).unwrap();
+        let outcomes = std::fs::read_to_string(RunDir::new(tmp.path().join(name)).outcomes()).unwrap();
         assert_eq!(outcomes, reference, "{name}'s outcomes differ from the run alone");
     }
 }

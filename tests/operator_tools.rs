@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::registry::TOPIC_NAMES;
 use throwcell_bus::topics::{ArmCommand, ArmState, CameraMarkers, FrameAck, RecordAck, ThrowOutcome};
 use throwcell_bus::{RawSample, Topic};
+use throwcell_rundir::RunDir;
 
 mod common;
 
@@ -82,7 +83,7 @@ fn samples_of(path: &Path, topic: &str) -> Vec<Vec<u8>> {
 #[test]
 fn the_recording_is_mcap_with_a_channel_per_topic() {
     let run = recorded_run();
-    let path = run.join("recording.mcap");
+    let path = RunDir::new(run).recording();
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
@@ -156,7 +157,7 @@ fn the_recording_is_mcap_with_a_channel_per_topic() {
     );
     assert!(*log_time > 1_600_000_000_000_000_000, "log_time is ns since 1970");
     let first: serde_json::Value = serde_json::from_str(
-        std::fs::read_to_string(run.join("outcomes.jsonl"))
+        std::fs::read_to_string(RunDir::new(run).outcomes())
             .unwrap()
             .lines()
             .next()
@@ -226,7 +227,7 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
         .prefix("throwcell-ops-replayed-")
         .tempdir()
         .unwrap();
-    let outcome_file = out.path().join("recording.mcap");
+    let outcome_file = out.path().join("replayed.mcap");
     let quiet = |c: &mut Command| {
         c.arg("--cell").arg(&cell).stdout(Stdio::null()).stderr(Stdio::null());
     };
@@ -265,7 +266,7 @@ fn replaying_a_flight_into_a_fresh_vision_gives_the_recorded_outcome() {
     let _ = throwcell_bus::remove_cell_files(&cell);
     assert!(replay.status.success(), "{}", String::from_utf8_lossy(&replay.stderr));
     let replayed = samples_of(&outcome_file, ThrowOutcome::NAME);
-    let recorded = samples_of(&run.join("recording.mcap"), ThrowOutcome::NAME);
+    let recorded = samples_of(&RunDir::new(run).recording(), ThrowOutcome::NAME);
     assert!(replayed.iter().all(|o| o.len() == size_of::<ThrowOutcome>()));
     assert_eq!(recorded.len(), 2);
     let frames = |r: &[Vec<u8>]| {
@@ -311,7 +312,7 @@ fn echo_hz_and_topics_see_a_running_cell() {
         .spawn()
         .unwrap();
     let deadline = Instant::now() + Duration::from_secs(60);
-    while std::fs::read_to_string(dir.join("outcomes.jsonl"))
+    while std::fs::read_to_string(RunDir::new(dir).outcomes())
         .unwrap_or_default()
         .is_empty()
     {

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
+use throwcell_rundir::summary::Summary;
+use throwcell_rundir::RunDir;
 
 /// The checkout's root.
 pub fn root() -> PathBuf {
@@ -37,9 +39,9 @@ pub fn alone() -> std::sync::MutexGuard<'static, ()> {
 }
 
 /// Launches `--scenario scenario --parts parts` on the shipped cell into `run`, checks that it
-/// completed (exit 0) and returns its `summary.json`.
+/// completed (exit 0) and returns its summary.
 #[allow(dead_code)] // not every test binary launches a scenario of parts
-pub fn launch_parts(scenario: &str, parts: u64, run: &std::path::Path) -> serde_json::Value {
+pub fn launch_parts(scenario: &str, parts: u64, run: &std::path::Path) -> Summary {
     let out = Command::new(bin("launch"))
         .args(["--scenario", scenario, "--parts", &parts.to_string(), "--config"])
         .arg(root().join("ops/cell.toml"))
@@ -47,27 +49,23 @@ pub fn launch_parts(scenario: &str, parts: u64, run: &std::path::Path) -> serde_
         .arg(run)
         .output()
         .unwrap();
-    let text = std::fs::read_to_string(run.join("summary.json")).unwrap_or_default();
-    let summary: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}\n{summary}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(summary["scenario"], scenario);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary = summary(run);
+    assert_eq!(summary.scenario, scenario);
     summary
+}
+
+/// The summary of the run in `run`.
+#[allow(dead_code)]
+pub fn summary(run: &std::path::Path) -> Summary {
+    RunDir::new(run).read_summary().unwrap()
 }
 
 /// The pids of a run's processes (`pids.json` of its directory).
 #[allow(dead_code)] // not every test binary looks at a run's processes
 pub fn pids(dir: &std::path::Path) -> Vec<i32> {
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).unwrap()).unwrap();
-    v.as_object()
-        .unwrap()
-        .values()
-        .map(|p| p.as_i64().unwrap() as i32)
-        .collect()
+    let pids = RunDir::new(dir).read_pids().unwrap();
+    pids.values().map(|&p| p as i32).collect()
 }
 
 /// Whether process `pid` runs (a zombie does not).
@@ -77,16 +75,32 @@ pub fn alive(pid: i32) -> bool {
         && std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
 }
 
-/// Checks that `summary.json` accounts for each of `parts` parts once: none lost, the fates
+/// Checks that the summary accounts for each of `parts` parts once: none lost, the fates
 /// adding up to the parts.
 #[allow(dead_code)]
-pub fn assert_one_fate_each(summary: &serde_json::Value, parts: u64) {
-    let counts = &summary["parts"];
-    assert_eq!(counts["total"], parts);
-    assert_eq!(counts["lost"], 0, "every part has a fate: {counts}");
-    let fates: u64 = ["placed", "misplaced", "dropped", "rejected", "recirculated"]
-        .iter()
-        .map(|f| counts[f].as_u64().unwrap())
-        .sum();
-    assert_eq!(fates, parts, "each part is counted once: {counts}");
+pub fn assert_one_fate_each(summary: &Summary, parts: u64) {
+    let c = &summary.parts;
+    assert_eq!(c.total, parts);
+    assert_eq!(c.lost, 0, "every part has a fate: {c:?}");
+    let fates = c.placed + c.misplaced + c.dropped + c.rejected + c.recirculated;
+    assert_eq!(fates, parts, "each part is counted once: {c:?}");
+}
+
+/// Waits (at most 60 s) until `done` says yes, polling what the run directory holds.
+#[allow(dead_code)]
+pub fn wait_until(what: &str, done: impl Fn() -> bool) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !done() {
+        assert!(std::time::Instant::now() < deadline, "{what}: not after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
+/// The records in `run`'s `outcomes.jsonl` so far.
+#[allow(dead_code)]
+pub fn records(run: &std::path::Path) -> usize {
+    std::fs::read_to_string(RunDir::new(run).outcomes())
+        .unwrap_or_default()
+        .lines()
+        .count()
 }
