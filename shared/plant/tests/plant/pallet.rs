@@ -1,7 +1,7 @@
 //! Pallets: parts placed in their nests stay as obstacles until the pallet is swapped, and the
 //! flight's clearance to the obstacles.
 
-use crate::pocket::{land, launch, Arrival};
+use crate::support::{land, launch, Arrival};
 use throwcell_plant::{LandingSite, NestParams, PalletParams, PartParams, Plant, PlantParams, Presentation};
 
 /// A pocket tilted 20° seating `part` at (x, 0.4).
