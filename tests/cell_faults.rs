@@ -375,7 +375,8 @@ fn a_sort_whose_launcher_was_killed_goes_on_from_its_journal_with_resume() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("launch.json"));
+    let launch = RunDir::new(tmp.path()).launch();
+    assert!(String::from_utf8_lossy(&out.stderr).contains(&launch.display().to_string()));
 }
 
 #[test]

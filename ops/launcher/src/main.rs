@@ -19,6 +19,7 @@ mod progress;
 mod reach;
 mod records;
 mod sorting;
+mod start;
 mod supervise;
 
 use clap::Parser;

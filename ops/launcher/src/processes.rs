@@ -234,7 +234,7 @@ impl Processes {
 
     /// Starts `process`'s next incarnation (`restarted`: after it died; `lost`: for vision,
     /// the throws whose flight the dead one was measuring), its output appended to
-    /// `logs/<name>.out`; `pids.json` is rewritten.
+    /// its output file of the run directory; the pids file is rewritten.
     pub fn start(&mut self, process: Process, restarted: bool, lost: Vec<u64>) -> Result<(), String> {
         let name = process.name();
         let exe = bin_dir()?.join(format!("throwcell-{name}"));
@@ -363,23 +363,34 @@ mod tests {
     #[test]
     fn command_lines_are_built_from_the_typed_options() {
         let sort = run(&["--scenario", "sort", "--parts", "4", "--realtime", "--record"]);
+        let d = &sort.dir;
+        let p = |path: PathBuf| path.display().to_string();
         let first = Start {
             incarnation: 1,
             ..Start::default()
         };
+        let line = |process: Process, start: &Start| process.command_line(&sort, start).join(" ");
         assert_eq!(
-            Process::Sim.command_line(&sort, &first).join(" "),
-            "--cell c-1 --log /r/logs/sim.jsonl --config /c.toml --realtime --recorder --sort --seed 1 \
-             --parts 4 --stats /r/stats/sim-1.json"
+            line(Process::Sim, &first),
+            format!(
+                "--cell c-1 --log {} --config /c.toml --realtime --recorder --sort --seed 1 --parts 4 --stats {}",
+                p(d.log("sim")),
+                p(d.stats("sim", 1))
+            )
         );
         assert_eq!(
-            Process::Scheduler.command_line(&sort, &first).join(" "),
-            "--cell c-1 --log /r/logs/scheduler.jsonl --config /c.toml --sort --parts 4 --journal \
-             /r/journal.jsonl --state /r/learned.json --stats /r/stats/scheduler-1.json"
+            line(Process::Scheduler, &first),
+            format!(
+                "--cell c-1 --log {} --config /c.toml --sort --parts 4 --journal {} --state {} --stats {}",
+                p(d.log("scheduler")),
+                p(d.journal()),
+                p(d.learned()),
+                p(d.stats("scheduler", 1))
+            )
         );
         assert_eq!(
-            Process::Recorder.command_line(&sort, &first).join(" "),
-            "--cell c-1 --log /r/logs/record.jsonl --out /r/recording.mcap"
+            line(Process::Recorder, &first),
+            format!("--cell c-1 --log {} --out {}", p(d.log("record")), p(d.recording()))
         );
         let again = Start {
             incarnation: 2,
@@ -387,9 +398,12 @@ mod tests {
             lost: vec![3, 4],
         };
         assert_eq!(
-            Process::Vision.command_line(&sort, &again).join(" "),
-            "--cell c-1 --log /r/logs/vision.jsonl --config /c.toml --stats /r/stats/vision-2.json \
-             --restarted --lost 3,4"
+            line(Process::Vision, &again),
+            format!(
+                "--cell c-1 --log {} --config /c.toml --stats {} --restarted --lost 3,4",
+                p(d.log("vision")),
+                p(d.stats("vision", 2))
+            )
         );
         let learn = run(&[
             "--scenario",

@@ -6,7 +6,7 @@
 //! swept flight — as SVG and PNG, with `index.html` showing them and the summary table.
 
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use throwcell_reporter::figures::{self, ArmFigure, ErrorsFigure, SceneFigure, SortFigure, SuccessiveFigure};
@@ -16,6 +16,7 @@ use throwcell_reporter::series::Limits;
 use throwcell_reporter::sort_view;
 use throwcell_reporter::throw_views::{self, ThrowView};
 use throwcell_rundir as rundir;
+use throwcell_rundir::summary::ThrowRecord;
 
 #[derive(Parser)]
 #[command(name = "throwcell-report", version, about = "Draws the report of a recorded run")]
@@ -41,7 +42,7 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         path: rundir::RunDir::new(&dir).config(),
         why: e.to_string(),
     })?;
-    let out = dir.join("report");
+    let out = rundir::RunDir::new(&dir).report();
     std::fs::create_dir_all(&out).map_err(|e| ReportError::Write {
         path: out.clone(),
         why: e.to_string(),
@@ -66,12 +67,11 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         .filter_map(|t| throw_views::view(t, &data.config, &cell, &nests))
         .collect();
     let mut figs = Vec::new();
-    let ext = |name: &str| format!("{name}.svg");
     for v in views.iter().take(args.max_throw_figures as usize) {
         let name = format!("throw-{}-arm", v.part);
         figures::render(&ArmFigure { view: v, limits }, &out, &name, png)?;
         figs.push(FigureRef {
-            file: ext(&name),
+            file: svg(&name),
             caption: format!("Part {}: θ, θ̇, τ, N, M_A, M_B over time, planned (blue) and measured (red); limits dashed, release grey", v.part),
         });
         let name = format!("throw-{}-scene", v.part);
@@ -81,69 +81,15 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         );
         figures::render(&SceneFigure { scene: &v.scene, title }, &out, &name, png)?;
         figs.push(FigureRef {
-            file: ext(&name),
+            file: svg(&name),
             caption: format!("Part {}: the throw to scale", v.part),
         });
     }
     let records: Vec<_> = data.throws.iter().filter_map(|t| t.record.as_ref()).collect();
     if data.sort {
-        if !data.recorded {
-            eprintln!(
-                "throwcell-report: {} holds no recording: drawing the sort layout only",
-                dir.display()
-            );
-        }
-        match sort_view::sort_scene(&data.config, data.assemble, records.iter().copied()) {
-            Ok(scene) => {
-                figures::render(&SortFigure { scene: &scene }, &out, "sort-layout", png)?;
-                figs.push(FigureRef {
-                    file: ext("sort-layout"),
-                    caption: format!(
-                        "{}: pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
-                        match data.assemble {
-                            true => "The assembly (Fig. 11): the base as pallet 1, each step's place on the stack as a nest",
-                            false => "The sort layout (Fig. 10)",
-                        },
-                        sort_view::STEP * 1e3,
-                        scene.model
-                    ),
-                });
-            }
-            Err(why) => eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn"),
-        }
+        sort_figure(&data, &records, &out, png, &mut figs)?;
     }
-    let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
-    if data.recorded && records.len() >= 2 && one_goal {
-        let rows = records
-            .iter()
-            .map(|r| (r.part, r.measured_error, r.true_error))
-            .collect();
-        let threshold = data
-            .summary
-            .as_ref()
-            .and_then(|s| s.learn.as_ref())
-            .map(|l| l.threshold);
-        figures::render(&ErrorsFigure { rows, threshold }, &out, "errors", png)?;
-        figs.push(FigureRef {
-            file: ext("errors"),
-            caption: match threshold {
-                Some(_) => "Error norms per trial of the learning loop (Fig. 7): camera (red) and simulator truth (blue), threshold dashed".into(),
-                None => "Error norms per throw: camera (red) and simulator truth (blue)".into(),
-            },
-        });
-        figures::render(
-            &SuccessiveFigure {
-                views: views.iter().collect(),
-            },
-            &out,
-            "successive",
-            png,
-        )?;
-        figs.push(FigureRef {
-            file: ext("successive"),
-            caption: "Trajectories of successive throws (Fig. 8), first light to last dark".into(),
-        });
-    }
+    goal_figures(&data, &records, &views, &out, png, &mut figs)?;
     let title = format!(
         "throwcell run {}",
         dir.file_name()
@@ -155,6 +101,92 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
         why: e.to_string(),
     })?;
     Ok(index)
+}
+
+/// The sort layout (Fig. 10; the assembly's, Fig. 11) with every thrown part's flight.
+fn sort_figure(
+    data: &run_data::RunData,
+    records: &[&ThrowRecord],
+    out: &Path,
+    png: bool,
+    figs: &mut Vec<FigureRef>,
+) -> Result<(), ReportError> {
+    if !data.recorded {
+        eprintln!(
+            "throwcell-report: {} holds no recording: drawing the sort layout only",
+            data.dir.display()
+        );
+    }
+    match sort_view::sort_scene(&data.config, data.assemble, records.iter().copied()) {
+        Ok(scene) => {
+            figures::render(&SortFigure { scene: &scene }, out, "sort-layout", png)?;
+            figs.push(FigureRef {
+                file: svg("sort-layout"),
+                caption: format!(
+                    "{}: pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
+                    match data.assemble {
+                        true => "The assembly (Fig. 11): the base as pallet 1, each step's place on the stack as a nest",
+                        false => "The sort layout (Fig. 10)",
+                    },
+                    sort_view::STEP * 1e3,
+                    scene.model
+                ),
+            });
+        }
+        Err(why) => eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn"),
+    }
+    Ok(())
+}
+
+/// For several recorded throws to one goal: their error norms (Fig. 7) and successive
+/// trajectories (Fig. 8).
+fn goal_figures(
+    data: &run_data::RunData,
+    records: &[&ThrowRecord],
+    views: &[ThrowView],
+    out: &Path,
+    png: bool,
+    figs: &mut Vec<FigureRef>,
+) -> Result<(), ReportError> {
+    let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
+    if !(data.recorded && records.len() >= 2 && one_goal) {
+        return Ok(());
+    }
+    let rows = records
+        .iter()
+        .map(|r| (r.part, r.measured_error, r.true_error))
+        .collect();
+    let threshold = data
+        .summary
+        .as_ref()
+        .and_then(|s| s.learn.as_ref())
+        .map(|l| l.threshold);
+    figures::render(&ErrorsFigure { rows, threshold }, out, "errors", png)?;
+    figs.push(FigureRef {
+        file: svg("errors"),
+        caption: match threshold {
+            Some(_) => "Error norms per trial of the learning loop (Fig. 7): camera (red) and simulator truth (blue), threshold dashed".into(),
+            None => "Error norms per throw: camera (red) and simulator truth (blue)".into(),
+        },
+    });
+    figures::render(
+        &SuccessiveFigure {
+            views: views.iter().collect(),
+        },
+        out,
+        "successive",
+        png,
+    )?;
+    figs.push(FigureRef {
+        file: svg("successive"),
+        caption: "Trajectories of successive throws (Fig. 8), first light to last dark".into(),
+    });
+    Ok(())
+}
+
+/// A figure's SVG file name.
+fn svg(name: &str) -> String {
+    format!("{name}.svg")
 }
 
 fn main() -> ExitCode {

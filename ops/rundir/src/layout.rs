@@ -27,6 +27,7 @@ pub fn runs_root() -> PathBuf {
 /// | `logs/<process>.jsonl`, `logs/<process>.out` | each process's log and its stdout/stderr |
 /// | `recording.mcap` | with `--record`, every sample of every topic |
 /// | `stats/<process>-<n>.json` | the figures of the `n`th incarnation of a process (from 1) |
+/// | `report/` | what `throwcell-report` draws of the run |
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunDir {
     root: PathBuf,
@@ -112,6 +113,11 @@ impl RunDir {
 
     pub fn recording(&self) -> PathBuf {
         self.root.join("recording.mcap")
+    }
+
+    /// Where `throwcell-report` writes its figures and `index.html`.
+    pub fn report(&self) -> PathBuf {
+        self.root.join("report")
     }
 
     pub fn stats_dir(&self) -> PathBuf {

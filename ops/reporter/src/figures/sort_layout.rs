@@ -67,80 +67,8 @@ impl Figure for SortFigure<'_> {
             .max_light_lines(1)
             .draw()
             .map_err(e)?;
-        let wood = RGBColor(205, 190, 160);
-        for (id, p) in &s.pallets {
-            chart.draw_series([Polygon::new(closed(p), wood.filled())]).map_err(e)?;
-            chart
-                .draw_series([PathElement::new(closed(p), BLACK.stroke_width(1))])
-                .map_err(e)?;
-            // The pallet's id under its slab's lowest point.
-            let low = p
-                .iter()
-                .copied()
-                .min_by(|a, b| a[1].total_cmp(&b[1]))
-                .unwrap_or([0.0; 2]);
-            chart
-                .draw_series([Text::new(
-                    format!("pallet {id}"),
-                    (low[0], low[1] - 0.008),
-                    ("sans-serif", 13).into_font().color(&RGBColor(90, 70, 40)),
-                )])
-                .map_err(e)?;
-        }
-        let grey = RGBColor(170, 170, 170);
-        for f in &s.flights {
-            let [a, b] = f.arm;
-            chart
-                .draw_series([PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], grey.stroke_width(1))])
-                .map_err(e)?;
-        }
-        chart
-            .draw_series([Circle::new((0.0, 0.0), 4, BLACK.filled())])
-            .map_err(e)?;
-        chart
-            .draw_series([Text::new("pivot", (0.008, -0.012), ("sans-serif", 13).into_font())])
-            .map_err(e)?;
-        // Each fate's legend entry carries its count, on its first flight.
-        let mut labelled = Vec::new();
-        for f in &s.flights {
-            let (colour, name) = fate_colour(f.fate);
-            for p in &f.swept {
-                chart
-                    .draw_series([Polygon::new(closed(p), colour.mix(0.06).filled())])
-                    .map_err(e)?;
-            }
-            // The part's number over the top of its flight.
-            if let Some(top) = f.swept.iter().flatten().max_by(|a, b| a[1].total_cmp(&b[1])) {
-                chart
-                    .draw_series([Text::new(
-                        format!("part {}", f.part),
-                        (top[0] - 0.02, top[1] + 0.018),
-                        ("sans-serif", 13).into_font().color(&colour),
-                    )])
-                    .map_err(e)?;
-            }
-            let drawn = chart
-                .draw_series(
-                    f.swept
-                        .iter()
-                        .map(|p| PathElement::new(closed(p), colour.mix(0.55).stroke_width(1))),
-                )
-                .map_err(e)?;
-            if !labelled.contains(&name) {
-                labelled.push(name);
-                drawn
-                    .label(format!("{name} ({})", s.count(f.fate)))
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], colour.filled()));
-            }
-            if let Some(rest) = &f.rest {
-                chart
-                    .draw_series([Polygon::new(closed(rest), colour.mix(0.8).filled())])
-                    .map_err(e)?;
-                chart
-                    .draw_series([PathElement::new(closed(rest), BLACK.stroke_width(1))])
-                    .map_err(e)?;
-            }
-        }
+        draw_pallets(&mut chart, s)?;
+        let labelled = draw_flights(&mut chart, s)?;
         for n in &s.nests {
             chart
                 .draw_series(DashedLineSeries::new(closed(&n.seated), 4, 3, BLACK.stroke_width(1)))
@@ -165,6 +93,95 @@ impl Figure for SortFigure<'_> {
         }
         Ok(())
     }
+}
+
+/// The chart of a sort figure: metres on both axes.
+type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// The pallets' slabs, each with its id under its lowest point.
+fn draw_pallets<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, s: &SortScene) -> Res {
+    let wood = RGBColor(205, 190, 160);
+    for (id, p) in &s.pallets {
+        chart.draw_series([Polygon::new(closed(p), wood.filled())]).map_err(e)?;
+        chart
+            .draw_series([PathElement::new(closed(p), BLACK.stroke_width(1))])
+            .map_err(e)?;
+        // The pallet's id under its slab's lowest point.
+        let low = p
+            .iter()
+            .copied()
+            .min_by(|a, b| a[1].total_cmp(&b[1]))
+            .unwrap_or([0.0; 2]);
+        chart
+            .draw_series([Text::new(
+                format!("pallet {id}"),
+                (low[0], low[1] - 0.008),
+                ("sans-serif", 13).into_font().color(&RGBColor(90, 70, 40)),
+            )])
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The arm at each release, the pivot, and every flight swept and at rest coloured by its
+/// fate; the names of the fates in the legend.
+fn draw_flights<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, s: &SortScene) -> Result<Vec<&'static str>, String> {
+    let grey = RGBColor(170, 170, 170);
+    for f in &s.flights {
+        let [a, b] = f.arm;
+        chart
+            .draw_series([PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], grey.stroke_width(1))])
+            .map_err(e)?;
+    }
+    chart
+        .draw_series([Circle::new((0.0, 0.0), 4, BLACK.filled())])
+        .map_err(e)?;
+    chart
+        .draw_series([Text::new("pivot", (0.008, -0.012), ("sans-serif", 13).into_font())])
+        .map_err(e)?;
+    // Each fate's legend entry carries its count, on its first flight.
+    let mut labelled = Vec::new();
+    for f in &s.flights {
+        let (colour, name) = fate_colour(f.fate);
+        for p in &f.swept {
+            chart
+                .draw_series([Polygon::new(closed(p), colour.mix(0.06).filled())])
+                .map_err(e)?;
+        }
+        // The part's number over the top of its flight.
+        if let Some(top) = f.swept.iter().flatten().max_by(|a, b| a[1].total_cmp(&b[1])) {
+            chart
+                .draw_series([Text::new(
+                    format!("part {}", f.part),
+                    (top[0] - 0.02, top[1] + 0.018),
+                    ("sans-serif", 13).into_font().color(&colour),
+                )])
+                .map_err(e)?;
+        }
+        let drawn = chart
+            .draw_series(
+                f.swept
+                    .iter()
+                    .map(|p| PathElement::new(closed(p), colour.mix(0.55).stroke_width(1))),
+            )
+            .map_err(e)?;
+        if !labelled.contains(&name) {
+            labelled.push(name);
+            drawn
+                .label(format!("{name} ({})", s.count(f.fate)))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], colour.filled()));
+        }
+        if let Some(rest) = &f.rest {
+            chart
+                .draw_series([Polygon::new(closed(rest), colour.mix(0.8).filled())])
+                .map_err(e)?;
+            chart
+                .draw_series([PathElement::new(closed(rest), BLACK.stroke_width(1))])
+                .map_err(e)?;
+        }
+    }
+    Ok(labelled)
 }
 
 #[cfg(test)]
