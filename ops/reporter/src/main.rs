@@ -6,7 +6,7 @@
 //! swept flight — as SVG and PNG, with `index.html` showing them and the summary table.
 
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use throwcell_reporter::figures::{self, ArmFigure, ErrorsFigure, SceneFigure, SortFigure, SuccessiveFigure};
@@ -39,10 +39,10 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
     };
     let data = run_data::load(&dir)?;
     let cell = data.config.cell().map_err(|e| ReportError::Cell {
-        path: dir.join("cell.toml"),
+        path: rundir::RunDir::new(&dir).config(),
         why: e.to_string(),
     })?;
-    let out = dir.join("report");
+    let out = rundir::RunDir::new(&dir).report();
     std::fs::create_dir_all(&out).map_err(|e| ReportError::Write {
         path: out.clone(),
         why: e.to_string(),
@@ -87,12 +87,9 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
     }
     let records: Vec<_> = data.throws.iter().filter_map(|t| t.record.as_ref()).collect();
     if data.sort {
-        figs.extend(sort_figure(&data, &records, &dir, &out, png)?);
+        sort_figure(&data, &records, &out, png, &mut figs)?;
     }
-    let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
-    if data.recorded && records.len() >= 2 && one_goal {
-        figs.extend(learning_figures(&data, &records, &views, &out, png)?);
-    }
+    goal_figures(&data, &records, &views, &out, png, &mut figs)?;
     let title = format!(
         "throwcell run {}",
         dir.file_name()
@@ -106,24 +103,24 @@ fn run(args: &Args) -> Result<PathBuf, ReportError> {
     Ok(index)
 }
 
-/// The sort layout (Fig. 10) or the assembly (Fig. 11) of a sort run, if it can be drawn.
+/// The sort layout (Fig. 10; the assembly's, Fig. 11) with every thrown part's flight.
 fn sort_figure(
     data: &run_data::RunData,
     records: &[&ThrowRecord],
-    dir: &std::path::Path,
-    out: &std::path::Path,
+    out: &Path,
     png: bool,
-) -> Result<Option<FigureRef>, ReportError> {
+    figs: &mut Vec<FigureRef>,
+) -> Result<(), ReportError> {
     if !data.recorded {
         eprintln!(
             "throwcell-report: {} holds no recording: drawing the sort layout only",
-            dir.display()
+            data.dir.display()
         );
     }
     match sort_view::sort_scene(&data.config, data.assemble, records.iter().copied()) {
         Ok(scene) => {
             figures::render(&SortFigure { scene: &scene }, out, "sort-layout", png)?;
-            Ok(Some(FigureRef {
+            figs.push(FigureRef {
                 file: svg("sort-layout"),
                 caption: format!(
                     "{}: pallets, nests by id (seated part dashed) and the arm at each release; each thrown part's outline every {:.0} ms along the flight the {} model predicts from its planned release (not the simulator's trajectory, which the run does not keep), to its goal; green placed, orange misplaced, red dropped, filled where the truth says it came to rest",
@@ -134,24 +131,27 @@ fn sort_figure(
                     sort_view::STEP * 1e3,
                     scene.model
                 ),
-            }))
+            });
         }
-        Err(why) => {
-            eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn");
-            Ok(None)
-        }
+        Err(why) => eprintln!("throwcell-report: the sort layout of cell.toml: {why}: not drawn"),
     }
+    Ok(())
 }
 
-/// The error norms (Fig. 7) and successive trajectories (Fig. 8) of throws to one goal.
-fn learning_figures(
+/// For several recorded throws to one goal: their error norms (Fig. 7) and successive
+/// trajectories (Fig. 8).
+fn goal_figures(
     data: &run_data::RunData,
     records: &[&ThrowRecord],
     views: &[ThrowView],
-    out: &std::path::Path,
+    out: &Path,
     png: bool,
-) -> Result<Vec<FigureRef>, ReportError> {
-    let mut figs = Vec::new();
+    figs: &mut Vec<FigureRef>,
+) -> Result<(), ReportError> {
+    let one_goal = records.windows(2).all(|w| w[0].goal == w[1].goal);
+    if !(data.recorded && records.len() >= 2 && one_goal) {
+        return Ok(());
+    }
     let rows = records
         .iter()
         .map(|r| (r.part, r.measured_error, r.true_error))
@@ -181,10 +181,10 @@ fn learning_figures(
         file: svg("successive"),
         caption: "Trajectories of successive throws (Fig. 8), first light to last dark".into(),
     });
-    Ok(figs)
+    Ok(())
 }
 
-/// The file name of figure `name` in the report.
+/// A figure's SVG file name.
 fn svg(name: &str) -> String {
     format!("{name}.svg")
 }

@@ -185,10 +185,17 @@ impl StatsFile {
     /// Rewrites the file with `stats` if [`REWRITE_EVERY`] has passed since it was last
     /// written (or it never was), at wall time `now`.
     pub fn maybe_write(&mut self, now: Instant, stats: &ProcessStats) -> Result<(), StatsError> {
-        match self.written {
-            Some(at) if now.saturating_duration_since(at) < REWRITE_EVERY => Ok(()),
-            _ => self.write(now, stats),
+        match self.due(now) {
+            true => self.write(now, stats),
+            false => Ok(()),
         }
+    }
+
+    /// Whether [`REWRITE_EVERY`] has passed at `now` since the file was last written (or it
+    /// never was): a process whose figures are costly to gather asks before it gathers them.
+    pub fn due(&self, now: Instant) -> bool {
+        self.written
+            .is_none_or(|at| now.saturating_duration_since(at) >= REWRITE_EVERY)
     }
 
     /// Rewrites the file with `stats` now: whole, beside it, then renamed over it.

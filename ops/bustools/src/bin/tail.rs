@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_rundir::logline::{Filter, Level, LogLine};
-use throwcell_rundir::{logs_dir, newest_run, runs_root};
+use throwcell_rundir::{newest_run, runs_root, RunDir};
 use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
@@ -89,7 +89,7 @@ fn try_main() -> Result<(), Exit> {
             root.display()
         )));
     };
-    let dir = logs_dir(&run);
+    let dir = RunDir::new(&run).logs();
     if !dir.is_dir() {
         return Err(Exit::bad_input(format!("{} has no logs/ directory", run.display())));
     }
