@@ -34,7 +34,9 @@ pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
         .map(|o| o.z);
     let truth = p.landing.and_then(|l| l.truth());
     let mut r = ThrowRecord::new(id, goal, planned, measured, truth);
-    if z_d.is_some() {
+    // A part whose request this launcher never saw (under way when a resumed run's cell
+    // stopped) has no virtual goal, rather than one of NaNs the summary could not read back.
+    if let (Some(_), Some(requested)) = (z_d, p.goal) {
         r.virtual_goal = Some(throwcell_rundir::summary::z_deg(&requested));
     }
     r.thrown = !p.unthrown();
