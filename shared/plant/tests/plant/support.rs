@@ -55,7 +55,7 @@ pub fn arrive(part: &PartParams, goal: [f64; 3], a: &Arrival) -> Caught {
         nests: vec![nest],
         ..PlantParams::default()
     };
-    let mut plant = Plant::new(&params).unwrap();
+    let mut plant = Plant::new(&params).expect("valid plant parameters");
     launch(&mut plant, part, goal, a, Some(0));
     land(&mut plant);
     let Some(l) = plant.landing() else {
@@ -98,7 +98,7 @@ pub fn launch(plant: &mut Plant, part: &PartParams, goal: [f64; 3], a: &Arrival,
     };
     plant
         .launch_free(part, Presentation::Upright, pose, velocity, target)
-        .unwrap();
+        .expect("the part can be launched");
 }
 
 /// Every combination of the arrival errors at one tilt: the failures, and the count.
@@ -156,7 +156,7 @@ pub const BASE: [f64; 2] = [-0.45, 0.15];
 
 /// The T's outline about its centre of mass, turned by `phi`, at (x, y).
 pub fn t_at(x: f64, y: f64, phi: f64) -> Vec<[f64; 2]> {
-    let v = PartShape::t_part().outline_about_com().unwrap();
+    let v = PartShape::t_part().outline_about_com().expect("the T outline");
     let (s, c) = phi.sin_cos();
     v.iter()
         .map(|p| [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]])
@@ -165,7 +165,10 @@ pub fn t_at(x: f64, y: f64, phi: f64) -> Vec<[f64; 2]> {
 
 /// The T's centre of mass above its bar's underside, m.
 pub fn t_com() -> f64 {
-    PartShape::t_part().mass_properties(1.0).unwrap().d
+    PartShape::t_part()
+        .mass_properties(1.0)
+        .expect("the T mass properties")
+        .d
 }
 
 /// The goals: the H's posts on the base's bar, the turned T's bar on the H's posts.
@@ -194,7 +197,7 @@ pub fn seats(part: &PartParams, goal: [f64; 3], below: Vec<Vec<[f64; 2]>>, a: &A
         pallets,
         ..PlantParams::default()
     };
-    let mut plant = Plant::new(&params).unwrap();
+    let mut plant = Plant::new(&params).expect("valid plant parameters");
     launch(&mut plant, part, goal, a, Some(0));
     land(&mut plant);
     plant.landing().is_some_and(|l| {
@@ -230,7 +233,7 @@ pub fn stack() -> Stack {
     let base = t_at(BASE[0], BASE[1] + t_com(), 0.0);
     let h_outline = PartShape::h_part()
         .outline_about_com()
-        .unwrap()
+        .expect("the H outline")
         .iter()
         .map(|p| [h_goal[0] + p[0], h_goal[1] + p[1]])
         .collect();
