@@ -31,10 +31,7 @@ impl ZError {
     }
 }
 
-/// An angle in degrees wrapped to [−180, 180).
-pub fn wrap_deg(a: f64) -> f64 {
-    (a + 180.0).rem_euclid(360.0) - 180.0
-}
+pub use throwcell_model::angle::wrap_deg;
 
 /// z in the run files' units: [x m, y m, φ degrees, ẏ m/s].
 pub fn z_deg(z: &[f64; 4]) -> [f64; 4] {

@@ -21,8 +21,8 @@ use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmMode, ArmState, CellLanding, CellStatus, Header, PlanIntent, PlanStatus, PlanTrajectory,
-    ProcessState, ThrowStarted,
+    ArmCommand, ArmLoad, ArmMode, ArmState, CellLanding, Header, PlanIntent, PlanStatus, PlanTrajectory, ProcessState,
+    ThrowStarted,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
 use throwcell_control::{Command, Event, InputWatch, Mode, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
@@ -100,14 +100,11 @@ fn serve(
         kinds: Default::default(),
         realtime,
     };
-    let status = bus.publisher::<CellStatus>()?;
     if started.restarted {
         let passed = inputs.plans.pass_over(throwcell_process::HISTORY_WITHIN)?;
         tracing::info!(passed, "plans sent before the restart passed over");
     }
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Ready) {
-        status.send(&s)?;
-    }
+    bus.announce(ProcessState::Ready)?;
     tracing::info!(cell = cell_name, realtime, "servo ready");
     if realtime {
         throwcell_process::realtime_thread("servo", LOOP_PRIORITY);
@@ -142,9 +139,7 @@ fn serve(
         throws = f.throws,
         "servo stopped"
     );
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "servo", ProcessState::Stopping) {
-        let _ = status.send(&s);
-    }
+    let _ = bus.announce(ProcessState::Stopping);
     Ok(())
 }
 

@@ -4,8 +4,8 @@
 
 use std::time::{Duration, Instant};
 use throwcell_bus::topics::{
-    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute, Header,
-    PalletSwapped, ProcessState, ThrowStarted,
+    ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, ConveyorPart, ConveyorRoute, PalletSwapped,
+    ProcessState, ThrowStarted,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber, WaitStrategy};
 use throwcell_simcell::clock::LoopClock;
@@ -86,10 +86,7 @@ pub fn serve(cell_name: &str, sim: &mut SimCell, o: Options) -> Result<(), BusEr
         },
         bus,
     };
-    let status = w.bus.publisher::<CellStatus>()?;
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "sim", ProcessState::Ready) {
-        status.send(&s)?;
-    }
+    w.bus.announce(ProcessState::Ready)?;
     tracing::info!(
         cell = cell_name,
         realtime = o.realtime,
@@ -116,9 +113,7 @@ pub fn serve(cell_name: &str, sim: &mut SimCell, o: Options) -> Result<(), BusEr
     };
     while !w.bus.stop_requested() && w.tick(sim, &mut pace, &mut got)? {}
     pace.stopped(sim);
-    if let Some(s) = CellStatus::new(Header::new(0, 0, 0), "sim", ProcessState::Stopping) {
-        let _ = status.send(&s);
-    }
+    let _ = w.bus.announce(ProcessState::Stopping);
     Ok(())
 }
 

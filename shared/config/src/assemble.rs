@@ -9,6 +9,7 @@
 
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
+use throwcell_model::polygon::turned;
 use throwcell_schedule::{rest_height, Layout, Nest, Pallet, PartKind};
 
 /// `[assemble]`.
@@ -74,15 +75,6 @@ impl Default for AssembleConfig {
             tolerance_phi: 5f64.to_radians(),
         }
     }
-}
-
-/// `outline` turned by `phi` about the origin.
-fn turned(outline: &[[f64; 2]], phi: f64) -> Vec<[f64; 2]> {
-    let (s, c) = phi.sin_cos();
-    outline
-        .iter()
-        .map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]])
-        .collect()
 }
 
 impl AssembleConfig {

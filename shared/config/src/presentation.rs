@@ -7,6 +7,8 @@
 
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
+use throwcell_model::angle::wrap;
+use throwcell_model::polygon::{signed_area2, turned};
 use throwcell_model::PartShape;
 
 /// One way a part of a kind lies on the arm.
@@ -19,22 +21,6 @@ pub struct PresentationConfig {
     /// The part lies turned over (its outline mirrored, u → −u).
     #[serde(default)]
     pub mirrored: bool,
-}
-
-/// Twice the signed area of `v` (positive counter-clockwise).
-fn area2(v: &[[f64; 2]]) -> f64 {
-    (0..v.len())
-        .map(|i| {
-            let (a, b) = (v[i], v[(i + 1) % v.len()]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum()
-}
-
-/// `v` turned by `phi` about the origin.
-fn turned(v: &[[f64; 2]], phi: f64) -> Vec<[f64; 2]> {
-    let (s, c) = phi.sin_cos();
-    v.iter().map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]]).collect()
 }
 
 /// Points `v` (an outline's vertices or markers) of a part lying mirrored (u → −u) if
@@ -92,7 +78,7 @@ pub fn turn(shape: &PartShape, p: &PresentationConfig, field: &str) -> Result<f6
     let (a, b) = (v[p.edge], v[(p.edge + 1) % n]);
     let along = (b[1] - a[1]).atan2(b[0] - a[0]);
     // Counter-clockwise, the part lies left of its edges: turned by −along it is above it.
-    let phi = match area2(&v) > 0.0 {
+    let phi = match signed_area2(&v) > 0.0 {
         true => -along,
         false => std::f64::consts::PI - along,
     };
@@ -104,13 +90,7 @@ pub fn turn(shape: &PartShape, p: &PresentationConfig, field: &str) -> Result<f6
             p.edge
         )));
     }
-    // Within [−π, π), and +0 rather than −0.
-    let w = phi.rem_euclid(std::f64::consts::TAU);
-    Ok(if w >= std::f64::consts::PI {
-        w - std::f64::consts::TAU
-    } else {
-        w
-    } + 0.0)
+    Ok(wrap(phi))
 }
 
 #[cfg(test)]

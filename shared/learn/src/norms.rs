@@ -12,15 +12,7 @@ pub fn error(goal: &Goal, z: &Goal) -> Goal {
     }
 }
 
-/// An angle in (−π, π], rad.
-pub(crate) fn wrap(a: f64) -> f64 {
-    let w = a.rem_euclid(std::f64::consts::TAU);
-    if w > std::f64::consts::PI {
-        w - std::f64::consts::TAU
-    } else {
-        w
-    }
-}
+pub(crate) use throwcell_model::angle::wrap;
 
 /// The error norms of Fig. 7: position (m), orientation (rad), vertical velocity (m/s).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

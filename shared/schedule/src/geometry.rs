@@ -6,7 +6,7 @@ use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query::{self, PointQuery};
 use parry2d_f64::shape::{ConvexPolygon, TriMesh};
 use parry2d_f64::transformation::hertel_mehlhorn;
-use throwcell_model::polygon::{first_crossing, orient};
+use throwcell_model::polygon::{first_crossing, orient, signed_area2};
 
 pub use throwcell_model::polygon::segments_intersect;
 
@@ -23,16 +23,6 @@ pub enum PolygonError {
     ZeroArea,
     #[error("the polygon could not be split into convex pieces")]
     Decomposition,
-}
-
-/// Twice the signed area (positive: counter-clockwise).
-fn signed_area2(p: &[[f64; 2]]) -> f64 {
-    (0..p.len())
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum()
 }
 
 /// Checks that `p` is a simple polygon of finite vertices enclosing an area: no two edges meet
