@@ -102,14 +102,14 @@ impl Sorting {
             Some(path) => crate::state::read(path)?,
             None => Memory::default(),
         };
-        let max_error = config.learn.settings(None).map_err(|e| e.to_string())?.max_error;
+        let learn = config.learn.settings(None).map_err(|e| e.to_string())?;
         let options = PredictionOptions {
             y_dots,
             samples: config.sort.flight_samples,
             approach: config.sort.approach,
             search: SearchOptions::default(),
         };
-        let sorter = Sorter::new(run, parts, kinds, options, Lessons::new(memory, max_error));
+        let sorter = Sorter::new(run, parts, kinds, options, Lessons::new(memory, learn));
         Ok(Sorting {
             sorter,
             journal: file,
@@ -211,8 +211,15 @@ impl Sorting {
                 }
                 Note::Refused(error) => tracing::warn!(%error, "decision refused"),
                 Note::PassedOver { part, what } => tracing::info!(part, "{what}: passed over"),
-                Note::NotLearned { part, why } => tracing::warn!(part, %why, "not learned from"),
-                Note::Learned { .. } => {
+                Note::Learned { part, kind, outcome } => {
+                    tracing::info!(
+                        event = "sort_learn",
+                        part,
+                        kind,
+                        result = outcome.name(),
+                        ?outcome,
+                        "learned"
+                    );
                     if let Some(path) = &self.state {
                         crate::state::write(path, self.sorter.lessons().memory());
                     }

@@ -38,7 +38,7 @@ mod run;
 
 pub use band::PhiBand;
 pub use learner::{LearnSettings, Learner, Measurement, Outcome, Reach, Skip, Strategy, Unbounded};
-pub use lessons::{Lessons, TooFarOff};
+pub use lessons::Lessons;
 pub use memory::{Learned, Memory, MemoryError, SameGoal, Sample, Source, Start, Transfer, FORMAT, MAX_SAMPLES};
 pub use norms::{error, ErrorNorms, Threshold};
 pub use run::{LearnRun, Planned, Progress, Refused, Replan, BAND_INSET};

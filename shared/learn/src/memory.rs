@@ -264,6 +264,11 @@ pub struct Transfer {
 }
 
 impl Transfer {
+    /// The slopes ∂z_i/∂ẑ_i a goal started from it learns with: the converged goals' mean.
+    pub fn slope(&self) -> [f64; 4] {
+        self.slope
+    }
+
     /// The throws it was learned from.
     pub fn throws(&self) -> usize {
         self.samples.len()

@@ -1,6 +1,6 @@
 //! The sort's decisions part by part, over a [`SortRun`]: the nest, goal and virtual goal of
 //! each arriving part, what to do with the planner's answer, and what the camera's outcome
-//! teaches ([`Lessons`]). Every event decided is a [`Note`] for the caller to journal (and
+//! teaches: each goal is learned with the loop of section V-B ([`Lessons`]). Every event decided is a [`Note`] for the caller to journal (and
 //! sync) before it acts on the call's [`Action`]; the prediction cache of landing curves and
 //! flights is kept for the run.
 
@@ -11,7 +11,7 @@ pub use kinds::Presented;
 pub use predictions::PredictionOptions;
 
 use std::collections::BTreeMap;
-use throwcell_learn::{Lessons, Measurement, TooFarOff};
+use throwcell_learn::{Lessons, Measurement, Outcome, PhiBand, BAND_INSET};
 use throwcell_model::Goal;
 
 use crate::journal::{Event, Reason};
@@ -59,10 +59,9 @@ pub enum Note {
     Refused(SortError),
     /// A message heard again (a restarted scheduler hears the latest ones once more).
     PassedOver { part: Option<u64>, what: &'static str },
-    /// A measured throw that was not learned from.
-    NotLearned { part: u64, why: TooFarOff },
-    /// The learned state changed: the caller keeps it.
-    Learned { part: u64 },
+    /// What the learning made of part `part`'s measured throw (see [`Lessons::learn`]): the
+    /// learned state changed, the caller keeps it.
+    Learned { part: u64, kind: String, outcome: Outcome },
 }
 
 /// A throw on its way: the goal the planner was asked for (the virtual goal) and the nest's.
@@ -283,32 +282,23 @@ impl<'a> Sorter<'a> {
         }
     }
 
-    /// The plan request for the throw of kind `k` to `goal`, aimed at the virtual goal that
-    /// what was learned at other goals gives. The correction is looked up at the goal's
-    /// predicted release state, then again at the release state that the nest's landing
-    /// curves give for the orientation the first look-up aims at: the throw's own but for the
-    /// few mm and cm/s the virtual goal also moves, so no plan is made to find it.
+    /// The plan request for the throw of kind `k` to `goal`, aimed at the virtual goal its own
+    /// throws taught; at a goal not thrown to yet, at the one that what was learned at other
+    /// goals gives ([`Sorter::transferred`]).
     fn aim(&mut self, id: u64, k: usize, goal: Goal) -> Action {
-        let release = self.cache.release(k, &goal);
-        let transfer = self.lessons.transfer(&self.kinds[k].learned_as());
-        let learned_throws = transfer.as_ref().map_or(0, |t| t.throws());
         let mut braking = self.cache.braking(k, &goal);
-        let virtual_goal = match (transfer, release) {
-            (Some(transfer), Some(u)) => {
-                let first = transfer.start(&goal, &u);
+        let (virtual_goal, learned_throws) = match self.lessons.aim(&self.kinds[k].learned_as(), &goal) {
+            Some((virtual_goal, throws)) => {
                 let at = Goal {
-                    phi: first.virtual_goal.phi,
+                    phi: virtual_goal.phi,
                     ..goal
                 };
-                match self.cache.curve_release(&self.kinds, k, &at) {
-                    Some((b, u)) => {
-                        braking = b.or(braking);
-                        transfer.refine(&goal, &first, &u).unwrap_or(first).virtual_goal
-                    }
-                    None => first.virtual_goal,
+                if let Some((b, _)) = self.cache.curve_release(&self.kinds, k, &at) {
+                    braking = b.or(braking);
                 }
+                (virtual_goal, throws as usize)
             }
-            _ => goal,
+            None => self.transferred(k, &goal, &mut braking),
         };
         self.aimed.insert(
             id,
@@ -327,6 +317,32 @@ impl<'a> Sorter<'a> {
             braking,
             learned_throws,
         })
+    }
+
+    /// The virtual goal of kind `k`'s first throw to `goal`, and the throws it was learned from:
+    /// the transfer's correction looked up at the goal's predicted release state, then again at
+    /// the release state that the nest's landing curves give for the orientation the first
+    /// look-up aims at (the throw's own but for the few mm and cm/s the virtual goal also
+    /// moves, so no plan is made to find it), with the braking found there.
+    fn transferred(&self, k: usize, goal: &Goal, braking: &mut Option<f64>) -> (Goal, usize) {
+        let transfer = self.lessons.transfer(&self.kinds[k].learned_as());
+        let learned_throws = transfer.as_ref().map_or(0, |t| t.throws());
+        let (Some(transfer), Some(u)) = (transfer, self.cache.release(k, goal)) else {
+            return (*goal, learned_throws);
+        };
+        let first = transfer.start(goal, &u);
+        let at = Goal {
+            phi: first.virtual_goal.phi,
+            ..*goal
+        };
+        let virtual_goal = match self.cache.curve_release(&self.kinds, k, &at) {
+            Some((b, u)) => {
+                *braking = b.or(*braking);
+                transfer.refine(goal, &first, &u).unwrap_or(first).virtual_goal
+            }
+            None => first.virtual_goal,
+        };
+        (virtual_goal, learned_throws)
     }
 
     /// The conveyor took part `id` off the line unthrown (the arm never took it): a part still
@@ -390,17 +406,22 @@ impl<'a> Sorter<'a> {
         if let Some(Stage::Ended(_)) = self.run.stage(id) {
             return self.passed_over(Some(id), "an outcome heard before");
         }
-        let z = m.map(|m| [m.z.x, m.z.y, m.z.phi, m.z.y_dot]);
-        let event = self.run.observed(id, z.map(|z| [z[0], z[1], z[2]]));
+        let event = self.run.observed(id, m.map(|m| [m.z.x, m.z.y, m.z.phi]));
         self.decided(event);
-        if let (Some(z), Some(aimed)) = (z, self.aimed.remove(&id)) {
+        if let (Some(m), Some(aimed)) = (m, self.aimed.remove(&id)) {
+            // The loop's reachable set: the orientations the nest's landing curves reach.
+            let band = self
+                .cache
+                .band(&self.kinds, aimed.kind, &aimed.goal)
+                .unwrap_or_default();
+            let reach = PhiBand::new(band, BAND_INSET);
             let kind = self.kinds[aimed.kind].learned_as();
-            let learned = self
-                .lessons
-                .learn(&kind, &aimed.goal, &aimed.virtual_goal, z, aimed.release);
-            self.notes.push(match learned {
-                Ok(()) => Note::Learned { part: id },
-                Err(why) => Note::NotLearned { part: id, why },
+            let goals = (&aimed.goal, &aimed.virtual_goal);
+            let outcome = self.lessons.learn(&kind, goals, m, aimed.release, &reach);
+            self.notes.push(Note::Learned {
+                part: id,
+                kind,
+                outcome,
             });
         }
     }

@@ -104,6 +104,12 @@ impl<'a> Predictions<'a> {
         band.clone()
     }
 
+    /// The orientations kind `k` reaches `goal`'s point with, once prepared there.
+    pub(crate) fn band(&self, kinds: &[Kind<'a>], k: usize, goal: &Goal) -> Option<Vec<PhiInterval>> {
+        let point = (kinds[k].traced_as, goal.x.to_bits(), goal.y.to_bits());
+        self.curves.get(&point).map(|(_, band)| band.clone())
+    }
+
     /// The release state predicted for kind `k` thrown to `goal`.
     pub(crate) fn release(&self, k: usize, goal: &Goal) -> Option<[f64; 4]> {
         self.predictions.get(&goal_key(k, goal)).and_then(|(u, ..)| *u)

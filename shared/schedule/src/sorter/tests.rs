@@ -53,7 +53,7 @@ fn sorter<'a>(cell: &'a Cell, model: &'a IdealFlight, at: [f64; 3]) -> Sorter<'a
             ..SearchOptions::default()
         },
     };
-    let lessons = Lessons::new(Memory::default(), LearnSettings::default().max_error);
+    let lessons = Lessons::new(Memory::default(), LearnSettings::default());
     Sorter::new(run, 3, vec![block], options, lessons)
 }
 
@@ -108,7 +108,17 @@ fn a_part_is_aimed_thrown_placed_and_the_next_aimed_with_what_it_taught() {
     s.outcome(1, Some(&m));
     let notes = s.take_notes();
     assert_eq!(events(&notes), ["placed"]);
-    assert!(notes.contains(&Note::Learned { part: 1 }), "{notes:?}");
+    assert!(
+        matches!(&notes[1], Note::Learned { part: 1, kind, outcome: Outcome::Step { .. } } if kind == "block"),
+        "{notes:?}"
+    );
+    // The next throw to the goal (its pallet swapped) aims where the loop stepped.
+    s.pallet_swapped(1, 5);
+    assert!(
+        matches!(s.part(2, 0, 0), Action::Request(r2) if r2.goal == r.goal && r2.virtual_goal != r.goal
+        && r2.learned_throws == 1)
+    );
+    s.take_notes();
     s.outcome(1, Some(&m));
     assert!(matches!(s.take_notes()[..], [Note::PassedOver { part: Some(1), .. }]));
     assert!(!s.done());
