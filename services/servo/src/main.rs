@@ -25,6 +25,7 @@ use throwcell_bus::topics::{
     ThrowStarted,
 };
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
+use throwcell_config::Lying;
 use throwcell_control::{Command, Event, InputWatch, Mode, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
 use throwcell_process::CommonArgs;
 use throwcell_telemetry::stats::{ProcessStats, ServoFigures, StatsFile};
@@ -64,7 +65,7 @@ struct Out {
     loads: Publisher<ArmLoad>,
     started: Publisher<ThrowStarted>,
     /// The kind of part and its presentation of each plan taken, until its throw starts.
-    kinds: std::collections::BTreeMap<u64, (u32, u32)>,
+    kinds: std::collections::BTreeMap<u64, Lying>,
     /// Commands carry the time they were sent (real time only).
     realtime: bool,
 }
@@ -202,7 +203,7 @@ impl Servo {
         }
         while let Some(plan) = inputs.plans.try_recv()? {
             if let Some(p) = throw_plan(&plan).filter(|p| !self.gone.contains(&p.part) && self.taken.insert(p.part)) {
-                self.out.kinds.insert(p.part, (plan.kind, plan.presentation));
+                self.out.kinds.insert(p.part, Lying::new(plan.kind, plan.presentation));
                 self.sequencer.offer(p);
             }
         }
@@ -292,7 +293,7 @@ fn publish(out: &mut Out, events: &mut Vec<Event>, time_ns: u64) -> Result<(), B
                 release,
                 goal,
             } => {
-                let (kind, presentation) = out.kinds.remove(&part).unwrap_or((0, 0));
+                let Lying { kind, presentation } = out.kinds.remove(&part).unwrap_or_default();
                 out.started.send(&ThrowStarted {
                     header: Header::new(0, ns(start), part),
                     part_id: part,
