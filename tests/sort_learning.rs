@@ -5,6 +5,7 @@
 //! (the paper's update with K = I keeps them at 1).
 
 use serde_json::Value;
+use throwcell_rundir::RunDir;
 
 mod common;
 
@@ -18,8 +19,8 @@ fn the_sort_learns_with_the_secant_and_converges_only_where_the_last_throw_met_t
     let run = tmp.path().join("sort");
     let summary = common::launch_parts("sort", PARTS, &run);
     common::assert_one_fate_each(&summary, PARTS);
-    let learned: Value = serde_json::from_str(&std::fs::read_to_string(run.join("learned.json")).unwrap()).unwrap();
-    let records: Vec<Value> = std::fs::read_to_string(run.join("outcomes.jsonl"))
+    let learned: Value = serde_json::from_str(&std::fs::read_to_string(RunDir::new(&run).learned()).unwrap()).unwrap();
+    let records: Vec<Value> = std::fs::read_to_string(RunDir::new(&run).outcomes())
         .unwrap()
         .lines()
         .filter(|l| !l.trim().is_empty())

@@ -248,10 +248,9 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Box<dyn Schedule>, re
         routes: bus.publisher::<ConveyorRoute>()?,
         outstanding: Outstanding::default(),
     };
-    let status = bus.publisher::<CellStatus>()?;
     // What the peers announced before this scheduler was ready is no news.
     while peers.try_recv()?.is_some() {}
-    announce(&status, ProcessState::Ready)?;
+    bus.announce(ProcessState::Ready)?;
     tracing::info!(cell = cell_name, "scheduler ready");
     let mut announced_done = false;
     loop {
@@ -300,18 +299,11 @@ fn run(config: &CellConfig, cell_name: &str, mut schedule: Box<dyn Schedule>, re
         if schedule.done() && !announced_done {
             announced_done = true;
             tracing::info!(event = "schedule_done", "every throw measured");
-            announce(&status, ProcessState::Done)?;
+            bus.announce(ProcessState::Done)?;
         }
     }
-    let _ = announce(&status, ProcessState::Stopping);
+    let _ = bus.announce(ProcessState::Stopping);
     Ok(())
-}
-
-fn announce(status: &Publisher<CellStatus>, state: ProcessState) -> Result<(), BusError> {
-    match CellStatus::new(Header::new(0, 0, 0), "scheduler", state) {
-        Some(s) => status.send(&s).map(drop),
-        None => Ok(()),
-    }
 }
 
 impl Schedule for ThrowList {
