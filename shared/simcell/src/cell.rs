@@ -70,6 +70,8 @@ pub struct SimCell {
     pub(crate) tick: u64,
     /// Parts brought so far.
     fed: u64,
+    /// The parts an earlier incarnation brought (a sort resumed from its journal).
+    fed_before: u64,
     /// Ticks with a part filmed (or not) so far, each a camera frame number.
     pub(crate) frame_no: u64,
     /// The servo's last command held the arm.
@@ -106,6 +108,7 @@ impl SimCell {
             next_kind,
             tick: 0,
             fed: 0,
+            fed_before: 0,
             frame_no: 0,
             arm_at_rest: false,
             current: None,
@@ -122,6 +125,7 @@ impl SimCell {
             self.conveyor.take(0.0);
         }
         self.fed = r.arrived;
+        self.fed_before = r.arrived;
         self.feeder.thrown_at = r.taken.clone();
         for &nest in &r.taken {
             self.feeder.replace_if_full(nest, 0.0, &self.setup);
@@ -243,9 +247,15 @@ impl SimCell {
         self.tick
     }
 
-    /// Parts the conveyor brought.
+    /// Parts the conveyor brought, in this run and the one it resumed.
     pub fn parts(&self) -> u64 {
         self.fed
+    }
+
+    /// Parts the conveyor brought since this cell started (not those of the run it resumed):
+    /// the figure each incarnation's stats add up.
+    pub fn brought(&self) -> u64 {
+        self.fed - self.fed_before
     }
 
     /// Times the simulated drive's watchdog stopped the arm.

@@ -265,4 +265,5 @@ fn a_resumed_feeder_goes_on_after_the_parts_brought() {
         .iter()
         .any(|o| matches!(o, Output::Swapped(s) if s.pallet_id == pallet)));
     assert_eq!(c.parts(), 3);
+    assert_eq!(c.brought(), 1, "the resumed cell brought part 3 only");
 }
