@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::topics::{Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
 use throwcell_bus::{Bus, BusError};
 use throwcell_config::{CellConfig, Lying};
-use throwcell_model::{Goal, ReachError};
+use throwcell_model::{Cell, FlightModel, Goal, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
 use throwcell_process::CommonArgs;
 
@@ -22,11 +22,12 @@ pub fn run(args: ServeArgs) -> ExitCode {
     }
 }
 
-/// Serves requests until a stop is requested. A restarted planner serves none sent before it
-/// joined: the scheduler sends again what it still waits for when it hears the planner is ready.
-fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), String> {
-    // One planner per kind of part and way it lies on the arm, by the requests' kind and
-    // presentation indices.
+/// The ways parts lie, with their cells and flight models, index by index.
+type Presented = (Vec<Lying>, Vec<Cell>, Vec<Box<dyn FlightModel>>);
+
+/// Each kind of part and way it lies on the arm, by the requests' kind and presentation
+/// indices, with its cell and flight model.
+fn presented(config: &CellConfig) -> Result<Presented, String> {
     let lying = config.lyings();
     let cells = lying
         .iter()
@@ -39,6 +40,14 @@ fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), St
         .map(|(l, cell)| config.flight_model_presented(l.kind as usize, l.presentation as usize, cell))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
+    Ok((lying, cells, models))
+}
+
+/// Serves requests until a stop is requested. A restarted planner serves none sent before it
+/// joined: the scheduler sends again what it still waits for when it hears the planner is ready.
+fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), String> {
+    // One planner per kind of part and way it lies on the arm.
+    let (lying, cells, models) = presented(config)?;
     let planners = cells
         .iter()
         .zip(&models)

@@ -180,14 +180,19 @@ impl TopicVisitor for Layout {
     }
 }
 
+/// The topics to record: those named, else every topic but the recorder's own acks.
+fn topics_of(args: &Args) -> Vec<&str> {
+    match args.topics.is_empty() {
+        true => TOPIC_NAMES.iter().copied().filter(|&t| t != RecordAck::NAME).collect(),
+        false => args.topics.iter().map(String::as_str).collect(),
+    }
+}
+
 fn run(args: &Args, cell: &str) -> Result<(), String> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
-    let topics: Vec<&str> = match args.topics.is_empty() {
-        true => TOPIC_NAMES.iter().copied().filter(|&t| t != RecordAck::NAME).collect(),
-        false => args.topics.iter().map(String::as_str).collect(),
-    };
+    let topics = topics_of(args);
     let earlier = match args.restarted && args.out.exists() {
         true => earlier_recording(&args.out)?,
         false => None,
