@@ -1,10 +1,12 @@
 //! `throwcell-scheduler`: for each part on `conveyor/part` it chooses the goal and sends
 //! `plan/request`; once the part's `plan/trajectory` is in it routes the part on
 //! `conveyor/route` (thrown, rejected when there is no plan, recirculated when no throw is left
-//! for it), and it follows `throw/outcome`. Three schedules: a fixed list of throws to one goal
-//! (`--throws N`, [`ThrowList`]); the sort of `--parts N` parts into `[sort]`'s pallets or onto
-//! `[assemble]`'s stack, journalled (`--sort`/`--assemble --journal FILE`, [`sort`]); or the
-//! learning loop of section V-B at one goal (`--learn`, [`learn`]). With `--state FILE` it
+//! for it), and it follows `throw/outcome`. Three [`Schedule`]s decide: a fixed list of throws
+//! to one goal (`--throws N`, [`ThrowList`]); the sort of `--parts N` parts into `[sort]`'s
+//! pallets or onto `[assemble]`'s stack, journalled (`--sort`/`--assemble --journal FILE`,
+//! [`sort`]); or the learning loop of section V-B at one goal (`--learn`, [`Learning`]). This
+//! process feeds them the bus's samples, journals and logs their notes, and sends their actions
+//! ([`out`]). With `--state FILE` it
 //! starts from what earlier runs learned and writes back what this one learns after every
 //! throw. Once its work is done it announces `Done` on `cell/status`.
 //!
@@ -15,7 +17,7 @@
 //! planned for a throw that has not started ([`Outstanding`]). A scheduler restarted on its
 //! journal goes on from it.
 
-mod learn;
+mod out;
 mod sort;
 mod state;
 
@@ -24,15 +26,17 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use throwcell_bus::topics::{
-    CellLanding, CellStatus, ConveyorPart, ConveyorRoute, Header, PalletSwapped, PlanIntent, PlanRefusal, PlanRequest,
-    PlanStatus, PlanTrajectory, ProcessState, Route, ThrowOutcome, ThrowStarted, NO_NEST,
+    CellLanding, CellStatus, ConveyorPart, PalletSwapped, PlanRefusal, PlanStatus, PlanTrajectory, ProcessState,
+    ThrowOutcome, ThrowStarted,
 };
-use throwcell_bus::{Bus, BusError, Publisher};
+use throwcell_bus::{Bus, BusError};
 use throwcell_config::CellConfig;
 use throwcell_learn::Measurement;
-use throwcell_model::{orientation::describe, Goal, PhiInterval};
+use throwcell_model::{Goal, Lying, PhiInterval};
 use throwcell_process::{finite_f64, CommonArgs};
-use throwcell_schedule::{Answer, Outstanding, ThrowList};
+use throwcell_schedule::{Learning, Reply, Schedule, ThrowList};
+
+use out::{Keeper, Out};
 
 #[derive(Parser)]
 #[command(name = "throwcell-scheduler", version, about = "Assigns parts to goals")]
@@ -90,21 +94,11 @@ fn main() -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let layout = match args.assemble {
-        true => sort::LayoutChoice::Assemble,
-        false => sort::LayoutChoice::Sort,
-    };
-    let schedule: Result<Box<dyn Schedule>, String> = if args.sort || args.assemble {
-        let journal = args.journal.clone().unwrap_or_default();
-        sort::Sorting::start(&s.config, layout, args.parts, journal, args.state.clone()).map(|s| Box::new(s) as _)
-    } else if args.learn {
-        let strategy = args.strategy.as_deref();
-        learn::Learning::start(&s.config, goal, args.trials, strategy, args.state).map(|l| Box::new(l) as _)
-    } else {
-        Ok(Box::new(ThrowList::repeat(goal, args.throws)))
-    };
-    match schedule {
-        Ok(schedule) => throwcell_process::finish("scheduler", run(&s.config, &s.cell, schedule, s.restarted)),
+    match schedule(&args, &s.config, goal) {
+        Ok((schedule, keeper)) => {
+            let result = run(&s.config, &s.cell, schedule, keeper, s.restarted);
+            throwcell_process::finish("scheduler", result)
+        }
         Err(message) => {
             tracing::error!(%message, "cannot start the schedule");
             eprintln!("throwcell-scheduler: {message}");
@@ -113,25 +107,134 @@ fn main() -> ExitCode {
     }
 }
 
-/// What decides the parts' goals: it answers a part's arrival, the plan for its request and
-/// the throw's outcome, and is done once every part it needs has ended.
-trait Schedule {
-    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure>;
-    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure>;
-    fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure>;
-    fn done(&self) -> bool;
-    /// An empty pallet replaced a full one.
-    fn pallet_swapped(&mut self, _swap: &PalletSwapped) -> Result<(), Failure> {
-        Ok(())
+/// The schedule the arguments ask for, and what keeps its journal and learned state.
+fn schedule(args: &Args, config: &CellConfig, goal: Goal) -> Result<(Box<dyn Schedule>, Keeper), String> {
+    let state = args.state.clone();
+    if args.sort || args.assemble {
+        let layout = match args.assemble {
+            true => sort::LayoutChoice::Assemble,
+            false => sort::LayoutChoice::Sort,
+        };
+        let journal = args.journal.clone().unwrap_or_default();
+        let (sorter, journal) = sort::start(config, layout, args.parts, journal, state.as_deref())?;
+        return Ok((Box::new(sorter), Keeper::new(Some(journal), state)));
     }
-    /// The conveyor took part `id` off the line unthrown.
-    fn off_the_line(&mut self, _id: u64) -> Result<(), Failure> {
-        Ok(())
+    if !args.learn {
+        return Ok((Box::new(ThrowList::repeat(goal, args.throws)), Keeper::new(None, None)));
     }
-    /// Does the next piece of the work that spares the parts a wait; false when none is left.
-    fn prepare(&mut self) -> bool {
-        false
+    let settings = config
+        .learn
+        .settings(args.strategy.as_deref())
+        .map_err(|e| e.to_string())?;
+    let memory = match &state {
+        Some(path) => state::read(path)?,
+        None => throwcell_learn::Memory::default(),
+    };
+    let learning = Learning::new("block", goal, settings, args.trials, memory);
+    let learner = learning.run().learner();
+    tracing::info!(
+        event = "learn_start",
+        source = learning.source().name(),
+        strategy = settings.strategy.name(),
+        phi_hat_deg = learner.virtual_goal().phi.to_degrees(),
+        slope_phi = learner.slope()[2],
+        trials = args.trials,
+        "learning starts"
+    );
+    Ok((Box::new(learning), Keeper::new(None, state)))
+}
+
+fn run(
+    config: &CellConfig,
+    cell_name: &str,
+    mut schedule: Box<dyn Schedule>,
+    mut keeper: Keeper,
+    restarted: bool,
+) -> Result<(), Failure> {
+    let bus = Bus::open(cell_name, "scheduler")?;
+    let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
+    let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
+    let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
+    let swaps = bus.subscriber::<PalletSwapped>(config.bus.wait)?;
+    let starts = bus.subscriber::<ThrowStarted>(config.bus.wait)?;
+    let landings = bus.subscriber::<CellLanding>(config.bus.wait)?;
+    let peers = bus.subscriber::<CellStatus>(config.bus.wait)?;
+    if !restarted {
+        while schedule.prepare() {}
     }
+    let mut out = Out::new(&bus)?;
+    // What the peers announced before this scheduler was ready is no news.
+    while peers.try_recv()?.is_some() {}
+    bus.announce(ProcessState::Ready)?;
+    tracing::info!(cell = cell_name, "scheduler ready");
+    let mut announced_done = false;
+    let heard = |schedule: &mut Box<dyn Schedule>, keeper: &mut Keeper, o: &ThrowOutcome| {
+        schedule.outcome(o.header.throw_id, measurement(o).as_ref());
+        keeper.keep(schedule.as_mut())
+    };
+    loop {
+        match parts.recv_timeout(Duration::from_millis(10)) {
+            Ok(Some(part)) => {
+                // What came before the part: the last throw's outcome, then a pallet swap.
+                while let Some(o) = outcomes.try_recv()? {
+                    heard(&mut schedule, &mut keeper, &o)?;
+                }
+                while let Some(s) = swaps.try_recv()? {
+                    schedule.pallet_swapped(s.pallet_id, s.header.time_ns);
+                    keeper.keep(schedule.as_mut())?;
+                }
+                // Timed for the summary's `planner_ms` only: nothing is decided by it.
+                let started = std::time::Instant::now();
+                let action = schedule.part(part.part_id, Lying::new(part.kind, part.presentation));
+                let (id, t) = (part.part_id, part.header.time_ns);
+                let kept = keeper.keep(schedule.as_mut());
+                let decide_ms = started.elapsed().as_secs_f64() * 1e3;
+                tracing::info!(event = "decided", part = id, decide_ms, "part decided");
+                kept?;
+                out.act(id, t, action)?;
+            }
+            Ok(None) => {
+                out.update_connections()?;
+                schedule.prepare();
+            }
+            Err(BusError::StopRequested) => break,
+            Err(e) => return Err(e.into()),
+        }
+        while let Some(plan) = plans.try_recv()? {
+            if out.answered(&plan) {
+                let reply = reply(&plan);
+                let action = schedule.plan(plan.part_id, &reply);
+                keeper.keep(schedule.as_mut())?;
+                out.act(plan.part_id, plan.header.time_ns, action)?;
+            }
+        }
+        while let Some(started) = starts.try_recv()? {
+            out.started(started.part_id);
+        }
+        while let Some(landing) = landings.try_recv()? {
+            if !landing.was_thrown() {
+                out.started(landing.part_id);
+                schedule.off_the_line(landing.part_id);
+                keeper.keep(schedule.as_mut())?;
+            }
+        }
+        // After the plans: a plan that came before a restarted servo was ready is asked again.
+        while let Some(s) = peers.try_recv()? {
+            if s.state() == Some(ProcessState::Ready) {
+                out.peer_ready(s.process_name().unwrap_or_default())?;
+            }
+        }
+        while let Some(o) = outcomes.try_recv()? {
+            heard(&mut schedule, &mut keeper, &o)?;
+        }
+        if schedule.done() && !announced_done {
+            announced_done = true;
+            tracing::info!(event = "schedule_done", "every throw measured");
+            bus.announce(ProcessState::Done)?;
+        }
+    }
+    let _ = bus.announce(ProcessState::Stopping);
+    Ok(())
 }
 
 /// Why the scheduler stopped.
@@ -144,218 +247,22 @@ pub enum Failure {
     Journal(String),
 }
 
-/// The ports a schedule answers on, and the requests still to be answered.
-pub struct Out {
-    requests: Publisher<PlanRequest>,
-    routes: Publisher<ConveyorRoute>,
-    outstanding: Outstanding<PlanRequest>,
-}
-
-impl Out {
-    /// Asks for a plan for a part of the cell's first kind.
-    fn request(&mut self, part: u64, time_ns: u64, goal: Goal, intent: PlanIntent) -> Result<(), BusError> {
-        self.request_kind(part, time_ns, (0, 0), goal, intent, None)
+/// The planner's answer as the schedules take it; a refusal is logged.
+fn reply(plan: &PlanTrajectory) -> Reply {
+    if plan.status() == Some(PlanStatus::Planned) {
+        return Reply::Planned { release: plan.release };
     }
-
-    /// Asks for a plan for a part of kind and presentation `(kind, presentation)`, braking so.
-    fn request_kind(
-        &mut self,
-        part: u64,
-        time_ns: u64,
-        (kind, presentation): (u32, u32),
-        goal: Goal,
-        intent: PlanIntent,
-        braking: Option<f64>,
-    ) -> Result<(), BusError> {
-        let request = PlanRequest {
-            header: Header::new(0, time_ns, part),
-            part_id: part,
-            goal: [goal.x, goal.y, goal.phi, goal.y_dot],
-            intent: intent.code(),
-            kind,
-            presentation,
-            _pad: 0,
-            braking: braking.unwrap_or(0.0),
-        };
-        self.requests.send(&request)?;
-        self.outstanding.sent(part, request.intent, request);
-        Ok(())
+    let reason = plan.refusal().map_or("unknown", PlanRefusal::name);
+    tracing::warn!(
+        part = plan.part_id,
+        status = plan.status,
+        reason,
+        "the planner refused the throw"
+    );
+    Reply::Refused {
+        orientation: plan.refusal() == Some(PlanRefusal::OrientationOutOfReach),
+        band: PhiInterval::from_pairs(plan.reach_band().unwrap_or_default()),
     }
-
-    /// Whether `plan` answers a request of this scheduler that is waiting, and for the
-    /// schedule to act on: an answer for a restarted servo only waits for its throw to start.
-    fn answered(&mut self, plan: &PlanTrajectory) -> bool {
-        let thrown = plan.status() == Some(PlanStatus::Planned) && plan.intent() == Some(PlanIntent::Throw);
-        match self.outstanding.answered(plan.part_id, plan.intent, thrown) {
-            Answer::Unasked => {
-                tracing::info!(part = plan.part_id, "a plan answers no request waiting: passed over");
-                false
-            }
-            Answer::ForTheServo => false,
-            Answer::Act => true,
-        }
-    }
-
-    /// A process announced itself ready: a restarted planner gets the requests it lost, a
-    /// restarted servo the plans of the throws it lost.
-    fn peer_ready(&mut self, process: &str) -> Result<(), BusError> {
-        let again = match process {
-            "planner" => self.outstanding.planner_restarted(),
-            "servo" => self.outstanding.servo_restarted(),
-            _ => return Ok(()),
-        };
-        for r in &again {
-            tracing::warn!(
-                part = r.part_id,
-                process,
-                "plan requested again for a restarted process"
-            );
-            self.requests.send(r)?;
-        }
-        Ok(())
-    }
-
-    fn route(&mut self, part: u64, time_ns: u64, route: Route) -> Result<(), BusError> {
-        self.route_nest(part, time_ns, route, NO_NEST)
-    }
-
-    /// Routes the part; `nest`: the nest it is thrown to, or, rejected, gives up.
-    fn route_nest(&mut self, part: u64, time_ns: u64, route: Route, nest: u32) -> Result<(), BusError> {
-        self.routes.send(&ConveyorRoute {
-            header: Header::new(0, time_ns, part),
-            part_id: part,
-            route: route.code(),
-            nest,
-        })?;
-        Ok(())
-    }
-}
-
-fn run(config: &CellConfig, cell_name: &str, mut schedule: Box<dyn Schedule>, restarted: bool) -> Result<(), Failure> {
-    let bus = Bus::open(cell_name, "scheduler")?;
-    let parts = bus.subscriber::<ConveyorPart>(config.bus.wait)?;
-    let plans = bus.subscriber::<PlanTrajectory>(config.bus.wait)?;
-    let outcomes = bus.subscriber::<ThrowOutcome>(config.bus.wait)?;
-    let swaps = bus.subscriber::<PalletSwapped>(config.bus.wait)?;
-    let starts = bus.subscriber::<ThrowStarted>(config.bus.wait)?;
-    let landings = bus.subscriber::<CellLanding>(config.bus.wait)?;
-    let peers = bus.subscriber::<CellStatus>(config.bus.wait)?;
-    if !restarted {
-        while schedule.prepare() {}
-    }
-    let mut out = Out {
-        requests: bus.publisher::<PlanRequest>()?,
-        routes: bus.publisher::<ConveyorRoute>()?,
-        outstanding: Outstanding::default(),
-    };
-    // What the peers announced before this scheduler was ready is no news.
-    while peers.try_recv()?.is_some() {}
-    bus.announce(ProcessState::Ready)?;
-    tracing::info!(cell = cell_name, "scheduler ready");
-    let mut announced_done = false;
-    loop {
-        match parts.recv_timeout(Duration::from_millis(10)) {
-            Ok(Some(part)) => {
-                // What came before the part: the last throw's outcome, then a pallet swap.
-                while let Some(o) = outcomes.try_recv()? {
-                    schedule.outcome(&o)?;
-                }
-                while let Some(s) = swaps.try_recv()? {
-                    schedule.pallet_swapped(&s)?;
-                }
-                schedule.part(&part, &mut out)?;
-            }
-            Ok(None) => {
-                out.requests.update_connections()?;
-                out.routes.update_connections()?;
-                schedule.prepare();
-            }
-            Err(BusError::StopRequested) => break,
-            Err(e) => return Err(e.into()),
-        }
-        while let Some(plan) = plans.try_recv()? {
-            if out.answered(&plan) {
-                schedule.plan(&plan, &mut out)?;
-            }
-        }
-        while let Some(started) = starts.try_recv()? {
-            out.outstanding.started(started.part_id);
-        }
-        while let Some(landing) = landings.try_recv()? {
-            if !landing.was_thrown() {
-                out.outstanding.started(landing.part_id);
-                schedule.off_the_line(landing.part_id)?;
-            }
-        }
-        // After the plans: a plan that came before a restarted servo was ready is asked again.
-        while let Some(s) = peers.try_recv()? {
-            if s.state() == Some(ProcessState::Ready) {
-                out.peer_ready(s.process_name().unwrap_or_default())?;
-            }
-        }
-        while let Some(o) = outcomes.try_recv()? {
-            schedule.outcome(&o)?;
-        }
-        if schedule.done() && !announced_done {
-            announced_done = true;
-            tracing::info!(event = "schedule_done", "every throw measured");
-            bus.announce(ProcessState::Done)?;
-        }
-    }
-    let _ = bus.announce(ProcessState::Stopping);
-    Ok(())
-}
-
-impl Schedule for ThrowList {
-    fn part(&mut self, part: &ConveyorPart, out: &mut Out) -> Result<(), Failure> {
-        let (id, t) = (part.part_id, part.header.time_ns);
-        let Some(goal) = self.assign(id) else {
-            tracing::info!(part = id, "no throw left for this part: recirculated");
-            return Ok(out.route(id, t, Route::Recirculate)?);
-        };
-        tracing::info!(part = id, ?goal, "part assigned");
-        Ok(out.request(id, t, goal, PlanIntent::Throw)?)
-    }
-
-    fn plan(&mut self, plan: &PlanTrajectory, out: &mut Out) -> Result<(), Failure> {
-        let (id, t) = (plan.part_id, plan.header.time_ns);
-        if plan.status() == Some(PlanStatus::Planned) {
-            return Ok(out.route(id, t, Route::Throw)?);
-        }
-        if !self.rejected(id) {
-            tracing::warn!(part = id, "plan of a part not in the journal");
-        }
-        let (reason, band) = (refusal_name(plan), band(plan));
-        let reachable = (!band.is_empty()).then(|| describe(&band));
-        tracing::warn!(
-            part = id,
-            status = plan.status,
-            reason,
-            reachable,
-            "part rejected: no plan"
-        );
-        Ok(out.route(id, t, Route::Reject)?)
-    }
-
-    fn outcome(&mut self, o: &ThrowOutcome) -> Result<(), Failure> {
-        if !self.measured(o.header.throw_id, o.z) {
-            tracing::warn!(part = o.header.throw_id, "outcome of a part not in the journal");
-        }
-        Ok(())
-    }
-
-    fn done(&self) -> bool {
-        ThrowList::done(self)
-    }
-}
-
-fn refusal_name(plan: &PlanTrajectory) -> &'static str {
-    plan.refusal().map_or("unknown", PlanRefusal::name)
-}
-
-/// The orientations the plan's landing point can be reached with, when the planner sent them.
-fn band(plan: &PlanTrajectory) -> Vec<PhiInterval> {
-    PhiInterval::from_pairs(plan.reach_band().unwrap_or_default())
 }
 
 /// What the camera measured of a throw, if it did.

@@ -13,10 +13,10 @@ mod sort;
 mod supervise;
 
 pub use assemble::{AssembleConfig, BaseConfig, StepConfig};
-pub use lying::Lying;
 pub use presentation::{lying, lying_outline, PresentationConfig};
 pub use sort::{Arrivals, NestConfig, PalletConfig, SortConfig};
 pub use supervise::SuperviseConfig;
+pub use throwcell_model::Lying;
 use throwcell_plan::{PlannerSettings, PlannerSettingsError};
 
 use serde::{Deserialize, Serialize};

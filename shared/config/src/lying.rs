@@ -1,21 +1,7 @@
-//! [`Lying`]: a kind of part and the way it lies on the conveyor, as the bus's samples carry
-//! them (`kind`, `presentation`).
+//! The [`Lying`]s of a cell's configured kinds.
 
 use crate::{CellConfig, ConfigError, PartConfig};
-
-/// A kind of part (an index into [`CellConfig::parts`]) lying as one of its presentations (an
-/// index into its `presentations`; 0 for a kind with none configured).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Lying {
-    pub kind: u32,
-    pub presentation: u32,
-}
-
-impl Lying {
-    pub const fn new(kind: u32, presentation: u32) -> Lying {
-        Lying { kind, presentation }
-    }
-}
+use throwcell_model::Lying;
 
 impl CellConfig {
     /// Every kind lying every way it may come, kind by kind.

@@ -180,6 +180,11 @@ impl LearnRun {
         std::mem::take(&mut self.samples)
     }
 
+    /// The part kind learned.
+    pub fn kind(&self) -> &str {
+        &self.kind
+    }
+
     /// Where the first trial aimed from.
     pub fn source(&self) -> Source {
         self.source

@@ -6,7 +6,7 @@ use crate::{ns, Resumed, Setup};
 use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, ConveyorPart, Header, PalletSwapped, ThrowStarted,
 };
-use throwcell_config::Arrivals;
+use throwcell_config::{Arrivals, Lying};
 use throwcell_plant::{Conveyor, Plant, PlantError, PlantParams};
 
 /// What the service must wait for in lock-step before it publishes what follows (in real time
@@ -172,7 +172,7 @@ impl SimCell {
     }
 
     /// The next part's kind and how it lies; the part after it comes up.
-    fn draw(&mut self) -> (u32, u32) {
+    fn draw(&mut self) -> Lying {
         let kind = std::mem::replace(&mut self.next_kind, self.conveyor.next_kind());
         // Outside the sort and the assembly, whose scheduler reads how a part lies, every part
         // lies as its outline is given.
@@ -180,28 +180,29 @@ impl SimCell {
             true => self.setup.kinds.get(kind as usize).map_or(1, Vec::len),
             false => 1,
         };
-        (kind, self.conveyor.next_presentation(ways))
+        Lying::new(kind, self.conveyor.next_presentation(ways))
     }
 
     /// The conveyor brings the next part at `now`, s.
     fn bring(&mut self, now: f64, out: &mut Vec<Output>) {
         self.fed += 1;
         let id = self.fed;
-        let (kind, presentation) = self.draw();
+        let lying = self.draw();
         let on_conveyor = self.conveyor.take(now).unwrap_or(now);
         out.push(Output::Part(ConveyorPart {
             header: Header::new(id, ns(now), id),
             part_id: id,
-            kind,
-            presentation,
+            kind: lying.kind,
+            presentation: lying.presentation,
             on_conveyor_ns: ns(on_conveyor),
         }));
         let waiting = self.conveyor.waiting(now);
+        let (kind, presentation) = (lying.kind, lying.presentation);
         tracing::info!(part = id, kind, presentation, on_conveyor, waiting, "part arrived");
         let turn = (self.setup.kinds.get(kind as usize))
             .and_then(|k| k.get(presentation as usize))
             .map_or(0.0, |k| k.turn);
-        self.current = Some(Part::arrived(id, kind, presentation, turn));
+        self.current = Some(Part::arrived(id, lying, turn));
         out.push(Output::Hold(Hold::Route(id)));
     }
 

@@ -23,11 +23,12 @@ impl SimCell {
             return;
         };
         let theta = self.plant.arm().theta;
-        let Some(kind) = (self.setup.kinds.get(c.kind as usize)).and_then(|k| k.get(c.presentation as usize)) else {
+        let Some(kind) =
+            (self.setup.kinds.get(c.lying.kind as usize)).and_then(|k| k.get(c.lying.presentation as usize))
+        else {
             tracing::warn!(
                 part = c.id,
-                kind = c.kind,
-                presentation = c.presentation,
+                lying = %c.lying,
                 "cannot load a part of a kind (or lying a way) the plant does not have"
             );
             return;

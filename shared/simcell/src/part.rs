@@ -3,6 +3,7 @@
 
 use crate::ns;
 use throwcell_bus::topics::{CameraMarkers, CellLanding, Header, MAX_MARKERS};
+use throwcell_config::Lying;
 use throwcell_plant::{MarkerFrame, Plant};
 
 /// A part routed to be thrown that has not been loaded for this long (cell time) is taken off
@@ -13,10 +14,8 @@ pub const UNTHROWN: f64 = 5.0;
 #[derive(Debug, Clone)]
 pub(crate) struct Part {
     pub(crate) id: u64,
-    pub(crate) kind: u32,
-    /// How it lies: an index into its kind's presentations, and the angle from the arm's u
-    /// axis to the kind's then, rad.
-    pub(crate) presentation: u32,
+    /// Its kind and how it lies, and the angle from the arm's u axis to the kind's then, rad.
+    pub(crate) lying: Lying,
     pub(crate) turn: f64,
     /// When the scheduler routed it to be thrown, s.
     pub(crate) routed_at: Option<f64>,
@@ -30,12 +29,11 @@ pub(crate) struct Part {
 }
 
 impl Part {
-    /// Part `id` of `kind` that arrived lying as `presentation` (turned by `turn`, rad).
-    pub(crate) fn arrived(id: u64, kind: u32, presentation: u32, turn: f64) -> Part {
+    /// Part `id` that arrived lying as `lying` says (turned by `turn`, rad).
+    pub(crate) fn arrived(id: u64, lying: Lying, turn: f64) -> Part {
         Part {
             id,
-            kind,
-            presentation,
+            lying,
             turn,
             routed_at: None,
             loaded: false,

@@ -1,16 +1,14 @@
 //! The kinds of part the sorter plans for, each as it may lie on the arm (a presentation).
 
-use throwcell_model::{Cell, FlightModel};
+use throwcell_model::{Cell, FlightModel, Lying};
 
 /// One kind of part lying one way on the arm (a presentation), as the sorter plans for it:
 /// the cell throwing it and the flight model of each braking the planner may use, in the
 /// order it tries them.
 pub struct Presented<'a> {
     pub name: String,
-    /// Its kind and presentation indices (the conveyor's numbers), and the presentation's
-    /// turn, rad.
-    pub kind: u32,
-    pub presentation: u32,
+    /// Its kind and presentation (the conveyor's numbers), and the presentation's turn, rad.
+    pub lying: Lying,
     pub turn: f64,
     pub cell: &'a Cell,
     /// (deceleration rad/s², flight model) of each braking, in the planner's order.
@@ -22,7 +20,7 @@ pub struct Presented<'a> {
 
 /// A presentation with what it shares with the presentations before it.
 pub(crate) struct Kind<'a> {
-    pub(crate) lying: Presented<'a>,
+    pub(crate) presented: Presented<'a>,
     /// The first presentation of its kind lying the same shape (turned round onto a face its
     /// symmetry makes the same, or turned over if it is mirror-symmetric): the throws are the
     /// same, so it learns with it.
@@ -35,16 +33,16 @@ impl<'a> Kind<'a> {
     /// The presentations, each grouped with the first of its kind lying the same shape.
     pub(crate) fn group(presented: Vec<Presented<'a>>) -> Vec<Kind<'a>> {
         let mut kinds: Vec<Kind<'a>> = Vec::new();
-        for lying in presented {
+        for presented in presented {
             let mut k = Kind {
-                learns_with: lying.presentation,
+                learns_with: presented.lying.presentation,
                 traced_as: kinds.len(),
-                lying,
+                presented,
             };
-            if let Some((i, first)) =
-                (kinds.iter().enumerate()).find(|(_, o)| o.lying.kind == k.lying.kind && o.same_shape(&k))
+            if let Some((i, first)) = (kinds.iter().enumerate())
+                .find(|(_, o)| o.presented.lying.kind == k.presented.lying.kind && o.same_shape(&k))
             {
-                k.learns_with = first.lying.presentation;
+                k.learns_with = first.presented.lying.presentation;
                 k.traced_as = i;
             }
             kinds.push(k);
@@ -54,7 +52,7 @@ impl<'a> Kind<'a> {
 
     /// The braking (rad/s²) whose flight model `model` is.
     pub(crate) fn braking_of(&self, model: &dyn FlightModel) -> Option<f64> {
-        (self.lying.brakings.iter())
+        (self.presented.brakings.iter())
             .find(|(_, m)| std::ptr::addr_eq(*m, model))
             .map(|(b, _)| *b)
     }
@@ -62,15 +60,15 @@ impl<'a> Kind<'a> {
     /// Is its outline `other`'s, as a set of vertices?
     fn same_shape(&self, other: &Kind) -> bool {
         let near = |p: &[f64; 2], q: &[f64; 2]| (p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9;
-        let (a, b) = (&self.lying.outline, &other.lying.outline);
+        let (a, b) = (&self.presented.outline, &other.presented.outline);
         a.len() == b.len() && a.iter().all(|p| b.iter().any(|q| near(p, q)))
     }
 
     /// What it learns under: a kind lying another way flies otherwise.
     pub(crate) fn learned_as(&self) -> String {
         match self.learns_with {
-            0 => self.lying.name.clone(),
-            p => format!("{}@{p}", self.lying.name),
+            0 => self.presented.name.clone(),
+            p => format!("{}@{p}", self.presented.name),
         }
     }
 }

@@ -11,58 +11,14 @@ pub use kinds::Presented;
 pub use predictions::PredictionOptions;
 
 use std::collections::BTreeMap;
-use throwcell_learn::{Lessons, Measurement, Outcome, PhiBand, BAND_INSET};
-use throwcell_model::Goal;
+use throwcell_learn::{Lessons, Measurement, Memory, PhiBand, BAND_INSET};
+use throwcell_model::{Goal, Lying};
 
 use crate::journal::{Event, Reason};
+use crate::schedule::{Action, Note, Reply, Request, Routing, Schedule};
 use crate::sort::{Fate, SortError, SortRun, Stage};
 use kinds::Kind;
 use predictions::Predictions;
-
-/// What the caller sends for the part it asked about.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Action {
-    /// Nothing.
-    None,
-    /// Ask the planner for the throw.
-    Request(Request),
-    /// Route the part; `nest`: the nest it is thrown to, or, rejected, gives up.
-    Route { route: Routing, nest: Option<u32> },
-}
-
-/// A plan request: the throw of a part lying as `lying` (kind, presentation) to the virtual
-/// goal, with the braking the prediction found it with first.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Request {
-    pub lying: (u32, u32),
-    pub goal: Goal,
-    pub virtual_goal: Goal,
-    pub braking: Option<f64>,
-    /// Throws the correction that aimed it was learned from.
-    pub learned_throws: usize,
-}
-
-/// Where the conveyor takes a part.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Routing {
-    Throw,
-    Reject,
-    Recirculate,
-}
-
-/// What a decision did, in order, for the caller to journal and report.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Note {
-    /// An event to journal before acting.
-    Event(Event),
-    /// A decision the run refused (the event was not recorded).
-    Refused(SortError),
-    /// A message heard again (a restarted scheduler hears the latest ones once more).
-    PassedOver { part: Option<u64>, what: &'static str },
-    /// What the learning made of part `part`'s measured throw (see [`Lessons::learn`]): the
-    /// learned state changed, the caller keeps it.
-    Learned { part: u64, kind: String, outcome: Outcome },
-}
 
 /// A throw on its way: the goal the planner was asked for (the virtual goal) and the nest's.
 struct Aimed {
@@ -143,23 +99,23 @@ impl<'a> Sorter<'a> {
     }
 
     /// The nest, the goal and the plan request (or the route) of part `id`, of the conveyor's
-    /// kind `kind` lying as its presentation `presentation`.
-    pub fn part(&mut self, id: u64, kind: u32, presentation: u32) -> Action {
-        let lying = (self.kinds.iter()).position(|k| k.lying.kind == kind && k.lying.presentation == presentation);
+    /// kind lying as `lying` says.
+    pub fn part(&mut self, id: u64, lying: Lying) -> Action {
+        let known = (self.kinds.iter()).position(|k| k.presented.lying == lying);
         if let Some(stage) = self.run.stage(id).cloned() {
             // Seen before: a resumed run whose journal already holds this part.
-            if let Some(h) = lying {
+            if let Some(h) = known {
                 self.lying.insert(id, h);
             }
             return self.resume(id, &stage);
         }
         // A kind (or presentation) the cell does not know arrives by its number: no nest wants it.
-        let (name, turn) = match lying {
+        let (name, turn) = match known {
             Some(h) => {
                 self.lying.insert(id, h);
-                (self.kinds[h].lying.name.clone(), self.kinds[h].lying.turn)
+                (self.kinds[h].presented.name.clone(), self.kinds[h].presented.turn)
             }
-            None => (format!("#{kind}/{presentation}"), 0.0),
+            None => (lying.to_string(), 0.0),
         };
         let e = self.run.arrive(id, &name, turn);
         self.decided(e);
@@ -171,7 +127,7 @@ impl<'a> Sorter<'a> {
                 self.plan(id, chosen)
             }
             Some(other) => self.ended_before_throw(id, &other),
-            None => route(Routing::Reject),
+            None => Action::route(Routing::Reject),
         }
     }
 
@@ -183,13 +139,13 @@ impl<'a> Sorter<'a> {
                 match self.decided(e) {
                     Some(Event::Assigned { .. }) => self.plan(id, None),
                     Some(other) => self.ended_before_throw(id, &other),
-                    None => route(Routing::Reject),
+                    None => Action::route(Routing::Reject),
                 }
             }
             Stage::Assigned { .. } => self.plan(id, None),
             Stage::Planned { goal, .. } => match self.lying.get(&id).copied() {
                 Some(k) => self.aim(id, k, *goal),
-                None => route(Routing::Reject),
+                None => Action::route(Routing::Reject),
             },
             // Its route may not have been sent: the conveyor passes over a route for a part
             // it no longer holds.
@@ -201,8 +157,8 @@ impl<'a> Sorter<'a> {
                 self.passed_over(Some(id), "a part thrown before arrived again");
                 Action::None
             }
-            Stage::Ended(Fate::Rejected(_)) => route(Routing::Reject),
-            Stage::Ended(Fate::Recirculated) => route(Routing::Recirculate),
+            Stage::Ended(Fate::Rejected(_)) => Action::route(Routing::Reject),
+            Stage::Ended(Fate::Recirculated) => Action::route(Routing::Recirculate),
         }
     }
 
@@ -213,7 +169,7 @@ impl<'a> Sorter<'a> {
     fn ended_before_throw(&self, id: u64, event: &Event) -> Action {
         match event {
             Event::Rejected { .. } => self.reject(id),
-            _ => route(Routing::Recirculate),
+            _ => Action::route(Routing::Recirculate),
         }
     }
 
@@ -238,10 +194,10 @@ impl<'a> Sorter<'a> {
     /// [`Sorter::usable_nest`]), then aims the throw.
     fn plan(&mut self, id: u64, chosen: Option<(Goal, Option<f64>)>) -> Action {
         let Some(Stage::Assigned { goal, .. }) = self.run.stage(id).cloned() else {
-            return route(Routing::Reject);
+            return Action::route(Routing::Reject);
         };
         let Some(k) = self.lying.get(&id).copied() else {
-            return route(Routing::Reject);
+            return Action::route(Routing::Reject);
         };
         let band = self.cache.prepare(&self.kinds, self.run.layout(), k, &goal);
         let cache = &self.cache;
@@ -252,7 +208,7 @@ impl<'a> Sorter<'a> {
         match self.decided(event) {
             Some(Event::Planned { goal, .. }) => self.aim(id, k, goal),
             Some(other) => self.ended_before_throw(id, &other),
-            None => route(Routing::Reject),
+            None => Action::route(Routing::Reject),
         }
     }
 
@@ -269,8 +225,12 @@ impl<'a> Sorter<'a> {
         // Every way its kind may lie: the goal's φ turned back by the presentation.
         let next = (self.run.layout().nests())
             .flat_map(|n| {
-                let kinds = self.kinds.iter().enumerate().filter(|(_, k)| k.lying.name == n.kind);
-                kinds.map(|(k, kind)| (k, self.run.goal_lying(n, kind.lying.turn)))
+                let kinds = self
+                    .kinds
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, k)| k.presented.name == n.kind);
+                kinds.map(|(k, kind)| (k, self.run.goal_lying(n, kind.presented.turn)))
             })
             .find(|(k, g)| !self.cache.is_prepared(*k, g));
         match next {
@@ -309,13 +269,14 @@ impl<'a> Sorter<'a> {
                 release: None,
             },
         );
-        let lying = &self.kinds[k].lying;
+        let presented = &self.kinds[k].presented;
         Action::Request(Request {
-            lying: (lying.kind, lying.presentation),
+            lying: presented.lying,
             goal,
             virtual_goal,
             braking,
             learned_throws,
+            preview: false,
         })
     }
 
@@ -381,7 +342,7 @@ impl<'a> Sorter<'a> {
                         route: Routing::Throw,
                         nest: Some(*nest),
                     },
-                    _ => route(Routing::Throw),
+                    _ => Action::route(Routing::Throw),
                 }
             }
             Err(band) => {
@@ -427,8 +388,47 @@ impl<'a> Sorter<'a> {
     }
 }
 
-fn route(route: Routing) -> Action {
-    Action::Route { route, nest: None }
+impl Schedule for Sorter<'_> {
+    fn part(&mut self, id: u64, lying: Lying) -> Action {
+        Sorter::part(self, id, lying)
+    }
+
+    fn plan(&mut self, id: u64, reply: &Reply) -> Action {
+        let reply = match reply {
+            Reply::Planned { release } => Ok(*release),
+            Reply::Refused { band, .. } => Err(band.iter().map(|i| [i.min, i.max]).collect()),
+        };
+        self.plan_reply(id, reply)
+    }
+
+    fn outcome(&mut self, id: u64, measured: Option<&Measurement>) {
+        Sorter::outcome(self, id, measured)
+    }
+
+    fn done(&self) -> bool {
+        Sorter::done(self)
+    }
+
+    fn take_notes(&mut self) -> Vec<Note> {
+        Sorter::take_notes(self)
+    }
+
+    fn memory(&self) -> Option<&Memory> {
+        Some(self.lessons.memory())
+    }
+
+    fn pallet_swapped(&mut self, pallet: u32, at_ns: u64) {
+        Sorter::pallet_swapped(self, pallet, at_ns)
+    }
+
+    fn off_the_line(&mut self, id: u64) {
+        Sorter::off_the_line(self, id)
+    }
+
+    /// Prepares a nest's landing curves and flights (see [`Sorter::prepare_one`]).
+    fn prepare(&mut self) -> bool {
+        self.prepare_one()
+    }
 }
 
 #[cfg(test)]

@@ -67,7 +67,7 @@ impl<'a> Predictions<'a> {
         let traced_as = kinds[k].traced_as;
         let point = (traced_as, goal.x.to_bits(), goal.y.to_bits());
         if !self.curves.contains_key(&point) {
-            let traced = &kinds[traced_as].lying;
+            let traced = &kinds[traced_as].presented;
             let models: Vec<&'a dyn FlightModel> = traced.brakings.iter().map(|&(_, m)| m).collect();
             let o = &self.options;
             let curves = Curves::trace(&models, traced.cell, [goal.x, goal.y], &o.y_dots, &o.search);
@@ -83,7 +83,7 @@ impl<'a> Predictions<'a> {
             .find(|n| n.pose[0] == goal.x && n.pose[1] == goal.y)
             .map_or(0.0, |n| n.floor_tilt);
         let traced = &kinds[traced_as];
-        if let Ok(phi) = equivalent_in_band(goal.phi, kinds[k].lying.symmetry, band) {
+        if let Ok(phi) = equivalent_in_band(goal.phi, kinds[k].presented.symmetry, band) {
             for &y_dot in &self.options.y_dots {
                 let g = Goal { phi, y_dot, ..*goal };
                 let prediction = match curves.release(&g) {

@@ -4,8 +4,8 @@ use crate::layout::tests::{block, nest, rect};
 use crate::layout::{Layout, Nest, Pallet};
 use crate::sort::SortSettings;
 use crate::y_dot::{Preference, YDotCandidates};
-use throwcell_learn::{LearnSettings, Memory};
-use throwcell_model::{Cell, IdealFlight, SearchOptions};
+use throwcell_learn::{LearnSettings, Memory, Outcome};
+use throwcell_model::{Cell, IdealFlight, Lying, SearchOptions};
 
 /// One pallet well below a block nest the paper's arm reaches.
 fn layout(at: [f64; 3]) -> Layout {
@@ -36,8 +36,7 @@ fn sorter<'a>(cell: &'a Cell, model: &'a IdealFlight, at: [f64; 3]) -> Sorter<'a
     let run = SortRun::new(layout(at), settings()).unwrap();
     let block = Presented {
         name: "block".into(),
-        kind: 0,
-        presentation: 0,
+        lying: Lying::new(0, 0),
         turn: 0.0,
         cell,
         brakings: vec![(250.0, model)],
@@ -77,7 +76,7 @@ fn a_part_is_aimed_thrown_placed_and_the_next_aimed_with_what_it_taught() {
     let mut s = sorter(&cell, &model, AT);
     s.prepare_nests();
     assert!(!s.prepare_one(), "every nest is prepared");
-    let Action::Request(r) = s.part(1, 0, 0) else {
+    let Action::Request(r) = s.part(1, Lying::new(0, 0)) else {
         panic!("no request: {:?}", s.take_notes());
     };
     assert_eq!(events(&s.take_notes()), ["arrived", "assigned", "planned"]);
@@ -115,7 +114,7 @@ fn a_part_is_aimed_thrown_placed_and_the_next_aimed_with_what_it_taught() {
     // The next throw to the goal (its pallet swapped) aims where the loop stepped.
     s.pallet_swapped(1, 5);
     assert!(
-        matches!(s.part(2, 0, 0), Action::Request(r2) if r2.goal == r.goal && r2.virtual_goal != r.goal
+        matches!(s.part(2, Lying::new(0, 0)), Action::Request(r2) if r2.goal == r.goal && r2.virtual_goal != r.goal
         && r2.learned_throws == 1)
     );
     s.take_notes();
@@ -133,9 +132,9 @@ fn a_kind_the_cell_does_not_know_and_a_refused_plan_are_rejected() {
         route: Routing::Reject,
         nest,
     };
-    assert_eq!(s.part(1, 7, 0), reject(None));
+    assert_eq!(s.part(1, Lying::new(7, 0)), reject(None));
     assert_eq!(events(&s.take_notes()), ["arrived", "rejected"]);
-    assert!(matches!(s.part(2, 0, 0), Action::Request(_)));
+    assert!(matches!(s.part(2, Lying::new(0, 0)), Action::Request(_)));
     s.take_notes();
     // The planner cannot reach the nest: the part gives it up, and the nest waits for a swap.
     assert_eq!(s.plan_reply(2, Err(vec![[0.0, 1.0]])), reject(Some(1)));
