@@ -350,10 +350,10 @@ fn realtime_mode_runs_on_the_wall_clock_and_counts_deadline_misses() {
     // The moves, a throw and its braking take over half a second of cell time: over 500 ticks.
     assert!(sim.ticks > 500, "{sim:?}");
     // Each missed deadline is a tick the simulator stepped without the servo's answer: the
-    // servo answered the others (a command that came late may count on both sides), but for
-    // the tick the stop cut short, which is neither answered nor a miss.
+    // servo answered the others (a command that came late may count on both sides). A tick the
+    // stop cut short is not stepped, so it counts on neither side.
     assert!(sim.deadline_misses < sim.ticks, "{sim:?}");
-    assert!(servo.ticks + sim.deadline_misses + 1 >= sim.ticks, "{sim:?} {servo:?}");
+    assert!(servo.ticks + sim.deadline_misses >= sim.ticks, "{sim:?} {servo:?}");
     // The loop's period statistics and how late the misses were are reported.
     let p = sim.period_us.expect("periods");
     assert!(p.min <= p.mean && p.mean <= p.max, "{p:?}");

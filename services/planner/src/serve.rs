@@ -7,7 +7,7 @@ use throwcell_bus::{Bus, BusError};
 use throwcell_config::{CellConfig, Lying};
 use throwcell_model::{Cell, FlightModel, Goal, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
-use throwcell_process::CommonArgs;
+use throwcell_process::{main_of, CommonArgs};
 
 #[derive(clap::Args)]
 pub struct ServeArgs {
@@ -16,10 +16,10 @@ pub struct ServeArgs {
 }
 
 pub fn run(args: ServeArgs) -> ExitCode {
-    match args.common.start("planner") {
-        Ok(s) => throwcell_process::finish("planner", serve(&s.config, &s.cell, s.restarted)),
-        Err(code) => code,
-    }
+    main_of("throwcell-planner", || {
+        let s = args.common.start("planner")?;
+        serve(&s.config, &s.cell, s.restarted).map_err(throwcell_process::failed("planner"))
+    })
 }
 
 /// The ways parts lie, with their cells and flight models, index by index.

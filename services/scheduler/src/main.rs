@@ -33,7 +33,7 @@ use throwcell_bus::{Bus, BusError};
 use throwcell_config::CellConfig;
 use throwcell_learn::Measurement;
 use throwcell_model::{Goal, Lying, PhiInterval};
-use throwcell_process::{finite_f64, CommonArgs};
+use throwcell_process::{finite_f64, main_of, CommonArgs, Exit};
 use throwcell_schedule::{Learning, Reply, Schedule, ThrowList};
 
 use out::{Keeper, Out};
@@ -82,6 +82,10 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-scheduler", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
     let [x, y, phi_deg, y_dot] = <[f64; 4]>::try_from(args.goal.as_slice()).unwrap_or_default();
     let goal = Goal {
@@ -90,21 +94,9 @@ fn main() -> ExitCode {
         phi: phi_deg.to_radians(),
         y_dot,
     };
-    let s = match args.common.start("scheduler") {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    match schedule(&args, &s.config, goal) {
-        Ok((schedule, keeper)) => {
-            let result = run(&s.config, &s.cell, schedule, keeper, s.restarted);
-            throwcell_process::finish("scheduler", result)
-        }
-        Err(message) => {
-            tracing::error!(%message, "cannot start the schedule");
-            eprintln!("throwcell-scheduler: {message}");
-            ExitCode::from(2)
-        }
-    }
+    let s = args.common.start("scheduler")?;
+    let (schedule, keeper) = schedule(&args, &s.config, goal).map_err(throwcell_process::bad_input)?;
+    run(&s.config, &s.cell, schedule, keeper, s.restarted).map_err(throwcell_process::failed("scheduler"))
 }
 
 /// The schedule the arguments ask for, and what keeps its journal and learned state.

@@ -27,7 +27,7 @@ use throwcell_bus::topics::{
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
 use throwcell_config::Lying;
 use throwcell_control::{Command, Event, InputWatch, Mode, Sequencer, SequencerSettings, ThrowPlan, ThrowReference};
-use throwcell_process::CommonArgs;
+use throwcell_process::{main_of, CommonArgs};
 use throwcell_telemetry::stats::{ProcessStats, ServoFigures, StatsFile};
 
 #[derive(Parser)]
@@ -44,11 +44,11 @@ struct Args {
 const STALE_AFTER_S: f64 = 0.005;
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match args.common.start("servo") {
-        Ok(s) => throwcell_process::finish("servo", run(s, args.realtime)),
-        Err(code) => code,
-    }
+    main_of("throwcell-servo", || {
+        let args = Args::parse();
+        let started = args.common.start("servo")?;
+        run(started, args.realtime).map_err(throwcell_process::failed("servo"))
+    })
 }
 
 fn run(mut started: throwcell_process::Started, realtime: bool) -> Result<(), String> {

@@ -315,7 +315,7 @@ impl Pace {
             self.clock.worked(work.elapsed());
         }
         if let Some(file) = self.stats.as_mut() {
-            self.clock.counted(sim.ticks(), sim.watchdog_stops(), sim.brought());
+            self.clock.counted(sim.stepped(), sim.watchdog_stops(), sim.brought());
             if let Err(e) = file.maybe_write(Instant::now(), self.clock.stats()) {
                 tracing::warn!(error = %e, "cannot write the loop's figures: no more are written");
                 self.stats = None;
@@ -329,7 +329,7 @@ impl Pace {
 
     /// The loop stopped: its figures logged and written.
     fn stopped(&mut self, sim: &SimCell) {
-        self.clock.counted(sim.ticks(), sim.watchdog_stops(), sim.brought());
+        self.clock.counted(sim.stepped(), sim.watchdog_stops(), sim.brought());
         let f = self.clock.stats().sim.clone().unwrap_or_default();
         let (p, w) = (f.period_us.times(), f.work_us.times());
         tracing::info!(

@@ -12,7 +12,7 @@ mod lockstep;
 
 use clap::Parser;
 use std::process::ExitCode;
-use throwcell_process::CommonArgs;
+use throwcell_process::{main_of, CommonArgs, Exit};
 use throwcell_simcell::{Resumed, Scenario, Setup, SimCell};
 
 #[derive(Parser)]
@@ -48,11 +48,12 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    main_of("throwcell-sim", try_main)
+}
+
+fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
-    let mut started = match args.common.start("sim") {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+    let mut started = args.common.start("sim")?;
     let config = &started.config;
     let scenario = match (args.sort, args.assemble) {
         (true, _) => Scenario::Sort,
@@ -66,11 +67,7 @@ fn main() -> ExitCode {
     let built = Setup::from_config(config, scenario, args.parts, args.seed).map_err(|e| e.to_string());
     let (params, setup, resumed) = match (built, resumed.transpose()) {
         (Ok((params, setup)), Ok(resumed)) => (params, setup, resumed),
-        (Err(message), _) | (_, Err(message)) => {
-            tracing::error!(%message, "cannot set the simulated cell up");
-            eprintln!("throwcell-sim: {message}");
-            return ExitCode::from(throwcell_process::EXIT_BAD_INPUT);
-        }
+        (Err(message), _) | (_, Err(message)) => return Err(throwcell_process::bad_input(message)),
     };
     let options = cell::Options {
         realtime: args.realtime,
@@ -80,8 +77,8 @@ fn main() -> ExitCode {
         resumed,
         stats: started.stats.take(),
     };
-    let result = SimCell::new(&params, setup)
+    SimCell::new(&params, setup)
         .map_err(|e| e.to_string())
-        .and_then(|mut sim| cell::serve(&started.cell, &mut sim, options).map_err(|e| e.to_string()));
-    throwcell_process::finish("simulator", result)
+        .and_then(|mut sim| cell::serve(&started.cell, &mut sim, options).map_err(|e| e.to_string()))
+        .map_err(throwcell_process::failed("simulator"))
 }

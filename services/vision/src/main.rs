@@ -15,7 +15,7 @@ use throwcell_bus::topics::{CameraMarkers, FrameAck, Header, ProcessState, Throw
 use throwcell_bus::{Bus, BusError, Publisher, Subscriber};
 use throwcell_config::{CellConfig, Lying};
 use throwcell_fit::{ClosedFlight, FitError, Segmenter};
-use throwcell_process::CommonArgs;
+use throwcell_process::{main_of, CommonArgs};
 
 #[derive(Parser)]
 #[command(name = "throwcell-vision", version, about = "Camera fitting of thrown parts")]
@@ -28,11 +28,11 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match args.common.start("vision") {
-        Ok(s) => throwcell_process::finish("vision", run(&s.config, &s.cell, &args.lost)),
-        Err(code) => code,
-    }
+    main_of("throwcell-vision", || {
+        let args = Args::parse();
+        let s = args.common.start("vision")?;
+        run(&s.config, &s.cell, &args.lost).map_err(throwcell_process::failed("vision"))
+    })
 }
 
 fn run(config: &CellConfig, cell_name: &str, lost: &[u64]) -> Result<(), BusError> {

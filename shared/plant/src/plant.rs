@@ -53,7 +53,8 @@ impl std::fmt::Debug for Plant {
     }
 }
 
-/// `angle` moved to within π of `near`, rad.
+/// `angle` moved to within π of `near`, rad. The plant keeps its own: it is checked against
+/// the planner's model (throwcell-model), so it does not depend on it.
 fn unwrap(angle: f64, near: f64) -> f64 {
     let d = (angle - near + PI).rem_euclid(TAU) - PI;
     near + d

@@ -3,14 +3,13 @@
 //! Every process of the cell takes `--cell NAME`, `--config FILE` and `--log FILE`
 //! ([`CommonArgs`], flattened into its own arguments), starts logging and reads the cell
 //! configuration ([`CommonArgs::start`]). Bad input ends the process with exit code 2 and a
-//! message naming the file and the field.
+//! message naming the file and the field; work that fails ends it with 1 ([`failed`]). A
+//! process's `main` is `main_of(name, try_main)` ([`throwcell_telemetry::exit`]).
 
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use throwcell_config::{check_cell_name, CellConfig, ConfigError};
-
-/// Exit code of a process given bad input (arguments, configuration).
-pub const EXIT_BAD_INPUT: u8 = 2;
+pub use throwcell_telemetry::exit::{main_of, Exit};
+use throwcell_telemetry::exit::{BAD_INPUT, FAILED};
 
 /// A restarted process's subscribers are handed what was sent before it joined within this:
 /// the planner and the scheduler hand late subscribers their latest samples every 20 ms or
@@ -48,23 +47,22 @@ pub struct Started {
 }
 
 impl CommonArgs {
-    /// Starts logging as `process` and reads the configuration; on failure, the exit code.
-    pub fn start(&self, process: &'static str) -> Result<Started, ExitCode> {
+    /// Starts logging as `process` and reads the configuration; on failure, why it exits.
+    pub fn start(&self, process: &'static str) -> Result<Started, Exit> {
         if let Err(e) = throwcell_telemetry::init(process, self.log.as_deref()) {
-            eprintln!("throwcell-{process}: {e}");
-            return Err(ExitCode::from(EXIT_BAD_INPUT));
+            return Err(Exit::bad_input(e));
         }
         let config = match load_config(self.config.as_deref()) {
             Ok(config) => config,
             Err(e) => {
                 tracing::error!(message = %e, "bad configuration");
-                return Err(ExitCode::from(EXIT_BAD_INPUT));
+                return Err(Exit::logged(BAD_INPUT));
             }
         };
         let cell = self.cell.clone().unwrap_or_else(|| config.bus.cell.clone());
         if let Err(e) = check_cell_name(&cell) {
             tracing::error!(cell, error = %e, "bad --cell");
-            return Err(ExitCode::from(EXIT_BAD_INPUT));
+            return Err(Exit::logged(BAD_INPUT));
         }
         if self.restarted {
             tracing::warn!(process, "restarted");
@@ -105,15 +103,19 @@ pub fn load_config(path: Option<&Path>) -> Result<CellConfig, LoadError> {
     })
 }
 
-/// Ends a process whose work returned `result`: 0, or 1 with the error logged.
-pub fn finish<E: std::fmt::Display>(process: &str, result: Result<(), E>) -> ExitCode {
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!(error = %e, "{process} stopped");
-            ExitCode::from(1)
-        }
+/// Why process `process` stops when its work fails with an error: 1, with the error logged.
+pub fn failed<E: std::fmt::Display>(process: &str) -> impl FnOnce(E) -> Exit + '_ {
+    move |e| {
+        tracing::error!(error = %e, "{process} stopped");
+        Exit::logged(FAILED)
     }
+}
+
+/// Bad input found once the process is logging (exit code 2): logged, and said on stderr.
+pub fn bad_input(message: impl std::fmt::Display) -> Exit {
+    let message = message.to_string();
+    tracing::error!(%message, "bad input");
+    Exit::bad_input(message)
 }
 
 /// A clap value parser for finite numbers: NaN and infinities are bad input.

@@ -68,6 +68,9 @@ pub struct SimCell {
     /// The kind of the next part on the conveyor.
     next_kind: u32,
     pub(crate) tick: u64,
+    /// Ticks stepped so far: a tick the stop cut short before its command was started, not
+    /// stepped.
+    stepped: u64,
     /// Parts brought so far.
     fed: u64,
     /// The parts an earlier incarnation brought (a sort resumed from its journal).
@@ -107,6 +110,7 @@ impl SimCell {
             conveyor,
             next_kind,
             tick: 0,
+            stepped: 0,
             fed: 0,
             fed_before: 0,
             frame_no: 0,
@@ -248,6 +252,11 @@ impl SimCell {
         self.tick
     }
 
+    /// Ticks stepped so far, each with the servo's command or a deadline miss.
+    pub fn stepped(&self) -> u64 {
+        self.stepped
+    }
+
     /// Parts the conveyor brought, in this run and the one it resumed.
     pub fn parts(&self) -> u64 {
         self.fed
@@ -273,6 +282,7 @@ impl SimCell {
     /// for, steps the plant and each flight of its own, films what flies, and reports what
     /// landed.
     pub fn step(&mut self, input: &Inputs, out: &mut Vec<Output>) {
+        self.stepped += 1;
         if let Some(c) = input.command {
             self.arm_at_rest = c.mode() == Some(throwcell_bus::topics::ArmMode::Hold);
         }

@@ -144,9 +144,14 @@ fn the_conveyor_brings_a_part_and_holds_for_its_route() {
     // The line is taken until the part is done: no second part, however long it waits.
     let waited = rest(&mut c, 100);
     assert!(arrived(&waited).is_empty() && landings(&waited).is_empty());
-    assert_eq!(c.ticks(), 100);
+    assert_eq!((c.ticks(), c.stepped()), (100, 100));
     let s = c.state();
     assert_eq!((s.tick, s.header.throw_id), (101, 1));
+    assert_eq!(
+        (c.ticks(), c.stepped()),
+        (101, 100),
+        "a tick started is not yet stepped"
+    );
     assert!(!c.finished());
 }
 
