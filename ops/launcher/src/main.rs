@@ -28,6 +28,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_config::CellConfig;
 use throwcell_rundir::{args, RunDir};
+use throwcell_telemetry::exit::{main_of, Exit, FAILED};
 
 #[derive(Parser, Clone)]
 #[command(
@@ -190,41 +191,26 @@ fn prepare(args: &Args) -> Result<RunDir, String> {
     Ok(run)
 }
 
-/// Bad input: said on stderr, exit code 2.
-fn bad_input(message: &str) -> ExitCode {
-    eprintln!("throwcell-launch: {message}");
-    ExitCode::from(2)
+fn main() -> ExitCode {
+    main_of("throwcell-launch", try_main)
 }
 
-fn main() -> ExitCode {
+fn try_main() -> Result<(), Exit> {
     let mut args = Args::parse();
     if let Some(dir) = args.resume.clone() {
-        args = match resumed(&dir) {
-            Ok(a) => a,
-            Err(message) => return bad_input(&message),
-        };
+        args = resumed(&dir).map_err(Exit::bad_input)?;
     }
-    let config = match throwcell_process::load_config(args.config.as_deref()) {
-        Ok(c) => c,
-        Err(e) => return bad_input(&e.to_string()),
-    };
-    let run = match check(&args, &config).and_then(|()| prepare(&args)) {
-        Ok(run) => run,
-        Err(message) => return bad_input(&message),
-    };
-    let code = match follow::run(&args, &config, &run) {
-        Ok(follow::Ended::Completed) => ExitCode::SUCCESS,
-        Ok(follow::Ended::Failed) => ExitCode::from(1),
-        Ok(follow::Ended::OutOfReach(why)) => {
-            eprintln!("throwcell-launch: {why}");
-            ExitCode::from(3)
-        }
+    let config = throwcell_process::load_config(args.config.as_deref()).map_err(Exit::bad_input)?;
+    let run = (check(&args, &config).and_then(|()| prepare(&args))).map_err(Exit::bad_input)?;
+    let ended = follow::run(&args, &config, &run);
+    println!("{}", run.root().display());
+    match ended {
+        Ok(follow::Ended::Completed) => Ok(()),
+        Ok(follow::Ended::Failed) => Err(Exit::logged(FAILED)),
+        Ok(follow::Ended::OutOfReach(why)) => Err(Exit::with_code(3, why)),
         Err(e) => {
             tracing::error!(error = %e, "launch failed");
-            eprintln!("throwcell-launch: {e}");
-            ExitCode::from(1)
+            Err(Exit::failed(e))
         }
-    };
-    println!("{}", run.root().display());
-    code
+    }
 }

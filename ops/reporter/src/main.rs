@@ -17,6 +17,7 @@ use throwcell_reporter::sort_view;
 use throwcell_reporter::throw_views::{self, ThrowView};
 use throwcell_rundir as rundir;
 use throwcell_rundir::summary::ThrowRecord;
+use throwcell_telemetry::exit::{main_of, Exit};
 
 #[derive(Parser)]
 #[command(name = "throwcell-report", version, about = "Draws the report of a recorded run")]
@@ -190,17 +191,12 @@ fn svg(name: &str) -> String {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let started = Instant::now();
-    match run(&args) {
-        Ok(index) => {
-            eprintln!("throwcell-report: rendered in {:.2} s", started.elapsed().as_secs_f64());
-            println!("{}", index.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("throwcell-report: {e}");
-            ExitCode::from(1)
-        }
-    }
+    main_of("throwcell-report", || {
+        let args = Args::parse();
+        let started = Instant::now();
+        let index = run(&args).map_err(Exit::failed)?;
+        eprintln!("throwcell-report: rendered in {:.2} s", started.elapsed().as_secs_f64());
+        println!("{}", index.display());
+        Ok(())
+    })
 }
