@@ -126,7 +126,7 @@ fn schedule(args: &Args, config: &CellConfig, goal: Goal) -> Result<(Box<dyn Sch
     let learner = learning.run().learner();
     tracing::info!(
         event = "learn_start",
-        source = learning.source().name(),
+        source = learning.start(),
         strategy = settings.strategy.name(),
         phi_hat_deg = learner.virtual_goal().phi.to_degrees(),
         slope_phi = learner.slope()[2],

@@ -1,7 +1,7 @@
 //! The learn scenario as a [`Schedule`]: each arriving part a trial of a [`LearnRun`] at one
 //! goal (section V-B), what it learns kept in a [`Memory`].
 
-use throwcell_learn::{LearnRun, LearnSettings, Measurement, Memory, Outcome, Planned, Refused, Replan, Source};
+use throwcell_learn::{LearnRun, LearnSettings, Measurement, Memory, Outcome, Planned, Refused, Replan};
 use throwcell_model::{Goal, Lying};
 
 use crate::schedule::{Action, Note, Reply, Request, Routing, Schedule};
@@ -9,6 +9,8 @@ use crate::schedule::{Action, Note, Reply, Request, Routing, Schedule};
 /// The learning of one goal for parts of the cell's first kind.
 pub struct Learning {
     run: LearnRun,
+    /// Where it starts from: `fresh`, `resumed` or `transferred`.
+    start: &'static str,
     memory: Memory,
     notes: Vec<Note>,
 }
@@ -16,9 +18,10 @@ pub struct Learning {
 impl Learning {
     /// At most `trials` throws of kind `kind` at `goal`, starting from what `memory` holds.
     pub fn new(kind: &str, goal: Goal, settings: LearnSettings, trials: u32, memory: Memory) -> Learning {
-        let (run, _) = LearnRun::from_memory(kind, goal, settings, trials, &memory);
+        let (run, start) = LearnRun::from_memory(kind, goal, settings, trials, &memory);
         Learning {
             run,
+            start,
             memory,
             notes: Vec::new(),
         }
@@ -28,9 +31,10 @@ impl Learning {
         &self.run
     }
 
-    /// Where the first trial aims from.
-    pub fn source(&self) -> Source {
-        self.run.source()
+    /// Where it starts from: the goal's own entry (`resumed`), the transfer of the kind's
+    /// throws once the goal's own plan is in (`transferred`), or the goal itself (`fresh`).
+    pub fn start(&self) -> &'static str {
+        self.start
     }
 
     /// The request for part `id` aimed at `virtual_goal`: a preview for the transfer is never
@@ -156,6 +160,7 @@ mod tests {
     #[test]
     fn each_trial_is_requested_thrown_and_learned_into_the_memory() {
         let mut l = learning(3);
+        assert_eq!(l.start(), "fresh", "nothing learned before");
         let Action::Request(r) = l.part(1, Lying::default()) else {
             panic!("the first trial is requested")
         };
