@@ -154,6 +154,8 @@ pub struct Followed {
     pub records: Vec<ThrowRecord>,
     /// The last landing's cell time, s.
     pub end_s: f64,
+    /// Wall time from every process ready to the end of the follow, s.
+    pub wall_s: f64,
     pub faults: Vec<Fault>,
 }
 
@@ -194,6 +196,8 @@ struct Follow<'a> {
     /// The learn scenario's trials recorded, and its goal.
     trials: u32,
     z_d: [f64; 4],
+    /// When the follow began, every process ready.
+    began: Instant,
 }
 
 impl<'a> Follow<'a> {
@@ -236,6 +240,7 @@ impl<'a> Follow<'a> {
             scheduler_done: false,
             trials: 0,
             z_d: goal_rad(args),
+            began: Instant::now(),
         })
     }
 
@@ -351,6 +356,7 @@ impl<'a> Follow<'a> {
         Followed {
             records: self.records,
             end_s,
+            wall_s: self.began.elapsed().as_secs_f64(),
             faults,
         }
     }

@@ -160,6 +160,8 @@ mod tests {
             seed: 1,
             mode: "lockstep".into(),
             completed: true,
+            cell_time_s: 1.0,
+            wall_time_s: 1.0,
             throws: vec![throw(1, true, true), throw(2, false, false)],
             sim: Default::default(),
             servo: Default::default(),

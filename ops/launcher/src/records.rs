@@ -64,6 +64,11 @@ pub fn record(id: u64, p: &Part, z_d: Option<[f64; 4]>) -> ThrowRecord {
             braked_s: released
                 .zip(braking.filter(|(_, d)| *d > 0.0))
                 .map(|(r, (w, d))| r + w / d),
+            start_theta: p.plan.filter(|_| planned.is_some()).map(|pl| pl.theta0),
+            // θ_t + θ̇_t |θ̇_t| / (2 a_b): where the braking brings the arm to rest.
+            braked_theta: planned
+                .zip(p.plan.map(|pl| pl.braking_deceleration))
+                .and_then(|(u, d)| (d > 0.0).then(|| u.theta + u.theta_dot * u.theta_dot.abs() / (2.0 * d))),
         }
     });
     r
@@ -200,6 +205,7 @@ pub fn write_summary(
     completed: bool,
 ) -> Result<Summary, String> {
     let (throws, end_s, faults) = (followed.records, followed.end_s, followed.faults);
+    let (cell_time_s, wall_time_s) = (end_s, followed.wall_s);
     let parts = Parts::of(&throws, part_count(args));
     let scenario = args.scenario;
     let sort = match scenario.sorting() {
@@ -213,6 +219,8 @@ pub fn write_summary(
         seed: args.seed,
         mode: if args.realtime { "realtime" } else { "lockstep" }.into(),
         completed,
+        cell_time_s,
+        wall_time_s,
         throws,
         sim: SimLoop::of(&figures.sim),
         servo: figures.servo,

@@ -6,6 +6,7 @@ use std::f64::consts::TAU;
 use std::path::Path;
 use throwcell_bus::topics::CellLanding;
 use throwcell_config::CellConfig;
+use throwcell_control::SequencerSettings;
 use throwcell_rundir::summary::{ConveyorWait, Cycle, Fate, NestSummary, SortSummary, ThrowRecord};
 use throwcell_schedule::{parse_journal, Event, Layout, Nest};
 
@@ -15,6 +16,8 @@ pub struct Judge {
     nests: Vec<(Nest, u32)>,
     /// The nests are the steps of an assembly.
     assembly: bool,
+    /// The nominal cell, whose limits bound the cycle.
+    cell: throwcell_model::Cell,
 }
 
 impl Judge {
@@ -26,7 +29,9 @@ impl Judge {
         }
         .map_err(|e| e.to_string())?;
         let symmetry = |n: &Nest| layout.kind(&n.kind).map_or(1, |k| k.symmetry.max(1));
+        let cell = config.cell().map_err(|e| e.to_string())?;
         Ok(Judge {
+            cell,
             nests: layout.nests().map(|n| (n.clone(), symmetry(n))).collect(),
             assembly: assemble,
         })
@@ -100,7 +105,10 @@ impl Judge {
             first_throw_success_rate: (!thrown.is_empty()).then(|| placed as f64 / thrown.len() as f64),
             min_clearance_mm: records.iter().filter_map(|r| r.min_clearance_mm).min_by(f64::total_cmp),
             throughput_parts_per_hour: (end_s > 0.0).then(|| placed as f64 / end_s * 3600.0),
-            cycle_s: Cycle::of(&timings),
+            // The quickest move from the braking's end to the next start, and the settling.
+            cycle_s: Cycle::of(&timings, |from, to| {
+                throwcell_control::least_move_time(&self.cell, from, to) + SequencerSettings::default().settle
+            }),
             conveyor: ConveyorWait::of(&timings),
             nests,
             assemblies_completed,

@@ -165,7 +165,7 @@ pub struct ThrowRecord {
 
 /// A part's times on the cell clock, s: when it came onto the conveyor, its arrival at the
 /// pick position, the start of its throw, its release, and the end of the arm's braking after
-/// it.
+/// it; and where the arm was then, rad: at the throw's start (θ_0) and at the braking's end.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -174,6 +174,10 @@ pub struct Timing {
     pub started_s: Option<f64>,
     pub released_s: Option<f64>,
     pub braked_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_theta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub braked_theta: Option<f64>,
 }
 
 /// The conveyor as the arm kept up with it: how long parts waited on it for the arm (from
@@ -219,7 +223,10 @@ impl ConveyorWait {
 /// the end of braking to the next throw's start (`to_next_start`: the return to its start, the
 /// part settling on the arm, and any wait), of which the wait for the next part to arrive
 /// (`waiting_for_part`, 0 when it was there; it waits for a full pallet's swap, say). Planning
-/// takes no cell time in lock-step; in real time it is inside `to_next_start`.
+/// takes no cell time in lock-step; in real time it is inside `to_next_start`. `bound` is the
+/// least period the arm's limits allow these throws: each planned throw and its braking, and
+/// the least time from the braking's end to the next throw's start (the quickest move there
+/// and the part's settling on the arm).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Cycle {
     pub throws: usize,
@@ -229,18 +236,31 @@ pub struct Cycle {
     pub braking: f64,
     pub to_next_start: f64,
     pub waiting_for_part: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound: Option<f64>,
 }
 
 impl Cycle {
     /// The breakdown over `timings` (in any order); `None` with fewer than two throws.
-    pub fn of(timings: &[Timing]) -> Option<Cycle> {
+    /// `between(θ, θ_0)`: the least time from a braking's end at θ to the next throw's start
+    /// at θ_0, for the bound.
+    pub fn of(timings: &[Timing], between: impl Fn(f64, f64) -> f64) -> Option<Cycle> {
+        let mut thrown: Vec<&Timing> = timings
+            .iter()
+            .filter(|t| t.started_s.is_some() && t.released_s.is_some() && t.braked_s.is_some())
+            .collect();
+        thrown.sort_by(|a, b| a.started_s.unwrap_or(0.0).total_cmp(&b.started_s.unwrap_or(0.0)));
+        // The bound's part of each pair: the throw, its braking and the least time on.
+        let least = |a: &Timing, b: &Timing| {
+            let on = between(a.braked_theta?, b.start_theta?);
+            Some(a.braked_s? - a.started_s? + on)
+        };
+        let bounds: Option<Vec<f64>> = thrown.windows(2).map(|w| least(w[0], w[1])).collect();
         // (arrived, started, released, braked) of each throw, in the order thrown.
         type Throw = (f64, f64, f64, f64);
-        let mut thrown: Vec<Throw> = timings
-            .iter()
+        let thrown: Vec<Throw> = (thrown.iter())
             .filter_map(|t| Some((t.arrived_s, t.started_s?, t.released_s?, t.braked_s?)))
             .collect();
-        thrown.sort_by(|a, b| a.1.total_cmp(&b.1));
         if thrown.len() < 2 {
             return None;
         }
@@ -262,6 +282,7 @@ impl Cycle {
             braking: mean(&|(a, _)| a.3 - a.2),
             to_next_start: mean(&|(a, b)| b.1 - a.3),
             waiting_for_part: mean(&|(a, b)| (b.0 - a.3).max(0.0)),
+            bound: bounds.map(|b| b.iter().sum::<f64>() / b.len() as f64),
         })
     }
 }
@@ -490,6 +511,13 @@ pub struct Summary {
     /// "lockstep" or "realtime".
     pub mode: String,
     pub completed: bool,
+    /// The cell time of the last landing, s, and the wall time this launch followed the run
+    /// for, from every process ready, s: in lock-step their ratio is how much faster than
+    /// the world the cell ran.
+    #[serde(default)]
+    pub cell_time_s: f64,
+    #[serde(default)]
+    pub wall_time_s: f64,
     pub throws: Vec<ThrowRecord>,
     /// The simulator's loop, and the servo's (every incarnation of each added up).
     pub sim: SimLoop,
@@ -606,15 +634,28 @@ mod tests {
             started_s: Some(started_s),
             released_s: Some(started_s + 0.2),
             braked_s: Some(started_s + 0.25),
+            start_theta: Some(-0.9),
+            braked_theta: Some(0.6),
         };
         // Throws 1.2 s apart, and a part that arrived 1 s after the braking before it.
-        let c = Cycle::of(&[t(0.0, 0.5), t(0.3, 1.7), t(2.95, 3.5), t(3.1, 4.7)]).unwrap();
+        let c = Cycle::of(&[t(0.0, 0.5), t(0.3, 1.7), t(2.95, 3.5), t(3.1, 4.7)], |from, to| {
+            assert_eq!((from, to), (0.6, -0.9));
+            0.3
+        })
+        .unwrap();
+        assert!((c.bound.unwrap() - 0.55).abs() < 1e-12, "{c:?}");
         assert_eq!(c.throws, 4);
         assert!((c.period - 4.2 / 3.0).abs() < 1e-12);
         assert!((c.period_median - 1.2).abs() < 1e-12);
         assert!((c.throw + c.braking + c.to_next_start - c.period).abs() < 1e-12);
         assert!((c.waiting_for_part - 1.0 / 3.0).abs() < 1e-12, "{c:?}");
-        assert!(Cycle::of(&[t(0.0, 0.5)]).is_none());
+        assert!(Cycle::of(&[t(0.0, 0.5)], |_, _| 0.3).is_none());
+        // Without the arm's angles there is no bound.
+        let blind = Timing {
+            start_theta: None,
+            ..t(0.3, 1.7)
+        };
+        assert_eq!(Cycle::of(&[t(0.0, 0.5), blind], |_, _| 0.3).unwrap().bound, None);
     }
 
     use super::*;

@@ -23,6 +23,6 @@ mod sequencer;
 mod servo;
 
 pub use limits::guard;
-pub use reference::{MinJerk, ThrowReference};
+pub use reference::{least_move_time, quickest_time, MinJerk, Move, Quickest, ThrowReference};
 pub use sequencer::{Event, InputWatch, Sequencer, SequencerSettings, ThrowPlan};
 pub use servo::{Command, Mode, Servo, ServoError, ServoSettings};

@@ -1,4 +1,6 @@
-//! Reference motions: the planned throw with its braking, and minimum-jerk moves.
+//! Reference motions: the planned throw with its braking, and the moves between throws: the
+//! quickest from rest under the move's speed and acceleration limits, a minimum-jerk one when a
+//! move is turned under way.
 
 use throwcell_model::{BSpline, Cell};
 
@@ -161,6 +163,114 @@ impl MinJerk {
     }
 }
 
+/// The time of the quickest rest-to-rest move over `h` rad (either way) whose speed stays
+/// within `speed` (rad/s) and acceleration within `accel` (rad/s²): full acceleration, a cruise
+/// at `speed` once it is reached, full deceleration. Bang-bang when `h · accel ≤ speed²`
+/// (2 √(h / a)), else a trapezoid (h / v + v / a). No move within those limits is quicker.
+pub fn quickest_time(h: f64, speed: f64, accel: f64) -> f64 {
+    let h = h.abs();
+    if h * accel <= speed * speed {
+        2.0 * (h / accel).sqrt()
+    } else {
+        h / speed + speed / accel
+    }
+}
+
+/// The least time from rest at `from` to rest at `to` (rad) that the arm's limits allow, s:
+/// the quickest move within θ̇_max and the acceleration τ_max gives the bare arm (J_R, the part
+/// gone), with its gravity torque at its most helpful.
+pub fn least_move_time(cell: &Cell, from: f64, to: f64) -> f64 {
+    let a = &cell.arm;
+    let gravity = a.mass * a.com_offset.abs() * cell.gravity;
+    quickest_time(to - from, a.theta_dot_max, (a.tau_max + gravity) / a.inertia)
+}
+
+/// The quickest rest-to-rest move from `from` to `to` (rad) within a speed and an
+/// acceleration limit ([`quickest_time`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quickest {
+    pub from: f64,
+    pub to: f64,
+    /// The peak speed, rad/s, and the acceleration, rad/s².
+    pub peak: f64,
+    pub accel: f64,
+    pub duration: f64,
+}
+
+impl Quickest {
+    pub fn new(from: f64, to: f64, speed: f64, accel: f64) -> Quickest {
+        let h = (to - from).abs();
+        Quickest {
+            from,
+            to,
+            peak: (h * accel).sqrt().min(speed),
+            accel,
+            duration: quickest_time(h, speed, accel),
+        }
+    }
+
+    /// (θ, θ̇, θ̈) at time s from its start.
+    pub fn at(&self, s: f64) -> (f64, f64, f64) {
+        if self.duration.is_nan() || self.duration <= 0.0 || s >= self.duration {
+            return (self.to, 0.0, 0.0);
+        }
+        let (s, a, v, t) = (s.max(0.0), self.accel, self.peak, self.duration);
+        let (h, dir) = ((self.to - self.from).abs(), (self.to - self.from).signum());
+        let ramp = v / a;
+        let (p, w, acc) = if s < ramp {
+            (0.5 * a * s * s, a * s, a)
+        } else if s < t - ramp {
+            (0.5 * v * ramp + v * (s - ramp), v, 0.0)
+        } else {
+            let r = t - s;
+            (h - 0.5 * a * r * r, a * r, -a)
+        };
+        (self.from + dir * p, dir * w, dir * acc)
+    }
+}
+
+/// A move between throws: the quickest from rest, or a minimum-jerk move begun in motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Move {
+    Quickest(Quickest),
+    MinJerk(MinJerk),
+}
+
+impl Move {
+    /// The quickest move within `speed` and `accel` from `from`, moving at `rate` with
+    /// acceleration `rate_accel`, to rest at `to`: [`Quickest`] from rest, else
+    /// [`MinJerk::within`].
+    pub fn within(from: f64, to: f64, rate: f64, rate_accel: f64, speed: f64, accel: f64) -> Move {
+        match rate == 0.0 && rate_accel == 0.0 {
+            true => Move::Quickest(Quickest::new(from, to, speed, accel)),
+            false => Move::MinJerk(MinJerk::within(from, to, rate, rate_accel, speed, accel)),
+        }
+    }
+
+    /// (θ, θ̇, θ̈) at time s from its start.
+    pub fn at(&self, s: f64) -> (f64, f64, f64) {
+        match self {
+            Move::Quickest(q) => q.at(s),
+            Move::MinJerk(m) => m.at(s),
+        }
+    }
+
+    pub fn duration(&self) -> f64 {
+        match self {
+            Move::Quickest(q) => q.duration,
+            Move::MinJerk(m) => m.duration,
+        }
+    }
+
+    /// Where it ends, at rest.
+    pub fn to(&self) -> f64 {
+        match self {
+            Move::Quickest(q) => q.to,
+            Move::MinJerk(m) => m.to,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -229,5 +339,74 @@ mod tests {
             let fa = (m.at(s + h).1 - m.at(s - h).1) / (2.0 * h);
             assert!((fa - m.at(s).2).abs() < 1e-4);
         }
+    }
+
+    #[test]
+    fn the_quickest_move_keeps_its_limits_and_ends_at_rest_on_target() {
+        for (from, to, v, a) in [
+            (0.6, -0.9, 11.0, 240.0),
+            (-0.2, -0.25, 11.0, 240.0),
+            (1.2, -1.3, 4.0, 80.0),
+        ] {
+            let q = Quickest::new(from, to, v, a);
+            assert_eq!(q.at(q.duration), (to, 0.0, 0.0));
+            let (mut last, steps) = (q.at(0.0), 10_000);
+            assert_eq!(last.0, from);
+            for k in 1..=steps {
+                let s = q.duration * k as f64 / steps as f64;
+                let (th, w, acc) = q.at(s);
+                assert!(w.abs() <= v + 1e-9 && acc.abs() <= a + 1e-9, "{w} {acc}");
+                // θ̇ is θ's rate: the path is continuous and so is its speed.
+                let dt = q.duration / steps as f64;
+                assert!((th - last.0 - 0.5 * (w + last.1) * dt).abs() < 1e-6, "at {s}");
+                assert!((w - last.1).abs() <= a * dt * 1.0001 + 1e-12, "at {s}");
+                last = (th, w, acc);
+            }
+        }
+        // Long moves cruise at the speed limit, short ones never reach it.
+        assert_eq!(Quickest::new(0.0, 2.0, 4.0, 80.0).peak, 4.0);
+        assert!(Quickest::new(0.0, 0.01, 11.0, 240.0).peak < 11.0);
+        assert_eq!(Quickest::new(0.3, 0.3, 11.0, 240.0).duration, 0.0);
+    }
+
+    /// A seeded xorshift in [0, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn no_feasible_move_beats_the_quickest() {
+        // Random rest-to-rest moves within the limits: random accelerations held 1–50 ms each
+        // (the speed held at its limit), then full braking to rest. Each covers some distance
+        // in some time; none does so quicker than the quickest move over that distance.
+        let (v, a, dt) = (11.0, 240.0, 1e-4);
+        let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..2_000 {
+            let (mut x, mut w, mut t) = (0.0f64, 0.0f64, 0.0f64);
+            for _ in 0..(1 + (uniform(&mut rng) * 6.0) as usize) {
+                let acc = a * (2.0 * uniform(&mut rng) - 1.0);
+                for _ in 0..(10 + (uniform(&mut rng) * 490.0) as usize) {
+                    let next = (w + acc * dt).clamp(-v, v);
+                    x += 0.5 * (w + next) * dt;
+                    (w, t) = (next, t + dt);
+                }
+            }
+            // Braking at full deceleration: exactly, to rest.
+            let stop = w.abs() / a;
+            x += w * stop - 0.5 * w.signum() * a * stop * stop;
+            t += stop;
+            assert!(t >= quickest_time(x, v, a) - 1e-9, "{x} rad in {t} s");
+        }
+        // The paper arm's own limits: 12.6 rad/s and 300 rad/s².
+        let paper = Cell::paper();
+        assert!(
+            (least_move_time(&paper, 0.6, -0.9) - quickest_time(1.5, 4.0 * std::f64::consts::PI, 300.0)).abs() < 1e-12
+        );
+        // The minimum-jerk move of the same limits is slower.
+        let m = MinJerk::within(0.6, -0.9, 0.0, 0.0, 11.0, 240.0);
+        assert!(m.duration > quickest_time(1.5, 11.0, 240.0));
     }
 }

@@ -1,7 +1,7 @@
 //! The servo's state machine: hold, throw, brake, return, safe stop.
 
 use crate::limits::guard;
-use crate::reference::{MinJerk, ThrowReference};
+use crate::reference::{Move, ThrowReference};
 use throwcell_model::{grasp, Cell};
 
 /// What the servo is doing; returned with every command.
@@ -29,9 +29,11 @@ pub struct ServoSettings {
     pub kd: f64,
     /// Home angle the arm returns to and holds, rad (−0.6).
     pub home: f64,
-    /// Peak speed of a move between throws (home, or to a plan's start), rad/s (8).
+    /// Peak speed of a move between throws (home, or to a plan's start), rad/s (11, 88 % of
+    /// the paper arm's θ̇_max): the move from rest is the quickest within it and `move_accel`.
     pub move_speed: f64,
-    /// Peak acceleration of such a move, rad/s² (80): with the arm's J_R of 0.06 kg·m², 4.8 N·m.
+    /// Peak acceleration of such a move, rad/s² (240): with the arm's J_R of 0.06 kg·m²,
+    /// 14.4 N·m of its 18, the rest left for the feedback.
     pub move_accel: f64,
     /// Deceleration of a safe stop, rad/s² (100).
     pub stop_deceleration: f64,
@@ -47,8 +49,8 @@ impl Default for ServoSettings {
             kp: 600.0,
             kd: 12.0,
             home: -0.6,
-            move_speed: 8.0,
-            move_accel: 80.0,
+            move_speed: 11.0,
+            move_accel: 240.0,
             stop_deceleration: 100.0,
             angle_margin: 0.05,
             tick: 1.0e-3,
@@ -86,13 +88,17 @@ enum Phase {
     },
     Returning {
         start: f64,
-        path: MinJerk,
+        path: Move,
     },
     /// Braking to rest at `deceleration`, rad/s².
     SafeStop {
         deceleration: f64,
     },
 }
+
+/// How long the arm is held at the braking's end before it moves on, s: the feedback's time
+/// to take up what the braking left.
+const BRAKED_DWELL: f64 = 0.02;
 
 /// The control law of the arm.
 pub struct Servo {
@@ -167,16 +173,16 @@ impl Servo {
                 self.return_target = Some(theta);
                 Ok(())
             }
-            Phase::Returning { path, .. } if path.to == theta => Ok(()),
+            Phase::Returning { path, .. } if path.to() == theta => Ok(()),
             Phase::Returning { .. } => self.move_to(now, f64::NAN, theta),
             Phase::Holding { .. } | Phase::SafeStop { .. } => Err(ServoError::Busy),
         }
     }
 
     /// The move between throws from `from`, moving at `rate` with `accel`, to rest at `to`.
-    fn path(&self, from: f64, to: f64, rate: f64, accel: f64) -> MinJerk {
+    fn path(&self, from: f64, to: f64, rate: f64, accel: f64) -> Move {
         let s = &self.settings;
-        MinJerk::within(from, to, rate, accel, s.move_speed, s.move_accel)
+        Move::within(from, to, rate, accel, s.move_speed, s.move_accel)
     }
 
     fn check_angle(&self, theta: f64) -> Result<(), ServoError> {
@@ -246,9 +252,9 @@ impl Servo {
                 };
                 let tau = ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot);
                 let mode = if on_arm { Mode::Tracking } else { Mode::Braking };
-                if t >= reference.release_time() + reference.braking_time() + 0.05 {
+                if t >= reference.release_time() + reference.braking_time() + BRAKED_DWELL {
                     let to = self.return_target.take().unwrap_or(s.home);
-                    let path = MinJerk::within(theta, to, 0.0, 0.0, s.move_speed, s.move_accel);
+                    let path = Move::within(theta, to, 0.0, 0.0, s.move_speed, s.move_accel);
                     self.phase = Phase::Returning { start: now, path };
                     self.throws_done += 1;
                 }
@@ -257,8 +263,8 @@ impl Servo {
             Phase::Returning { start, path } => {
                 let (th_r, w_r, a_r) = path.at(now - *start);
                 let ff = grasp::arm_torque(cell, th_r, w_r, a_r);
-                if now - *start >= path.duration {
-                    self.phase = Phase::Holding { target: path.to };
+                if now - *start >= path.duration() {
+                    self.phase = Phase::Holding { target: path.to() };
                 }
                 (ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot), Mode::Returning)
             }
