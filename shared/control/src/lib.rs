@@ -6,7 +6,8 @@
 //! carrying the part; after release it follows the planned braking (the command of the tick
 //! that holds past the release time t_t blends the two feed-forwards by the tick's share on
 //! each side, so the throw varies continuously with t_t), then returns to the home
-//! angle on a minimum-jerk path and holds there. Whatever it is asked, every torque passes the
+//! angle (or the next plan's start) on the quickest path the move's limits allow and holds
+//! there. Whatever it is asked, every torque passes the
 //! [`limits`] guard: |τ| ≤ τ_max, no push beyond θ̇_max, and braking early enough that the arm
 //! stops inside its angle limits. Stale or non-finite inputs bring it to a safe stop.
 //!
@@ -23,6 +24,6 @@ mod sequencer;
 mod servo;
 
 pub use limits::guard;
-pub use reference::{least_move_time, quickest_time, MinJerk, Move, Quickest, ThrowReference};
+pub use reference::{least_move_time, quickest_time, Quickest, ThrowReference};
 pub use sequencer::{Event, InputWatch, Sequencer, SequencerSettings, ThrowPlan};
 pub use servo::{Command, Mode, Servo, ServoError, ServoSettings};

@@ -1,6 +1,5 @@
-//! Reference motions: the planned throw with its braking, and the moves between throws: the
-//! quickest from rest under the move's speed and acceleration limits, a minimum-jerk one when a
-//! move is turned under way.
+//! Reference motions: the planned throw with its braking, and the moves between throws, the
+//! quickest within the move's speed and acceleration limits.
 
 use throwcell_model::{BSpline, Cell};
 
@@ -93,76 +92,6 @@ impl ThrowReference {
     }
 }
 
-/// A minimum-jerk move from `from` to `to` (rad) in `duration` s: the quintic that starts with
-/// rate `rate` (rad/s) and acceleration `accel` (rad/s²) and ends at rest. From rest, it is the
-/// rest-to-rest minimum-jerk move.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MinJerk {
-    pub from: f64,
-    pub to: f64,
-    pub duration: f64,
-    pub rate: f64,
-    pub accel: f64,
-}
-
-/// The shortest move [`MinJerk::within`] makes, s: a move of a few mrad still takes this long.
-const MIN_MOVE: f64 = 0.05;
-/// The longest, s.
-const MAX_MOVE: f64 = 5.0;
-
-impl MinJerk {
-    /// The quickest such move from `from` (with `rate` and `accel`) to rest at `to` whose speed
-    /// and acceleration stay within `speed` (rad/s) and `accel_max` (rad/s²), or within the
-    /// initial rate and acceleration where those are larger. From rest the duration is the
-    /// larger of √(10|h| / (√3 a)) and 15|h| / (8 v), the minimum-jerk move's peaks; in motion
-    /// it is found by lengthening that in 2 % steps (at most 5 s).
-    pub fn within(from: f64, to: f64, rate: f64, accel: f64, speed: f64, accel_max: f64) -> Self {
-        let h = (to - from).abs();
-        let rest = (10.0 * h / (3f64.sqrt() * accel_max))
-            .sqrt()
-            .max(15.0 * h / (8.0 * speed));
-        let mut m = MinJerk {
-            from,
-            to,
-            duration: rest.max(MIN_MOVE),
-            rate,
-            accel,
-        };
-        if rate == 0.0 && accel == 0.0 {
-            return m;
-        }
-        let (v_max, a_max) = (speed.max(rate.abs()), accel_max.max(accel.abs()));
-        while m.duration < MAX_MOVE {
-            let within = (0..=50).all(|k| {
-                let (_, v, a) = m.at(m.duration * k as f64 / 50.0);
-                v.abs() <= v_max * 1.0001 && a.abs() <= a_max * 1.0001
-            });
-            if within {
-                break;
-            }
-            m.duration *= 1.02;
-        }
-        m
-    }
-
-    /// (θ, θ̇, θ̈) at time s from its start.
-    pub fn at(&self, s: f64) -> (f64, f64, f64) {
-        let t = self.duration;
-        if t.is_nan() || t <= 0.0 || s >= t {
-            return (self.to, 0.0, 0.0);
-        }
-        let s = s.max(0.0);
-        let (h, v0, a0) = (self.to - self.from, self.rate, self.accel);
-        let c3 = (20.0 * h - 12.0 * v0 * t - 3.0 * a0 * t * t) / (2.0 * t.powi(3));
-        let c4 = (-30.0 * h + 16.0 * v0 * t + 3.0 * a0 * t * t) / (2.0 * t.powi(4));
-        let c5 = (12.0 * h - 6.0 * v0 * t - a0 * t * t) / (2.0 * t.powi(5));
-        let p = self.from + s * (v0 + s * (0.5 * a0 + s * (c3 + s * (c4 + s * c5))));
-        let v = v0 + s * (a0 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5)));
-        let acc = a0 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5));
-        (p, v, acc)
-    }
-}
-
 /// The time of the quickest rest-to-rest move over `h` rad (either way) whose speed stays
 /// within `speed` (rad/s) and acceleration within `accel` (rad/s²): full acceleration, a cruise
 /// at `speed` once it is reached, full deceleration. Bang-bang when `h · accel ≤ speed²`
@@ -185,161 +114,86 @@ pub fn least_move_time(cell: &Cell, from: f64, to: f64) -> f64 {
     quickest_time(to - from, a.theta_dot_max, (a.tau_max + gravity) / a.inertia)
 }
 
-/// The quickest rest-to-rest move from `from` to `to` (rad) within a speed and an
-/// acceleration limit ([`quickest_time`]).
+/// The quickest move from `from`, moving at `rate`, to rest at `to` (rad), whose speed stays
+/// within a limit and whose acceleration is at its limit but while it cruises: segments of
+/// constant acceleration. Moving away from `to`, or too fast to stop short of it, it brakes to
+/// rest first and goes on from there; from rest it is the move of [`quickest_time`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quickest {
     pub from: f64,
     pub to: f64,
-    /// The peak speed, rad/s, and the acceleration, rad/s².
-    pub peak: f64,
-    pub accel: f64,
+    pub rate: f64,
+    /// (duration s, acceleration rad/s²) of each segment in turn; those unused are (0, 0).
+    segments: [(f64, f64); 4],
     pub duration: f64,
 }
 
 impl Quickest {
+    /// From rest at `from`.
     pub fn new(from: f64, to: f64, speed: f64, accel: f64) -> Quickest {
-        let h = (to - from).abs();
+        Quickest::from_motion(from, 0.0, to, speed, accel)
+    }
+
+    pub fn from_motion(from: f64, rate: f64, to: f64, speed: f64, accel: f64) -> Quickest {
+        let mut segments = [(0.0, 0.0); 4];
+        let mut n = 0;
+        let (mut x, mut v) = (from, rate);
+        // Where braking now at full deceleration brings the arm to rest.
+        let stop = v * v.abs() / (2.0 * accel);
+        if v != 0.0 && (v.signum() != (to - x).signum() || stop.abs() > (to - x).abs()) {
+            segments[n] = (v.abs() / accel, -v.signum() * accel);
+            n += 1;
+            (x, v) = (x + stop, 0.0);
+        }
+        // At rest, or moving towards `to` and able to stop short of it.
+        let (d, dir) = ((to - x).abs(), (to - x).signum());
+        if d > 0.0 {
+            let w = v * dir;
+            let peak = (accel * d + 0.5 * w * w).sqrt().min(speed).max(w);
+            let cruise = d - (2.0 * peak * peak - w * w) / (2.0 * accel);
+            segments[n] = ((peak - w) / accel, dir * accel);
+            segments[n + 1] = ((cruise / peak).max(0.0), 0.0);
+            segments[n + 2] = (peak / accel, -dir * accel);
+        }
         Quickest {
             from,
             to,
-            peak: (h * accel).sqrt().min(speed),
-            accel,
-            duration: quickest_time(h, speed, accel),
+            rate,
+            segments,
+            duration: segments.iter().map(|s| s.0).sum(),
         }
     }
 
     /// (θ, θ̇, θ̈) at time s from its start.
     pub fn at(&self, s: f64) -> (f64, f64, f64) {
-        if self.duration.is_nan() || self.duration <= 0.0 || s >= self.duration {
+        if self.duration.is_nan() || s >= self.duration {
             return (self.to, 0.0, 0.0);
         }
-        let (s, a, v, t) = (s.max(0.0), self.accel, self.peak, self.duration);
-        let (h, dir) = ((self.to - self.from).abs(), (self.to - self.from).signum());
-        let ramp = v / a;
-        let (p, w, acc) = if s < ramp {
-            (0.5 * a * s * s, a * s, a)
-        } else if s < t - ramp {
-            (0.5 * v * ramp + v * (s - ramp), v, 0.0)
-        } else {
-            let r = t - s;
-            (h - 0.5 * a * r * r, a * r, -a)
-        };
-        (self.from + dir * p, dir * w, dir * acc)
-    }
-}
-
-/// A move between throws: the quickest from rest, or a minimum-jerk move begun in motion.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Move {
-    Quickest(Quickest),
-    MinJerk(MinJerk),
-}
-
-impl Move {
-    /// The quickest move within `speed` and `accel` from `from`, moving at `rate` with
-    /// acceleration `rate_accel`, to rest at `to`: [`Quickest`] from rest, else
-    /// [`MinJerk::within`].
-    pub fn within(from: f64, to: f64, rate: f64, rate_accel: f64, speed: f64, accel: f64) -> Move {
-        match rate == 0.0 && rate_accel == 0.0 {
-            true => Move::Quickest(Quickest::new(from, to, speed, accel)),
-            false => Move::MinJerk(MinJerk::within(from, to, rate, rate_accel, speed, accel)),
+        let (mut x, mut v, mut t) = (self.from, self.rate, s.max(0.0));
+        for (d, a) in self.segments {
+            if t < d {
+                return (x + v * t + 0.5 * a * t * t, v + a * t, a);
+            }
+            (x, v, t) = (x + v * d + 0.5 * a * d * d, v + a * d, t - d);
         }
+        (self.to, 0.0, 0.0)
     }
 
-    /// (θ, θ̇, θ̈) at time s from its start.
-    pub fn at(&self, s: f64) -> (f64, f64, f64) {
-        match self {
-            Move::Quickest(q) => q.at(s),
-            Move::MinJerk(m) => m.at(s),
+    /// The highest speed it reaches, rad/s.
+    pub fn peak(&self) -> f64 {
+        let mut v: f64 = self.rate;
+        let mut peak = v.abs();
+        for (d, a) in self.segments {
+            v += a * d;
+            peak = peak.max(v.abs());
         }
-    }
-
-    pub fn duration(&self) -> f64 {
-        match self {
-            Move::Quickest(q) => q.duration,
-            Move::MinJerk(m) => m.duration,
-        }
-    }
-
-    /// Where it ends, at rest.
-    pub fn to(&self) -> f64 {
-        match self {
-            Move::Quickest(q) => q.to,
-            Move::MinJerk(m) => m.to,
-        }
+        peak
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn min_jerk_ends_at_rest_on_target() {
-        let m = MinJerk {
-            from: 0.5,
-            to: -0.6,
-            duration: 0.8,
-            rate: 0.0,
-            accel: 0.0,
-        };
-        assert_eq!(m.at(0.0), (0.5, 0.0, 0.0));
-        let (th, w, a) = m.at(0.8);
-        assert!((th + 0.6).abs() < 1e-12 && w.abs() < 1e-12 && a.abs() < 1e-9);
-        // Continuous velocity: derivative of θ matches θ̇.
-        let h = 1e-6;
-        let fd = (m.at(0.3 + h).0 - m.at(0.3 - h).0) / (2.0 * h);
-        assert!((fd - m.at(0.3).1).abs() < 1e-6);
-    }
-
-    #[test]
-    fn a_move_within_limits_reaches_them_and_goes_no_further() {
-        // From rest: 1.2 rad with 80 rad/s² and 8 rad/s is acceleration-bound.
-        let m = MinJerk::within(0.6, -0.6, 0.0, 0.0, 8.0, 80.0);
-        let peaks = |m: &MinJerk| {
-            (0..=1000).fold((0f64, 0f64), |(v, a), k| {
-                let (_, w, acc) = m.at(m.duration * k as f64 / 1000.0);
-                (v.max(w.abs()), a.max(acc.abs()))
-            })
-        };
-        let (v, a) = peaks(&m);
-        assert!((a - 80.0).abs() < 0.5 && v < 8.0, "{v} {a} in {} s", m.duration);
-        // A long move is speed-bound.
-        let (v, a) = peaks(&MinJerk::within(-1.4, 1.4, 0.0, 0.0, 4.0, 80.0));
-        assert!((v - 4.0).abs() < 0.01 && a < 80.0, "{v} {a}");
-        // In motion, towards the other side: longer than from rest, still within the limits.
-        let turned = MinJerk::within(0.0, -1.0, 3.0, -20.0, 8.0, 80.0);
-        let (v, a) = peaks(&turned);
-        assert!(v <= 8.001 && a <= 80.01, "{v} {a}");
-        assert!(turned.duration > MinJerk::within(0.0, -1.0, 0.0, 0.0, 8.0, 80.0).duration);
-        assert_eq!(MinJerk::within(0.3, 0.3, 0.0, 0.0, 8.0, 80.0).duration, MIN_MOVE);
-    }
-
-    #[test]
-    fn a_move_begun_in_motion_starts_with_its_rate_and_acceleration_and_ends_at_rest() {
-        let m = MinJerk {
-            from: 0.2,
-            to: -0.9,
-            duration: 0.8,
-            rate: -2.5,
-            accel: 40.0,
-        };
-        let (th, w, a) = m.at(0.0);
-        assert!((th - 0.2).abs() < 1e-12 && (w + 2.5).abs() < 1e-12 && (a - 40.0).abs() < 1e-9);
-        let (th, w, a) = m.at(0.8 - 1e-9);
-        assert!(
-            (th + 0.9).abs() < 1e-9 && w.abs() < 1e-6 && a.abs() < 1e-4,
-            "{th} {w} {a}"
-        );
-        let h = 1e-6;
-        for s in [0.1, 0.4, 0.7] {
-            let fd = (m.at(s + h).0 - m.at(s - h).0) / (2.0 * h);
-            assert!((fd - m.at(s).1).abs() < 1e-6);
-            let fa = (m.at(s + h).1 - m.at(s - h).1) / (2.0 * h);
-            assert!((fa - m.at(s).2).abs() < 1e-4);
-        }
-    }
 
     #[test]
     fn the_quickest_move_keeps_its_limits_and_ends_at_rest_on_target() {
@@ -364,8 +218,8 @@ mod tests {
             }
         }
         // Long moves cruise at the speed limit, short ones never reach it.
-        assert_eq!(Quickest::new(0.0, 2.0, 4.0, 80.0).peak, 4.0);
-        assert!(Quickest::new(0.0, 0.01, 11.0, 240.0).peak < 11.0);
+        assert!((Quickest::new(0.0, 2.0, 4.0, 80.0).peak() - 4.0).abs() < 1e-12);
+        assert!(Quickest::new(0.0, 0.01, 11.0, 240.0).peak() < 11.0);
         assert_eq!(Quickest::new(0.3, 0.3, 11.0, 240.0).duration, 0.0);
     }
 
@@ -405,8 +259,34 @@ mod tests {
         assert!(
             (least_move_time(&paper, 0.6, -0.9) - quickest_time(1.5, 4.0 * std::f64::consts::PI, 300.0)).abs() < 1e-12
         );
-        // The minimum-jerk move of the same limits is slower.
-        let m = MinJerk::within(0.6, -0.9, 0.0, 0.0, 11.0, 240.0);
-        assert!(m.duration > quickest_time(1.5, 11.0, 240.0));
+    }
+
+    #[test]
+    fn a_move_turned_under_way_keeps_its_limits_and_ends_at_rest_on_target() {
+        let (v, a) = (11.0, 240.0);
+        // Towards the target and able to stop, towards it too fast to stop, away from it.
+        for (from, rate, to) in [(0.0, 5.0, 1.0), (0.0, 10.0, 0.1), (0.0, -6.0, 0.8), (0.2, 3.0, 0.2)] {
+            let q = Quickest::from_motion(from, rate, to, v, a);
+            let (th, w, _) = q.at(0.0);
+            assert_eq!((th, w), (from, rate));
+            assert!((q.at(q.duration - 1e-9).0 - to).abs() < 1e-6, "{q:?}");
+            assert_eq!(q.at(q.duration), (to, 0.0, 0.0));
+            let steps = 10_000;
+            let dt = q.duration / steps as f64;
+            let mut last = q.at(0.0);
+            for k in 1..steps {
+                let (th, w, acc) = q.at(dt * k as f64);
+                assert!(w.abs() <= v + 1e-9 && acc.abs() <= a + 1e-9, "{w} {acc}");
+                assert!((th - last.0 - 0.5 * (w + last.1) * dt).abs() < 1e-6, "{q:?} at {k}");
+                last = (th, w, acc);
+            }
+            // No slower than braking to rest and then the quickest move from there.
+            let stop = rate * rate.abs() / (2.0 * a);
+            let bound = rate.abs() / a + quickest_time(to - from - stop, v, a);
+            assert!(q.duration <= bound + 1e-9, "{} > {bound}", q.duration);
+        }
+        // From rest it is the quickest move.
+        let q = Quickest::from_motion(0.6, 0.0, -0.9, v, a);
+        assert!((q.duration - quickest_time(1.5, v, a)).abs() < 1e-12);
     }
 }

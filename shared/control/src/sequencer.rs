@@ -1,6 +1,6 @@
 //! The throw sequencer: the servo's side of each throw, around the control law.
 //!
-//! Plans queue up. For each: move the arm to the plan's start θ_0 (minimum jerk), ask for the
+//! Plans queue up. For each: move the arm to the plan's start θ_0 (the quickest move), ask for the
 //! part once the arm rests there, let it settle, start the throw, and follow it through release,
 //! braking and the return: home, or straight to the next plan's start once one is queued
 //! (turning a return home under way towards it). A move that ends short of the start (a safe stop interrupted

@@ -1,7 +1,7 @@
 //! The servo's state machine: hold, throw, brake, return, safe stop.
 
 use crate::limits::guard;
-use crate::reference::{Move, ThrowReference};
+use crate::reference::{Quickest, ThrowReference};
 use throwcell_model::{grasp, Cell};
 
 /// What the servo is doing; returned with every command.
@@ -13,7 +13,7 @@ pub enum Mode {
     Tracking,
     /// Braking after release.
     Braking,
-    /// Moving on a minimum-jerk path (home, or to a plan's start).
+    /// Moving on the quickest path (home, or to a plan's start).
     Returning,
     /// Braking to rest after bad or stale input.
     SafeStop,
@@ -88,7 +88,7 @@ enum Phase {
     },
     Returning {
         start: f64,
-        path: Move,
+        path: Quickest,
     },
     /// Braking to rest at `deceleration`, rad/s².
     SafeStop {
@@ -153,10 +153,10 @@ impl Servo {
                 self.phase = Phase::Holding { target: theta };
                 return Ok(());
             }
-            Phase::Holding { .. } => self.path(current, theta, 0.0, 0.0),
+            Phase::Holding { .. } => self.path(current, theta, 0.0),
             Phase::Returning { start, path } => {
-                let (from, rate, accel) = path.at(now - start);
-                self.path(from, theta, rate, accel)
+                let (from, rate, _) = path.at(now - start);
+                self.path(from, theta, rate)
             }
             Phase::Throwing { .. } | Phase::SafeStop { .. } => return Err(ServoError::Busy),
         };
@@ -173,16 +173,16 @@ impl Servo {
                 self.return_target = Some(theta);
                 Ok(())
             }
-            Phase::Returning { path, .. } if path.to() == theta => Ok(()),
+            Phase::Returning { path, .. } if path.to == theta => Ok(()),
             Phase::Returning { .. } => self.move_to(now, f64::NAN, theta),
             Phase::Holding { .. } | Phase::SafeStop { .. } => Err(ServoError::Busy),
         }
     }
 
-    /// The move between throws from `from`, moving at `rate` with `accel`, to rest at `to`.
-    fn path(&self, from: f64, to: f64, rate: f64, accel: f64) -> Move {
+    /// The move between throws from `from`, moving at `rate`, to rest at `to`.
+    fn path(&self, from: f64, to: f64, rate: f64) -> Quickest {
         let s = &self.settings;
-        Move::within(from, to, rate, accel, s.move_speed, s.move_accel)
+        Quickest::from_motion(from, rate, to, s.move_speed, s.move_accel)
     }
 
     fn check_angle(&self, theta: f64) -> Result<(), ServoError> {
@@ -254,7 +254,7 @@ impl Servo {
                 let mode = if on_arm { Mode::Tracking } else { Mode::Braking };
                 if t >= reference.release_time() + reference.braking_time() + BRAKED_DWELL {
                     let to = self.return_target.take().unwrap_or(s.home);
-                    let path = Move::within(theta, to, 0.0, 0.0, s.move_speed, s.move_accel);
+                    let path = Quickest::new(theta, to, s.move_speed, s.move_accel);
                     self.phase = Phase::Returning { start: now, path };
                     self.throws_done += 1;
                 }
@@ -263,8 +263,8 @@ impl Servo {
             Phase::Returning { start, path } => {
                 let (th_r, w_r, a_r) = path.at(now - *start);
                 let ff = grasp::arm_torque(cell, th_r, w_r, a_r);
-                if now - *start >= path.duration() {
-                    self.phase = Phase::Holding { target: path.to() };
+                if now - *start >= path.duration {
+                    self.phase = Phase::Holding { target: path.to };
                 }
                 (ff + s.kp * (th_r - theta) + s.kd * (w_r - theta_dot), Mode::Returning)
             }

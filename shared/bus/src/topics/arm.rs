@@ -43,7 +43,8 @@ wire_enum! {
         Tracking = 1,
         /// Braking at the plan's deceleration after release.
         Braking = 2,
-        /// A minimum-jerk move: home after a throw, or to the next plan's start θ_0.
+        /// The quickest move within the servo's limits: home after a throw, or to the next
+        /// plan's start θ_0.
         Returning = 3,
         /// Braking to rest at the servo's stop deceleration after bad or stale input; then it holds
         /// where the arm stopped.
