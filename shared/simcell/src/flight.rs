@@ -38,7 +38,7 @@ impl SimCell {
         }
         match (self.plant).load_part_as(&kind.part, Presentation::Upright, load.radius, theta, c.target) {
             Ok(()) => {
-                c.loaded = true;
+                (c.loaded, c.loaded_at) = (true, Some(self.plant.time()));
                 tracing::info!(part = c.id, radius = load.radius, theta, "part on the arm");
             }
             Err(e) => tracing::warn!(part = c.id, error = %e, "cannot load the part"),
@@ -84,7 +84,7 @@ impl SimCell {
     }
 
     /// Reports the parts that came to rest, hands a flight [`HANDOVER`] old to a plant of its
-    /// own, and takes a part never loaded off the line.
+    /// own, and takes a part never loaded, or left on the arm, off the line.
     pub(crate) fn settle(&mut self, out: &mut Vec<Output>) {
         while let Some(k) = self.settling.iter().position(|(_, own)| own.landing().is_some()) {
             let (f, own) = self.settling.remove(k);
@@ -108,8 +108,12 @@ impl SimCell {
                 self.flying = Some(f);
             }
         }
-        if let Some(c) = self.current.as_ref().filter(|c| !c.loaded) {
+        // Still on the line (a part in flight is `flying`): never loaded, or left on the arm.
+        if let Some(c) = self.current.as_ref() {
             if let Some(l) = c.finished(&self.plant) {
+                if c.loaded {
+                    self.plant.remove_part();
+                }
                 out.push(Output::Landing(l));
                 self.current = None;
             }

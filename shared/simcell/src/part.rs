@@ -6,8 +6,10 @@ use throwcell_bus::topics::{CameraMarkers, CellLanding, Header, MAX_MARKERS};
 use throwcell_config::Lying;
 use throwcell_plant::{MarkerFrame, Plant};
 
-/// A part routed to be thrown that has not been loaded for this long (cell time) is taken off
-/// the line, s. Before its route it waits: the scheduler decides every part.
+/// A part routed to be thrown that has not been loaded for this long (cell time), or that was
+/// loaded this long ago and is still on the arm (its throw never came, or a safe stop ended
+/// it before release), is taken off the line, s. Before its route it waits: the scheduler
+/// decides every part.
 pub const UNTHROWN: f64 = 5.0;
 
 /// A part from its arrival until it is done.
@@ -20,6 +22,8 @@ pub(crate) struct Part {
     /// When the scheduler routed it to be thrown, s.
     pub(crate) routed_at: Option<f64>,
     pub(crate) loaded: bool,
+    /// When it was put on the arm, s.
+    pub(crate) loaded_at: Option<f64>,
     pub(crate) goal_time: Option<f64>,
     camera_open: bool,
     /// Frames with markers sent during its flight.
@@ -37,6 +41,7 @@ impl Part {
             turn,
             routed_at: None,
             loaded: false,
+            loaded_at: None,
             goal_time: None,
             camera_open: false,
             frames: 0,
@@ -87,6 +92,10 @@ impl Part {
                 return Some(off_the_line(self.id, now));
             }
             return None;
+        }
+        if plant.released_at().is_none() && self.loaded_at.is_some_and(|t| now - t > UNTHROWN) {
+            tracing::warn!(part = self.id, "part left on the arm unthrown: taken off the line");
+            return Some(off_the_line(self.id, now));
         }
         let landing = plant.landing()?;
         let truth = self.goal_time.and_then(|t| plant.true_state_at_time(t)).map(|s| s.z());

@@ -178,6 +178,45 @@ fn a_part_routed_off_the_line_leaves_it_and_the_next_comes() {
 }
 
 #[test]
+fn a_part_left_on_the_arm_unthrown_leaves_the_line() {
+    let mut c = cell(Scenario::Throw, 2);
+    let mut out = Vec::new();
+    c.open(&mut out);
+    c.route(&route(1, Route::Throw, None), &mut out);
+    let load = ArmLoad {
+        header: Header::default(),
+        part_id: 1,
+        radius: 0.27,
+    };
+    tick(&mut c, 0.0, ArmMode::Hold, &[load]);
+    assert!(c.current.as_ref().is_some_and(|p| p.loaded));
+    // The arm holds it where it is and no throw comes: `UNTHROWN` after its loading it is
+    // taken off.
+    let theta0 = c.plant().arm().theta;
+    let hold = |c: &mut SimCell, ticks: usize| -> Vec<Output> {
+        (0..ticks)
+            .flat_map(|_| {
+                let arm = c.plant().arm();
+                tick(
+                    c,
+                    400.0 * (theta0 - arm.theta) - 12.0 * arm.theta_dot,
+                    ArmMode::Hold,
+                    &[],
+                )
+            })
+            .collect()
+    };
+    let before = hold(&mut c, (crate::UNTHROWN * 1000.0) as usize - 10);
+    assert!(landings(&before).is_empty(), "{:?}", landings(&before));
+    let waited = hold(&mut c, 20);
+    assert!(
+        matches!(landings(&waited).as_slice(), [l] if l.part_id == 1 && !l.was_thrown()),
+        "{waited:?}"
+    );
+    assert!(c.current.as_ref().is_none_or(|p| p.id == 2), "the next part comes");
+}
+
+#[test]
 fn a_full_pallet_is_swapped_and_its_nests_come_free() {
     let mut c = cell(Scenario::Sort, 10);
     let (pallet, nests) = c.setup.pallets[0].clone();
