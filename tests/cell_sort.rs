@@ -42,6 +42,11 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
         c.waiting_for_part >= 0.0 && c.waiting_for_part <= c.to_next_start,
         "{c:?}"
     );
+    // The arm's limits bound the period; less the waits for a part, the cell keeps within
+    // 15 % of that bound (its moves are the quickest its servo's limits allow).
+    let bound = c.bound.expect("the cycle's bound");
+    assert!(bound > c.throw + c.braking && bound <= c.period, "{c:?}");
+    assert!(c.period - c.waiting_for_part <= 1.15 * bound, "{c:?}");
     assert_eq!(sort.nests.len(), 6);
 
     // The journal: one JSON line per event, exactly one end per part; the conveyor brought
