@@ -245,22 +245,20 @@ impl Cycle {
     /// `between(θ, θ_0)`: the least time from a braking's end at θ to the next throw's start
     /// at θ_0, for the bound.
     pub fn of(timings: &[Timing], between: impl Fn(f64, f64) -> f64) -> Option<Cycle> {
-        let mut thrown: Vec<&Timing> = timings
-            .iter()
-            .filter(|t| t.started_s.is_some() && t.released_s.is_some() && t.braked_s.is_some())
-            .collect();
-        thrown.sort_by(|a, b| a.started_s.unwrap_or(0.0).total_cmp(&b.started_s.unwrap_or(0.0)));
-        // The bound's part of each pair: the throw, its braking and the least time on.
-        let least = |a: &Timing, b: &Timing| {
-            let on = between(a.braked_theta?, b.start_theta?);
-            Some(a.braked_s? - a.started_s? + on)
-        };
-        let bounds: Option<Vec<f64>> = thrown.windows(2).map(|w| least(w[0], w[1])).collect();
         // (arrived, started, released, braked) of each throw, in the order thrown.
         type Throw = (f64, f64, f64, f64);
-        let thrown: Vec<Throw> = (thrown.iter())
-            .filter_map(|t| Some((t.arrived_s, t.started_s?, t.released_s?, t.braked_s?)))
+        let mut thrown: Vec<(Throw, &Timing)> = (timings.iter())
+            .filter_map(|t| Some(((t.arrived_s, t.started_s?, t.released_s?, t.braked_s?), t)))
             .collect();
+        thrown.sort_by(|a, b| a.0 .1.total_cmp(&b.0 .1));
+        // The bound's part of each pair: the throw, its braking and the least time on.
+        let bounds: Option<Vec<f64>> = (thrown.windows(2))
+            .map(|w| {
+                let ((a, at), (_, bt)) = (w[0], w[1]);
+                Some(a.3 - a.1 + between(at.braked_theta?, bt.start_theta?))
+            })
+            .collect();
+        let thrown: Vec<Throw> = thrown.into_iter().map(|(t, _)| t).collect();
         if thrown.len() < 2 {
             return None;
         }

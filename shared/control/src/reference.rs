@@ -178,17 +178,6 @@ impl Quickest {
         }
         (self.to, 0.0, 0.0)
     }
-
-    /// The highest speed it reaches, rad/s.
-    pub fn peak(&self) -> f64 {
-        let mut v: f64 = self.rate;
-        let mut peak = v.abs();
-        for (d, a) in self.segments {
-            v += a * d;
-            peak = peak.max(v.abs());
-        }
-        peak
-    }
 }
 
 #[cfg(test)]
@@ -218,9 +207,16 @@ mod tests {
             }
         }
         // Long moves cruise at the speed limit, short ones never reach it.
-        assert!((Quickest::new(0.0, 2.0, 4.0, 80.0).peak() - 4.0).abs() < 1e-12);
-        assert!(Quickest::new(0.0, 0.01, 11.0, 240.0).peak() < 11.0);
+        assert!((peak(&Quickest::new(0.0, 2.0, 4.0, 80.0)) - 4.0).abs() < 1e-9);
+        assert!(peak(&Quickest::new(0.0, 0.01, 11.0, 240.0)) < 11.0);
         assert_eq!(Quickest::new(0.3, 0.3, 11.0, 240.0).duration, 0.0);
+    }
+
+    /// The highest speed `q` reaches, rad/s.
+    fn peak(q: &Quickest) -> f64 {
+        (0..=1000)
+            .map(|k| q.at(q.duration * k as f64 / 1000.0).1.abs())
+            .fold(0.0, f64::max)
     }
 
     /// A seeded xorshift in [0, 1).

@@ -30,7 +30,7 @@ pub struct ServoSettings {
     /// Home angle the arm returns to and holds, rad (−0.6).
     pub home: f64,
     /// Peak speed of a move between throws (home, or to a plan's start), rad/s (11, 88 % of
-    /// the paper arm's θ̇_max): the move from rest is the quickest within it and `move_accel`.
+    /// the paper arm's θ̇_max): every move is the quickest within it and `move_accel`.
     pub move_speed: f64,
     /// Peak acceleration of such a move, rad/s² (240): with the arm's J_R of 0.06 kg·m²,
     /// 14.4 N·m of its 18, the rest left for the feedback.
