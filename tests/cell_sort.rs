@@ -24,7 +24,8 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
     common::assert_one_fate_each(&summary, PARTS);
     let parts = &summary.parts;
     assert_eq!(parts.misplaced, 0, "no part rests in a nest that is not its own");
-    // Three pallets of two nests each: full pallets are swapped, so every part finds a nest.
+    // Two single-nest pallets a kind, each swapped once its part landed, and three parts in
+    // the arm's reach: every part finds a nest.
     assert!(parts.placed >= PARTS - 1, "{parts:?}");
 
     // Every part placed by the truth rests in the nest it was assigned to, within 5°.
@@ -117,8 +118,8 @@ fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
     // Nest 1 turned by 120°: the block is wanted at 135° (or, turned over, −45°) on the high pallet.
     let (out, took) = sort_with(tmp.path(), |c| {
         c.replacen(
-            "{ id = 1, at = -0.1, kind = \"block\", turn = 0.0,",
-            "{ id = 1, at = -0.1, kind = \"block\", turn = 2.0943951023931953,",
+            "{ id = 1, at = -0.025, kind = \"block\", turn = 0.0,",
+            "{ id = 1, at = -0.025, kind = \"block\", turn = 2.0943951023931953,",
             1,
         )
     });
@@ -160,13 +161,13 @@ fn a_part_outline_that_is_not_a_simple_polygon_is_refused() {
 #[test]
 fn overlapping_pallets_are_refused_naming_both() {
     let tmp = tempfile::tempdir().unwrap();
-    // Pallet 3 moved up beside pallet 1, 10 cm along: their slabs overlap.
+    // Pallet 5 moved up beside pallet 1, 5 cm along: their slabs overlap.
     let (out, took) = sort_with(tmp.path(), |c| {
-        c.replacen("pose = [-0.7, 0.16,", "pose = [-0.48, 0.43,", 1)
+        c.replacen("pose = [-0.772, 0.141,", "pose = [-0.5, 0.4,", 1)
     });
     let stderr = refused(tmp.path(), &out, took);
     assert!(
-        stderr.contains("edited.toml: sort: pallets 1 and 3 overlap"),
+        stderr.contains("edited.toml: sort: pallets 1 and 5 overlap"),
         "{stderr}"
     );
 }

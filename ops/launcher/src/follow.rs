@@ -168,14 +168,17 @@ fn drive(
     procs: &mut Processes,
     view: &mut Live,
 ) -> Result<(Followed, End), String> {
+    // A resumed run's parts under way at its stop are read from the journal before the
+    // resumed scheduler writes their ends to it.
+    let mut follow = Follow::new(args, config, procs.run.dir.clone(), view)?;
     let expected = crate::start::start_all(procs)?;
     crate::start::wait_ready(ports, procs, &expected)?;
+    follow.began = Instant::now();
     let chaos = match args.chaos {
         Some(Chaos::KillEachOnce) => crate::supervise::kill_each_once(args.seed),
         None => Default::default(),
     };
     let mut supervisor = Supervisor::new(config.supervise.clone(), &procs.run.cell, chaos);
-    let mut follow = Follow::new(args, config, procs.run.dir.clone(), view)?;
     let end = follow.follow(ports, procs, &mut supervisor)?;
     if supervisor.kills_left() > 0 {
         tracing::warn!(left = supervisor.kills_left(), "chaos: the run ended before every kill");

@@ -99,8 +99,8 @@ mod tests {
         let config = CellConfig::default();
         assert_eq!(check_nests(&config, false), Ok(()));
         assert_eq!(check_nests(&config, true), Ok(()));
-        // The high pallet's far nest turned by 120° wants the block at 135° or −45°: the cell
-        // lands it there with φ up to −49° and from −43°, and none between 96° and 201°.
+        // The far high pallet's nest turned by 120° wants the block at 135° or −45°: the cell
+        // lands it there with φ up to −50° and from −44°, and none between 95° and 202°.
         let mut turned = config.clone();
         turned.sort.pallets[0].nests[0].turn = 120f64.to_radians();
         let why = check_nests(&turned, false).unwrap_err();
@@ -110,7 +110,7 @@ mod tests {
         );
         assert!(why.contains("φ = 135.0° or -45.0° (symmetry 2)"), "{why}");
         let band = why.split("with φ ").nth(1).unwrap();
-        assert!(band.contains("-92°–-49° and -43°–95°"), "{why}");
+        assert!(band.contains("-92°–-50° and -44°–94°"), "{why}");
         // Without the symmetry only 135° itself is asked for.
         turned.part.symmetry = 1;
         assert!(check_nests(&turned, false)

@@ -164,12 +164,24 @@ fn run(
         schedule.outcome(o.header.throw_id, measurement(o).as_ref());
         keeper.keep(schedule.as_mut())
     };
+    let landed = |schedule: &mut Box<dyn Schedule>, keeper: &mut Keeper, out: &mut Out, l: &CellLanding| {
+        if l.was_thrown() {
+            return Ok(());
+        }
+        out.started(l.part_id);
+        schedule.off_the_line(l.part_id);
+        keeper.keep(schedule.as_mut())
+    };
     loop {
         match parts.recv_timeout(Duration::from_millis(10)) {
             Ok(Some(part)) => {
-                // What came before the part: the last throw's outcome, then a pallet swap.
+                // What came before the part: the last throw's outcome, the parts taken off the
+                // line (a resumed cell's under way at its stop), then a pallet swap.
                 while let Some(o) = outcomes.try_recv()? {
                     heard(&mut schedule, &mut keeper, &o)?;
+                }
+                while let Some(l) = landings.try_recv()? {
+                    landed(&mut schedule, &mut keeper, &mut out, &l)?;
                 }
                 while let Some(s) = swaps.try_recv()? {
                     schedule.pallet_swapped(s.pallet_id, s.header.time_ns);
@@ -203,12 +215,8 @@ fn run(
         while let Some(started) = starts.try_recv()? {
             out.started(started.part_id);
         }
-        while let Some(landing) = landings.try_recv()? {
-            if !landing.was_thrown() {
-                out.started(landing.part_id);
-                schedule.off_the_line(landing.part_id);
-                keeper.keep(schedule.as_mut())?;
-            }
+        while let Some(l) = landings.try_recv()? {
+            landed(&mut schedule, &mut keeper, &mut out, &l)?;
         }
         // After the plans: a plan that came before a restarted servo was ready is asked again.
         while let Some(s) = peers.try_recv()? {

@@ -9,6 +9,12 @@ use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 use throwcell_schedule::{ClearanceOptions, Layout, Nest, Pallet, PartKind, Preference, SortSettings, YDotCandidates};
 
+/// The largest coordinate, length or height of a pallet, m: a cell is a few metres across.
+const MAX_EXTENT: f64 = 10.0;
+
+/// The most parts `[sort] buffer` may hold in the arm's reach.
+pub const MAX_BUFFER: usize = 10;
+
 /// `[sort]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -40,6 +46,10 @@ pub struct SortConfig {
     /// When parts come onto the conveyor; those that come faster than the arm throws wait on
     /// it in order.
     pub arrivals: Arrivals,
+    /// Parts the conveyor holds in the arm's reach, in the order they came: it brings the arm
+    /// the first of them whose kind has a free nest, so that a part whose pallets are being
+    /// replaced waits while later ones go past it (1: strictly in order).
+    pub buffer: usize,
     /// The pallets, in the order their nests are numbered.
     pub pallets: Vec<PalletConfig>,
 }
@@ -131,26 +141,24 @@ fn default_tolerance() -> f64 {
 }
 
 impl Default for SortConfig {
-    /// Three pallets as in Fig. 10 of the paper, two nests of one kind on each: one high for
-    /// the block, one low and near for the H, and one beyond them for the T, whose flights pass
-    /// between the two. Their floors tilt 15° up to the right, so that a part thrown to the
-    /// left comes down into them. The conveyor brings the three kinds mixed.
+    /// Fig. 10 of the paper's layout, each of its three pallets a pair of single-nest pallets
+    /// side by side, replaced in turn: two high for the block, two low and near for the H, and
+    /// two beyond them for the T, whose flights pass between the others. Their floors tilt 15°
+    /// up to the right, so that a part thrown to the left comes down into them. The conveyor
+    /// brings the three kinds mixed and holds three parts in the arm's reach.
     fn default() -> Self {
-        let pallet = |id: u32, [x, y]: [f64; 2], kind: &str, near: f64| PalletConfig {
+        let pallet = |id: u32, [x, y]: [f64; 2], length: f64, kind: &str, at: f64| PalletConfig {
             id,
             pose: [x, y, 15f64.to_radians()],
-            size: [0.30, 0.02],
+            size: [length, 0.02],
             wall: default_wall(),
-            nests: [(2 * id - 1, -0.1), (2 * id, near)]
-                .into_iter()
-                .map(|(id, at)| NestConfig {
-                    id,
-                    at,
-                    kind: kind.into(),
-                    turn: 0.0,
-                    tolerance_phi: default_tolerance(),
-                })
-                .collect(),
+            nests: vec![NestConfig {
+                id,
+                at,
+                kind: kind.into(),
+                turn: 0.0,
+                tolerance_phi: default_tolerance(),
+            }],
         };
         SortConfig {
             y_dot: YDotCandidates::Range {
@@ -168,10 +176,14 @@ impl Default for SortConfig {
             swap_time: 2.0,
             mix: vec![default_kind(), "h".into(), "t".into()],
             arrivals: Arrivals::OnDemand,
+            buffer: 3,
             pallets: vec![
-                pallet(1, [-0.38, 0.43], "block", 0.05),
-                pallet(2, [-0.48, 0.06], "h", 0.04),
-                pallet(3, [-0.7, 0.16], "t", 0.05),
+                pallet(1, [-0.452, 0.411], 0.15, "block", -0.025),
+                pallet(2, [-0.305, 0.45], 0.144, "block", -0.028),
+                pallet(3, [-0.553, 0.04], 0.148, "h", -0.024),
+                pallet(4, [-0.407, 0.08], 0.148, "h", -0.036),
+                pallet(5, [-0.772, 0.141], 0.15, "t", -0.025),
+                pallet(6, [-0.625, 0.18], 0.144, "t", -0.028),
             ],
         }
     }
@@ -277,6 +289,12 @@ impl SortConfig {
                 );
             }
         }
+        if !(1..=MAX_BUFFER).contains(&self.buffer) {
+            return bad(
+                "sort.buffer".into(),
+                format!("{} parts is outside [1, {MAX_BUFFER}]", self.buffer),
+            );
+        }
         if !(2..=1000).contains(&self.flight_samples) {
             return bad(
                 "sort.flight_samples".into(),
@@ -288,11 +306,17 @@ impl SortConfig {
         }
         for (i, p) in self.pallets.iter().enumerate() {
             let field = |f: &str| format!("sort.pallets[{i}].{f}");
-            if p.pose.iter().any(|v| !v.is_finite()) {
-                return bad(field("pose"), "must be three finite numbers".into());
+            if p.pose.iter().any(|v| !(v.is_finite() && v.abs() <= MAX_EXTENT)) {
+                return bad(
+                    field("pose"),
+                    format!("must be three numbers within ±{MAX_EXTENT} (m, m, rad)"),
+                );
             }
-            if !(p.size.iter().all(|v| v.is_finite() && *v > 0.0) && p.wall.is_finite() && p.wall >= 0.0) {
-                return bad(field("size"), "size and wall must be finite and positive".into());
+            if !p.size.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= MAX_EXTENT) {
+                return bad(field("size"), format!("must be two lengths in (0, {MAX_EXTENT}] m"));
+            }
+            if !(p.wall.is_finite() && (0.0..=MAX_EXTENT).contains(&p.wall)) {
+                return bad(field("wall"), format!("{} m is outside [0, {MAX_EXTENT}] m", p.wall));
             }
             for (k, n) in p.nests.iter().enumerate() {
                 if n.at.is_nan() || n.at.abs() >= 0.5 * p.size[0] {

@@ -3,6 +3,7 @@
 use crate::feeder::Feeder;
 use crate::part::{off_the_line, Part};
 use crate::{ns, Resumed, Setup};
+use std::collections::VecDeque;
 use throwcell_bus::topics::{
     ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, ConveyorPart, Header, PalletSwapped, ThrowStarted,
 };
@@ -65,8 +66,10 @@ pub struct SimCell {
     pub(crate) setup: Setup,
     pub(crate) feeder: Feeder,
     conveyor: Conveyor,
-    /// The kind of the next part on the conveyor.
-    next_kind: u32,
+    /// The parts in the arm's reach, oldest first: how each lies and when it came on.
+    reach: VecDeque<(Lying, f64)>,
+    /// Parts drawn into `reach` so far (brought, or still in it).
+    drawn: u64,
     pub(crate) tick: u64,
     /// Ticks stepped so far: a tick the stop cut short before its command was started, not
     /// stepped.
@@ -97,18 +100,18 @@ impl SimCell {
             false => Conveyor::new(setup.mix.clone(), setup.seed),
         };
         // The stream of arrival times has a seed of its own, so that it leaves the kinds' alone.
-        let mut conveyor = match setup.arrivals {
+        let conveyor = match setup.arrivals {
             Arrivals::OnDemand => conveyor,
             Arrivals::Every(t) => conveyor.every(t),
             Arrivals::Poisson(t) => conveyor.poisson(t, setup.seed.wrapping_add(1)),
         };
-        let next_kind = conveyor.next_kind();
         Ok(SimCell {
             plant,
             setup,
             feeder: Feeder::default(),
             conveyor,
-            next_kind,
+            reach: VecDeque::new(),
+            drawn: 0,
             tick: 0,
             stepped: 0,
             fed: 0,
@@ -128,6 +131,7 @@ impl SimCell {
             self.draw();
             self.conveyor.take(0.0);
         }
+        self.drawn = r.arrived;
         self.fed = r.arrived;
         self.fed_before = r.arrived;
         self.feeder.thrown_at = r.taken.clone();
@@ -158,26 +162,40 @@ impl SimCell {
     }
 
     /// The start of a tick: the pallets whose replacement is done are swapped, and the conveyor
-    /// brings the next part when the last one is done (or, feeding in flight, has left the arm)
-    /// and a nest is free for it.
+    /// brings the first part in the arm's reach that a nest is free for, when the last one is
+    /// done (or, feeding in flight, has left the arm).
     pub fn open(&mut self, out: &mut Vec<Output>) {
         self.swap_due(out);
         let now = self.plant.time();
         let line_free = self.current.is_none()
             && (self.setup.feed_in_flight || (self.flying.is_none() && self.settling.is_empty()));
-        if line_free
-            && self.fed < self.setup.parts
-            && self.feeder.may_feed(self.next_kind, &self.setup)
-            && self.conveyor.has_part(now)
-        {
+        if !line_free {
+            return;
+        }
+        self.fill_reach(now);
+        let (feeder, setup) = (&self.feeder, &self.setup);
+        if let Some(i) = self.reach.iter().position(|(l, _)| feeder.may_feed(l.kind, setup)) {
             out.push(Output::Hold(Hold::Outcome));
-            self.bring(now, out);
+            self.bring(i, now, out);
         }
     }
 
-    /// The next part's kind and how it lies; the part after it comes up.
+    /// The conveyor moves the parts that came on up into the arm's reach, as many as it holds.
+    fn fill_reach(&mut self, now: f64) {
+        while self.reach.len() < self.setup.buffer.max(1)
+            && self.drawn < self.setup.parts
+            && self.conveyor.has_part(now)
+        {
+            let lying = self.draw();
+            let on_conveyor = self.conveyor.take(now).unwrap_or(now);
+            self.reach.push_back((lying, on_conveyor));
+            self.drawn += 1;
+        }
+    }
+
+    /// The next part's kind and how it lies.
     fn draw(&mut self) -> Lying {
-        let kind = std::mem::replace(&mut self.next_kind, self.conveyor.next_kind());
+        let kind = self.conveyor.next_kind();
         // Outside the sort and the assembly, whose scheduler reads how a part lies, every part
         // lies as its outline is given.
         let ways = match self.setup.presentations {
@@ -187,12 +205,13 @@ impl SimCell {
         Lying::new(kind, self.conveyor.next_presentation(ways))
     }
 
-    /// The conveyor brings the next part at `now`, s.
-    fn bring(&mut self, now: f64, out: &mut Vec<Output>) {
+    /// The conveyor brings the arm the part at `index` in its reach at `now`, s.
+    fn bring(&mut self, index: usize, now: f64, out: &mut Vec<Output>) {
+        let Some((lying, on_conveyor)) = self.reach.remove(index) else {
+            return;
+        };
         self.fed += 1;
         let id = self.fed;
-        let lying = self.draw();
-        let on_conveyor = self.conveyor.take(now).unwrap_or(now);
         out.push(Output::Part(ConveyorPart {
             header: Header::new(id, ns(now), id),
             part_id: id,
@@ -202,7 +221,16 @@ impl SimCell {
         }));
         let waiting = self.conveyor.waiting(now);
         let (kind, presentation) = (lying.kind, lying.presentation);
-        tracing::info!(part = id, kind, presentation, on_conveyor, waiting, "part arrived");
+        let passed = index;
+        tracing::info!(
+            part = id,
+            kind,
+            presentation,
+            on_conveyor,
+            waiting,
+            passed,
+            "part arrived"
+        );
         let turn = (self.setup.kinds.get(kind as usize))
             .and_then(|k| k.get(presentation as usize))
             .map_or(0.0, |k| k.turn);

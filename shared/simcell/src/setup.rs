@@ -52,6 +52,9 @@ pub struct Setup {
     pub in_order: bool,
     /// When parts come onto the conveyor.
     pub arrivals: Arrivals,
+    /// Parts the conveyor holds in the arm's reach, oldest first: the arm gets the first whose
+    /// kind may be fed (see `Feeder::may_feed`); 1: every part in the order it came.
+    pub buffer: usize,
     /// Parts come lying each way their kind's presentations say, drawn at random; otherwise
     /// as their outline is given.
     pub presentations: bool,
@@ -115,6 +118,10 @@ impl Setup {
             arrivals: match scenario {
                 Scenario::Sort => config.sort.arrivals,
                 _ => Arrivals::OnDemand,
+            },
+            buffer: match scenario {
+                Scenario::Sort => config.sort.buffer,
+                _ => 1,
             },
             kinds,
             seed: params.seed,

@@ -18,6 +18,7 @@ pub(crate) fn two_pallets() -> Setup {
         mix: vec![0],
         in_order: false,
         arrivals: Arrivals::OnDemand,
+        buffer: 1,
         presentations: false,
         kinds: Vec::new(),
         seed: 1,
@@ -240,6 +241,47 @@ fn a_full_pallet_is_swapped_and_its_nests_come_free() {
         .collect();
     assert_eq!(swaps, vec![pallet]);
     assert!(nests.iter().all(|n| !c.feeder.thrown_at.contains(n)));
+}
+
+/// The kinds of the parts that arrived in `out`.
+fn kinds(out: &[Output]) -> Vec<u32> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Part(p) => Some(p.kind),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_part_whose_pallets_are_being_replaced_waits_in_reach_while_later_ones_go_past() {
+    let (params, mut setup) = Setup::from_config(&CellConfig::default(), Scenario::Sort, 10, Some(3)).unwrap();
+    assert_eq!(setup.buffer, 3, "the shipped conveyor holds three parts in reach");
+    // The blocks' two pallets (nests 1 and 2) are both given up by the first two parts, blocks
+    // too: the conveyor brings blocks, blocks, blocks, an H, over and over.
+    (setup.in_order, setup.mix, setup.swap_time) = (true, vec![0, 0, 0, 1], 0.5);
+    let mut c = SimCell::new(&params, setup).unwrap();
+    let mut out = Vec::new();
+    c.open(&mut out);
+    for (part, nest) in [(1, 1), (2, 2)] {
+        assert_eq!((arrived(&out), kinds(&out)), (vec![part], vec![0]), "{out:?}");
+        out.clear();
+        c.route_held(&route(part, Route::Reject, Some(nest)), &mut out);
+        out.extend(rest(&mut c, 1));
+    }
+    // The third block waits: the H behind it comes first.
+    assert_eq!((arrived(&out), kinds(&out)), (vec![3], vec![1]), "{out:?}");
+    c.route_held(&route(3, Route::Reject, Some(3)), &mut out);
+    // Only blocks are in reach now: none comes until a block's pallet is replaced.
+    let waited = rest(&mut c, 400);
+    assert!(arrived(&waited).is_empty(), "{waited:?}");
+    let swapped = rest(&mut c, 200);
+    let first = swapped
+        .iter()
+        .position(|o| matches!(o, Output::Swapped(s) if s.pallet_id == 1));
+    let block = swapped.iter().position(|o| matches!(o, Output::Part(p) if p.kind == 0));
+    assert!(first.is_some_and(|s| block.is_some_and(|b| s < b)), "{swapped:?}");
+    assert_eq!(arrived(&swapped), vec![4]);
 }
 
 #[test]
