@@ -107,7 +107,10 @@ fn extend(
         if w < lowest - 1e-12 || w > speed_max + 1e-12 {
             return;
         }
-        match point_near(model, cell, at, w, &end.u, opts) {
+        // A step past the branch's end fails at once: Newton that cannot cut the residual with
+        // a tenth of its step is taken as beyond it, not searched with ever shorter ones.
+        let seed = FlightParams { theta_dot: w, ..end.u };
+        match solve(model, cell, at, seed, opts, CONTINUATION_MIN_STEP) {
             Some(p) if (p.u.theta - end.u.theta).abs() < 0.1 => {
                 if step < 0.0 {
                     branch.insert(0, p);
@@ -130,7 +133,7 @@ pub fn point_near(
     near: &FlightParams,
     opts: &SearchOptions,
 ) -> Option<CurvePoint> {
-    solve(model, cell, at, FlightParams { theta_dot, ..*near }, opts)
+    solve(model, cell, at, FlightParams { theta_dot, ..*near }, opts, MIN_STEP)
 }
 
 /// Every point of the curve at one θ̇_t.
@@ -143,7 +146,7 @@ fn points_at(
 ) -> Vec<CurvePoint> {
     let mut found: Vec<CurvePoint> = Vec::new();
     for seed in ideal_seeds(cell, at, theta_dot, opts) {
-        if let Some(p) = solve(model, cell, at, seed, opts) {
+        if let Some(p) = solve(model, cell, at, seed, opts, MIN_STEP) {
             if !found.iter().any(|f| (f.u.theta - p.u.theta).abs() < 1e-6) {
                 found.push(p);
             }
@@ -200,7 +203,7 @@ fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &SearchOpti
                 radius,
                 flight_time,
             };
-            if let Some(p) = solve(&ideal, cell, at, seed, opts) {
+            if let Some(p) = solve(&ideal, cell, at, seed, opts, MIN_STEP) {
                 if !seeds.iter().any(|q| (q.theta - p.u.theta).abs() < 1e-6) {
                     seeds.push(p.u);
                 }
@@ -210,14 +213,22 @@ fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &SearchOpti
     seeds
 }
 
+/// The shortest fraction of a Newton step its line search tries.
+const MIN_STEP: f64 = 1e-3;
+/// The shortest fraction a step along a branch ([`extend`]) tries before it is taken as past
+/// the branch's end: there each failing step costs the line search's evaluations, and a
+/// branch's two ends take a dozen of them each (2.5× fewer evaluations than [`MIN_STEP`]).
+const CONTINUATION_MIN_STEP: f64 = 0.1;
+
 /// Newton on (x, y, ẏ)(θ_t, l_t, t_f) = the landing point at fixed θ̇_t, steered by the ideal
-/// flight's Jacobian.
+/// flight's Jacobian; its line search halves a step down to `min_step` of it.
 fn solve(
     model: &dyn FlightModel,
     cell: &Cell,
     at: &LandingPoint,
     seed: FlightParams,
     opts: &SearchOptions,
+    min_step: f64,
 ) -> Option<CurvePoint> {
     let ideal = IdealFlight::new(cell);
     let target = Vector3::new(at.x, at.y, at.y_dot);
@@ -253,7 +264,7 @@ fn solve(
                 }
             }
             alpha *= 0.5;
-            if alpha < 1e-3 {
+            if alpha < min_step {
                 return None;
             }
         }
