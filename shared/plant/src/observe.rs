@@ -23,6 +23,12 @@ impl Plant {
         self.watchdog_stops
     }
 
+    /// How many physics steps the last tick took: [`SolverParams::steps_per_tick`](crate::SolverParams)
+    /// in ordinary ticks, more while the part leaves the arm (0 before the first tick).
+    pub fn last_tick_steps(&self) -> u32 {
+        self.last_tick_steps
+    }
+
     /// The camera frame of the last tick: the part's markers, noisy and offset, taken while
     /// the part flies (after it left the arm and before it touches anything).
     pub fn camera(&self) -> Option<MarkerFrame> {

@@ -39,6 +39,8 @@ pub struct Plant {
     pub(crate) held: (f64, Option<f64>),
     /// Times the drive's watchdog stopped the arm.
     pub(crate) watchdog_stops: u64,
+    /// Physics steps the last tick took.
+    pub(crate) last_tick_steps: u32,
 }
 
 impl std::fmt::Debug for Plant {
@@ -101,6 +103,7 @@ impl Plant {
             placed: Vec::new(),
             held: (0.0, None),
             watchdog_stops: 0,
+            last_tick_steps: 0,
         }
     }
 
@@ -313,6 +316,7 @@ impl Plant {
         let unit_dt = solver.tick / f64::from(units);
         let friction = self.params.arm.viscous_friction;
         let mut done = 0;
+        self.last_tick_steps = 0;
         while done < units {
             let near_edge = band > 0.0 && self.scene.stopper_edge_gap().is_some_and(|gap| gap < band);
             let n = if near_edge { 1 } else { coarse.max(1).min(units - done) };
@@ -329,6 +333,7 @@ impl Plant {
             arm.add_torque(torque, true);
             self.scene.world.step();
             done += n;
+            self.last_tick_steps += 1;
             if let Some(events) = self.events.as_mut() {
                 let contacts = self.scene.part_contacts(events.target);
                 if let Some(gap) = contacts.obstacle_gap.filter(|_| events.watching()) {

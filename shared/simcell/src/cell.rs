@@ -278,6 +278,11 @@ impl SimCell {
         &self.plant
     }
 
+    /// The plants of the parts that left the arm and fly on, or settle, in a plant of their own.
+    pub fn settling(&self) -> impl Iterator<Item = &Plant> {
+        self.settling.iter().map(|(_, own)| own)
+    }
+
     /// Carries the tick out with the servo's command (or without one): loads the parts asked
     /// for, steps the plant and each flight of its own, films what flies, and reports what
     /// landed.
