@@ -169,7 +169,9 @@ impl Outline {
     }
 
     /// The outline as a rapier shape: a convex polygon, or a compound of the convex pieces of
-    /// its ear-clipping triangulation merged by Hertel–Mehlhorn (an exact partition).
+    /// its ear-clipping triangulation merged by Hertel–Mehlhorn (an exact partition). A piece
+    /// that is an axis-aligned rectangle (the H's and the T's all are) is a cuboid, whose
+    /// contacts parry computes with its box–box routine rather than the general polygon one.
     pub(crate) fn shape(&self) -> SharedShape {
         let points: Vec<Vector> = self.vertices.iter().map(|p| Vector::new(p[0], p[1])).collect();
         if self.is_convex() {
@@ -182,8 +184,10 @@ impl Outline {
             .unwrap_or_default();
         let pieces: Vec<(Pose, SharedShape)> = hertel_mehlhorn(&points, &triangles)
             .into_iter()
-            .filter_map(SharedShape::convex_polyline)
-            .map(|s| (Pose::IDENTITY, s))
+            .filter_map(|piece| match rectangle_of(&piece) {
+                Some((centre, half)) => Some((Pose::from_translation(centre), SharedShape::cuboid(half.x, half.y))),
+                None => SharedShape::convex_polyline(piece).map(|s| (Pose::IDENTITY, s)),
+            })
             .collect();
         // A checked outline always triangulates; were it not to, its convex hull stands in.
         match pieces.is_empty() {
@@ -191,6 +195,24 @@ impl Outline {
             false => SharedShape::compound(pieces),
         }
     }
+}
+
+/// The centre and half extents of `piece` if it is an axis-aligned rectangle, m.
+fn rectangle_of(piece: &[Vector]) -> Option<(Vector, Vector)> {
+    if piece.len() != 4 {
+        return None;
+    }
+    let (lo, hi) = piece.iter().fold(
+        (Vector::splat(f64::INFINITY), Vector::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let on_corner = |p: &Vector| {
+        ((p.x - lo.x).abs() < 1e-12 || (p.x - hi.x).abs() < 1e-12)
+            && ((p.y - lo.y).abs() < 1e-12 || (p.y - hi.y).abs() < 1e-12)
+    };
+    let distinct = (0..4).all(|i| (piece[i] - piece[(i + 1) % 4]).length() > 1e-12);
+    (piece.iter().all(on_corner) && distinct && hi.x - lo.x > 0.0 && hi.y - lo.y > 0.0)
+        .then(|| ((lo + hi) * 0.5, (hi - lo) * 0.5))
 }
 
 #[cfg(test)]
