@@ -64,8 +64,13 @@
 //! One tick is 1 ms ([`SolverParams::tick`]), made of 16 physics steps of 62.5 µs with one
 //! solver substep each. While the part leaves the arm (from the tick in which braking starts,
 //! when the plate may let go of it, until it is released, about 12 to 20 ticks) the steps
-//! are 3.9 µs (256 a tick), and 0.49 µs (2048 a tick) while a corner of the part is within
-//! 5 µm of a stopper's top corner. In steps of 62.5 µs the part, lifting off and rocking
+//! adapt to what the part does: 3.9 µs (256 a tick) until 0.25 ms after the plate last pushed
+//! on it, 31 µs (32 a tick) while it then slides up the outer stopper, each step cut on the
+//! way to a stopper's edge so that it covers at most half the part corner's distance to the
+//! band within 5 µm of the edge (at the speed the corner closes in), and 0.49 µs (2048 a
+//! tick) within that band. Only the lift-off and the passage of the edge decide the part's
+//! spin; the slide between them takes steps 32 times shorter than the 1 ms contact period,
+//! an eighth of the steps of 3.9 µs it took before, which keeps a tick's work under 1 ms. In steps of 62.5 µs the part, lifting off and rocking
 //! between the plate and the stopper from step to step, would leave the tick of the lift-off
 //! with one of two spins about 1.5 mrad/s apart, the choice flipping between neighbouring
 //! commands. When the step changes, the contact impulses that start the next step's solve
@@ -75,7 +80,8 @@
 //! step, so the outcome jumps each time the end of the contact moves by a step: at 62.5 µs
 //! throughout, the orientation 0.26 s after release jumps by 0.4° about every 0.05 rad/s of
 //! release speed. Refining the steps where the contact ends, and only there, keeps the cost
-//! of a throw low. Rapier computes in f64 (`rapier2d-f64`): in f32 a step of 1 µs moves the
+//! of a throw low. A non-convex part's convex pieces that are rectangles are boxes, whose
+//! contacts parry computes with its box–box routine. Rapier computes in f64 (`rapier2d-f64`): in f32 a step of 1 µs moves the
 //! part by little more than the resolution of its position. The stale-contact issue of
 //! parry's box–box manifolds is avoided by recomputing every manifold each step, and contact
 //! recycling is off.

@@ -304,22 +304,40 @@ impl Plant {
         let leaving = self.events.as_ref().is_some_and(|e| {
             e.leaving_arm(start, solver.physics_dt()) || (e.released_at.is_none() && self.plate_may_let_go(out.torque))
         });
-        // The tick in units of the finest step; a step is `coarse` units, or one near a
-        // stopper's edge while the part leaves the arm.
-        let (units, coarse, band) = match leaving {
-            true => {
-                let fine = solver.edge_steps_per_tick.max(1);
-                (fine, fine / solver.release_steps_per_tick.max(1), solver.edge_band)
-            }
-            false => (solver.steps_per_tick.max(1), 1, f64::NEG_INFINITY),
+        // The tick in units of the finest step. Leaving the arm, a step is `fine` units while
+        // the part lifts off the plate, one near a stopper's edge, and up to `slide` units
+        // between, cut as the part's corner approaches an edge.
+        let units = match leaving {
+            true => solver.edge_steps_per_tick.max(1),
+            false => solver.steps_per_tick.max(1),
         };
+        let fine = (units / solver.release_steps_per_tick.max(1)).max(1);
+        let slide = (units / solver.slide_steps_per_tick.max(1)).max(fine);
         let unit_dt = solver.tick / f64::from(units);
+        let (band, liftoff) = (solver.edge_band, solver.liftoff_time);
         let friction = self.params.arm.viscous_friction;
         let mut done = 0;
         self.last_tick_steps = 0;
         while done < units {
-            let near_edge = band > 0.0 && self.scene.stopper_edge_gap().is_some_and(|gap| gap < band);
-            let n = if near_edge { 1 } else { coarse.max(1).min(units - done) };
+            let n = match leaving {
+                false => 1,
+                true => {
+                    let now = start + f64::from(done) * unit_dt;
+                    let plate = self.events.as_ref().and_then(|e| e.separation.plate);
+                    let lifting = plate.is_none_or(|t| now - t < liftoff - 1e-12);
+                    match self.scene.stopper_edge_approach() {
+                        Some((gap, _)) if band > 0.0 && gap < band => 1,
+                        _ if lifting => fine,
+                        // Half the way to the band at the closing speed, at least one unit.
+                        Some((gap, closing)) if closing > 0.0 => {
+                            let room = 0.5 * (gap - band) / (closing * unit_dt);
+                            room.floor().clamp(1.0, f64::from(slide)) as u32
+                        }
+                        _ => slide,
+                    }
+                }
+            }
+            .min(units - done);
             // The contact impulses of the last step start the solve of this one: scaled by the
             // ratio of the steps, they carry the contact forces over a change of step instead
             // of applying the last step's impulse over a step several times shorter or longer.

@@ -280,11 +280,17 @@ impl Scene {
         }
     }
 
-    /// The least distance between a vertex of the part and a top corner of a stopper, m, or
-    /// `None` without a part: small only while a corner of the part passes a stopper's edge.
-    pub(crate) fn stopper_edge_gap(&self) -> Option<f64> {
-        let (_, part) = self.part?;
+    /// The least distance between a vertex of the part and a top corner of a stopper, m, and
+    /// the speed at which that vertex and corner close in, m/s (negative while they draw
+    /// apart), or `None` without a part: the distance is small only while a corner of the part
+    /// passes a stopper's edge.
+    pub(crate) fn stopper_edge_approach(&self) -> Option<(f64, f64)> {
+        let (body, part) = self.part?;
         let pose = *self.world.colliders[part].position();
+        let rb = &self.world.bodies[body];
+        let (vel, w, c) = (rb.linvel(), rb.angvel(), rb.center_of_mass());
+        // The arm turns about the joint at the origin.
+        let w_arm = self.world.bodies[self.arm].angvel();
         let stoppers = self.roles.iter().filter(|(_, r)| *r == Role::Stopper);
         let edges = stoppers.flat_map(|(h, _)| {
             let c = &self.world.colliders[*h];
@@ -295,11 +301,20 @@ impl Scene {
         // Called every physics step while the part leaves the arm: no allocation.
         edges
             .flat_map(|edge| {
-                self.part_outline
-                    .iter()
-                    .map(move |p| (pose.transform_point(v(p[0], p[1])) - edge).length())
+                self.part_outline.iter().map(move |p| {
+                    let p = pose.transform_point(v(p[0], p[1]));
+                    let d = p - edge;
+                    let gap = d.length();
+                    let r = p - c;
+                    let relative = vel + Vector::new(-w * r.y, w * r.x) - Vector::new(-w_arm * edge.y, w_arm * edge.x);
+                    let closing = match gap > 0.0 {
+                        true => -d.dot(relative) / gap,
+                        false => 0.0,
+                    };
+                    (gap, closing)
+                })
             })
-            .reduce(f64::min)
+            .reduce(|a, b| if b.0 < a.0 { b } else { a })
     }
 
     /// The surfaces that pushed on the part in the last physics step; contacts with nest

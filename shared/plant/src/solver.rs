@@ -28,6 +28,16 @@ pub struct SolverParams {
     /// Distance between a corner of the part and a stopper's top corner under which the
     /// finest steps are taken, m.
     pub edge_band: f64,
+    /// Physics steps per tick while the part leaves the arm but neither lifts off the plate
+    /// nor passes a stopper's edge (1 to `release_steps_per_tick`): it slides up the outer
+    /// stopper. The steps of `release_steps_per_tick` are taken until `liftoff_time` after the
+    /// plate last pushed on the part; approaching a stopper's edge, each step is cut so that
+    /// the part's corner, at the speed it closes in, covers at most half its distance to the
+    /// `edge_band`.
+    pub slide_steps_per_tick: u32,
+    /// How long after the plate's last push on the part the steps of `release_steps_per_tick`
+    /// go on, s: the part lifts off the plate, and may touch it again, meanwhile.
+    pub liftoff_time: f64,
     /// Solver substeps per physics step (1–64).
     pub substeps: u32,
     /// Natural frequency of the contact constraint's error correction, Hz. Higher is stiffer:
@@ -40,9 +50,10 @@ pub struct SolverParams {
 }
 
 impl Default for SolverParams {
-    /// A 1 ms tick of 16 physics steps (62.5 µs), of 256 (3.9 µs) while the part leaves the
-    /// arm and of 2048 (0.49 µs) while its corner passes within 5 µm of a stopper's edge,
-    /// with one substep each, and stiff contacts.
+    /// A 1 ms tick of 16 physics steps (62.5 µs); while the part leaves the arm, of 256
+    /// (3.9 µs) until 0.25 ms after the plate's last push, of 32 (31 µs) as it slides up the
+    /// stopper, and of 2048 (0.49 µs) while its corner passes within 5 µm of a stopper's edge;
+    /// one substep each, and stiff contacts.
     fn default() -> Self {
         SolverParams {
             tick: 1.0e-3,
@@ -50,6 +61,8 @@ impl Default for SolverParams {
             release_steps_per_tick: 256,
             edge_steps_per_tick: 2048,
             edge_band: 5.0e-6,
+            slide_steps_per_tick: 32,
+            liftoff_time: 2.5e-4,
             substeps: 1,
             contact_frequency: 1000.0,
             contact_damping_ratio: 1.0,
