@@ -74,54 +74,62 @@ pub fn trace(
         }
         open = next_open;
     }
-    // The grid's spacing, which is also its lowest speed.
+    // The grid's spacing, which is also its lowest speed. Each branch's two ends are followed
+    // apart, all in parallel.
     let step = speed_max / n as f64;
-    for branch in &mut branches {
-        extend(model, cell, at, branch, -step, step, speed_max, opts);
-        extend(model, cell, at, branch, step, step, speed_max, opts);
+    let ends: Vec<(usize, f64)> = (0..branches.len()).flat_map(|b| [(b, -step), (b, step)]).collect();
+    let grown = parallel::map(&ends, opts.threads, |&(b, dir)| {
+        let end = match dir < 0.0 {
+            true => branches[b][0],
+            false => branches[b][branches[b].len() - 1],
+        };
+        extension(model, cell, at, end, dir, step, speed_max, opts)
+    });
+    for (&(b, dir), points) in ends.iter().zip(grown) {
+        match dir < 0.0 {
+            true => {
+                branches[b].splice(0..0, points.into_iter().rev());
+            }
+            false => branches[b].extend(points),
+        }
     }
     branches
 }
 
-/// Follows a branch that ends inside (`lowest`, `speed_max`) on as far as it goes: it ends at
-/// a fold, where it turns back in θ̇_t (and meets another branch), or at a limit of Newton.
+/// The points that follow a branch on from its end `end` inside (`lowest`, `speed_max`), in
+/// the direction of `step` and in its order, as far as it goes: it ends at a fold, where it
+/// turns back in θ̇_t (and meets another branch), or at a limit of Newton.
 #[allow(clippy::too_many_arguments)]
-fn extend(
+fn extension(
     model: &dyn FlightModel,
     cell: &Cell,
     at: &LandingPoint,
-    branch: &mut Branch,
+    mut end: CurvePoint,
     mut step: f64,
     lowest: f64,
     speed_max: f64,
     opts: &SearchOptions,
-) {
+) -> Vec<CurvePoint> {
+    let mut points = Vec::new();
     let (max_step, min_step) = (step.abs(), 1e-4 * step.abs());
     while step.abs() > min_step {
-        let end = if step < 0.0 {
-            branch[0]
-        } else {
-            branch[branch.len() - 1]
-        };
         let w = end.u.theta_dot + step;
         if w < lowest - 1e-12 || w > speed_max + 1e-12 {
-            return;
+            break;
         }
         // A step past the branch's end fails at once: Newton that cannot cut the residual with
         // a tenth of its step is taken as beyond it, not searched with ever shorter ones.
         let seed = FlightParams { theta_dot: w, ..end.u };
         match solve(model, cell, at, seed, opts, CONTINUATION_MIN_STEP) {
             Some(p) if (p.u.theta - end.u.theta).abs() < 0.1 => {
-                if step < 0.0 {
-                    branch.insert(0, p);
-                } else {
-                    branch.push(p);
-                }
+                points.push(p);
+                end = p;
                 step = (2.0 * step).clamp(-max_step, max_step);
             }
             _ => step *= 0.5,
         }
     }
+    points
 }
 
 /// The point of the curve at `theta_dot` on the branch through `near`, if Newton finds it.
@@ -215,7 +223,7 @@ fn ideal_seeds(cell: &Cell, at: &LandingPoint, theta_dot: f64, opts: &SearchOpti
 
 /// The shortest fraction of a Newton step its line search tries.
 const MIN_STEP: f64 = 1e-3;
-/// The shortest fraction a step along a branch ([`extend`]) tries before it is taken as past
+/// The shortest fraction a step along a branch ([`extension`]) tries before it is taken as past
 /// the branch's end: there each failing step costs the line search's evaluations, and a
 /// branch's two ends take a dozen of them each (2.5× fewer evaluations than [`MIN_STEP`]).
 const CONTINUATION_MIN_STEP: f64 = 0.1;
