@@ -57,27 +57,18 @@ pub fn release_states(
     goal: &Goal,
     opts: &SearchOptions,
 ) -> Result<Vec<ReleaseSolution>, ReachError> {
+    check_goal(goal)?;
+    LandingCurve::trace(model, cell, &goal.landing_point(), opts).solutions(goal)
+}
+
+/// A goal with a field that is not a finite number is refused, naming the field.
+pub fn check_goal(goal: &Goal) -> Result<(), ReachError> {
     for (field, v) in [("x", goal.x), ("y", goal.y), ("phi", goal.phi), ("y_dot", goal.y_dot)] {
         if !v.is_finite() {
             return Err(ReachError::NonFiniteGoal { field });
         }
     }
-    let curve = LandingCurve::trace(model, cell, &goal.landing_point(), opts);
-    let admissible = curve.release_states(goal.phi);
-    if !admissible.is_empty() {
-        return Ok(admissible);
-    }
-    let intervals = curve.reach();
-    if !intervals.is_empty() {
-        return Err(ReachError::OrientationOutOfReach {
-            phi_deg: goal.phi.to_degrees(),
-            x: goal.x,
-            y: goal.y,
-            y_dot: goal.y_dot,
-            intervals,
-        });
-    }
-    Err(curve.why_out_of_reach())
+    Ok(())
 }
 
 /// The release states that reach one landing point, traced once: the orientations it is
@@ -112,6 +103,50 @@ impl<'a> LandingCurve<'a> {
             opts: *opts,
             branches,
         }
+    }
+
+    /// The curve of `at` whose branches were traced before, under the same model and
+    /// options ([`LandingCurve::branches`]).
+    pub fn from_branches(
+        model: &'a dyn FlightModel,
+        cell: &'a Cell,
+        at: &LandingPoint,
+        opts: &SearchOptions,
+        branches: Vec<Branch>,
+    ) -> Self {
+        LandingCurve {
+            model,
+            tracer: model.tracer(),
+            cell,
+            at: *at,
+            opts: *opts,
+            branches,
+        }
+    }
+
+    /// Its branches, each ordered by θ̇_t.
+    pub fn branches(&self) -> &[Branch] {
+        &self.branches
+    }
+
+    /// Every admissible release state reaching `goal`, whose landing point this curve is
+    /// (see [`release_states`]), or why there is none.
+    pub fn solutions(&self, goal: &Goal) -> Result<Vec<ReleaseSolution>, ReachError> {
+        let admissible = self.release_states(goal.phi);
+        if !admissible.is_empty() {
+            return Ok(admissible);
+        }
+        let intervals = self.reach();
+        if !intervals.is_empty() {
+            return Err(ReachError::OrientationOutOfReach {
+                phi_deg: goal.phi.to_degrees(),
+                x: goal.x,
+                y: goal.y,
+                y_dot: goal.y_dot,
+                intervals,
+            });
+        }
+        Err(self.why_out_of_reach())
     }
 
     fn tracer(&self) -> &dyn FlightModel {

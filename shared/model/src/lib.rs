@@ -61,7 +61,7 @@ pub use cell::{Arm, Cell, CellError, Part};
 pub use curve::LandingPoint;
 pub use flight::{FlightModel, FlightParams, Goal, IdealFlight, Prediction};
 pub use grasp::{Loads, LoadsJacobian};
-pub use inverse::{release_states, LandingCurve, ReleaseSolution};
+pub use inverse::{check_goal, release_states, LandingCurve, ReleaseSolution};
 pub use limits::ReachError;
 pub use lying::Lying;
 pub use orientation::PhiInterval;

@@ -12,9 +12,12 @@ use crate::sqp::{self, SqpStatus};
 use crate::start::{initial_guess, rng_for};
 use crate::substitute::Substituted;
 use nalgebra::Vector4;
+use std::collections::VecDeque;
+use std::sync::Mutex;
+use throwcell_model::curve::Branch;
 use throwcell_model::{
-    parallel, reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingPoint, PhiInterval,
-    ReachError, ReleaseSolution,
+    check_goal, parallel, reachable_orientations, release_states, Cell, FlightModel, FlightParams, Goal, LandingCurve,
+    LandingPoint, PhiInterval, ReachError, ReleaseSolution,
 };
 
 /// A planned throw.
@@ -86,6 +89,19 @@ pub struct Planner<'a> {
     model: &'a dyn FlightModel,
     settings: PlannerSettings,
     solver: SolverSettings,
+    /// The landing curves traced last, newest last: a goal planned again at a braking (a sort
+    /// asks again for the virtual goal of a nest its learning left as it was) is planned on
+    /// the curve traced for it, which a trace would give again.
+    curves: Mutex<VecDeque<Traced>>,
+}
+
+/// The curves [`Planner`] keeps.
+const CURVES_KEPT: usize = 64;
+
+/// A landing curve traced at a braking: the bits of (braking, x, y, ẏ), and its branches.
+struct Traced {
+    key: [u64; 4],
+    branches: Vec<Branch>,
 }
 
 impl<'a> Planner<'a> {
@@ -129,6 +145,7 @@ impl<'a> Planner<'a> {
             model,
             settings,
             solver,
+            curves: Mutex::new(VecDeque::new()),
         })
     }
 
@@ -216,7 +233,7 @@ impl<'a> Planner<'a> {
         let mut bands = Vec::new();
         for (deceleration, owned) in brakings {
             let model = owned.as_deref().unwrap_or(self.model);
-            match release_states(model, self.cell, goal, &self.search_options()) {
+            match self.release_states_at(model, deceleration, goal) {
                 Ok(branches) => {
                     let settings = PlannerSettings {
                         braking_deceleration: deceleration,
@@ -238,6 +255,36 @@ impl<'a> Planner<'a> {
             intervals: throwcell_model::orientation::merge(bands),
         }
         .into())
+    }
+
+    /// The release states reaching `goal` under `model`, which brakes at `braking`: on the
+    /// curve traced for its landing point before, if it is kept, or on one traced now.
+    fn release_states_at(
+        &self,
+        model: &dyn FlightModel,
+        braking: f64,
+        goal: &Goal,
+    ) -> Result<Vec<ReleaseSolution>, ReachError> {
+        check_goal(goal)?;
+        let (at, opts) = (goal.landing_point(), self.search_options());
+        let key = [braking, at.x, at.y, at.y_dot].map(f64::to_bits);
+        let kept = (self.curves.lock().ok())
+            .and_then(|curves| curves.iter().find(|t| t.key == key).map(|t| t.branches.clone()));
+        let curve = match kept {
+            Some(branches) => LandingCurve::from_branches(model, self.cell, &at, &opts, branches),
+            None => {
+                let curve = LandingCurve::trace(model, self.cell, &at, &opts);
+                if let Ok(mut curves) = self.curves.lock() {
+                    if curves.len() == CURVES_KEPT {
+                        curves.pop_front();
+                    }
+                    let branches = curve.branches().to_vec();
+                    curves.push_back(Traced { key, branches });
+                }
+                curve
+            }
+        };
+        curve.solutions(goal)
     }
 
     /// Plans a throw to `goal` with `model` and `settings` over its release states.
@@ -378,5 +425,46 @@ impl<'a> Planner<'a> {
             qp_iterations: result.qp_iterations,
             x,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use throwcell_model::IdealFlight;
+
+    #[test]
+    fn a_goal_planned_again_is_planned_on_the_curve_kept_for_it() {
+        let cell = Cell::paper();
+        let model = IdealFlight::new(&cell);
+        let settings = PlannerSettings {
+            starts: 4,
+            ..PlannerSettings::default()
+        };
+        let planner = Planner::new(&cell, &model, settings).unwrap();
+        let goal = Goal {
+            x: 0.0,
+            y: 0.4,
+            phi: 150f64.to_radians(),
+            y_dot: 0.0,
+        };
+        let first = planner.plan(&goal).unwrap();
+        assert_eq!(planner.curves.lock().unwrap().len(), 1);
+        assert_eq!(
+            planner.plan(&goal).unwrap(),
+            first,
+            "the kept curve gives the traced one's plan"
+        );
+        assert_eq!(planner.curves.lock().unwrap().len(), 1);
+        // Another landing point is traced and kept beside it; a NaN goal is refused first.
+        let near = Goal { x: 0.001, ..goal };
+        assert_ne!(planner.plan(&near).unwrap().release, first.release);
+        assert_eq!(planner.curves.lock().unwrap().len(), 2);
+        let nan = Goal {
+            y_dot: f64::NAN,
+            ..goal
+        };
+        assert!(planner.plan(&nan).is_err());
+        assert_eq!(planner.curves.lock().unwrap().len(), 2);
     }
 }
