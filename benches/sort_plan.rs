@@ -18,7 +18,9 @@
 //!   scheduler asks, with the braking its curves predict reaches the goal
 //!   (`Planner::plan_trying_first`); beside it the same plan with the brakings in the
 //!   planner's own order (`Planner::plan`), and its first search (`Planner::release_states`,
-//!   at the configured braking), each timed apart.
+//!   at the configured braking), each timed apart, each by a planner that has not planned the
+//!   goal before; and the goal asked for again of the planner that planned it, which keeps the
+//!   landing curve it traced for it.
 //!
 //! Each nest is planned for its own kind of part. The total per part is their sum in one
 //! repetition; the total with the curves cached is choice + look-up + plan, what the scheduler spends on a part (it traces every nest's
@@ -313,6 +315,7 @@ struct Times {
     plan: Vec<f64>,
     own_order: Vec<f64>,
     release_states: Vec<f64>,
+    again: Vec<f64>,
     total: Vec<f64>,
     cached: Vec<f64>,
 }
@@ -344,6 +347,7 @@ impl NestRecord {
                 plan: Vec::new(),
                 own_order: Vec::new(),
                 release_states: Vec::new(),
+                again: Vec::new(),
                 total: Vec::new(),
                 cached: Vec::new(),
             },
@@ -436,7 +440,9 @@ fn measure_nest(b: &Bench, rep: usize, nest: &Nest, record: &mut NestRecord, che
                 .release(&c.goal)
                 .and_then(|(m, _)| models.iter().position(|&other| std::ptr::addr_eq(other, m)))
                 .map(|i| brakings[i].0);
-            time_plan(planner, &curves, &c.goal, braking, record)
+            // A planner process that has not planned this goal yet: no curve kept for it.
+            let fresh = || Planner::new(cell, model, b.config.planner.clone()).expect("the shipped planner settings");
+            time_plan(fresh, planner, &curves, &c.goal, braking, record)
         }
         None => (0.0, 0.0),
     };
@@ -482,11 +488,14 @@ fn trace_curves<'a>(
     default_curves.expect("the default trace ran")
 }
 
-/// Times the second look-up and the plan of `goal` with `braking` tried first, then, apart,
-/// the same plan in the planner's own order and its first release-state search. Returns the
-/// look-up's and the plan's ms.
-fn time_plan(
-    planner: &Planner,
+/// Times the second look-up and the plan of `goal` with `braking` tried first by a planner
+/// that `fresh` builds (one that has not planned it before), then, apart, the same plan in
+/// the planner's own order, its first release-state search, and the plan of the goal asked
+/// for again of `kept`, which keeps the curve it traced for it. Returns the look-up's and the
+/// plan's ms.
+fn time_plan<'a>(
+    fresh: impl Fn() -> Planner<'a>,
+    kept: &Planner,
     curves: &Curves,
     goal: &Goal,
     braking: Option<f64>,
@@ -497,9 +506,11 @@ fn time_plan(
     let start = Instant::now();
     let _ = curves.release(goal);
     let preview = elapsed_ms(start);
+    let planner = fresh();
     let start = Instant::now();
     let result = planner.plan_trying_first(goal, braking);
     let ms = elapsed_ms(start);
+    let planner = fresh();
     let start = Instant::now();
     let own = planner.plan(goal);
     record.times.own_order.push(elapsed_ms(start));
@@ -520,6 +531,11 @@ fn time_plan(
     let start = Instant::now();
     let _ = planner.release_states(goal);
     record.times.release_states.push(elapsed_ms(start));
+    // Asked for again (a virtual goal its nest's learning left as it was): on the kept curve.
+    let _ = kept.plan_trying_first(goal, braking);
+    let start = Instant::now();
+    let _ = kept.plan_trying_first(goal, braking);
+    record.times.again.push(elapsed_ms(start));
     (preview, ms)
 }
 
@@ -632,6 +648,13 @@ fn report_nest(b: &Bench, nest: &Nest, r: &NestRecord) -> Value {
             b.config.planner.braking_deceleration
         ),
     );
+    let again_row = row(
+        nest.id,
+        "  the same goal asked for again (its curve kept)",
+        &t.again,
+        Some((p50(&t.again) / p50(&t.plan), "plan")),
+        "",
+    );
     let total = p50(&t.total);
     let cached = p50(&t.cached);
     let verdict = |v: f64| if v <= TARGET_MS { "pass" } else { "FAIL" };
@@ -652,7 +675,7 @@ fn report_nest(b: &Bench, nest: &Nest, r: &NestRecord) -> Value {
     json!({
         "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
         "curves": r.curve_count, "decision": decision_json(r.decision(0)), "plan": r.plan,
-        "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": r.same_plan, "plan_release_states": release_row,
+        "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": r.same_plan, "plan_release_states": release_row, "plan_again": again_row,
         "sort_run_same_decision": r.sort_run_agrees(),
         "total": total_row, "cached": cached_row,
         "total_p50_ms": total, "cached_p50_ms": cached,
