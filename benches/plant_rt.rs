@@ -13,9 +13,12 @@
 //! - `settling k`: `k` parts go on in plants of their own (the cell's plant as `arm`);
 //! - `+ landing`: one of those touched down and is not at rest yet.
 //!
-//! It prints p50 / p99 / p999 / max µs per phase and over all ticks, and a digest of every
+//! It prints p50 / p99 / p999 / max µs per phase and over all ticks, the p999 and max of the
+//! physics steps a tick took (the cell's plant's and the settling plants', a measure of the
+//! work that the machine's load does not move), and a digest of every
 //! landing and the arm's final state (equal digests: equal runs), and writes
-//! `target/bench/plant_rt.json`.
+//! `target/bench/plant_rt.json` (the figures, the digests and the first run's landings: part,
+//! nest, caught, the true z at the goal time and the rest pose).
 //!
 //! `-- --extract RUN_DIR` rewrites the plans file from a run recorded with
 //! `ops/launch --scenario sort --parts 30 --seed 1 --record`. `-- --parts N` sorts only the
@@ -143,8 +146,20 @@ fn phase(sim: &SimCell, fine: bool) -> String {
     label
 }
 
-/// Sorts the first `parts` parts; each tick's phase and work, ns, and the run's digest.
-fn sort(config: &CellConfig, d: &Decisions, parts: u64, ticks: &mut Vec<(String, u64)>) -> (u64, usize) {
+/// The physics steps of the last tick: the cell's plant's and the settling plants'.
+fn p_steps(sim: &SimCell) -> u32 {
+    sim.plant().last_tick_steps() + sim.settling().map(|p| p.last_tick_steps()).sum::<u32>()
+}
+
+/// Sorts the first `parts` parts; each tick's phase and work, ns, each landing (part, nest,
+/// caught, true z at the goal time, rest pose), and the run's digest.
+fn sort(
+    config: &CellConfig,
+    d: &Decisions,
+    parts: u64,
+    ticks: &mut Vec<(String, u64, u32)>,
+    landed: &mut Vec<Value>,
+) -> u64 {
     let (params, setup) = Setup::from_config(config, Scenario::Sort, parts, Some(SEED)).expect("the sort's setup");
     let mut sim = SimCell::new(&params, setup).expect("the cell");
     let mut seq = Sequencer::new(
@@ -154,7 +169,6 @@ fn sort(config: &CellConfig, d: &Decisions, parts: u64, ticks: &mut Vec<(String,
     );
     let (mut out, mut events, mut loads, mut starts) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut digest = Digest::default();
-    let mut landings = 0;
     while !sim.finished() && sim.ticks() < MAX_TICKS {
         out.clear();
         sim.open(&mut out);
@@ -217,10 +231,14 @@ fn sort(config: &CellConfig, d: &Decisions, parts: u64, ticks: &mut Vec<(String,
                 p.released_at()
             );
         }
-        ticks.push((phase(&sim, fine), took));
+        let steps = p_steps(&sim);
+        ticks.push((phase(&sim, fine), took, steps));
         for o in &out {
             if let Output::Landing(l) = o {
-                landings += 1;
+                landed.push(json!({
+                    "part": l.part_id, "nest": l.nest, "caught": l.caught,
+                    "z_true": l.z_true, "rest_pose": l.rest_pose,
+                }));
                 digest.add(&[l.part_id as f64, f64::from(l.nest), f64::from(l.caught)]);
                 digest.add(&l.z_true);
                 digest.add(&l.rest_pose);
@@ -229,7 +247,7 @@ fn sort(config: &CellConfig, d: &Decisions, parts: u64, ticks: &mut Vec<(String,
     }
     let a = sim.plant().arm();
     digest.add(&[sim.ticks() as f64, a.theta, a.theta_dot]);
-    (digest.0, landings)
+    digest.0
 }
 
 /// FNV-1a over the bytes of the numbers given.
@@ -249,7 +267,7 @@ impl Digest {
     }
 }
 
-/// p50, p99, p999 and max of `ns`, µs.
+/// p50, p99, p999 and max of `ns`, µs (of steps passed times 1000: steps).
 fn figures(ns: &mut [u64]) -> [f64; 4] {
     ns.sort_unstable();
     let at = |q: f64| ns[((ns.len() as f64 * q).ceil() as usize).clamp(1, ns.len()) - 1] as f64 * 1e-3;
@@ -269,34 +287,43 @@ fn main() {
     let config = CellConfig::from_toml_str(&text).expect("ops/cell.toml");
     let d = decisions();
     let mut ticks = Vec::new();
-    let mut digests = Vec::new();
+    let (mut digests, mut landings) = (Vec::new(), Vec::new());
     let started = Instant::now();
     for _ in 0..repeat {
-        let (digest, landings) = sort(&config, &d, parts, &mut ticks);
-        println!("sorted {parts} parts: {landings} landings, digest {digest:016x}");
+        let mut landed = Vec::new();
+        let digest = sort(&config, &d, parts, &mut ticks, &mut landed);
+        println!("sorted {parts} parts: {} landings, digest {digest:016x}", landed.len());
         digests.push(digest);
+        landings.push(landed);
     }
     let wall = started.elapsed().as_secs_f64();
-    let mut by_phase: BTreeMap<String, Vec<u64>> = BTreeMap::new();
-    for (label, ns) in &ticks {
-        by_phase.entry(label.clone()).or_default().push(*ns);
+    let mut by_phase: BTreeMap<String, (Vec<u64>, Vec<u64>)> = BTreeMap::new();
+    for (label, ns, steps) in &ticks {
+        let entry = by_phase.entry(label.clone()).or_default();
+        entry.0.push(*ns);
+        entry.1.push(u64::from(*steps) * 1000);
     }
-    by_phase.insert("all".into(), ticks.iter().map(|(_, ns)| *ns).collect());
+    let all = ticks.iter().map(|(_, ns, steps)| (*ns, u64::from(*steps) * 1000));
+    by_phase.insert("all".into(), all.unzip());
     println!(
-        "{:<32} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "phase", "ticks", "p50 µs", "p99 µs", "p999 µs", "max µs"
+        "{:<32} {:>8} {:>8} {:>8} {:>8} {:>8} {:>12}",
+        "phase", "ticks", "p50 µs", "p99 µs", "p999 µs", "max µs", "steps p999/max"
     );
     let mut rows = Vec::new();
-    for (label, ns) in &mut by_phase {
+    for (label, (ns, steps)) in &mut by_phase {
         let n = ns.len();
         let [p50, p99, p999, max] = figures(ns);
-        println!("{label:<32} {n:>8} {p50:>8.1} {p99:>8.1} {p999:>8.1} {max:>8.1}");
-        rows.push(json!({"phase": label, "ticks": n, "p50_us": p50, "p99_us": p99, "p999_us": p999, "max_us": max}));
+        let [_, _, s999, smax] = figures(steps);
+        println!("{label:<32} {n:>8} {p50:>8.1} {p99:>8.1} {p999:>8.1} {max:>8.1} {s999:>7.0}/{smax:.0}");
+        rows.push(json!({
+            "phase": label, "ticks": n, "p50_us": p50, "p99_us": p99, "p999_us": p999, "max_us": max,
+            "steps_p999": s999, "steps_max": smax,
+        }));
     }
     println!("{} ticks in {wall:.1} s", ticks.len());
     let dir = root().join("target/bench");
     std::fs::create_dir_all(&dir).expect("create target/bench");
-    let report = json!({"parts": parts, "repeat": repeat, "digests": digests.iter().map(|d| format!("{d:016x}")).collect::<Vec<_>>(), "phases": rows});
+    let report = json!({"parts": parts, "repeat": repeat, "digests": digests.iter().map(|d| format!("{d:016x}")).collect::<Vec<_>>(), "phases": rows, "landings": landings[0]});
     std::fs::write(
         dir.join("plant_rt.json"),
         serde_json::to_string_pretty(&report).expect("JSON"),
