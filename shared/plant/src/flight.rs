@@ -27,6 +27,9 @@ pub struct Separation {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FlightEvents {
     pub separation: Separation,
+    /// End of the last physics step before release in which the plate pushed on the part at
+    /// least as hard as the firm push given to [`FlightEvents::physics_step`], s.
+    pub pressed: Option<f64>,
     pub loaded_at: f64,
     pub released_at: Option<f64>,
     pub touchdown_at: Option<f64>,
@@ -80,11 +83,15 @@ impl FlightEvents {
         self.released_at.is_none() && self.separation.plate.is_some_and(|t| t < time - 0.5 * physics_dt)
     }
 
-    /// Notes the contacts of one physics step ending at `time`, s.
-    pub(crate) fn physics_step(&mut self, contacts: &PartContacts, time: f64) {
+    /// Notes the contacts of one physics step ending at `time`, s; a plate impulse of at least
+    /// `firm`, N·s, is a firm push.
+    pub(crate) fn physics_step(&mut self, contacts: &PartContacts, time: f64, firm: f64) {
         if self.released_at.is_none() {
             if contacts.plate {
                 self.separation.plate = Some(time);
+            }
+            if contacts.plate && contacts.plate_impulse >= firm {
+                self.pressed = Some(time);
             }
             if contacts.stopper {
                 self.separation.stopper = Some(time);

@@ -65,12 +65,16 @@
 //! solver substep each. While the part leaves the arm (from the tick in which braking starts,
 //! when the plate may let go of it, until it is released, about 12 to 20 ticks) the steps
 //! adapt to what the part does: 3.9 µs (256 a tick) until 0.25 ms after the plate last pushed
-//! on it, 31 µs (32 a tick) while it then slides up the outer stopper, each step cut on the
-//! way to a stopper's edge so that it covers at most half the part corner's distance to the
-//! band within 5 µm of the edge (at the speed the corner closes in), and 0.49 µs (2048 a
-//! tick) within that band. Only the lift-off and the passage of the edge decide the part's
-//! spin; the slide between them takes steps 32 times shorter than the 1 ms contact period,
-//! an eighth of the steps of 3.9 µs it took before, which keeps a tick's work under 1 ms. In steps of 62.5 µs the part, lifting off and rocking
+//! on it with a tenth of its weight or more, 7.8 µs (128 a tick) until 0.25 ms after the plate
+//! last touched it more lightly (an H held up by the stopper's friction rests a corner on the
+//! plate with a few per cent of its weight for a millisecond or more; these steps lie on the
+//! tick's grid of 7.8 µs, since a step cut short on that contact kicks the part), 31 µs (32 a
+//! tick) while it then slides up the outer stopper, each step cut on the way to a stopper's
+//! edge so that it covers at most half the part corner's distance to the band within 5 µm of
+//! the edge (at the speed the corner closes in), and 0.49 µs (2048 a tick) within that band
+//! until the stopper's contact has ended and the corner draws away (then it moves freely).
+//! Only the lift-off and the passage of the edge decide the part's spin; the slide between
+//! them takes steps 32 times shorter than the 1 ms contact period. In steps of 62.5 µs the part, lifting off and rocking
 //! between the plate and the stopper from step to step, would leave the tick of the lift-off
 //! with one of two spins about 1.5 mrad/s apart, the choice flipping between neighbouring
 //! commands. When the step changes, the contact impulses that start the next step's solve

@@ -55,6 +55,34 @@ impl std::fmt::Debug for Plant {
     }
 }
 
+/// The steps of a tick in which the part leaves the arm, in units of the finest step (a tick
+/// is `edge_steps_per_tick` units): `fine` while the part lifts off the plate, `touch` while
+/// the plate then only touches it, one near a stopper's edge, and up to `slide` between, cut
+/// as the part's corner approaches an edge.
+struct ReleaseSteps {
+    fine: u32,
+    touch: u32,
+    slide: u32,
+    /// Length of a unit, s.
+    unit_dt: f64,
+    band: f64,
+    liftoff: f64,
+}
+
+impl ReleaseSteps {
+    fn new(solver: &crate::SolverParams, units: u32) -> Self {
+        let fine = (units / solver.release_steps_per_tick.max(1)).max(1);
+        ReleaseSteps {
+            fine,
+            touch: (units / solver.touch_steps_per_tick.max(1)).max(fine),
+            slide: (units / solver.slide_steps_per_tick.max(1)).max(fine),
+            unit_dt: solver.tick / f64::from(units),
+            band: solver.edge_band,
+            liftoff: solver.liftoff_time,
+        }
+    }
+}
+
 /// `angle` moved to within π of `near`, rad. The plant keeps its own: it is checked against
 /// the planner's model (throwcell-model), so it does not depend on it.
 fn unwrap(angle: f64, near: f64) -> f64 {
@@ -263,10 +291,11 @@ impl Plant {
     }
 
     /// Advances one control tick holding the torque command `tau_command`, N·m, in
-    /// [`SolverParams::steps_per_tick`](crate::SolverParams) physics steps, or in the finer
-    /// `release_steps_per_tick` while the part leaves the arm (from the tick in which the plate
-    /// may let go of it under the braking torque until it is released), refined to
-    /// `edge_steps_per_tick` while a corner of the part passes a stopper's edge. A NaN or
+    /// [`SolverParams::steps_per_tick`](crate::SolverParams) physics steps, or, while the part
+    /// leaves the arm (from the tick in which the plate may let go of it under the braking
+    /// torque until it is released), in steps that adapt to its contacts (see the crate's
+    /// "Time stepping"): refined to `edge_steps_per_tick` while a corner of the part passes a
+    /// stopper's edge and the contact there may still end. A NaN or
     /// infinite command is treated as 0 and flagged in the reading; the command saturates at
     /// the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
@@ -296,6 +325,33 @@ impl Plant {
         self.advance(tau.clamp(-a.tau_max, a.tau_max))
     }
 
+    /// The length of the next physics step while the part leaves the arm, in units of the
+    /// finest step, at time `now`, s, `done` units into the tick, after a step in which a
+    /// stopper pushed on the part or not (`stopper_pushed`).
+    fn release_step(&self, s: &ReleaseSteps, now: f64, done: u32, stopper_pushed: bool) -> u32 {
+        let within = |t: Option<f64>| t.is_none_or(|t| now - t < s.liftoff - 1e-12);
+        let lifting = within(self.events.as_ref().and_then(|e| e.pressed));
+        let touching = within(self.events.as_ref().and_then(|e| e.separation.plate));
+        match self.scene.stopper_edge_approach() {
+            // In the band while the contact may still end: the corner closes in, or the stopper
+            // pushed in the last step. Past the edge it is free.
+            Some((gap, closing)) if s.band > 0.0 && gap < s.band && (stopper_pushed || closing > 0.0) => 1,
+            _ if lifting => s.fine,
+            // On the tick's grid of these steps, so that none is cut short at its end (a shorter
+            // step on a touching contact kicks the part).
+            _ if touching => match done % s.touch {
+                0 => s.touch,
+                r => (s.touch - r).min(s.fine),
+            },
+            // Half the way to the band at the closing speed, at least one unit.
+            Some((gap, closing)) if closing > 0.0 => {
+                let room = 0.5 * (gap - s.band) / (closing * s.unit_dt);
+                room.floor().clamp(1.0, f64::from(s.slide)) as u32
+            }
+            _ => s.slide,
+        }
+    }
+
     fn advance(&mut self, tau_command: f64) -> ArmReading {
         let out = self.motor.apply(tau_command);
         self.invalid_commands += u64::from(out.invalid);
@@ -304,38 +360,24 @@ impl Plant {
         let leaving = self.events.as_ref().is_some_and(|e| {
             e.leaving_arm(start, solver.physics_dt()) || (e.released_at.is_none() && self.plate_may_let_go(out.torque))
         });
-        // The tick in units of the finest step. Leaving the arm, a step is `fine` units while
-        // the part lifts off the plate, one near a stopper's edge, and up to `slide` units
-        // between, cut as the part's corner approaches an edge.
         let units = match leaving {
             true => solver.edge_steps_per_tick.max(1),
             false => solver.steps_per_tick.max(1),
         };
-        let fine = (units / solver.release_steps_per_tick.max(1)).max(1);
-        let slide = (units / solver.slide_steps_per_tick.max(1)).max(fine);
-        let unit_dt = solver.tick / f64::from(units);
-        let (band, liftoff) = (solver.edge_band, solver.liftoff_time);
+        let steps = ReleaseSteps::new(solver, units);
+        // A firm push of the plate, N (times a step's length: its impulse).
+        let weight = self.scene.part.map_or(0.0, |(b, _)| self.scene.world.bodies[b].mass()) * self.params.gravity;
+        let firm = solver.liftoff_push * weight;
+        let unit_dt = steps.unit_dt;
         let friction = self.params.arm.viscous_friction;
+        // Did a stopper push on the part in the last step (at the tick's start: taken so)?
+        let mut stopper_pushed = true;
         let mut done = 0;
         self.last_tick_steps = 0;
         while done < units {
             let n = match leaving {
                 false => 1,
-                true => {
-                    let now = start + f64::from(done) * unit_dt;
-                    let plate = self.events.as_ref().and_then(|e| e.separation.plate);
-                    let lifting = plate.is_none_or(|t| now - t < liftoff - 1e-12);
-                    match self.scene.stopper_edge_approach() {
-                        Some((gap, _)) if band > 0.0 && gap < band => 1,
-                        _ if lifting => fine,
-                        // Half the way to the band at the closing speed, at least one unit.
-                        Some((gap, closing)) if closing > 0.0 => {
-                            let room = 0.5 * (gap - band) / (closing * unit_dt);
-                            room.floor().clamp(1.0, f64::from(slide)) as u32
-                        }
-                        _ => slide,
-                    }
-                }
+                true => self.release_step(&steps, start + f64::from(done) * unit_dt, done, stopper_pushed),
             }
             .min(units - done);
             // The contact impulses of the last step start the solve of this one: scaled by the
@@ -354,10 +396,11 @@ impl Plant {
             self.last_tick_steps += 1;
             if let Some(events) = self.events.as_mut() {
                 let contacts = self.scene.part_contacts(events.target);
+                stopper_pushed = contacts.stopper;
                 if let Some(gap) = contacts.obstacle_gap.filter(|_| events.watching()) {
                     events.note_clearance(gap);
                 }
-                events.physics_step(&contacts, start + f64::from(done) * unit_dt);
+                events.physics_step(&contacts, start + f64::from(done) * unit_dt, firm * dt);
             }
         }
         self.ticks += 1;

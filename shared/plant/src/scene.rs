@@ -34,6 +34,8 @@ pub(crate) enum Role {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct PartContacts {
     pub plate: bool,
+    /// The plate's contact impulse on the part, N·s.
+    pub plate_impulse: f64,
     pub stopper: bool,
     pub nest: Option<usize>,
     pub floor: bool,
@@ -337,6 +339,7 @@ impl Scene {
             let obstacle = match role {
                 Some(Role::Plate) => {
                     contacts.plate = true;
+                    contacts.plate_impulse += pair.total_impulse_magnitude();
                     false
                 }
                 Some(Role::Stopper) => {

@@ -22,8 +22,10 @@ pub struct SolverParams {
     /// shrink in proportion to the step.
     pub release_steps_per_tick: u32,
     /// Physics steps per tick while a corner of the part is within `edge_band` of a
-    /// stopper's top corner as it leaves the arm (a multiple of `release_steps_per_tick`, at
-    /// most 16384): the steps are refined where the contact ends, and only there.
+    /// stopper's top corner as it leaves the arm, closing in on it or pushed by a stopper in the
+    /// last step (a multiple of `release_steps_per_tick`, at most 16384): the steps are refined
+    /// where the contact ends, and only there; a corner drawing away after the contact ended
+    /// moves freely, in the steps it would take outside the band.
     pub edge_steps_per_tick: u32,
     /// Distance between a corner of the part and a stopper's top corner under which the
     /// finest steps are taken, m.
@@ -35,9 +37,19 @@ pub struct SolverParams {
     /// the part's corner, at the speed it closes in, covers at most half its distance to the
     /// `edge_band`.
     pub slide_steps_per_tick: u32,
-    /// How long after the plate's last push on the part the steps of `release_steps_per_tick`
-    /// go on, s: the part lifts off the plate, and may touch it again, meanwhile.
+    /// How long after the plate's last firm push on the part the steps of
+    /// `release_steps_per_tick` go on, s: the part lifts off the plate, and may touch it again,
+    /// meanwhile.
     pub liftoff_time: f64,
+    /// The least push of the plate that counts as firm for `liftoff_time`, a fraction of the
+    /// part's weight (0 to 1). A part held up by the stopper's friction (an H) may rest a
+    /// corner on the plate for a millisecond or more after it lifted off, pushing with a few
+    /// per cent of its weight and fading smoothly; those steps are `touch_steps_per_tick`'s.
+    pub liftoff_push: f64,
+    /// Physics steps per tick while the part leaves the arm and the plate, after its last firm
+    /// push, still touched it within `liftoff_time` (1 to `release_steps_per_tick`), on the
+    /// tick's grid of these steps.
+    pub touch_steps_per_tick: u32,
     /// Solver substeps per physics step (1–64).
     pub substeps: u32,
     /// Natural frequency of the contact constraint's error correction, Hz. Higher is stiffer:
@@ -51,9 +63,10 @@ pub struct SolverParams {
 
 impl Default for SolverParams {
     /// A 1 ms tick of 16 physics steps (62.5 µs); while the part leaves the arm, of 256
-    /// (3.9 µs) until 0.25 ms after the plate's last push, of 32 (31 µs) as it slides up the
-    /// stopper, and of 2048 (0.49 µs) while its corner passes within 5 µm of a stopper's edge;
-    /// one substep each, and stiff contacts.
+    /// (3.9 µs) until 0.25 ms after the plate's last push of a tenth of the part's weight or
+    /// more, of 128 (7.8 µs) until 0.25 ms after its last lighter touch, of 32 (31 µs) as it
+    /// slides up the stopper, and of 2048 (0.49 µs) while its corner passes within 5 µm of a
+    /// stopper's edge and the contact there may still end; one substep each, and stiff contacts.
     fn default() -> Self {
         SolverParams {
             tick: 1.0e-3,
@@ -63,6 +76,8 @@ impl Default for SolverParams {
             edge_band: 5.0e-6,
             slide_steps_per_tick: 32,
             liftoff_time: 2.5e-4,
+            liftoff_push: 0.1,
+            touch_steps_per_tick: 128,
             substeps: 1,
             contact_frequency: 1000.0,
             contact_damping_ratio: 1.0,

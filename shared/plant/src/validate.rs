@@ -71,6 +71,13 @@ impl PlantParams {
             f64::from(v.release_steps_per_tick),
         )?;
         within("solver.liftoff_time", v.liftoff_time, 0.0, v.tick)?;
+        within("solver.liftoff_push", v.liftoff_push, 0.0, 1.0)?;
+        within(
+            "solver.touch_steps_per_tick",
+            f64::from(v.touch_steps_per_tick),
+            1.0,
+            f64::from(v.release_steps_per_tick),
+        )?;
         within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
         positive("solver.contact_frequency", v.contact_frequency)?;
         non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;

@@ -63,6 +63,16 @@ fn validation_names_the_bad_field() {
     p.solver.liftoff_time = 2.0e-3;
     assert_eq!(field_of(&p), "solver.liftoff_time", "longer than a tick");
     let mut p = PlantParams::default();
+    p.solver.liftoff_push = 1.5;
+    assert_eq!(field_of(&p), "solver.liftoff_push", "more than the part's weight");
+    let mut p = PlantParams::default();
+    p.solver.touch_steps_per_tick = 512;
+    assert_eq!(
+        field_of(&p),
+        "solver.touch_steps_per_tick",
+        "finer than the release's steps"
+    );
+    let mut p = PlantParams::default();
     p.stoppers.height = 0.05;
     assert_eq!(field_of(&p), "stoppers.height");
     let mut p = PlantParams::default();
