@@ -221,14 +221,14 @@ impl SimCell {
         }));
         let waiting = self.conveyor.waiting(now);
         let (kind, presentation) = (lying.kind, lying.presentation);
-        let passed = index;
+        // `passed`: the parts in reach it went past, their kinds' pallets being replaced.
         tracing::info!(
             part = id,
             kind,
             presentation,
             on_conveyor,
             waiting,
-            passed,
+            passed = index,
             "part arrived"
         );
         let turn = (self.setup.kinds.get(kind as usize))

@@ -1,9 +1,10 @@
 //! The pallet feeder: once every nest of a pallet has had its part thrown at it (or was given
 //! up by the scheduler, see `conveyor/route`) and no part is on its way to it, the pallet is
 //! full and is replaced by an empty one `swap_time` later, while the cell goes on with the
-//! other pallets. The conveyor brings the next part when some nest of its kind has not been
-//! thrown at, or when no pallet being replaced has one: otherwise the part waits for the
-//! replacement, and that wait counts in the cycle.
+//! other pallets. The conveyor brings the arm a part when some nest of its kind has not been
+//! thrown at, or when no pallet being replaced has one: otherwise the part waits in the arm's
+//! reach for the replacement while the parts behind it go past (`[sort] buffer`), and the arm
+//! waits, a wait that counts in the cycle, only when every part in reach waits so.
 
 use crate::Setup;
 use std::collections::BTreeSet;
