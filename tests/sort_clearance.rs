@@ -167,7 +167,7 @@ fn the_check_refuses_the_flight_that_hits_the_pallet_in_the_plant_and_agrees_on_
     // Both start 25 cm right of the slab's right end, 1 cm above its top, moving left at
     // 2 m/s and spinning at 3 rad/s. The hitting one is aimed so that its centre of mass would
     // pass through the slab's centroid; the passing one rises faster and clears the slab's far
-    // (left) end by about 3 cm.
+    // (left) end by about 2.5 cm.
     let base = Launch {
         x: right + 0.25,
         y: top + 0.01,
@@ -188,7 +188,7 @@ fn the_check_refuses_the_flight_that_hits_the_pallet_in_the_plant_and_agrees_on_
     };
     let through = hitting.at(t, config.gravity);
     assert!((through.x - centroid[0]).hypot(through.y - centroid[1]) < 1e-9);
-    let passing = Launch { y_dot: 1.3, ..base };
+    let passing = Launch { y_dot: 1.0, ..base };
 
     // The hitting flight: the check refuses it, and the plant's part touches the pallet at
     // the time and place where the check first finds contact.
