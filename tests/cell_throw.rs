@@ -293,6 +293,23 @@ fn bad_configuration_is_refused_before_anything_starts() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("[sim]") && stderr.contains("nests[0].x"), "{stderr}");
     assert!(!RunDir::new(dir.join("run-sim")).pids().exists(), "no process started");
+
+    // A run directory that holds another run's files is not taken for a new run.
+    let used = dir.join("used");
+    std::fs::create_dir_all(&used).unwrap();
+    std::fs::write(used.join("journal.jsonl"), "").unwrap();
+    let out = Command::new(launcher())
+        .args(["--scenario", "sort", "--parts", "1", "--run-dir"])
+        .arg(&used)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("already holds files") && stderr.contains("--resume"),
+        "{stderr}"
+    );
+    assert!(!RunDir::new(&used).pids().exists(), "no process started");
 }
 
 #[test]

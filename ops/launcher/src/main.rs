@@ -174,6 +174,9 @@ fn prepare(args: &Args) -> Result<RunDir, String> {
             .replace(':', "-");
         throwcell_rundir::runs_root().join(format!("{stamp}-{}-{}", args.scenario.name(), std::process::id()))
     }));
+    if args.resume.is_none() {
+        unused(run.root())?;
+    }
     run.create().map_err(|e| e.to_string())?;
     if args.resume.is_none() {
         let argv: Vec<String> = std::env::args().collect();
@@ -189,6 +192,19 @@ fn prepare(args: &Args) -> Result<RunDir, String> {
     throwcell_telemetry::init_with(processes::LAUNCHER, Some(&run.log(processes::LAUNCHER)), to_stderr)
         .map_err(|e| e.to_string())?;
     Ok(run)
+}
+
+/// A new run's directory is new or empty: its processes would take another run's journal and
+/// learning state for their own.
+fn unused(dir: &std::path::Path) -> Result<(), String> {
+    match std::fs::read_dir(dir).map(|mut entries| entries.next().is_some()) {
+        Ok(true) => Err(format!(
+            "--run-dir {0} already holds files (another run?): give a new or empty directory, \
+             or go on with a sort run there with --resume {0}",
+            dir.display()
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn main() -> ExitCode {
