@@ -94,6 +94,15 @@ pub trait FlightModel: Send + Sync {
     fn value(&self, u: &FlightParams) -> Vector4<f64> {
         self.predict(u).z
     }
+    /// z = g(u) with t_f replaced by each of `times` (the flight's path after release), in
+    /// their order. Models whose outcome at any time follows one costly computation (the
+    /// release's contact phase) do that once.
+    fn path(&self, u: &FlightParams, times: &[f64]) -> Vec<Vector4<f64>> {
+        times
+            .iter()
+            .map(|&flight_time| self.value(&FlightParams { flight_time, ..*u }))
+            .collect()
+    }
     /// How closely g can be solved for: the residual (m, m, rad, m/s) below which its own
     /// numerical roughness dominates. Exact models keep the default.
     fn resolution(&self) -> Vector4<f64> {

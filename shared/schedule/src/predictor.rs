@@ -9,20 +9,20 @@ use throwcell_model::{Cell, FlightModel, FlightParams, Goal, LandingCurve, Landi
 /// t_f, each z = g(u) with t_f replaced by that time (eq 11): x, y, and φ unwrapped, turning
 /// with the spin. For [`throwcell_model::ReleaseFlight`] the poses before the part leaves the
 /// stopper (about the first 10 ms) are its free flight extrapolated back from the separation
-/// (for the paper's block, the first some 0.4 mm from the part on the arm); each pose costs
-/// one integration of the contact phase.
+/// (for the paper's block, the first some 0.4 mm from the part on the arm); the contact phase
+/// is integrated once for the whole flight ([`FlightModel::path`]).
 pub fn sample_flight(model: &dyn FlightModel, u: &FlightParams, samples: usize) -> Vec<PoseAt> {
     let n = samples.max(1);
-    (0..=n)
-        .map(|i| {
-            let t = u.flight_time * i as f64 / n as f64;
-            let z = model.value(&FlightParams { flight_time: t, ..*u });
-            PoseAt {
-                t,
-                x: z[0],
-                y: z[1],
-                phi: z[2],
-            }
+    let times: Vec<f64> = (0..=n).map(|i| u.flight_time * i as f64 / n as f64).collect();
+    let path = model.path(u, &times);
+    times
+        .iter()
+        .zip(path)
+        .map(|(&t, z)| PoseAt {
+            t,
+            x: z[0],
+            y: z[1],
+            phi: z[2],
         })
         .collect()
 }

@@ -269,6 +269,12 @@ impl FlightModel for ReleaseFlight {
         self.ballistic(&self.separation(u.theta, u.theta_dot, u.radius), u.flight_time)
     }
 
+    fn path(&self, u: &FlightParams, times: &[f64]) -> Vec<Vector4<f64>> {
+        // The contact phase does not depend on t_f: integrated once for the whole path.
+        let sep = self.separation(u.theta, u.theta_dot, u.radius);
+        times.iter().map(|&t| self.ballistic(&sep, t)).collect()
+    }
+
     fn resolution(&self) -> Vector4<f64> {
         if self.phase.substeps > 1 {
             // About the integration's largest ripple: 2 µm, 2 µm, 0.02°, 0.01 mm/s.

@@ -166,3 +166,22 @@ fn phi_is_smooth_in_the_release_speed() {
         worst.to_degrees()
     );
 }
+
+#[test]
+fn a_path_is_the_model_at_each_time_with_one_contact_phase() {
+    let m = model(&ReleaseParams::default(), 250.0);
+    let times = [0.0, 0.004, 0.05, 0.2, 0.31];
+    let path = m.path(&PAPER_RELEASE, &times);
+    assert_eq!(path.len(), times.len());
+    for (&flight_time, z) in times.iter().zip(&path) {
+        let alone = m.value(&FlightParams {
+            flight_time,
+            ..PAPER_RELEASE
+        });
+        assert_eq!(*z, alone, "at t = {flight_time} s");
+    }
+    // The trait's own path (one model evaluation per time) agrees with the ideal model too.
+    let ideal = IdealFlight::new(&Cell::paper());
+    let ideal_path = ideal.path(&PAPER_RELEASE, &times);
+    assert_eq!(ideal_path[3], ideal.value(&PAPER_RELEASE));
+}
