@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::topics::{Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
 use throwcell_bus::{Bus, BusError};
 use throwcell_config::{CellConfig, Lying};
-use throwcell_model::{Cell, FlightModel, Goal, ReachError};
+use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, ReachError};
 use throwcell_plan::{Plan, PlanError, Planner};
 use throwcell_process::{main_of, CommonArgs};
 
@@ -43,6 +43,26 @@ fn presented(config: &CellConfig) -> Result<Presented, String> {
     Ok((lying, cells, models))
 }
 
+/// The landing points a goal near them is solved on: every nest of the sort and every site of
+/// the assembly, at each ẏ the scheduler may choose.
+fn anchors(config: &CellConfig) -> Vec<LandingPoint> {
+    let y_dots = config.sort.y_dot.values().unwrap_or_default();
+    let layouts = [config.layout().ok(), config.assembly().ok()];
+    let nests = layouts
+        .iter()
+        .flatten()
+        .flat_map(|l| l.pallets.iter().flat_map(|p| &p.nests));
+    nests
+        .flat_map(|n| {
+            y_dots.iter().map(|&y_dot| LandingPoint {
+                x: n.pose[0],
+                y: n.pose[1],
+                y_dot,
+            })
+        })
+        .collect()
+}
+
 /// Serves requests until a stop is requested. A restarted planner serves none sent before it
 /// joined: the scheduler sends again what it still waits for when it hears the planner is ready.
 fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), String> {
@@ -51,7 +71,9 @@ fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), St
     let planners = cells
         .iter()
         .zip(&models)
-        .map(|(cell, model)| Planner::new(cell, model.as_ref(), config.planner.clone()))
+        .map(|(cell, model)| {
+            Planner::new(cell, model.as_ref(), config.planner.clone()).map(|p| p.with_anchors(anchors(config)))
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let model = &models[0];

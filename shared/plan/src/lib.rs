@@ -31,7 +31,7 @@ pub mod substitute;
 pub use braking::Braking;
 pub use error::PlanError;
 pub use margins::Margins;
-pub use planner::{Plan, Planner};
+pub use planner::{Plan, Planner, ANCHOR_REACH};
 pub use settings::{Objective, PlannerSettings, PlannerSettingsError, SolverSettings};
 pub use sqp::SqpSettings;
 /// The trajectory's B-spline (eq 12) lives in the model, which the servo shares.

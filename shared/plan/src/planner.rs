@@ -93,10 +93,18 @@ pub struct Planner<'a> {
     /// asks again for the virtual goal of a nest its learning left as it was) is planned on
     /// the curve traced for it, which a trace would give again.
     curves: Mutex<VecDeque<Traced>>,
+    /// Landing points a goal near them is solved on ([`Planner::with_anchors`]), and the curves
+    /// traced at them, kept for the planner's life.
+    anchors: Vec<LandingPoint>,
+    anchored: Mutex<Vec<Traced>>,
 }
 
 /// The curves [`Planner`] keeps.
 const CURVES_KEPT: usize = 64;
+
+/// How near an anchor a goal's landing point must be to be solved on its curve: in x and y, m,
+/// and in ẏ, m/s.
+pub const ANCHOR_REACH: (f64, f64) = (5e-3, 0.05);
 
 /// A landing curve traced at a braking: the bits of (braking, x, y, ẏ), and its branches.
 struct Traced {
@@ -146,7 +154,32 @@ impl<'a> Planner<'a> {
             settings,
             solver,
             curves: Mutex::new(VecDeque::new()),
+            anchors: Vec::new(),
+            anchored: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The same planner solving a goal within [`ANCHOR_REACH`] of one of `anchors` (the cell's
+    /// nests at each ẏ the sort may choose) on the anchor's landing curve, traced once: its
+    /// crossings of the goal's φ are solved again at the goal's own landing point (a learned
+    /// virtual goal lies a few millimetres from its nest). Which curve a goal is solved on
+    /// depends on the goal alone, never on what was planned before; a goal on which the
+    /// anchor's curve finds no release state is solved on its own curve.
+    pub fn with_anchors(mut self, anchors: Vec<LandingPoint>) -> Self {
+        self.anchors = anchors;
+        self
+    }
+
+    /// The anchor `at` is solved on, if it is near one: the nearest in x and y, the first on a
+    /// tie.
+    fn anchor_of(&self, at: &LandingPoint) -> Option<LandingPoint> {
+        let (reach, reach_y_dot) = ANCHOR_REACH;
+        let offset = |a: &LandingPoint| (a.x - at.x).hypot(a.y - at.y);
+        self.anchors
+            .iter()
+            .filter(|a| offset(a) <= reach && (a.y_dot - at.y_dot).abs() <= reach_y_dot)
+            .min_by(|a, b| offset(a).total_cmp(&offset(b)))
+            .copied()
     }
 
     pub fn settings(&self) -> &PlannerSettings {
@@ -258,7 +291,8 @@ impl<'a> Planner<'a> {
     }
 
     /// The release states reaching `goal` under `model`, which brakes at `braking`: on the
-    /// curve traced for its landing point before, if it is kept, or on one traced now.
+    /// curve of its anchor if it has one and that curve gives any, else on the curve of its
+    /// own landing point, each traced once and kept.
     fn release_states_at(
         &self,
         model: &dyn FlightModel,
@@ -267,6 +301,21 @@ impl<'a> Planner<'a> {
     ) -> Result<Vec<ReleaseSolution>, ReachError> {
         check_goal(goal)?;
         let (at, opts) = (goal.landing_point(), self.search_options());
+        if let Some(anchor) = self.anchor_of(&at) {
+            // An anchor's crossings are solved again at another point only from a curve
+            // traced with a rougher tracer (see `LandingCurve::from_branches`).
+            if anchor == at || model.tracer().is_some() {
+                let branches = self.anchor_curve(model, braking, &anchor);
+                let curve = LandingCurve::from_branches(model, self.cell, &at, &opts, branches);
+                if anchor == at {
+                    return curve.solutions(goal);
+                }
+                let solved = curve.release_states(goal.phi);
+                if !solved.is_empty() {
+                    return Ok(solved);
+                }
+            }
+        }
         let key = [braking, at.x, at.y, at.y_dot].map(f64::to_bits);
         let kept = (self.curves.lock().ok())
             .and_then(|curves| curves.iter().find(|t| t.key == key).map(|t| t.branches.clone()));
@@ -285,6 +334,26 @@ impl<'a> Planner<'a> {
             }
         };
         curve.solutions(goal)
+    }
+
+    /// The branches of `anchor`'s landing curve under `model` (braking at `braking`), traced
+    /// the first time they are asked for.
+    fn anchor_curve(&self, model: &dyn FlightModel, braking: f64, anchor: &LandingPoint) -> Vec<Branch> {
+        let key = [braking, anchor.x, anchor.y, anchor.y_dot].map(f64::to_bits);
+        let kept = (self.anchored.lock().ok())
+            .and_then(|curves| curves.iter().find(|t| t.key == key).map(|t| t.branches.clone()));
+        kept.unwrap_or_else(|| {
+            let branches = LandingCurve::trace(model, self.cell, anchor, &self.search_options())
+                .branches()
+                .to_vec();
+            if let Ok(mut curves) = self.anchored.lock() {
+                curves.push(Traced {
+                    key,
+                    branches: branches.clone(),
+                });
+            }
+            branches
+        })
     }
 
     /// Plans a throw to `goal` with `model` and `settings` over its release states.
@@ -466,5 +535,51 @@ mod tests {
         };
         assert!(planner.plan(&nan).is_err());
         assert_eq!(planner.curves.lock().unwrap().len(), 2);
+    }
+
+    #[test]
+    fn a_goal_near_an_anchor_is_solved_on_the_anchor_curve_alone() {
+        use throwcell_model::{PartShape, ReleaseFlight, ReleaseParams};
+        let cell = Cell::paper();
+        let settings = PlannerSettings {
+            starts: 2,
+            ..PlannerSettings::default()
+        };
+        let shape = PartShape::Rectangle {
+            width: 0.06,
+            height: 0.03,
+        };
+        let model =
+            ReleaseFlight::new(&cell, &shape, &ReleaseParams::default(), settings.braking_deceleration).unwrap();
+        let anchor = LandingPoint {
+            x: 0.0,
+            y: 0.4,
+            y_dot: 0.0,
+        };
+        let planner = Planner::new(&cell, &model, settings)
+            .unwrap()
+            .with_anchors(vec![anchor]);
+        let goal = Goal {
+            x: 0.002,
+            y: 0.398,
+            phi: 50f64.to_radians(),
+            y_dot: 0.0,
+        };
+        planner.plan_trying_first(&goal, Some(250.0)).unwrap();
+        planner
+            .plan_trying_first(&Goal { x: 0.001, ..goal }, Some(250.0))
+            .unwrap();
+        let at_anchor = Goal {
+            x: anchor.x,
+            y: anchor.y,
+            ..goal
+        };
+        planner.plan_trying_first(&at_anchor, Some(250.0)).unwrap();
+        assert_eq!(
+            planner.anchored.lock().unwrap().len(),
+            1,
+            "one curve traced, at the anchor"
+        );
+        assert!(planner.curves.lock().unwrap().is_empty(), "none at the goals");
     }
 }

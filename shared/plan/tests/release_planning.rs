@@ -83,3 +83,67 @@ fn where_both_branches_reach_the_goal_the_rising_one_is_planned() {
     assert_eq!(plan.branch, "rising");
     assert!(plan.branch_slope > 0.0);
 }
+
+#[test]
+fn a_goal_near_an_anchor_is_solved_on_its_curve_whatever_was_planned_before() {
+    let cell = Cell::paper();
+    let settings = PlannerSettings {
+        starts: 4,
+        ..PlannerSettings::default()
+    };
+    let model = release(settings.braking_deceleration);
+    let anchor = LandingPoint {
+        x: 0.0,
+        y: 0.4,
+        y_dot: 0.0,
+    };
+    let anchored = || {
+        Planner::new(&cell, &model, settings.clone())
+            .unwrap()
+            .with_anchors(vec![anchor])
+    };
+    // A learned virtual goal 3 mm from its nest, turned a little.
+    let goal = Goal {
+        x: 0.002,
+        y: 0.3978,
+        phi: 52f64.to_radians(),
+        y_dot: -0.01,
+    };
+    let on_anchor = anchored().plan(&goal).unwrap();
+    let own = Planner::new(&cell, &model, settings.clone())
+        .unwrap()
+        .plan(&goal)
+        .unwrap();
+    // Both reach the goal under the model; their release states are the same up to the
+    // crossing's tolerance.
+    for plan in [&on_anchor, &own] {
+        let z = model.value(&plan.release);
+        let dphi = z[2] - goal.phi - std::f64::consts::TAU * ((z[2] - goal.phi) / std::f64::consts::TAU).round();
+        assert!(
+            (z[0] - goal.x).abs() < 1e-4
+                && (z[1] - goal.y).abs() < 1e-4
+                && dphi.abs() < 1e-3
+                && (z[3] - goal.y_dot).abs() < 1e-3,
+            "{z:?}"
+        );
+    }
+    let du = on_anchor.release.to_vector() - own.release.to_vector();
+    assert!(du.amax() < 1e-3, "{du:?}");
+    // The goal's plan does not depend on what the planner planned before, nor on whether the
+    // anchor's curve was kept.
+    let planner = anchored();
+    let nest = Goal {
+        x: anchor.x,
+        y: anchor.y,
+        phi: 50f64.to_radians(),
+        y_dot: anchor.y_dot,
+    };
+    planner.plan(&nest).unwrap();
+    planner.plan(&Goal { x: -0.001, ..goal }).unwrap();
+    assert_eq!(planner.plan(&goal).unwrap(), on_anchor);
+    // The anchor itself, and a goal beyond the anchor's reach, are solved on their own curves.
+    let alone = Planner::new(&cell, &model, settings.clone()).unwrap();
+    assert_eq!(planner.plan(&nest).unwrap(), alone.plan(&nest).unwrap());
+    let far = Goal { x: 0.01, ..goal };
+    assert_eq!(planner.plan(&far).unwrap(), alone.plan(&far).unwrap());
+}
