@@ -1,6 +1,7 @@
 //! The channels the live view and the export share, in one Foxglove context: the scene, a
-//! JSON channel per bus topic (named after it), the derived `arm/tracking` and
-//! `throw/errors`, and the processes' logs. Every message is logged at its cell time.
+//! JSON channel per bus topic (named after it: `/arm/state` for `arm/state`), the derived
+//! `/arm/tracking` and `/throw/errors`, and the processes' logs. Every message is logged at
+//! its cell time.
 
 use crate::derived::{ArmTracking, Derived, Deriver, ThrowErrors};
 use crate::geometry::Geometry;
@@ -14,19 +15,26 @@ use std::sync::Arc;
 use throwcell_rundir::logline::LogLine;
 
 /// The scene's channel (`foxglove.SceneUpdate`).
-pub const SCENE_TOPIC: &str = "scene";
+pub const SCENE_TOPIC: &str = "/scene";
 /// The frames' channel (`foxglove.FrameTransforms`).
-pub const TRANSFORMS_TOPIC: &str = "scene/transforms";
+pub const TRANSFORMS_TOPIC: &str = "/scene/transforms";
 /// The logs' channel (`foxglove.Log`).
-pub const LOG_TOPIC: &str = "log";
+pub const LOG_TOPIC: &str = "/log";
 /// The derived channels.
-pub const TRACKING_TOPIC: &str = "arm/tracking";
-pub const ERRORS_TOPIC: &str = "throw/errors";
+pub const TRACKING_TOPIC: &str = "/arm/tracking";
+pub const ERRORS_TOPIC: &str = "/throw/errors";
+
+/// The channel of bus topic `topic`: `/arm/state` for `arm/state`.
+pub fn topic_channel(topic: &str) -> String {
+    format!("/{topic}")
+}
 
 /// Every channel the bridge advertises, in no particular order.
-pub fn channel_topics() -> Vec<&'static str> {
-    let mut all = vec![SCENE_TOPIC, TRANSFORMS_TOPIC, LOG_TOPIC, TRACKING_TOPIC, ERRORS_TOPIC];
-    all.extend(crate::sample::TOPICS);
+pub fn channel_topics() -> Vec<String> {
+    let mut all: Vec<String> = [SCENE_TOPIC, TRANSFORMS_TOPIC, LOG_TOPIC, TRACKING_TOPIC, ERRORS_TOPIC]
+        .map(String::from)
+        .to_vec();
+    all.extend(crate::sample::TOPICS.iter().map(|t| topic_channel(t)));
     all
 }
 
@@ -41,7 +49,7 @@ macro_rules! topic_channels {
         impl TopicChannels {
             fn new(ctx: &Arc<Context>) -> TopicChannels {
                 TopicChannels {
-                    $($field: channel(ctx, <throwcell_bus::topics::$variant as throwcell_bus::Topic>::NAME),)*
+                    $($field: channel(ctx, &topic_channel(<throwcell_bus::topics::$variant as throwcell_bus::Topic>::NAME)),)*
                 }
             }
 

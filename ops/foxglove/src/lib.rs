@@ -5,11 +5,11 @@
 //! (`throwcell-foxglove-export`, `RUN_DIR/foxglove.mcap`). Both log through one [`Bridge`],
 //! so they carry the same channels with the same schemas:
 //!
-//! - `scene` (`foxglove.SceneUpdate`) and `scene/transforms` (`foxglove.FrameTransforms`):
+//! - `/scene` (`foxglove.SceneUpdate`) and `/scene/transforms` (`foxglove.FrameTransforms`):
 //!   the cell in its vertical plane ([`scene`]);
-//! - one JSON channel per bus topic, named after it ([`topics`]), and the derived
-//!   `arm/tracking` and `throw/errors` ([`derived`]);
-//! - `log` (`foxglove.Log`): every process's log lines ([`logs`]).
+//! - one JSON channel per bus topic, named after it (`/arm/state`, …; [`topics`]), and the
+//!   derived `/arm/tracking` and `/throw/errors` ([`derived`]);
+//! - `/log` (`foxglove.Log`): every process's log lines ([`logs`]).
 //!
 //! Everything here is pure but the [`Bridge`]'s logging onto its context's channels; the
 //! binaries wire it to the bus, the run directory and the sinks.

@@ -95,6 +95,10 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &RunDir) -> Result<Ended, 
         dir: run_dir.absolute(),
         config: args.config.as_deref().map(absolute),
     });
+    let viewer = match args.foxglove {
+        Some(addr) => Some(crate::viewer::start(&procs.run, addr, args.foxglove_wait)?),
+        None => None,
+    };
     let mut view = Live::new(match args.scenario {
         Scenario::Learn => args.trials,
         Scenario::Sort | Scenario::Assemble => args.parts,
@@ -107,6 +111,7 @@ pub fn run(args: &Args, config: &CellConfig, run_dir: &RunDir) -> Result<Ended, 
     for u in &unclean {
         tracing::warn!(process = %u, "did not stop cleanly");
     }
+    drop(viewer);
     drop(ports);
     drop(bus);
     match throwcell_bus::remove_cell_files(&cell) {

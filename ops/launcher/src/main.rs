@@ -21,6 +21,7 @@ mod records;
 mod sorting;
 mod start;
 mod supervise;
+mod viewer;
 
 use clap::Parser;
 use options::{Chaos, Scenario, Strategy};
@@ -85,6 +86,15 @@ pub struct Args {
     /// replay and the report.
     #[arg(long)]
     record: bool,
+    /// Serve a live view of the run to Foxglove (`throwcell-foxglove`) on ADDR (default
+    /// 127.0.0.1:8765); the cell starts once the server listens. The view only looks on: the
+    /// run is the same without it.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    foxglove: Option<std::net::SocketAddr>,
+    /// With --foxglove: start the cell only once a client has subscribed, so that a short
+    /// lock-step run can be watched from its first tick.
+    #[arg(long, requires = "foxglove")]
+    foxglove_wait: bool,
     /// Where to write the run (default: runs/<time>-<scenario> under $THROWCELL_RUNS or ./runs).
     #[arg(long)]
     run_dir: Option<PathBuf>,
