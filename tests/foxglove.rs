@@ -22,7 +22,11 @@ fn python() -> PathBuf {
 
 /// A port no one listens on now.
 fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 /// The ids of the shipped cell's pallets.
@@ -35,11 +39,19 @@ fn pallet_ids() -> Vec<u32> {
 /// A lock-step sort of `parts` on the shipped cell into `run`, with `extra` arguments.
 fn sort(parts: u64, run: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(bin("launch"));
-    c.args(["--scenario", "sort", "--parts", &parts.to_string(), "--seed", "1", "--config"])
-        .arg(root().join("ops/cell.toml"))
-        .arg("--run-dir")
-        .arg(run)
-        .args(extra);
+    c.args([
+        "--scenario",
+        "sort",
+        "--parts",
+        &parts.to_string(),
+        "--seed",
+        "1",
+        "--config",
+    ])
+    .arg(root().join("ops/cell.toml"))
+    .arg("--run-dir")
+    .arg(run)
+    .args(extra);
     c
 }
 
@@ -56,19 +68,40 @@ fn check_channels(summary: &Value, encodings: impl Fn(&Value) -> String) {
     let channels = summary["channels"].as_object().unwrap();
     for (topic, c) in channels {
         assert!(advertised.contains(topic), "{topic} is not the bridge's");
-        assert!(["jsonschema", "protobuf"].contains(&encodings(c).as_str()), "{topic}: {c}");
+        assert!(
+            ["jsonschema", "protobuf"].contains(&encodings(c).as_str()),
+            "{topic}: {c}"
+        );
     }
     assert_eq!(summary["failures"], serde_json::json!([]), "{summary}");
     let counts = &summary["counts"];
-    for topic in ["/scene", "/scene/transforms", "/log", "/arm/state", "/arm/tracking", "/throw/errors"] {
-        assert!(counts[topic].as_u64().unwrap_or(0) > 0, "no message on {topic}: {counts}");
+    for topic in [
+        "/scene",
+        "/scene/transforms",
+        "/log",
+        "/arm/state",
+        "/arm/tracking",
+        "/throw/errors",
+    ] {
+        assert!(
+            counts[topic].as_u64().unwrap_or(0) > 0,
+            "no message on {topic}: {counts}"
+        );
     }
-    let entities: Vec<&str> = summary["entities"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
+    let entities: Vec<&str> = summary["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
     for id in ["arm", "part", "part/truth"] {
         assert!(entities.contains(&id), "no entity {id}: {entities:?}");
     }
     for p in pallet_ids() {
-        assert!(entities.contains(&format!("pallet/{p}").as_str()), "no pallet {p}: {entities:?}");
+        assert!(
+            entities.contains(&format!("pallet/{p}").as_str()),
+            "no pallet {p}: {entities:?}"
+        );
     }
 }
 
@@ -93,7 +126,10 @@ fn a_client_watches_a_lock_step_sort_that_the_view_does_not_change() {
         .unwrap();
     assert!(launch.wait().unwrap().success());
     let summary = summary_of(&client);
-    assert!(summary["server"].as_str().unwrap().starts_with("throwcell"), "{summary}");
+    assert!(
+        summary["server"].as_str().unwrap().starts_with("throwcell"),
+        "{summary}"
+    );
     let advertised: Vec<&String> = summary["channels"].as_object().unwrap().keys().collect();
     assert_eq!(advertised.len(), channel_topics().len(), "{advertised:?}");
     check_channels(&summary, |c| c.as_str().unwrap_or_default().to_owned());
@@ -118,7 +154,11 @@ fn the_export_of_a_recorded_run_opens_with_decoders_not_our_own() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let file = run.join("foxglove.mcap");
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), file.display().to_string());
-    assert_eq!(std::fs::read(run.join("recording.mcap")).unwrap(), recording, "the recording stays");
+    assert_eq!(
+        std::fs::read(run.join("recording.mcap")).unwrap(),
+        recording,
+        "the recording stays"
+    );
 
     let check = Command::new(&python)
         .arg(root().join("tests/foxglove/check_mcap.py"))
@@ -126,11 +166,14 @@ fn the_export_of_a_recorded_run_opens_with_decoders_not_our_own() {
         .output()
         .unwrap();
     let summary = summary_of(&check);
-    check_channels(&summary, |c| c["schema_encoding"].as_str().unwrap_or_default().to_owned());
+    check_channels(&summary, |c| {
+        c["schema_encoding"].as_str().unwrap_or_default().to_owned()
+    });
     // Log times are cell times: the lock-step run's clock starts at 0, far from the host's.
     let last = summary["last_log_time"].as_u64().unwrap();
     assert!(last > 0 && last < 3_600_000_000_000, "{last}");
-    let summary_json: Value = serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let summary_json: Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert!(summary_json.is_object());
 }
 
@@ -143,7 +186,10 @@ fn the_layout_names_only_channels_the_bridge_advertises() {
     let advertised = channel_topics();
     assert!(named.len() >= 10, "{named:?}");
     for t in &named {
-        assert!(advertised.contains(t), "the layout names {t}, which the bridge does not advertise");
+        assert!(
+            advertised.contains(t),
+            "the layout names {t}, which the bridge does not advertise"
+        );
     }
     for panel in ["3D!", "Plot!", "RosOut!"] {
         let ids = layout["configById"].as_object().unwrap();

@@ -219,7 +219,10 @@ impl Deriver {
     /// The errors of throw `id` as known at cell time `ns`.
     fn errors(&self, id: u64, ns: u64) -> Derived {
         let throw = self.throws.get(&id).copied().unwrap_or_default();
-        let measured = throw.outcome.filter(|o| o.status() == Some(ThrowStatus::Fitted)).map(|o| o.z);
+        let measured = throw
+            .outcome
+            .filter(|o| o.status() == Some(ThrowStatus::Fitted))
+            .map(|o| o.z);
         let truth = throw.landing.and_then(|l| l.truth());
         let fate = match throw.landing {
             Some(l) if !l.was_thrown() => "unthrown",

@@ -102,7 +102,11 @@ mod tests {
     fn a_quarter_turn_takes_x_to_up() {
         let q = turn(core::f64::consts::FRAC_PI_2);
         // v' = q v q*, for v = x: (1 − 2(y² + z²), 2(xy + wz), 2(xz − wy)).
-        let (x, y, z) = (1.0 - 2.0 * (q.y * q.y + q.z * q.z), 2.0 * (q.x * q.y + q.w * q.z), 2.0 * (q.x * q.z - q.w * q.y));
+        let (x, y, z) = (
+            1.0 - 2.0 * (q.y * q.y + q.z * q.z),
+            2.0 * (q.x * q.y + q.w * q.z),
+            2.0 * (q.x * q.z - q.w * q.y),
+        );
         assert!(x.abs() < 1e-12 && y.abs() < 1e-12 && (z - 1.0).abs() < 1e-12);
         assert_eq!(stamp(1_500_000_000), Timestamp::new(1, 500_000_000));
         assert_eq!(point([0.1, 0.2]).z, 0.2);

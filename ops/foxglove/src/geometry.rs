@@ -106,7 +106,10 @@ impl Geometry {
 /// `points` turned by `phi` and moved to `at`.
 pub fn placed(points: &[[f64; 2]], [x, y, phi]: [f64; 3]) -> Vec<[f64; 2]> {
     let (s, c) = phi.sin_cos();
-    points.iter().map(|&[u, v]| [x + c * u - s * v, y + s * u + c * v]).collect()
+    points
+        .iter()
+        .map(|&[u, v]| [x + c * u - s * v, y + s * u + c * v])
+        .collect()
 }
 
 /// The pose (x, y, φ) that carries the model points `model` onto the observed `seen` best
@@ -144,7 +147,10 @@ mod tests {
         assert!(g.cell.arm.reach > 0.0);
         assert!(!g.kinds.is_empty() && g.kinds.iter().all(|k| !k.presented.is_empty()));
         assert_eq!(g.pallets.len(), CellConfig::default().sort.pallets.len());
-        assert_eq!(g.nest_pallet.len(), g.pallets.iter().map(|p| p.nests.len()).sum::<usize>());
+        assert_eq!(
+            g.nest_pallet.len(),
+            g.pallets.iter().map(|p| p.nests.len()).sum::<usize>()
+        );
         assert!(g.presented(99, 99).is_some(), "unknown kinds fall back to the first");
     }
 

@@ -10,8 +10,10 @@ use throwcell_bus::{RawSample, Topic};
 /// Declares [`Sample`] with a variant per topic type, and what every variant answers alike.
 macro_rules! samples {
     ($($ty:ident),* $(,)?) => {
-        /// One sample of one of the cell's topics.
+        /// One sample of one of the cell's topics. A plan (512 bytes) is held as it is, like
+        /// the rest: a sample is copied a few times, never stored in bulk.
         #[derive(Debug, Clone, Copy, PartialEq)]
+        #[allow(clippy::large_enum_variant)]
         pub enum Sample {
             $($ty($ty),)*
         }

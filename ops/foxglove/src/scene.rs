@@ -212,11 +212,16 @@ impl Scene {
         let mut e = entity("arm", ARM_FRAME, ns);
         let a = &self.geo.cell.arm;
         let thick = 0.006;
-        e.cubes.push(block([0.5 * a.reach, -0.5 * thick], 0.0, [a.reach, thick], ARM));
+        e.cubes
+            .push(block([0.5 * a.reach, -0.5 * thick], 0.0, [a.reach, thick], ARM));
         e.spheres.push(dot([0.0, 0.0], 0.02, STOPPER));
         let [h, w] = self.geo.stopper;
         if let (Some((id, r)), true) = (self.load, h > 0.0 && w > 0.0) {
-            if let Some(p) = self.parts.get(&id).and_then(|p| self.geo.presented(p.kind, p.presentation)) {
+            if let Some(p) = self
+                .parts
+                .get(&id)
+                .and_then(|p| self.geo.presented(p.kind, p.presentation))
+            {
                 for u in [r + p.cell.part.l_a + 0.5 * w, r - p.cell.part.l_b - 0.5 * w] {
                     e.cubes.push(block([u, 0.5 * h], 0.0, [w, h], STOPPER));
                 }
@@ -239,7 +244,8 @@ impl Scene {
         }
         if part.release_ns.is_none_or(|t| ns < t) {
             let mut e = entity("part", ARM_FRAME, ns);
-            e.lines.push(line(&placed(&p.outline, [r, p.cell.part.d, 0.0]), true, 0.002, PART));
+            e.lines
+                .push(line(&placed(&p.outline, [r, p.cell.part.d, 0.0]), true, 0.002, PART));
             return e;
         }
         let mut e = entity("part", CELL_FRAME, ns);
@@ -256,13 +262,18 @@ impl Scene {
     /// where it truly was at the goal time.
     fn truth(&self, ns: u64) -> SceneEntity {
         let mut e = entity("part/truth", CELL_FRAME, ns);
-        let newest = self.parts.values().filter_map(|p| Some((p, p.landing?))).max_by_key(|(_, l)| l.header.time_ns);
+        let newest = self
+            .parts
+            .values()
+            .filter_map(|p| Some((p, p.landing?)))
+            .max_by_key(|(_, l)| l.header.time_ns);
         if let Some((part, l)) = newest.filter(|(_, l)| l.was_thrown()) {
             if let Some(k) = self.geo.kind(part.kind) {
                 e.lines.push(line(&placed(&k.outline, l.rest_pose), true, 0.002, TRUTH));
             }
             if let (Some(z), Some(p)) = (l.truth(), self.geo.presented(part.kind, part.presentation)) {
-                e.lines.push(line(&placed(&p.outline, [z[0], z[1], z[2]]), true, 0.001, TRUTH));
+                e.lines
+                    .push(line(&placed(&p.outline, [z[0], z[1], z[2]]), true, 0.001, TRUTH));
             }
         }
         e
@@ -341,13 +352,19 @@ impl Scene {
         let l = part.landing?;
         let k = self.geo.kind(part.kind)?;
         let mut e = entity(&format!("placed/{id}"), CELL_FRAME, ns);
-        e.lines.push(line(&placed(&k.outline, l.rest_pose), true, 0.002, PLACED));
+        e.lines
+            .push(line(&placed(&k.outline, l.rest_pose), true, 0.002, PLACED));
         Some(e)
     }
 
     /// A pallet replaced: the parts it held are gone.
     fn emptied(&mut self, pallet: u32, ns: u64) -> Vec<SceneEntityDeletion> {
-        let gone: Vec<u64> = self.placed.iter().filter(|(_, p)| **p == pallet).map(|(id, _)| *id).collect();
+        let gone: Vec<u64> = self
+            .placed
+            .iter()
+            .filter(|(_, p)| **p == pallet)
+            .map(|(id, _)| *id)
+            .collect();
         gone.iter()
             .map(|id| {
                 self.placed.remove(id);

@@ -467,7 +467,10 @@ mod tests {
             mode: 99,
             ..ArmCommand::default()
         };
-        assert_eq!(serde_json::to_value(ArmCommandJson::from(&c)).unwrap()["mode"], "unknown");
+        assert_eq!(
+            serde_json::to_value(ArmCommandJson::from(&c)).unwrap()["mode"],
+            "unknown"
+        );
     }
 
     #[test]

@@ -30,7 +30,7 @@ struct Args {
 
 /// What goes into the file, at its cell time.
 enum Event {
-    Sample(Sample),
+    Sample(Box<Sample>),
     Line(LogLine),
 }
 
@@ -47,8 +47,13 @@ fn log_lines(run: &RunDir, clock: &CellClock) -> Vec<(u64, Event)> {
     files.sort();
     let mut out = Vec::new();
     for path in files {
-        let process = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let Ok(text) = std::fs::read_to_string(&path) else { continue };
+        let process = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
         for line in text.lines().filter_map(|l| LogLine::parse(&process, l)) {
             let cell_ns = wall_ns(&line).map_or(0, |w| clock.cell_ns(w));
             out.push((cell_ns, Event::Line(line)));
@@ -85,7 +90,7 @@ fn try_main() -> Result<(), Exit> {
         .in_receive_order(|_| true)
         .into_iter()
         .filter_map(|m| Sample::decode(&recording.channels[m.channel].topic, &m.data))
-        .map(|s| (s.time_ns(), Event::Sample(s)))
+        .map(|s| (s.time_ns(), Event::Sample(Box::new(s))))
         .collect();
     events.extend(log_lines(&run, &clock));
     events.sort_by_key(|(ns, _)| *ns);

@@ -128,9 +128,14 @@ impl LogTail {
         files.sort();
         let mut out = Vec::new();
         for path in files {
-            let process = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let process = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             let offset = self.offsets.entry(path.clone()).or_insert(0);
-            let Ok(mut file) = std::fs::File::open(&path) else { continue };
+            let Ok(mut file) = std::fs::File::open(&path) else {
+                continue;
+            };
             if file.seek(SeekFrom::Start(*offset)).is_err() {
                 continue;
             }
@@ -159,7 +164,10 @@ fn try_main() -> Result<(), Exit> {
     if throwcell_bus::cell_files(&cell).map_err(Exit::bad_input)?.is_empty() {
         return Err(Exit::bad_input(format!("no cell {cell:?} is running")));
     }
-    let config_path = args.config.clone().or_else(|| run.as_ref().map(RunDir::config).filter(|p| p.exists()));
+    let config_path = args
+        .config
+        .clone()
+        .or_else(|| run.as_ref().map(RunDir::config).filter(|p| p.exists()));
     let config = throwcell_process::load_config(config_path.as_deref()).map_err(Exit::bad_input)?;
     let geo = Geometry::from_config(&config).map_err(Exit::bad_input)?;
     let bus = Bus::open(&cell, "foxglove").map_err(Exit::failed)?;
