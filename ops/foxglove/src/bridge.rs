@@ -135,3 +135,31 @@ impl Bridge {
         self.logs.log_with_time(&to_log(line, cell_ns), cell_ns);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use throwcell_config::CellConfig;
+
+    #[test]
+    fn every_channel_is_made_with_a_schema_foxglove_decodes() {
+        let ctx = Context::new();
+        let _bridge = Bridge::new(&ctx, Geometry::from_config(&CellConfig::default()).unwrap());
+        let topics = channel_topics();
+        assert_eq!(topics.len(), 5 + 15);
+        for topic in &topics {
+            let c = ctx.get_channel_by_topic(topic).unwrap_or_else(|| panic!("no channel {topic}"));
+            let schema = c.schema().unwrap();
+            match c.message_encoding() {
+                "json" => {
+                    assert_eq!(schema.encoding, "jsonschema", "{topic}");
+                    let s: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+                    assert_eq!(s["type"], "object", "{topic}");
+                }
+                "protobuf" => assert!(schema.name.starts_with("foxglove."), "{topic}"),
+                other => panic!("{topic}: {other}"),
+            }
+        }
+        assert_eq!(topic_channel("arm/state"), "/arm/state");
+    }
+}

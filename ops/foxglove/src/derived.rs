@@ -242,3 +242,63 @@ impl Deriver {
         }))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use throwcell_bus::topics::{ArmState, Header, PlanRequest, ThrowStarted};
+    use throwcell_config::CellConfig;
+
+    #[test]
+    fn tracking_follows_the_plan_and_errors_are_taken_from_the_goal() {
+        let mut d = Deriver::new(Geometry::from_config(&CellConfig::default()).unwrap());
+        let goal = [-0.5, 0.05, 0.26, -2.5];
+        d.take(&Sample::PlanRequest(PlanRequest {
+            part_id: 3,
+            goal,
+            ..PlanRequest::default()
+        }));
+        let mut plan = PlanTrajectory {
+            part_id: 3,
+            dt: 0.1,
+            braking_deceleration: 100.0,
+            release: [0.4, 2.0, 0.24, 0.4],
+            ..PlanTrajectory::default()
+        };
+        assert!(plan.set_control_points(&[0.0, 0.0, 0.0, 0.2, 0.4]));
+        d.take(&Sample::PlanTrajectory(plan));
+        d.take(&Sample::ThrowStarted(ThrowStarted {
+            part_id: 3,
+            start_ns: 1_000_000_000,
+            ..ThrowStarted::default()
+        }));
+        let at = |ns, theta| {
+            Sample::ArmState(ArmState {
+                header: Header::new(1, ns, 3),
+                theta,
+                ..ArmState::default()
+            })
+        };
+        let Some(Derived::Tracking(t)) = d.take(&at(1_100_000_000, 0.05)) else { panic!() };
+        assert_eq!(t.part_id, 3);
+        let theta_plan = t.theta_plan.and_then(Num::finite).unwrap();
+        assert!((t.theta_error.unwrap().0 - (0.05 - theta_plan)).abs() < 1e-12);
+        assert!(t.normal_force_plan.is_some() && t.tau_plan.is_some());
+        assert!(t.theta_margin.0 > 0.0 && t.tau_max > 0.0);
+        // Long after the braking the arm tracks no plan.
+        let Some(Derived::Tracking(t)) = d.take(&at(9_000_000_000, 0.4)) else { panic!() };
+        assert_eq!((t.part_id, t.theta_plan.is_none()), (0, true));
+
+        let z = [-0.501, 0.05, 0.26 + 1f64.to_radians(), -2.4];
+        let outcome = ThrowOutcome {
+            header: Header::new(1, 2_000_000_000, 3),
+            z,
+            ..ThrowOutcome::default()
+        };
+        let Some(Derived::Errors(e)) = d.take(&Sample::ThrowOutcome(outcome)) else { panic!() };
+        let m = e.measured.unwrap();
+        assert!((m.pos_mm.0 - 1.0).abs() < 1e-9 && (m.phi_deg.0 - 1.0).abs() < 1e-9);
+        assert!((m.y_dot.0 - 0.1).abs() < 1e-9);
+        assert_eq!((e.fate.as_str(), e.truth.is_none()), ("planned", true));
+    }
+}

@@ -377,3 +377,113 @@ impl Scene {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use throwcell_bus::topics::{ArmLoad, ArmState, ConveyorPart, Header, PalletSwapped, ThrowStarted};
+    use throwcell_config::CellConfig;
+
+    fn scene() -> Scene {
+        Scene::new(Geometry::from_config(&CellConfig::default()).unwrap())
+    }
+
+    fn ids(messages: &[SceneMessage]) -> Vec<String> {
+        messages
+            .iter()
+            .filter_map(|m| match m {
+                SceneMessage::Update(u) => Some(u.entities.iter().map(|e| e.id.clone())),
+                SceneMessage::Transforms(_) => None,
+            })
+            .flatten()
+            .collect()
+    }
+
+    fn state(ns: u64, theta: f64) -> Sample {
+        Sample::ArmState(ArmState {
+            header: Header::new(1, ns, 0),
+            theta,
+            ..ArmState::default()
+        })
+    }
+
+    #[test]
+    fn the_first_sample_draws_everything_and_the_arm_moves_at_50_hz() {
+        let mut s = scene();
+        let first = s.take(&state(0, 0.1));
+        let all = ids(&first);
+        for id in ["arm", "part", "part/truth", "pallet/1", "pallet/6"] {
+            assert!(all.iter().any(|i| i == id), "{id} in {all:?}");
+        }
+        assert!(first.iter().any(|m| matches!(m, SceneMessage::Transforms(_))));
+        assert!(s.take(&state(10_000_000, 0.2)).is_empty(), "10 ms later: nothing");
+        let moved = s.take(&state(20_000_000, 0.3));
+        assert_eq!(ids(&moved), ["arm", "part"]);
+        let SceneMessage::Transforms(t) = &moved[0] else { panic!("{moved:?}") };
+        assert_eq!(t.transforms[0].rotation, Some(turn(0.3)));
+    }
+
+    #[test]
+    fn a_planned_flight_is_coloured_by_its_fate_and_a_swap_empties_the_pallet() {
+        let mut s = scene();
+        s.take(&state(0, 0.0));
+        let h = |ns| Header::new(1, ns, 7);
+        s.take(&Sample::ConveyorPart(ConveyorPart {
+            header: h(1),
+            part_id: 7,
+            ..ConveyorPart::default()
+        }));
+        s.take(&Sample::ArmLoad(ArmLoad {
+            header: h(2),
+            part_id: 7,
+            radius: 0.24,
+        }));
+        let mut plan = PlanTrajectory {
+            header: h(3),
+            part_id: 7,
+            release: [0.5, 11.5, 0.24, 0.47],
+            dt: 0.05,
+            ..PlanTrajectory::default()
+        };
+        assert!(plan.set_control_points(&[0.0, 0.1, 0.2, 0.3, 0.5]));
+        let out = s.take(&Sample::PlanTrajectory(plan));
+        let SceneMessage::Update(u) = &out[0] else { panic!("{out:?}") };
+        assert_eq!(u.entities[0].id, "flight/7");
+        let flight = &u.entities[0].lines[0];
+        assert_eq!(flight.points.len(), FLIGHT_POINTS + 1);
+        assert_eq!(flight.color, Some(Fate::Planned.color()));
+        // The flight ends where eq 11 puts the part after t_f: left of the pivot, coming down.
+        let end = flight.points.last().unwrap();
+        assert!(end.x < 0.0, "{end:?}");
+        s.take(&Sample::ThrowStarted(ThrowStarted {
+            header: h(4),
+            part_id: 7,
+            release_ns: 5,
+            goal_ns: 6,
+            ..ThrowStarted::default()
+        }));
+        let nest = s.geo.pallets[0].nests[0].clone();
+        let landing = CellLanding {
+            header: h(10),
+            part_id: 7,
+            caught: 1,
+            thrown: 1,
+            nest: nest.id,
+            rest_pose: nest.pose,
+            ..CellLanding::default()
+        };
+        let out = s.take(&Sample::CellLanding(landing));
+        let landed = ids(&out);
+        assert_eq!(landed, ["flight/7", "placed/7", "part/truth"]);
+        let SceneMessage::Update(u) = &out[0] else { panic!("{out:?}") };
+        assert_eq!(u.entities[0].lines[0].color, Some(Fate::Caught.color()));
+        let out = s.take(&Sample::PalletSwapped(PalletSwapped {
+            header: h(11),
+            pallet_id: nest.pallet,
+            _pad: 0,
+        }));
+        let SceneMessage::Update(u) = &out[0] else { panic!("{out:?}") };
+        assert_eq!(u.deletions.len(), 1);
+        assert_eq!(u.deletions[0].id, "placed/7");
+    }
+}
