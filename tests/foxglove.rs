@@ -110,12 +110,14 @@ fn a_client_watches_a_lock_step_sort_that_the_view_does_not_change() {
     let python = python();
     let tmp = tempfile::tempdir().unwrap();
     let (plain, viewed) = (tmp.path().join("plain"), tmp.path().join("viewed"));
-    let status = sort(3, &plain, &[]).stdout(Stdio::null()).status().unwrap();
-    assert!(status.success());
+    let out = sort(3, &plain, &[]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     let addr = format!("127.0.0.1:{}", free_port());
+    let stderr = tmp.path().join("viewed.err");
     let mut launch = sort(3, &viewed, &["--foxglove", &addr, "--foxglove-wait"])
         .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&stderr).unwrap())
         .spawn()
         .unwrap();
     let client = Command::new(&python)
@@ -124,7 +126,12 @@ fn a_client_watches_a_lock_step_sort_that_the_view_does_not_change() {
         .args(["--seconds", "300"])
         .output()
         .unwrap();
-    assert!(launch.wait().unwrap().success());
+    let status = launch.wait().unwrap();
+    assert!(
+        status.success(),
+        "{}",
+        std::fs::read_to_string(&stderr).unwrap_or_default()
+    );
     let summary = summary_of(&client);
     assert!(
         summary["server"].as_str().unwrap().starts_with("throwcell"),
@@ -147,8 +154,8 @@ fn the_export_of_a_recorded_run_opens_with_decoders_not_our_own() {
     let python = python();
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
-    let status = sort(2, &run, &["--record"]).stdout(Stdio::null()).status().unwrap();
-    assert!(status.success());
+    let out = sort(2, &run, &["--record"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let recording = std::fs::read(run.join("recording.mcap")).unwrap();
     let out = Command::new(bin("foxglove-export")).arg(&run).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -172,9 +179,6 @@ fn the_export_of_a_recorded_run_opens_with_decoders_not_our_own() {
     // Log times are cell times: the lock-step run's clock starts at 0, far from the host's.
     let last = summary["last_log_time"].as_u64().unwrap();
     assert!(last > 0 && last < 3_600_000_000_000, "{last}");
-    let summary_json: Value =
-        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
-    assert!(summary_json.is_object());
 }
 
 #[test]

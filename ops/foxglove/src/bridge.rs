@@ -148,7 +148,9 @@ mod tests {
         let topics = channel_topics();
         assert_eq!(topics.len(), 5 + 15);
         for topic in &topics {
-            let c = ctx.get_channel_by_topic(topic).unwrap_or_else(|| panic!("no channel {topic}"));
+            let c = ctx
+                .get_channel_by_topic(topic)
+                .unwrap_or_else(|| panic!("no channel {topic}"));
             let schema = c.schema().unwrap();
             match c.message_encoding() {
                 "json" => {

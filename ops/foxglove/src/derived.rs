@@ -279,14 +279,18 @@ mod tests {
                 ..ArmState::default()
             })
         };
-        let Some(Derived::Tracking(t)) = d.take(&at(1_100_000_000, 0.05)) else { panic!() };
+        let Some(Derived::Tracking(t)) = d.take(&at(1_100_000_000, 0.05)) else {
+            panic!()
+        };
         assert_eq!(t.part_id, 3);
         let theta_plan = t.theta_plan.and_then(Num::finite).unwrap();
         assert!((t.theta_error.unwrap().0 - (0.05 - theta_plan)).abs() < 1e-12);
         assert!(t.normal_force_plan.is_some() && t.tau_plan.is_some());
         assert!(t.theta_margin.0 > 0.0 && t.tau_max > 0.0);
         // Long after the braking the arm tracks no plan.
-        let Some(Derived::Tracking(t)) = d.take(&at(9_000_000_000, 0.4)) else { panic!() };
+        let Some(Derived::Tracking(t)) = d.take(&at(9_000_000_000, 0.4)) else {
+            panic!()
+        };
         assert_eq!((t.part_id, t.theta_plan.is_none()), (0, true));
 
         let z = [-0.501, 0.05, 0.26 + 1f64.to_radians(), -2.4];
@@ -295,7 +299,9 @@ mod tests {
             z,
             ..ThrowOutcome::default()
         };
-        let Some(Derived::Errors(e)) = d.take(&Sample::ThrowOutcome(outcome)) else { panic!() };
+        let Some(Derived::Errors(e)) = d.take(&Sample::ThrowOutcome(outcome)) else {
+            panic!()
+        };
         let m = e.measured.unwrap();
         assert!((m.pos_mm.0 - 1.0).abs() < 1e-9 && (m.phi_deg.0 - 1.0).abs() < 1e-9);
         assert!((m.y_dot.0 - 0.1).abs() < 1e-9);

@@ -419,7 +419,9 @@ mod tests {
         assert!(s.take(&state(10_000_000, 0.2)).is_empty(), "10 ms later: nothing");
         let moved = s.take(&state(20_000_000, 0.3));
         assert_eq!(ids(&moved), ["arm", "part"]);
-        let SceneMessage::Transforms(t) = &moved[0] else { panic!("{moved:?}") };
+        let SceneMessage::Transforms(t) = &moved[0] else {
+            panic!("{moved:?}")
+        };
         assert_eq!(t.transforms[0].rotation, Some(turn(0.3)));
     }
 
@@ -447,7 +449,9 @@ mod tests {
         };
         assert!(plan.set_control_points(&[0.0, 0.1, 0.2, 0.3, 0.5]));
         let out = s.take(&Sample::PlanTrajectory(plan));
-        let SceneMessage::Update(u) = &out[0] else { panic!("{out:?}") };
+        let SceneMessage::Update(u) = &out[0] else {
+            panic!("{out:?}")
+        };
         assert_eq!(u.entities[0].id, "flight/7");
         let flight = &u.entities[0].lines[0];
         assert_eq!(flight.points.len(), FLIGHT_POINTS + 1);
@@ -475,14 +479,18 @@ mod tests {
         let out = s.take(&Sample::CellLanding(landing));
         let landed = ids(&out);
         assert_eq!(landed, ["flight/7", "placed/7", "part/truth"]);
-        let SceneMessage::Update(u) = &out[0] else { panic!("{out:?}") };
+        let SceneMessage::Update(u) = &out[0] else {
+            panic!("{out:?}")
+        };
         assert_eq!(u.entities[0].lines[0].color, Some(Fate::Caught.color()));
         let out = s.take(&Sample::PalletSwapped(PalletSwapped {
             header: h(11),
             pallet_id: nest.pallet,
             _pad: 0,
         }));
-        let SceneMessage::Update(u) = &out[0] else { panic!("{out:?}") };
+        let SceneMessage::Update(u) = &out[0] else {
+            panic!("{out:?}")
+        };
         assert_eq!(u.deletions.len(), 1);
         assert_eq!(u.deletions[0].id, "placed/7");
     }
