@@ -208,7 +208,10 @@ fn main() -> ExitCode {
 fn try_main() -> Result<(), Exit> {
     let mut args = Args::parse();
     if let Some(dir) = args.resume.clone() {
+        // The live view is this launch's choice, not the run's.
+        let (foxglove, foxglove_wait) = (args.foxglove, args.foxglove_wait);
         args = resumed(&dir).map_err(Exit::bad_input)?;
+        (args.foxglove, args.foxglove_wait) = (foxglove, foxglove_wait);
     }
     let config = throwcell_process::load_config(args.config.as_deref()).map_err(Exit::bad_input)?;
     let run = (check(&args, &config).and_then(|()| prepare(&args))).map_err(Exit::bad_input)?;
