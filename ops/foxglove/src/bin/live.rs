@@ -177,6 +177,7 @@ fn try_main() -> Result<(), Exit> {
         .name(format!("throwcell {cell}"))
         .bind(args.addr.ip().to_string(), args.addr.port())
         .capabilities([Capability::Time])
+        .message_backlog_size(BACKLOG)
         .listener(subscribed.clone())
         .context(&ctx)
         .start_blocking()
@@ -192,9 +193,19 @@ fn try_main() -> Result<(), Exit> {
     };
     let logs = run.as_ref().map(RunDir::logs);
     let result = serve(&bus, &ports, &mut bridge, &server, logs.as_deref(), ready);
+    if server.client_count() > 0 {
+        // What the clients' queues still hold goes out before the server stops.
+        std::thread::sleep(LINGER);
+    }
     let _ = server.stop();
     result
 }
+
+/// Messages the server queues for a client that reads slower than the cell sends; past them
+/// the oldest are dropped (a lock-step cell sends some 5,000 a second of cell time).
+const BACKLOG: usize = 1 << 16;
+/// How long the server goes on after the cell ended, for the clients' queues to empty.
+const LINGER: Duration = Duration::from_secs(1);
 
 /// How long a cell whose files exist may show no process before the bridge gives up.
 const NO_CELL_AFTER: Duration = Duration::from_secs(10);
