@@ -11,16 +11,22 @@ use crate::subscriber::HELD_SAMPLES;
 use crate::topics::{CellStatus, Header, ProcessState};
 use crate::{check_cell_name, stop, BadSamples, BusError, Publisher, Subscriber, Topic, WaitStrategy};
 
-/// Subscribers a topic admits at once: the cell's own plus at least 4 tools listening in.
-pub const MAX_SUBSCRIBERS: usize = 12;
-/// Nodes (processes, or buses within one process) that may open a topic at once.
+/// Onlookers ([`Bus::onlooker`]) a topic admits at once besides the cell's own subscribers:
+/// operator tools, bridges and readers in other languages listening in.
+pub const MAX_ONLOOKERS: usize = 16;
+/// Subscribers a topic admits at once: [`MAX_ONLOOKERS`] and the cell's own (at most 5 on one
+/// topic, `throw/started`, with the recorder's; the rest is room for the port of a restarted
+/// process that is not yet cleaned up).
+pub const MAX_SUBSCRIBERS: usize = MAX_ONLOOKERS + 8;
+/// Nodes (processes, or buses within one process) that may open a topic at once: the cell's
+/// processes, the recorder and [`MAX_ONLOOKERS`] tools, each in a process of its own.
 pub const MAX_NODES: usize = 32;
 /// How long a publisher of a lossless topic waits for a full subscriber before that subscriber
 /// misses the sample and [`Publisher::send`] reports [`BusError::Undelivered`].
 pub const DELIVERY_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// Event id a new publisher's notifier sends, so that sleeping subscribers attach to it.
-const NOTIFIER_CREATED: usize = 1;
+pub const NOTIFIER_CREATED: usize = 1;
 
 /// One process's node on the bus of one cell.
 ///
@@ -189,7 +195,7 @@ impl Drop for Bus {
 /// to read or held. Every receive scans these slots, busy or not: iceoryx2's default of 128
 /// makes an empty poll cost about 95 ns here instead of about 25 ns. A cell restarts a
 /// publisher rarely, and iceoryx2 wants at least one slot per sample a subscriber may hold.
-const EXPIRED_CONNECTIONS: usize = HELD_SAMPLES;
+pub const EXPIRED_CONNECTIONS: usize = HELD_SAMPLES;
 
 /// The iceoryx2 configuration of cell `cell`: defaults, the cell's file prefix, cleanup of dead
 /// nodes everywhere and a short list of expired connections.

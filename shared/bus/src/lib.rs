@@ -49,7 +49,7 @@
 //! next receive (a sleeping one is woken for that); before, the publisher can get at most 64
 //! samples ahead of it, so a process that starts a burst waits until its peers are ready (see
 //! [`Subscriber::publishers`]). Every topic admits [`MAX_SUBSCRIBERS`] subscribers (room for
-//! tools listening in) and 4 publishers (`cell/status`: 16).
+//! [`MAX_ONLOOKERS`] tools listening in) and 4 publishers (`cell/status`: 16).
 //!
 //! Every publisher numbers its samples (`header.seq`, from 1). A cell's subscriber
 //! ([`Bus::subscriber`]) hands on only samples that pass their topic's check and come in their
@@ -83,6 +83,7 @@ mod bus;
 mod cleanup;
 mod error;
 mod inspect;
+pub mod layout;
 mod publisher;
 mod raw;
 pub mod registry;
@@ -92,7 +93,7 @@ mod subscriber;
 mod topic;
 pub mod topics;
 
-pub use bus::{Bus, DELIVERY_TIMEOUT, MAX_NODES, MAX_SUBSCRIBERS};
+pub use bus::{Bus, DELIVERY_TIMEOUT, EXPIRED_CONNECTIONS, MAX_NODES, MAX_ONLOOKERS, MAX_SUBSCRIBERS, NOTIFIER_CREATED};
 pub use cleanup::{cell_files, dead_cells, remove_cell_files, remove_dead_nodes};
 pub use error::BusError;
 pub use inspect::{PortOwner, TopicPeers};
@@ -100,6 +101,6 @@ pub use publisher::Publisher;
 pub use raw::RawSample;
 pub use screen::{BadCount, BadSamples, Refusal};
 pub use stop::{request_stop, stop_requested};
-pub use subscriber::Subscriber;
+pub use subscriber::{Subscriber, HELD_SAMPLES, ONLOOKER};
 pub use throwcell_bus_settings::{check_cell_name, CellNameError, WaitStrategy, DEFAULT_SPIN_US, MAX_CELL_NAME_LEN};
 pub use topic::{Delivery, SampleError, Topic};

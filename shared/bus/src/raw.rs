@@ -2,17 +2,19 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::layout::WireStruct;
 use crate::Topic;
 
 /// A topic type whose samples can be stored as their raw bytes and read back.
 ///
-/// Implemented for every type in [`topics`](crate::topics) and for no other.
+/// Implemented for every type in [`topics`](crate::topics) and for no other; its
+/// [`WireStruct::LAYOUT`] says which bytes hold which field.
 ///
 /// # Safety
 ///
 /// `Self` is `#[repr(C)]`, has no implicit padding (every byte belongs to a field) and every bit
 /// pattern of its bytes is a valid value (its fields are integers, floats and arrays of them).
-pub unsafe trait RawSample: Topic {
+pub unsafe trait RawSample: Topic + WireStruct {
     /// The bytes of `sample`, `size_of::<Self>()` of them.
     fn as_bytes(&self) -> &[u8] {
         // SAFETY: no padding (trait contract), so every byte is initialised.

@@ -19,7 +19,7 @@ const SLEEP_SLICE: Duration = Duration::from_millis(50);
 
 /// The port name of an onlooker's subscriber (see [`Bus::onlooker`](crate::Bus::onlooker)): the
 /// publishers of lossless topics drop a sample for it rather than wait.
-pub(crate) const ONLOOKER: &str = "onlooker";
+pub const ONLOOKER: &str = "onlooker";
 /// Polls between two looks at the clock while spinning.
 const POLLS_PER_CLOCK: u32 = 8;
 /// Polls between two looks at the stop request while spinning (well under 1 ms).
@@ -32,7 +32,7 @@ const SPIN_BUSY_POLLS: u32 = 16;
 /// A hand-back is a write to memory the publisher reads on its next send; batching it spares
 /// that send the cache miss on most samples: a round trip between two spinning processes takes
 /// 1.9–2.0 µs with 8 and 2.3 µs with 1.
-pub(crate) const HELD_SAMPLES: usize = 8;
+pub const HELD_SAMPLES: usize = 8;
 
 /// Receives samples of topic `T` as copies.
 #[derive(Debug)]

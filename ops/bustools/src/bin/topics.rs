@@ -1,5 +1,6 @@
 //! `throwcell-topics`: the cell's topics with their sample type, delivery, publishers and
-//! subscribers (node name and process id), as `ros2 topic list -v` shows them.
+//! subscribers (node name and process id), as `ros2 topic list -v` shows them; with `--python`
+//! the Python module of the bus, with `--layout` the sample types' fields as JSON.
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -17,6 +18,14 @@ struct Args {
     /// One JSON object per topic and line.
     #[arg(long)]
     json: bool,
+    /// Print the Python module `ops/python/throwcell_bus.py` (the topics' ctypes structures and
+    /// onlookers) instead; no cell is joined.
+    #[arg(long, conflicts_with_all = ["json", "layout"])]
+    python: bool,
+    /// Print every sample type's size and fields (name, offset, size) as JSON instead; no cell
+    /// is joined.
+    #[arg(long, conflicts_with = "json")]
+    layout: bool,
     #[command(flatten)]
     at: throwcell_rundir::CellArgs,
 }
@@ -67,6 +76,14 @@ fn main() -> ExitCode {
 
 fn try_main() -> Result<(), Exit> {
     let args = Args::parse();
+    if args.python {
+        print!("{}", throwcell_bustools::python::module());
+        return Ok(());
+    }
+    if args.layout {
+        println!("{}", throwcell_bustools::python::layout_json());
+        return Ok(());
+    }
     let cell = args.at.cell().map_err(Exit::bad_input)?;
     let bus = Bus::open(&cell, "topics").map_err(Exit::failed)?;
     let mut rows = Vec::new();

@@ -3,24 +3,25 @@
 use iceoryx2::prelude::*;
 
 use super::wire::wire_enum;
-use super::{topic, Header};
+use super::{topic, wire_struct, Header};
 use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
 
-/// The joint's state at one servo tick. Topic `arm/state`, may drop old samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::ArmState")]
-pub struct ArmState {
-    pub header: Header,
-    /// Servo tick the state belongs to (the command for this tick answers it).
-    pub tick: u64,
-    /// Joint angle θ, rad.
-    pub theta: f64,
-    /// Joint velocity θ̇, rad/s.
-    pub theta_dot: f64,
-    /// Torque acting on the joint during the last tick, N·m.
-    pub tau_applied: f64,
+wire_struct! {
+    /// The joint's state at one servo tick. Topic `arm/state`, may drop old samples.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::ArmState")]
+    pub struct ArmState {
+        pub header: Header,
+        /// Servo tick the state belongs to (the command for this tick answers it).
+        pub tick: u64,
+        /// Joint angle θ, rad.
+        pub theta: f64,
+        /// Joint velocity θ̇, rad/s.
+        pub theta_dot: f64,
+        /// Torque acting on the joint during the last tick, N·m.
+        pub tau_applied: f64,
+    }
 }
 
 const _: () = assert!(size_of::<ArmState>() == 56);
@@ -52,23 +53,25 @@ wire_enum! {
     }
 }
 
-/// The torque to apply during one servo tick. Topic `arm/command`, may drop old samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::ArmCommand")]
-pub struct ArmCommand {
-    pub header: Header,
-    /// The tick of the [`ArmState`] this command answers.
-    pub tick: u64,
-    /// Commanded joint torque, N·m.
-    pub tau: f64,
-    /// [`ArmMode`] code: 0 hold, 1 tracking, 2 braking, 3 returning, 4 safe stop.
-    pub mode: u32,
-    pub _pad: u32,
-    /// In real time, the host's monotonic clock when the servo sent the command, ns (0 in
-    /// lock-step, whose samples do not depend on the wall clock): the loop's statistics time a
-    /// late answer by it, never a decision.
-    pub sent_mono_ns: u64,
+wire_struct! {
+    /// The torque to apply during one servo tick. Topic `arm/command`, may drop old samples.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::ArmCommand")]
+    pub struct ArmCommand {
+        pub header: Header,
+        /// The tick of the [`ArmState`] this command answers.
+        pub tick: u64,
+        /// Commanded joint torque, N·m.
+        pub tau: f64,
+        /// [`ArmMode`] code: 0 hold, 1 tracking, 2 braking, 3 returning, 4 safe stop.
+        #[code(ArmMode)]
+        pub mode: u32,
+        pub _pad: u32,
+        /// In real time, the host's monotonic clock when the servo sent the command, ns (0 in
+        /// lock-step, whose samples do not depend on the wall clock): the loop's statistics time a
+        /// late answer by it, never a decision.
+        pub sent_mono_ns: u64,
+    }
 }
 
 const _: () = assert!(size_of::<ArmCommand>() == 56);

@@ -2,26 +2,27 @@
 
 use iceoryx2::prelude::*;
 
-use super::{topic, Header};
+use super::{topic, wire_struct, Header};
 use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
 
 /// Markers a frame can carry.
 pub const MAX_MARKERS: usize = 4;
 
-/// The part's markers seen in one camera frame. Topic `camera/markers`, may drop old samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::CameraMarkers")]
-pub struct CameraMarkers {
-    pub header: Header,
-    /// Frame number of the camera.
-    pub frame: u64,
-    /// Valid entries at the start of `markers`, 0..=4.
-    pub count: u32,
-    pub _pad: u32,
-    /// Marker positions (x, y) in the cell frame, m; entries past `count` are ignored.
-    pub markers: [[f64; 2]; MAX_MARKERS],
+wire_struct! {
+    /// The part's markers seen in one camera frame. Topic `camera/markers`, may drop old samples.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::CameraMarkers")]
+    pub struct CameraMarkers {
+        pub header: Header,
+        /// Frame number of the camera.
+        pub frame: u64,
+        /// Valid entries at the start of `markers`, 0..=4.
+        pub count: u32,
+        pub _pad: u32,
+        /// Marker positions (x, y) in the cell frame, m; entries past `count` are ignored.
+        pub markers: [[f64; 2]; MAX_MARKERS],
+    }
 }
 
 const _: () = assert!(size_of::<CameraMarkers>() == 104);

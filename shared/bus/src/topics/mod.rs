@@ -35,18 +35,21 @@ pub use throw::{ArmLoad, ThrowStarted};
 
 use iceoryx2::prelude::*;
 
-/// The header every sample starts with.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::Header")]
-pub struct Header {
-    /// Sequence number: the publisher's count of its samples (1, 2, …), set as it sends.
-    /// A restarted process's publisher starts again from 1 (see [`crate::Publisher::send`]).
-    pub seq: u64,
-    /// Cell clock when the sample was made, ns.
-    pub time_ns: u64,
-    /// The throw the sample belongs to; 0 when it belongs to none.
-    pub throw_id: u64,
+pub(crate) use crate::layout::wire_struct;
+
+wire_struct! {
+    /// The header every sample starts with.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::Header")]
+    pub struct Header {
+        /// Sequence number: the publisher's count of its samples (1, 2, …), set as it sends.
+        /// A restarted process's publisher starts again from 1 (see [`crate::Publisher::send`]).
+        pub seq: u64,
+        /// Cell clock when the sample was made, ns.
+        pub time_ns: u64,
+        /// The throw the sample belongs to; 0 when it belongs to none.
+        pub throw_id: u64,
+    }
 }
 
 impl Header {
@@ -64,8 +67,9 @@ macro_rules! topic {
         topic!($ty, $name, $delivery, 4);
     };
     ($ty:ty, $name:literal, $delivery:expr, $publishers:expr) => {
-        // SAFETY: every sample type here is `#[repr(C)]` with explicit padding fields (its size
-        // is asserted to be the sum of its fields') and holds only integers and floats.
+        // SAFETY: every sample type here is declared with `wire_struct!`: `#[repr(C)]` with
+        // explicit padding fields (its size is asserted to be the sum of its fields'), and it
+        // holds only integers and floats.
         unsafe impl $crate::RawSample for $ty {}
 
         impl $crate::Topic for $ty {

@@ -3,7 +3,7 @@
 use iceoryx2::prelude::*;
 
 use super::wire::wire_enum;
-use super::{topic, Header};
+use super::{topic, wire_struct, Header};
 use crate::topic::{check_at_most, check_finite};
 use crate::{Delivery, SampleError};
 
@@ -21,25 +21,27 @@ wire_enum! {
     }
 }
 
-/// The measured outcome of one throw. Topic `throw/outcome`, never dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::ThrowOutcome")]
-pub struct ThrowOutcome {
-    pub header: Header,
-    /// Measured z = (x m, y m, φ rad, ẏ m/s) at the goal time.
-    pub z: [f64; 4],
-    /// RMS position residual of the flight fit, m.
-    pub residual_pos: f64,
-    /// RMS angle residual of the flight fit, rad.
-    pub residual_phi: f64,
-    /// Marker frames the fit used.
-    pub samples: u32,
-    /// [`ThrowStatus`] code: 0 fitted, 1 too few samples, 2 fit failed.
-    pub status: u32,
-    /// Camera frames of this flight that reached the fit, used or not.
-    pub frames_received: u32,
-    pub _pad: u32,
+wire_struct! {
+    /// The measured outcome of one throw. Topic `throw/outcome`, never dropped.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::ThrowOutcome")]
+    pub struct ThrowOutcome {
+        pub header: Header,
+        /// Measured z = (x m, y m, φ rad, ẏ m/s) at the goal time.
+        pub z: [f64; 4],
+        /// RMS position residual of the flight fit, m.
+        pub residual_pos: f64,
+        /// RMS angle residual of the flight fit, rad.
+        pub residual_phi: f64,
+        /// Marker frames the fit used.
+        pub samples: u32,
+        /// [`ThrowStatus`] code: 0 fitted, 1 too few samples, 2 fit failed.
+        #[code(ThrowStatus)]
+        pub status: u32,
+        /// Camera frames of this flight that reached the fit, used or not.
+        pub frames_received: u32,
+        pub _pad: u32,
+    }
 }
 
 const _: () = assert!(size_of::<ThrowOutcome>() == 88);

@@ -3,7 +3,7 @@
 use iceoryx2::prelude::*;
 
 use super::wire::wire_enum;
-use super::{topic, Header};
+use super::{topic, wire_struct, Header};
 use crate::topic::{check_at_most, check_finite, SampleError};
 use crate::Delivery;
 
@@ -15,28 +15,30 @@ pub const MAX_SEGMENTS: usize = MAX_CONTROL_POINTS - 3;
 /// Intervals of the reachable band a refusal for orientation can carry.
 pub const MAX_REACH_INTERVALS: usize = 8;
 
-/// A goal to plan a throw for. Topic `plan/request`, never dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::PlanRequest")]
-pub struct PlanRequest {
-    pub header: Header,
-    /// The part to throw.
-    pub part_id: u64,
-    /// Goal z_d = (x m, y m, φ rad, ẏ m/s).
-    pub goal: [f64; 4],
-    /// [`PlanIntent`] code: 0 a throw, 1 a preview; the plan carries it on.
-    pub intent: u32,
-    /// The part's kind, an index into the cell's kinds (`[part]`, then `[[kinds]]`); the plan
-    /// carries it on.
-    pub kind: u32,
-    /// How the part lies on the arm, an index into its kind's presentations; the plan carries
-    /// it on.
-    pub presentation: u32,
-    pub _pad: u32,
-    /// The braking deceleration to try first, rad/s², if it is one of the planner's (the one
-    /// that reaches the goal by the scheduler's prediction); 0: the planner's own order.
-    pub braking: f64,
+wire_struct! {
+    /// A goal to plan a throw for. Topic `plan/request`, never dropped.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::PlanRequest")]
+    pub struct PlanRequest {
+        pub header: Header,
+        /// The part to throw.
+        pub part_id: u64,
+        /// Goal z_d = (x m, y m, φ rad, ẏ m/s).
+        pub goal: [f64; 4],
+        /// [`PlanIntent`] code: 0 a throw, 1 a preview; the plan carries it on.
+        #[code(PlanIntent)]
+        pub intent: u32,
+        /// The part's kind, an index into the cell's kinds (`[part]`, then `[[kinds]]`); the plan
+        /// carries it on.
+        pub kind: u32,
+        /// How the part lies on the arm, an index into its kind's presentations; the plan carries
+        /// it on.
+        pub presentation: u32,
+        pub _pad: u32,
+        /// The braking deceleration to try first, rad/s², if it is one of the planner's (the one
+        /// that reaches the goal by the scheduler's prediction); 0: the planner's own order.
+        pub braking: f64,
+    }
 }
 
 const _: () = assert!(size_of::<PlanRequest>() == 88);
@@ -154,45 +156,49 @@ impl PlanRefusal {
     }
 }
 
-/// The planned motion of one throw, or why there is none. Topic `plan/trajectory`, never
-/// dropped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::PlanTrajectory")]
-pub struct PlanTrajectory {
-    pub header: Header,
-    /// The part the plan is for.
-    pub part_id: u64,
-    /// [`PlanStatus`] code: 0 planned, 1 internal failure, 2 bad input, 3 out of reach.
-    pub status: i32,
-    /// [`PlanRefusal`] code when `status` is not 0 (which limit, which input), else 0.
-    pub refusal: u32,
-    /// Spline segments n, 1..=29; `control` holds n + 3 valid points.
-    pub segments: u32,
-    /// Valid intervals in `reach`, 0..=8: set when the refusal is
-    /// [`PlanRefusal::OrientationOutOfReach`], else 0.
-    pub reach_intervals: u32,
-    /// The request's [`PlanIntent`] code: the servo throws only plans of intent 0.
-    pub intent: u32,
-    /// The request's kind of part and its presentation.
-    pub kind: u32,
-    pub presentation: u32,
-    pub _pad: u32,
-    /// Knot spacing Δt, s.
-    pub dt: f64,
-    /// Start angle θ_0, rad.
-    pub theta0: f64,
-    /// B-spline control points θ̂_{−1} … θ̂_{n+1}, rad; entries past n + 3 are ignored.
-    pub control: [f64; MAX_CONTROL_POINTS],
-    /// Release state (θ_t rad, θ̇_t rad/s, radius l_t m, flight time t_f s).
-    pub release: [f64; 4],
-    /// Constant deceleration of the braking after release, rad/s².
-    pub braking_deceleration: f64,
-    /// Release time t_t after the start of the motion, s.
-    pub release_time: f64,
-    /// The orientations the goal's landing point can be reached with, (min, max) in rad with
-    /// min in [−π, π) and max ≥ min, sorted by min; entries past `reach_intervals` are ignored.
-    pub reach: [[f64; 2]; MAX_REACH_INTERVALS],
+wire_struct! {
+    /// The planned motion of one throw, or why there is none. Topic `plan/trajectory`, never
+    /// dropped.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::PlanTrajectory")]
+    pub struct PlanTrajectory {
+        pub header: Header,
+        /// The part the plan is for.
+        pub part_id: u64,
+        /// [`PlanStatus`] code: 0 planned, 1 internal failure, 2 bad input, 3 out of reach.
+        #[code(PlanStatus)]
+        pub status: i32,
+        /// [`PlanRefusal`] code when `status` is not 0 (which limit, which input), else 0.
+        #[code(PlanRefusal)]
+        pub refusal: u32,
+        /// Spline segments n, 1..=29; `control` holds n + 3 valid points.
+        pub segments: u32,
+        /// Valid intervals in `reach`, 0..=8: set when the refusal is
+        /// [`PlanRefusal::OrientationOutOfReach`], else 0.
+        pub reach_intervals: u32,
+        /// The request's [`PlanIntent`] code: the servo throws only plans of intent 0.
+        #[code(PlanIntent)]
+        pub intent: u32,
+        /// The request's kind of part and its presentation.
+        pub kind: u32,
+        pub presentation: u32,
+        pub _pad: u32,
+        /// Knot spacing Δt, s.
+        pub dt: f64,
+        /// Start angle θ_0, rad.
+        pub theta0: f64,
+        /// B-spline control points θ̂_{−1} … θ̂_{n+1}, rad; entries past n + 3 are ignored.
+        pub control: [f64; MAX_CONTROL_POINTS],
+        /// Release state (θ_t rad, θ̇_t rad/s, radius l_t m, flight time t_f s).
+        pub release: [f64; 4],
+        /// Constant deceleration of the braking after release, rad/s².
+        pub braking_deceleration: f64,
+        /// Release time t_t after the start of the motion, s.
+        pub release_time: f64,
+        /// The orientations the goal's landing point can be reached with, (min, max) in rad with
+        /// min in [−π, π) and max ≥ min, sorted by min; entries past `reach_intervals` are ignored.
+        pub reach: [[f64; 2]; MAX_REACH_INTERVALS],
+    }
 }
 
 const _: () = assert!(size_of::<PlanTrajectory>() == 512);

@@ -3,7 +3,7 @@
 use iceoryx2::prelude::*;
 
 use super::wire::wire_enum;
-use super::{topic, Header};
+use super::{topic, wire_struct, Header};
 use crate::topic::check_at_most;
 use crate::{Delivery, SampleError};
 
@@ -19,23 +19,25 @@ wire_enum! {
     }
 }
 
-/// The scheduler's decision on one part of `conveyor/part`, sent once per part and never
-/// dropped. It follows the part's `plan/trajectory` when the part is to be thrown, so whoever
-/// has seen the route has the plan too. In lock-step the simulator holds the cell clock from a
-/// part's arrival until its route.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::ConveyorRoute")]
-pub struct ConveyorRoute {
-    pub header: Header,
-    /// The part of `conveyor/part` this decides.
-    pub part_id: u64,
-    /// A [`Route`] code.
-    pub route: u32,
-    /// The nest a thrown part is aimed at (sort scenario); for a rejected part, the nest it was
-    /// given that no throw reaches, which is not used again until its pallet is replaced (so
-    /// the pallet counts as full without it); [`NO_NEST`] for none.
-    pub nest: u32,
+wire_struct! {
+    /// The scheduler's decision on one part of `conveyor/part`, sent once per part and never
+    /// dropped. It follows the part's `plan/trajectory` when the part is to be thrown, so whoever
+    /// has seen the route has the plan too. In lock-step the simulator holds the cell clock from a
+    /// part's arrival until its route.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::ConveyorRoute")]
+    pub struct ConveyorRoute {
+        pub header: Header,
+        /// The part of `conveyor/part` this decides.
+        pub part_id: u64,
+        /// A [`Route`] code.
+        #[code(Route)]
+        pub route: u32,
+        /// The nest a thrown part is aimed at (sort scenario); for a rejected part, the nest it was
+        /// given that no throw reaches, which is not used again until its pallet is replaced (so
+        /// the pallet counts as full without it); [`NO_NEST`] for none.
+        pub nest: u32,
+    }
 }
 
 /// [`ConveyorRoute::nest`] of a part not aimed at a nest.

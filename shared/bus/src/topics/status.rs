@@ -3,7 +3,7 @@
 use iceoryx2::prelude::*;
 
 use super::wire::wire_enum;
-use super::{topic, Header};
+use super::{topic, wire_struct, Header};
 use crate::topic::check_at_most;
 use crate::{Delivery, SampleError};
 
@@ -24,18 +24,20 @@ wire_enum! {
     }
 }
 
-/// One process's announcement. Topic `cell/status`, keeps the newest samples; every process of
-/// the cell may publish it.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
-#[repr(C)]
-#[type_name("throwcell::CellStatus")]
-pub struct CellStatus {
-    pub header: Header,
-    /// The process's name, UTF-8 padded with NUL bytes.
-    pub process: [u8; PROCESS_NAME_LEN],
-    /// [`ProcessState`] code: 0 starting, 1 ready, 2 stopping, 3 done.
-    pub state: u32,
-    pub _pad: u32,
+wire_struct! {
+    /// One process's announcement. Topic `cell/status`, keeps the newest samples; every process of
+    /// the cell may publish it.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+    #[type_name("throwcell::CellStatus")]
+    pub struct CellStatus {
+        pub header: Header,
+        /// The process's name, UTF-8 padded with NUL bytes.
+        pub process: [u8; PROCESS_NAME_LEN],
+        /// [`ProcessState`] code: 0 starting, 1 ready, 2 stopping, 3 done.
+        #[code(ProcessState)]
+        pub state: u32,
+        pub _pad: u32,
+    }
 }
 
 const _: () = assert!(size_of::<CellStatus>() == 48);

@@ -24,6 +24,11 @@ macro_rules! wire_enum {
             pub const MAX: $repr = $crate::topics::wire::last!($($code),+);
             /// The codes allowed, as a sample check names them.
             pub const RANGE: &'static str = $crate::topics::wire::range!($($code),+);
+            /// The enum's name and its variants' names by code, for readers outside Rust.
+            pub const CODES: $crate::layout::Codes = $crate::layout::Codes {
+                name: stringify!($name),
+                names: &[$(stringify!($variant)),+],
+            };
 
             /// The variant for its wire code, `None` for an unknown code.
             pub const fn from_code(code: $repr) -> Option<Self> {
