@@ -93,7 +93,9 @@ mod subscriber;
 mod topic;
 pub mod topics;
 
-pub use bus::{Bus, DELIVERY_TIMEOUT, EXPIRED_CONNECTIONS, MAX_NODES, MAX_ONLOOKERS, MAX_SUBSCRIBERS, NOTIFIER_CREATED};
+pub use bus::{
+    Bus, DELIVERY_TIMEOUT, EXPIRED_CONNECTIONS, MAX_NODES, MAX_ONLOOKERS, MAX_SUBSCRIBERS, NOTIFIER_CREATED,
+};
 pub use cleanup::{cell_files, dead_cells, remove_cell_files, remove_dead_nodes};
 pub use error::BusError;
 pub use inspect::{PortOwner, TopicPeers};

@@ -154,13 +154,41 @@ fn write_structure(out: &mut String, s: &StructLayout, topic: Option<&TopicType>
 /// The bus's settings the module joins a cell with, as `throwcell_bus` defines them.
 fn write_settings(out: &mut String) {
     let settings: [(&str, String, &str); 7] = [
-        ("MAX_SUBSCRIBERS", throwcell_bus::MAX_SUBSCRIBERS.to_string(), "subscribers a topic admits"),
-        ("MAX_ONLOOKERS", throwcell_bus::MAX_ONLOOKERS.to_string(), "of them onlookers"),
-        ("MAX_NODES", throwcell_bus::MAX_NODES.to_string(), "nodes that may open a topic"),
-        ("HELD_SAMPLES", throwcell_bus::HELD_SAMPLES.to_string(), "samples a subscriber may borrow"),
-        ("EXPIRED_CONNECTIONS", throwcell_bus::EXPIRED_CONNECTIONS.to_string(), "a subscriber's expired connections"),
-        ("NOTIFIER_CREATED", throwcell_bus::NOTIFIER_CREATED.to_string(), "event id of a new publisher"),
-        ("ONLOOKER", format!("\"{}\"", throwcell_bus::ONLOOKER), "port name of an onlooker"),
+        (
+            "MAX_SUBSCRIBERS",
+            throwcell_bus::MAX_SUBSCRIBERS.to_string(),
+            "subscribers a topic admits",
+        ),
+        (
+            "MAX_ONLOOKERS",
+            throwcell_bus::MAX_ONLOOKERS.to_string(),
+            "of them onlookers",
+        ),
+        (
+            "MAX_NODES",
+            throwcell_bus::MAX_NODES.to_string(),
+            "nodes that may open a topic",
+        ),
+        (
+            "HELD_SAMPLES",
+            throwcell_bus::HELD_SAMPLES.to_string(),
+            "samples a subscriber may borrow",
+        ),
+        (
+            "EXPIRED_CONNECTIONS",
+            throwcell_bus::EXPIRED_CONNECTIONS.to_string(),
+            "a subscriber's expired connections",
+        ),
+        (
+            "NOTIFIER_CREATED",
+            throwcell_bus::NOTIFIER_CREATED.to_string(),
+            "event id of a new publisher",
+        ),
+        (
+            "ONLOOKER",
+            format!("\"{}\"", throwcell_bus::ONLOOKER),
+            "port name of an onlooker",
+        ),
     ];
     out.push('\n');
     for (name, value, what) in settings {
@@ -170,7 +198,10 @@ fn write_settings(out: &mut String) {
 }
 
 fn write_topics(out: &mut String, topics: &[TopicType]) {
-    let _ = writeln!(out, "\n\n# Every topic of the cell: its sample type and the settings of its service.");
+    let _ = writeln!(
+        out,
+        "\n\n# Every topic of the cell: its sample type and the settings of its service."
+    );
     let _ = writeln!(out, "TOPICS = {{");
     for t in topics {
         let d = t.delivery;
@@ -224,7 +255,10 @@ pub fn module() -> String {
         out,
         "Topic = collections.namedtuple(\"Topic\", \"name type lossless buffer history max_publishers\")"
     );
-    let _ = writeln!(out, "\n# The wire enums: each code's name (`wire_enum!` in shared/bus/src/topics).");
+    let _ = writeln!(
+        out,
+        "\n# The wire enums: each code's name (`wire_enum!` in shared/bus/src/topics)."
+    );
     for codes in enums(&structures) {
         write_enum(&mut out, codes);
     }
@@ -304,7 +338,10 @@ mod tests {
         let layout = layout_json();
         let arm = &layout["structures"]["ArmState"];
         assert_eq!(arm["size"], 56);
-        assert_eq!(arm["fields"][2], serde_json::json!({"name": "theta", "offset": 32, "size": 8}));
+        assert_eq!(
+            arm["fields"][2],
+            serde_json::json!({"name": "theta", "offset": 32, "size": 8})
+        );
         assert_eq!(layout["topics"]["throw/outcome"]["type"], "ThrowOutcome");
         assert_eq!(layout["topics"].as_object().unwrap().len(), TOPIC_NAMES.len());
     }
