@@ -571,6 +571,32 @@ def cell_config(cell):
     return config
 
 
+def cell_files(cell, config):
+    """Every file of cell `cell` in shared memory and iceoryx2's directory (`cell_files` in
+    shared/bus/src/cleanup.rs)."""
+    prefix = f"tc_{cell}_"
+    files = []
+    for top in ("/dev/shm", config.global_cfg.root_path.to_string()):
+        for where, dirs, names in os.walk(top):
+            rel = os.path.relpath(where, top)
+            if (0 if rel == "." else rel.count(os.sep) + 1) >= 3:
+                dirs.clear()  # as deep as the Rust side looks
+            files.extend(os.path.join(where, n) for n in names if n.startswith(prefix))
+    return files
+
+
+def restrict_to_owner(cell, config):
+    """Takes group and other access away from every file of the cell, as `Bus::open` does
+    (iceoryx2 makes its node counter readable and writable by every user)."""
+    for path in cell_files(cell, config):
+        try:
+            mode = os.stat(path).st_mode & 0o777
+            if mode & 0o077:
+                os.chmod(path, mode & 0o700)
+        except FileNotFoundError:
+            pass
+
+
 def topic_of(topic):
     """The Topic of a topic name ("arm/state") or of a structure (ArmState)."""
     name = topic if isinstance(topic, str) else getattr(topic, "TOPIC", None)
@@ -662,10 +688,12 @@ class Cell:
 
     def __init__(self, cell, node_name="python"):
         self.name = cell
-        builder = iox.NodeBuilder.new().name(iox.NodeName.new(node_name)).config(cell_config(cell))
+        config = cell_config(cell)
+        builder = iox.NodeBuilder.new().name(iox.NodeName.new(node_name)).config(config)
         # Python keeps its own Ctrl-C (KeyboardInterrupt); iceoryx2 installs no handler.
         builder = builder.signal_handling_mode(iox.SignalHandlingMode.Disabled)
         self._node = builder.create(iox.ServiceType.Ipc)
+        restrict_to_owner(cell, config)
         self._onlookers = []
 
     def onlooker(self, topic, block=True):
