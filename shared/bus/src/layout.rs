@@ -1,5 +1,5 @@
 //! What the bytes of a sample hold: each field's name, offset, size and type, from the one
-//! declaration of every sample type ([`wire_struct!`]), for readers outside Rust (the Python
+//! declaration of every sample type (`wire_struct!`), for readers outside Rust (the Python
 //! module `ops/python/throwcell_bus.py` is generated from it).
 
 /// The type of a field on the wire.
@@ -52,7 +52,7 @@ pub trait Wire {
     const TYPE: FieldType;
 }
 
-/// A `#[repr(C)]` type declared with [`wire_struct!`]: its fields.
+/// A `#[repr(C)]` type declared with `wire_struct!`: its fields.
 pub trait WireStruct: Wire {
     const LAYOUT: StructLayout;
 }

@@ -60,7 +60,8 @@
 //!
 //! [`registry`] lists every topic by name for tools told a topic at run time
 //! ([`registry::visit_topic`] runs generic code with the topic's sample type): a new topic is a
-//! type in [`topics`] and one line there.
+//! type in [`topics`] and one line there. [`layout`] describes each sample type's fields (name,
+//! offset, size, type, wire enum) from the type's one declaration, for readers outside Rust.
 //!
 //! ## Waiting
 //!
