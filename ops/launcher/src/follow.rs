@@ -180,7 +180,7 @@ fn drive(
     crate::start::wait_ready(ports, procs, &expected)?;
     follow.began = Instant::now();
     let chaos = match args.chaos {
-        Some(Chaos::KillEachOnce) => crate::supervise::kill_each_once(args.seed),
+        Some(Chaos::KillEachOnce) => crate::supervise::kill_each_once(args.seed, part_count(args)),
         None => Default::default(),
     };
     let mut supervisor = Supervisor::new(config.supervise.clone(), &procs.run.cell, chaos);
@@ -258,7 +258,8 @@ impl<'a> Follow<'a> {
         let deadline = Instant::now() + Duration::from_secs(60 + 30 * part_count(self.args));
         let mut now_ready = Vec::new();
         loop {
-            supervisor.chaos(procs);
+            let throws = self.parts.values().filter(|p| p.started.is_some()).count() as u64;
+            supervisor.chaos(procs, throws);
             while let Some((p, status)) = procs.take_exited() {
                 if let Verdict::Stop(why) = supervisor.died(p, status) {
                     tracing::error!(%why, "the cell stops");

@@ -72,7 +72,7 @@ impl Strategy {
 /// The faults to inject (`--chaos`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Chaos {
-    /// SIGKILLs each control process once, at seeded wall times.
+    /// SIGKILLs each control process once, in a seeded order, spread over the run's throws.
     KillEachOnce,
 }
 

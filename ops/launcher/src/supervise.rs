@@ -15,29 +15,21 @@ use std::time::{Duration, Instant};
 use throwcell_config::SuperviseConfig;
 use throwcell_rundir::summary::Fault;
 
-/// First kill, s after every process was ready (and up to 1 s more), and the least and most
-/// time between kills: a 30-part lock-step sort runs about 13 s.
-const CHAOS_FIRST_S: f64 = 1.0;
-const CHAOS_GAP_S: (f64, f64) = (1.5, 2.5);
-
 /// A salt that keeps the chaos stream apart from the simulator's, which has the same seed.
 const CHAOS_STREAM: u64 = 0xC4A0_5EED;
 
-/// The kills of `--chaos kill-each-once`: each control process once, in a seeded order at seeded
-/// wall times, each well after the one before recovered.
-pub fn kill_each_once(seed: u64) -> VecDeque<(Duration, Process)> {
+/// The kills of `--chaos kill-each-once` in a run of `throws` throws: each control process once,
+/// in a seeded order, spread evenly over the run by the throws started before each (the `k`-th
+/// of n after k·throws/(n + 1)). A kill also waits until the one before has recovered, so that
+/// how fast the machine runs the cell changes neither their order nor their spacing.
+pub fn kill_each_once(seed: u64, throws: u64) -> VecDeque<(u64, Process)> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ CHAOS_STREAM);
     let mut order = Process::CONTROL.to_vec();
     for i in (1..order.len()).rev() {
         order.swap(i, rng.random_range(0..=i));
     }
-    let mut at = CHAOS_FIRST_S + rng.random_range(0.0..1.0);
-    let mut kills = VecDeque::new();
-    for name in order {
-        kills.push_back((Duration::from_secs_f64(at), name));
-        at += rng.random_range(CHAOS_GAP_S.0..CHAOS_GAP_S.1);
-    }
-    kills
+    let n = order.len() as u64;
+    (1..).zip(order).map(|(k, name)| (k * throws / (n + 1), name)).collect()
 }
 
 /// A fault under way.
@@ -60,7 +52,8 @@ pub struct Supervisor {
     policy: SuperviseConfig,
     started: Instant,
     cell: String,
-    chaos: VecDeque<(Duration, Process)>,
+    /// Chaos's kills to come, each with the throws started before it.
+    chaos: VecDeque<(u64, Process)>,
     /// Processes killed by chaos and not seen dead yet, with when.
     killed: BTreeMap<Process, Instant>,
     /// Processes to start again, and when.
@@ -74,7 +67,7 @@ pub struct Supervisor {
 
 impl Supervisor {
     /// Supervises the processes of `cell` from now on, with `chaos`'s kills.
-    pub fn new(policy: SuperviseConfig, cell: &str, chaos: VecDeque<(Duration, Process)>) -> Supervisor {
+    pub fn new(policy: SuperviseConfig, cell: &str, chaos: VecDeque<(u64, Process)>) -> Supervisor {
         Supervisor {
             policy,
             started: Instant::now(),
@@ -92,16 +85,14 @@ impl Supervisor {
         t.duration_since(self.started).as_secs_f64() * 1e3
     }
 
-    /// Kills the process whose chaos time has come.
-    pub fn chaos(&mut self, procs: &Processes) {
-        let Some(&(at, process)) = self.chaos.front() else {
+    /// Kills the process whose chaos turn has come, `throws` having started, once every
+    /// process killed or died before serves again.
+    pub fn chaos(&mut self, procs: &Processes, throws: u64) {
+        let Some(&(after, process)) = self.chaos.front() else {
             return;
         };
-        if self.started.elapsed() < at {
-            return;
-        }
-        // A process restarting or not ready yet is killed once it serves again.
-        if self.unready.contains_key(&process) || self.due.iter().any(|(_, p)| *p == process) {
+        let recovered = self.killed.is_empty() && self.due.is_empty() && self.unready.is_empty();
+        if throws < after || !recovered {
             return;
         }
         self.chaos.pop_front();
@@ -210,16 +201,19 @@ mod tests {
 
     #[test]
     fn chaos_kills_each_control_process_once_by_its_seed() {
-        let kills = kill_each_once(7);
+        let kills = kill_each_once(7, 30);
         let mut names: Vec<Process> = kills.iter().map(|(_, n)| *n).collect();
         names.sort();
         let mut all = Process::CONTROL.to_vec();
         all.sort();
         assert_eq!(names, all);
-        let times: Vec<f64> = kills.iter().map(|(t, _)| t.as_secs_f64()).collect();
-        assert!(times[0] >= CHAOS_FIRST_S);
-        assert!(times.windows(2).all(|w| w[1] - w[0] >= CHAOS_GAP_S.0));
-        assert_eq!(kill_each_once(7), kills);
-        assert_ne!(kill_each_once(8), kills);
+        // Spread evenly over the run's throws.
+        let after: Vec<u64> = kills.iter().map(|(a, _)| *a).collect();
+        assert_eq!(after, [6, 12, 18, 24]);
+        assert_eq!(kill_each_once(7, 30), kills);
+        let orders: std::collections::BTreeSet<Vec<Process>> = (0..10)
+            .map(|seed| kill_each_once(seed, 30).into_iter().map(|(_, p)| p).collect())
+            .collect();
+        assert!(orders.len() > 1, "the seed orders the kills");
     }
 }
