@@ -45,23 +45,7 @@ macro_rules! samples {
     };
 }
 
-samples!(
-    ArmState,
-    ArmCommand,
-    ArmLoad,
-    CameraMarkers,
-    FrameAck,
-    CellStatus,
-    CellLanding,
-    ConveyorPart,
-    ConveyorRoute,
-    PalletSwapped,
-    PlanRequest,
-    PlanTrajectory,
-    ThrowStarted,
-    ThrowOutcome,
-    RecordAck,
-);
+throwcell_bus::with_topics!(samples);
 
 /// Decodes the raw bytes of a sample of `topic` (as `recording.mcap` holds them).
 struct Decode<'a>(&'a [u8]);
@@ -80,23 +64,7 @@ impl TopicVisitor for Decode<'_> {
                 }
             )*};
         }
-        try_each!(
-            ArmState,
-            ArmCommand,
-            ArmLoad,
-            CameraMarkers,
-            FrameAck,
-            CellStatus,
-            CellLanding,
-            ConveyorPart,
-            ConveyorRoute,
-            PalletSwapped,
-            PlanRequest,
-            PlanTrajectory,
-            ThrowStarted,
-            ThrowOutcome,
-            RecordAck
-        );
+        throwcell_bus::with_topics!(try_each);
         None
     }
 }

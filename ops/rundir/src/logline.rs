@@ -172,6 +172,47 @@ impl Filter {
     }
 }
 
+/// Follows a run's log files (`logs/*.jsonl`): each poll gives the complete lines written to
+/// any of them since the last, each parsed with its process's name (the file's stem). A line
+/// still being written is read on the next poll.
+#[derive(Debug, Default)]
+pub struct LogTail {
+    offsets: std::collections::BTreeMap<std::path::PathBuf, u64>,
+}
+
+impl LogTail {
+    /// The new complete lines of every log file in `dir`, in the order of their timestamps;
+    /// lines that are not log records are passed over.
+    pub fn poll(&mut self, dir: &std::path::Path) -> std::io::Result<Vec<LogLine>> {
+        use std::io::{BufRead, Seek};
+        let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
+            .collect();
+        files.sort();
+        let mut out = Vec::new();
+        for path in files {
+            let process = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let offset = self.offsets.entry(path.clone()).or_insert(0);
+            let mut file = std::fs::File::open(&path)?;
+            file.seek(std::io::SeekFrom::Start(*offset))?;
+            let mut reader = std::io::BufReader::new(file);
+            let mut line = String::new();
+            while reader.read_line(&mut line)? > 0 && line.ends_with('\n') {
+                *offset += line.len() as u64;
+                out.extend(LogLine::parse(&process, line.trim_end()));
+                line.clear();
+            }
+        }
+        out.sort_by(|a, b| a.timestamp.cmp(&b.timestamp));
+        Ok(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -229,5 +270,25 @@ mod tests {
     fn ignores_what_is_not_a_log_line() {
         assert!(LogLine::parse("x", "thread 'main' panicked").is_none());
         assert!(LogLine::parse("x", r#"{"timestamp":"t","level":"NOPE"}"#).is_none());
+    }
+
+    #[test]
+    fn a_tail_gives_each_complete_line_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("vision.jsonl");
+        std::fs::write(&log, format!("{RESULT}\nnot a record\n{}", &RESULT[..20])).unwrap();
+        std::fs::write(dir.path().join("vision.out"), "stdout, not a log\n").unwrap();
+        let mut tail = LogTail::default();
+        let first = tail.poll(dir.path()).unwrap();
+        assert_eq!(first.len(), 1);
+        assert_eq!(first[0].process, "vision");
+        assert!(tail.poll(dir.path()).unwrap().is_empty(), "nothing new");
+        // The line being written is read once it is whole.
+        let mut text = std::fs::read_to_string(&log).unwrap();
+        text.push_str(&RESULT[20..]);
+        text.push('\n');
+        std::fs::write(&log, text).unwrap();
+        assert_eq!(tail.poll(dir.path()).unwrap().len(), 1);
+        assert!(LogTail::default().poll(&dir.path().join("none")).is_err());
     }
 }

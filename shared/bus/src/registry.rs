@@ -1,6 +1,6 @@
 //! Every topic of the cell by name, for tools that are told a topic at run time (echo, hz,
 //! record, replay). A new topic is a sample type in [`topics`](crate::topics) and one line in
-//! the list below.
+//! the list of [`with_topics!`](crate::with_topics).
 
 use crate::topics::{
     ArmCommand, ArmLoad, ArmState, CameraMarkers, CellLanding, CellStatus, ConveyorPart, ConveyorRoute, FrameAck,
@@ -40,23 +40,34 @@ macro_rules! registry {
     };
 }
 
-registry!(
-    ArmState,
-    ArmCommand,
-    ArmLoad,
-    CameraMarkers,
-    FrameAck,
-    CellStatus,
-    CellLanding,
-    ConveyorPart,
-    ConveyorRoute,
-    PalletSwapped,
-    PlanRequest,
-    PlanTrajectory,
-    ThrowStarted,
-    ThrowOutcome,
-    RecordAck,
-);
+/// Calls the macro `$m` with every topic's sample type, in the order the tools list them:
+/// `$m!(ArmState, ArmCommand, …)`. The one list of the cell's topics; code that needs each
+/// topic's type (a tool's onlookers, a decoder by type) takes it from here, with the types of
+/// [`topics`](crate::topics) in scope.
+#[macro_export]
+macro_rules! with_topics {
+    ($m:ident) => {
+        $m! {
+            ArmState,
+            ArmCommand,
+            ArmLoad,
+            CameraMarkers,
+            FrameAck,
+            CellStatus,
+            CellLanding,
+            ConveyorPart,
+            ConveyorRoute,
+            PalletSwapped,
+            PlanRequest,
+            PlanTrajectory,
+            ThrowStarted,
+            ThrowOutcome,
+            RecordAck
+        }
+    };
+}
+
+with_topics!(registry);
 
 /// Checks a topic name (a clap value parser): the name, or an error listing the valid ones.
 pub fn topic_name(name: &str) -> Result<String, UnknownTopic> {

@@ -2,12 +2,11 @@
 //! a terminal, optionally following new lines as they come.
 
 use clap::Parser;
-use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, IsTerminal, Seek, SeekFrom, Write};
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
-use throwcell_rundir::logline::{Filter, Level, LogLine};
+use throwcell_rundir::logline::{Filter, Level, LogTail};
 use throwcell_rundir::{newest_run, runs_root, RunDir};
 use throwcell_telemetry::exit::{main_of, Exit};
 
@@ -35,47 +34,6 @@ fn parse_level(s: &str) -> Result<Level, String> {
     Level::parse(s).ok_or_else(|| format!("`{s}` is not one of trace, debug, info, warn, error"))
 }
 
-/// Read position in each log file.
-struct Reader {
-    offsets: BTreeMap<PathBuf, u64>,
-}
-
-impl Reader {
-    /// Every complete new line of every log file, as (process, line).
-    fn poll(&mut self, dir: &std::path::Path) -> std::io::Result<Vec<LogLine>> {
-        let mut out = Vec::new();
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)?
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
-            .collect();
-        files.sort();
-        for path in files {
-            let process = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let offset = self.offsets.entry(path.clone()).or_insert(0);
-            let mut file = std::fs::File::open(&path)?;
-            file.seek(SeekFrom::Start(*offset))?;
-            let mut reader = BufReader::new(file);
-            let mut line = String::new();
-            while reader.read_line(&mut line)? > 0 {
-                if !line.ends_with('\n') {
-                    break; // a line still being written: read it next time
-                }
-                *offset += line.len() as u64;
-                if let Some(l) = LogLine::parse(&process, line.trim_end()) {
-                    out.push(l);
-                }
-                line.clear();
-            }
-        }
-        out.sort_by(|a, b| a.timestamp.cmp(&b.timestamp));
-        Ok(out)
-    }
-}
-
 fn main() -> ExitCode {
     main_of("throwcell-tail", try_main)
 }
@@ -99,9 +57,7 @@ fn try_main() -> Result<(), Exit> {
         part: args.part,
     };
     let color = std::io::stdout().is_terminal();
-    let mut reader = Reader {
-        offsets: BTreeMap::new(),
-    };
+    let mut reader = LogTail::default();
     let mut stdout = std::io::stdout().lock();
     loop {
         match reader.poll(&dir) {

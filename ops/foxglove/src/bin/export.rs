@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_foxglove::logs::{wall_ns, CellClock};
 use throwcell_foxglove::{Bridge, Geometry, Sample};
-use throwcell_rundir::logline::LogLine;
+use throwcell_rundir::logline::{LogLine, LogTail};
 use throwcell_rundir::recording::Recording;
 use throwcell_rundir::RunDir;
 use throwcell_telemetry::exit::{main_of, Exit};
@@ -36,30 +36,11 @@ enum Event {
 
 /// Every log line of the run, with the cell time `clock` gives its host time.
 fn log_lines(run: &RunDir, clock: &CellClock) -> Vec<(u64, Event)> {
-    let Ok(entries) = std::fs::read_dir(run.logs()) else {
-        return Vec::new();
-    };
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
-        .collect();
-    files.sort();
-    let mut out = Vec::new();
-    for path in files {
-        let process = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let Ok(text) = std::fs::read_to_string(&path) else {
-            continue;
-        };
-        for line in text.lines().filter_map(|l| LogLine::parse(&process, l)) {
-            let cell_ns = wall_ns(&line).map_or(0, |w| clock.cell_ns(w));
-            out.push((cell_ns, Event::Line(line)));
-        }
-    }
-    out
+    let lines = LogTail::default().poll(&run.logs()).unwrap_or_default();
+    lines
+        .into_iter()
+        .map(|line| (wall_ns(&line).map_or(0, |w| clock.cell_ns(w)), Event::Line(line)))
+        .collect()
 }
 
 fn main() -> ExitCode {

@@ -8,8 +8,6 @@
 use clap::Parser;
 use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Context, WebSocketServer};
-use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Seek, SeekFrom};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -19,7 +17,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::topics::*;
 use throwcell_bus::{Bus, BusError, Subscriber, Topic, WaitStrategy};
 use throwcell_foxglove::{Bridge, Geometry, Sample};
-use throwcell_rundir::logline::LogLine;
+use throwcell_rundir::logline::LogTail;
 use throwcell_rundir::RunDir;
 use throwcell_telemetry::exit::{main_of, Exit};
 
@@ -80,23 +78,7 @@ fn onlookers(bus: &Bus) -> Result<Vec<Box<dyn Poll>>, BusError> {
             vec![$(Box::new(bus.onlooker::<$ty>(WaitStrategy::Spin)?) as Box<dyn Poll>),*]
         };
     }
-    Ok(each!(
-        ArmState,
-        ArmCommand,
-        ArmLoad,
-        CameraMarkers,
-        FrameAck,
-        CellStatus,
-        CellLanding,
-        ConveyorPart,
-        ConveyorRoute,
-        PalletSwapped,
-        PlanRequest,
-        PlanTrajectory,
-        ThrowStarted,
-        ThrowOutcome,
-        RecordAck
-    ))
+    Ok(throwcell_bus::with_topics!(each))
 }
 
 /// Whether a process other than this one is on `cell/status`: the cell is running.
@@ -106,49 +88,6 @@ fn cell_running(bus: &Bus) -> bool {
         Ok(Some(peers)) => peers.publishers.iter().chain(&peers.subscribers).any(|p| p.pid != me),
         Ok(None) => false,
         Err(_) => true,
-    }
-}
-
-/// The new complete lines of each log file of `dir`, read on from where the last poll ended.
-#[derive(Default)]
-struct LogTail {
-    offsets: BTreeMap<PathBuf, u64>,
-}
-
-impl LogTail {
-    fn poll(&mut self, dir: &Path) -> Vec<LogLine> {
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            return Vec::new();
-        };
-        let mut files: Vec<PathBuf> = entries
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
-            .collect();
-        files.sort();
-        let mut out = Vec::new();
-        for path in files {
-            let process = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let offset = self.offsets.entry(path.clone()).or_insert(0);
-            let Ok(mut file) = std::fs::File::open(&path) else {
-                continue;
-            };
-            if file.seek(SeekFrom::Start(*offset)).is_err() {
-                continue;
-            }
-            let mut reader = BufReader::new(file);
-            let mut line = String::new();
-            while reader.read_line(&mut line).unwrap_or(0) > 0 && line.ends_with('\n') {
-                *offset += line.len() as u64;
-                out.extend(LogLine::parse(&process, line.trim_end()));
-                line.clear();
-            }
-        }
-        out.sort_by(|a, b| a.timestamp.cmp(&b.timestamp));
-        out
     }
 }
 
@@ -258,7 +197,7 @@ fn serve(
         if last_look.elapsed() >= Duration::from_millis(200) {
             last_look = Instant::now();
             server.broadcast_time(newest_ns);
-            for line in logs.map(|d| tail.poll(d)).unwrap_or_default() {
+            for line in logs.and_then(|d| tail.poll(d).ok()).unwrap_or_default() {
                 bridge.log_line(&line, newest_ns);
             }
             match cell_running(bus) {
