@@ -28,6 +28,7 @@ use options::{Chaos, Scenario, Strategy};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use throwcell_config::CellConfig;
+use throwcell_model::TracedCurves;
 use throwcell_rundir::{args, RunDir};
 use throwcell_telemetry::exit::{main_of, Exit, FAILED};
 
@@ -144,7 +145,8 @@ fn config_source(args: &Args) -> String {
 }
 
 /// The arguments and the configuration checked together, before anything starts.
-fn check(args: &Args, config: &CellConfig) -> Result<(), String> {
+/// A sort's or an assembly's landing curves at its nests, traced by the check.
+fn check(args: &Args, config: &CellConfig) -> Result<Option<TracedCurves>, String> {
     // The simulator's own section is checked too, whole.
     throwcell_plant::PlantParams::from_sim_table(&config.sim, &config.part.markers, Some(args.seed))
         .map_err(|e| format!("{}: [sim] {e}", config_source(args)))?;
@@ -162,9 +164,13 @@ fn check(args: &Args, config: &CellConfig) -> Result<(), String> {
         return Err("--strategy and --state belong to --scenario learn".into());
     }
     // A nest the cell cannot reach with its orientation stops a run before anything starts.
-    if scenario.sorting() {
-        reach::check_nests(config, scenario.assembling()).map_err(|why| format!("{}: {why}", config_source(args)))?;
-    }
+    let curves = match scenario.sorting() {
+        true => Some(
+            reach::check_nests(config, scenario.assembling())
+                .map_err(|why| format!("{}: {why}", config_source(args)))?,
+        ),
+        false => None,
+    };
     // So does a learning state that cannot be used.
     if let Some(path) = args.state.as_ref().filter(|p| p.exists()) {
         std::fs::read_to_string(path)
@@ -172,7 +178,7 @@ fn check(args: &Args, config: &CellConfig) -> Result<(), String> {
             .and_then(|text| throwcell_learn::Memory::from_json(&text).map_err(|e| e.to_string()))
             .map_err(|e| format!("--state {}: {e}", path.display()))?;
     }
-    Ok(())
+    Ok(curves)
 }
 
 /// The run directory made (with `launch.json` for a new run) and the launcher's log started.
@@ -230,7 +236,11 @@ fn try_main() -> Result<(), Exit> {
         (args.foxglove, args.foxglove_wait) = (foxglove, foxglove_wait);
     }
     let config = throwcell_process::load_config(args.config.as_deref()).map_err(Exit::bad_input)?;
-    let run = (check(&args, &config).and_then(|()| prepare(&args))).map_err(Exit::bad_input)?;
+    let curves = check(&args, &config).map_err(Exit::bad_input)?;
+    let run = prepare(&args).map_err(Exit::bad_input)?;
+    if let Some(curves) = &curves {
+        throwcell_process::curves::write(&run.curves(), curves).map_err(Exit::failed)?;
+    }
     let ended = follow::run(&args, &config, &run);
     println!("{}", run.root().display());
     match ended {

@@ -83,6 +83,9 @@ impl Process {
         if let Some(c) = &run.config {
             a.pair("--config", c);
         }
+        if matches!(self, Process::Planner | Process::Scheduler) && run.args.scenario.sorting() {
+            a.pair("--curves", run.dir.curves());
+        }
         match self {
             Process::Servo => a.flag(run.args.realtime, "--realtime"),
             Process::Scheduler => scheduler(&mut a, run),
@@ -381,8 +384,9 @@ mod tests {
         assert_eq!(
             line(Process::Scheduler, &first),
             format!(
-                "--cell c-1 --log {} --config /c.toml --sort --parts 4 --journal {} --state {} --stats {}",
+                "--cell c-1 --log {} --config /c.toml --curves {} --sort --parts 4 --journal {} --state {} --stats {}",
                 p(d.log("scheduler")),
+                p(d.curves()),
                 p(d.journal()),
                 p(d.learned()),
                 p(d.stats("scheduler", 1))

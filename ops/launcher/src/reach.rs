@@ -1,14 +1,15 @@
 //! The sort scenario's nests against the cell's reach, checked before anything starts: the
 //! planner must land a part at each nest's goal (the seated part's x, y) with its φ, or with
 //! one the part's symmetry makes the same, at one of `[sort]`'s ẏ — as the scheduler asks of
-//! every throw.
+//! every throw. The landing curves the check traces at the nests, for every way each kind lies
+//! and every braking, are what the planner and the scheduler start from (`curves.json`).
 
 use throwcell_config::CellConfig;
 use throwcell_model::orientation::{describe, merge};
-use throwcell_model::{LandingPoint, PhiInterval};
+use throwcell_model::{Cell, FlightModel, LandingPoint, Lying, PhiInterval, TracedCurve, TracedCurves};
 use throwcell_plan::Planner;
 use throwcell_rundir::summary::wrap_deg;
-use throwcell_schedule::equivalent_in_band;
+use throwcell_schedule::{equivalent_in_band, nest_goal, Layout};
 
 /// The orientations the cell lands a part with at (x, y), merged over `y_dots`.
 fn band(planner: &Planner<'_>, x: f64, y: f64, y_dots: &[f64]) -> Vec<PhiInterval> {
@@ -20,22 +21,67 @@ fn band(planner: &Planner<'_>, x: f64, y: f64, y_dots: &[f64]) -> Vec<PhiInterva
     )
 }
 
+/// The landing points of `layout`'s nests of kind `name`, at each of `y_dots`.
+fn nest_points(layout: &Layout, name: &str, y_dots: &[f64]) -> Vec<LandingPoint> {
+    (layout.nests().filter(|n| n.kind == name))
+        .flat_map(|n| {
+            y_dots.iter().map(|&y_dot| LandingPoint {
+                x: n.pose[0],
+                y: n.pose[1],
+                y_dot,
+            })
+        })
+        .collect()
+}
+
 /// Checks every nest of `[sort]` (or with `assemble`, every step's place on `[assemble]`'s
 /// stack); the error names the first one out of reach (its field, its pallet's and its own id)
-/// with the band of φ the cell reaches there.
-pub fn check_nests(config: &CellConfig, assemble: bool) -> Result<(), String> {
+/// with the band of φ the cell reaches there. Gives the landing curves traced at the nests.
+pub fn check_nests(config: &CellConfig, assemble: bool) -> Result<TracedCurves, String> {
     let layout = match assemble {
         true => config.assembly(),
         false => config.layout(),
     }
     .map_err(|e| e.to_string())?;
-    // The cell and flight model of each kind of part, by kind index.
-    let kinds = config.parts().count();
-    let cells = (0..kinds).map(|k| config.cell_for(k)).collect::<Result<Vec<_>, _>>();
-    let cells = cells.map_err(|e| e.to_string())?;
-    let models = cells.iter().enumerate().map(|(k, c)| config.flight_model_for(k, c));
-    let models = models.collect::<Result<Vec<_>, _>>().map_err(|e| e.to_string())?;
     let y_dots = config.sort.y_dot.values().map_err(|e| format!("sort.y_dot: {e}"))?;
+    // The cell and flight model of each way a kind lies, as the planner process has them.
+    let lyings = config.lyings();
+    let cells = (lyings.iter())
+        .map(|l| config.cell_presented(l.kind as usize, l.presentation as usize))
+        .collect::<Result<Vec<Cell>, _>>()
+        .map_err(|e| e.to_string())?;
+    let models = (lyings.iter().zip(&cells))
+        .map(|(l, c)| config.flight_model_presented(l.kind as usize, l.presentation as usize, c))
+        .collect::<Result<Vec<Box<dyn FlightModel>>, _>>()
+        .map_err(|e| e.to_string())?;
+    let parts = (lyings.iter())
+        .map(|&l| config.lying_as(l).map(|(part, _)| part))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    // Each way a kind lies, grouped with the first of its kind with the same cell and outline
+    // as it lies (so the same flight model): the planner's curves are the same for all of them.
+    let mut groups: Vec<(usize, Vec<Lying>)> = Vec::new();
+    for (i, &lying) in lyings.iter().enumerate() {
+        let alike = |j: usize| lyings[j].kind == lying.kind && cells[j] == cells[i] && parts[j].shape == parts[i].shape;
+        match groups.iter_mut().find(|(first, _)| alike(*first)) {
+            Some((_, group)) => group.push(lying),
+            None => groups.push((i, vec![lying])),
+        }
+    }
+    let mut planners = Vec::new();
+    let mut traced = TracedCurves::default();
+    for (i, group) in groups {
+        let planner = Planner::new(&cells[i], models[i].as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
+        let planner = planner.with_anchors(nest_points(&layout, &parts[i].name, &y_dots));
+        let curves = planner.trace_anchors().into_iter();
+        traced.curves.extend(curves.map(|(braking, at, branches)| TracedCurve {
+            lyings: group.clone(),
+            braking,
+            at,
+            branches,
+        }));
+        planners.push((group, planner));
+    }
     // `SortConfig::layout` keeps `[sort]`'s order of pallets and of their nests.
     for (i, placed) in layout.pallets.iter().enumerate() {
         for (j, nest) in placed.nests.iter().enumerate() {
@@ -44,12 +90,15 @@ pub fn check_nests(config: &CellConfig, assemble: bool) -> Result<(), String> {
                 false => format!("sort.pallets[{i}].nests[{j}]"),
             };
             let order = layout.kind(&nest.kind).map_or(1, |k| k.symmetry.max(1));
-            let k = config.kind_index(&nest.kind).unwrap_or(0);
-            let planner = Planner::new(&cells[k], models[k].as_ref(), config.planner.clone());
-            let planner = planner.map_err(|e| e.to_string())?;
+            // The kind lying as its first presentation, the nest's φ turned back by it.
+            let first = Lying::new(config.kind_index(&nest.kind).unwrap_or(0) as u32, 0);
+            let turn = config.lying_as(first).map_err(|e| e.to_string())?.1;
+            let Some((_, planner)) = planners.iter().find(|(group, _)| group.contains(&first)) else {
+                return Err(format!("{field}: no kind of part is called {:?}", nest.kind));
+            };
             let [x, y, phi] = nest.pose;
-            let reached = band(&planner, x, y, &y_dots);
-            if equivalent_in_band(phi, order, &reached).is_ok() {
+            let reached = band(planner, x, y, &y_dots);
+            if equivalent_in_band(nest_goal(nest, turn, order).phi, order, &reached).is_ok() {
                 if assemble {
                     continue;
                 }
@@ -87,7 +136,7 @@ pub fn check_nests(config: &CellConfig, assemble: bool) -> Result<(), String> {
             ));
         }
     }
-    Ok(())
+    Ok(traced)
 }
 
 #[cfg(test)]
@@ -97,8 +146,22 @@ mod tests {
     #[test]
     fn the_shipped_nests_are_reached_and_one_turned_out_of_its_band_is_named() {
         let config = CellConfig::default();
-        assert_eq!(check_nests(&config, false), Ok(()));
-        assert_eq!(check_nests(&config, true), Ok(()));
+        let traced = check_nests(&config, false).unwrap();
+        assert!(check_nests(&config, true).is_ok());
+        // Every way a kind lies has a curve at each of its nests, at every ẏ and braking.
+        let y_dots = config.sort.y_dot.values().unwrap().len();
+        let brakings = 1 + config.planner.braking_steps as usize;
+        let nests = |kind: u32| {
+            let name = &config.lying_as(Lying::new(kind, 0)).unwrap().0.name;
+            config.layout().unwrap().nests().filter(|n| &n.kind == name).count()
+        };
+        for lying in config.lyings() {
+            let n = traced.of(lying).count();
+            assert!(
+                n >= nests(lying.kind) * y_dots && n <= nests(lying.kind) * y_dots * brakings,
+                "{lying}: {n}"
+            );
+        }
         // The far high pallet's nest turned by 120° wants the block at 135° or −45°: the cell
         // lands it there with φ up to −50° and from −44°, and none between 95° and 202°.
         let mut turned = config.clone();

@@ -19,6 +19,7 @@ pub fn runs_root() -> PathBuf {
 /// | `outcomes.jsonl` | one [`ThrowRecord`](crate::summary::ThrowRecord) a line, as each part ends |
 /// | `journal.jsonl` | the sort's journal (the scheduler's), which `--resume` goes on from |
 /// | `learned.json` | what a sort learned, read back by a restarted scheduler |
+/// | `curves.json` | the landing curves at the nests, traced by the launcher for the planner and the scheduler |
 /// | `launch.json` | the launcher's arguments, for `--resume` |
 /// | `pids.json` | each process's pid, rewritten at every start |
 /// | `ready` | written once every process announced itself ready |
@@ -73,6 +74,10 @@ impl RunDir {
 
     pub fn learned(&self) -> PathBuf {
         self.root.join("learned.json")
+    }
+
+    pub fn curves(&self) -> PathBuf {
+        self.root.join("curves.json")
     }
 
     pub fn launch(&self) -> PathBuf {

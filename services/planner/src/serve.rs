@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use throwcell_bus::topics::{Header, PlanRefusal, PlanRequest, PlanStatus, PlanTrajectory, ProcessState};
 use throwcell_bus::{Bus, BusError};
 use throwcell_config::{CellConfig, Lying};
-use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, ReachError};
+use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, ReachError, TracedCurves};
 use throwcell_plan::{Plan, PlanError, Planner};
 use throwcell_process::{main_of, CommonArgs};
 
@@ -13,12 +13,17 @@ use throwcell_process::{main_of, CommonArgs};
 pub struct ServeArgs {
     #[command(flatten)]
     common: CommonArgs,
+    /// The landing curves at the nests, traced by the launcher (`curves.json`): the planners
+    /// start from them instead of tracing their own.
+    #[arg(long)]
+    curves: Option<std::path::PathBuf>,
 }
 
 pub fn run(args: ServeArgs) -> ExitCode {
     main_of("throwcell-planner", || {
         let s = args.common.start("planner")?;
-        serve(&s.config, &s.cell, s.restarted).map_err(throwcell_process::failed("planner"))
+        let traced = throwcell_process::curves::read(args.curves.as_deref()).map_err(throwcell_process::bad_input)?;
+        serve(&s.config, &s.cell, s.restarted, &traced).map_err(throwcell_process::failed("planner"))
     })
 }
 
@@ -65,14 +70,14 @@ fn anchors(config: &CellConfig) -> Vec<LandingPoint> {
 
 /// Serves requests until a stop is requested. A restarted planner serves none sent before it
 /// joined: the scheduler sends again what it still waits for when it hears the planner is ready.
-fn serve(config: &CellConfig, cell_name: &str, restarted: bool) -> Result<(), String> {
+fn serve(config: &CellConfig, cell_name: &str, restarted: bool, traced: &TracedCurves) -> Result<(), String> {
     // One planner per kind of part and way it lies on the arm.
     let (lying, cells, models) = presented(config)?;
-    let planners = cells
-        .iter()
-        .zip(&models)
-        .map(|(cell, model)| {
-            Planner::new(cell, model.as_ref(), config.planner.clone()).map(|p| p.with_anchors(anchors(config)))
+    let planners = (lying.iter().zip(&cells).zip(&models))
+        .map(|((&l, cell), model)| {
+            let given = traced.of(l).map(|c| (c.braking, c.at, c.branches.clone()));
+            Planner::new(cell, model.as_ref(), config.planner.clone())
+                .map(|p| p.with_anchors(anchors(config)).with_traced(given))
         })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;

@@ -79,6 +79,10 @@ struct Args {
     /// taught.
     #[arg(long)]
     state: Option<PathBuf>,
+    /// The landing curves at the nests, traced by the launcher (`curves.json`): the sort
+    /// starts from them instead of tracing its own.
+    #[arg(long, requires = "journal")]
+    curves: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -109,6 +113,7 @@ fn schedule(args: &Args, config: &CellConfig, goal: Goal) -> Result<(Box<dyn Sch
         };
         let journal = args.journal.clone().unwrap_or_default();
         let (sorter, journal) = sort::start(config, layout, args.parts, journal, state.as_deref())?;
+        let sorter = sorter.with_traced(throwcell_process::curves::read(args.curves.as_deref())?);
         return Ok((Box::new(sorter), Keeper::new(Some(journal), state)));
     }
     if !args.learn {

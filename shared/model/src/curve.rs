@@ -20,7 +20,7 @@ use nalgebra::{Matrix3, Vector3, Vector4};
 use std::f64::consts::FRAC_PI_2;
 
 /// A landing point: (x, y, ẏ) at arrival.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LandingPoint {
     pub x: f64,
     pub y: f64,
@@ -28,7 +28,7 @@ pub struct LandingPoint {
 }
 
 /// One release state on the curve.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CurvePoint {
     pub u: FlightParams,
     /// φ on arrival, rad, unwrapped.

@@ -10,7 +10,7 @@
 use nalgebra::{Matrix4, Vector4};
 
 /// u of eq (11).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlightParams {
     /// θ_t, arm angle at release, rad.
     pub theta: f64,

@@ -55,6 +55,7 @@ pub mod reach;
 pub mod release;
 pub mod search;
 pub mod shape;
+pub mod traced;
 
 pub use bspline::BSpline;
 pub use cell::{Arm, Cell, CellError, Part};
@@ -69,3 +70,4 @@ pub use reach::reachable_orientations;
 pub use release::{ReleaseError, ReleaseFlight, ReleaseParams, Separation};
 pub use search::SearchOptions;
 pub use shape::{PartShape, ShapeError};
+pub use traced::{TracedCurve, TracedCurves};

@@ -3,7 +3,7 @@
 
 /// A kind of part (an index into the cell's kinds) lying as one of its presentations (an
 /// index into the kind's presentations; 0 for a kind with none configured).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 pub struct Lying {
     pub kind: u32,
     pub presentation: u32,

@@ -170,6 +170,34 @@ impl<'a> Planner<'a> {
         self
     }
 
+    /// The same planner with the anchors' curves traced before: (braking, anchor, branches),
+    /// as [`Planner::trace_anchors`] gives them, for this planner's cell and model.
+    pub fn with_traced(self, traced: impl IntoIterator<Item = (f64, LandingPoint, Vec<Branch>)>) -> Self {
+        if let Ok(mut anchored) = self.anchored.lock() {
+            for (braking, at, branches) in traced {
+                let key = [braking, at.x, at.y, at.y_dot].map(f64::to_bits);
+                if !anchored.iter().any(|t| t.key == key) {
+                    anchored.push(Traced { key, branches });
+                }
+            }
+        }
+        self
+    }
+
+    /// The curve of every anchor at every braking, traced now if not before: (braking,
+    /// anchor, branches).
+    pub fn trace_anchors(&self) -> Vec<(f64, LandingPoint, Vec<Branch>)> {
+        let brakings = self.brakings();
+        let mut traced = Vec::new();
+        for anchor in &self.anchors {
+            for (braking, owned) in &brakings {
+                let model = owned.as_deref().unwrap_or(self.model);
+                traced.push((*braking, *anchor, self.anchor_curve(model, *braking, anchor)));
+            }
+        }
+        traced
+    }
+
     /// The anchor `at` is solved on, if it is near one: the nearest in x and y, the first on a
     /// tie.
     fn anchor_of(&self, at: &LandingPoint) -> Option<LandingPoint> {
@@ -231,18 +259,21 @@ impl<'a> Planner<'a> {
     }
 
     /// The orientations the cell can land a part with at `at`, within every arm limit and at
-    /// any of the brakings it may use.
+    /// any of the brakings it may use; at an anchor, on its curves.
     pub fn reach(&self, at: &LandingPoint) -> Vec<PhiInterval> {
+        let opts = self.search_options();
         let all = self
             .brakings()
             .iter()
-            .flat_map(|(_, m)| {
-                reachable_orientations(
-                    m.as_deref().unwrap_or(self.model),
-                    self.cell,
-                    at,
-                    &self.search_options(),
-                )
+            .flat_map(|(braking, m)| {
+                let model = m.as_deref().unwrap_or(self.model);
+                match self.anchors.contains(at) {
+                    true => {
+                        let branches = self.anchor_curve(model, *braking, at);
+                        LandingCurve::from_branches(model, self.cell, at, &opts, branches).reach()
+                    }
+                    false => reachable_orientations(model, self.cell, at, &opts),
+                }
             })
             .collect();
         throwcell_model::orientation::merge(all)
@@ -581,5 +612,18 @@ mod tests {
             "one curve traced, at the anchor"
         );
         assert!(planner.curves.lock().unwrap().is_empty(), "none at the goals");
+        // A planner given the anchor's curves traced by another plans the same throw to the
+        // bit, and traces none of its own.
+        let traced = planner.trace_anchors();
+        assert_eq!(traced.len(), planner.brakings().len());
+        let given = Planner::new(&cell, &model, planner.settings.clone())
+            .unwrap()
+            .with_anchors(vec![anchor])
+            .with_traced(traced);
+        let (a, b) = (planner.plan(&goal).unwrap(), given.plan(&goal).unwrap());
+        assert_eq!(a.control_points, b.control_points);
+        assert_eq!(a.release.theta_dot.to_bits(), b.release.theta_dot.to_bits());
+        assert!(given.curves.lock().unwrap().is_empty());
+        assert_eq!(given.anchored.lock().unwrap().len(), planner.brakings().len());
     }
 }

@@ -6,6 +6,8 @@
 //! message naming the file and the field; work that fails ends it with 1 ([`failed`]). A
 //! process's `main` is `main_of(name, try_main)` ([`throwcell_telemetry::exit`]).
 
+pub mod curves;
+
 use std::path::{Path, PathBuf};
 use throwcell_config::{check_cell_name, CellConfig, ConfigError};
 pub use throwcell_telemetry::exit::{main_of, Exit};

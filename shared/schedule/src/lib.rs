@@ -40,7 +40,7 @@ pub use nests::{NestError, NestState, Occupancy};
 pub use outstanding::{Answer, Outstanding};
 pub use predictor::{descent_angle, sample_flight, Curves};
 pub use schedule::{Action, Level, Note, Reply, Request, Routing, Schedule};
-pub use sort::{Fate, SortError, SortRun, SortSettings, Stage, Summary};
+pub use sort::{nest_goal, Fate, SortError, SortRun, SortSettings, Stage, Summary};
 pub use sorter::{PredictionOptions, Presented, Sorter};
 pub use symmetry::{equivalent_in_band, SymmetryError};
 pub use throw_list::{PartState, ThrowList};

@@ -3,7 +3,9 @@
 
 use crate::clearance::PoseAt;
 use throwcell_model::orientation::merge;
-use throwcell_model::{Cell, FlightModel, FlightParams, Goal, LandingCurve, LandingPoint, PhiInterval, SearchOptions};
+use throwcell_model::{
+    Cell, FlightModel, FlightParams, Goal, LandingCurve, LandingPoint, Lying, PhiInterval, SearchOptions, TracedCurves,
+};
 
 /// The part's pose at `samples` + 1 evenly spaced times from release (t = 0) to the goal time
 /// t_f, each z = g(u) with t_f replaced by that time (eq 11): x, y, and φ unwrapped, turning
@@ -60,6 +62,33 @@ impl<'a> Curves<'a> {
             })
             .collect();
         Curves { by_y_dot }
+    }
+
+    /// The curves [`Curves::trace`] traces, taken from `traced` (those of the kind lying as
+    /// `lying`, each model found by its braking, rad/s²); `None` unless every one is there.
+    pub fn from_traced(
+        models: &[(f64, &'a dyn FlightModel)],
+        cell: &'a Cell,
+        [x, y]: [f64; 2],
+        y_dots: &[f64],
+        search: &SearchOptions,
+        (traced, lying): (&TracedCurves, Lying),
+    ) -> Option<Self> {
+        let by_y_dot = y_dots
+            .iter()
+            .map(|&y_dot| {
+                let at = LandingPoint { x, y, y_dot };
+                let curves = models
+                    .iter()
+                    .map(|&(braking, m)| {
+                        let branches = traced.branches(lying, braking, &at)?.to_vec();
+                        Some((m, LandingCurve::from_branches(m, cell, &at, search, branches)))
+                    })
+                    .collect::<Option<Vec<_>>>()?;
+                Some((y_dot, curves))
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(Curves { by_y_dot })
     }
 
     /// The orientations the part can land with at the point, at any of the ẏ and brakings.

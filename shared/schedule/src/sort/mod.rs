@@ -137,7 +137,7 @@ pub struct SortRun {
 /// The goal at `nest` of a part presented turned by `presentation`, rad, of a kind with
 /// rotational `symmetry`: the nest's pose, φ turned back by the presentation, ẏ 0 until it is
 /// chosen. A turn by a multiple of the symmetry's period leaves φ as it is, exactly.
-fn nest_goal(nest: &crate::layout::Nest, presentation: f64, symmetry: u32) -> Goal {
+pub fn nest_goal(nest: &crate::layout::Nest, presentation: f64, symmetry: u32) -> Goal {
     let period = TAU / f64::from(symmetry.max(1));
     let mut turn = presentation - period * (presentation / period).round();
     if turn.abs() < 1e-12 {

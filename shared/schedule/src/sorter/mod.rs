@@ -65,6 +65,14 @@ impl<'a> Sorter<'a> {
         }
     }
 
+    /// The same sort, taking the landing curves `traced` has instead of tracing them.
+    pub fn with_traced(self, traced: throwcell_model::TracedCurves) -> Self {
+        Sorter {
+            cache: self.cache.with_traced(traced),
+            ..self
+        }
+    }
+
     /// The notes of the decisions made since the last call, oldest first.
     pub fn take_notes(&mut self) -> Vec<Note> {
         std::mem::take(&mut self.notes)

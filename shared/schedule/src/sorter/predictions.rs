@@ -2,7 +2,7 @@
 //! each goal's release state, flight and braking predicted from them.
 
 use std::collections::{BTreeMap, BTreeSet};
-use throwcell_model::{FlightModel, Goal, PhiInterval, SearchOptions};
+use throwcell_model::{FlightModel, Goal, PhiInterval, SearchOptions, TracedCurves};
 
 use super::kinds::Kind;
 use crate::clearance::PoseAt;
@@ -35,6 +35,8 @@ pub(crate) struct Predictions<'a> {
     prepared: BTreeSet<(usize, u64, u64)>,
     /// Each (kind, goal bits) predicted.
     predictions: BTreeMap<(usize, [u64; 4]), Prediction>,
+    /// Curves traced before, taken instead of tracing them.
+    traced: TracedCurves,
 }
 
 /// The key of kind `k`'s goal `g` among the predictions: its exact coordinates.
@@ -49,7 +51,13 @@ impl<'a> Predictions<'a> {
             curves: BTreeMap::new(),
             prepared: BTreeSet::new(),
             predictions: BTreeMap::new(),
+            traced: TracedCurves::default(),
         }
+    }
+
+    /// The same cache, taking the curves `traced` has instead of tracing them.
+    pub(crate) fn with_traced(self, traced: TracedCurves) -> Self {
+        Predictions { traced, ..self }
     }
 
     /// Whether kind `k`'s goals at `goal`'s point are predicted.
@@ -68,9 +76,13 @@ impl<'a> Predictions<'a> {
         let point = (traced_as, goal.x.to_bits(), goal.y.to_bits());
         if !self.curves.contains_key(&point) {
             let traced = &kinds[traced_as].presented;
-            let models: Vec<&'a dyn FlightModel> = traced.brakings.iter().map(|&(_, m)| m).collect();
-            let o = &self.options;
-            let curves = Curves::trace(&models, traced.cell, [goal.x, goal.y], &o.y_dots, &o.search);
+            let (o, xy) = (&self.options, [goal.x, goal.y]);
+            let given = (&self.traced, traced.lying);
+            let curves = Curves::from_traced(&traced.brakings, traced.cell, xy, &o.y_dots, &o.search, given)
+                .unwrap_or_else(|| {
+                    let models: Vec<&'a dyn FlightModel> = traced.brakings.iter().map(|&(_, m)| m).collect();
+                    Curves::trace(&models, traced.cell, xy, &o.y_dots, &o.search)
+                });
             let band = curves.reach();
             self.curves.insert(point, (curves, band));
         }
