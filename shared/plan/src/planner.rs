@@ -97,9 +97,12 @@ pub struct Planner<'a> {
     /// traced at them, kept for the planner's life.
     anchors: Vec<LandingPoint>,
     anchored: Mutex<Vec<Traced>>,
+    /// The plans made last, newest last, by the bits of (goal, braking tried first): a goal
+    /// asked again (a nest whose virtual goal learning left as it was) gets the same plan.
+    plans: Mutex<VecDeque<([u64; 5], Result<Plan, PlanError>)>>,
 }
 
-/// The curves [`Planner`] keeps.
+/// The curves, and the plans, [`Planner`] keeps.
 const CURVES_KEPT: usize = 64;
 
 /// How near an anchor a goal's landing point must be to be solved on its curve: in x and y, m,
@@ -156,6 +159,7 @@ impl<'a> Planner<'a> {
             curves: Mutex::new(VecDeque::new()),
             anchors: Vec::new(),
             anchored: Mutex::new(Vec::new()),
+            plans: Mutex::new(VecDeque::new()),
         })
     }
 
@@ -289,6 +293,24 @@ impl<'a> Planner<'a> {
     /// [`Planner::brakings`]) before the others, in their order: a caller that knows which
     /// braking reaches the goal spares the searches of those that do not.
     pub fn plan_trying_first(&self, goal: &Goal, first: Option<f64>) -> Result<Plan, PlanError> {
+        let key = [goal.x, goal.y, goal.phi, goal.y_dot, first.unwrap_or(f64::NAN)].map(f64::to_bits);
+        let kept =
+            (self.plans.lock().ok()).and_then(|plans| plans.iter().find(|(k, _)| *k == key).map(|(_, p)| p.clone()));
+        if let Some(plan) = kept {
+            return plan;
+        }
+        let plan = self.plan_anew(goal, first);
+        if let Ok(mut plans) = self.plans.lock() {
+            if plans.len() == CURVES_KEPT {
+                plans.pop_front();
+            }
+            plans.push_back((key, plan.clone()));
+        }
+        plan
+    }
+
+    /// [`Planner::plan_trying_first`], planned now.
+    fn plan_anew(&self, goal: &Goal, first: Option<f64>) -> Result<Plan, PlanError> {
         let mut brakings = self.brakings();
         if let Some(k) = first.and_then(|b| brakings.iter().position(|(d, _)| (d - b).abs() < 1e-9)) {
             let hinted = brakings.remove(k);
@@ -605,7 +627,11 @@ mod tests {
             y: anchor.y,
             ..goal
         };
-        planner.plan_trying_first(&at_anchor, Some(250.0)).unwrap();
+        let planned = planner.plan_trying_first(&at_anchor, Some(250.0)).unwrap();
+        // Asked again, the same goal gets the plan kept, the same to the bit.
+        assert_eq!(planner.plans.lock().unwrap().len(), 3);
+        assert_eq!(planner.plan_trying_first(&at_anchor, Some(250.0)), Ok(planned));
+        assert_eq!(planner.plans.lock().unwrap().len(), 3);
         assert_eq!(
             planner.anchored.lock().unwrap().len(),
             1,
