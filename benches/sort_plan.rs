@@ -8,27 +8,32 @@
 //! - trace: `Curves::trace` of the nest's point over every candidate ẏ and braking;
 //! - predictions: the flight at each candidate ẏ (the release state from the curves,
 //!   `sample_flight`, the descent check), computed once with the curves as the scheduler does;
-//! - choice: the reachable band, the symmetric equivalent of the nest's φ in it, and
-//!   `choose_y_dot` with the scene `SortRun::plan` builds and those predicted flights;
+//! - band: the reachable band from the curves, kept with them as the scheduler keeps it;
+//! - choice: the symmetric equivalent of the nest's φ in the band, and `choose_y_dot` with
+//!   the scene `SortRun::plan` builds and those predicted flights;
 //! - look-up: the release state the curves give the orientation of the virtual goal that the
 //!   transfer's first look-up gives, where its second look-up is made (no learning yet: the
 //!   virtual goal is the goal);
-//! - plan: the planner process's plan of the chosen goal, the throw. The plan searches the
-//!   goal's release states again, braking by braking until one reaches it, starting, as the
-//!   scheduler asks, with the braking its curves predict reaches the goal
-//!   (`Planner::plan_trying_first`); beside it the same plan with the brakings in the
-//!   planner's own order (`Planner::plan`), and its first search (`Planner::release_states`,
-//!   at the configured braking), each timed apart, each by a planner that has not planned the
-//!   goal before; and the goal asked for again of the planner that planned it, which keeps the
-//!   landing curve it traced for it.
+//! - plan: the planner process's plan of the chosen goal, the throw, as it plans a goal for
+//!   the first time: its planners start with the nests' landing curves that the launcher
+//!   traced (`curves.json`, `Planner::with_traced`), and the goal, a nest's, is solved on its
+//!   nest's curve, starting, as the scheduler asks, with the braking its curves predict
+//!   reaches the goal (`Planner::plan_trying_first`). Beside it, timed apart by planners with
+//!   no curve traced: the same plan (`fresh`), with the brakings in the planner's own order
+//!   (`Planner::plan`), and its first search (`Planner::release_states`, at the configured
+//!   braking); and the goal asked for again of the planner that planned it, which keeps its
+//!   plan.
 //!
-//! Each nest is planned for its own kind of part. The total per part is their sum in one
-//! repetition; the total with the curves cached is choice + look-up + plan, what the scheduler spends on a part (it traces every nest's
-//! curves once at its start, `Sorting::prepare_nests`). The trace is also timed on one thread and with
-//! 20 speed seeds instead of 40, each reported with whether its band and decision (φ and ẏ)
-//! are those of the default trace. Every timing runs in the same run, interleaved (the order
-//! of the traces turns from one repetition to the next), and is reported by its median over
-//! the repetitions (the machine is shared). Target: total per part ≤ 100 ms p50 on every nest.
+//! Each nest is planned for its own kind of part. The total per part is setup + trace +
+//! predictions + band + choice + look-up + the fresh plan in one repetition: a part with
+//! nothing prepared. The decision per part is choice + look-up + plan: what the processes
+//! spend on a part, the launcher having traced every nest's curves before the cell starts
+//! and the scheduler having kept them with their band and predictions. The trace is also
+//! timed on one thread and with 20 speed seeds instead of 40, each reported with whether its
+//! band and decision (φ and ẏ) are those of the default trace. Every timing runs in the same
+//! run, interleaved (the order of the traces turns from one repetition to the next), and is
+//! reported by its median over the repetitions (the machine is shared). Targets, p50 on every
+//! nest: the decision per part ≤ 50 ms, the total ≤ 100 ms.
 //!
 //! The decision is checked against `SortRun::plan` with the same curves and predictor: the
 //! default trace's note says whether it chose the same goal.
@@ -39,7 +44,8 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 use throwcell_config::CellConfig;
 use throwcell_fit::median;
-use throwcell_model::{Cell, FlightModel, Goal, PhiInterval, SearchOptions};
+use throwcell_model::curve::Branch;
+use throwcell_model::{Cell, FlightModel, Goal, LandingPoint, PhiInterval, SearchOptions};
 use throwcell_plan::Planner;
 use throwcell_schedule::{
     choose_y_dot, descent_angle, equivalent_in_band, sample_flight, Curves, Event, Layout, Nest, Obstacle, Owner,
@@ -48,6 +54,8 @@ use throwcell_schedule::{
 
 const REPETITIONS: usize = 11;
 const TARGET_MS: f64 = 100.0;
+/// The decision per part, as the processes make it.
+const DECISION_TARGET_MS: f64 = 50.0;
 /// Band edges closer than this count as the same, rad (0.001°).
 const BAND_TOLERANCE: f64 = 1.745e-5;
 
@@ -110,10 +118,10 @@ fn predictor(predictions: &Predictions) -> impl FnMut(&Goal) -> Option<Vec<PoseA
     |g: &Goal| predictions.get(&key(g)).cloned().flatten()
 }
 
-/// The scheduler's decision for the part assigned to `nest` (presented unturned) from
-/// `curves`: the band, φ in it, and ẏ by [`choose_y_dot`].
+/// The scheduler's decision for the part assigned to `nest` (presented unturned) from its
+/// curves' `band`: φ in it, and ẏ by [`choose_y_dot`].
 fn decide(
-    curves: &Curves,
+    band: Vec<PhiInterval>,
     predictions: &Predictions,
     nest: &Nest,
     layout: &Layout,
@@ -125,7 +133,6 @@ fn decide(
         phi: nest.pose[2],
         y_dot: 0.0,
     };
-    let band = curves.reach();
     let kind = layout.kind(&nest.kind).expect("a nest's kind is in the layout");
     let phi = match equivalent_in_band(goal.phi, kind.symmetry, &band) {
         Ok(phi) => phi,
@@ -244,22 +251,41 @@ struct Bench<'a> {
     cells: &'a [Cell],
     models: &'a [Box<dyn FlightModel>],
     planners: Vec<Planner<'a>>,
+    /// By kind, the curves the launcher traces at the nests for the planner process.
+    traced: Vec<Traced>,
     nests: Vec<Nest>,
     traces: [Trace; 4],
 }
+
+/// Landing curves as `Planner::trace_anchors` gives them: (braking, landing point, branches).
+type Traced = Vec<(f64, LandingPoint, Vec<Branch>)>;
 
 impl<'a> Bench<'a> {
     fn new(config: CellConfig, cells: &'a [Cell], models: &'a [Box<dyn FlightModel>]) -> Self {
         let layout = config.layout().expect("the shipped layout is valid");
         let settings = config.sort.settings();
         let y_dots = settings.y_dot.values().expect("the shipped ẏ candidates");
-        // The planner process's planners, one per kind, built once as at its start.
-        let planners: Vec<Planner> = cells
-            .iter()
-            .zip(models)
-            .map(|(c, m)| Planner::new(c, m.as_ref(), config.planner.clone()).expect("the shipped planner settings"))
-            .collect();
         let nests: Vec<Nest> = layout.nests().cloned().collect();
+        // The planner process's planners, one per kind, built once as at its start, with the
+        // curves the launcher traces at their kind's nests.
+        let planners: Vec<Planner> = (cells.iter().zip(models).enumerate())
+            .map(|(k, (c, m))| {
+                let name = &config.parts().nth(k).expect("a configured kind").name;
+                let points = (nests.iter().filter(|n| &n.kind == name))
+                    .flat_map(|n| {
+                        y_dots.iter().map(|&y_dot| LandingPoint {
+                            x: n.pose[0],
+                            y: n.pose[1],
+                            y_dot,
+                        })
+                    })
+                    .collect();
+                let planner =
+                    Planner::new(c, m.as_ref(), config.planner.clone()).expect("the shipped planner settings");
+                planner.with_anchors(points)
+            })
+            .collect();
+        let traced = planners.iter().map(Planner::trace_anchors).collect();
         Bench {
             config,
             layout,
@@ -268,6 +294,7 @@ impl<'a> Bench<'a> {
             cells,
             models,
             planners,
+            traced,
             nests,
             traces: traces(),
         }
@@ -310,9 +337,11 @@ struct Times {
     /// By trace, in the order of [`traces`].
     traces: Vec<Vec<f64>>,
     predictions: Vec<f64>,
+    band: Vec<f64>,
     choice: Vec<f64>,
     preview: Vec<f64>,
     plan: Vec<f64>,
+    fresh: Vec<f64>,
     own_order: Vec<f64>,
     release_states: Vec<f64>,
     again: Vec<f64>,
@@ -342,9 +371,11 @@ impl NestRecord {
                 setup: Vec::new(),
                 traces: vec![Vec::new(); traces],
                 predictions: Vec::new(),
+                band: Vec::new(),
                 choice: Vec::new(),
                 preview: Vec::new(),
                 plan: Vec::new(),
+                fresh: Vec::new(),
                 own_order: Vec::new(),
                 release_states: Vec::new(),
                 again: Vec::new(),
@@ -429,28 +460,46 @@ fn measure_nest(b: &Bench, rep: usize, nest: &Nest, record: &mut NestRecord, che
     }
 
     let start = Instant::now();
-    let decision = decide(&curves, &predictions, nest, &b.layout, &b.settings);
+    let band = curves.reach();
+    let band_ms = elapsed_ms(start);
+    record.times.band.push(band_ms);
+    let start = Instant::now();
+    let decision = decide(band, &predictions, nest, &b.layout, &b.settings);
     let choice = elapsed_ms(start);
     record.times.choice.push(choice);
 
-    let (preview, plan) = match decision.choice {
+    let (preview, plan, fresh) = match decision.choice {
         Some(c) => {
             // As the scheduler asks: the braking that reaches the goal by its curves first.
             let braking = curves
                 .release(&c.goal)
                 .and_then(|(m, _)| models.iter().position(|&other| std::ptr::addr_eq(other, m)))
                 .map(|i| brakings[i].0);
-            // A planner process that has not planned this goal yet: no curve kept for it.
+            // A planner that has not planned this goal yet, with no curve traced.
             let fresh = || Planner::new(cell, model, b.config.planner.clone()).expect("the shipped planner settings");
-            time_plan(fresh, planner, &curves, &c.goal, braking, record)
+            // The planner process's, which has not planned it yet either: the launcher's
+            // curves at the nests.
+            let anchors = b.nests.iter().filter(|n| n.kind == nest.kind);
+            let anchors = anchors.flat_map(|n| {
+                b.y_dots.iter().map(|&y_dot| LandingPoint {
+                    x: n.pose[0],
+                    y: n.pose[1],
+                    y_dot,
+                })
+            });
+            let process = fresh()
+                .with_anchors(anchors.collect())
+                .with_traced(b.traced[kind].clone());
+            time_plan(fresh, process, planner, &curves, &c.goal, braking, record)
         }
-        None => (0.0, 0.0),
+        None => (0.0, 0.0, 0.0),
     };
     let t = &mut record.times;
     t.preview.push(preview);
     t.plan.push(plan);
+    t.fresh.push(fresh);
     t.total
-        .push(setup + t.traces[0][rep] + t.predictions[rep] + choice + preview + plan);
+        .push(setup + t.traces[0][rep] + t.predictions[rep] + band_ms + choice + preview + fresh);
     t.cached.push(choice + preview + plan);
 }
 
@@ -479,7 +528,7 @@ fn trace_curves<'a>(
             let predictions = predict_flights(&curves, nest, &b.config, &b.y_dots);
             record
                 .decisions
-                .push((j, decide(&curves, &predictions, nest, &b.layout, &b.settings)));
+                .push((j, decide(curves.reach(), &predictions, nest, &b.layout, &b.settings)));
         }
         if j == 0 {
             default_curves = Some(curves);
@@ -488,34 +537,38 @@ fn trace_curves<'a>(
     default_curves.expect("the default trace ran")
 }
 
-/// Times the second look-up and the plan of `goal` with `braking` tried first by a planner
-/// that `fresh` builds (one that has not planned it before), then, apart, the same plan in
-/// the planner's own order, its first release-state search, and the plan of the goal asked
-/// for again of `kept`, which keeps the curve it traced for it. Returns the look-up's and the
-/// plan's ms.
+/// Times the second look-up and the plan of `goal` with `braking` tried first by `process`
+/// (the planner process's, which has not planned it before), then, apart, the same plan by a
+/// planner that `fresh` builds (no curve traced), in the planner's own order, its first
+/// release-state search, and the plan of the goal asked for again of `kept`, which keeps its
+/// plan. Returns the look-up's, the process's plan's and the fresh plan's ms.
 fn time_plan<'a>(
     fresh: impl Fn() -> Planner<'a>,
+    process: Planner<'a>,
     kept: &Planner,
     curves: &Curves,
     goal: &Goal,
     braking: Option<f64>,
     record: &mut NestRecord,
-) -> (f64, f64) {
+) -> (f64, f64, f64) {
     // The transfer's second look-up takes the release state the curves give the
     // virtual goal's orientation (no learning here: the goal's own).
     let start = Instant::now();
     let _ = curves.release(goal);
     let preview = elapsed_ms(start);
+    let start = Instant::now();
+    let result = process.plan_trying_first(goal, braking);
+    let ms = elapsed_ms(start);
     let planner = fresh();
     let start = Instant::now();
-    let result = planner.plan_trying_first(goal, braking);
-    let ms = elapsed_ms(start);
+    let fresh_result = planner.plan_trying_first(goal, braking);
+    let fresh_ms = elapsed_ms(start);
     let planner = fresh();
     let start = Instant::now();
     let own = planner.plan(goal);
     record.times.own_order.push(elapsed_ms(start));
-    let same = match (&result, &own) {
-        (Ok(a), Ok(b)) => a.control_points == b.control_points,
+    let same = match (&result, &own, &fresh_result) {
+        (Ok(a), Ok(b), Ok(c)) => a.control_points == b.control_points && a.control_points == c.control_points,
         _ => false,
     };
     record.same_plan &= same;
@@ -531,12 +584,12 @@ fn time_plan<'a>(
     let start = Instant::now();
     let _ = planner.release_states(goal);
     record.times.release_states.push(elapsed_ms(start));
-    // Asked for again (a virtual goal its nest's learning left as it was): on the kept curve.
+    // Asked for again (a virtual goal its nest's learning left as it was): the plan kept.
     let _ = kept.plan_trying_first(goal, braking);
     let start = Instant::now();
     let _ = kept.plan_trying_first(goal, braking);
     record.times.again.push(elapsed_ms(start));
-    (preview, ms)
+    (preview, ms, fresh_ms)
 }
 
 /// Every nest, every step, [`REPETITIONS`] times, interleaved.
@@ -622,14 +675,22 @@ fn report_nest(b: &Bench, nest: &Nest, r: &NestRecord) -> Value {
     let setup_row = row(nest.id, "setup (planner, brakings)", &t.setup, None, "");
     let trace_json = report_traces(b, nest, r);
     let predictions_row = row(nest.id, "predicted flights at each ẏ", &t.predictions, None, "");
-    let choice_row = row(nest.id, "band + ẏ choice", &t.choice, None, "");
+    let band_row = row(nest.id, "band (kept with the curves)", &t.band, None, "");
+    let choice_row = row(nest.id, "ẏ choice", &t.choice, None, "");
     let preview_row = row(nest.id, "release state for the second look-up", &t.preview, None, "");
     let plan_row = row(
         nest.id,
-        "plan of the chosen goal",
+        "plan of the chosen goal (nest curves traced)",
         &t.plan,
         None,
         &plan_note(r.plan.as_ref()),
+    );
+    let fresh_row = row(
+        nest.id,
+        "  the same, no curve traced",
+        &t.fresh,
+        Some((p50(&t.fresh) / p50(&t.plan), "plan")),
+        if r.same_plan { "the same plan" } else { "ANOTHER PLAN" },
     );
     let own_row = row(
         nest.id,
@@ -650,36 +711,39 @@ fn report_nest(b: &Bench, nest: &Nest, r: &NestRecord) -> Value {
     );
     let again_row = row(
         nest.id,
-        "  the same goal asked for again (its curve kept)",
+        "  the same goal asked for again (its plan kept)",
         &t.again,
         Some((p50(&t.again) / p50(&t.plan), "plan")),
         "",
     );
     let total = p50(&t.total);
     let cached = p50(&t.cached);
-    let verdict = |v: f64| if v <= TARGET_MS { "pass" } else { "FAIL" };
+    let verdict = |v: f64, target: f64| if v <= target { "pass" } else { "FAIL" };
     let total_row = row(
         nest.id,
-        "total per part",
+        "total per part, nothing prepared",
         &t.total,
         Some((total / TARGET_MS, "target")),
-        &format!("target ≤ {TARGET_MS} ms: {}", verdict(total)),
+        &format!("target ≤ {TARGET_MS} ms: {}", verdict(total, TARGET_MS)),
     );
     let cached_row = row(
         nest.id,
-        "total, curves cached (choice + look-up + plan)",
+        "decision per part (choice + look-up + plan)",
         &t.cached,
-        Some((cached / total, "total")),
-        &format!("target ≤ {TARGET_MS} ms: {}", verdict(cached)),
+        Some((cached / DECISION_TARGET_MS, "target")),
+        &format!(
+            "target ≤ {DECISION_TARGET_MS} ms: {}",
+            verdict(cached, DECISION_TARGET_MS)
+        ),
     );
     json!({
         "nest": nest.id, "pose": [nest.pose[0], nest.pose[1], nest.pose[2].to_degrees()],
         "curves": r.curve_count, "decision": decision_json(r.decision(0)), "plan": r.plan,
-        "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_own_order": own_row, "same_plan": r.same_plan, "plan_release_states": release_row, "plan_again": again_row,
+        "setup": setup_row, "traces": trace_json, "predictions": predictions_row, "band": band_row, "choice": choice_row, "preview_timing": preview_row, "plan_timing": plan_row, "plan_fresh": fresh_row, "plan_own_order": own_row, "same_plan": r.same_plan, "plan_release_states": release_row, "plan_again": again_row,
         "sort_run_same_decision": r.sort_run_agrees(),
         "total": total_row, "cached": cached_row,
         "total_p50_ms": total, "cached_p50_ms": cached,
-        "target_met": total <= TARGET_MS, "cached_target_met": cached <= TARGET_MS,
+        "target_met": total <= TARGET_MS, "cached_target_met": cached <= DECISION_TARGET_MS,
     })
 }
 
@@ -697,24 +761,25 @@ fn report(b: &Bench, records: &[NestRecord]) -> Value {
             .fold(f64::NEG_INFINITY, f64::max)
     };
     let (worst_total, worst_cached) = (worst("total_p50_ms"), worst("cached_p50_ms"));
-    let met = |v: f64| if v <= TARGET_MS { "met" } else { "missed" };
+    let met = |v: f64, target: f64| if v <= target { "met" } else { "missed" };
     println!(
-        "\nworst nest, p50 per part: {worst_total:.1} ms (target ≤ {TARGET_MS} ms: {}); \
-         with the curves cached {worst_cached:.1} ms ({}); {} ẏ × {} brakings, {REPETITIONS} repetitions",
-        met(worst_total),
-        met(worst_cached),
+        "\nworst nest, p50 per part: decision {worst_cached:.1} ms (target ≤ {DECISION_TARGET_MS} ms: {}); \
+         nothing prepared {worst_total:.1} ms (target ≤ {TARGET_MS} ms: {}); {} ẏ × {} brakings, {REPETITIONS} repetitions",
+        met(worst_cached, DECISION_TARGET_MS),
+        met(worst_total, TARGET_MS),
         b.y_dots.len(),
         records.first().map_or(0, |r| r.curve_count / b.y_dots.len().max(1)),
     );
     json!({
         "repetitions": REPETITIONS,
         "target_ms": TARGET_MS,
+        "decision_target_ms": DECISION_TARGET_MS,
         "band_tolerance_deg": BAND_TOLERANCE.to_degrees(),
         "y_dots": b.y_dots,
         "worst_total_p50_ms": worst_total,
         "worst_cached_p50_ms": worst_cached,
         "target_met": worst_total <= TARGET_MS,
-        "cached_target_met": worst_cached <= TARGET_MS,
+        "cached_target_met": worst_cached <= DECISION_TARGET_MS,
         "nests": nest_rows,
     })
 }
