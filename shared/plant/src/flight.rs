@@ -72,6 +72,11 @@ impl FlightEvents {
         self.clearance = Some(self.clearance.map_or(gap, |c| c.min(gap)));
     }
 
+    /// Was the part, released, still at the end of the last tick?
+    pub(crate) fn still(&self) -> bool {
+        self.rest_since.is_some()
+    }
+
     /// Is the part between release and touchdown?
     pub(crate) fn in_flight(&self) -> bool {
         self.released_at.is_some() && self.touchdown_at.is_none() && self.landing.is_none()

@@ -5,8 +5,8 @@
 //! [`Plant::load_part_as`] rebuilds the physics for the part on the arm, so a part still in
 //! the air would be taken out of the cell. [`Plant::take_flight`] first moves it, with its
 //! pose, velocity, events, trajectory and the camera filming it, into a second plant: the
-//! same cell with the pallets and the parts placed so far, and the arm at rest where it was.
-//! That plant is stepped with the arm's torque at 0 until the part comes to rest, and
+//! same cell with the pallets and the parts placed so far, and the arm fixed where it was.
+//! That plant is stepped until the part comes to rest, and
 //! [`Plant::absorb`] then puts the part placed in its nest into this one as a fixed obstacle.
 //! The two parts do not touch each other meanwhile: each plant holds only its own, so a
 //! flight that would hit a part still settling passes through it (the scheduler keeps every
@@ -14,6 +14,7 @@
 
 use crate::plant::Plant;
 use crate::scene::{Placement, Scene};
+use rapier2d::dynamics::RigidBodyType;
 use rapier2d::math::{Pose, Vector};
 
 impl Plant {
@@ -36,7 +37,9 @@ impl Plant {
             velocity: Vector::new(state.velocity.x_dot, state.velocity.y_dot),
             spin: state.velocity.phi_dot,
         };
-        let scene = Scene::build(&self.params, theta0, Some((&body, placement)), &self.placed);
+        let mut scene = Scene::build(&self.params, theta0, Some((&body, placement)), &self.placed);
+        // The ghost arm stays where it rests: fixed, it costs the solver nothing.
+        scene.world.bodies[scene.arm].set_body_type(RigidBodyType::Fixed, false);
         // The camera goes on filming this flight; the cell's films the next with noise of its own.
         let forked = self.camera.fork();
         let camera = std::mem::replace(&mut self.camera, forked);

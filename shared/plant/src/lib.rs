@@ -38,9 +38,9 @@
 //!   part enters the target's mouth ([`Plant::clearance`]).
 //! - **Two parts at once**: [`Plant::load_part_as`] rebuilds the physics for the part on the
 //!   arm, so a part still in the air or settling goes on in a plant of its own
-//!   ([`Plant::take_flight`]): the same cell with the arm at rest, stepped beside this one, and
-//!   once at rest in a pallet's nest it is placed here too ([`Plant::absorb`]). The two parts
-//!   do not touch each other meanwhile.
+//!   ([`Plant::take_flight`]): the same cell with the arm fixed where it rests, stepped
+//!   beside this one, and once at rest in a pallet's nest it is placed here too
+//!   ([`Plant::absorb`]). The two parts do not touch each other meanwhile.
 //! - **Camera**: once per frame while the part flies (after release, before it touches
 //!   anything) it reports the positions of markers on the part with Gaussian noise and a
 //!   calibration offset ([`Plant::camera`]). The true state is always available
@@ -84,9 +84,13 @@
 //! step, so the outcome jumps each time the end of the contact moves by a step: at 62.5 µs
 //! throughout, the orientation 0.26 s after release jumps by 0.4° about every 0.05 rad/s of
 //! release speed. Refining the steps where the contact ends, and only there, keeps the cost
-//! of a throw low. A non-convex part's convex pieces that are rectangles are boxes, whose
-//! contacts parry computes with its box–box routine. Rapier computes in f64 (`rapier2d-f64`): in f32 a step of 1 µs moves the
-//! part by little more than the resolution of its position. The stale-contact issue of
+//! of a throw low. In a plant of its own ([`Plant::take_flight`]) a released part that was
+//! still at the end of a tick (as it waits out the time that makes it at rest in a nest)
+//! takes 4 steps of 250 µs a tick. Contact points are made from 1 mm apart
+//! ([`SolverParams::contact_prediction`]), more than any two bodies close in a step. A
+//! non-convex part's convex pieces that are rectangles are boxes, whose contacts parry
+//! computes with its box–box routine. Rapier computes in f64 (`rapier2d-f64`): in f32 a step
+//! of 1 µs moves the part by little more than the resolution of its position. The stale-contact issue of
 //! parry's box–box manifolds is avoided by recomputing every manifold each step, and contact
 //! recycling is off.
 //!

@@ -360,9 +360,13 @@ impl Plant {
         let leaving = self.events.as_ref().is_some_and(|e| {
             e.leaving_arm(start, solver.physics_dt()) || (e.released_at.is_none() && self.plate_may_let_go(out.torque))
         });
-        let units = match leaving {
-            true => solver.edge_steps_per_tick.max(1),
-            false => solver.steps_per_tick.max(1),
+        // A plant of its own (the arm fixed) whose part rests takes fewer, longer steps.
+        let resting =
+            self.scene.world.bodies[self.scene.arm].is_fixed() && self.events.as_ref().is_some_and(|e| e.still());
+        let units = match (leaving, resting) {
+            (true, _) => solver.edge_steps_per_tick.max(1),
+            (false, true) => solver.rest_steps_per_tick.max(1),
+            (false, false) => solver.steps_per_tick.max(1),
         };
         let steps = ReleaseSteps::new(solver, units);
         // A firm push of the plate, N (times a step's length: its impulse).

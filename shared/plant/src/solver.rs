@@ -50,6 +50,11 @@ pub struct SolverParams {
     /// push, still touched it within `liftoff_time` (1 to `release_steps_per_tick`), on the
     /// tick's grid of these steps.
     pub touch_steps_per_tick: u32,
+    /// Physics steps per tick in a plant of its own ([`crate::Plant::take_flight`]: the arm
+    /// fixed) once its part, released, has been still at the end of a tick (1 to
+    /// `steps_per_tick`): a part resting in a nest, its contacts steady, while it waits out the
+    /// time that makes it at rest.
+    pub rest_steps_per_tick: u32,
     /// Solver substeps per physics step (1–64).
     pub substeps: u32,
     /// Natural frequency of the contact constraint's error correction, Hz. Higher is stiffer:
@@ -59,6 +64,11 @@ pub struct SolverParams {
     pub contact_damping_ratio: f64,
     /// Penetration that contacts tolerate without correcting it, m.
     pub allowed_penetration: f64,
+    /// Distance within which two shapes get contact points before they touch, m: at least
+    /// what they may close in one physics step (a part at 5 m/s covers 0.3 mm in a 62.5 µs
+    /// step). rapier's default, 2 cm, is meant for 60 Hz steps; contacts farther apart carry
+    /// no impulse but cost the narrow phase and the solver every step.
+    pub contact_prediction: f64,
 }
 
 impl Default for SolverParams {
@@ -66,7 +76,8 @@ impl Default for SolverParams {
     /// (3.9 µs) until 0.25 ms after the plate's last push of a tenth of the part's weight or
     /// more, of 128 (7.8 µs) until 0.25 ms after its last lighter touch, of 32 (31 µs) as it
     /// slides up the stopper, and of 2048 (0.49 µs) while its corner passes within 5 µm of a
-    /// stopper's edge and the contact there may still end; one substep each, and stiff contacts.
+    /// stopper's edge and the contact there may still end; 4 (250 µs) in a plant of its own
+    /// whose part rests; one substep each, stiff contacts, and contact points from 1 mm apart.
     fn default() -> Self {
         SolverParams {
             tick: 1.0e-3,
@@ -78,10 +89,12 @@ impl Default for SolverParams {
             liftoff_time: 2.5e-4,
             liftoff_push: 0.1,
             touch_steps_per_tick: 128,
+            rest_steps_per_tick: 4,
             substeps: 1,
             contact_frequency: 1000.0,
             contact_damping_ratio: 1.0,
             allowed_penetration: 1.0e-5,
+            contact_prediction: 1.0e-3,
         }
     }
 }
@@ -107,6 +120,7 @@ impl SolverParams {
             static_contact_softness: spring,
             num_solver_iterations: self.substeps.max(1) as usize,
             normalized_allowed_linear_error: self.allowed_penetration,
+            normalized_prediction_distance: self.contact_prediction,
             contact_recycling: false,
             ..IntegrationParameters::default()
         }

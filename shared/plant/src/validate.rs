@@ -78,10 +78,17 @@ impl PlantParams {
             1.0,
             f64::from(v.release_steps_per_tick),
         )?;
+        within(
+            "solver.rest_steps_per_tick",
+            f64::from(v.rest_steps_per_tick),
+            1.0,
+            f64::from(v.steps_per_tick),
+        )?;
         within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
         positive("solver.contact_frequency", v.contact_frequency)?;
         non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;
         within("solver.allowed_penetration", v.allowed_penetration, 0.0, 1.0e-3)?;
+        within("solver.contact_prediction", v.contact_prediction, 1.0e-4, 0.1)?;
 
         let c = &self.camera;
         non_negative("camera.noise_sigma", c.noise_sigma)?;
