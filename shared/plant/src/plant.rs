@@ -295,9 +295,10 @@ impl Plant {
     /// leaves the arm (from the tick in which the plate may let go of it under the braking
     /// torque until it is released), in steps that adapt to its contacts (see the crate's
     /// "Time stepping"): refined to `edge_steps_per_tick` while a corner of the part passes a
-    /// stopper's edge and the contact there may still end. A NaN or
-    /// infinite command is treated as 0 and flagged in the reading; the command saturates at
-    /// the drive's limit.
+    /// stopper's edge and the contact there may still end; in a plant of its own
+    /// ([`Plant::take_flight`]) whose part was still at the end of the last tick, in
+    /// `rest_steps_per_tick`. A NaN or infinite command is treated as 0 and flagged in the
+    /// reading; the command saturates at the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
         self.held = (tau_command, None);
         self.advance(tau_command)

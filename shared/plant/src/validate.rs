@@ -4,6 +4,7 @@ use crate::error::PlantError;
 use crate::nest::{check_tilt, wrap_symmetric, NestParams, NestStyle};
 use crate::outline::{Outline, Presentation};
 use crate::params::{PartParams, PlantParams};
+use crate::solver::SolverParams;
 
 type Check = Result<(), PlantError>;
 
@@ -42,53 +43,7 @@ impl PlantParams {
         non_negative("stoppers.inner_clearance", s.inner_clearance)?;
 
         let v = &self.solver;
-        within("solver.tick", v.tick, 1.0e-5, 0.02)?;
-        within("solver.steps_per_tick", f64::from(v.steps_per_tick), 1.0, 64.0)?;
-        within(
-            "solver.release_steps_per_tick",
-            f64::from(v.release_steps_per_tick),
-            1.0,
-            1024.0,
-        )?;
-        within(
-            "solver.edge_steps_per_tick",
-            f64::from(v.edge_steps_per_tick),
-            f64::from(v.release_steps_per_tick),
-            16384.0,
-        )?;
-        if !v.edge_steps_per_tick.is_multiple_of(v.release_steps_per_tick.max(1)) {
-            return Err(PlantError::param(
-                "solver.edge_steps_per_tick",
-                f64::from(v.edge_steps_per_tick),
-                "must be a multiple of solver.release_steps_per_tick",
-            ));
-        }
-        within("solver.edge_band", v.edge_band, 0.0, 1.0e-3)?;
-        within(
-            "solver.slide_steps_per_tick",
-            f64::from(v.slide_steps_per_tick),
-            1.0,
-            f64::from(v.release_steps_per_tick),
-        )?;
-        within("solver.liftoff_time", v.liftoff_time, 0.0, v.tick)?;
-        within("solver.liftoff_push", v.liftoff_push, 0.0, 1.0)?;
-        within(
-            "solver.touch_steps_per_tick",
-            f64::from(v.touch_steps_per_tick),
-            1.0,
-            f64::from(v.release_steps_per_tick),
-        )?;
-        within(
-            "solver.rest_steps_per_tick",
-            f64::from(v.rest_steps_per_tick),
-            1.0,
-            f64::from(v.steps_per_tick),
-        )?;
-        within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
-        positive("solver.contact_frequency", v.contact_frequency)?;
-        non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;
-        within("solver.allowed_penetration", v.allowed_penetration, 0.0, 1.0e-3)?;
-        within("solver.contact_prediction", v.contact_prediction, 1.0e-4, 0.1)?;
+        check_solver(v)?;
 
         let c = &self.camera;
         non_negative("camera.noise_sigma", c.noise_sigma)?;
@@ -234,6 +189,58 @@ fn non_negative(field: &str, value: f64) -> Check {
     } else {
         Err(PlantError::param(field, value, "must not be negative"))
     }
+}
+
+/// Checks the time stepping.
+fn check_solver(v: &SolverParams) -> Check {
+    within("solver.tick", v.tick, 1.0e-5, 0.02)?;
+    within("solver.steps_per_tick", f64::from(v.steps_per_tick), 1.0, 64.0)?;
+    within(
+        "solver.release_steps_per_tick",
+        f64::from(v.release_steps_per_tick),
+        1.0,
+        1024.0,
+    )?;
+    within(
+        "solver.edge_steps_per_tick",
+        f64::from(v.edge_steps_per_tick),
+        f64::from(v.release_steps_per_tick),
+        16384.0,
+    )?;
+    if !v.edge_steps_per_tick.is_multiple_of(v.release_steps_per_tick.max(1)) {
+        return Err(PlantError::param(
+            "solver.edge_steps_per_tick",
+            f64::from(v.edge_steps_per_tick),
+            "must be a multiple of solver.release_steps_per_tick",
+        ));
+    }
+    within("solver.edge_band", v.edge_band, 0.0, 1.0e-3)?;
+    within(
+        "solver.slide_steps_per_tick",
+        f64::from(v.slide_steps_per_tick),
+        1.0,
+        f64::from(v.release_steps_per_tick),
+    )?;
+    within("solver.liftoff_time", v.liftoff_time, 0.0, v.tick)?;
+    within("solver.liftoff_push", v.liftoff_push, 0.0, 1.0)?;
+    within(
+        "solver.touch_steps_per_tick",
+        f64::from(v.touch_steps_per_tick),
+        1.0,
+        f64::from(v.release_steps_per_tick),
+    )?;
+    within(
+        "solver.rest_steps_per_tick",
+        f64::from(v.rest_steps_per_tick),
+        1.0,
+        f64::from(v.steps_per_tick),
+    )?;
+    within("solver.substeps", f64::from(v.substeps), 1.0, 64.0)?;
+    positive("solver.contact_frequency", v.contact_frequency)?;
+    non_negative("solver.contact_damping_ratio", v.contact_damping_ratio)?;
+    within("solver.allowed_penetration", v.allowed_penetration, 0.0, 1.0e-3)?;
+    within("solver.contact_prediction", v.contact_prediction, 1.0e-4, 0.1)?;
+    Ok(())
 }
 
 fn within(field: &str, value: f64, min: f64, max: f64) -> Check {
