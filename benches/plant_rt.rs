@@ -15,7 +15,7 @@
 //!
 //! It prints p50 / p99 / p999 / max µs per phase and over all ticks, the p999 and max of the
 //! physics steps a tick took (the cell's plant's and the settling plants', a measure of the
-//! work that the machine's load does not move), and a digest of every
+//! work that the machine's load does not move) and their sum, and a digest of every
 //! landing and the arm's final state (equal digests: equal runs), and writes
 //! `target/bench/plant_rt.json` (the figures, the digests and the first run's landings: part,
 //! nest, caught, the true z at the goal time and the rest pose).
@@ -306,18 +306,20 @@ fn main() {
     let all = ticks.iter().map(|(_, ns, steps)| (*ns, u64::from(*steps) * 1000));
     by_phase.insert("all".into(), all.unzip());
     println!(
-        "{:<32} {:>8} {:>8} {:>8} {:>8} {:>8} {:>12}",
-        "phase", "ticks", "p50 µs", "p99 µs", "p999 µs", "max µs", "steps p999/max"
+        "{:<32} {:>8} {:>8} {:>8} {:>8} {:>8} {:>14} {:>9}",
+        "phase", "ticks", "p50 µs", "p99 µs", "p999 µs", "max µs", "steps p999/max", "steps Σ"
     );
     let mut rows = Vec::new();
     for (label, (ns, steps)) in &mut by_phase {
         let n = ns.len();
+        let total = steps.iter().sum::<u64>() / 1000;
         let [p50, p99, p999, max] = figures(ns);
         let [_, _, s999, smax] = figures(steps);
-        println!("{label:<32} {n:>8} {p50:>8.1} {p99:>8.1} {p999:>8.1} {max:>8.1} {s999:>7.0}/{smax:.0}");
+        let s = format!("{s999:.0}/{smax:.0}");
+        println!("{label:<32} {n:>8} {p50:>8.1} {p99:>8.1} {p999:>8.1} {max:>8.1} {s:>14} {total:>9}");
         rows.push(json!({
             "phase": label, "ticks": n, "p50_us": p50, "p99_us": p99, "p999_us": p999, "max_us": max,
-            "steps_p999": s999, "steps_max": smax,
+            "steps_p999": s999, "steps_max": smax, "steps_total": total,
         }));
     }
     println!("{} ticks in {wall:.1} s", ticks.len());
