@@ -115,6 +115,8 @@ mod tests {
             flight.step(0.0);
             main.step(0.0);
         }
+        // The ghost arm stays where it was.
+        assert!(flight.arm().theta_dot == 0.0);
         let (a, b) = (
             alone.landing().expect("landed alone"),
             flight.landing().expect("landed after the handover"),

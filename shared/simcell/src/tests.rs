@@ -327,10 +327,21 @@ fn a_flight_goes_on_in_its_own_plant_while_the_next_part_comes() {
     // Feeding in flight: the next part came as soon as the first left the arm.
     assert_eq!(arrived(&all), vec![2]);
     assert!(c.feeder.thrown_at.contains(&nest));
-    let after = rest(&mut c, 3000);
+    // Its own plant takes fewer steps a tick once the part lies still in the nest.
+    let resting = c.plant().params().solver.rest_steps_per_tick;
+    let mut after = Vec::new();
+    let mut rested = false;
+    for _ in 0..3000 {
+        after.extend(rest(&mut c, 1));
+        rested |= c.settling().any(|own| own.last_tick_steps() == resting);
+    }
     let l: Vec<_> = landings(&after).into_iter().filter(|l| l.part_id == 1).collect();
-    assert!(matches!(l.as_slice(), [l] if l.was_thrown()), "{after:?}");
+    assert!(
+        matches!(l.as_slice(), [l] if l.was_thrown() && l.caught != 0),
+        "{after:?}"
+    );
     assert!(c.settling.is_empty());
+    assert!(rested, "no resting steps before the part was at rest");
 }
 
 #[test]

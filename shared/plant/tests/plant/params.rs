@@ -73,6 +73,16 @@ fn validation_names_the_bad_field() {
         "finer than the release's steps"
     );
     let mut p = PlantParams::default();
+    p.solver.rest_steps_per_tick = 32;
+    assert_eq!(
+        field_of(&p),
+        "solver.rest_steps_per_tick",
+        "more than the ordinary steps"
+    );
+    let mut p = PlantParams::default();
+    p.solver.contact_prediction = 0.0;
+    assert_eq!(field_of(&p), "solver.contact_prediction");
+    let mut p = PlantParams::default();
     p.stoppers.height = 0.05;
     assert_eq!(field_of(&p), "stoppers.height");
     let mut p = PlantParams::default();
