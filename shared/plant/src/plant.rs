@@ -295,9 +295,10 @@ impl Plant {
     /// leaves the arm (from the tick in which the plate may let go of it under the braking
     /// torque until it is released), in steps that adapt to its contacts (see the crate's
     /// "Time stepping"): refined to `edge_steps_per_tick` while a corner of the part passes a
-    /// stopper's edge and the contact there may still end. A NaN or
-    /// infinite command is treated as 0 and flagged in the reading; the command saturates at
-    /// the drive's limit.
+    /// stopper's edge and the contact there may still end; in a plant of its own
+    /// ([`Plant::take_flight`]) whose part was still at the end of the last tick, in
+    /// `rest_steps_per_tick`. A NaN or infinite command is treated as 0 and flagged in the
+    /// reading; the command saturates at the drive's limit.
     pub fn step(&mut self, tau_command: f64) -> ArmReading {
         self.held = (tau_command, None);
         self.advance(tau_command)
@@ -360,9 +361,13 @@ impl Plant {
         let leaving = self.events.as_ref().is_some_and(|e| {
             e.leaving_arm(start, solver.physics_dt()) || (e.released_at.is_none() && self.plate_may_let_go(out.torque))
         });
-        let units = match leaving {
-            true => solver.edge_steps_per_tick.max(1),
-            false => solver.steps_per_tick.max(1),
+        // A plant of its own (the arm fixed) whose part rests takes fewer, longer steps.
+        let resting =
+            self.scene.world.bodies[self.scene.arm].is_fixed() && self.events.as_ref().is_some_and(|e| e.still());
+        let units = match (leaving, resting) {
+            (true, _) => solver.edge_steps_per_tick.max(1),
+            (false, true) => solver.rest_steps_per_tick.max(1),
+            (false, false) => solver.steps_per_tick.max(1),
         };
         let steps = ReleaseSteps::new(solver, units);
         // A firm push of the plate, N (times a step's length: its impulse).
