@@ -150,7 +150,7 @@ mod tests {
         assert!(check_nests(&config, true).is_ok());
         // Every way a kind lies has a curve at each of its nests, at every ẏ and braking.
         let y_dots = config.sort.y_dot.values().unwrap().len();
-        let brakings = 1 + config.planner.braking_steps as usize;
+        let brakings = 1 + config.planner.braking_steps;
         let nests = |kind: u32| {
             let name = &config.lying_as(Lying::new(kind, 0)).unwrap().0.name;
             config.layout().unwrap().nests().filter(|n| &n.kind == name).count()

@@ -99,8 +99,11 @@ pub struct Planner<'a> {
     anchored: Mutex<Vec<Traced>>,
     /// The plans made last, newest last, by the bits of (goal, braking tried first): a goal
     /// asked again (a nest whose virtual goal learning left as it was) gets the same plan.
-    plans: Mutex<VecDeque<([u64; 5], Result<Plan, PlanError>)>>,
+    plans: Mutex<VecDeque<Kept>>,
 }
+
+/// A plan kept: the bits of (goal, braking tried first), and what planning it gave.
+type Kept = ([u64; 5], Result<Plan, PlanError>);
 
 /// The curves, and the plans, [`Planner`] keeps.
 const CURVES_KEPT: usize = 64;
