@@ -22,7 +22,7 @@ pub struct ServeArgs {
 pub fn run(args: ServeArgs) -> ExitCode {
     main_of("throwcell-planner", || {
         let s = args.common.start("planner")?;
-        let traced = throwcell_process::curves::read(args.curves.as_deref()).map_err(throwcell_process::bad_input)?;
+        let traced = throwcell_process::curves::read_or_trace(args.curves.as_deref());
         serve(&s.config, &s.cell, s.restarted, &traced).map_err(throwcell_process::failed("planner"))
     })
 }

@@ -113,7 +113,7 @@ fn schedule(args: &Args, config: &CellConfig, goal: Goal) -> Result<(Box<dyn Sch
         };
         let journal = args.journal.clone().unwrap_or_default();
         let (sorter, journal) = sort::start(config, layout, args.parts, journal, state.as_deref())?;
-        let sorter = sorter.with_traced(throwcell_process::curves::read(args.curves.as_deref())?);
+        let sorter = sorter.with_traced(throwcell_process::curves::read_or_trace(args.curves.as_deref()));
         return Ok((Box::new(sorter), Keeper::new(Some(journal), state)));
     }
     if !args.learn {

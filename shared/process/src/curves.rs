@@ -11,6 +11,15 @@ pub fn write(path: &Path, curves: &TracedCurves) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// The curves at `path`, or none if it is not given or cannot be used: the process then
+/// traces its own, with a warning that names the file and what is wrong with it.
+pub fn read_or_trace(path: Option<&Path>) -> TracedCurves {
+    read(path).unwrap_or_else(|why| {
+        tracing::warn!(%why, "the landing curves traced before cannot be used: they are traced again");
+        TracedCurves::default()
+    })
+}
+
 /// The curves at `path`: none if it is not given; a file that cannot be read or is not
 /// curves is an error that names it.
 pub fn read(path: Option<&Path>) -> Result<TracedCurves, String> {
