@@ -61,5 +61,8 @@ mod tests {
         assert!(read(Some(&dir.path().join("none.json")))
             .unwrap_err()
             .starts_with("cannot read"));
+        // A process given a file it cannot use traces its own curves.
+        std::fs::write(&path, "{}").unwrap();
+        assert_eq!(read_or_trace(Some(&path)), TracedCurves::default());
     }
 }
