@@ -789,10 +789,10 @@ mod tests {
     #[test]
     fn the_sort_layout_is_checked_and_named() {
         let layout = CellConfig::default().layout().unwrap();
-        assert_eq!(layout.nests().count(), 6);
+        assert_eq!(layout.nests().count(), 9);
         // Nest 1 is seated on pallet 1's face: d = 15 mm above it, at its tilt.
         let n = layout.nest(1).unwrap();
-        assert!((n.pose[2] - 15f64.to_radians()).abs() < 1e-12);
+        assert!((n.pose[2] - 24f64.to_radians()).abs() < 1e-12);
         let overlap = "[[sort.pallets]]\nid = 1\npose = [-0.3, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = []\n\
                        [[sort.pallets]]\nid = 2\npose = [-0.25, 0.3, 0.0]\nsize = [0.2, 0.02]\nnests = []\n";
         let e = CellConfig::from_toml_str(overlap).unwrap_err();

@@ -141,16 +141,18 @@ fn default_tolerance() -> f64 {
 }
 
 impl Default for SortConfig {
-    /// Fig. 10 of the paper's layout, each of its three pallets a pair of single-nest pallets
-    /// side by side, replaced in turn: two high for the block, two low and near for the H, and
-    /// two beyond them for the T, whose flights pass between the others. Their floors tilt 15°
-    /// up to the right, so that a part thrown to the left comes down into them. The conveyor
-    /// brings the three kinds mixed and holds three parts in the arm's reach.
+    /// Fig. 10 of the paper's layout grown to three single-nest pallets a kind, each replaced on
+    /// its own: high ones (a block far left, two H's near), low ones (two blocks and a T along
+    /// the floor) and, between them, a T and an H far left and a T in the middle, whose flights
+    /// pass between the others. Their floors tilt up to the right (12°–33°), so that a part
+    /// thrown to the left comes down into them, each at the tilt that puts its nest's φ well
+    /// inside the band the cell reaches there. The conveyor brings the three kinds mixed and
+    /// holds three parts in the arm's reach.
     fn default() -> Self {
-        let pallet = |id: u32, [x, y]: [f64; 2], length: f64, kind: &str, at: f64| PalletConfig {
+        let pallet = |id: u32, [x, y]: [f64; 2], tilt_deg: f64, kind: &str, at: f64| PalletConfig {
             id,
-            pose: [x, y, 15f64.to_radians()],
-            size: [length, 0.02],
+            pose: [x, y, tilt_deg.to_radians()],
+            size: [0.14, 0.02],
             wall: default_wall(),
             nests: vec![NestConfig {
                 id,
@@ -178,12 +180,15 @@ impl Default for SortConfig {
             arrivals: Arrivals::OnDemand,
             buffer: 3,
             pallets: vec![
-                pallet(1, [-0.452, 0.411], 0.15, "block", -0.025),
-                pallet(2, [-0.305, 0.45], 0.144, "block", -0.028),
-                pallet(3, [-0.553, 0.04], 0.148, "h", -0.024),
-                pallet(4, [-0.407, 0.08], 0.148, "h", -0.036),
-                pallet(5, [-0.772, 0.141], 0.15, "t", -0.025),
-                pallet(6, [-0.625, 0.18], 0.144, "t", -0.028),
+                pallet(1, [-0.775, 0.30], 24.0, "block", -0.03),
+                pallet(2, [-0.625, -0.02], 33.0, "block", -0.03),
+                pallet(3, [-0.40, -0.06], 33.0, "block", -0.03),
+                pallet(4, [-0.825, 0.14], 21.0, "h", -0.027),
+                pallet(5, [-0.575, 0.38], 12.0, "h", -0.027),
+                pallet(6, [-0.40, 0.42], 15.0, "h", -0.027),
+                pallet(7, [-0.78, -0.05], 30.0, "t", -0.03),
+                pallet(8, [-0.575, 0.22], 18.0, "t", -0.03),
+                pallet(9, [-0.45, 0.10], 33.0, "t", -0.03),
             ],
         }
     }
