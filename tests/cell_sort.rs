@@ -24,7 +24,7 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
     common::assert_one_fate_each(&summary, PARTS);
     let parts = &summary.parts;
     assert_eq!(parts.misplaced, 0, "no part rests in a nest that is not its own");
-    // Two single-nest pallets a kind, each swapped once its part landed, and three parts in
+    // Three single-nest pallets a kind, each swapped once its part landed, and three parts in
     // the arm's reach: every part finds a nest.
     assert!(parts.placed >= PARTS - 1, "{parts:?}");
 
@@ -48,13 +48,22 @@ fn a_sort_of_mixed_parts_places_each_in_a_nest_of_its_kind_and_loses_none() {
     let bound = c.bound.expect("the cycle's bound");
     assert!(bound > c.throw + c.braking && bound <= c.period, "{c:?}");
     assert!(c.period - c.waiting_for_part <= 1.15 * bound, "{c:?}");
-    assert_eq!(sort.nests.len(), 6);
+    assert_eq!(sort.nests.len(), 9);
 
     // The journal: one JSON line per event, exactly one end per part; the conveyor brought
     // more than one kind, each assigned to a nest of its kind, and full pallets were swapped.
     let journal = std::fs::read_to_string(RunDir::new(&run).journal()).unwrap();
-    let nest_kind: BTreeMap<u64, &str> =
-        BTreeMap::from([(1, "block"), (2, "block"), (3, "h"), (4, "h"), (5, "t"), (6, "t")]);
+    let nest_kind: BTreeMap<u64, &str> = BTreeMap::from([
+        (1, "block"),
+        (2, "block"),
+        (3, "block"),
+        (4, "h"),
+        (5, "h"),
+        (6, "h"),
+        (7, "t"),
+        (8, "t"),
+        (9, "t"),
+    ]);
     let mut kinds: BTreeMap<u64, String> = BTreeMap::new();
     let mut ends: BTreeMap<u64, u32> = BTreeMap::new();
     for line in journal.lines() {
@@ -115,11 +124,11 @@ fn refused(dir: &Path, out: &Output, took: Duration) -> String {
 #[test]
 fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
     let tmp = tempfile::tempdir().unwrap();
-    // Nest 1 turned by 120°: the block is wanted at 135° (or, turned over, −45°) on the high pallet.
+    // Nest 1 turned by 120°: the block is wanted at 144° (or, turned over, −36°) on the high pallet.
     let (out, took) = sort_with(tmp.path(), |c| {
         c.replacen(
-            "{ id = 1, at = -0.025, kind = \"block\", turn = 0.0,",
-            "{ id = 1, at = -0.025, kind = \"block\", turn = 2.0943951023931953,",
+            "{ id = 1, at = -0.03, kind = \"block\", turn = 0.0,",
+            "{ id = 1, at = -0.03, kind = \"block\", turn = 2.0943951023931953,",
             1,
         )
     });
@@ -128,7 +137,7 @@ fn a_nest_out_of_reach_with_its_orientation_is_refused_with_the_band_there() {
         stderr.contains("edited.toml: sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
         "{stderr}"
     );
-    assert!(stderr.contains("wants φ = 135.0° or -45.0° (symmetry 2)"), "{stderr}");
+    assert!(stderr.contains("wants φ = 144.0° or -36.0° (symmetry 2)"), "{stderr}");
     // The band the cell lands a part with there, in degrees, over [sort]'s ẏ.
     let band = stderr.split("lands a part there with φ ").nth(1).unwrap_or_default();
     assert!(
@@ -161,9 +170,9 @@ fn a_part_outline_that_is_not_a_simple_polygon_is_refused() {
 #[test]
 fn overlapping_pallets_are_refused_naming_both() {
     let tmp = tempfile::tempdir().unwrap();
-    // Pallet 5 moved up beside pallet 1, 5 cm along: their slabs overlap.
+    // Pallet 5 moved beside pallet 1, 3.5 cm along: their slabs overlap.
     let (out, took) = sort_with(tmp.path(), |c| {
-        c.replacen("pose = [-0.772, 0.141,", "pose = [-0.5, 0.4,", 1)
+        c.replacen("pose = [-0.575, 0.38,", "pose = [-0.74, 0.31,", 1)
     });
     let stderr = refused(tmp.path(), &out, took);
     assert!(

@@ -99,8 +99,8 @@ mod tests {
         let config = CellConfig::default();
         assert_eq!(check_nests(&config, false), Ok(()));
         assert_eq!(check_nests(&config, true), Ok(()));
-        // The far high pallet's nest turned by 120° wants the block at 135° or −45°: the cell
-        // lands it there with φ up to −50° and from −44°, and none between 95° and 202°.
+        // The far high pallet's nest turned by 120° wants the block at 144° or −36°: the cell
+        // lands it there with φ in bands around its 24° (19°–33°), none near either.
         let mut turned = config.clone();
         turned.sort.pallets[0].nests[0].turn = 120f64.to_radians();
         let why = check_nests(&turned, false).unwrap_err();
@@ -108,20 +108,20 @@ mod tests {
             why.starts_with("sort.pallets[0].nests[0] (pallet 1, nest 1) is out of reach"),
             "{why}"
         );
-        assert!(why.contains("φ = 135.0° or -45.0° (symmetry 2)"), "{why}");
+        assert!(why.contains("φ = 144.0° or -36.0° (symmetry 2)"), "{why}");
         let band = why.split("with φ ").nth(1).unwrap();
-        assert!(band.contains("-92°–-50° and -44°–94°"), "{why}");
+        assert!(band.contains("and 19°–33° and"), "{why}");
         // Without the symmetry only 135° itself is asked for.
         turned.part.symmetry = 1;
         assert!(check_nests(&turned, false)
             .unwrap_err()
-            .contains("φ = 135.0° (symmetry 1)"));
-        // Turned by 75° it is reached (at 90°, or −90°), but no pocket seats a part that steep.
+            .contains("φ = 144.0° (symmetry 1)"));
+        // Turned by 75° it is reached (at 99°, or −81°), but no pocket seats a part that steep.
         let mut steep = config.clone();
         steep.sort.pallets[0].nests[0].turn = 75f64.to_radians();
         let why = check_nests(&steep, false).unwrap_err();
         assert!(
-            why.contains("(pallet 1, nest 1): no pocket of the simulator seats a part tilted -90.0°"),
+            why.contains("(pallet 1, nest 1): no pocket of the simulator seats a part tilted -81.0°"),
             "{why}"
         );
     }

@@ -257,21 +257,21 @@ fn kinds(out: &[Output]) -> Vec<u32> {
 fn a_part_whose_pallets_are_being_replaced_waits_in_reach_while_later_ones_go_past() {
     let (params, mut setup) = Setup::from_config(&CellConfig::default(), Scenario::Sort, 10, Some(3)).unwrap();
     assert_eq!(setup.buffer, 3, "the shipped conveyor holds three parts in reach");
-    // The blocks' two pallets (nests 1 and 2) are both given up by the first two parts, blocks
-    // too: the conveyor brings blocks, blocks, blocks, an H, over and over.
-    (setup.in_order, setup.mix, setup.swap_time) = (true, vec![0, 0, 0, 1], 0.5);
+    // The blocks' three pallets (nests 1 to 3) are all given up by the first three parts,
+    // blocks too: the conveyor brings blocks, blocks, blocks, blocks, an H, over and over.
+    (setup.in_order, setup.mix, setup.swap_time) = (true, vec![0, 0, 0, 0, 1], 0.5);
     let mut c = SimCell::new(&params, setup).unwrap();
     let mut out = Vec::new();
     c.open(&mut out);
-    for (part, nest) in [(1, 1), (2, 2)] {
+    for (part, nest) in [(1, 1), (2, 2), (3, 3)] {
         assert_eq!((arrived(&out), kinds(&out)), (vec![part], vec![0]), "{out:?}");
         out.clear();
         c.route_held(&route(part, Route::Reject, Some(nest)), &mut out);
         out.extend(rest(&mut c, 1));
     }
-    // The third block waits: the H behind it comes first.
-    assert_eq!((arrived(&out), kinds(&out)), (vec![3], vec![1]), "{out:?}");
-    c.route_held(&route(3, Route::Reject, Some(3)), &mut out);
+    // The fourth block waits: the H behind it comes first.
+    assert_eq!((arrived(&out), kinds(&out)), (vec![4], vec![1]), "{out:?}");
+    c.route_held(&route(4, Route::Reject, Some(4)), &mut out);
     // Only blocks are in reach now: none comes until a block's pallet is replaced.
     let waited = rest(&mut c, 400);
     assert!(arrived(&waited).is_empty(), "{waited:?}");
@@ -281,7 +281,7 @@ fn a_part_whose_pallets_are_being_replaced_waits_in_reach_while_later_ones_go_pa
         .position(|o| matches!(o, Output::Swapped(s) if s.pallet_id == 1));
     let block = swapped.iter().position(|o| matches!(o, Output::Part(p) if p.kind == 0));
     assert!(first.is_some_and(|s| block.is_some_and(|b| s < b)), "{swapped:?}");
-    assert_eq!(arrived(&swapped), vec![4]);
+    assert_eq!(arrived(&swapped), vec![5]);
 }
 
 #[test]
