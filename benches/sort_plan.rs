@@ -272,13 +272,7 @@ impl<'a> Bench<'a> {
             .map(|(k, (c, m))| {
                 let name = &config.parts().nth(k).expect("a configured kind").name;
                 let points = (nests.iter().filter(|n| &n.kind == name))
-                    .flat_map(|n| {
-                        y_dots.iter().map(|&y_dot| LandingPoint {
-                            x: n.pose[0],
-                            y: n.pose[1],
-                            y_dot,
-                        })
-                    })
+                    .flat_map(|n| n.landing_points(&y_dots))
                     .collect();
                 let planner =
                     Planner::new(c, m.as_ref(), config.planner.clone()).expect("the shipped planner settings");
@@ -480,13 +474,7 @@ fn measure_nest(b: &Bench, rep: usize, nest: &Nest, record: &mut NestRecord, che
             // The planner process's, which has not planned it yet either: the launcher's
             // curves at the nests.
             let anchors = b.nests.iter().filter(|n| n.kind == nest.kind);
-            let anchors = anchors.flat_map(|n| {
-                b.y_dots.iter().map(|&y_dot| LandingPoint {
-                    x: n.pose[0],
-                    y: n.pose[1],
-                    y_dot,
-                })
-            });
+            let anchors = anchors.flat_map(|n| n.landing_points(&b.y_dots));
             let process = fresh()
                 .with_anchors(anchors.collect())
                 .with_traced(b.traced[kind].clone());

@@ -24,13 +24,7 @@ fn band(planner: &Planner<'_>, x: f64, y: f64, y_dots: &[f64]) -> Vec<PhiInterva
 /// The landing points of `layout`'s nests of kind `name`, at each of `y_dots`.
 fn nest_points(layout: &Layout, name: &str, y_dots: &[f64]) -> Vec<LandingPoint> {
     (layout.nests().filter(|n| n.kind == name))
-        .flat_map(|n| {
-            y_dots.iter().map(|&y_dot| LandingPoint {
-                x: n.pose[0],
-                y: n.pose[1],
-                y_dot,
-            })
-        })
+        .flat_map(|n| n.landing_points(y_dots))
         .collect()
 }
 

@@ -57,15 +57,7 @@ fn anchors(config: &CellConfig) -> Vec<LandingPoint> {
         .iter()
         .flatten()
         .flat_map(|l| l.pallets.iter().flat_map(|p| &p.nests));
-    nests
-        .flat_map(|n| {
-            y_dots.iter().map(|&y_dot| LandingPoint {
-                x: n.pose[0],
-                y: n.pose[1],
-                y_dot,
-            })
-        })
-        .collect()
+    nests.flat_map(|n| n.landing_points(&y_dots)).collect()
 }
 
 /// Serves requests until a stop is requested. A restarted planner serves none sent before it

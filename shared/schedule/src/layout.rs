@@ -3,7 +3,7 @@
 
 use crate::geometry::{self, Pieces, PolygonError};
 use serde::{Deserialize, Serialize};
-use throwcell_model::{PartShape, ShapeError};
+use throwcell_model::{LandingPoint, PartShape, ShapeError};
 
 /// A kind of part.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +44,14 @@ pub struct Nest {
     /// part below in an assembly.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub after: Option<u32>,
+}
+
+impl Nest {
+    /// Its goal's landing point at each of `y_dots`, m/s.
+    pub fn landing_points<'a>(&self, y_dots: &'a [f64]) -> impl Iterator<Item = LandingPoint> + 'a {
+        let [x, y, _] = self.pose;
+        y_dots.iter().map(move |&y_dot| LandingPoint { x, y, y_dot })
+    }
 }
 
 /// A pallet: its body and its nests.
