@@ -241,8 +241,11 @@ pub(crate) mod tests {
         let dropped = thrown_to(&config, 2, 2, false);
         let rejected = ThrowRecord::new(3, [0.0; 4], None, None, None);
         let s = sort_scene(&config, false, &[placed.clone(), dropped, rejected]).unwrap();
-        assert_eq!(s.pallets.len(), 6);
-        assert_eq!(s.nests.iter().map(|n| n.id).collect::<Vec<_>>(), [1, 2, 3, 4, 5, 6]);
+        assert_eq!(s.pallets.len(), 9);
+        assert_eq!(
+            s.nests.iter().map(|n| n.id).collect::<Vec<_>>(),
+            [1, 2, 3, 4, 5, 6, 7, 8, 9]
+        );
         assert_eq!(s.flights.len(), 2, "the rejected part has no flight");
         assert_eq!((s.count(Fate::Placed), s.count(Fate::Dropped)), (1, 1));
         let f = &s.flights[0];
