@@ -452,7 +452,14 @@ fn a_recorder_killed_mid_run_is_restarted_and_its_recording_keeps_what_it_wrote(
     let run = tmp.path().join("recorded");
     let dir = RunDir::new(&run);
     let (mut child, _) = launch_and_wait(&["--scenario", "sort", "--parts", &PARTS.to_string(), "--record"], &run);
-    wait_until("three records", || records(&run) >= 3);
+    // Killed once it has flushed a chunk (every 500 ms): what it wrote is then on disk.
+    let flushed = || {
+        throwcell_rundir::recording::Recording::read(&dir.recording())
+            .ok()
+            .and_then(|r| r.samples::<throwcell_bus::topics::ArmState>().ok())
+            .is_some_and(|s| !s.is_empty())
+    };
+    wait_until("three records and a chunk recorded", || records(&run) >= 3 && flushed());
     let recorder = dir.read_pids().unwrap()["record"];
     assert!(Command::new("kill")
         .args(["-KILL", &recorder.to_string()])
