@@ -494,9 +494,10 @@ fn a_recorder_killed_mid_run_is_restarted_and_its_recording_keeps_what_it_wrote(
     );
     let distinct: BTreeSet<u64> = ticks.iter().copied().collect();
     eprintln!("recorded {} of {sim_ticks} ticks", distinct.len());
-    assert!(
-        distinct.len() as u64 * 10 >= sim_ticks * 8,
-        "{} of {sim_ticks} ticks recorded",
-        distinct.len()
-    );
+    // The only ticks missing are one run of them: those the killed recorder had not flushed
+    // and those before its successor subscribed.
+    let gaps = (distinct.iter().zip(distinct.iter().skip(1)))
+        .filter(|(a, b)| **b > **a + 1)
+        .count();
+    assert!(gaps <= 1, "{gaps} gaps in the recorded ticks");
 }
