@@ -4,7 +4,7 @@
 //! every throw. The landing curves the check traces at the nests, for every way each kind lies
 //! and every braking, are what the planner and the scheduler start from (`curves.json`).
 
-use throwcell_config::CellConfig;
+use throwcell_config::{CellConfig, PartConfig};
 use throwcell_model::orientation::{describe, merge};
 use throwcell_model::{Cell, FlightModel, LandingPoint, Lying, PhiInterval, TracedCurve, TracedCurves};
 use throwcell_plan::Planner;
@@ -26,6 +26,21 @@ fn nest_points(layout: &Layout, name: &str, y_dots: &[f64]) -> Vec<LandingPoint>
     (layout.nests().filter(|n| n.kind == name))
         .flat_map(|n| n.landing_points(y_dots))
         .collect()
+}
+
+/// Each way a kind lies, grouped with the first of its kind with the same cell and outline as
+/// it lies (so the same flight model): the planner's curves are the same for all of them.
+/// Gives the index of each group's first and the group.
+fn alike(lyings: &[Lying], cells: &[Cell], parts: &[PartConfig]) -> Vec<(usize, Vec<Lying>)> {
+    let mut groups: Vec<(usize, Vec<Lying>)> = Vec::new();
+    for (i, &lying) in lyings.iter().enumerate() {
+        let same = |j: usize| lyings[j].kind == lying.kind && cells[j] == cells[i] && parts[j].shape == parts[i].shape;
+        match groups.iter_mut().find(|(first, _)| same(*first)) {
+            Some((_, group)) => group.push(lying),
+            None => groups.push((i, vec![lying])),
+        }
+    }
+    groups
 }
 
 /// Checks every nest of `[sort]` (or with `assemble`, every step's place on `[assemble]`'s
@@ -52,19 +67,9 @@ pub fn check_nests(config: &CellConfig, assemble: bool) -> Result<TracedCurves, 
         .map(|&l| config.lying_as(l).map(|(part, _)| part))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    // Each way a kind lies, grouped with the first of its kind with the same cell and outline
-    // as it lies (so the same flight model): the planner's curves are the same for all of them.
-    let mut groups: Vec<(usize, Vec<Lying>)> = Vec::new();
-    for (i, &lying) in lyings.iter().enumerate() {
-        let alike = |j: usize| lyings[j].kind == lying.kind && cells[j] == cells[i] && parts[j].shape == parts[i].shape;
-        match groups.iter_mut().find(|(first, _)| alike(*first)) {
-            Some((_, group)) => group.push(lying),
-            None => groups.push((i, vec![lying])),
-        }
-    }
     let mut planners = Vec::new();
     let mut traced = TracedCurves::default();
-    for (i, group) in groups {
+    for (i, group) in alike(&lyings, &cells, &parts) {
         let planner = Planner::new(&cells[i], models[i].as_ref(), config.planner.clone()).map_err(|e| e.to_string())?;
         let planner = planner.with_anchors(nest_points(&layout, &parts[i].name, &y_dots));
         let curves = planner.trace_anchors().into_iter();
